@@ -1,0 +1,222 @@
+"""Hyperelastic materials for the femcheck solver.
+
+The strain energy is the decoupled, nearly incompressible form
+
+    W(F) = W_iso(Ī1) + U(J),   Ī1 = J^(-2/3) tr(FᵀF),
+
+with a Yeoh isochoric part ``W_iso = C10 (Ī1-3) + C20 (Ī1-3)^2 + C30 (Ī1-3)^3`` (Neo-Hookean is
+``C20 = C30 = 0``) and a volumetric part enforced through the mixed pressure field
+``p = U'(J) = K (J - 1)``. In the small-strain limit the shear modulus is ``mu = 2 C10`` and
+the bulk modulus is ``K``, so that ``E = 9 K mu / (3 K + mu)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Material", "MaterialSet", "neo_hookean", "yeoh"]
+
+
+@dataclass(frozen=True)
+class Material:
+    """Constants of a Yeoh / Neo-Hookean solid.
+
+    Parameters
+    ----------
+    C10, C20, C30 : float
+        Yeoh coefficients [Pa]. Neo-Hookean when ``C20 = C30 = 0``.
+    bulk_modulus : float
+        Bulk modulus K [Pa]; ``math.inf`` gives the fully incompressible limit.
+    density : float
+        Mass density [kg/m^3], used only when gravity is switched on.
+    name : str
+        Label used in reports.
+    """
+
+    C10: float
+    C20: float = 0.0
+    C30: float = 0.0
+    bulk_modulus: float = math.inf
+    density: float = 0.0
+    name: str = "material"
+
+    def __post_init__(self) -> None:
+        if not self.C10 > 0.0:
+            raise ValueError(f"C10 must be positive, got {self.C10} Pa")
+        if not self.bulk_modulus > 0.0:
+            raise ValueError(f"bulk modulus must be positive, got {self.bulk_modulus} Pa")
+        if self.density < 0.0:
+            raise ValueError(f"density must be non-negative, got {self.density} kg/m^3")
+
+    @property
+    def shear_modulus(self) -> float:
+        """Small-strain shear modulus ``mu = 2 C10`` [Pa]."""
+        return 2.0 * self.C10
+
+    @property
+    def youngs_modulus(self) -> float:
+        """Small-strain Young's modulus ``9 K mu / (3 K + mu)`` [Pa]."""
+        mu = self.shear_modulus
+        if math.isinf(self.bulk_modulus):
+            return 3.0 * mu
+        return 9.0 * self.bulk_modulus * mu / (3.0 * self.bulk_modulus + mu)
+
+    @property
+    def poisson_ratio(self) -> float:
+        """Small-strain Poisson ratio ``(3K - 2mu) / (2 (3K + mu))`` [-]."""
+        mu = self.shear_modulus
+        if math.isinf(self.bulk_modulus):
+            return 0.5
+        k = self.bulk_modulus
+        return (3.0 * k - 2.0 * mu) / (2.0 * (3.0 * k + mu))
+
+    @property
+    def inverse_bulk(self) -> float:
+        """``1 / K`` [1/Pa] (0 when incompressible)."""
+        return 0.0 if math.isinf(self.bulk_modulus) else 1.0 / self.bulk_modulus
+
+
+def _bulk_from(mu: float, nu: float) -> float:
+    if not -1.0 < nu <= 0.5:
+        raise ValueError(f"Poisson ratio must lie in (-1, 0.5], got {nu}")
+    if nu == 0.5:
+        return math.inf
+    return 2.0 * mu * (1.0 + nu) / (3.0 * (1.0 - 2.0 * nu))
+
+
+def neo_hookean(
+    youngs_modulus: float, poisson_ratio: float, density: float = 0.0, name: str = "neo-hookean"
+) -> Material:
+    """Neo-Hookean material from small-strain constants.
+
+    Parameters
+    ----------
+    youngs_modulus : float
+        E [Pa].
+    poisson_ratio : float
+        ν [-]; ``mu = E / (2 (1 + ν))``, ``K = E / (3 (1 - 2ν))``, ``C10 = mu / 2``.
+    density : float
+        [kg/m^3].
+    name : str
+        Label.
+
+    Returns
+    -------
+    Material
+    """
+    if not youngs_modulus > 0.0:
+        raise ValueError(f"Young's modulus must be positive, got {youngs_modulus} Pa")
+    mu = youngs_modulus / (2.0 * (1.0 + poisson_ratio))
+    return Material(
+        C10=0.5 * mu, bulk_modulus=_bulk_from(mu, poisson_ratio), density=density, name=name
+    )
+
+
+def yeoh(
+    C10: float,
+    C20: float,
+    C30: float = 0.0,
+    poisson_ratio: float = 0.49,
+    density: float = 0.0,
+    name: str = "yeoh",
+) -> Material:
+    """Yeoh material; the bulk modulus follows from ``mu = 2 C10`` and ν.
+
+    Parameters
+    ----------
+    C10, C20, C30 : float
+        Yeoh coefficients [Pa].
+    poisson_ratio : float
+        Small-strain ν [-] giving ``K = 2 mu (1 + ν) / (3 (1 - 2ν))``.
+    density : float
+        [kg/m^3].
+    name : str
+        Label.
+
+    Returns
+    -------
+    Material
+    """
+    return Material(
+        C10=C10,
+        C20=C20,
+        C30=C30,
+        bulk_modulus=_bulk_from(2.0 * C10, poisson_ratio),
+        density=density,
+        name=name,
+    )
+
+
+@dataclass(frozen=True)
+class MaterialSet:
+    """Materials per mesh subdomain.
+
+    Parameters
+    ----------
+    default : Material
+        Material of every element not in a listed subdomain.
+    by_subdomain : Mapping[str, Material]
+        Subdomain name (``mesh.subdomains`` key, e.g. ``"rings"``) to material. Later entries win
+        where subdomains overlap.
+    """
+
+    default: Material
+    by_subdomain: Mapping[str, Material] = field(default_factory=dict)
+
+    def element_constants(self, mesh) -> np.ndarray:
+        """Per-element constants ``(C10, C20, C30, 1/K, density)``, shape (n_elements, 5).
+
+        Parameters
+        ----------
+        mesh : skfem.MeshTet
+            Mesh with optional ``subdomains`` (name to element indices).
+
+        Returns
+        -------
+        numpy.ndarray
+            SI constants per element.
+
+        Raises
+        ------
+        KeyError
+            If a subdomain named here is missing from the mesh.
+        """
+        subdomains = mesh.subdomains or {}
+        out = np.empty((mesh.t.shape[1], 5))
+        out[:] = _row(self.default)
+        for name, mat in self.by_subdomain.items():
+            if name not in subdomains:
+                raise KeyError(f"material given for subdomain {name!r}, mesh has {sorted(subdomains)}")
+            out[np.asarray(subdomains[name])] = _row(mat)
+        return out
+
+    @property
+    def reference_shear_modulus(self) -> float:
+        """Shear modulus of the default material [Pa], used to scale the pressure unknowns."""
+        return self.default.shear_modulus
+
+
+def _row(mat: Material) -> np.ndarray:
+    return np.array([mat.C10, mat.C20, mat.C30, mat.inverse_bulk, mat.density])
+
+
+def as_material_set(material: Material | MaterialSet) -> MaterialSet:
+    """Wrap a single material into a :class:`MaterialSet`.
+
+    Parameters
+    ----------
+    material : Material or MaterialSet
+
+    Returns
+    -------
+    MaterialSet
+    """
+    if isinstance(material, MaterialSet):
+        return material
+    if isinstance(material, Material):
+        return MaterialSet(default=material)
+    raise TypeError(f"expected Material or MaterialSet, got {type(material).__name__}")

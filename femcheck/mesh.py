@@ -1,0 +1,404 @@
+"""First-order tetrahedral meshes of the femcheck geometries (gmsh/OpenCASCADE -> meshio -> skfem).
+
+Every mesh carries named groups, the same for all geometries where they exist:
+
+- boundaries ``clamp`` (plane z = 0), ``tip`` (plane z = -length), ``chamber_k`` (the whole wetted
+  surface of chamber k: its bore wall and the inner faces of both caps that close it) and, for a
+  half model, ``symmetry`` (plane y = 0, outward normal +y);
+- subdomains ``silicone`` (caps and tube walls), ``links`` and ``rings`` (absent when the
+  geometry has none). The groups do not overlap.
+
+A half model keeps the side y <= 0 of the symmetry plane y = 0, which holds the module's axis
+and chamber 1; for three chambers it keeps half of chamber 1 and all of chamber 2. It is exact
+when every load acts in the x-z plane (chamber 1 and an x-z tip load).
+
+A node always sits exactly at the tip-face centre (0, 0, -length). Meshes are cached on disk by a
+SHA-256 of the geometry, the sizes, the half flag, the gmsh version and this module's format
+version; a cache hit does not call gmsh.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import gmsh
+import meshio
+import numpy as np
+import skfem
+from numpy.typing import NDArray
+from skfem.io.meshio import from_meshio
+
+from femcheck.errors import GeometryError, MeshError
+from femcheck.geometry import (
+    ClosedTube,
+    Geometry,
+    ModuleGeometry,
+    SolidCylinder,
+    geometry_fields,
+)
+
+MESH_FORMAT_VERSION = 1
+"""Bumped whenever this module changes what it writes for the same inputs."""
+
+_MATERIAL_FIELDS = ("ring_youngs_modulus", "ring_poissons_ratio")
+_GMSH_TET, _GMSH_TRIANGLE = 4, 2
+
+
+def default_cache_dir() -> Path:
+    """Default mesh cache directory, ``~/.cache/softreach/meshes``."""
+    return Path.home() / ".cache" / "softreach" / "meshes"
+
+
+def mesh_cache_key(
+    geometry: Geometry, h: float, half: bool = False, chamber_h: float | None = None
+) -> str:
+    """SHA-256 (hex) identifying a mesh: geometry fields, sizes [m], half flag, gmsh version.
+
+    Material constants stored on the geometry (ring modulus and Poisson's ratio) do not change
+    the mesh and are left out.
+    """
+    fields = {k: v for k, v in geometry_fields(geometry).items() if k not in _MATERIAL_FIELDS}
+    payload = {
+        "geometry": fields,
+        "h": float(h),
+        "chamber_h": None if chamber_h is None else float(chamber_h),
+        "half": bool(half),
+        "gmsh": gmsh.__version__,
+        "format": MESH_FORMAT_VERSION,
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
+
+
+def build_mesh(
+    geometry: Geometry,
+    h: float,
+    half: bool = False,
+    cache_dir: str | os.PathLike[str] | None = None,
+    chamber_h: float | None = None,
+) -> skfem.MeshTet:
+    """Mesh a geometry with first-order tetrahedra, or load the cached mesh.
+
+    Parameters
+    ----------
+    geometry : ModuleGeometry or SolidCylinder or ClosedTube
+        What to mesh; validated before gmsh runs.
+    h : float
+        Target element size [m].
+    half : bool
+        Mesh only the half y <= 0 of the symmetry plane y = 0 and add the boundary ``symmetry``.
+    cache_dir : path-like, optional
+        Mesh cache directory; default :func:`default_cache_dir`.
+    chamber_h : float, optional
+        Smaller element size on the chamber walls [m], growing to ``h`` one wall thickness away.
+
+    Returns
+    -------
+    skfem.MeshTet
+        The mesh, with ``boundaries`` and ``subdomains`` named as in the module docstring.
+
+    Raises
+    ------
+    GeometryError
+        The geometry or a size is invalid (raised before gmsh runs).
+    MeshError
+        gmsh failed on a valid geometry.
+    """
+    return load_mesh(mesh_file(geometry, h, half, cache_dir, chamber_h))
+
+
+def mesh_file(
+    geometry: Geometry,
+    h: float,
+    half: bool = False,
+    cache_dir: str | os.PathLike[str] | None = None,
+    chamber_h: float | None = None,
+) -> Path:
+    """Path of the cached ``.msh`` file for these inputs, meshing first on a cache miss.
+
+    Parameters are those of :func:`build_mesh`.
+    """
+    geometry.validate()
+    if not (np.isfinite(h) and h > 0):
+        raise GeometryError("h", h, "the mesh size must be a finite number > 0 (m)")
+    if chamber_h is not None and not (np.isfinite(chamber_h) and 0 < chamber_h <= h):
+        raise GeometryError("chamber_h", chamber_h, f"must be > 0 and <= h = {h} m")
+    directory = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    path = directory / f"{mesh_cache_key(geometry, h, half, chamber_h)}.msh"
+    if not path.exists():
+        directory.mkdir(parents=True, exist_ok=True)
+        mesh = _generate(geometry, h, half, chamber_h)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".msh", dir=directory)
+        os.close(fd)
+        try:
+            meshio.write(tmp, mesh, file_format="gmsh22", binary=True)
+            os.replace(tmp, path)
+        finally:
+            Path(tmp).unlink(missing_ok=True)
+    return path
+
+
+def load_mesh(path: str | os.PathLike[str]) -> skfem.MeshTet:
+    """Read a mesh written by :func:`mesh_file` into scikit-fem, with its named groups.
+
+    Parameters
+    ----------
+    path : path-like
+        A ``.msh`` file.
+
+    Returns
+    -------
+    skfem.MeshTet
+        The mesh; meshio's ``gmsh:*`` bookkeeping sets are dropped.
+    """
+    mesh = from_meshio(meshio.read(path))
+    subdomains = {k: v for k, v in (mesh.subdomains or {}).items() if not k.startswith("gmsh:")}
+    boundaries = {k: v for k, v in (mesh.boundaries or {}).items() if not k.startswith("gmsh:")}
+    return skfem.MeshTet(mesh.p, mesh.t, _boundaries=boundaries, _subdomains=subdomains)
+
+
+def curve_bores(mesh: skfem.MeshTet, geometry: Geometry) -> skfem.MeshTet2:
+    """Quadratic (isoparametric) copy of a mesh whose chamber walls are exact cylinders.
+
+    The mid-side nodes of every edge of a lateral bore facet (a facet of ``chamber_k`` that does
+    not lie in the plane of either flat end of the bore) are moved radially onto the bore
+    cylinder; all other mid-side nodes stay at the straight edge midpoints, so the flat ends stay
+    flat and gain a circular rim. Use it for P2 fields so that the pressure acts on the true bore:
+    the cap's projected area, which sets the chamber force p * pi * r_i^2, is then exact to
+    O(h^4) instead of short by about (h / r_i)^2 / 6.
+
+    Parameters
+    ----------
+    mesh : skfem.MeshTet
+        A mesh from :func:`build_mesh` of ``geometry``.
+    geometry : ModuleGeometry or SolidCylinder or ClosedTube
+        The geometry it was built from.
+
+    Returns
+    -------
+    skfem.MeshTet2
+        Same vertices, elements and named groups; curved bores.
+    """
+    curved = skfem.MeshTet2.from_mesh(mesh)
+    curved = curved.with_boundaries(dict(mesh.boundaries or {}))
+    curved = curved.with_subdomains(dict(mesh.subdomains or {}))
+    basis_dofs = curved.dofs
+    for bore in geometry.chamber_bores():
+        if bore.name not in (mesh.boundaries or {}):
+            continue
+        facets = np.asarray(mesh.boundaries[bore.name])
+        heights = mesh.p[2, mesh.facets[:, facets]]
+        tol = 1e-9 * geometry.length
+        on_top = np.all(np.abs(heights - bore.z_top) < tol, axis=0)
+        on_bottom = np.all(np.abs(heights - bore.z_bottom) < tol, axis=0)
+        lateral = ~(on_top | on_bottom)
+        edges = np.unique(mesh.f2e[:, facets[lateral]])
+        dofs = basis_dofs.edge_dofs[0, edges]
+        curved.doflocs[:, dofs] = bore.project(curved.doflocs[:, dofs])
+    return curved
+
+
+def tip_centre_node(mesh: skfem.MeshTet, geometry: Geometry) -> int:
+    """Index of the vertex at the tip-face centre (0, 0, -length).
+
+    Raises
+    ------
+    MeshError
+        No vertex lies there (the mesh was not built by this module).
+    """
+    target = np.asarray(geometry.tip_centre)[:, None]
+    distance = np.linalg.norm(mesh.p - target, axis=0)
+    node = int(np.argmin(distance))
+    if distance[node] > 1e-9 * geometry.length:
+        raise MeshError(f"no vertex at the tip-face centre {geometry.tip_centre}")
+    return node
+
+
+# -- gmsh -------------------------------------------------------------------------------------
+def _generate(geometry: Geometry, h: float, half: bool, chamber_h: float | None) -> meshio.Mesh:
+    gmsh.initialize(readConfigFiles=False, interruptible=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("General.NumThreads", 1)
+        gmsh.model.add("femcheck")
+        pieces = _build_solids(geometry)
+        if half:
+            pieces = _halve(pieces)
+        tip_point = gmsh.model.occ.addPoint(*geometry.tip_centre)
+        volumes = _fragment(pieces, tip_point)
+        gmsh.model.occ.synchronize()
+        _add_physical_groups(geometry, volumes, half)
+        _set_sizes(geometry, h, chamber_h)
+        gmsh.model.mesh.generate(3)
+        return _to_meshio()
+    except Exception as error:  # gmsh raises bare Exceptions
+        raise MeshError(f"gmsh failed on {type(geometry).__name__}: {error}") from error
+    finally:
+        gmsh.finalize()
+
+
+def _annulus(x: float, y: float, z_bottom: float, height: float, r_in: float, r_out: float) -> int:
+    occ = gmsh.model.occ
+    outer = occ.addCylinder(x, y, z_bottom, 0.0, 0.0, height, r_out)
+    inner = occ.addCylinder(x, y, z_bottom, 0.0, 0.0, height, r_in)
+    result, _ = occ.cut([(3, outer)], [(3, inner)])
+    return result[0][1]
+
+
+def _build_solids(geometry: Geometry) -> list[tuple[str, int]]:
+    """OCC volumes tagged by their material group; they touch but never overlap."""
+    occ = gmsh.model.occ
+    if isinstance(geometry, SolidCylinder):
+        return [("silicone", occ.addCylinder(0, 0, -geometry.length, 0, 0, geometry.length,
+                                             geometry.radius))]
+    if isinstance(geometry, ClosedTube):
+        cap, length = geometry.cap_thickness, geometry.length
+        return [
+            ("silicone", occ.addCylinder(0, 0, -cap, 0, 0, cap, geometry.outer_radius)),
+            ("silicone", _annulus(0, 0, -length + cap, length - 2 * cap,
+                                  geometry.inner_radius, geometry.outer_radius)),
+            ("silicone", occ.addCylinder(0, 0, -length, 0, 0, cap, geometry.outer_radius)),
+        ]
+    assert isinstance(geometry, ModuleGeometry)
+    pieces: list[tuple[str, int]] = []
+    centres = geometry.chamber_centres()
+    for slab in geometry.slabs():
+        disc = occ.addCylinder(0, 0, slab.z_bottom, 0, 0, slab.thickness, geometry.cap_radius)
+        if slab.kind == "link":
+            bores = [(3, occ.addCylinder(x, y, slab.z_bottom, 0, 0, slab.thickness,
+                                         geometry.inner_radius)) for x, y in centres]
+            result, _ = occ.cut([(3, disc)], bores)
+            pieces.append(("links", result[0][1]))
+        else:
+            pieces.append(("silicone", disc))
+    for x, y in centres:
+        for z_top, z_bottom in geometry.gaps():
+            pieces.append(("silicone", _annulus(x, y, z_bottom, z_top - z_bottom,
+                                                geometry.inner_radius, geometry.outer_radius)))
+        for z_top, z_bottom in geometry.ring_spans():
+            pieces.append(("rings", _annulus(x, y, z_bottom, z_top - z_bottom,
+                                             geometry.outer_radius,
+                                             geometry.outer_radius + geometry.ring_thickness)))
+    return pieces
+
+
+def _halve(pieces: list[tuple[str, int]]) -> list[tuple[str, int]]:
+    """Keep the part y <= 0 of every piece."""
+    occ = gmsh.model.occ
+    big = 1.0e3
+    kept = []
+    for group, tag in pieces:
+        box = occ.addBox(-big / 2, -big, -big / 2, big, big, big)
+        result, _ = occ.intersect([(3, tag)], [(3, box)])
+        kept.extend((group, t) for d, t in result if d == 3)
+    return kept
+
+
+def _fragment(pieces: list[tuple[str, int]], tip_point: int) -> dict[str, list[int]]:
+    """Make all pieces conformal (shared faces, embedded tip point); volume tags per group."""
+    objects = [(3, tag) for _, tag in pieces]
+    _, children = gmsh.model.occ.fragment(objects, [(0, tip_point)])
+    volumes: dict[str, list[int]] = {}
+    for (group, _), out in zip(pieces, children[: len(pieces)], strict=True):
+        volumes.setdefault(group, []).extend(t for d, t in out if d == 3)
+    return volumes
+
+
+def _surfaces_in_box(surfaces: set[int], lo: NDArray, hi: NDArray) -> list[int]:
+    tol = 1.0e-6
+    inside = gmsh.model.getEntitiesInBoundingBox(*(lo - tol), *(hi + tol), dim=2)
+    return sorted(t for _, t in inside if t in surfaces)
+
+
+def _add_physical_groups(geometry: Geometry, volumes: dict[str, list[int]], half: bool) -> None:
+    model = gmsh.model
+    all_volumes = [(3, t) for tags in volumes.values() for t in tags]
+    exterior = {t for _, t in model.getBoundary(all_volumes, combined=True, oriented=False)}
+    big = 1.0e3
+    length = geometry.length
+    named = {
+        "clamp": _surfaces_in_box(exterior, np.array([-big, -big, 0.0]), np.array([big, big, 0.0])),
+        "tip": _surfaces_in_box(exterior, np.array([-big, -big, -length]),
+                                np.array([big, big, -length])),
+    }
+    for bore in geometry.chamber_bores():
+        lo = np.array([bore.centre_x - bore.radius, bore.centre_y - bore.radius, bore.z_bottom])
+        hi = np.array([bore.centre_x + bore.radius, bore.centre_y + bore.radius, bore.z_top])
+        if half:
+            hi[1] = min(hi[1], 0.0)
+            if lo[1] > 0.0:
+                continue
+        named[bore.name] = _surfaces_in_box(exterior, lo, hi)
+    if half:
+        named["symmetry"] = _surfaces_in_box(exterior, np.array([-big, 0.0, -big]),
+                                             np.array([big, 0.0, big]))
+    for name, tags in named.items():
+        if not tags:
+            raise MeshError(f"boundary {name!r} found no surface")
+        model.addPhysicalGroup(2, tags, name=name)
+    for name, tags in volumes.items():
+        if tags:
+            model.addPhysicalGroup(3, tags, name=name)
+
+
+def _set_sizes(geometry: Geometry, h: float, chamber_h: float | None) -> None:
+    gmsh.option.setNumber("Mesh.MeshSizeMax", h)
+    gmsh.option.setNumber("Mesh.MeshSizeMin", 0.0)
+    gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+    gmsh.option.setNumber("Mesh.ElementOrder", 1)
+    if chamber_h is None or chamber_h >= h:
+        return
+    groups = dict((name, tag) for tag, name in
+                  ((t, gmsh.model.getPhysicalName(2, t)) for _, t in
+                   gmsh.model.getPhysicalGroups(2)))
+    walls = [s for name, tag in groups.items() if name.startswith("chamber_")
+             for s in gmsh.model.getEntitiesForPhysicalGroup(2, tag)]
+    field = gmsh.model.mesh.field
+    distance = field.add("Distance")
+    field.setNumbers(distance, "SurfacesList", walls)
+    threshold = field.add("Threshold")
+    field.setNumber(threshold, "InField", distance)
+    field.setNumber(threshold, "SizeMin", chamber_h)
+    field.setNumber(threshold, "SizeMax", h)
+    field.setNumber(threshold, "DistMin", 0.0)
+    wall = getattr(geometry, "outer_radius", h) - getattr(geometry, "inner_radius", 0.0)
+    field.setNumber(threshold, "DistMax", wall)
+    field.setAsBackgroundMesh(threshold)
+
+
+def _to_meshio() -> meshio.Mesh:
+    """Collect gmsh's nodes and the elements of every physical group into a meshio mesh."""
+    node_tags, coords, _ = gmsh.model.mesh.getNodes()
+    order = np.argsort(node_tags)
+    node_tags = node_tags[order]
+    points = coords.reshape(-1, 3)[order]
+    blocks: dict[str, list[NDArray]] = {"tetra": [], "triangle": []}
+    physical: dict[str, list[NDArray]] = {"tetra": [], "triangle": []}
+    field_data = {}
+    for dim, tag in gmsh.model.getPhysicalGroups():
+        name = gmsh.model.getPhysicalName(dim, tag)
+        field_data[name] = np.array([tag, dim])
+        cell_type, gmsh_type = ("tetra", _GMSH_TET) if dim == 3 else ("triangle", _GMSH_TRIANGLE)
+        for entity in gmsh.model.getEntitiesForPhysicalGroup(dim, tag):
+            types, _, element_nodes = gmsh.model.mesh.getElements(dim, entity)
+            for element_type, nodes in zip(types, element_nodes, strict=True):
+                if element_type != gmsh_type:
+                    continue
+                cells = np.searchsorted(node_tags, nodes).reshape(-1, 3 if dim == 2 else 4)
+                blocks[cell_type].append(cells)
+                physical[cell_type].append(np.full(len(cells), tag))
+    cells = [(k, np.concatenate(v)) for k, v in blocks.items() if v]
+    tags = [np.concatenate(physical[k]) for k, v in blocks.items() if v]
+    used = np.unique(np.concatenate([c.ravel() for _, c in cells]))
+    renumber = np.full(len(points), -1)
+    renumber[used] = np.arange(len(used))
+    cells = [(k, renumber[c]) for k, c in cells]
+    return meshio.Mesh(
+        points[used],
+        cells,
+        cell_data={"gmsh:physical": tags, "gmsh:geometrical": tags},
+        field_data=field_data,
+    )

@@ -1,0 +1,481 @@
+"""One-call nonlinear solve of a femcheck mesh at one load point.
+
+``solve_point(mesh, geometry, material, tip_force=(0, 0, -Fe), chamber_forces=(Fc, 0, 0))``
+builds (or reuses) a :class:`FEMProblem`, follows the load from the previous point (or from the
+unloaded state) with the load-stepping Newton method of :mod:`femcheck.solver` and returns a
+:class:`PointResult`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from femcheck.assembly import Cylinder, Discretization, curve_to_cylinders
+from femcheck.geometry import ClosedTube, ModuleGeometry, SolidCylinder
+from femcheck.material import Material, MaterialSet, as_material_set, neo_hookean
+from femcheck.pressure import FacetSet
+from femcheck.solver import LinearSolver, NewtonOptions, make_linear_solver, newton_path
+
+__all__ = ["FEMProblem", "Loads", "PointResult", "module_materials", "solve_point",
+           "surface_cylinders"]
+
+
+def surface_cylinders(geometry) -> list[Cylinder]:
+    """Exact cylindrical surfaces of a geometry whose P2 mid-edge nodes are curved onto them.
+
+    Parameters
+    ----------
+    geometry : ModuleGeometry or SolidCylinder or ClosedTube or None
+
+    Returns
+    -------
+    list of Cylinder
+        Chamber bores, tube outer walls, ring outer walls and plate rims for a module; the
+        outer surface for a solid cylinder; bore and outer surface for a closed tube.
+    """
+    if geometry is None:
+        return []
+    if isinstance(geometry, SolidCylinder):
+        return [Cylinder(0.0, 0.0, geometry.radius)]
+    if isinstance(geometry, ClosedTube):
+        return [Cylinder(0.0, 0.0, geometry.inner_radius), Cylinder(0.0, 0.0, geometry.outer_radius)]
+    if isinstance(geometry, ModuleGeometry):
+        out = [Cylinder(0.0, 0.0, geometry.cap_radius)]
+        for cx, cy in geometry.chamber_centres():
+            out.append(Cylinder(float(cx), float(cy), geometry.inner_radius))
+            out.append(Cylinder(float(cx), float(cy), geometry.outer_radius))
+            if geometry.rings_per_gap > 0:
+                out.append(Cylinder(float(cx), float(cy),
+                                    geometry.outer_radius + geometry.ring_thickness))
+        return out
+    raise TypeError(f"unknown geometry type {type(geometry).__name__}")
+
+
+def module_materials(geometry, youngs_modulus: float, poisson_ratio: float,
+                     density: float = 0.0, silicone: Material | None = None) -> MaterialSet:
+    """Silicone everywhere, rings with the geometry's own modulus (Neo-Hookean).
+
+    Parameters
+    ----------
+    geometry : ModuleGeometry or SolidCylinder or ClosedTube
+        Rings are given ``ring_youngs_modulus`` / ``ring_poissons_ratio`` when it has rings.
+    youngs_modulus, poisson_ratio : float
+        Silicone E [Pa] and ν [-] (ignored when ``silicone`` is given).
+    density : float
+        Silicone density [kg/m^3].
+    silicone : Material, optional
+        Silicone law (e.g. a Yeoh fit) overriding E and ν.
+
+    Returns
+    -------
+    MaterialSet
+    """
+    base = silicone or neo_hookean(youngs_modulus, poisson_ratio, density, name="silicone")
+    rings = {}
+    if isinstance(geometry, ModuleGeometry) and geometry.rings_per_gap > 0:
+        rings["rings"] = neo_hookean(geometry.ring_youngs_modulus, geometry.ring_poissons_ratio,
+                                     density, name="rings")
+    return MaterialSet(default=base, by_subdomain=rings)
+
+
+@dataclass(frozen=True)
+class Loads:
+    """External loads of one point; linear paths between two of them are followed.
+
+    Attributes
+    ----------
+    tip_force : numpy.ndarray
+        Total tip force on the full body (3,) [N], spread uniformly over the tip face.
+    pressures : dict[str, float]
+        Chamber boundary name to follower pressure [Pa].
+    gravity : numpy.ndarray
+        Gravitational acceleration (3,) [m/s^2] acting on ``density``.
+    """
+
+    tip_force: np.ndarray
+    pressures: dict[str, float]
+    gravity: np.ndarray
+
+    @staticmethod
+    def zero(names: Sequence[str]) -> Loads:
+        """No load on the given chambers."""
+        return Loads(np.zeros(3), dict.fromkeys(names, 0.0), np.zeros(3))
+
+    def blend(self, other: Loads, lam: float) -> Loads:
+        """``self + lam (other - self)``."""
+        names = set(self.pressures) | set(other.pressures)
+        return Loads(
+            self.tip_force + lam * (other.tip_force - self.tip_force),
+            {n: self.pressures.get(n, 0.0)
+             + lam * (other.pressures.get(n, 0.0) - self.pressures.get(n, 0.0)) for n in names},
+            self.gravity + lam * (other.gravity - self.gravity),
+        )
+
+
+class FEMProblem:
+    """Everything about a mesh that does not change between load points.
+
+    Parameters
+    ----------
+    mesh : skfem.MeshTet
+        First-order mesh with boundaries ``clamp``, ``tip`` (and optionally ``chamber_k``,
+        ``symmetry``) and optional subdomains.
+    geometry : ModuleGeometry or SolidCylinder or ClosedTube or None
+        Used to curve the P2 nodes onto the exact cylinders and to convert chamber forces.
+    material : Material or MaterialSet
+        Constitutive law(s).
+    linear_solver : {"pardiso", "superlu"}
+        Sparse direct solver.
+    curve : bool
+        Move boundary mid-edge nodes onto the geometry's cylinders.
+
+    Attributes
+    ----------
+    half : bool
+        True when the mesh has a ``symmetry`` boundary (u_y = 0 there, loads halved).
+    """
+
+    def __init__(self, mesh, geometry=None, material: Material | MaterialSet | None = None,
+                 linear_solver: str = "pardiso", curve: bool = True) -> None:
+        t0 = time.perf_counter()
+        self.mesh, self.geometry = mesh, geometry
+        self.materials = as_material_set(material if material is not None
+                                         else neo_hookean(0.475e6, 0.49))
+        boundaries = mesh.boundaries or {}
+        for name in ("clamp", "tip"):
+            if name not in boundaries:
+                raise KeyError(f"mesh has no boundary {name!r} (has {sorted(boundaries)})")
+        self.half = "symmetry" in boundaries
+        fixed = {"clamp": (0, 1, 2)}
+        if self.half:
+            fixed["symmetry"] = (1,)
+        self.disc = Discretization(mesh, fixed, self.materials.reference_shear_modulus)
+        self.curved_nodes = curve_to_cylinders(self.disc, surface_cylinders(geometry)) if curve \
+            else 0
+        self.constants = self.materials.element_constants(mesh)
+        self.chambers = {name: FacetSet(self.disc, np.asarray(f))
+                         for name, f in sorted(boundaries.items()) if name.startswith("chamber_")}
+        self.tip = FacetSet(self.disc, np.asarray(boundaries["tip"]))
+        self.tip_weights = self.tip.area_weights()
+        self.tip_area = float(self.tip_weights.sum())
+        self.tip_centre = self.tip_weights @ self.disc.X / self.tip_area
+        self.tip_centre[1] = 0.0 if self.half else self.tip_centre[1]
+        self.full_tip_area = 2.0 * self.tip_area if self.half else self.tip_area
+        free = ~self.disc.fixed
+        self._tip_unit = [np.zeros(self.disc.n_dofs) for _ in range(3)]
+        for c in range(3):
+            self._tip_unit[c][3 * np.arange(self.disc.n_nodes) + c] = (
+                self.tip_weights / self.full_tip_area)
+        self._tip_unit = [v[free] for v in self._tip_unit]
+        self._gravity_unit = [
+            self.disc.body_force_vector(self.constants[:, 4], np.eye(3)[c])[free] for c in range(3)
+        ]
+        self.K = self.disc.new_matrix()
+        self.solver: LinearSolver = make_linear_solver(linear_solver)
+        self.setup_time = time.perf_counter() - t0
+
+    @property
+    def n_dofs(self) -> int:
+        """Number of free unknowns (displacement and pressure)."""
+        return self.disc.n_free
+
+    def chamber_radius(self, name: str) -> float:
+        """Bore radius of chamber ``name`` [m] from the geometry."""
+        for bore in self.geometry.chamber_bores() if self.geometry is not None else ():
+            if bore.name == name:
+                return bore.radius
+        raise KeyError(f"geometry has no chamber {name!r}")
+
+    def make_loads(self, tip_force=(0.0, 0.0, 0.0), chamber_pressures=None, chamber_forces=None,
+                   gravity=None) -> Loads:
+        """Validated :class:`Loads` for this mesh.
+
+        Parameters
+        ----------
+        tip_force : sequence of float
+            Total tip force (3,) [N].
+        chamber_pressures : sequence or mapping, optional
+            Pressures [Pa], either ``(p1, p2, ...)`` for ``chamber_1, chamber_2, ...`` or a mapping.
+        chamber_forces : sequence or mapping, optional
+            Chamber forces Fc [N], converted with ``p = Fc / (π r_i²)``; exclusive with pressures.
+        gravity : sequence of float, optional
+            Acceleration (3,) [m/s^2], e.g. ``(0, 0, -9.81)``.
+
+        Returns
+        -------
+        Loads
+
+        Raises
+        ------
+        ValueError
+            Loads a half model cannot carry, or a loaded chamber missing from the mesh.
+        """
+        if chamber_pressures is not None and chamber_forces is not None:
+            raise ValueError("give chamber_pressures or chamber_forces, not both")
+        pressures: dict[str, float] = {}
+        given = chamber_pressures if chamber_pressures is not None else chamber_forces
+        if given is not None:
+            if not isinstance(given, Mapping):
+                given = {f"chamber_{k + 1}": v for k, v in enumerate(given)}
+            for name, v in given.items():
+                v = float(v)
+                pressures[name] = v if chamber_forces is None else v / (
+                    math.pi * self.chamber_radius(name) ** 2)
+        tip = np.asarray(tip_force, dtype=float).reshape(3)
+        g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float).reshape(3)
+        if self.half and (tip[1] != 0.0 or g[1] != 0.0):
+            raise ValueError("a half model (symmetry plane y = 0) cannot carry a y load")
+        in_mesh = {}
+        for name, p in pressures.items():
+            if name in self.chambers:
+                in_mesh[name] = p
+            elif p != 0.0:
+                self._check_mirrored(name, p, pressures)
+        for name in self.chambers:
+            in_mesh.setdefault(name, 0.0)
+        return Loads(tip, in_mesh, g)
+
+    def _check_mirrored(self, name: str, p: float, pressures: dict[str, float]) -> None:
+        bores = {b.name: b for b in self.geometry.chamber_bores()} if self.geometry else {}
+        if not self.half or name not in bores:
+            raise ValueError(f"pressure given for {name!r}, which is not a boundary of the mesh")
+        b = bores[name]
+        for other in bores.values():
+            if (other.name in self.chambers and abs(other.centre_x - b.centre_x) < 1e-9
+                    and abs(other.centre_y + b.centre_y) < 1e-9):
+                if pressures.get(other.name, 0.0) != p:
+                    raise ValueError(f"half model: {name} must carry the pressure of its mirror "
+                                     f"{other.name}")
+                return
+        raise ValueError(f"half model: {name!r} has no mirror chamber in the mesh")
+
+    def evaluate(self, x: np.ndarray, loads: Loads, want_tangent: bool = True):
+        """Residual, tangent, smallest det F and external-load norm at state x.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Free unknowns.
+        loads : Loads
+            Loads at which to evaluate.
+        want_tangent : bool
+            Assemble the tangent.
+
+        Returns
+        -------
+        tuple
+            ``(R [N], K (CSR, shared buffer), min det F, ||f_ext|| [N])``.
+        """
+        u, q = self.disc.split(x)
+        self.K.data[:] = 0.0
+        R = np.zeros(self.disc.n_free)
+        min_j = self.disc.assemble(u, q, self.constants, self.K, R, want_tangent)
+        ext = np.zeros(self.disc.n_free)
+        for name, facets in self.chambers.items():
+            facets.assemble_follower(u, loads.pressures.get(name, 0.0), self.K, ext, want_tangent)
+        for c in range(3):
+            if loads.tip_force[c] != 0.0:
+                ext -= loads.tip_force[c] * self._tip_unit[c]
+            if loads.gravity[c] != 0.0:
+                ext -= loads.gravity[c] * self._gravity_unit[c]
+        R += ext
+        return R, self.K, min_j, float(np.linalg.norm(ext))
+
+    def tip_displacement(self, x: np.ndarray) -> np.ndarray:
+        """Area-weighted mean displacement of the tip face (its centre) [m], shape (3,)."""
+        u, _ = self.disc.split(x)
+        out = self.tip_weights @ u / self.tip_area
+        if self.half:
+            out[1] = 0.0
+        return out
+
+
+@dataclass
+class PointResult:
+    """Outcome of :func:`solve_point` (SI units).
+
+    Attributes
+    ----------
+    tip_displacement : numpy.ndarray
+        Displacement of the tip-face centre (area-weighted mean over the face) (3,) [m].
+    tip_position : numpy.ndarray
+        Reference tip centre plus that displacement (3,) [m].
+    dofs : int
+        Free unknowns.
+    newton_iterations : int
+        Linear solves along the path (rejected steps included).
+    load_steps : int
+        Accepted load steps.
+    wall_time : float
+        Wall time of this call [s] (set-up included when the problem was built here).
+    converged : bool
+        Full load reached; a partial load is never reported as converged.
+    load_fraction : float
+        Fraction of the path from the previous point (or from zero) reached [-].
+    reason : str
+        Why it stopped short ("" if converged).
+    residual_norm : float
+        Final residual norm [N].
+    assembly_time_per_iteration, solve_time_per_iteration : float
+        Mean times [s].
+    setup_time : float
+        Problem construction (pattern, curving) [s]; 0 when reused.
+    displacement : numpy.ndarray
+        Vertex displacements (n_vertices, 3) [m].
+    principal_stretch : numpy.ndarray
+        Per element, descending (n_elements, 3) [-].
+    cauchy_stress : numpy.ndarray
+        Per element (n_elements, 3, 3) [Pa].
+    von_mises : numpy.ndarray
+        Per element [Pa].
+    J : numpy.ndarray
+        Per-element mean det F [-].
+    loads : Loads
+        The loads reached (full target only when converged).
+    state : numpy.ndarray
+        Free unknowns (for warm starts).
+    problem : FEMProblem
+        The problem (reused by a warm start).
+    """
+
+    tip_displacement: np.ndarray
+    tip_position: np.ndarray
+    dofs: int
+    newton_iterations: int
+    load_steps: int
+    wall_time: float
+    converged: bool
+    load_fraction: float
+    reason: str
+    residual_norm: float
+    assembly_time_per_iteration: float
+    solve_time_per_iteration: float
+    setup_time: float
+    displacement: np.ndarray
+    principal_stretch: np.ndarray
+    cauchy_stress: np.ndarray
+    von_mises: np.ndarray
+    J: np.ndarray
+    loads: Loads
+    state: np.ndarray = field(repr=False)
+    problem: FEMProblem = field(repr=False)
+
+    def to_meshio(self):
+        """Deformed first-order mesh with displacement, stretch and stress fields.
+
+        Returns
+        -------
+        meshio.Mesh
+            Points at the deformed positions [m]; point data ``displacement``; cell data
+            ``max_principal_stretch``, ``principal_stretch``, ``von_mises`` [Pa], ``J``.
+        """
+        import meshio
+
+        mesh = self.problem.mesh
+        return meshio.Mesh(
+            mesh.p.T + self.displacement,
+            [("tetra", mesh.t.T)],
+            point_data={"displacement": self.displacement},
+            cell_data={
+                "max_principal_stretch": [self.principal_stretch[:, 0]],
+                "principal_stretch": [self.principal_stretch],
+                "von_mises": [self.von_mises],
+                "J": [self.J],
+            },
+        )
+
+
+class _Path:
+    """The load path ``start + lam (target - start)`` as a system for :func:`newton_path`."""
+
+    def __init__(self, problem: FEMProblem, start: Loads, target: Loads) -> None:
+        self.problem, self.start, self.target = problem, start, target
+
+    def evaluate(self, x, lam, want_tangent=True):
+        return self.problem.evaluate(x, self.start.blend(self.target, lam), want_tangent)
+
+
+def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | None = None, *,
+                tip_force=(0.0, 0.0, 0.0), chamber_pressures=None, chamber_forces=None,
+                gravity=None, previous: PointResult | None = None,
+                problem: FEMProblem | None = None, options: NewtonOptions | None = None,
+                linear_solver: str = "pardiso") -> PointResult:
+    """Solve the nonlinear static problem at one load point.
+
+    Parameters
+    ----------
+    mesh : skfem.MeshTet, optional
+        First-order mesh (see :class:`FEMProblem`); not needed when ``problem`` or ``previous``
+        is given.
+    geometry : ModuleGeometry or SolidCylinder or ClosedTube, optional
+        Geometry the mesh was built from (curving, chamber radii).
+    material : Material or MaterialSet, optional
+        Default: Neo-Hookean E = 0.475 MPa, ν = 0.49.
+    tip_force : sequence of float
+        Total tip force (3,) [N], e.g. ``(0, 0, -Fe)``.
+    chamber_pressures : sequence or mapping, optional
+        Follower pressures [Pa] of ``chamber_1, chamber_2, ...``.
+    chamber_forces : sequence or mapping, optional
+        Chamber forces Fc [N] (``p = Fc / (π r_i²)``), instead of pressures.
+    gravity : sequence of float, optional
+        (3,) [m/s^2]; acts on each material's density.
+    previous : PointResult, optional
+        Converged or partial result on the same problem: its state and loads start the path.
+    problem : FEMProblem, optional
+        Reuse a built problem.
+    options : NewtonOptions, optional
+        Tolerances and step control.
+    linear_solver : {"pardiso", "superlu"}
+        Used when the problem is built here.
+
+    Returns
+    -------
+    PointResult
+    """
+    t0 = time.perf_counter()
+    setup = 0.0
+    if problem is None and previous is not None:
+        problem = previous.problem
+    if problem is None:
+        if mesh is None:
+            raise ValueError("give a mesh, a problem or a previous result")
+        problem = FEMProblem(mesh, geometry, material, linear_solver=linear_solver)
+        setup = problem.setup_time
+    target = problem.make_loads(tip_force, chamber_pressures, chamber_forces, gravity)
+    if previous is not None and previous.problem is problem:
+        start, x0 = previous.loads, previous.state
+    else:
+        start, x0 = Loads.zero(list(problem.chambers)), np.zeros(problem.n_dofs)
+    path = newton_path(_Path(problem, start, target), x0, problem.solver, options)
+    reached = start.blend(target, path.load_fraction)
+    u, q = problem.disc.split(path.x)
+    fields = problem.disc.element_fields(u, q, problem.constants)
+    tip_u = problem.tip_displacement(path.x)
+    return PointResult(
+        tip_displacement=tip_u,
+        tip_position=problem.tip_centre + tip_u,
+        dofs=problem.n_dofs,
+        newton_iterations=path.newton_iterations,
+        load_steps=path.load_steps,
+        wall_time=time.perf_counter() - t0,
+        converged=path.converged,
+        load_fraction=path.load_fraction,
+        reason=path.reason,
+        residual_norm=path.residual_norm,
+        assembly_time_per_iteration=path.assembly_time / max(path.assemblies, 1),
+        solve_time_per_iteration=path.solve_time / max(path.solves, 1),
+        setup_time=setup,
+        displacement=u[: problem.disc.n_vertices].copy(),
+        principal_stretch=fields["principal_stretch"],
+        cauchy_stress=fields["cauchy_stress"],
+        von_mises=fields["von_mises"],
+        J=fields["J"],
+        loads=reached,
+        state=path.x,
+        problem=problem,
+    )

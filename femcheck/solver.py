@@ -1,0 +1,310 @@
+"""Sparse direct solvers and a load-stepping Newton method with line search.
+
+The Newton method works on any system exposing ``evaluate(x, lam, want_tangent)`` that returns
+``(R, K, min_J, ref)``: the residual [N], the tangent (fixed-pattern CSR), the smallest det F, and
+the norm of the external load at ``lam`` that the relative tolerance is measured against.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+__all__ = [
+    "NewtonOptions",
+    "PardisoSolver",
+    "PathResult",
+    "SuperLUSolver",
+    "make_linear_solver",
+    "newton_path",
+]
+
+
+class LinearSolver(Protocol):
+    """A direct solver for a sequence of matrices sharing one sparsity pattern."""
+
+    name: str
+
+    def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:  # pragma: no cover
+        """Solve ``A x = b``."""
+        ...
+
+
+class PardisoSolver:
+    """MKL PARDISO (through pypardiso), real non-symmetric, ordering computed once.
+
+    The symbolic analysis (fill-reducing ordering) runs on the first matrix; later matrices must
+    have the identical pattern (the femcheck assembly guarantees it), and only numerical
+    factorisation and solve run (PARDISO phase 23).
+    """
+
+    name = "pardiso"
+
+    def __init__(self) -> None:
+        import pypardiso
+
+        self._solver = pypardiso.PyPardisoSolver(mtype=11)
+        self._pattern: tuple[int, int] | None = None
+        self._indptr: np.ndarray | None = None
+
+    def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
+        """Solve ``A x = b`` [same units as the system].
+
+        Parameters
+        ----------
+        A : scipy.sparse.csr_matrix
+            Square matrix with sorted indices and the fixed pattern.
+        b : numpy.ndarray
+            Right-hand side.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        key = (A.shape[0], A.nnz)
+        if self._pattern != key or self._indptr is None or not np.array_equal(
+            self._indptr, A.indptr
+        ):
+            self._solver.free_memory(everything=True)
+            self._solver.set_phase(11)
+            self._solver._call_pardiso(A, np.zeros((A.shape[0], 1)))
+            self._pattern = key
+            self._indptr = A.indptr.copy()
+        self._solver.set_phase(23)
+        return self._solver._call_pardiso(A, np.asfortranarray(b.reshape(-1, 1)))[:, 0]
+
+    def __del__(self) -> None:
+        try:
+            self._solver.free_memory(everything=True)
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
+
+
+class SuperLUSolver:
+    """SciPy SuperLU with a fresh factorisation per matrix (for comparison)."""
+
+    name = "superlu"
+
+    def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
+        """Solve ``A x = b`` with ``splu`` (MMD on AᵀA + A ordering)."""
+        return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(b)
+
+
+def make_linear_solver(name: str) -> LinearSolver:
+    """Linear solver by name: ``"pardiso"`` (default, fast) or ``"superlu"``.
+
+    Raises
+    ------
+    ValueError
+        Unknown name.
+    """
+    if name == "pardiso":
+        return PardisoSolver()
+    if name == "superlu":
+        return SuperLUSolver()
+    raise ValueError(f"linear solver {name!r}: use 'pardiso' or 'superlu'")
+
+
+@dataclass(frozen=True)
+class NewtonOptions:
+    """Tolerances and step control of :func:`newton_path`.
+
+    Attributes
+    ----------
+    rtol : float
+        Converged when ``||R|| <= max(rtol * ||f_ext||, atol)`` [-].
+    atol : float
+        Absolute residual floor [N] (decides points without load).
+    max_iterations : int
+        Newton iterations per load step before the step is cut back.
+    initial_step, min_step, max_step : float
+        Load-fraction increments [-].
+    grow, cut : float
+        Step growth after an easy step and cut-back after a failed one [-].
+    easy_iterations : int
+        A step converging in at most this many iterations lets the next one grow.
+    line_search_steps : int
+        Backtracking halvings before the iteration is declared failed.
+    max_load_steps : int
+        Attempted load steps (accepted + rejected) before giving up.
+    """
+
+    rtol: float = 1e-8
+    atol: float = 1e-9
+    max_iterations: int = 20
+    initial_step: float = 1.0
+    min_step: float = 1.0 / 512.0
+    max_step: float = 1.0
+    grow: float = 1.5
+    cut: float = 0.5
+    easy_iterations: int = 6
+    line_search_steps: int = 6
+    max_load_steps: int = 200
+
+
+@dataclass
+class PathResult:
+    """Outcome of :func:`newton_path`.
+
+    Attributes
+    ----------
+    x : numpy.ndarray
+        Last converged state.
+    load_fraction : float
+        Largest load fraction reached with a converged state [-].
+    converged : bool
+        True only when ``load_fraction == 1``.
+    reason : str
+        Why the path stopped short ("" on success).
+    newton_iterations : int
+        Linear solves, including those of rejected steps.
+    load_steps : int
+        Accepted load steps.
+    rejected_steps : int
+        Load steps cut back.
+    residual_norm : float
+        Final residual norm [N].
+    assembly_time, solve_time : float
+        Totals [s].
+    assemblies, solves : int
+        Counts.
+    history : list of tuple
+        ``(lam, iterations, residual_norm)`` of every accepted step.
+    """
+
+    x: np.ndarray
+    load_fraction: float
+    converged: bool
+    reason: str
+    newton_iterations: int = 0
+    load_steps: int = 0
+    rejected_steps: int = 0
+    residual_norm: float = float("nan")
+    assembly_time: float = 0.0
+    solve_time: float = 0.0
+    assemblies: int = 0
+    solves: int = 0
+    history: list = field(default_factory=list)
+
+
+class _Timed:
+    def __init__(self, system, solver: LinearSolver, out: PathResult) -> None:
+        self.system, self.solver, self.out = system, solver, out
+
+    def evaluate(self, x, lam):
+        t0 = time.perf_counter()
+        res = self.system.evaluate(x, lam, True)
+        self.out.assembly_time += time.perf_counter() - t0
+        self.out.assemblies += 1
+        return res
+
+    def solve(self, K, b):
+        t0 = time.perf_counter()
+        dx = self.solver.solve(K, b)
+        self.out.solve_time += time.perf_counter() - t0
+        self.out.solves += 1
+        self.out.newton_iterations += 1
+        return dx
+
+
+def _newton_step(ts: _Timed, x0: np.ndarray, lam: float, opts: NewtonOptions):
+    """Newton iterations at fixed load. Returns (x, iterations, rnorm, failure reason)."""
+    x = x0.copy()
+    R, K, min_j, ref = ts.evaluate(x, lam)
+    if not min_j > 0.0:
+        return x, 0, np.inf, "J <= 0 in the predicted state"
+    rnorm = float(np.linalg.norm(R))
+    for it in range(opts.max_iterations + 1):
+        tol = max(opts.rtol * ref, opts.atol)
+        if rnorm <= tol:
+            return x, it, rnorm, ""
+        if it == opts.max_iterations:
+            break
+        dx = ts.solve(K, -R)
+        if not np.all(np.isfinite(dx)):
+            return x, it, rnorm, "linear solve failed (singular tangent)"
+        alpha = 1.0
+        for _ in range(opts.line_search_steps + 1):
+            xt = x + alpha * dx
+            Rt, Kt, min_j, ref_t = ts.evaluate(xt, lam)
+            rt = float(np.linalg.norm(Rt))
+            if min_j > 0.0 and np.isfinite(rt) and rt <= (1.0 - 1e-4 * alpha) * rnorm:
+                break
+            alpha *= 0.5
+        else:
+            return x, it + 1, rnorm, "line search failed (J <= 0 or no residual decrease)"
+        x, R, K, ref, rnorm = xt, Rt, Kt, ref_t, rt
+    return x, opts.max_iterations, rnorm, f"no convergence in {opts.max_iterations} iterations"
+
+
+def newton_path(system, x0: np.ndarray, solver: LinearSolver,
+                options: NewtonOptions | None = None) -> PathResult:
+    """Follow the load fraction from 0 to 1 with adaptive steps.
+
+    Each step starts from a secant predictor (or the last state if that inverts an element);
+    a step whose Newton iterations fail (no convergence, J <= 0, line search exhausted) is
+    rejected and retried with a smaller increment; easy steps let the increment grow.
+
+    Parameters
+    ----------
+    system : object
+        Provides ``evaluate(x, lam, want_tangent) -> (R, K, min_J, ref)``; ``lam = 0`` must be
+        the state ``x0`` is in equilibrium with (up to the tolerance).
+    x0 : numpy.ndarray
+        Starting state.
+    solver : LinearSolver
+        Direct solver.
+    options : NewtonOptions, optional
+
+    Returns
+    -------
+    PathResult
+        Never reports a partial load as converged.
+    """
+    opts = options or NewtonOptions()
+    out = PathResult(x=x0.copy(), load_fraction=0.0, converged=False, reason="")
+    ts = _Timed(system, solver, out)
+    lam, dlam = 0.0, min(opts.initial_step, opts.max_step)
+    x_prev, dlam_prev = None, None
+    attempts = 0
+    reason = ""
+    while lam < 1.0:
+        if attempts >= opts.max_load_steps:
+            reason = f"{attempts} load steps without reaching full load"
+            break
+        attempts += 1
+        dlam = min(dlam, 1.0 - lam)
+        target = 1.0 if 1.0 - (lam + dlam) < 1e-12 else lam + dlam
+        x_start = out.x
+        if x_prev is not None:
+            x_start = out.x + (dlam / dlam_prev) * (out.x - x_prev)
+        x_new, its, rnorm, why = _newton_step(ts, x_start, target, opts)
+        if why and x_prev is not None and its == 0:
+            x_new, its, rnorm, why = _newton_step(ts, out.x, target, opts)
+        if why:
+            out.rejected_steps += 1
+            reason = f"at load fraction {target:.4g}: {why}"
+            dlam *= opts.cut
+            if dlam < opts.min_step:
+                reason += f"; step {dlam:.3g} below the minimum {opts.min_step:.3g}"
+                break
+            continue
+        reason = ""
+        x_prev, dlam_prev = out.x, target - lam
+        out.x, lam = x_new, target
+        out.load_fraction = lam
+        out.residual_norm = rnorm
+        out.load_steps += 1
+        out.history.append((lam, its, rnorm))
+        if its <= opts.easy_iterations:
+            dlam = min(dlam_prev * opts.grow, opts.max_step)
+        else:
+            dlam = dlam_prev
+    out.converged = lam >= 1.0
+    out.reason = "" if out.converged else (reason or "stopped before full load")
+    return out

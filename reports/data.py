@@ -1,0 +1,351 @@
+"""Read the result files of a run folder into one object, and evaluate fitted surrogates.
+
+Nothing here solves anything: it only reads ``workspace.nc``, ``fit.json`` and
+``validation.nc`` (schemas in ``docs/CONTRACTS.md``) and checks that they are usable.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from pipelines.errors import UserError
+
+WORKSPACE_VARS = ("x", "z", "ux", "uz", "converged", "centerline")
+"""Variables of ``workspace.nc`` that the report cannot do without."""
+
+VALIDATION_VARS = (
+    "Fe",
+    "Fc",
+    "rod_x",
+    "rod_z",
+    "fem_x",
+    "fem_z",
+    "tip_error",
+    "converged",
+)
+"""Variables of ``validation.nc`` that the report cannot do without."""
+
+_FACTOR = re.compile(r"^\s*([A-Za-z_][A-Za-z_0-9]*)\s*(?:\^\s*(\d+))?\s*$")
+
+
+@dataclass
+class RunData:
+    """Everything the report shows, as read from one run folder.
+
+    Attributes
+    ----------
+    run_dir : Path
+        The run folder.
+    workspace : xarray.Dataset
+        Contents of ``workspace.nc`` (loaded into memory).
+    config : dict
+        The resolved configuration, decoded from the ``config`` attribute (``{}`` if absent).
+    fit : dict or None
+        Contents of ``fit.json``, or None when the file is absent.
+    validation : xarray.Dataset or None
+        Contents of ``validation.nc``, or None when the file is absent.
+    vtu_files : list of Path
+        FEM result meshes listed in the ``vtu_files`` attribute of ``validation.nc`` that exist.
+    vtu_points : list of int or None
+        For each of ``vtu_files``, the index of its validation point (the list is taken to
+        follow the ``point`` dimension when it has one entry per point), else None.
+    missing_vtu : list of str
+        Entries of ``vtu_files`` whose file does not exist.
+    """
+
+    run_dir: Path
+    workspace: xr.Dataset
+    config: dict[str, Any]
+    fit: dict[str, Any] | None = None
+    validation: xr.Dataset | None = None
+    vtu_files: list[Path] = field(default_factory=list)
+    vtu_points: list[int | None] = field(default_factory=list)
+    missing_vtu: list[str] = field(default_factory=list)
+
+
+def _decode_config(raw: object, key: str) -> dict[str, Any]:
+    """Decode a JSON ``config`` attribute; an absent attribute gives ``{}``."""
+    if raw is None:
+        return {}
+    try:
+        value = json.loads(str(raw))
+    except json.JSONDecodeError as exc:
+        raise UserError(key, str(raw)[:60], f"a JSON object ({exc.msg})") from exc
+    if not isinstance(value, dict):
+        raise UserError(key, str(raw)[:60], "a JSON object")
+    return value
+
+
+def load_run(run_dir: Path) -> RunData:
+    """Read the result files of ``run_dir``.
+
+    Parameters
+    ----------
+    run_dir : Path
+        A run folder holding ``workspace.nc`` and optionally ``fit.json`` and ``validation.nc``.
+
+    Returns
+    -------
+    RunData
+        The loaded files.
+
+    Raises
+    ------
+    pipelines.errors.UserError
+        If ``workspace.nc`` is missing, unreadable or lacks a variable the report needs, or if
+        ``fit.json`` or ``validation.nc`` exist but cannot be read.
+    """
+    run_dir = Path(run_dir)
+    ws_path = run_dir / "workspace.nc"
+    if not ws_path.is_file():
+        raise UserError(
+            "run_dir",
+            str(run_dir),
+            "a run folder containing workspace.nc (run `softreach sweep` first)",
+        )
+    try:
+        with xr.open_dataset(ws_path) as ds:
+            workspace = ds.load()
+    except (OSError, ValueError) as exc:
+        raise UserError(str(ws_path), "unreadable", f"a netCDF file ({exc})") from exc
+    missing = [v for v in WORKSPACE_VARS if v not in workspace.variables]
+    missing += [d for d in ("Fe", "Fc") if d not in workspace.dims]
+    if missing:
+        raise UserError(
+            f"{ws_path.name} variables",
+            missing,
+            "workspace.nc must hold " + ", ".join(WORKSPACE_VARS) + " over dims Fe, Fc",
+        )
+    data = RunData(
+        run_dir=run_dir,
+        workspace=workspace,
+        config=_decode_config(workspace.attrs.get("config"), "workspace.nc config"),
+    )
+
+    fit_path = run_dir / "fit.json"
+    if fit_path.is_file():
+        try:
+            data.fit = json.loads(fit_path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise UserError(str(fit_path), "unreadable", f"a JSON file ({exc})") from exc
+        if not isinstance(data.fit, dict) or not isinstance(data.fit.get("outputs"), dict):
+            raise UserError(str(fit_path), "no 'outputs' object", "fit.json as in CONTRACTS.md")
+
+    val_path = run_dir / "validation.nc"
+    if val_path.is_file():
+        try:
+            with xr.open_dataset(val_path) as ds:
+                data.validation = ds.load()
+        except (OSError, ValueError) as exc:
+            raise UserError(str(val_path), "unreadable", f"a netCDF file ({exc})") from exc
+        lacking = [v for v in VALIDATION_VARS if v not in data.validation.variables]
+        if lacking:
+            raise UserError(
+                f"{val_path.name} variables",
+                lacking,
+                "validation.nc must hold " + ", ".join(VALIDATION_VARS),
+            )
+        raw = data.validation.attrs.get("vtu_files", "[]")
+        try:
+            listed = json.loads(str(raw))
+        except json.JSONDecodeError as exc:
+            raise UserError("validation.nc vtu_files", str(raw)[:60], "a JSON list") from exc
+        listed = listed if isinstance(listed, list) else []
+        per_point = len(listed) == data.validation.sizes.get("point", -1)
+        for index, rel in enumerate(listed):
+            path = run_dir / str(rel)
+            if path.is_file():
+                data.vtu_files.append(path)
+                data.vtu_points.append(index if per_point else None)
+            else:
+                data.missing_vtu.append(str(rel))
+    return data
+
+
+def parse_term(term: str, inputs: list[str]) -> dict[str, int]:
+    """Parse one monomial label of ``fit.json`` into exponents.
+
+    Parameters
+    ----------
+    term : str
+        A label such as ``"1"``, ``"Fe"``, ``"Fe^2*Fc"``.
+    inputs : list of str
+        The input names the label may use.
+
+    Returns
+    -------
+    dict
+        Exponent of each input that appears in the label.
+
+    Raises
+    ------
+    pipelines.errors.UserError
+        If the label is not a product of powers of the inputs.
+
+    Examples
+    --------
+    >>> parse_term("Fe^2*Fc", ["Fe", "Fc"])
+    {'Fe': 2, 'Fc': 1}
+    >>> parse_term("1", ["Fe", "Fc"])
+    {}
+    """
+    if term.strip() == "1":
+        return {}
+    powers: dict[str, int] = {}
+    for factor in term.split("*"):
+        match = _FACTOR.match(factor)
+        if match is None or match.group(1) not in inputs:
+            raise UserError("fit.json terms", term, f"products of powers of {', '.join(inputs)}")
+        name = match.group(1)
+        powers[name] = powers.get(name, 0) + int(match.group(2) or 1)
+    return powers
+
+
+def evaluate_surrogate(
+    output: dict[str, Any], inputs: list[str], values: dict[str, np.ndarray]
+) -> np.ndarray:
+    """Evaluate a fitted polynomial from its monomial coefficients (SI units).
+
+    Parameters
+    ----------
+    output : dict
+        One entry of ``fit.json`` ``outputs`` (needs ``terms`` and ``coefficients``).
+    inputs : list of str
+        Input names, ``fit.json`` ``inputs``.
+    values : dict of str to numpy.ndarray
+        Input values in SI units, broadcastable against each other.
+
+    Returns
+    -------
+    numpy.ndarray
+        The polynomial's value at the inputs.
+
+    Raises
+    ------
+    pipelines.errors.UserError
+        If the number of terms and coefficients differ, or a term cannot be parsed.
+
+    Examples
+    --------
+    >>> out = {"terms": ["1", "Fe", "Fe*Fc"], "coefficients": [1.0, 2.0, 0.5]}
+    >>> float(evaluate_surrogate(out, ["Fe", "Fc"], {"Fe": np.array(2.0), "Fc": np.array(4.0)}))
+    9.0
+    """
+    terms, coefs = output["terms"], output["coefficients"]
+    if len(terms) != len(coefs):
+        raise UserError("fit.json coefficients", len(coefs), f"{len(terms)} (one per term)")
+    arrays = [np.asarray(v, dtype=float) for v in values.values()]
+    total = np.zeros(np.broadcast_shapes(*(a.shape for a in arrays)))
+    for term, coef in zip(terms, coefs, strict=True):
+        part = np.full_like(total, float(coef))
+        for name, power in parse_term(term, inputs).items():
+            part = part * np.asarray(values[name], dtype=float) ** power
+        total = total + part
+    return total
+
+
+def grid_values(data: RunData) -> dict[str, np.ndarray]:
+    """Return the (Fe, Fc) grid of the workspace as two broadcast 2-D arrays.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    dict
+        ``{"Fe": array (nFe, 1), "Fc": array (1, nFc)}`` in newtons.
+    """
+    fe = data.workspace["Fe"].values.astype(float)
+    fc = data.workspace["Fc"].values.astype(float)
+    return {"Fe": fe[:, None], "Fc": fc[None, :]}
+
+
+def surrogate_on_grid(data: RunData, name: str) -> np.ndarray:
+    """Evaluate the surrogate of output ``name`` on the workspace grid (Fe, Fc).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; ``data.fit`` must not be None.
+    name : str
+        An output of ``fit.json`` (e.g. ``"ux"``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Array of shape (nFe, nFc) in the output's units.
+    """
+    assert data.fit is not None
+    inputs = list(data.fit.get("inputs", ["Fe", "Fc"]))
+    return evaluate_surrogate(data.fit["outputs"][name], inputs, grid_values(data))
+
+
+def output_on_grid(data: RunData, name: str) -> np.ndarray:
+    """Return workspace variable ``name`` as an (Fe, Fc) array.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+    name : str
+        A data variable over (Fe, Fc), e.g. ``"ux"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Array of shape (nFe, nFc).
+    """
+    return data.workspace[name].transpose("Fe", "Fc").values.astype(float)
+
+
+def converged_grid(data: RunData) -> np.ndarray:
+    """Return a boolean (Fe, Fc) array, True where the rod solve converged.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    numpy.ndarray
+        Boolean array of shape (nFe, nFc).
+    """
+    return data.workspace["converged"].transpose("Fe", "Fc").values.astype(int) == 1
+
+
+def finite_or_none(value: object) -> float | None:
+    """Return ``value`` as a float, or None when it is missing or not finite.
+
+    Parameters
+    ----------
+    value : object
+        A number read from a file (may be None or NaN).
+
+    Returns
+    -------
+    float or None
+        The number, or None.
+
+    Examples
+    --------
+    >>> finite_or_none("nan") is None
+    True
+    >>> finite_or_none(2)
+    2.0
+    """
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return None
+    return number if math.isfinite(number) else None

@@ -1,0 +1,373 @@
+"""Matplotlib figures of a run (Agg, no pyplot state): the study's Figs. 4A, 4B and 5 and more.
+
+Every function takes a loaded :class:`reports.data.RunData`, writes one PNG and returns nothing.
+Data stay in SI units; lengths are converted to millimetres only for the axes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+from matplotlib import cm, colors  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import PathPatch, Rectangle  # noqa: E402
+from matplotlib.path import Path as MplPath  # noqa: E402
+
+from reports.data import (  # noqa: E402
+    RunData,
+    converged_grid,
+    evaluate_surrogate,
+    output_on_grid,
+    surrogate_on_grid,
+)
+
+MM = 1e3
+"""Metres to millimetres, for axis labels only."""
+
+DPI = 110
+LABELS = {"ux": "$u_x$", "uy": "$u_y$", "uz": "$u_z$"}
+"""Axis symbols of the fitted outputs."""
+
+
+def _save(fig: Figure, path: Path) -> None:
+    """Write ``fig`` as a PNG."""
+    fig.savefig(path, dpi=DPI)
+
+
+def _label(name: str) -> str:
+    """Axis symbol of an output name."""
+    return LABELS.get(name, name)
+
+
+def pick_fe_index(data: RunData) -> int:
+    """Index of the tip load shown in the centreline figure (the grid value nearest mid-range).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    int
+        Index into the ``Fe`` coordinate.
+    """
+    fe = data.workspace["Fe"].values.astype(float)
+    return int(np.argmin(np.abs(fe - 0.5 * (fe.min() + fe.max()))))
+
+
+def _x_z_axes(ax: Any) -> None:
+    """Common styling of an x–z plot: equal aspect, z up, millimetre labels, grid."""
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.grid(True, lw=0.4, alpha=0.5)
+
+
+def centerlines(data: RunData, path: Path, fe_index: int) -> None:
+    """Deformed centrelines at one tip load for every chamber force (the study's Fig. 4A).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+    path : Path
+        PNG to write.
+    fe_index : int
+        Index of the tip load into the ``Fe`` coordinate.
+    """
+    ws = data.workspace
+    fc = ws["Fc"].values.astype(float)
+    lines = ws["centerline"].isel(Fe=fe_index).transpose("Fc", "node", "xyz").values
+    ok = converged_grid(data)[fe_index]
+    norm = colors.Normalize(fc.min(), fc.max())
+    cmap = matplotlib.colormaps["viridis"]
+    fig = Figure(figsize=(6.4, 6.0), layout="constrained")
+    ax = fig.add_subplot()
+    for j in range(len(fc)):
+        x, z = lines[j, :, 0] * MM, lines[j, :, 2] * MM
+        if ok[j]:
+            ax.plot(x, z, color=cmap(norm(fc[j])), lw=1.4)
+            ax.plot(x[-1], z[-1], "o", mfc="none", mec="red", ms=6)
+        else:
+            ax.plot(x, z, color="0.5", lw=1.2, ls="--")
+            ax.plot(x[-1], z[-1], "x", color="red", ms=8, mew=2)
+    ax.plot([-8, 8], [0, 0], color="k", lw=3)
+    ax.plot(0, 0, "k^", ms=7)
+    _x_z_axes(ax)
+    fe = float(ws["Fe"].values[fe_index])
+    ax.set_title(f"Centrelines at $F_e$ = {fe:.3g} N for every $F_c$")
+    fig.colorbar(cm.ScalarMappable(norm, cmap), ax=ax, label="$F_c$ [N]", shrink=0.8)
+    handles = [
+        Line2D([], [], marker="o", mfc="none", mec="red", ls="none", label="tip (converged)"),
+        Line2D([], [], marker="^", color="k", ls="none", label="clamp"),
+    ]
+    if not ok.all():
+        handles.append(
+            Line2D([], [], color="0.5", ls="--", marker="x", mec="red", label="not converged")
+        )
+    ax.legend(handles=handles, loc="lower left", fontsize=8)
+    _save(fig, path)
+
+
+def workspace_lines(data: RunData, path: Path) -> None:
+    """Tip positions, one line per tip load, points at every chamber force (the study's Fig. 4B).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+    path : Path
+        PNG to write.
+    """
+    ws = data.workspace
+    fe = ws["Fe"].values.astype(float)
+    x = output_on_grid(data, "x") * MM
+    z = output_on_grid(data, "z") * MM
+    ok = converged_grid(data)
+    norm = colors.Normalize(fe.min(), fe.max())
+    cmap = matplotlib.colormaps["plasma"]
+    fig = Figure(figsize=(7.0, 5.6), layout="constrained")
+    ax = fig.add_subplot()
+    for i in range(len(fe)):
+        colour = cmap(norm(fe[i]) * 0.9)
+        ax.plot(x[i], z[i], color=colour, lw=1.0)
+        ax.plot(x[i][ok[i]], z[i][ok[i]], "o", color=colour, ms=3.5)
+    if not ok.all():
+        ax.plot(x[~ok], z[~ok], "x", color="red", ms=8, mew=2, ls="none", label="not converged")
+        ax.legend(loc="best", fontsize=8)
+    _x_z_axes(ax)
+    ax.set_title("Tip workspace: lines of constant $F_e$, $F_c$ increasing to the right")
+    fig.colorbar(cm.ScalarMappable(norm, cmap), ax=ax, label="$F_e$ [N]", shrink=0.8)
+    _save(fig, path)
+
+
+def surfaces(data: RunData, path: Path) -> None:
+    """Fitted polynomial surfaces with the rod data as points (the study's Fig. 5).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; ``data.fit`` must not be None.
+    path : Path
+        PNG to write.
+    """
+    assert data.fit is not None
+    names = list(data.fit["outputs"])
+    inputs = list(data.fit.get("inputs", ["Fe", "Fc"]))
+    ws = data.workspace
+    fe = ws["Fe"].values.astype(float)
+    fc = ws["Fc"].values.astype(float)
+    fine_fe, fine_fc = np.meshgrid(
+        np.linspace(fe.min(), fe.max(), 40), np.linspace(fc.min(), fc.max(), 40), indexing="ij"
+    )
+    grid_fe, grid_fc = np.meshgrid(fe, fc, indexing="ij")
+    ok = converged_grid(data)
+    fig = Figure(figsize=(5.2 * len(names), 5.0), layout="constrained")
+    for n, name in enumerate(names):
+        ax = fig.add_subplot(1, len(names), n + 1, projection="3d")
+        out = data.fit["outputs"][name]
+        surf = evaluate_surrogate(out, inputs, {"Fe": fine_fe, "Fc": fine_fc}) * MM
+        ax.plot_surface(fine_fe, fine_fc, surf, cmap="viridis", alpha=0.6, lw=0)
+        values = output_on_grid(data, name) * MM
+        ax.scatter(grid_fe[ok], grid_fc[ok], values[ok], color="tab:blue", s=6, label="rod data")
+        if not ok.all():
+            ax.scatter(
+                grid_fe[~ok], grid_fc[~ok], values[~ok], color="red", marker="x", s=30,
+                label="not converged",
+            )
+        ax.set_xlabel("$F_e$ [N]")
+        ax.set_ylabel("$F_c$ [N]")
+        ax.set_zlabel(f"{_label(name)} [mm]")
+        ax.set_title(f"{_label(name)}: order-{out['order']} polynomial (surface) and data")
+        ax.view_init(elev=22, azim=-58)
+        ax.legend(loc="upper left", fontsize=8)
+    _save(fig, path)
+
+
+def cv_curves(data: RunData, path: Path) -> None:
+    """Cross-validation RMSE against polynomial order for every fitted output.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; ``data.fit`` must not be None.
+    path : Path
+        PNG to write.
+    """
+    assert data.fit is not None
+    fig = Figure(figsize=(6.4, 4.4), layout="constrained")
+    ax = fig.add_subplot()
+    for name, out in data.fit["outputs"].items():
+        cv = out.get("cv") or {}
+        orders = np.asarray(cv.get("orders", []), dtype=float)
+        rmse = np.asarray(cv.get("rmse", []), dtype=float) * MM
+        if orders.size == 0:
+            continue
+        (line,) = ax.plot(orders, rmse, "o-", label=f"{_label(name)} ({cv.get('method', 'cv')})")
+        chosen = orders == out.get("order")
+        ax.plot(orders[chosen], rmse[chosen], "*", ms=16, color=line.get_color(), mec="k")
+    ax.plot([], [], "*", ms=12, color="w", mec="k", label="order used")
+    ax.set_yscale("log")
+    ax.set_xlabel("polynomial total order")
+    ax.set_ylabel("cross-validation RMSE [mm]")
+    ax.set_title("Cross-validation error against order")
+    ax.xaxis.get_major_locator().set_params(integer=True)
+    ax.grid(True, which="both", lw=0.4, alpha=0.5)
+    ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def _outside_patch(box: dict[str, list[float]], fe: np.ndarray, fc: np.ndarray) -> PathPatch:
+    """Hatched patch covering the grid outside the inner (fitting) box."""
+    pad_fe = 0.5 * (fe[1] - fe[0]) if fe.size > 1 else 0.5
+    pad_fc = 0.5 * (fc[1] - fc[0]) if fc.size > 1 else 0.5
+    x0, x1 = fe.min() - pad_fe, fe.max() + pad_fe
+    y0, y1 = fc.min() - pad_fc, fc.max() + pad_fc
+    (a0, a1), (b0, b1) = box["Fe"], box["Fc"]
+    outer = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
+    inner = [(a0, b0), (a0, b1), (a1, b1), (a1, b0), (a0, b0)]
+    codes = [MplPath.MOVETO] + [MplPath.LINETO] * 3 + [MplPath.CLOSEPOLY]
+    return PathPatch(
+        MplPath(outer + inner, codes + codes), facecolor="none", edgecolor="white", hatch="//",
+        lw=0, alpha=0.7,
+    )
+
+
+def error_maps(data: RunData, path: Path) -> None:
+    """Maps of |surrogate − rod| over (Fe, Fc) with the held-out and extrapolation regions.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; ``data.fit`` must not be None.
+    path : Path
+        PNG to write.
+    """
+    assert data.fit is not None
+    names = list(data.fit["outputs"])
+    ws = data.workspace
+    fe = ws["Fe"].values.astype(float)
+    fc = ws["Fc"].values.astype(float)
+    ok = converged_grid(data)
+    fig = Figure(figsize=(5.6 * len(names), 5.0), layout="constrained")
+    for n, name in enumerate(names):
+        ax = fig.add_subplot(1, len(names), n + 1)
+        out = data.fit["outputs"][name]
+        err = np.abs(surrogate_on_grid(data, name) - output_on_grid(data, name)) * MM
+        shown = np.ma.masked_array(err, mask=~ok | ~np.isfinite(err))
+        mesh = ax.pcolormesh(fe, fc, shown.T, shading="nearest", cmap="magma")
+        fig.colorbar(mesh, ax=ax, label=f"|surrogate − rod| of {_label(name)} [mm]")
+        handles = []
+        if not ok.all():
+            grid_fe, grid_fc = np.meshgrid(fe, fc, indexing="ij")
+            ax.plot(grid_fe[~ok], grid_fc[~ok], "x", color="cyan", ms=8, mew=2, ls="none")
+            handles.append(
+                Line2D([], [], marker="x", color="cyan", mew=2, ls="none", label="not converged")
+            )
+        box = (out.get("extrapolation") or {}).get("inner_box")
+        if box:
+            (a0, a1), (b0, b1) = box["Fe"], box["Fc"]
+            ax.add_patch(_outside_patch(box, fe, fc))
+            ax.add_patch(
+                Rectangle((a0, b0), a1 - a0, b1 - b0, fill=False, ec="white", lw=1.8, ls="--")
+            )
+            handles.append(
+                PathPatch(MplPath([(0, 0), (1, 0)]), fc="0.5", ec="white", hatch="//",
+                          label="extrapolation test (outside inner box)")
+            )
+        points = (out.get("interpolation") or {}).get("points")
+        if points:
+            held = np.asarray(points, dtype=float).reshape(-1, 2)
+            ax.plot(held[:, 0], held[:, 1], "o", mfc="none", mec="cyan", ms=9, mew=1.8, ls="none")
+            handles.append(
+                Line2D([], [], marker="o", mfc="none", mec="cyan", mew=1.8, ls="none",
+                       label="held-out (interpolation test)")
+            )
+        ax.set_xlabel("$F_e$ [N]")
+        ax.set_ylabel("$F_c$ [N]")
+        ax.set_title(f"{_label(name)}: order-{out['order']} fit on the full grid")
+        if handles:
+            ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12),
+                      fontsize=8, ncol=2, frameon=False)
+    _save(fig, path)
+
+
+def validation_map(data: RunData, path: Path) -> None:
+    """Rod-vs-FEM tip error at the validation points over (Fe, Fc).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; ``data.validation`` must not be None.
+    path : Path
+        PNG to write.
+    """
+    val = data.validation
+    assert val is not None
+    fe = val["Fe"].values.astype(float)
+    fc = val["Fc"].values.astype(float)
+    err = val["tip_error"].values.astype(float) * MM
+    ok = val["converged"].values.astype(int) == 1
+    ws = data.workspace
+    fig = Figure(figsize=(6.6, 5.0), layout="constrained")
+    ax = fig.add_subplot()
+    grid_fe, grid_fc = np.meshgrid(ws["Fe"].values, ws["Fc"].values, indexing="ij")
+    ax.plot(grid_fe.ravel(), grid_fc.ravel(), ".", color="0.8", ms=3, label="rod sweep grid")
+    finite = np.isfinite(err)
+    vmax = float(np.max(err[finite])) if finite.any() else 1.0
+    sc = ax.scatter(fe[ok], fc[ok], c=err[ok], cmap="viridis", vmin=0, vmax=vmax, s=120,
+                    edgecolors="k", label="FEM point (converged)")
+    if not ok.all():
+        ax.scatter(fe[~ok], fc[~ok], c=np.where(finite[~ok], err[~ok], 0.0), cmap="viridis",
+                   vmin=0, vmax=vmax, s=120, edgecolors="red", linewidths=2.5, marker="s",
+                   label="FEM point NOT converged")
+    for a, b, e in zip(fe, fc, err, strict=True):
+        ax.annotate(f"{e:.2g}" if np.isfinite(e) else "n/a", (a, b), textcoords="offset points",
+                    xytext=(9, 6), fontsize=8)
+    fig.colorbar(sc, ax=ax, label="tip error |$u_{FEM} - u_{rod}$| [mm]")
+    ax.set_xlabel("$F_e$ [N]")
+    ax.set_ylabel("$F_c$ [N]")
+    ax.set_title("Rod vs FEM: tip error at the validation points")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=8, ncol=3, frameon=False)
+    _save(fig, path)
+
+
+def validation_tips(data: RunData, path: Path) -> None:
+    """Rod and FEM tip positions in the x–z plane, over the rod workspace.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; ``data.validation`` must not be None.
+    path : Path
+        PNG to write.
+    """
+    val = data.validation
+    assert val is not None
+    ok = val["converged"].values.astype(int) == 1
+    rod = np.stack([val["rod_x"].values, val["rod_z"].values], axis=1).astype(float) * MM
+    fem = np.stack([val["fem_x"].values, val["fem_z"].values], axis=1).astype(float) * MM
+    fig = Figure(figsize=(6.4, 5.4), layout="constrained")
+    ax = fig.add_subplot()
+    x = output_on_grid(data, "x") * MM
+    z = output_on_grid(data, "z") * MM
+    ax.plot(x.ravel(), z.ravel(), ".", color="0.82", ms=3, label="rod workspace (all tips)")
+    for r, f in zip(rod, fem, strict=True):
+        ax.plot([r[0], f[0]], [r[1], f[1]], color="0.3", lw=0.8)
+    ax.plot(rod[:, 0], rod[:, 1], "o", color="tab:blue", ms=6, label="rod tip")
+    ax.plot(fem[ok, 0], fem[ok, 1], "^", color="tab:orange", ms=7, label="FEM tip (converged)")
+    if not ok.all():
+        ax.plot(fem[~ok, 0], fem[~ok, 1], "^", mfc="none", mec="red", mew=2, ms=9,
+                label="FEM tip NOT converged")
+    _x_z_axes(ax)
+    ax.set_title("Tip positions: rod model vs 3D FEM")
+    ax.legend(fontsize=8, loc="best")
+    _save(fig, path)

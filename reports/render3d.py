@@ -1,0 +1,229 @@
+"""Off-screen PyVista renders: the family of deformed rods, and the deformed FEM module.
+
+Rendering needs no X server: without ``DISPLAY`` VTK is told to create an EGL render window
+(``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``, Mesa llvmpipe on a machine without a GPU),
+and PyVista is put in off-screen mode. PyVista is imported only when a render is asked for, so
+importing :mod:`reports` stays cheap. Geometry is scaled to millimetres for display only.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from reports.data import RunData, converged_grid
+
+MM = 1e3
+WINDOW = (900, 1100)
+DISPLACEMENT_NAMES = ("displacement", "Displacement", "u", "U", "disp")
+"""Point-data names searched, in order, for the FEM displacement field."""
+
+
+def pyvista_offscreen() -> Any:
+    """Import PyVista set up for off-screen rendering and return the module.
+
+    Returns
+    -------
+    module
+        ``pyvista`` with ``OFF_SCREEN = True``.
+    """
+    if not os.environ.get("DISPLAY"):
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    import pyvista
+
+    pyvista.OFF_SCREEN = True
+    return pyvista
+
+
+def _plotter(pv: Any) -> Any:
+    """A white off-screen plotter with anti-aliasing and the project's lighting."""
+    plotter = pv.Plotter(off_screen=True, window_size=WINDOW)
+    plotter.set_background("white")
+    plotter.disable_anti_aliasing()
+    return plotter
+
+
+def _finish(plotter: Any, path: Path, title: str) -> None:
+    """Add axes in millimetres and a title, look at the x–z plane, and write the PNG.
+
+    The camera looks from −y (x to the right, z up), turned a little to show depth, and is
+    then fitted to the scene.
+    """
+    plotter.show_bounds(
+        grid="back", location="outer", fmt="%.0f", n_xlabels=4, n_ylabels=2, n_zlabels=6,
+        xtitle="x [mm]", ytitle="y [mm]", ztitle="z [mm]", color="black", font_size=14,
+    )
+    plotter.add_text(title, font_size=12, color="black")
+    xmin, xmax, ymin, ymax, zmin, zmax = plotter.bounds
+    centre = np.array([(xmin + xmax) / 2, (ymin + ymax) / 2, (zmin + zmax) / 2])
+    plotter.camera_position = [tuple(centre + np.array([0.3, -1.0, 0.25])), tuple(centre),
+                               (0.0, 0.0, 1.0)]
+    plotter.enable_parallel_projection()
+    plotter.reset_camera()
+    plotter.camera.zoom(0.95)
+    plotter.screenshot(str(path))
+
+
+def _tube(pv: Any, points_mm: np.ndarray, radius: float) -> Any:
+    """A tube along a polyline given in millimetres."""
+    return pv.lines_from_points(points_mm).tube(radius=radius, n_sides=16, capping=True)
+
+
+def rod_family(data: RunData, path: Path, fe_index: int) -> None:
+    """Render the deformed rods of one tip load, every chamber force, as tubes coloured by Fc.
+
+    Tips of every other case are drawn as small grey spheres to show the whole workspace;
+    cases that did not converge are drawn in red.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+    path : Path
+        PNG to write.
+    fe_index : int
+        Index of the tip load into the ``Fe`` coordinate.
+    """
+    pv = pyvista_offscreen()
+    ws = data.workspace
+    fc = ws["Fc"].values.astype(float)
+    lines = ws["centerline"].isel(Fe=fe_index).transpose("Fc", "node", "xyz").values * MM
+    ok = converged_grid(data)[fe_index]
+    length = float(np.nanmax(np.linalg.norm(np.diff(lines, axis=1), axis=2).sum(axis=1)))
+    radius = max(length / 90.0, 1e-6)
+    plotter = _plotter(pv)
+    try:
+        tubes = []
+        for j in range(len(fc)):
+            if not np.isfinite(lines[j]).all():
+                continue
+            tube = _tube(pv, lines[j], radius)
+            if ok[j]:
+                tube.point_data["Fc [N]"] = np.full(tube.n_points, fc[j])
+                tubes.append(tube)
+            else:
+                plotter.add_mesh(tube, color="red", smooth_shading=True)
+        if tubes:
+            plotter.add_mesh(
+                pv.merge(tubes), scalars="Fc [N]", cmap="viridis", smooth_shading=True,
+                clim=(fc.min(), fc.max()),
+                scalar_bar_args={"title": "Fc [N]", "color": "black", "vertical": True,
+                                 "position_x": 0.8, "position_y": 0.2, "height": 0.6},
+            )
+        tips = ws["centerline"].isel(node=-1).transpose("Fe", "Fc", "xyz").values.reshape(-1, 3)
+        tips = tips[np.isfinite(tips).all(axis=1)] * MM
+        if tips.size:
+            plotter.add_mesh(pv.PolyData(tips), color="#8c8c8c", point_size=6,
+                             render_points_as_spheres=True)
+        clamp = pv.Cylinder(center=(0, 0, radius), direction=(0, 0, 1), radius=6 * radius,
+                            height=2 * radius)
+        plotter.add_mesh(clamp, color="#404040")
+        fe = float(ws["Fe"].values[fe_index])
+        _finish(plotter, path, f"Deformed rods at Fe = {fe:.3g} N (grey: tips of all cases)")
+    finally:
+        plotter.close()
+
+
+def _displacement(mesh: Any) -> str | None:
+    """Name of the 3-component point array holding the displacement, if any."""
+    for name in DISPLACEMENT_NAMES:
+        if name in mesh.point_data and np.asarray(mesh.point_data[name]).shape[-1:] == (3,):
+            return name
+    return None
+
+
+def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
+    """Render a deformed FEM module coloured by |u|, with the rod centreline overlaid.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+    vtu : Path
+        FEM result mesh (reference coordinates plus a displacement point field, or a mesh
+        already in the deformed configuration when it has no displacement field).
+    path : Path
+        PNG to write.
+    point : int or None
+        Index of the validation point the mesh belongs to (for the rod overlay), or None.
+
+    Returns
+    -------
+    str
+        A caption saying what is shown.
+    """
+    pv = pyvista_offscreen()
+    mesh = pv.read(str(vtu))
+    if isinstance(mesh, pv.MultiBlock):
+        mesh = mesh.combine()
+    name = _displacement(mesh)
+    surface = mesh.extract_surface(algorithm=None)
+    surface.points = surface.points * MM
+    plotter = _plotter(pv)
+    try:
+        if name is not None:
+            u = np.asarray(surface.point_data[name], dtype=float)
+            reference = surface.copy()
+            surface.points = surface.points + u * MM
+            surface.point_data["|u| [mm]"] = np.linalg.norm(u, axis=1) * MM
+            plotter.add_mesh(reference, style="wireframe", color="#999999", opacity=0.25)
+            plotter.add_mesh(
+                surface, scalars="|u| [mm]", cmap="plasma", smooth_shading=False, opacity=0.55,
+                scalar_bar_args={"title": "displacement [mm]", "color": "black", "vertical": True,
+                                 "position_x": 0.8, "position_y": 0.2, "height": 0.6},
+            )
+            caption = f"deformed FEM mesh coloured by |u| (field '{name}'), undeformed wireframe"
+        else:
+            plotter.add_mesh(surface, color="lightsteelblue", opacity=0.55)
+            caption = "FEM mesh as stored (it has no displacement field)"
+        label = ""
+        if point is not None and data.validation is not None:
+            val = data.validation
+            fe = float(val["Fe"].values[point])
+            fc = float(val["Fc"].values[point])
+            rod = _rod_at(data, fe, fc)
+            label = f"Fe = {fe:.3g} N, Fc = {fc:.3g} N"
+            if rod is not None:
+                radius = max(float(np.ptp(surface.points[:, 2])) / 150.0, 1e-6)
+                plotter.add_mesh(_tube(pv, rod * MM, radius), color="black")
+                caption += "; black: rod centreline at the same loads"
+        _finish(plotter, path, f"FEM: {vtu.name}  {label}")
+    finally:
+        plotter.close()
+    return caption
+
+
+def _rod_at(data: RunData, fe: float, fc: float) -> np.ndarray | None:
+    """Rod centreline [m] at (fe, fc): the grid case if on the grid, else linear interpolation."""
+    line = data.workspace["centerline"]
+    fes, fcs = line["Fe"].values, line["Fc"].values
+    if not (fes.min() <= fe <= fes.max() and fcs.min() <= fc <= fcs.max()):
+        return None
+    if np.isclose(fes, fe).any() and np.isclose(fcs, fc).any():
+        chosen = line.isel(Fe=int(np.argmin(abs(fes - fe))), Fc=int(np.argmin(abs(fcs - fc))))
+    else:
+        chosen = line.interp(Fe=fe, Fc=fc)
+    values = chosen.transpose("node", "xyz").values.astype(float)
+    return values if np.isfinite(values).all() else None
+
+
+def is_blank(path: Path) -> bool:
+    """True when a PNG has a single colour (nothing was drawn).
+
+    Parameters
+    ----------
+    path : Path
+        A PNG file.
+
+    Returns
+    -------
+    bool
+        Whether every pixel equals the top-left one.
+    """
+    from matplotlib.image import imread
+
+    img = imread(path)
+    return bool(np.all(img == img[0, 0]))

@@ -1,0 +1,257 @@
+"""Physical objects: modules in series make a rod; loads act on it. Discretisation to arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Literal
+
+import numpy as np
+
+from rodsim.section import Section
+
+Constitutive = Literal["linear", "pyelastica"]
+Actuation = Literal["moment", "moment+axial"]
+
+
+@dataclass(frozen=True, eq=False)
+class Module:
+    """One actuated segment of the robot: a straight rod of uniform section.
+
+    Parameters
+    ----------
+    length : float
+        Reference (unstretched) length, m.
+    elements : int
+        Number of rod elements.
+    section : Section
+        Stiffness, linear density and chamber layout.
+    """
+
+    length: float
+    elements: int
+    section: Section
+
+    def __post_init__(self) -> None:
+        if not self.length > 0:
+            raise ValueError(f"module length must be positive, got {self.length}")
+        if self.elements < 2:
+            raise ValueError(f"a module needs at least 2 elements, got {self.elements}")
+
+
+def frame_from_direction(direction: np.ndarray, normal: np.ndarray | None = None) -> np.ndarray:
+    """Directors (rows d1, d2, d3) with d3 along ``direction`` and d1 along ``normal``.
+
+    Without ``normal``, d1 is the lab axis e_x projected normal to d3 (e_y if d3 is along
+    e_x), so that the default rod hanging along -z has d1 = +x, d2 = -y.
+
+    Examples
+    --------
+    >>> frame_from_direction(np.array([0.0, 0.0, -1.0])).tolist()
+    [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]
+    """
+    d3 = np.asarray(direction, dtype=float)
+    d3 = d3 / np.linalg.norm(d3)
+    if normal is None:
+        trial = np.array([1.0, 0.0, 0.0]) if abs(d3[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    else:
+        trial = np.asarray(normal, dtype=float)
+    d1 = trial - (trial @ d3) * d3
+    if np.linalg.norm(d1) < 1e-12:
+        raise ValueError("the normal must not be parallel to the rod direction")
+    d1 /= np.linalg.norm(d1)
+    d2 = np.cross(d3, d1)
+    return np.array([d1, d2, d3]) + 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class Rod:
+    """A clamped-free Cosserat rod made of modules in series, straight in its reference state.
+
+    Parameters
+    ----------
+    modules : tuple of Module
+        From the clamp to the tip.
+    base_position : array (3,)
+        Clamp position, m.
+    base_directors : array (3, 3)
+        Clamp frame, rows d1, d2, d3 (d3 points into the rod); see :func:`frame_from_direction`.
+    constitutive : {"linear", "pyelastica"}
+        ``linear``: n = K(v - d3), m = B u (the study's Eqs. 7-8). ``pyelastica``: the discrete
+        equations PyElastica 1.0 integrates (force over dilatation, couple over its cube).
+    actuation : {"moment", "moment+axial"}
+        Chamber forces bend the rod (rest curvature ``B^-1 F (r x d3)``); with ``+axial``
+        they also stretch it (rest stretch ``F / EA``).
+    """
+
+    modules: tuple[Module, ...]
+    base_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    base_directors: np.ndarray = field(
+        default_factory=lambda: frame_from_direction(np.array([0.0, 0.0, -1.0]))
+    )
+    constitutive: Constitutive = "linear"
+    actuation: Actuation = "moment"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "modules", tuple(self.modules))
+        object.__setattr__(self, "base_position", np.asarray(self.base_position, dtype=float))
+        object.__setattr__(self, "base_directors", np.asarray(self.base_directors, dtype=float))
+        if not self.modules:
+            raise ValueError("a rod needs at least one module")
+        if self.constitutive not in ("linear", "pyelastica"):
+            raise ValueError(f"unknown constitutive law {self.constitutive!r}")
+        if self.actuation not in ("moment", "moment+axial"):
+            raise ValueError(f"unknown actuation {self.actuation!r}")
+        q = self.base_directors
+        if q.shape != (3, 3) or not np.allclose(q @ q.T, np.eye(3), atol=1e-10):
+            raise ValueError("base_directors must be a rotation matrix (rows d1, d2, d3)")
+
+    @property
+    def length(self) -> float:
+        """Total reference length, m."""
+        return float(sum(m.length for m in self.modules))
+
+    @property
+    def elements(self) -> int:
+        return int(sum(m.elements for m in self.modules))
+
+    @cached_property
+    def element_module(self) -> np.ndarray:
+        """Index of the module each element belongs to, (n,)."""
+        return np.repeat(np.arange(len(self.modules)), [m.elements for m in self.modules])
+
+    @cached_property
+    def rest_lengths(self) -> np.ndarray:
+        """Reference element lengths, m, (n,)."""
+        return np.concatenate([np.full(m.elements, m.length / m.elements) for m in self.modules])
+
+    @cached_property
+    def shear_stretch(self) -> np.ndarray:
+        """Element shear/stretch stiffness diagonals, N, (n, 3)."""
+        return np.array([self.modules[k].section.shear_stretch for k in self.element_module])
+
+    def to_joints(self, element_values: np.ndarray) -> np.ndarray:
+        """Element values onto the n joints: joint 0 (clamp) takes element 0's value, joint
+        ``j`` the rest-length-weighted mean of elements ``j-1`` and ``j`` (as PyElastica)."""
+        lengths = self.rest_lengths[:, None]
+        weighted = element_values * lengths
+        interior = (weighted[1:] + weighted[:-1]) / (lengths[1:] + lengths[:-1])
+        return np.concatenate([element_values[:1], interior])
+
+    @cached_property
+    def joint_lengths(self) -> np.ndarray:
+        """Reference length of each joint's Voronoi domain, m, (n,): half an element at the
+        clamp, the mean of the two neighbours inside."""
+        lengths = self.rest_lengths
+        return np.concatenate([lengths[:1] / 2, 0.5 * (lengths[1:] + lengths[:-1])])
+
+    @cached_property
+    def bend_twist(self) -> np.ndarray:
+        """Bending/twist stiffness diagonals on the joints, N m^2, (n, 3)."""
+        element = np.array([self.modules[k].section.bend_twist for k in self.element_module])
+        return self.to_joints(element)
+
+    @property
+    def clamp_joint(self) -> bool:
+        """Whether the clamp is a half-length joint (``linear``) or a rigid first element
+        (``pyelastica``, as PyElastica's OneEndFixedBC)."""
+        return self.constitutive == "linear"
+
+    @property
+    def free_elements(self) -> int:
+        """Number of elements whose rotation is unknown."""
+        return self.elements - (0 if self.clamp_joint else 1)
+
+    @cached_property
+    def kernel_data(self) -> tuple:
+        """The rod as the compiled kernels take it (see :func:`rodsim.kernels.torque_residual`)."""
+        return (
+            self.rest_lengths,
+            self.shear_stretch,
+            self.bend_twist,
+            self.joint_lengths,
+            np.ascontiguousarray(self.base_directors),
+            self.clamp_joint,
+            self.constitutive == "pyelastica",
+        )
+
+    @cached_property
+    def reference_positions(self) -> np.ndarray:
+        """Node positions of the straight, unloaded rod, m, (n+1, 3)."""
+        s = np.concatenate([[0.0], np.cumsum(self.rest_lengths)])
+        return self.base_position + s[:, None] * self.base_directors[2]
+
+    def initial_directors(self) -> np.ndarray:
+        """Directors of the straight rod, (n, 3, 3)."""
+        return np.repeat(self.base_directors[None], self.elements, axis=0).copy()
+
+
+@dataclass(frozen=True, eq=False)
+class Loads:
+    """Dead loads and chamber actuation. All vectors in the lab frame.
+
+    Parameters
+    ----------
+    tip_force : array (3,)
+        Force on the tip node, N.
+    tip_moment : array (3,)
+        Moment on the last element, N m.
+    gravity : array (3,)
+        Gravitational acceleration, m/s^2; self-weight is ``linear_density * gravity``.
+    distributed_force : array (3,)
+        Uniform force per unit reference length, N/m.
+    chamber_forces : tuple of arrays
+        One array per module with the force of each of its chambers, N (the study's Fc).
+        Empty means no actuation.
+    """
+
+    tip_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    tip_moment: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    gravity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    distributed_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    chamber_forces: tuple[np.ndarray, ...] = ()
+
+    def __post_init__(self) -> None:
+        for name in ("tip_force", "tip_moment", "gravity", "distributed_force"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (3,):
+                raise ValueError(f"{name} must have three components")
+            object.__setattr__(self, name, value)
+        forces = tuple(np.atleast_1d(np.asarray(f, dtype=float)) for f in self.chamber_forces)
+        object.__setattr__(self, "chamber_forces", forces)
+
+    def arrays(self, rod: Rod) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Discrete loads: node forces (n+1, 3) N, tip moment (3,) N m, rest curvature on the
+        joints (n, 3) 1/m and rest strain on the elements (n, 3). Linear in the loads.
+        """
+        n = rod.elements
+        lengths = rod.rest_lengths
+        density = np.array([rod.modules[k].section.linear_density for k in rod.element_module])
+        per_element = (density[:, None] * self.gravity + self.distributed_force) * lengths[:, None]
+        node_forces = np.zeros((n + 1, 3))
+        node_forces[:-1] += 0.5 * per_element
+        node_forces[1:] += 0.5 * per_element
+        node_forces[-1] += self.tip_force
+        moment = np.zeros((n, 3))
+        stretch = np.zeros(n)
+        if self.chamber_forces and len(self.chamber_forces) != len(rod.modules):
+            raise ValueError(
+                f"chamber_forces has {len(self.chamber_forces)} entries for "
+                f"{len(rod.modules)} modules"
+            )
+        for k, forces in enumerate(self.chamber_forces):
+            section = rod.modules[k].section
+            if forces.size > section.chamber_count:
+                raise ValueError(
+                    f"module {k} has {section.chamber_count} chambers, got {forces.size} forces"
+                )
+            r = section.chamber_positions[: forces.size]
+            # F (r x e3) with r = (r1, r2, 0): (F r2, -F r1, 0), material frame
+            active = np.array([forces @ r[:, 1], -(forces @ r[:, 0]), 0.0])
+            moment[rod.element_module == k] = active
+            stretch[rod.element_module == k] = forces.sum()
+        kappa0 = rod.to_joints(moment) / rod.bend_twist
+        sigma0 = np.zeros((n, 3))
+        if rod.actuation == "moment+axial":
+            sigma0[:, 2] = stretch / rod.shear_stretch[:, 2]
+        return node_forces, self.tip_moment.copy(), kappa0, sigma0

@@ -1,0 +1,162 @@
+"""Specification of the inverse problem (pipelines.inverse): chamber force for a tip x at a load."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from pipelines.errors import UserError
+from pipelines.fit import fit_workspace
+from pipelines.inverse import (
+    Unreachable,
+    chamber_pressure,
+    invert_tip_x,
+    invert_tip_x_batch,
+    reachable_x_range,
+    rod_forward,
+)
+from pipelines.surrogate import PolynomialSurrogate, Scaling, fit_polynomial
+
+FE = np.arange(0.0, 6.25, 0.5)  # N
+FC = np.arange(0.0, 10.25, 0.5)  # N
+LENGTH = 0.11  # m
+
+
+def arc_tip_x(Fe, Fc):
+    """Synthetic smooth rod: a circular arc whose bend angle falls with the load (tip x, m)."""
+    theta = 0.12 * np.asarray(Fc, dtype=float) / (1.0 + 0.15 * np.asarray(Fe, dtype=float))
+    safe = np.where(theta == 0.0, 1.0, theta)
+    return np.where(theta == 0.0, 0.0, LENGTH * (1.0 - np.cos(theta)) / safe)
+
+
+@pytest.fixture(scope="module")
+def arc_surrogate() -> PolynomialSurrogate:
+    E, C = np.meshgrid(FE, FC, indexing="ij")
+    return fit_polynomial(E, C, arc_tip_x(E, C), order=5).surrogate
+
+
+def random_reachable_targets(forward, count: int, seed: int):
+    rng = np.random.default_rng(seed)
+    Fe = rng.uniform(FE[0], FE[-1], count)
+    Fc = rng.uniform(0.05 * FC[-1], 0.95 * FC[-1], count)  # inside, so the surrogate reaches
+    return Fe, Fc, np.array([forward(e, c) for e, c in zip(Fe, Fc, strict=True)])
+
+
+def test_round_trip_on_a_smooth_forward_model(arc_surrogate):
+    calls = []
+
+    def forward(Fe, Fc):
+        calls.append(Fc)
+        return float(arc_tip_x(Fe, Fc))
+
+    Fe, Fc_true, x = random_reachable_targets(forward, 20, seed=1)
+    calls.clear()
+    for fe, fc, target in zip(Fe, Fc_true, x, strict=True):
+        result = invert_tip_x(fe, target, arc_surrogate, forward=forward, tolerance=1e-9)
+        assert result.status == "ok" and result.refined
+        assert abs(forward(fe, result.Fc) - target) <= 1e-9 < 1e-6  # the acceptance: 1e-6 m
+        assert result.residual == pytest.approx(forward(fe, result.Fc) - target, abs=1e-15)
+        assert result.Fc == pytest.approx(fc, abs=1e-6)
+    # The surrogate's start is close (x error ~1e-6 m of 1e-2), so refinement is a few solves.
+    assert len(calls) <= 20 * 6 + 20
+
+
+def test_surrogate_estimate_without_the_rod(arc_surrogate):
+    Fe, Fc_true, x = random_reachable_targets(lambda e, c: float(arc_tip_x(e, c)), 20, seed=2)
+    E, C = np.meshgrid(FE, FC, indexing="ij")
+    fit_error = np.abs(arc_surrogate(E, C) - arc_tip_x(E, C)).max()
+    for fe, fc, target in zip(Fe, Fc_true, x, strict=True):
+        result = invert_tip_x(fe, target, arc_surrogate)
+        assert not result.refined and result.forward_calls == 0
+        assert abs(result.residual) < 1e-14  # exact root of the surrogate
+        # |dFc| <= |dx| / min slope; slope dx/dFc >= 1e-3 m/N on this workspace.
+        assert abs(result.Fc - fc) <= 4 * fit_error / 1e-3
+
+
+def test_unreachable_target_reports_the_range(arc_surrogate):
+    low, high = reachable_x_range(arc_surrogate, 3.0)
+    assert low == pytest.approx(0.0, abs=1e-6) and high == pytest.approx(arc_tip_x(3, 10), abs=1e-5)
+    with pytest.raises(Unreachable) as info:
+        invert_tip_x(3.0, 0.5, arc_surrogate)
+    assert info.value.x_range == (low, high) and info.value.Fc_range == (0.0, 10.0)
+    assert "unreachable" in str(info.value) and f"{high:.6g}" in str(info.value)
+
+
+def test_batch_marks_unreachable_targets_and_broadcasts(arc_surrogate):
+    results = invert_tip_x_batch(2.0, [0.01, 0.5, 0.02], arc_surrogate, chamber_area=5e-5)
+    assert [r.status for r in results] == ["ok", "unreachable", "ok"]
+    assert math.isnan(results[1].Fc) and results[1].x_range[1] < 0.5
+    assert results[0].pressure == pytest.approx(results[0].Fc / 5e-5, rel=1e-15)
+    assert len(invert_tip_x_batch([1.0, 2.0], 0.01, arc_surrogate)) == 2
+
+
+def test_non_monotone_surrogate_takes_the_lowest_force():
+    # ux = 1e-2 Fc - 1e-3 Fc^2 on Fc in [0, 10] N: peak 0.025 m at Fc = 5 N.
+    ux = PolynomialSurrogate.from_monomial(
+        [0, 0, 1e-2, 0, 0, -1e-3], Scaling(3.0, 3.0), Scaling(5.0, 5.0)
+    )
+    assert reachable_x_range(ux, 1.0) == pytest.approx((0.0, 0.025), abs=1e-15)
+    assert invert_tip_x(1.0, 0.016, ux).Fc == pytest.approx(2.0, rel=1e-12)  # not 8 N
+    assert invert_tip_x(1.0, 0.025, ux).Fc == pytest.approx(5.0, rel=1e-6)  # at the fold
+
+
+def test_rest_offset_and_fit_json_input():
+    E, C = np.meshgrid(FE, FC, indexing="ij")
+    ds = xr.Dataset(
+        {"ux": (("Fe", "Fc"), 4e-3 * C - 2e-4 * E * C), "uz": (("Fe", "Fc"), -1e-3 * E)},
+        coords={"Fe": FE, "Fc": FC},
+    )
+    fit = fit_workspace(ds, order=2)
+    result = invert_tip_x(2.0, 0.05 + 0.018, fit, x_rest=0.05)  # x = x_rest + ux
+    assert result.Fc == pytest.approx(0.018 / (4e-3 - 4e-4), rel=1e-12)
+
+
+def test_user_errors(arc_surrogate):
+    with pytest.raises(UserError, match="--x"):
+        invert_tip_x(3.0, float("nan"), arc_surrogate)
+    with pytest.raises(UserError, match="--x"):
+        invert_tip_x_batch(3.0, [0.01, np.nan], arc_surrogate)
+    with pytest.raises(UserError, match="--Fe"):
+        invert_tip_x(7.0, 0.01, arc_surrogate)  # outside the fitted 0..6 N
+    with pytest.raises(UserError, match="chamber_area"):
+        chamber_pressure(1.0, 0.0)
+
+
+def test_pressure_of_a_circular_chamber():
+    ri = 0.004  # m
+    assert chamber_pressure(5.0, math.pi * ri**2) == pytest.approx(5.0 / (math.pi * 1.6e-5))
+
+
+def test_round_trip_on_the_rod_solver():
+    rodsim = pytest.importorskip("rodsim")
+    if not hasattr(rodsim, "solve"):
+        pytest.skip("rodsim.solve does not exist yet")
+    section = rodsim.tube_bundle(3, 0.004, 0.0075, 0.0113, 4.75e5, 0.49, 1100.0)
+    rod = rodsim.Rod((rodsim.Module(0.112, 20, section),))
+    unit_Fe = rodsim.Loads(tip_force=np.array([0.0, 0.0, -1.0]))
+    unit_Fc = rodsim.Loads(chamber_forces=(np.array([1.0]),))
+    Fe, Fc = np.arange(0.0, 6.5, 1.0), np.arange(0.0, 10.5, 1.0)
+    E, C = np.meshgrid(Fe, Fc, indexing="ij")
+    order = rodsim.snake_order(E.shape)
+    path = rodsim.solve_path(
+        rod,
+        rodsim.Loads(),
+        [unit_Fe, unit_Fc],
+        np.column_stack([E.ravel()[order], C.ravel()[order]]),
+    )
+    assert path.converged.all()
+    x = np.empty(E.size)
+    x[order] = path.positions[:, -1, 0]
+    surrogate = fit_polynomial(E, C, x, order=4).surrogate
+    forward = rod_forward(rod, unit_Fe, unit_Fc)
+
+    rng = np.random.default_rng(7)
+    for fe, fc in zip(rng.uniform(0, 6, 20), rng.uniform(0.5, 9.5, 20), strict=True):
+        target = forward(fe, fc)
+        result = invert_tip_x(fe, target, surrogate, forward=forward, tolerance=1e-9)
+        assert result.status == "ok"
+        assert abs(forward(fe, result.Fc) - target) <= 1e-6
+        assert abs(result.residual) <= 1e-9

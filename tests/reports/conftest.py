@@ -1,0 +1,312 @@
+"""Synthetic, schema-exact run folders for the report tests (schemas in docs/CONTRACTS.md).
+
+The rod shapes come from a small planar elastica (fixed-point iteration on the bending angle),
+not from rodsim: the report must work on any file in the schema.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import meshio
+import numpy as np
+import pytest
+import xarray as xr
+
+LENGTH = 0.112
+BENDING_STIFFNESS = 0.02
+AXIAL_STIFFNESS = 400.0
+CHAMBER_OFFSET = 0.01
+CHAMBER_AREA = 5.0e-5
+
+
+def _attrs(units: str, long_name: str) -> dict[str, str]:
+    return {"units": units, "long_name": long_name}
+
+
+def _rod_shape(fe: float, fc: float, nodes: int) -> tuple[np.ndarray, int, int, float]:
+    """Planar rod hanging along -z: rest curvature Fc*a/EI, tip load Fe along -z."""
+    s = np.linspace(0.0, LENGTH, nodes)
+    ds = s[1] - s[0]
+    kappa0 = fc * CHAMBER_OFFSET / BENDING_STIFFNESS
+    theta = kappa0 * s
+    residual = np.inf
+    iterations = 0
+    for iterations in range(1, 400):  # noqa: B007
+        stretch = 1.0 + fe * np.cos(theta) / AXIAL_STIFFNESS
+        x = np.concatenate([[0.0], np.cumsum(np.sin(theta[:-1]) * stretch[:-1] * ds)])
+        kappa = kappa0 - fe * (x[-1] - x) / BENDING_STIFFNESS
+        new = np.concatenate([[0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * ds)])
+        residual = float(np.max(np.abs(new - theta))) * BENDING_STIFFNESS
+        theta = 0.5 * theta + 0.5 * new
+        if residual < 1e-12:
+            break
+    stretch = 1.0 + fe * np.cos(theta) / AXIAL_STIFFNESS
+    x = np.concatenate([[0.0], np.cumsum(np.sin(theta[:-1]) * stretch[:-1] * ds)])
+    z = -np.concatenate([[0.0], np.cumsum(np.cos(theta[:-1]) * stretch[:-1] * ds)])
+    line = np.stack([x, np.zeros_like(x), z], axis=1)
+    return line, int(residual < 1e-9), iterations, residual
+
+
+def make_workspace(
+    path: Path, n_fe: int = 5, n_fc: int = 6, title: str = "synthetic module", **config: Any
+) -> xr.Dataset:
+    """Write a schema-exact workspace.nc; the case (Fe max, Fc max) is marked non-converged."""
+    fe = np.linspace(0.0, 6.0, n_fe)
+    fc = np.linspace(0.0, 10.0, n_fc)
+    nodes = 21
+    line = np.zeros((n_fe, n_fc, nodes, 3))
+    conv = np.zeros((n_fe, n_fc), dtype=np.int8)
+    its = np.zeros((n_fe, n_fc), dtype=np.int32)
+    res = np.zeros((n_fe, n_fc))
+    for i, j in itertools.product(range(n_fe), range(n_fc)):
+        line[i, j], conv[i, j], its[i, j], res[i, j] = _rod_shape(fe[i], fc[j], nodes)
+    conv[-1, -1] = 0
+    res[-1, -1] = 0.25
+    tip = line[:, :, -1, :]
+    rest = np.array([0.0, 0.0, -LENGTH])
+    cfg = {
+        "robot": {"length": LENGTH, "chamber_offset": CHAMBER_OFFSET, "name": title},
+        "solver": {"elements": nodes - 1, "tolerance": 1e-9, "max_iterations": 400},
+        "sweep": {"Fe": [0.0, 6.0, n_fe], "Fc": [0.0, 10.0, n_fc]},
+    }
+    cfg.update(config)
+    dims2 = ("Fe", "Fc")
+    ds = xr.Dataset(
+        {
+            **{
+                k: (dims2, tip[:, :, n], _attrs("m", f"tip {k} position"))
+                for n, k in enumerate("xyz")
+            },
+            **{
+                f"u{k}": (dims2, tip[:, :, n] - rest[n], _attrs("m", f"tip {k} displacement"))
+                for n, k in enumerate("xyz")
+            },
+            "converged": (dims2, conv, _attrs("1", "solver converged")),
+            "iterations": (dims2, its, _attrs("1", "solver iterations")),
+            "residual": (dims2, res, _attrs("N m", "max-norm of the torque balance")),
+            "centerline": (
+                ("Fe", "Fc", "node", "xyz"),
+                line,
+                _attrs("m", "deformed centreline"),
+            ),
+        },
+        coords={
+            "Fe": ("Fe", fe, _attrs("N", "tip load")),
+            "Fc": ("Fc", fc, _attrs("N", "chamber 1 force")),
+            "node": ("node", np.arange(nodes), _attrs("1", "node index (0 = clamp)")),
+            "xyz": ("xyz", ["x", "y", "z"]),
+        },
+        attrs={
+            "config": json.dumps(cfg),
+            "softreach_version": "0.1.0",
+            "title": title,
+            "length": LENGTH,
+            "bending_stiffness": BENDING_STIFFNESS,
+            "axial_stiffness": AXIAL_STIFFNESS,
+            "shear_stiffness": 1000.0,
+            "chamber_area": CHAMBER_AREA,
+            "chamber_offset": CHAMBER_OFFSET,
+            "constitutive": "linear",
+            "actuation": "rest curvature",
+            "elements": nodes - 1,
+            "solve_time": 1.25,
+        },
+    )
+    ds.to_netcdf(path)
+    return ds
+
+
+def _terms(order: int) -> list[tuple[str, int, int]]:
+    out = [("1", 0, 0)]
+    for degree in range(1, order + 1):
+        for p in range(degree, -1, -1):
+            q = degree - p
+            parts = [f"Fe^{p}" if p > 1 else "Fe"] * (p > 0) + [f"Fc^{q}" if q > 1 else "Fc"] * (
+                q > 0
+            )
+            out.append(("*".join(parts), p, q))
+    return out
+
+
+def _design(fe: np.ndarray, fc: np.ndarray, order: int) -> np.ndarray:
+    return np.stack([fe**p * fc**q for _, p, q in _terms(order)], axis=1)
+
+
+def make_fit(path: Path, ws: xr.Dataset, order: int = 3) -> dict[str, Any]:
+    """Write a schema-exact fit.json fitted (monomial least squares) to ``ws``."""
+    fe2, fc2 = np.meshgrid(ws["Fe"].values, ws["Fc"].values, indexing="ij")
+    ok = ws["converged"].values.astype(bool)
+    fe, fc = fe2[ok], fc2[ok]
+    inner = {"Fe": [float(fe.min()), float(np.quantile(fe, 0.75))], "Fc": [0.0, 7.5]}
+    held = [[float(fe2[1, 1]), float(fc2[1, 1])], [float(fe2[2, 3]), float(fc2[2, 3])]]
+    outputs = {}
+    for name in ("ux", "uz"):
+        y = ws[name].values[ok]
+        a = _design(fe, fc, order)
+        coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+        err = a @ coef - y
+        cv = []
+        for k in range(1, 5):
+            ak = _design(fe, fc, k)
+            hat = ak @ np.linalg.pinv(ak)
+            press = (y - hat @ y) / (1.0 - np.diag(hat))
+            cv.append(float(np.sqrt(np.mean(press**2))))
+        outputs[name] = {
+            "order": order,
+            "units": "m",
+            "terms": [t for t, _, _ in _terms(order)],
+            "coefficients": [float(c) for c in coef],
+            "rmse": float(np.sqrt(np.mean(err**2))),
+            "max_abs_error": float(np.max(np.abs(err))),
+            "r2": float(1.0 - np.sum(err**2) / np.sum((y - y.mean()) ** 2)),
+            "cond": float(np.linalg.cond(a)),
+            "rank": int(np.linalg.matrix_rank(a)),
+            "cv": {"method": "loo", "orders": [1, 2, 3, 4], "rmse": cv},
+            "interpolation": {
+                "held_out": len(held),
+                "rmse": float(np.sqrt(np.mean(err**2))) * 1.5,
+                "max_abs_error": float(np.max(np.abs(err))) * 1.2,
+                "points": held,
+            },
+            "extrapolation": {
+                "inner_box": inner,
+                "rmse": float(np.sqrt(np.mean(err**2))) * 8,
+                "max_abs_error": float(np.max(np.abs(err))) * 10,
+            },
+        }
+    fit = {
+        "softreach_version": "0.1.0",
+        "source": "workspace.nc",
+        "inputs": ["Fe", "Fc"],
+        "scaling": {
+            "Fe": {"center": 3.0, "half_range": 3.0},
+            "Fc": {"center": 5.0, "half_range": 5.0},
+        },
+        "outputs": outputs,
+    }
+    path.write_text(json.dumps(fit, indent=1))
+    return fit
+
+
+def _module_mesh(centerline: np.ndarray, rest: np.ndarray) -> meshio.Mesh:
+    """A hexahedral box of the module (reference) with the rod's displacement field."""
+    half = 0.012
+    nxy, nz = 3, len(rest)
+    grid = np.linspace(-half, half, nxy)
+    pts, disp = [], []
+    for k in range(nz):
+        for gx, gy in itertools.product(grid, grid):
+            pts.append(rest[k] + [gx, gy, 0.0])
+            disp.append(centerline[k] - rest[k])
+    cells = []
+
+    def idx(k: int, a: int, b: int) -> int:
+        return k * nxy * nxy + a * nxy + b
+
+    for k, a, b in itertools.product(range(nz - 1), range(nxy - 1), range(nxy - 1)):
+        lo = [idx(k, a, b), idx(k, a + 1, b), idx(k, a + 1, b + 1), idx(k, a, b + 1)]
+        hi = [idx(k + 1, a, b), idx(k + 1, a + 1, b), idx(k + 1, a + 1, b + 1), idx(k + 1, a, b + 1)]
+        cells.append(lo + hi)
+    return meshio.Mesh(
+        np.array(pts), [("hexahedron", np.array(cells))], point_data={"displacement": np.array(disp)}
+    )
+
+
+def make_validation(path: Path, ws: xr.Dataset, run_dir: Path) -> xr.Dataset:
+    """Write a schema-exact validation.nc with three points (one not converged) and .vtu files."""
+    picks = [(1, 1), (2, 3), (len(ws["Fe"]) - 1, len(ws["Fc"]) - 2)]
+    fem_dir = run_dir / "fem"
+    fem_dir.mkdir(exist_ok=True)
+    rest = np.stack(
+        [np.zeros(len(ws["node"])), np.zeros(len(ws["node"])), -np.linspace(0, LENGTH, len(ws["node"]))],
+        axis=1,
+    )
+    rows: dict[str, list[Any]] = {}
+    vtus = []
+    for n, (i, j) in enumerate(picks):
+        rod = ws["centerline"].values[i, j, -1]
+        fem = rod + np.array([0.6e-3, 0.0, -0.4e-3]) * (n + 1)
+        du = fem - rod
+        row = {
+            "Fe": float(ws["Fe"][i]),
+            "Fc": float(ws["Fc"][j]),
+            "pressure": float(ws["Fc"][j]) / CHAMBER_AREA,
+            **{f"fem_{k}": fem[m] for m, k in enumerate("xyz")},
+            **{f"fem_u{k}": fem[m] - rest[-1, m] for m, k in enumerate("xyz")},
+            **{f"rod_{k}": rod[m] for m, k in enumerate("xyz")},
+            **{f"rod_u{k}": rod[m] - rest[-1, m] for m, k in enumerate("xyz")},
+            **{f"diff_{k}": du[m] for m, k in enumerate("xyz")},
+            "tip_error": float(np.linalg.norm(du)),
+            "tip_error_percent_length": float(np.linalg.norm(du)) / LENGTH * 100,
+            "dofs": 1234 * (n + 1),
+            "newton_iterations": 7 + n,
+            "load_steps": 4,
+            "wall_time": 2.5 * (n + 1),
+            "converged": int(n != 2),
+            "load_fraction": 1.0 if n != 2 else 0.6,
+            "reason": "" if n != 2 else "newton diverged",
+        }
+        for key, value in row.items():
+            rows.setdefault(key, []).append(value)
+        rel = f"fem/point_{n}.vtu"
+        meshio.write(run_dir / rel, _module_mesh(ws["centerline"].values[i, j], rest))
+        vtus.append(rel)
+    units = {"Fe": "N", "Fc": "N", "pressure": "Pa", "tip_error_percent_length": "%",
+             "wall_time": "s"}
+    data = {}
+    for key, values in rows.items():
+        arr = np.array(values)
+        if key == "converged":
+            arr = arr.astype(np.int8)
+        elif key in ("dofs", "newton_iterations", "load_steps"):
+            arr = arr.astype(np.int32)
+        elif key == "reason":
+            arr = arr.astype(str)
+        data[key] = ("point", arr, _attrs(units.get(key, "m" if key != "reason" else ""), key))
+    ds = xr.Dataset(
+        data,
+        attrs={
+            "config": ws.attrs["config"],
+            "softreach_version": "0.1.0",
+            "mesh_size": 0.002,
+            "vtu_files": json.dumps(vtus),
+        },
+    )
+    ds.to_netcdf(path)
+    return ds
+
+
+def make_run(
+    run_dir: Path,
+    *,
+    fit: bool = True,
+    validation: bool = True,
+    n_fe: int = 5,
+    n_fc: int = 6,
+    title: str = "synthetic module",
+    **config: Any,
+) -> Path:
+    """Write a complete synthetic run folder and return it."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    ws = make_workspace(run_dir / "workspace.nc", n_fe, n_fc, title, **config)
+    if fit:
+        make_fit(run_dir / "fit.json", ws)
+    if validation:
+        make_validation(run_dir / "validation.nc", ws, run_dir)
+    return run_dir
+
+
+@pytest.fixture
+def run_factory(tmp_path: Path) -> Callable[..., Path]:
+    """Return a function making a synthetic run folder under a fresh temporary directory."""
+    counter = itertools.count()
+
+    def factory(**kwargs: Any) -> Path:
+        return make_run(tmp_path / f"run{next(counter)}", **kwargs)
+
+    return factory
