@@ -31,6 +31,7 @@ import numpy as np
 import skfem
 from numpy.typing import NDArray
 from skfem.io.meshio import from_meshio
+from skfem.quadrature import get_quadrature
 
 from femcheck.errors import GeometryError, MeshError
 from femcheck.geometry import (
@@ -160,7 +161,9 @@ def load_mesh(path: str | os.PathLike[str]) -> skfem.MeshTet:
     return skfem.MeshTet(mesh.p, mesh.t, _boundaries=boundaries, _subdomains=subdomains)
 
 
-def curve_bores(mesh: skfem.MeshTet, geometry: Geometry) -> skfem.MeshTet2:
+def curve_bores(
+    mesh: skfem.MeshTet, geometry: Geometry, min_jacobian_ratio: float = 0.1
+) -> skfem.MeshTet2:
     """Quadratic (isoparametric) copy of a mesh whose chamber walls are exact cylinders.
 
     The mid-side nodes of every edge of a lateral bore facet (a facet of ``chamber_k`` that does
@@ -170,12 +173,20 @@ def curve_bores(mesh: skfem.MeshTet, geometry: Geometry) -> skfem.MeshTet2:
     the cap's projected area, which sets the chamber force p * pi * r_i^2, is then exact to
     O(h^4) instead of short by about (h / r_i)^2 / 6.
 
+    Moving a mid-side node pushes it into the solid by the sagitta (about c^2 / (8 r_i) for an
+    edge of length c), which can invert a flat tetrahedron at the wall. Wherever the Jacobian of
+    a curved element drops below ``min_jacobian_ratio`` times its straight value at any sample
+    point (vertices, edge midpoints and a degree-4 quadrature rule), the moves of that element's
+    edges are undone and the bore stays polygonal there.
+
     Parameters
     ----------
     mesh : skfem.MeshTet
         A mesh from :func:`build_mesh` of ``geometry``.
     geometry : ModuleGeometry or SolidCylinder or ClosedTube
         The geometry it was built from.
+    min_jacobian_ratio : float
+        Smallest allowed ratio of curved to straight Jacobian determinant [-].
 
     Returns
     -------
@@ -185,7 +196,9 @@ def curve_bores(mesh: skfem.MeshTet, geometry: Geometry) -> skfem.MeshTet2:
     curved = skfem.MeshTet2.from_mesh(mesh)
     curved = curved.with_boundaries(dict(mesh.boundaries or {}))
     curved = curved.with_subdomains(dict(mesh.subdomains or {}))
-    basis_dofs = curved.dofs
+    straight = curved.doflocs.copy()
+    edge_dofs = curved.dofs.edge_dofs[0]
+    moved_edges = []
     for bore in geometry.chamber_bores():
         if bore.name not in (mesh.boundaries or {}):
             continue
@@ -194,11 +207,39 @@ def curve_bores(mesh: skfem.MeshTet, geometry: Geometry) -> skfem.MeshTet2:
         tol = 1e-9 * geometry.length
         on_top = np.all(np.abs(heights - bore.z_top) < tol, axis=0)
         on_bottom = np.all(np.abs(heights - bore.z_bottom) < tol, axis=0)
-        lateral = ~(on_top | on_bottom)
-        edges = np.unique(mesh.f2e[:, facets[lateral]])
-        dofs = basis_dofs.edge_dofs[0, edges]
-        curved.doflocs[:, dofs] = bore.project(curved.doflocs[:, dofs])
-    return curved
+        edges = np.unique(mesh.f2e[:, facets[~(on_top | on_bottom)]])
+        curved.doflocs[:, edge_dofs[edges]] = bore.project(straight[:, edge_dofs[edges]])
+        moved_edges.append(edges)
+    if not moved_edges:
+        return curved
+    moved = np.zeros(mesh.edges.shape[1], dtype=bool)
+    moved[np.concatenate(moved_edges)] = True
+    while True:
+        candidates = np.nonzero(moved[mesh.t2e].any(axis=0))[0]
+        ratio = _jacobian_ratio(curved, straight, candidates)
+        bad_edges = mesh.t2e[:, candidates[ratio < min_jacobian_ratio]].ravel()
+        bad_edges = bad_edges[moved[bad_edges]]
+        if bad_edges.size == 0:
+            return curved
+        curved.doflocs[:, edge_dofs[bad_edges]] = straight[:, edge_dofs[bad_edges]]
+        moved[bad_edges] = False
+
+
+def _jacobian_ratio(
+    curved: skfem.MeshTet2, straight: NDArray[np.float64], elements: NDArray[np.int64]
+) -> NDArray[np.float64]:
+    """Smallest det(dx/dX) of each P2 element over sample points, over its straight value."""
+    element = skfem.ElementTetP2()
+    quadrature, _ = get_quadrature(element.refdom, 4)
+    points = np.hstack([element.doflocs.T, quadrature])
+    gradients = np.array([element.lbasis(points, i)[1] for i in range(len(element.doflocs))])
+    dofs = curved.dofs.element_dofs[:, elements]
+
+    def determinant(locations: NDArray[np.float64]) -> NDArray[np.float64]:
+        jac = np.einsum("aie,ibq->abeq", locations[:, dofs], gradients)
+        return np.linalg.det(np.moveaxis(jac, (0, 1), (-2, -1)))
+
+    return (determinant(curved.doflocs) / determinant(straight)).min(axis=1)
 
 
 def tip_centre_node(mesh: skfem.MeshTet, geometry: Geometry) -> int:

@@ -4,9 +4,9 @@ Public API (stable; called by ``pipelines.cli`` and the report)
 ---------------------------------------------------------------
 ``fit_workspace(dataset, order="auto", max_order=6, *, holdout_fraction=0.2,
 extrapolation_margin=0.1, seed=0, source="") -> dict``
-    The content of ``fit.json`` (schema in ``docs/CONTRACTS.md``) plus a top-level ``"cases"``
-    entry counting the cases used and skipped. ``dataset`` is an ``xarray.Dataset`` in the
-    ``workspace.nc`` schema, or a path to one.
+    The content of ``fit.json`` (schema in ``docs/CONTRACTS.md``) plus top-level ``"cases"``
+    (cases used and skipped) and ``"checks"`` (settings of the two error checks). ``dataset``
+    is an ``xarray.Dataset`` in the ``workspace.nc`` schema, or a path to one.
 ``write_fit(result, out_dir) -> tuple[Path, Path]``
     Writes ``out_dir/fit.json`` and ``out_dir/coefficients.csv`` atomically.
 ``workspace_points(dataset) -> WorkspacePoints``
@@ -15,6 +15,8 @@ extrapolation_margin=0.1, seed=0, source="") -> dict``
     The held-out interior points of the interpolation check.
 ``extrapolation_mask(Fe, Fc, margin) -> ndarray[bool]``
     The points inside the inner sub-box of the extrapolation check.
+``check_masks(fit, Fe, Fc) -> (held_out, inner)``
+    Both masks of a fit, rebuilt from its ``"checks"`` entry.
 ``surrogate_from_fit(fit, output) -> PolynomialSurrogate``
     Rebuild a surrogate from a ``fit.json`` dict.
 ``compare_with_study(dataset) -> dict``
@@ -70,6 +72,7 @@ from pipelines.surrogate import (
 __all__ = [
     "STUDY_COEFFICIENTS",
     "WorkspacePoints",
+    "check_masks",
     "compare_with_study",
     "extrapolation_mask",
     "fit_workspace",
@@ -183,6 +186,13 @@ def workspace_points(dataset: xr.Dataset | str | os.PathLike[str]) -> WorkspaceP
             raise UserError(
                 "workspace", f"missing variable {name!r}", "a file with Fe, Fc, ux and uz"
             )
+    swept = set(ds["Fe"].dims) | set(ds["Fc"].dims)
+    if not set(ds["ux"].dims) <= swept:
+        raise UserError(
+            "workspace",
+            f"ux dims {tuple(ds['ux'].dims)}",
+            "ux over the Fe and Fc dims only (select one value of the other swept quantities)",
+        )
     names = ["ux", "uz"] + (["uy"] if "uy" in ds.variables else [])
     extra = ["x"] if "x" in ds.variables else []
     arrays = xr.broadcast(*(ds[n] for n in ["ux", "Fe", "Fc", *names[1:], *extra]))
@@ -398,7 +408,9 @@ def fit_workspace(
     -------
     dict
         ``fit.json`` content (see ``docs/CONTRACTS.md``) plus ``"cases": {"total", "used",
-        "skipped_nonconverged", "skipped_nonfinite"}``. Non-finite numbers are ``None``.
+        "skipped_nonconverged", "skipped_nonfinite"}`` and ``"checks": {"holdout_fraction",
+        "seed", "extrapolation_margin"}`` (enough to rebuild the masks, see
+        :func:`check_masks`). Non-finite numbers are ``None``.
 
     Raises
     ------
@@ -457,7 +469,36 @@ def fit_workspace(
             "skipped_nonconverged": points.skipped_nonconverged,
             "skipped_nonfinite": points.skipped_nonfinite,
         },
+        "checks": {
+            "holdout_fraction": holdout_fraction,
+            "seed": seed,
+            "extrapolation_margin": extrapolation_margin,
+        },
     }
+
+
+def check_masks(
+    fit: dict[str, Any], Fe: ArrayLike, Fc: ArrayLike
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """The (held-out, inner-box) masks a fit used, for the used cases ``Fe, Fc`` [N].
+
+    Pass the arrays of :func:`workspace_points` of the fitted file; e.g. to mark the
+    interpolation points and the extrapolation region on an error map.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> E, C = np.meshgrid(np.arange(11.0), np.arange(11.0), indexing="ij")
+    >>> checks = {"holdout_fraction": 0.2, "seed": 0, "extrapolation_margin": 0.1}
+    >>> held, inner = check_masks({"checks": checks}, E, C)
+    >>> int(held.sum()), int(inner.sum())
+    (16, 81)
+    """
+    checks = fit["checks"]
+    return (
+        interpolation_mask(Fe, Fc, checks["holdout_fraction"], checks["seed"]),
+        extrapolation_mask(Fe, Fc, checks["extrapolation_margin"]),
+    )
 
 
 def surrogate_from_fit(fit: dict[str, Any], output: str = "ux") -> PolynomialSurrogate:

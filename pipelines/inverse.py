@@ -10,7 +10,11 @@ and ``x_rest = 0`` for a robot hanging from the origin, the default). The solve 
    on the first monotone piece that brackets the target;
 2. rod (optional): a callable ``forward(Fe, Fc) -> tip x`` [m] (the rod solver) refines that
    estimate: a Newton step with the surrogate's slope, secant steps until the residual changes
-   sign, then ``brentq`` on the bracket; the result carries the rod's residual.
+   sign, then ``brentq`` on the bracket; the result carries the rod's residual. Near the edge
+   of the workspace the surrogate and the rod can disagree on reachability (by the fit error);
+   then the rod decides: it is solved at the ends of the monotone pieces and ``brentq`` runs on
+   the first piece whose rod values bracket the target, or the target is unreachable with the
+   rod's range.
 
 Public API (stable; called by ``pipelines.cli``)
 ------------------------------------------------
@@ -21,8 +25,12 @@ chamber_area=None, tolerance=1e-9, max_forward_calls=40) -> InverseResult``
 ``invert_tip_x_batch(Fe, x, surrogate, **same) -> list[InverseResult]``
     Many targets (``Fe`` and ``x`` broadcast); unreachable ones get ``status="unreachable"``.
 ``reachable_x_range(surrogate, Fe, *, Fc_range=None, x_rest=0.0) -> tuple[float, float]``
-``rod_forward(rod, unit_Fe, unit_Fc, *, base=None, settings=None) -> Forward``
-    ``forward(Fe, Fc) -> tip x`` [m] of the rod solver for the sweep's unit loads.
+``rod_forward(config) -> Forward``
+    ``forward(Fe, Fc) -> tip x`` [m] of the rod solver, built as the sweep builds its cases.
+``rest_tip_x(config) -> float``
+    Tip x of the straight, unloaded robot [m] (pass it as ``x_rest``).
+``solver_forward(rod, unit_Fe, unit_Fc, *, base=None, settings=None) -> Forward``
+    The same for a rod and unit loads built by hand.
 ``chamber_pressure(Fc, chamber_area) -> float``
     ``p = Fc / A`` [Pa]; for a circular chamber ``A = pi * ri**2``.
 
@@ -49,9 +57,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
+from pipelines.config import Config
 from pipelines.errors import UserError
 from pipelines.fit import surrogate_from_fit
+from pipelines.model import build_rod, sweep_loads
 from pipelines.surrogate import PolynomialSurrogate
+from pipelines.sweep import solver_settings
 from rodsim import Equilibrium, Loads, Rod, SolverSettings, solve_path
 from rodsim.solve import STATUS_NAMES
 
@@ -62,7 +73,9 @@ __all__ = [
     "invert_tip_x",
     "invert_tip_x_batch",
     "reachable_x_range",
+    "rest_tip_x",
     "rod_forward",
+    "solver_forward",
 ]
 
 Forward = Callable[[float, float], float]
@@ -114,7 +127,7 @@ class InverseResult:
     Fc : float
         Chamber force [N].
     Fc_surrogate : float
-        The surrogate's estimate of it [N].
+        The surrogate's estimate of it [N] (NaN if the surrogate does not reach ``x``).
     residual : float
         ``forward(Fe, Fc) - x`` with the rod when refined, else with the surrogate [m].
     refined : bool
@@ -124,7 +137,8 @@ class InverseResult:
     pressure : float or None
         Chamber pressure ``Fc / chamber_area`` [Pa] when the area is known.
     x_range : tuple of float
-        Reachable tip x at ``Fe`` over ``Fc_range`` (from the surrogate) [m].
+        Reachable tip x at ``Fe`` over ``Fc_range`` [m]: from the surrogate, or from the rod
+        when the rod had to decide reachability.
     Fc_range : tuple of float
         Chamber force range searched [N].
     """
@@ -167,10 +181,17 @@ def _pieces(
     """Fc at the ends of the monotone pieces of ux(Fe, .) on ``Fc_range`` [N], ascending."""
     lo, hi = Fc_range
     grid = np.linspace(lo, hi, SAMPLES_PER_ORDER * max(surrogate.order, 1) + 1)
-    slope = surrogate.derivative_Fc(Fe, grid)
+
+    def slope(fc: float) -> float:
+        return float(surrogate.derivative_Fc(Fe, fc))
+
+    sign = np.sign(surrogate.derivative_Fc(Fe, grid))
     ends = [lo]
-    for k in np.flatnonzero(np.sign(slope[:-1]) * np.sign(slope[1:]) < 0):
-        ends.append(brentq(lambda f: float(surrogate.derivative_Fc(Fe, f)), grid[k], grid[k + 1]))
+    for k in range(grid.size - 1):
+        if sign[k] == 0.0 and k > 0:  # a critical point on the sampling grid
+            ends.append(float(grid[k]))
+        elif sign[k] * sign[k + 1] < 0.0:
+            ends.append(brentq(slope, grid[k], grid[k + 1]))
     ends.append(hi)
     return ends
 
@@ -212,66 +233,82 @@ def reachable_x_range(
     return float(values.min()), float(values.max())
 
 
-def _surrogate_root(
-    ux: PolynomialSurrogate, Fe: float, x: float, bounds: tuple[float, float], x_rest: float
-) -> tuple[float, tuple[float, float]]:
-    """Lowest Fc with x_rest + ux(Fe, Fc) = x, and the reachable x range [m]."""
-    ends = _pieces(ux, Fe, bounds)
-    values = [x_rest + float(ux(Fe, f)) for f in ends]
-    x_range = (min(values), max(values))
+def _first_piece(ends: list[float], values: list[float], x: float) -> int | None:
+    """Index of the first piece ``[ends[k], ends[k+1]]`` whose values enclose ``x``."""
     for k in range(len(ends) - 1):
-        (a, b), (va, vb) = ends[k : k + 2], values[k : k + 2]
-        if min(va, vb) <= x <= max(va, vb):
-            if va == x:
-                return a, x_range
-            if vb == x:
-                return b, x_range
-            root = brentq(lambda f: x_rest + float(ux(Fe, f)) - x, a, b, xtol=1e-15)
-            return float(root), x_range
-    raise Unreachable(Fe, x, x_range, bounds)
+        if min(values[k], values[k + 1]) <= x <= max(values[k], values[k + 1]):
+            return k
+    return None
+
+
+def _root_on_piece(
+    f: Callable[[float], float], a: float, b: float, fa: float, fb: float, **options: Any
+) -> float:
+    """Root of ``f`` on ``[a, b]`` given ``f(a) f(b) <= 0``."""
+    if fa == 0.0:
+        return a
+    if fb == 0.0:
+        return b
+    return float(brentq(f, a, b, **options))
+
+
+class _RodResidual:
+    """``forward(Fe, Fc) - x`` [m], remembering every rod solve."""
+
+    def __init__(self, forward: Forward, Fe: float, x: float) -> None:
+        self.forward, self.Fe, self.x = forward, Fe, x
+        self.memo: dict[float, float] = {}
+
+    def __call__(self, fc: float) -> float:
+        fc = float(fc)
+        if fc not in self.memo:
+            self.memo[fc] = float(self.forward(self.Fe, fc)) - self.x
+        return self.memo[fc]
+
+    @property
+    def calls(self) -> int:
+        return len(self.memo)
+
+    def best(self) -> tuple[float, float]:
+        fc = min(self.memo, key=lambda f: abs(self.memo[f]))
+        return fc, self.memo[fc]
 
 
 def _refine(
-    forward: Forward,
-    ux: PolynomialSurrogate,
-    Fe: float,
-    x: float,
+    residual: _RodResidual,
     Fc0: float,
+    slope: float,
     bounds: tuple[float, float],
     tolerance: float,
+    xtol: float,
     max_calls: int,
-) -> tuple[float, float, int]:
-    """Root of ``forward(Fe, Fc) - x`` near ``Fc0``; returns (Fc, residual, calls)."""
-    memo: dict[float, float] = {}
+) -> tuple[float, float] | None:
+    """Root of the rod residual from the surrogate's estimate ``Fc0`` with slope [m/N].
 
-    def residual(fc: float) -> float:
-        if fc not in memo:
-            memo[fc] = float(forward(Fe, fc)) - x
-        return memo[fc]
-
+    A Newton step with the surrogate's slope, secant steps until the residual changes sign,
+    then ``brentq`` on that bracket. ``None`` if the steps pin at a bound of the Fc range
+    without a sign change (the rod does not reach the target from this piece).
+    """
     lo, hi = bounds
-    slope = float(ux.derivative_Fc(Fe, Fc0))
     fc_prev, r_prev = Fc0, residual(Fc0)
     if abs(r_prev) <= tolerance or slope == 0.0:
-        return fc_prev, r_prev, len(memo)
-    # Stop brentq once the Fc interval maps to well under the tolerance in x.
-    xtol = 0.1 * tolerance / abs(slope)
+        return fc_prev, r_prev
     fc = min(max(Fc0 - r_prev / slope, lo), hi)
-    while len(memo) < max_calls:
+    while residual.calls < max_calls:
         r = residual(fc)
         if abs(r) <= tolerance:
-            return fc, r, len(memo)
+            return fc, r
         if r * r_prev < 0.0:
             a, b = sorted((fc_prev, fc))
-            root = brentq(residual, a, b, xtol=xtol, maxiter=max(max_calls - len(memo), 1))
-            return root, residual(root), len(memo)
+            budget = max(max_calls - residual.calls, 1)
+            root = brentq(residual, a, b, xtol=xtol, maxiter=budget, disp=False)
+            return root, residual(root)
         step = -r * (fc - fc_prev) / (r - r_prev) if r != r_prev else -r / slope
         fc_next = min(max(fc + step, lo), hi)
-        if fc_next == fc:  # pinned at a bound of the Fc range with no sign change
-            break
+        if fc_next == fc:
+            return None
         fc_prev, r_prev, fc = fc, r, fc_next
-    best = min(memo, key=lambda f: abs(memo[f]))
-    return best, memo[best], len(memo)
+    return residual.best()
 
 
 def invert_tip_x(
@@ -334,12 +371,52 @@ def invert_tip_x(
         raise UserError("--x", x, "a finite tip x coordinate in m")
     ux = _as_surrogate(surrogate)
     bounds = _check_inputs(ux, Fe, Fc_range)
-    Fc_s, x_range = _surrogate_root(ux, Fe, x, bounds, x_rest)
-    Fc, residual, calls = Fc_s, x_rest + float(ux(Fe, Fc_s)) - x, 0
-    if forward is not None:
-        Fc, residual, calls = _refine(
-            forward, ux, Fe, x, Fc_s, bounds, tolerance, max_forward_calls
+    ends = _pieces(ux, Fe, bounds)
+    values = [x_rest + float(ux(Fe, f)) for f in ends]
+    x_range = (min(values), max(values))
+    piece = _first_piece(ends, values, x)
+    Fc_s = math.nan
+    if piece is not None:
+        Fc_s = _root_on_piece(
+            lambda f: x_rest + float(ux(Fe, f)) - x,
+            ends[piece],
+            ends[piece + 1],
+            values[piece] - x,
+            values[piece + 1] - x,
+            xtol=1e-15,
         )
+    if forward is None:
+        if piece is None:
+            raise Unreachable(Fe, x, x_range, bounds)
+        Fc, residual, calls = Fc_s, x_rest + float(ux(Fe, Fc_s)) - x, 0
+    else:
+        rod = _RodResidual(forward, Fe, x)
+        # brentq stops once its Fc bracket maps to well under the tolerance in x.
+        grid = np.linspace(*bounds, SAMPLES_PER_ORDER * max(ux.order, 1) + 1)
+        max_slope = float(np.max(np.abs(ux.derivative_Fc(Fe, grid))))
+        xtol = 0.1 * tolerance / max(max_slope, np.finfo(float).tiny)
+        found = None
+        if piece is not None:
+            slope = float(ux.derivative_Fc(Fe, Fc_s))
+            found = _refine(rod, Fc_s, slope, bounds, tolerance, xtol, max_forward_calls)
+        if found is None:  # the surrogate's answer is off the rod's range: ask the rod
+            rod_values = [x + rod(f) for f in ends]
+            x_range = (min(rod_values), max(rod_values))
+            k = _first_piece(ends, rod_values, x)
+            if k is None:
+                raise Unreachable(Fe, x, x_range, bounds)
+            root = _root_on_piece(
+                rod,
+                ends[k],
+                ends[k + 1],
+                rod_values[k] - x,
+                rod_values[k + 1] - x,
+                xtol=xtol,
+                maxiter=max(max_forward_calls - rod.calls, 1),
+                disp=False,
+            )
+            found = root, rod(root)
+        (Fc, residual), calls = found, rod.calls
     ok = forward is None or abs(residual) <= tolerance
     return InverseResult(
         Fe=Fe,
@@ -404,7 +481,43 @@ def invert_tip_x_batch(
     return results
 
 
-def rod_forward(
+def rod_forward(config: Config) -> Forward:
+    """The rod solver's tip x as ``forward(Fe, Fc)`` [m] for a resolved config.
+
+    Built exactly as ``softreach sweep`` builds its cases (:func:`pipelines.model.build_rod`,
+    :func:`pipelines.model.sweep_loads`, the config's solver settings).
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> forward = rod_forward(default_config())
+    >>> forward(0.0, 0.0)   # the straight rod hangs from the origin
+    0.0
+    """
+    rod = build_rod(config)
+    loads = sweep_loads(config, rod)
+    return solver_forward(
+        rod,
+        loads.per_tip_load,
+        loads.per_chamber_force,
+        base=loads.base,
+        settings=solver_settings(config),
+    )
+
+
+def rest_tip_x(config: Config) -> float:
+    """Tip x of the straight, unloaded robot of ``config`` [m]: ``x = rest_tip_x + ux``.
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> rest_tip_x(default_config())
+    0.0
+    """
+    return float(build_rod(config).reference_positions[-1, 0])
+
+
+def solver_forward(
     rod: Rod,
     unit_Fe: Loads,
     unit_Fc: Loads,
@@ -412,12 +525,12 @@ def rod_forward(
     base: Loads | None = None,
     settings: SolverSettings | None = None,
 ) -> Forward:
-    """The rod solver's tip x as ``forward(Fe, Fc)`` [m], for :func:`invert_tip_x`.
+    """The rod solver's tip x as ``forward(Fe, Fc)`` [m] for a rod and its unit loads.
 
     The load case is ``base + Fe * unit_Fe + Fc * unit_Fc`` (e.g. a 1 N tip force along the
-    load direction and a 1 N force in chamber 1), as the sweep builds it. Each solve starts
-    from the previous converged equilibrium (the refinement's Fc values are close together),
-    so each costs a few Newton iterations.
+    load direction and a 1 N force in chamber 1). Each solve starts from the previous
+    converged equilibrium (the refinement's Fc values are close together), so each costs a
+    few Newton iterations.
 
     Raises
     ------
@@ -429,9 +542,9 @@ def rod_forward(
     >>> import numpy as np
     >>> from rodsim import Loads, Module, Rod, Section
     >>> rod = Rod((Module(0.1, 20, Section.isotropic(0.015, 0.01, 180.0, 48.0, 0.4)),))
-    >>> forward = rod_forward(rod, Loads(tip_force=np.array([0.0, 0.0, -1.0])),
-    ...                       Loads(tip_moment=np.array([0.0, -0.015, 0.0])))
-    >>> round(forward(0.0, 1.0), 6)     # a 1 1/m arc: x = (1 - cos(0.1)) / 1
+    >>> forward = solver_forward(rod, Loads(tip_force=np.array([0.0, 0.0, -1.0])),
+    ...                          Loads(tip_moment=np.array([0.0, -0.015, 0.0])))
+    >>> round(forward(0.0, 1.0), 6)     # an arc of curvature 1 1/m: x = (1 - cos(0.1)) / 1
     0.004996
     """
     base = base or Loads()

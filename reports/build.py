@@ -117,8 +117,14 @@ def _timings(data: RunData) -> list[dict[str, Any]]:
     n_cases = int(np.prod([data.workspace.sizes[d] for d in ("Fe", "Fc")]))
     for k, v in data.workspace.attrs.items():
         if "time" in k.lower() and finite_or_none(v) is not None:
-            rows.append({"source": "workspace.nc", "name": k, "value": float(v),
-                         "note": f"{n_cases} rod cases, {float(v) / n_cases * 1e3:.3g} ms per case"})
+            rows.append(
+                {
+                    "source": "workspace.nc",
+                    "name": k,
+                    "value": float(v),
+                    "note": f"{n_cases} rod cases, {float(v) / n_cases * 1e3:.3g} ms per case",
+                }
+            )
     if data.fit is not None:
         for k, v in data.fit.items():
             if "time" in k.lower() and finite_or_none(v) is not None:
@@ -130,9 +136,14 @@ def _timings(data: RunData) -> list[dict[str, Any]]:
                 rows.append({"source": "validation.nc", "name": k, "value": float(v), "note": ""})
         if "wall_time" in val:
             wall = val["wall_time"].values.astype(float)
-            rows.append({"source": "validation.nc", "name": "sum of wall_time", "value":
-                         float(np.nansum(wall)), "note": f"{wall.size} FEM points, max "
-                         f"{np.nanmax(wall):.3g} s"})
+            rows.append(
+                {
+                    "source": "validation.nc",
+                    "name": "sum of wall_time",
+                    "value": float(np.nansum(wall)),
+                    "note": f"{wall.size} FEM points, max {np.nanmax(wall):.3g} s",
+                }
+            )
     return rows
 
 
@@ -158,9 +169,15 @@ def _solver(data: RunData) -> dict[str, Any]:
     for name in ("iterations", "residual"):
         if name in ws and ok.any():
             values = ws[name].transpose("Fe", "Fc").values.astype(float)[ok]
-            stats.append({"name": name, "units": ws[name].attrs.get("units", ""),
-                          "min": float(np.nanmin(values)), "median": float(np.nanmedian(values)),
-                          "max": float(np.nanmax(values))})
+            stats.append(
+                {
+                    "name": name,
+                    "units": ws[name].attrs.get("units", ""),
+                    "min": float(np.nanmin(values)),
+                    "median": float(np.nanmedian(values)),
+                    "max": float(np.nanmax(values)),
+                }
+            )
     return {"rows": rows, "stats": stats}
 
 
@@ -171,13 +188,20 @@ def _convergence(data: RunData) -> dict[str, Any]:
     fe, fc = ws["Fe"].values, ws["Fc"].values
     failed = []
     for i, j in zip(*np.nonzero(~ok), strict=True):
-        failed.append({
-            "Fe": float(fe[i]), "Fc": float(fc[j]),
-            "iterations": ws["iterations"].values[i, j] if "iterations" in ws else None,
-            "residual": ws["residual"].values[i, j] if "residual" in ws else None,
-        })
-    return {"total": int(ok.size), "converged": int(ok.sum()),
-            "failed": failed[:MAX_FAILED_ROWS], "failed_cut": max(len(failed) - MAX_FAILED_ROWS, 0)}
+        failed.append(
+            {
+                "Fe": float(fe[i]),
+                "Fc": float(fc[j]),
+                "iterations": ws["iterations"].values[i, j] if "iterations" in ws else None,
+                "residual": ws["residual"].values[i, j] if "residual" in ws else None,
+            }
+        )
+    return {
+        "total": int(ok.size),
+        "converged": int(ok.sum()),
+        "failed": failed[:MAX_FAILED_ROWS],
+        "failed_cut": max(len(failed) - MAX_FAILED_ROWS, 0),
+    }
 
 
 def _grid(data: RunData) -> list[dict[str, Any]]:
@@ -185,9 +209,16 @@ def _grid(data: RunData) -> list[dict[str, Any]]:
     rows = []
     for dim in ("Fe", "Fc"):
         values = data.workspace[dim].values.astype(float)
-        rows.append({"name": dim, "units": data.workspace[dim].attrs.get("units", ""),
-                     "long_name": data.workspace[dim].attrs.get("long_name", ""),
-                     "min": float(values.min()), "max": float(values.max()), "n": values.size})
+        rows.append(
+            {
+                "name": dim,
+                "units": data.workspace[dim].attrs.get("units", ""),
+                "long_name": data.workspace[dim].attrs.get("long_name", ""),
+                "min": float(values.min()),
+                "max": float(values.max()),
+                "n": values.size,
+            }
+        )
     return rows
 
 
@@ -195,8 +226,11 @@ def _cases(data: RunData) -> list[dict[str, Any]]:
     """Every rod case: loads, tip position and displacement, solver outcome."""
     ws = data.workspace
     fe, fc = ws["Fe"].values, ws["Fc"].values
-    arrays = {k: output_on_grid(data, k) for k in ("x", "z", "ux", "uz", "iterations", "residual")
-              if k in ws}
+    arrays = {
+        k: output_on_grid(data, k)
+        for k in ("x", "z", "ux", "uz", "iterations", "residual")
+        if k in ws
+    }
     ok = converged_grid(data)
     rows = []
     for i in range(fe.size):
@@ -230,30 +264,55 @@ def _fit(data: RunData) -> dict[str, Any] | None:
             err = err[ok & np.isfinite(err)]
             recomputed = float(np.sqrt(np.mean(err**2))) if err.size else None
         stored = finite_or_none(out.get("rmse"))
-        agrees = (recomputed is not None and stored is not None
-                  and abs(recomputed - stored) <= 0.02 * stored + 1e-12)
-        coefs = [{"index": k, "term": _term_label(t), "value": c}
-                 for k, (t, c) in enumerate(zip(out["terms"], out["coefficients"], strict=True))]
+        agrees = (
+            recomputed is not None
+            and stored is not None
+            and abs(recomputed - stored) <= 0.02 * stored + 1e-12
+        )
+        coefs = [
+            {"index": k, "term": _term_label(t), "value": c}
+            for k, (t, c) in enumerate(zip(out["terms"], out["coefficients"], strict=True))
+        ]
         cv = out.get("cv") or {}
         interp = out.get("interpolation") or {}
         extrap = out.get("extrapolation") or {}
-        outputs.append({
-            "name": name, "order": out.get("order"), "units": out.get("units", ""),
-            "rmse": stored, "max_abs_error": out.get("max_abs_error"), "r2": out.get("r2"),
-            "cond": out.get("cond"), "rank": out.get("rank"), "n_terms": len(coefs),
-            "recomputed_rmse": recomputed, "agrees": agrees,
-            "coef_rows": [coefs[k:k + 5] for k in range(0, len(coefs), 5)],
-            "cv_method": cv.get("method", ""),
-            "cv": [{"order": o, "rmse": r} for o, r in
-                   zip(cv.get("orders", []), cv.get("rmse", []), strict=False)],
-            "interp": interp, "extrap": extrap, "box": extrap.get("inner_box") or {},
-            "has_points": bool(interp.get("points")),
-        })
-    scaling = [{"name": k, "center": v.get("center"), "half_range": v.get("half_range")}
-               for k, v in (data.fit.get("scaling") or {}).items() if isinstance(v, dict)]
-    return {"source": data.fit.get("source", ""), "inputs": data.fit.get("inputs", []),
-            "scaling": scaling, "outputs": outputs,
-            "csv": (data.run_dir / "coefficients.csv").is_file()}
+        outputs.append(
+            {
+                "name": name,
+                "order": out.get("order"),
+                "units": out.get("units", ""),
+                "rmse": stored,
+                "max_abs_error": out.get("max_abs_error"),
+                "r2": out.get("r2"),
+                "cond": out.get("cond"),
+                "rank": out.get("rank"),
+                "n_terms": len(coefs),
+                "recomputed_rmse": recomputed,
+                "agrees": agrees,
+                "coef_rows": [coefs[k : k + 5] for k in range(0, len(coefs), 5)],
+                "cv_method": cv.get("method", ""),
+                "cv": [
+                    {"order": o, "rmse": r}
+                    for o, r in zip(cv.get("orders", []), cv.get("rmse", []), strict=False)
+                ],
+                "interp": interp,
+                "extrap": extrap,
+                "box": extrap.get("inner_box") or {},
+                "has_points": bool(interp.get("points")),
+            }
+        )
+    scaling = [
+        {"name": k, "center": v.get("center"), "half_range": v.get("half_range")}
+        for k, v in (data.fit.get("scaling") or {}).items()
+        if isinstance(v, dict)
+    ]
+    return {
+        "source": data.fit.get("source", ""),
+        "inputs": data.fit.get("inputs", []),
+        "scaling": scaling,
+        "outputs": outputs,
+        "csv": (data.run_dir / "coefficients.csv").is_file(),
+    }
 
 
 def _validation(data: RunData) -> dict[str, Any] | None:
@@ -270,15 +329,21 @@ def _validation(data: RunData) -> dict[str, Any] | None:
         rows.append(row)
     ok = np.array([r["converged"] for r in rows], dtype=bool)
     err = val["tip_error"].values.astype(float)
-    pct = val["tip_error_percent_length"].values.astype(float) if (
-        "tip_error_percent_length" in val) else np.full(err.shape, np.nan)
+    pct = (
+        val["tip_error_percent_length"].values.astype(float)
+        if ("tip_error_percent_length" in val)
+        else np.full(err.shape, np.nan)
+    )
     good = ok & np.isfinite(err)
     return {
-        "rows": rows, "n": len(rows), "converged": int(ok.sum()),
+        "rows": rows,
+        "n": len(rows),
+        "converged": int(ok.sum()),
         "max_error": float(err[good].max()) if good.any() else None,
         "mean_error": float(err[good].mean()) if good.any() else None,
         "max_percent": float(np.nanmax(pct[good])) if good.any() else None,
-        "mesh_size": val.attrs.get("mesh_size"), "missing_vtu": data.missing_vtu,
+        "mesh_size": val.attrs.get("mesh_size"),
+        "missing_vtu": data.missing_vtu,
     }
 
 
@@ -289,11 +354,15 @@ def _renders(data: RunData, out: Path, fe_index: int) -> tuple[list[FigureEntry]
     fe = float(data.workspace["Fe"].values[fe_index])
     try:
         render3d.rod_family(data, out / "render_rods.png", fe_index)
-        entries.append(FigureEntry(
-            "render_rods.png", "Deformed rods (3D render)",
-            f"Centrelines of workspace.nc at Fe = {fe:.3g} N drawn as tubes coloured by Fc "
-            "(tube radius for visibility, not to scale); grey spheres are the tips of every "
-            "case; red tubes did not converge."))
+        entries.append(
+            FigureEntry(
+                "render_rods.png",
+                "Deformed rods (3D render)",
+                f"Centrelines of workspace.nc at Fe = {fe:.3g} N drawn as tubes coloured by Fc "
+                "(tube radius for visibility, not to scale); grey spheres are the tips of every "
+                "case; red tubes did not converge.",
+            )
+        )
     except (RuntimeError, OSError, ImportError, ValueError) as exc:
         errors.append(f"rod render failed: {exc}")
     order = sorted(range(len(data.vtu_files)), key=lambda k: not _point_converged(data, k))
@@ -306,8 +375,9 @@ def _renders(data: RunData, out: Path, fe_index: int) -> tuple[list[FigureEntry]
             errors.append(f"FEM render of {vtu.name} failed: {exc}")
             continue
         status = "" if _point_converged(data, k) else " This FEM point did NOT converge."
-        entries.append(FigureEntry(name, f"FEM module {vtu.name} (3D render)",
-                                   f"{caption}.{status}"))
+        entries.append(
+            FigureEntry(name, f"FEM module {vtu.name} (3D render)", f"{caption}.{status}")
+        )
     return entries, errors
 
 
@@ -325,48 +395,66 @@ def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
     entries = {}
     figures.centerlines(data, out / "centerlines.png", fe_index)
     entries["centerlines"] = FigureEntry(
-        "centerlines.png", "Centrelines at one tip load (study Fig. 4A)",
+        "centerlines.png",
+        "Centrelines at one tip load (study Fig. 4A)",
         f"Deformed centrelines (workspace.nc centerline) at Fe = {fe:.3g} N for every Fc, "
-        "in the x–z plane; red circles mark the tips; dashed grey lines did not converge.")
+        "in the x–z plane; red circles mark the tips; dashed grey lines did not converge.",
+    )
     figures.workspace_lines(data, out / "workspace.png")
     entries["workspace"] = FigureEntry(
-        "workspace.png", "Tip workspace (study Fig. 4B)",
+        "workspace.png",
+        "Tip workspace (study Fig. 4B)",
         "Tip positions (workspace.nc x, z); each line is one tip load Fe, the points along it "
-        "are the chamber forces Fc; red crosses did not converge.")
+        "are the chamber forces Fc; red crosses did not converge.",
+    )
     if data.fit is not None:
         figures.surfaces(data, out / "surfaces.png")
         entries["surfaces"] = FigureEntry(
-            "surfaces.png", "Fitted surfaces and rod data (study Fig. 5)",
+            "surfaces.png",
+            "Fitted surfaces and rod data (study Fig. 5)",
             "Surfaces: the polynomials of fit.json evaluated from their monomial coefficients; "
-            "blue points: rod data of workspace.nc.")
+            "blue points: rod data of workspace.nc.",
+        )
         figures.cv_curves(data, out / "cv.png")
         entries["cv"] = FigureEntry(
-            "cv.png", "Cross-validation error against order",
+            "cv.png",
+            "Cross-validation error against order",
             "Cross-validation RMSE of each order tried (fit.json cv); the star marks the order "
-            "used.")
+            "used.",
+        )
         figures.error_maps(data, out / "error_maps.png")
         entries["error_maps"] = FigureEntry(
-            "error_maps.png", "Surrogate error maps",
+            "error_maps.png",
+            "Surrogate error maps",
             "|surrogate − rod| of the fit on the full grid at every converged case. The dashed "
             "box is the inner box of the extrapolation test (fitted inside, evaluated on the "
             "hatched rest); circles are the held-out points of the interpolation test when "
-            "fit.json lists them.")
+            "fit.json lists them.",
+        )
     if data.validation is not None:
         figures.validation_map(data, out / "validation_map.png")
         entries["validation_map"] = FigureEntry(
-            "validation_map.png", "Rod vs FEM tip error",
+            "validation_map.png",
+            "Rod vs FEM tip error",
             "Tip error |u_FEM − u_rod| at each validation point over (Fe, Fc); red squares did "
-            "not converge (their error is at a reduced load).")
+            "not converge (their error is at a reduced load).",
+        )
         figures.validation_tips(data, out / "validation_tips.png")
         entries["validation_tips"] = FigureEntry(
-            "validation_tips.png", "Rod and FEM tip positions",
+            "validation_tips.png",
+            "Rod and FEM tip positions",
             "Rod (circles) and FEM (triangles) tip positions of validation.nc, over the rod "
-            "workspace of workspace.nc.")
+            "workspace of workspace.nc.",
+        )
     return entries
 
 
-def page_context(data: RunData, figs: dict[str, FigureEntry], renders: list[FigureEntry],
-                 render_errors: list[str]) -> dict[str, Any]:
+def page_context(
+    data: RunData,
+    figs: dict[str, FigureEntry],
+    renders: list[FigureEntry],
+    render_errors: list[str],
+) -> dict[str, Any]:
     """Gather every value the page shows.
 
     Parameters
@@ -444,6 +532,7 @@ def build_report(run_dir: Path, *, render_3d: bool = True) -> Path:
     run_dir = Path(run_dir)
     data = load_run(run_dir)
     tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=run_dir))
+    tmp.chmod(0o755)
     try:
         fe_index = figures.pick_fe_index(data)
         figs = _figures(data, tmp, fe_index)

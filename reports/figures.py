@@ -180,7 +180,12 @@ def surfaces(data: RunData, path: Path) -> None:
         ax.scatter(grid_fe[ok], grid_fc[ok], values[ok], color="tab:blue", s=6, label="rod data")
         if not ok.all():
             ax.scatter(
-                grid_fe[~ok], grid_fc[~ok], values[~ok], color="red", marker="x", s=30,
+                grid_fe[~ok],
+                grid_fc[~ok],
+                values[~ok],
+                color="red",
+                marker="x",
+                s=30,
                 label="not converged",
             )
         ax.set_xlabel("$F_e$ [N]")
@@ -236,8 +241,12 @@ def _outside_patch(box: dict[str, list[float]], fe: np.ndarray, fc: np.ndarray) 
     inner = [(a0, b0), (a0, b1), (a1, b1), (a1, b0), (a0, b0)]
     codes = [MplPath.MOVETO] + [MplPath.LINETO] * 3 + [MplPath.CLOSEPOLY]
     return PathPatch(
-        MplPath(outer + inner, codes + codes), facecolor="none", edgecolor="white", hatch="//",
-        lw=0, alpha=0.7,
+        MplPath(outer + inner, codes + codes),
+        facecolor="none",
+        edgecolor="white",
+        hatch="//",
+        lw=0,
+        alpha=0.7,
     )
 
 
@@ -280,23 +289,42 @@ def error_maps(data: RunData, path: Path) -> None:
                 Rectangle((a0, b0), a1 - a0, b1 - b0, fill=False, ec="white", lw=1.8, ls="--")
             )
             handles.append(
-                PathPatch(MplPath([(0, 0), (1, 0)]), fc="0.5", ec="white", hatch="//",
-                          label="extrapolation test (outside inner box)")
+                PathPatch(
+                    MplPath([(0, 0), (1, 0)]),
+                    fc="0.5",
+                    ec="white",
+                    hatch="//",
+                    label="extrapolation test (outside inner box)",
+                )
             )
         points = (out.get("interpolation") or {}).get("points")
         if points:
             held = np.asarray(points, dtype=float).reshape(-1, 2)
             ax.plot(held[:, 0], held[:, 1], "o", mfc="none", mec="cyan", ms=9, mew=1.8, ls="none")
             handles.append(
-                Line2D([], [], marker="o", mfc="none", mec="cyan", mew=1.8, ls="none",
-                       label="held-out (interpolation test)")
+                Line2D(
+                    [],
+                    [],
+                    marker="o",
+                    mfc="none",
+                    mec="cyan",
+                    mew=1.8,
+                    ls="none",
+                    label="held-out (interpolation test)",
+                )
             )
         ax.set_xlabel("$F_e$ [N]")
         ax.set_ylabel("$F_c$ [N]")
         ax.set_title(f"{_label(name)}: order-{out['order']} fit on the full grid")
         if handles:
-            ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12),
-                      fontsize=8, ncol=2, frameon=False)
+            ax.legend(
+                handles=handles,
+                loc="upper center",
+                bbox_to_anchor=(0.5, -0.12),
+                fontsize=8,
+                ncol=2,
+                frameon=False,
+            )
     _save(fig, path)
 
 
@@ -323,15 +351,39 @@ def validation_map(data: RunData, path: Path) -> None:
     ax.plot(grid_fe.ravel(), grid_fc.ravel(), ".", color="0.8", ms=3, label="rod sweep grid")
     finite = np.isfinite(err)
     vmax = float(np.max(err[finite])) if finite.any() else 1.0
-    sc = ax.scatter(fe[ok], fc[ok], c=err[ok], cmap="viridis", vmin=0, vmax=vmax, s=120,
-                    edgecolors="k", label="FEM point (converged)")
+    sc = ax.scatter(
+        fe[ok],
+        fc[ok],
+        c=err[ok],
+        cmap="viridis",
+        vmin=0,
+        vmax=vmax,
+        s=120,
+        edgecolors="k",
+        label="FEM point (converged)",
+    )
     if not ok.all():
-        ax.scatter(fe[~ok], fc[~ok], c=np.where(finite[~ok], err[~ok], 0.0), cmap="viridis",
-                   vmin=0, vmax=vmax, s=120, edgecolors="red", linewidths=2.5, marker="s",
-                   label="FEM point NOT converged")
+        ax.scatter(
+            fe[~ok],
+            fc[~ok],
+            c=np.where(finite[~ok], err[~ok], 0.0),
+            cmap="viridis",
+            vmin=0,
+            vmax=vmax,
+            s=120,
+            edgecolors="red",
+            linewidths=2.5,
+            marker="s",
+            label="FEM point NOT converged",
+        )
     for a, b, e in zip(fe, fc, err, strict=True):
-        ax.annotate(f"{e:.2g}" if np.isfinite(e) else "n/a", (a, b), textcoords="offset points",
-                    xytext=(9, 6), fontsize=8)
+        ax.annotate(
+            f"{e:.2g}" if np.isfinite(e) else "n/a",
+            (a, b),
+            textcoords="offset points",
+            xytext=(9, 6),
+            fontsize=8,
+        )
     fig.colorbar(sc, ax=ax, label="tip error |$u_{FEM} - u_{rod}$| [mm]")
     ax.set_xlabel("$F_e$ [N]")
     ax.set_ylabel("$F_c$ [N]")
@@ -365,8 +417,16 @@ def validation_tips(data: RunData, path: Path) -> None:
     ax.plot(rod[:, 0], rod[:, 1], "o", color="tab:blue", ms=6, label="rod tip")
     ax.plot(fem[ok, 0], fem[ok, 1], "^", color="tab:orange", ms=7, label="FEM tip (converged)")
     if not ok.all():
-        ax.plot(fem[~ok, 0], fem[~ok, 1], "^", mfc="none", mec="red", mew=2, ms=9,
-                label="FEM tip NOT converged")
+        ax.plot(
+            fem[~ok, 0],
+            fem[~ok, 1],
+            "^",
+            mfc="none",
+            mec="red",
+            mew=2,
+            ms=9,
+            label="FEM tip NOT converged",
+        )
     _x_z_axes(ax)
     ax.set_title("Tip positions: rod model vs 3D FEM")
     ax.legend(fontsize=8, loc="best")

@@ -42,7 +42,7 @@ def _plotter(pv: Any) -> Any:
     """A white off-screen plotter with anti-aliasing and the project's lighting."""
     plotter = pv.Plotter(off_screen=True, window_size=WINDOW)
     plotter.set_background("white")
-    plotter.disable_anti_aliasing()
+    plotter.enable_anti_aliasing("ssaa")
     return plotter
 
 
@@ -53,14 +53,26 @@ def _finish(plotter: Any, path: Path, title: str) -> None:
     then fitted to the scene.
     """
     plotter.show_bounds(
-        grid="back", location="outer", fmt="%.0f", n_xlabels=4, n_ylabels=2, n_zlabels=6,
-        xtitle="x [mm]", ytitle="y [mm]", ztitle="z [mm]", color="black", font_size=14,
+        grid="back",
+        location="outer",
+        fmt="%.0f",
+        n_xlabels=4,
+        n_ylabels=2,
+        n_zlabels=6,
+        xtitle="x [mm]",
+        ytitle="y [mm]",
+        ztitle="z [mm]",
+        color="black",
+        font_size=14,
     )
     plotter.add_text(title, font_size=12, color="black")
     xmin, xmax, ymin, ymax, zmin, zmax = plotter.bounds
     centre = np.array([(xmin + xmax) / 2, (ymin + ymax) / 2, (zmin + zmax) / 2])
-    plotter.camera_position = [tuple(centre + np.array([0.3, -1.0, 0.25])), tuple(centre),
-                               (0.0, 0.0, 1.0)]
+    plotter.camera_position = [
+        tuple(centre + np.array([0.3, -1.0, 0.25])),
+        tuple(centre),
+        (0.0, 0.0, 1.0),
+    ]
     plotter.enable_parallel_projection()
     plotter.reset_camera()
     plotter.camera.zoom(0.95)
@@ -108,18 +120,29 @@ def rod_family(data: RunData, path: Path, fe_index: int) -> None:
                 plotter.add_mesh(tube, color="red", smooth_shading=True)
         if tubes:
             plotter.add_mesh(
-                pv.merge(tubes), scalars="Fc [N]", cmap="viridis", smooth_shading=True,
+                pv.merge(tubes),
+                scalars="Fc [N]",
+                cmap="viridis",
+                smooth_shading=True,
                 clim=(fc.min(), fc.max()),
-                scalar_bar_args={"title": "Fc [N]", "color": "black", "vertical": True,
-                                 "position_x": 0.8, "position_y": 0.2, "height": 0.6},
+                scalar_bar_args={
+                    "title": "Fc [N]",
+                    "color": "black",
+                    "vertical": True,
+                    "position_x": 0.8,
+                    "position_y": 0.2,
+                    "height": 0.6,
+                },
             )
         tips = ws["centerline"].isel(node=-1).transpose("Fe", "Fc", "xyz").values.reshape(-1, 3)
         tips = tips[np.isfinite(tips).all(axis=1)] * MM
         if tips.size:
-            plotter.add_mesh(pv.PolyData(tips), color="#8c8c8c", point_size=6,
-                             render_points_as_spheres=True)
-        clamp = pv.Cylinder(center=(0, 0, radius), direction=(0, 0, 1), radius=6 * radius,
-                            height=2 * radius)
+            plotter.add_mesh(
+                pv.PolyData(tips), color="#8c8c8c", point_size=6, render_points_as_spheres=True
+            )
+        clamp = pv.Cylinder(
+            center=(0, 0, radius), direction=(0, 0, 1), radius=6 * radius, height=2 * radius
+        )
         plotter.add_mesh(clamp, color="#404040")
         fe = float(ws["Fe"].values[fe_index])
         _finish(plotter, path, f"Deformed rods at Fe = {fe:.3g} N (grey: tips of all cases)")
@@ -171,9 +194,19 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
             surface.point_data["|u| [mm]"] = np.linalg.norm(u, axis=1) * MM
             plotter.add_mesh(reference, style="wireframe", color="#999999", opacity=0.25)
             plotter.add_mesh(
-                surface, scalars="|u| [mm]", cmap="plasma", smooth_shading=False, opacity=0.55,
-                scalar_bar_args={"title": "displacement [mm]", "color": "black", "vertical": True,
-                                 "position_x": 0.8, "position_y": 0.2, "height": 0.6},
+                surface,
+                scalars="|u| [mm]",
+                cmap="plasma",
+                smooth_shading=False,
+                opacity=0.55,
+                scalar_bar_args={
+                    "title": "displacement [mm]",
+                    "color": "black",
+                    "vertical": True,
+                    "position_x": 0.8,
+                    "position_y": 0.2,
+                    "height": 0.6,
+                },
             )
             caption = f"deformed FEM mesh coloured by |u| (field '{name}'), undeformed wireframe"
         else:

@@ -219,7 +219,7 @@ def torque_residual(rod_data, load_data, Q: np.ndarray, w: np.ndarray, out: np.n
 
 @njit(cache=True)
 def node_positions(Q: np.ndarray, w: np.ndarray, rest_lengths: np.ndarray, base: np.ndarray):
-    """Node positions (lab, m) from directors and stretch vectors: ``x_{i+1} = x_i + l_i Q_i^T w_i``."""
+    """Node positions (lab, m): ``x_{i+1} = x_i + l_i Q_i^T w_i`` from directors and stretches."""
     n = Q.shape[0]
     x = np.empty((n + 1, 3))
     x[0] = base
@@ -247,7 +247,9 @@ def rotate_elements(Q: np.ndarray, delta: np.ndarray, out: np.ndarray) -> None:
         rotation_matrix(neg, rot)
         for a in range(3):
             for b in range(3):
-                out[i, a, b] = rot[a, 0] * Q[i, 0, b] + rot[a, 1] * Q[i, 1, b] + rot[a, 2] * Q[i, 2, b]
+                out[i, a, b] = (
+                    rot[a, 0] * Q[i, 0, b] + rot[a, 1] * Q[i, 1, b] + rot[a, 2] * Q[i, 2, b]
+                )
 
 
 @njit(cache=True)

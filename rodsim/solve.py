@@ -84,8 +84,12 @@ def _torque_scale(rod: Rod, basis, params: np.ndarray) -> float:
     forces, moment, kappa0, _ = basis
     reach = np.abs(params).max(axis=0) if params.size else np.zeros(len(forces))
     load_moment = sum(
-        r * (np.abs(f).sum(axis=0).max() * rod.length + np.abs(mo).max()
-             + np.abs(k * rod.bend_twist).max())
+        r
+        * (
+            np.abs(f).sum(axis=0).max() * rod.length
+            + np.abs(mo).max()
+            + np.abs(k * rod.bend_twist).max()
+        )
         for r, f, mo, k in zip(reach, forces, moment, kappa0, strict=True)
     )
     return float(rod.bend_twist.max() / rod.length + load_moment)
@@ -145,9 +149,14 @@ def solve_path(
     else:
         directors = initial.directors.copy()
         p_start = np.asarray(initial_values, dtype=float)
-    tolerance = settings.relative_tolerance * _torque_scale(rod, basis, np.vstack([params, p_start]))
+    tolerance = settings.relative_tolerance * _torque_scale(
+        rod, basis, np.vstack([params, p_start])
+    )
     controls = (
-        tolerance, settings.max_iterations, settings.max_rotation_step, settings.min_load_step
+        tolerance,
+        settings.max_iterations,
+        settings.max_rotation_step,
+        settings.min_load_step,
     )
     positions, status, iterations, residual, steps = kernels.solve_cases(
         rod.kernel_data, basis, directors, p_start, params, rod.base_position, controls
@@ -187,8 +196,13 @@ def solve(
     else:
         start, start_loads = initial
         result = solve_path(
-            rod, Loads(), [start_loads, loads], np.array([[0.0, 1.0]]), settings,
-            initial=start, initial_values=np.array([0.0, 1.0, 0.0]),
+            rod,
+            Loads(),
+            [start_loads, loads],
+            np.array([[0.0, 1.0]]),
+            settings,
+            initial=start,
+            initial_values=np.array([0.0, 1.0, 0.0]),
         )
     code = int(result.status[0])
     return Equilibrium(
@@ -219,8 +233,9 @@ def snake_order(shape: tuple[int, int]) -> np.ndarray:
 def tangent_stiffness(rod: Rod, loads: Loads, equilibrium: Equilibrium) -> np.ndarray:
     """Tangent of the torque balance in the element rotations at ``equilibrium``.
 
-    Dense (3 nb, 3 nb) matrix over the ``nb`` free elements, N m/rad; the positions are eliminated exactly (dead loads),
-    so its eigenvalues decide the stability of the equilibrium of the full rod.
+    Dense (3 nb, 3 nb) matrix over the ``nb`` free elements, N m/rad. The positions are
+    eliminated exactly (dead loads), so its eigenvalues decide the stability of the
+    equilibrium of the full rod.
     """
     node_forces, moment, kappa0, sigma0 = loads.arrays(rod)
     load_data = (kappa0, sigma0, kernels.internal_forces(node_forces), moment)

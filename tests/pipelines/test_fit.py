@@ -12,6 +12,7 @@ import xarray as xr
 from pipelines.errors import UserError
 from pipelines.fit import (
     STUDY_COEFFICIENTS,
+    check_masks,
     compare_with_study,
     extrapolation_mask,
     fit_workspace,
@@ -129,6 +130,7 @@ def test_interpolation_and_extrapolation_errors_follow_their_definition():
     E, C, y = E.ravel(), C.ravel(), smooth_x(E, C).ravel()
 
     held = interpolation_mask(E, C, 0.2, seed=0)
+    np.testing.assert_array_equal(check_masks(result, E, C)[0], held)
     interior = (E > 0) & (E < 6) & (C > 0) & (C < 10)
     assert held.sum() == round(0.2 * interior.sum()) and not np.any(held & ~interior)
     coef = np.linalg.lstsq(monomial_design(E[~held], C[~held], 3), y[~held], rcond=None)[0]
@@ -187,6 +189,9 @@ def test_user_errors():
     with pytest.raises(UserError, match="--max-order"):
         fit_workspace(ds, max_order=0)
     assert fit_workspace(ds, order="3")["outputs"]["ux"]["order"] == 3
+    stacked = xr.concat([ds, ds], dim="length")  # another swept quantity, not selected
+    with pytest.raises(UserError, match="dims"):
+        fit_workspace(stacked)
 
 
 def test_measured_data_with_only_the_required_variables(tmp_path):

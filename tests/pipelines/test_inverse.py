@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+import tomllib
 
 import numpy as np
 import pytest
 import xarray as xr
 
+from pipelines.config import default_toml, parse_config
 from pipelines.errors import UserError
 from pipelines.fit import fit_workspace
 from pipelines.inverse import (
@@ -16,9 +18,11 @@ from pipelines.inverse import (
     invert_tip_x,
     invert_tip_x_batch,
     reachable_x_range,
+    rest_tip_x,
     rod_forward,
 )
 from pipelines.surrogate import PolynomialSurrogate, Scaling, fit_polynomial
+from pipelines.sweep import run_sweep
 
 FE = np.arange(0.0, 6.25, 0.5)  # N
 FC = np.arange(0.0, 10.25, 0.5)  # N
@@ -77,8 +81,11 @@ def test_surrogate_estimate_without_the_rod(arc_surrogate):
 
 
 def test_unreachable_target_reports_the_range(arc_surrogate):
-    low, high = reachable_x_range(arc_surrogate, 3.0)
-    assert low == pytest.approx(0.0, abs=1e-6) and high == pytest.approx(arc_tip_x(3, 10), abs=1e-5)
+    E, C = np.meshgrid(FE, FC, indexing="ij")
+    fit_error = np.abs(arc_surrogate(E, C) - arc_tip_x(E, C)).max()
+    low, high = reachable_x_range(arc_surrogate, 3.0)  # x(Fc) rises monotonically here
+    assert low == pytest.approx(0.0, abs=fit_error)
+    assert high == pytest.approx(arc_tip_x(3.0, 10.0), abs=fit_error)
     with pytest.raises(Unreachable) as info:
         invert_tip_x(3.0, 0.5, arc_surrogate)
     assert info.value.x_range == (low, high) and info.value.Fc_range == (0.0, 10.0)
@@ -101,6 +108,24 @@ def test_non_monotone_surrogate_takes_the_lowest_force():
     assert reachable_x_range(ux, 1.0) == pytest.approx((0.0, 0.025), abs=1e-15)
     assert invert_tip_x(1.0, 0.016, ux).Fc == pytest.approx(2.0, rel=1e-12)  # not 8 N
     assert invert_tip_x(1.0, 0.025, ux).Fc == pytest.approx(5.0, rel=1e-6)  # at the fold
+
+
+def test_the_rod_decides_reachability_near_the_edge():
+    # The surrogate is 1 mm low everywhere: x_s = 4e-3 Fc - 1e-3, the rod x = 4e-3 Fc.
+    biased = PolynomialSurrogate.from_monomial([-1e-3, 0, 4e-3], Scaling(3, 3), Scaling(5, 5))
+
+    def rod(Fe, Fc):
+        return 4e-3 * Fc
+
+    # Beyond the surrogate's top (0.039 m) but within the rod's (0.04 m): solved on the rod.
+    result = invert_tip_x(1.0, 0.0395, biased, forward=rod)
+    assert result.status == "ok" and math.isnan(result.Fc_surrogate)
+    assert result.Fc == pytest.approx(0.0395 / 4e-3, abs=1e-9 / 4e-3)
+    assert result.x_range == pytest.approx((0.0, 0.04), abs=1e-15)
+    # Within the surrogate's range but below the rod's (x >= 0): unreachable, rod's range.
+    with pytest.raises(Unreachable) as info:
+        invert_tip_x(1.0, -5e-4, biased, forward=rod)
+    assert info.value.x_range == pytest.approx((0.0, 0.04), abs=1e-15)
 
 
 def test_rest_offset_and_fit_json_input():
@@ -130,33 +155,32 @@ def test_pressure_of_a_circular_chamber():
     assert chamber_pressure(5.0, math.pi * ri**2) == pytest.approx(5.0 / (math.pi * 1.6e-5))
 
 
+def small_config():
+    """The default study on a coarser rod and grid (same physics; fast)."""
+    data = tomllib.loads(default_toml())
+    data["robot"]["elements"] = 20
+    data["sweep"]["Fe"]["step"] = data["sweep"]["Fc"]["step"] = 1.0
+    data["execution"] = {"workers": 1}
+    return parse_config(data)
+
+
 def test_round_trip_on_the_rod_solver():
-    rodsim = pytest.importorskip("rodsim")
-    if not hasattr(rodsim, "solve"):
-        pytest.skip("rodsim.solve does not exist yet")
-    section = rodsim.tube_bundle(3, 0.004, 0.0075, 0.0113, 4.75e5, 0.49, 1100.0)
-    rod = rodsim.Rod((rodsim.Module(0.112, 20, section),))
-    unit_Fe = rodsim.Loads(tip_force=np.array([0.0, 0.0, -1.0]))
-    unit_Fc = rodsim.Loads(chamber_forces=(np.array([1.0]),))
-    Fe, Fc = np.arange(0.0, 6.5, 1.0), np.arange(0.0, 10.5, 1.0)
-    E, C = np.meshgrid(Fe, Fc, indexing="ij")
-    order = rodsim.snake_order(E.shape)
-    path = rodsim.solve_path(
-        rod,
-        rodsim.Loads(),
-        [unit_Fe, unit_Fc],
-        np.column_stack([E.ravel()[order], C.ravel()[order]]),
-    )
-    assert path.converged.all()
-    x = np.empty(E.size)
-    x[order] = path.positions[:, -1, 0]
-    surrogate = fit_polynomial(E, C, x, order=4).surrogate
-    forward = rod_forward(rod, unit_Fe, unit_Fc)
+    config = small_config()
+    workspace = run_sweep(config, show_progress=False)
+    assert workspace["converged"].all()
+    fit = fit_workspace(workspace, order=4)
+    forward = rod_forward(config)
+    assert rest_tip_x(config) == 0.0  # hanging from the origin: x = ux
 
     rng = np.random.default_rng(7)
     for fe, fc in zip(rng.uniform(0, 6, 20), rng.uniform(0.5, 9.5, 20), strict=True):
         target = forward(fe, fc)
-        result = invert_tip_x(fe, target, surrogate, forward=forward, tolerance=1e-9)
-        assert result.status == "ok"
-        assert abs(forward(fe, result.Fc) - target) <= 1e-6
+        result = invert_tip_x(fe, target, fit, forward=forward, tolerance=1e-9)
+        assert result.status == "ok" and result.forward_calls <= 8
+        assert abs(forward(fe, result.Fc) - target) <= 1e-6  # the acceptance
         assert abs(result.residual) <= 1e-9
+        assert result.Fc == pytest.approx(fc, abs=1e-6)
+    pressure = invert_tip_x(3.0, 0.01, fit, chamber_area=workspace.attrs["chamber_area"]).pressure
+    assert pressure == pytest.approx(
+        invert_tip_x(3.0, 0.01, fit).Fc / (np.pi * 0.004**2), rel=1e-12
+    )  # p = Fc / (pi ri^2) with the default bore ri = 4 mm

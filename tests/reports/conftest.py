@@ -210,10 +210,17 @@ def _module_mesh(centerline: np.ndarray, rest: np.ndarray) -> meshio.Mesh:
 
     for k, a, b in itertools.product(range(nz - 1), range(nxy - 1), range(nxy - 1)):
         lo = [idx(k, a, b), idx(k, a + 1, b), idx(k, a + 1, b + 1), idx(k, a, b + 1)]
-        hi = [idx(k + 1, a, b), idx(k + 1, a + 1, b), idx(k + 1, a + 1, b + 1), idx(k + 1, a, b + 1)]
+        hi = [
+            idx(k + 1, a, b),
+            idx(k + 1, a + 1, b),
+            idx(k + 1, a + 1, b + 1),
+            idx(k + 1, a, b + 1),
+        ]
         cells.append(lo + hi)
     return meshio.Mesh(
-        np.array(pts), [("hexahedron", np.array(cells))], point_data={"displacement": np.array(disp)}
+        np.array(pts),
+        [("hexahedron", np.array(cells))],
+        point_data={"displacement": np.array(disp)},
     )
 
 
@@ -223,7 +230,11 @@ def make_validation(path: Path, ws: xr.Dataset, run_dir: Path) -> xr.Dataset:
     fem_dir = run_dir / "fem"
     fem_dir.mkdir(exist_ok=True)
     rest = np.stack(
-        [np.zeros(len(ws["node"])), np.zeros(len(ws["node"])), -np.linspace(0, LENGTH, len(ws["node"]))],
+        [
+            np.zeros(len(ws["node"])),
+            np.zeros(len(ws["node"])),
+            -np.linspace(0, LENGTH, len(ws["node"])),
+        ],
         axis=1,
     )
     rows: dict[str, list[Any]] = {}
@@ -256,8 +267,13 @@ def make_validation(path: Path, ws: xr.Dataset, run_dir: Path) -> xr.Dataset:
         rel = f"fem/point_{n}.vtu"
         meshio.write(run_dir / rel, _module_mesh(ws["centerline"].values[i, j], rest))
         vtus.append(rel)
-    units = {"Fe": "N", "Fc": "N", "pressure": "Pa", "tip_error_percent_length": "%",
-             "wall_time": "s"}
+    units = {
+        "Fe": "N",
+        "Fc": "N",
+        "pressure": "Pa",
+        "tip_error_percent_length": "%",
+        "wall_time": "s",
+    }
     data = {}
     for key, values in rows.items():
         arr = np.array(values)
@@ -310,3 +326,9 @@ def run_factory(tmp_path: Path) -> Callable[..., Path]:
         return make_run(tmp_path / f"run{next(counter)}", **kwargs)
 
     return factory
+
+
+@pytest.fixture(scope="session")
+def full_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A complete synthetic run folder: workspace, fit, validation and .vtu files."""
+    return make_run(tmp_path_factory.mktemp("full") / "run")

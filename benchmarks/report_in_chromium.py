@@ -1,0 +1,193 @@
+"""Open a run's report in headless Chromium and check that every image loaded.
+
+Usage::
+
+    python benchmarks/report_in_chromium.py RUN_DIR [--screenshot FILE] [--width PX]
+
+The report page itself has no script. A probe copy of it is written to a temporary folder with
+a ``<base>`` pointing at ``RUN_DIR/report/`` and a small onload script that marks every
+``<img>`` with whether it decoded (``naturalWidth > 0``); Chromium's ``--dump-dom`` prints the
+marked DOM, which is parsed here. A full-page screenshot of the real page is written too.
+Exit code 0 when the page has images and all of them loaded, 1 otherwise, 2 on bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from html.parser import HTMLParser
+from pathlib import Path
+
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--no-first-run",
+    "--hide-scrollbars",
+]
+PROBE = """<script>
+window.addEventListener("load", function () {
+  for (const img of document.images) {
+    img.setAttribute("data-loaded", String(img.complete && img.naturalWidth > 0));
+    img.setAttribute("data-natural", img.naturalWidth + "x" + img.naturalHeight);
+  }
+  document.body.setAttribute("data-height", String(document.documentElement.scrollHeight));
+  document.body.setAttribute("data-probe", "done");
+});
+</script>"""
+MAX_HEIGHT = 16000
+
+
+class _Images(HTMLParser):
+    """Collect ``<img>`` attributes and the probe's marks from a dumped DOM."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.images: list[dict[str, str | None]] = []
+        self.body: dict[str, str | None] = {}
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        if tag == "img":
+            self.images.append(dict(attrs))
+        elif tag == "body":
+            self.body = dict(attrs)
+
+
+def find_chromium() -> str:
+    """Path of a Chromium executable.
+
+    Returns
+    -------
+    str
+        The executable.
+
+    Raises
+    ------
+    SystemExit
+        With code 2 when none is installed.
+    """
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    sys.exit("no chromium found: apt-get update && apt-get install -y chromium")
+
+
+def _run(chromium: str, profile: Path, args: list[str], timeout: float) -> str:
+    """Run Chromium once with the fixed flags and a private profile; return its stdout."""
+    cmd = [chromium, *FLAGS, f"--user-data-dir={profile}", *args]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
+    if done.returncode != 0:
+        raise RuntimeError(f"chromium exited {done.returncode}: {done.stderr[-2000:]}")
+    return done.stdout
+
+
+def check_report(
+    run_dir: Path, screenshot: Path | None = None, width: int = 1280, timeout: float = 90.0
+) -> dict[str, object]:
+    """Load ``run_dir/report/index.html`` in headless Chromium and report on its images.
+
+    Parameters
+    ----------
+    run_dir : Path
+        Run folder holding ``report/index.html``.
+    screenshot : Path or None, optional
+        Where to write a full-page PNG screenshot; None for no screenshot.
+    width : int, optional
+        Browser window width in CSS pixels.
+    timeout : float, optional
+        Seconds allowed for each Chromium run.
+
+    Returns
+    -------
+    dict
+        ``images`` (count), ``loaded`` (count), ``failed`` (list of src), ``height`` (page
+        height in pixels), ``seconds`` and ``screenshot`` (path or None).
+    """
+    page = (Path(run_dir) / "report" / "index.html").resolve()
+    if not page.is_file():
+        sys.exit(f"{page} does not exist: build the report first")
+    chromium = find_chromium()
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="report-probe-") as tmp:
+        tmp_dir = Path(tmp)
+        html = page.read_text(encoding="utf-8")
+        base = f'<base href="{page.parent.as_uri()}/">'
+        probe_html = html.replace("<head>", "<head>" + base, 1).replace(
+            "</body>", PROBE + "</body>"
+        )
+        probe = tmp_dir / "probe.html"
+        probe.write_text(probe_html, encoding="utf-8")
+        dom = _run(
+            chromium,
+            tmp_dir / "profile",
+            ["--virtual-time-budget=10000", "--dump-dom", probe.as_uri()],
+            timeout,
+        )
+        parser = _Images()
+        parser.feed(dom)
+        if parser.body.get("data-probe") != "done":
+            raise RuntimeError("the probe script did not run before the DOM was dumped")
+        height = int(parser.body.get("data-height") or 2000)
+        if screenshot is not None:
+            screenshot = Path(screenshot).resolve()
+            screenshot.parent.mkdir(parents=True, exist_ok=True)
+            _run(
+                chromium,
+                tmp_dir / "profile",
+                [
+                    f"--window-size={width},{min(height, MAX_HEIGHT)}",
+                    f"--screenshot={screenshot}",
+                    "--virtual-time-budget=10000",
+                    page.as_uri(),
+                ],
+                timeout,
+            )
+    failed = [str(i.get("src")) for i in parser.images if i.get("data-loaded") != "true"]
+    return {
+        "images": len(parser.images),
+        "loaded": len(parser.images) - len(failed),
+        "failed": failed,
+        "sizes": {str(i.get("src")): i.get("data-natural") for i in parser.images},
+        "height": height,
+        "seconds": round(time.perf_counter() - start, 2),
+        "screenshot": str(screenshot) if screenshot is not None else None,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        Arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 when every image loaded, 1 otherwise.
+    """
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument(
+        "--screenshot", type=Path, default=None, help="full-page PNG to write (default: none)"
+    )
+    parser.add_argument("--width", type=int, default=1280)
+    args = parser.parse_args(argv)
+    result = check_report(args.run_dir, args.screenshot, args.width)
+    print(json.dumps(result, indent=1))
+    ok = result["images"] > 0 and not result["failed"]
+    print("all images loaded" if ok else "SOME IMAGES DID NOT LOAD")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,273 @@
+"""Specification of femcheck.mesh on coarse meshes, against the closed-form sizes of the geometry.
+
+Straight-sided tetrahedra replace every circle of radius r by an inscribed polygon with chords of
+length at most c: c <= h on the circles themselves (gmsh splits a curve into ceil(length / h)
+pieces) and c <= 1.5 h across a surface triangle (``MAX_EDGE_OVER_H``, a specification of the
+mesher checked below). Such a polygon's area falls short of pi r^2 by pi r^2 (1 - sin(theta)/theta)
+with theta = 2 asin(c / 2r): that bounds every volume. A triangle spanning a cylinder is tilted
+from it by at most theta / 2, so a triangulated cylinder's area is within the fraction
+1 / cos(theta / 2) - 1 of the exact one, either way (a Schwarz lantern can exceed it).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+import skfem
+from skfem import ElementTetP2, FacetBasis, Functional
+
+import femcheck.mesh
+from femcheck.errors import GeometryError
+from femcheck.geometry import ClosedTube, ModuleGeometry, SolidCylinder
+from femcheck.mesh import build_mesh, curve_bores, mesh_cache_key, tip_centre_node
+
+H = 0.004  # coarse on purpose: the defects scale with (h / r)^2 and are bounded exactly
+MAX_EDGE_OVER_H = 1.5
+GEOMETRY = ModuleGeometry()
+
+
+def chord_angle(radius: float, chord: float = MAX_EDGE_OVER_H * H) -> float:
+    return 2.0 * math.asin(min(1.0, chord / (2.0 * radius)))
+
+
+def disc_deficit(radius: float, chord: float = MAX_EDGE_OVER_H * H) -> float:
+    """Largest area lost by an inscribed polygon with chords up to ``chord`` [m^2]."""
+    theta = chord_angle(radius, chord)
+    return math.pi * radius**2 * (1.0 - math.sin(theta) / theta)
+
+
+def lateral_area_fraction(radius: float) -> float:
+    """Largest relative error of a triangulated cylinder's area [-]."""
+    return 1.0 / math.cos(chord_angle(radius) / 2.0) - 1.0
+
+
+def tet_volumes(mesh: skfem.MeshTet, elements=None) -> np.ndarray:
+    t = mesh.t if elements is None else mesh.t[:, elements]
+    a, b, c, d = (mesh.p[:, t[i]] for i in range(4))
+    return np.abs(np.einsum("ij,ij->j", np.cross(b - a, c - a, axis=0), d - a)) / 6.0
+
+
+def facet_areas(mesh: skfem.MeshTet, facets) -> np.ndarray:
+    x = mesh.p[:, mesh.facets[:, facets]]
+    return np.linalg.norm(np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0], axis=0), axis=0) / 2
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("meshes")
+
+
+@pytest.fixture(scope="module")
+def module_mesh(cache_dir):
+    return build_mesh(GEOMETRY, H, cache_dir=cache_dir)
+
+
+@pytest.fixture(scope="module")
+def half_mesh(cache_dir):
+    return build_mesh(GEOMETRY, H, half=True, cache_dir=cache_dir)
+
+
+def test_module_mesh_carries_the_named_groups(module_mesh):
+    assert set(module_mesh.boundaries) == {"clamp", "tip", "chamber_1", "chamber_2", "chamber_3"}
+    assert set(module_mesh.subdomains) == {"silicone", "links", "rings"}
+
+
+def test_material_groups_partition_the_elements(module_mesh):
+    labels = np.concatenate([np.asarray(v) for v in module_mesh.subdomains.values()])
+    np.testing.assert_array_equal(np.sort(labels), np.arange(module_mesh.t.shape[1]))
+
+
+def test_clamp_is_the_plane_z_0_and_tip_the_plane_z_minus_length(module_mesh):
+    clamp = module_mesh.p[2, module_mesh.facets[:, module_mesh.boundaries["clamp"]]]
+    tip = module_mesh.p[2, module_mesh.facets[:, module_mesh.boundaries["tip"]]]
+    np.testing.assert_allclose(clamp, 0.0, atol=1e-12)
+    np.testing.assert_allclose(tip, -GEOMETRY.length, atol=1e-12)
+
+
+def test_clamp_and_tip_cover_the_whole_cap_disc(module_mesh):
+    disc = math.pi * GEOMETRY.cap_radius**2
+    for name in ("clamp", "tip"):
+        area = facet_areas(module_mesh, module_mesh.boundaries[name]).sum()
+        assert 0.0 < disc - area <= disc_deficit(GEOMETRY.cap_radius, chord=H)
+
+
+def test_each_chamber_surface_lies_on_its_bore_or_its_closing_caps(module_mesh):
+    for bore in GEOMETRY.chamber_bores():
+        x = module_mesh.p[:, module_mesh.facets[:, module_mesh.boundaries[bore.name]]]
+        x = x.reshape(3, -1)
+        on_wall = np.abs(bore.radial_distance(x) - bore.radius) < 1e-9
+        on_caps = (np.isclose(x[2], bore.z_top) | np.isclose(x[2], bore.z_bottom)) & (
+            bore.radial_distance(x) <= bore.radius + 1e-9)
+        assert np.all(on_wall | on_caps)
+
+
+def test_chamber_wetted_area_is_bore_wall_plus_caps_within_the_polygon_bound(module_mesh):
+    for bore in GEOMETRY.chamber_bores():
+        area = facet_areas(module_mesh, module_mesh.boundaries[bore.name]).sum()
+        wall = 2 * math.pi * bore.radius * (bore.z_top - bore.z_bottom)
+        bound = wall * lateral_area_fraction(bore.radius) + 2 * disc_deficit(bore.radius, H)
+        assert abs(bore.wetted_area - area) <= bound
+
+
+def volume_bounds() -> dict[str, float]:
+    """Largest volume error of each group of the full module [m^3] (polygon deficits x heights)."""
+    n, caps = GEOMETRY.chamber_count, GEOMETRY.base_cap_thickness + GEOMETRY.end_cap_thickness
+    spans = sum(top - bottom for top, bottom in GEOMETRY.gaps())
+    links = GEOMETRY.link_thickness * len(GEOMETRY.link_position_fractions)
+    ring_length = GEOMETRY.ring_width * len(GEOMETRY.ring_spans())
+    ring_outer = GEOMETRY.outer_radius + GEOMETRY.ring_thickness
+    rim, ro, ri = GEOMETRY.cap_radius, GEOMETRY.outer_radius, GEOMETRY.inner_radius
+    return {
+        "silicone": disc_deficit(rim) * caps + n * spans * (disc_deficit(ro) + disc_deficit(ri)),
+        "links": (disc_deficit(rim) + n * disc_deficit(ri)) * links,
+        "rings": n * ring_length * (disc_deficit(ring_outer) + disc_deficit(ro)),
+    }
+
+
+def test_group_volumes_match_the_closed_form_within_the_polygon_bound(module_mesh):
+    exact, bounds = GEOMETRY.volumes(), volume_bounds()
+    for name, elements in module_mesh.subdomains.items():
+        volume = tet_volumes(module_mesh, elements).sum()
+        assert abs(volume - exact[name]) <= bounds[name], name
+
+
+def test_surface_edges_stay_within_one_and_a_half_mesh_sizes(module_mesh):
+    edges = np.unique(module_mesh.f2e[:, module_mesh.boundary_facets()])
+    x = module_mesh.p[:, module_mesh.edges[:, edges]]
+    assert np.linalg.norm(x[:, 0] - x[:, 1], axis=0).max() <= MAX_EDGE_OVER_H * H
+
+
+def test_volumes_share_nodes_at_their_interfaces(module_mesh):
+    rounded = np.round(module_mesh.p / 1e-9).astype(np.int64)
+    assert np.unique(rounded, axis=1).shape[1] == module_mesh.p.shape[1]
+
+
+def test_rings_are_bonded_to_the_tube_walls_over_their_whole_bore(module_mesh):
+    ring = np.zeros(module_mesh.t.shape[1], dtype=bool)
+    ring[module_mesh.subdomains["rings"]] = True
+    interior = np.nonzero(module_mesh.f2t[1] >= 0)[0]
+    left, right = module_mesh.f2t[:, interior]
+    contact = facet_areas(module_mesh, interior[ring[left] != ring[right]]).sum()
+    ro, w = GEOMETRY.outer_radius, GEOMETRY.ring_width
+    count = GEOMETRY.chamber_count * len(GEOMETRY.ring_spans())
+    bore = 2 * math.pi * ro * w * count
+    assert abs(bore - contact) <= bore * lateral_area_fraction(ro)
+
+
+def test_a_vertex_sits_at_the_tip_face_centre(module_mesh, half_mesh):
+    for mesh in (module_mesh, half_mesh):
+        node = tip_centre_node(mesh, GEOMETRY)
+        np.testing.assert_allclose(mesh.p[:, node], GEOMETRY.tip_centre, atol=1e-12)
+
+
+def test_half_model_keeps_y_at_most_0_with_chambers_1_and_2(half_mesh):
+    assert half_mesh.p[1].max() <= 1e-12
+    assert set(half_mesh.boundaries) == {"clamp", "tip", "chamber_1", "chamber_2", "symmetry"}
+
+
+def test_half_model_symmetry_face_is_the_plane_y_0(half_mesh):
+    y = half_mesh.p[1, half_mesh.facets[:, half_mesh.boundaries["symmetry"]]]
+    np.testing.assert_allclose(y, 0.0, atol=1e-12)
+
+
+def test_half_model_holds_half_of_the_closed_form_volume(half_mesh):
+    exact = sum(GEOMETRY.volumes().values())
+    half = tet_volumes(half_mesh).sum()
+    assert abs(2 * half - exact) <= sum(volume_bounds().values())
+
+
+def test_circles_are_split_into_chords_no_longer_than_h(module_mesh):
+    bore = GEOMETRY.chamber_bores()[0]
+    edges = module_mesh.edges
+    a, b = module_mesh.p[:, edges[0]], module_mesh.p[:, edges[1]]
+    rim = (np.isclose(a[2], bore.z_top) & np.isclose(b[2], bore.z_top)
+           & np.isclose(bore.radial_distance(a), bore.radius)
+           & np.isclose(bore.radial_distance(b), bore.radius))
+    assert rim.sum() >= 2 * math.pi * bore.radius / H
+    assert np.linalg.norm(a[:, rim] - b[:, rim], axis=0).max() <= H
+
+
+def test_curved_bores_restore_the_cap_area_that_sets_the_chamber_force(module_mesh):
+    # P2 interpolation of an arc of angle theta errs by at most r theta^3 / (72 sqrt 3) radially
+    curved = curve_bores(module_mesh, GEOMETRY)
+    bore = GEOMETRY.chamber_bores()[0]
+    facets = np.asarray(module_mesh.boundaries[bore.name])
+    heights = module_mesh.p[2, module_mesh.facets[:, facets]]
+    cap = facets[np.all(np.isclose(heights, bore.z_top), axis=0)]
+    area = Functional(lambda w: 1.0 + 0.0 * w.x[0]).assemble(
+        FacetBasis(curved, ElementTetP2(), facets=cap))
+    theta = chord_angle(bore.radius, chord=H)
+    bound = 2 * math.pi * bore.radius**2 * theta**3 / (72 * math.sqrt(3))
+    assert abs(area - math.pi * bore.radius**2) <= bound
+
+
+def test_curved_elements_keep_a_positive_jacobian(module_mesh):
+    curved = curve_bores(module_mesh, GEOMETRY)
+    straight = skfem.MeshTet2.from_mesh(module_mesh).doflocs
+    ratio = femcheck.mesh._jacobian_ratio(curved, straight, np.arange(module_mesh.t.shape[1]))
+    assert ratio.min() >= 0.1
+
+
+def test_solid_cylinder_mesh_has_clamp_tip_and_its_volume(cache_dir):
+    cylinder = SolidCylinder(radius=0.01, length=0.1)
+    mesh = build_mesh(cylinder, 0.005, cache_dir=cache_dir)
+    assert set(mesh.boundaries) == {"clamp", "tip"} and set(mesh.subdomains) == {"silicone"}
+    theta = 2.0 * math.asin(MAX_EDGE_OVER_H * 0.005 / 0.02)
+    deficit = math.pi * 0.01**2 * (1 - math.sin(theta) / theta) * 0.1
+    assert 0.0 < cylinder.volumes()["silicone"] - tet_volumes(mesh).sum() <= deficit
+
+
+def test_closed_tube_mesh_has_one_closed_chamber(cache_dir):
+    tube = ClosedTube()
+    mesh = build_mesh(tube, 0.004, half=True, cache_dir=cache_dir)
+    assert set(mesh.boundaries) == {"clamp", "tip", "chamber_1", "symmetry"}
+    (bore,) = tube.chamber_bores()
+    x = mesh.p[:, mesh.facets[:, mesh.boundaries["chamber_1"]]].reshape(3, -1)
+    assert np.all(bore.radial_distance(x) <= bore.radius + 1e-9)
+
+
+def test_a_cache_hit_returns_the_same_mesh_without_calling_gmsh(cache_dir, monkeypatch):
+    geometry = ModuleGeometry(length=0.06, link_position_fractions=(0.5,), rings_per_gap=1)
+    start = time.perf_counter()
+    first = build_mesh(geometry, 0.005, cache_dir=cache_dir)
+    miss = time.perf_counter() - start
+
+    def no_gmsh(*args, **kwargs):
+        raise AssertionError("gmsh called on a cache hit")
+
+    monkeypatch.setattr(femcheck.mesh.gmsh, "initialize", no_gmsh)
+    start = time.perf_counter()
+    second = build_mesh(geometry, 0.005, cache_dir=cache_dir)
+    hit = time.perf_counter() - start
+    assert hit < miss
+    np.testing.assert_array_equal(first.p, second.p)
+    np.testing.assert_array_equal(first.t, second.t)
+    for name, facets in first.boundaries.items():
+        np.testing.assert_array_equal(facets, second.boundaries[name])
+
+
+def test_cache_key_follows_shape_size_and_half_flag_but_not_ring_material():
+    key = mesh_cache_key(GEOMETRY, H)
+    assert key != mesh_cache_key(GEOMETRY, H / 2)
+    assert key != mesh_cache_key(GEOMETRY, H, half=True)
+    assert key != mesh_cache_key(ModuleGeometry(ring_width=0.0015), H)
+    assert key == mesh_cache_key(ModuleGeometry(ring_youngs_modulus=5e6), H)
+
+
+@pytest.mark.parametrize(
+    ("geometry", "h", "field"),
+    [(ModuleGeometry(offset=0.008), H, "offset"),
+     (ModuleGeometry(ring_width=0.01), H, "ring_width"),
+     (GEOMETRY, 0.0, "h"),
+     (GEOMETRY, math.inf, "h")])
+def test_bad_input_is_rejected_before_gmsh_runs(geometry, h, field, tmp_path, monkeypatch):
+    def no_gmsh(*args, **kwargs):
+        raise AssertionError("gmsh called before validation")
+
+    monkeypatch.setattr(femcheck.mesh.gmsh, "initialize", no_gmsh)
+    with pytest.raises(GeometryError, match=f"^{field} = "):
+        build_mesh(geometry, h, cache_dir=tmp_path)
+    assert not any(tmp_path.iterdir())

@@ -1,0 +1,259 @@
+"""Specifications of the report: what `reports.build_report` must write and show."""
+
+from __future__ import annotations
+
+import doctest
+import importlib.util
+import json
+import shutil
+from collections.abc import Callable
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+import reports.data
+import reports.html
+from pipelines.errors import UserError
+from reports import build_report
+from reports.html import sci
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+class _Page(HTMLParser):
+    """Collect image sources, script tags and external references of a page."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.images: list[str] = []
+        self.scripts = 0
+        self.links: list[str] = []
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        values = dict(attrs)
+        if tag == "img":
+            self.images.append(values.get("src") or "")
+        if tag == "script":
+            self.scripts += 1
+        for key in ("href", "src"):
+            if values.get(key):
+                self.links.append(str(values[key]))
+
+
+def _parse(index: Path) -> _Page:
+    page = _Page()
+    page.feed(index.read_text(encoding="utf-8"))
+    return page
+
+
+@pytest.fixture(scope="module")
+def full_report(full_run: Path) -> Path:
+    """The report of a complete run (workspace, fit, validation with .vtu files)."""
+    return build_report(full_run)
+
+
+def test_report_is_written_where_promised(full_report: Path) -> None:
+    assert full_report.name == "index.html"
+    assert full_report.parent.name == "report"
+    assert not list(full_report.parent.parent.glob(".report-*")), "temporary folders left"
+
+
+def test_every_image_is_an_existing_nonempty_png_beside_the_page(full_report: Path) -> None:
+    page = _parse(full_report)
+    assert len(page.images) >= 9
+    for src in page.images:
+        assert "/" not in src and ":" not in src, f"{src} is not a file beside index.html"
+        path = full_report.parent / src
+        assert path.is_file(), src
+        assert path.stat().st_size > 1000, src
+        assert path.read_bytes()[:8] == PNG_SIGNATURE, src
+
+
+def test_page_is_self_contained(full_report: Path) -> None:
+    page = _parse(full_report)
+    assert page.scripts == 0
+    for link in page.links:
+        assert not link.startswith(("http:", "https:", "//", "file:")), link
+
+
+def test_page_shows_the_study_figures_and_tables(full_report: Path) -> None:
+    html = full_report.read_text(encoding="utf-8")
+    srcs = set(_parse(full_report).images)
+    for name in (
+        "centerlines.png",
+        "workspace.png",
+        "surfaces.png",
+        "cv.png",
+        "error_maps.png",
+        "validation_map.png",
+        "validation_tips.png",
+        "render_rods.png",
+    ):
+        assert name in srcs, name
+    assert any(s.startswith("render_fem_") for s in srcs)
+    for text in (
+        "Fig. 4A",
+        "Fig. 4B",
+        "Fig. 5",
+        "Table 1",
+        "Table 2",
+        "Cross-validation",
+        "Rod vs FEM",
+        "Timings",
+        "Versions",
+        "Resolved configuration",
+    ):
+        assert text in html, text
+
+
+def test_3d_renders_are_not_blank(full_report: Path) -> None:
+    renders = sorted(full_report.parent.glob("render_*.png"))
+    assert len(renders) >= 2
+    for path in renders:
+        img = imread(path)[..., :3]
+        background = img[0, -1]
+        differs = np.any(np.abs(img - background) > 0.05, axis=-1)
+        assert differs.mean() > 0.02, f"{path.name} is (nearly) blank"
+
+
+def test_numbers_on_the_page_come_from_the_files(full_report: Path) -> None:
+    run = full_report.parent.parent
+    html = full_report.read_text(encoding="utf-8")
+    fit = json.loads((run / "fit.json").read_text())
+    assert ">1.25<" in html  # solve_time attribute of workspace.nc
+    for out in fit["outputs"].values():
+        assert str(sci(out["coefficients"][4])) in html
+        assert f"{out['rmse'] * 1e3:.4g}" in html
+        assert f"{out['extrapolation']['rmse'] * 1e3:.4g}" in html
+    assert "(differs from fit.json)" not in html, "coefficients do not reproduce the stored RMSE"
+
+
+def test_non_converged_cases_are_shown_as_such(full_report: Path) -> None:
+    html = " ".join(full_report.read_text(encoding="utf-8").split())
+    assert "1 of 30 rod cases did not converge" in html
+    assert html.count("NOT converged</td>") == 1
+    assert "newton diverged" in html  # the FEM point that failed, with its reason
+    assert "did NOT converge" in html
+
+
+def test_user_strings_are_escaped(run_factory: Callable[..., Path]) -> None:
+    evil = "<script>alert('x')</script>"
+    run = run_factory(title=evil, validation=False, extra={"note": evil, evil: 1})
+    html = build_report(run, render_3d=False).read_text(encoding="utf-8")
+    assert "<script" not in html.lower()
+    assert "&lt;script&gt;" in html
+
+
+def test_without_validation_the_page_says_no_fem_validation(
+    run_factory: Callable[..., Path],
+) -> None:
+    index = build_report(run_factory(validation=False), render_3d=False)
+    html = " ".join(index.read_text(encoding="utf-8").split())
+    assert "No FEM validation was run" in html
+    assert not (index.parent / "validation_map.png").exists()
+
+
+def test_without_fit_the_page_says_so(run_factory: Callable[..., Path]) -> None:
+    index = build_report(run_factory(fit=False, validation=False), render_3d=False)
+    html = index.read_text(encoding="utf-8")
+    assert "No fit.json" in html
+    assert "surfaces.png" not in html
+    assert "centerlines.png" in html
+
+
+def test_without_held_out_points_only_the_box_is_marked(run_factory: Callable[..., Path]) -> None:
+    run = run_factory(validation=False)
+    fit = json.loads((run / "fit.json").read_text())
+    for out in fit["outputs"].values():
+        del out["interpolation"]["points"]
+    (run / "fit.json").write_text(json.dumps(fit))
+    html = " ".join(build_report(run, render_3d=False).read_text(encoding="utf-8").split())
+    assert "does not list the held-out points" in html
+
+
+def test_missing_workspace_is_a_user_error(tmp_path: Path) -> None:
+    with pytest.raises(UserError) as err:
+        build_report(tmp_path)
+    assert err.value.key == "run_dir"
+    assert "workspace.nc" in err.value.allowed
+    assert not (tmp_path / "report").exists()
+
+
+def test_workspace_missing_a_variable_is_a_user_error(run_factory: Callable[..., Path]) -> None:
+    import xarray as xr
+
+    run = run_factory(fit=False, validation=False)
+    with xr.open_dataset(run / "workspace.nc") as ds:
+        reduced = ds.drop_vars("centerline").load()
+    reduced.to_netcdf(run / "workspace.nc")
+    with pytest.raises(UserError, match="centerline"):
+        build_report(run)
+
+
+def test_rebuild_replaces_the_old_report(run_factory: Callable[..., Path]) -> None:
+    run = run_factory(validation=False)
+    first = build_report(run, render_3d=False)
+    (first.parent / "stale.png").write_bytes(b"old")
+    second = build_report(run, render_3d=False)
+    assert second == first
+    assert not (second.parent / "stale.png").exists()
+    assert not list(run.glob(".report-*"))
+
+
+def test_bad_term_is_a_user_error() -> None:
+    with pytest.raises(UserError):
+        reports.data.parse_term("Fe^2*P", ["Fe", "Fc"])
+
+
+def test_surrogate_evaluation_reproduces_a_known_cubic() -> None:
+    fe, fc = np.meshgrid(np.linspace(0, 6, 7), np.linspace(0, 10, 11), indexing="ij")
+    out = {
+        "terms": ["1", "Fe", "Fc", "Fe^2", "Fe*Fc", "Fc^2", "Fe^3", "Fe^2*Fc", "Fe*Fc^2", "Fc^3"],
+        "coefficients": [
+            0.00053,
+            -0.001239,
+            0.00431,
+            0.0005059,
+            -0.0008825,
+            -1.349e-5,
+            -5.366e-5,
+            6.66e-5,
+            4.519e-6,
+            -5.082e-7,
+        ],
+    }
+    c = out["coefficients"]
+    expected = (
+        c[0]
+        + c[1] * fe
+        + c[2] * fc
+        + c[3] * fe**2
+        + c[4] * fe * fc
+        + c[5] * fc**2
+        + c[6] * fe**3
+        + c[7] * fe**2 * fc
+        + c[8] * fe * fc**2
+        + c[9] * fc**3
+    )
+    got = reports.data.evaluate_surrogate(out, ["Fe", "Fc"], {"Fe": fe, "Fc": fc})
+    np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize("module", [reports.data, reports.html])
+def test_docstring_examples(module: object) -> None:
+    assert doctest.testmod(module).failed == 0  # type: ignore[arg-type]
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed")
+def test_report_loads_in_headless_chromium(full_report: Path) -> None:
+    script = Path(__file__).parents[2] / "benchmarks" / "report_in_chromium.py"
+    spec = importlib.util.spec_from_file_location("report_in_chromium", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    result = module.check_report(full_report.parent.parent)
+    assert result["images"] == len(_parse(full_report).images)
+    assert result["failed"] == []
