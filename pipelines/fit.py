@@ -28,6 +28,8 @@ Errors are measured
   is held out, the same order is refitted on the rest and evaluated on the held-out points;
 - by extrapolation: the same order is fitted on the points of an inner sub-box (each range
   shrunk by ``extrapolation_margin`` of its width on both sides) and evaluated on all others.
+A check whose training points cannot determine the order (too few, or rank deficient) reports
+``null`` errors (``held_out`` 0 for interpolation).
 
 Examples
 --------
@@ -303,7 +305,9 @@ def _select_order(orders: list[int], cv_rmse: list[float], scale: float) -> int:
     """Lowest order whose CV RMSE is within the round-off floor of the best one."""
     finite = [(o, r) for o, r in zip(orders, cv_rmse, strict=True) if math.isfinite(r)]
     if not finite:
-        raise UserError("--order", "auto", "a grid with more points than terms of order 1 (4)")
+        raise UserError(
+            "--order", "auto", "at least 4 cases not all on one line (order 1 has 3 terms)"
+        )
     best = min(r for _, r in finite)
     return min(o for o, r in finite if r <= best + CV_ROUNDOFF_FLOOR * scale)
 
@@ -320,14 +324,24 @@ def _fit_output(
 ) -> dict[str, Any]:
     scaling_Fe, scaling_Fc = Scaling.from_values(fe), Scaling.from_values(fc)
     top = max(max_order, order or 0)
-    cv_orders = [k for k in range(1, top + 1) if n_terms(k) < values.size]
-    cv_rmse = [
-        fit_polynomial(fe, fc, values, k, scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc).loo_rmse
-        for k in cv_orders
-    ]
+    # Orders the data determine: more points than terms and a full-rank design matrix.
+    cv_orders, cv_rmse = [], []
+    for k in range(1, top + 1):
+        if n_terms(k) < values.size:
+            trial = fit_polynomial(fe, fc, values, k, scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc)
+            if trial.rank == n_terms(k):
+                cv_orders.append(k)
+                cv_rmse.append(trial.loo_rmse)
     if order is None:
         order = _select_order(cv_orders, cv_rmse, float(np.max(np.abs(values))))
     fit = fit_polynomial(fe, fc, values, order, scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc)
+    if fit.rank < n_terms(order):
+        raise UserError(
+            "--order",
+            order,
+            f"an order the data determine: rank {fit.rank} < {n_terms(order)} terms with "
+            f"{np.unique(fe).size} distinct Fe and {np.unique(fc).size} distinct Fc values",
+        )
 
     interpolation: dict[str, Any] = {"held_out": 0, "rmse": None, "max_abs_error": None}
     if held_out.any() and np.sum(~held_out) >= n_terms(order):
@@ -339,8 +353,9 @@ def _fit_output(
             scaling_Fe=scaling_Fe,
             scaling_Fc=scaling_Fc,
         )
-        error = refit.surrogate(fe[held_out], fc[held_out]) - values[held_out]
-        interpolation = {"held_out": int(held_out.sum()), **_errors(error)}
+        if refit.rank == n_terms(order):
+            error = refit.surrogate(fe[held_out], fc[held_out]) - values[held_out]
+            interpolation = {"held_out": int(held_out.sum()), **_errors(error)}
 
     box = {
         "Fe": [float(fe[inner].min()), float(fe[inner].max())] if inner.any() else None,
@@ -349,8 +364,9 @@ def _fit_output(
     extrapolation: dict[str, Any] = {"inner_box": box, "rmse": None, "max_abs_error": None}
     if np.sum(inner) >= n_terms(order) and (~inner).any():
         inner_fit = fit_polynomial(fe[inner], fc[inner], values[inner], order)
-        error = inner_fit.surrogate(fe[~inner], fc[~inner]) - values[~inner]
-        extrapolation.update(_errors(error))
+        if inner_fit.rank == n_terms(order):  # else the inner box cannot fix this order
+            error = inner_fit.surrogate(fe[~inner], fc[~inner]) - values[~inner]
+            extrapolation.update(_errors(error))
 
     return {
         "order": order,
@@ -415,8 +431,8 @@ def fit_workspace(
     Raises
     ------
     UserError
-        Missing variable, unknown order string, an order with more terms than usable points,
-        ``max_order < 1``.
+        Missing variable, unknown order string, an order with more terms than usable points
+        or one the points do not determine (rank-deficient design), ``max_order < 1``.
 
     Examples
     --------

@@ -40,13 +40,15 @@ ROBOT_ATTRS = (
     ("shear_stiffness", "shear stiffness", "N"),
     ("chamber_area", "chamber area", "m²"),
     ("chamber_offset", "chamber offset a", "m"),
+    ("torsion_stiffness", "torsion stiffness GJ", "N m²"),
+    ("linear_density", "linear density", "kg/m"),
 )
 """Global attributes of ``workspace.nc`` shown as the robot's properties."""
 
 SOLVER_ATTRS = ("elements", "constitutive", "actuation")
 """Global attributes of ``workspace.nc`` shown as solver settings."""
 
-SOLVER_SECTIONS = ("solver", "numerics", "rod", "sweep", "execution")
+SOLVER_SECTIONS = ("solver", "numerics")
 """Top-level config sections shown again under solver settings when present."""
 
 
@@ -122,7 +124,8 @@ def _timings(data: RunData) -> list[dict[str, Any]]:
                     "source": "workspace.nc",
                     "name": k,
                     "value": float(v),
-                    "note": f"{n_cases} rod cases, {float(v) / n_cases * 1e3:.3g} ms per case",
+                    "note": f"{n_cases} rod cases: {float(v) / n_cases * 1e3:.3g} ms of wall time "
+                    "per case",
                 }
             )
     if data.fit is not None:
@@ -276,6 +279,7 @@ def _fit(data: RunData) -> dict[str, Any] | None:
         cv = out.get("cv") or {}
         interp = out.get("interpolation") or {}
         extrap = out.get("extrapolation") or {}
+        box = extrap.get("inner_box") or {}
         outputs.append(
             {
                 "name": name,
@@ -295,9 +299,9 @@ def _fit(data: RunData) -> dict[str, Any] | None:
                     {"order": o, "rmse": r}
                     for o, r in zip(cv.get("orders", []), cv.get("rmse", []), strict=False)
                 ],
-                "interp": interp,
-                "extrap": extrap,
-                "box": extrap.get("inner_box") or {},
+                "interp": {k: interp.get(k) for k in ("held_out", "rmse", "max_abs_error")},
+                "extrap": {k: extrap.get(k) for k in ("rmse", "max_abs_error")},
+                "box": box if box.get("Fe") and box.get("Fc") else None,
                 "has_points": bool(interp.get("points")),
             }
         )
@@ -306,11 +310,13 @@ def _fit(data: RunData) -> dict[str, Any] | None:
         for k, v in (data.fit.get("scaling") or {}).items()
         if isinstance(v, dict)
     ]
+    cases = data.fit.get("cases") if isinstance(data.fit.get("cases"), dict) else {}
     return {
         "source": data.fit.get("source", ""),
         "inputs": data.fit.get("inputs", []),
         "scaling": scaling,
         "outputs": outputs,
+        "cases": [{"name": k, "value": v} for k, v in cases.items()],
         "csv": (data.run_dir / "coefficients.csv").is_file(),
     }
 
@@ -393,6 +399,15 @@ def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
     """Write the matplotlib figures and describe them."""
     fe = float(data.workspace["Fe"].values[fe_index])
     entries = {}
+    geometry = figures.robot_geometry(data)
+    if geometry is not None:
+        figures.robot_sketch(geometry, out / "robot.png")
+        entries["robot"] = FigureEntry(
+            "robot.png",
+            "The module",
+            "Drawn to scale from config robot.chambers and robot.length; chamber 1 (red) is on "
+            "the −x side, so that its force Fc bends the module towards +x.",
+        )
     figures.centerlines(data, out / "centerlines.png", fe_index)
     entries["centerlines"] = FigureEntry(
         "centerlines.png",
@@ -479,6 +494,9 @@ def page_context(
         "run_name": data.run_dir.resolve().name,
         "versions": _versions(data),
         "robot": _robot(data),
+        "robot_config": _flatten(data.config["robot"], "robot")
+        if isinstance(data.config.get("robot"), dict)
+        else [],
         "grid": _grid(data),
         "config_sections": _config_sections(data.config),
         "config_json": json.dumps(data.config, indent=2, sort_keys=False),

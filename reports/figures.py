@@ -14,7 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
-from matplotlib import cm, colors  # noqa: E402
+from matplotlib import cm, colors, patches  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import PathPatch, Rectangle  # noqa: E402
@@ -133,11 +133,11 @@ def workspace_lines(data: RunData, path: Path) -> None:
     z = output_on_grid(data, "z") * MM
     ok = converged_grid(data)
     norm = colors.Normalize(fe.min(), fe.max())
-    cmap = matplotlib.colormaps["plasma"]
-    fig = Figure(figsize=(7.0, 5.6), layout="constrained")
+    cmap = colors.ListedColormap(matplotlib.colormaps["plasma"](np.linspace(0.0, 0.88, 256)))
+    fig = Figure(figsize=(7.4, 5.2), layout="constrained")
     ax = fig.add_subplot()
     for i in range(len(fe)):
-        colour = cmap(norm(fe[i]) * 0.9)
+        colour = cmap(norm(fe[i]))
         ax.plot(x[i], z[i], color=colour, lw=1.0)
         ax.plot(x[i][ok[i]], z[i][ok[i]], "o", color=colour, ms=3.5)
     if not ok.all():
@@ -190,7 +190,8 @@ def surfaces(data: RunData, path: Path) -> None:
             )
         ax.set_xlabel("$F_e$ [N]")
         ax.set_ylabel("$F_c$ [N]")
-        ax.set_zlabel(f"{_label(name)} [mm]")
+        ax.set_zlabel(f"{_label(name)} [mm]", labelpad=8)
+        ax.set_box_aspect(None, zoom=0.88)
         ax.set_title(f"{_label(name)}: order-{out['order']} polynomial (surface) and data")
         ax.view_init(elev=22, azim=-58)
         ax.legend(loc="upper left", fontsize=8)
@@ -213,7 +214,7 @@ def cv_curves(data: RunData, path: Path) -> None:
     for name, out in data.fit["outputs"].items():
         cv = out.get("cv") or {}
         orders = np.asarray(cv.get("orders", []), dtype=float)
-        rmse = np.asarray(cv.get("rmse", []), dtype=float) * MM
+        rmse = np.array([np.nan if r is None else r for r in cv.get("rmse", [])], float) * MM
         if orders.size == 0:
             continue
         (line,) = ax.plot(orders, rmse, "o-", label=f"{_label(name)} ({cv.get('method', 'cv')})")
@@ -230,13 +231,32 @@ def cv_curves(data: RunData, path: Path) -> None:
     _save(fig, path)
 
 
-def _outside_patch(box: dict[str, list[float]], fe: np.ndarray, fc: np.ndarray) -> PathPatch:
+def _cell_edges(values: np.ndarray, lo: float, hi: float) -> tuple[float, float]:
+    """Edges of the block of grid cells (centred on ``values``) whose centres lie in [lo, hi]."""
+    edges = (
+        np.concatenate(
+            [
+                [1.5 * values[0] - 0.5 * values[1]],
+                0.5 * (values[1:] + values[:-1]),
+                [1.5 * values[-1] - 0.5 * values[-2]],
+            ]
+        )
+        if values.size > 1
+        else np.array([values[0] - 0.5, values[0] + 0.5])
+    )
+    inside = np.flatnonzero((values >= lo - 1e-12) & (values <= hi + 1e-12))
+    if inside.size == 0:
+        return lo, hi
+    return float(edges[inside[0]]), float(edges[inside[-1] + 1])
+
+
+def _outside_patch(
+    box: tuple[float, float, float, float], fe: np.ndarray, fc: np.ndarray
+) -> PathPatch:
     """Hatched patch covering the grid outside the inner (fitting) box."""
-    pad_fe = 0.5 * (fe[1] - fe[0]) if fe.size > 1 else 0.5
-    pad_fc = 0.5 * (fc[1] - fc[0]) if fc.size > 1 else 0.5
-    x0, x1 = fe.min() - pad_fe, fe.max() + pad_fe
-    y0, y1 = fc.min() - pad_fc, fc.max() + pad_fc
-    (a0, a1), (b0, b1) = box["Fe"], box["Fc"]
+    x0, x1 = _cell_edges(fe, -np.inf, np.inf)
+    y0, y1 = _cell_edges(fc, -np.inf, np.inf)
+    a0, a1, b0, b1 = box
     outer = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
     inner = [(a0, b0), (a0, b1), (a1, b1), (a1, b0), (a0, b0)]
     codes = [MplPath.MOVETO] + [MplPath.LINETO] * 3 + [MplPath.CLOSEPOLY]
@@ -281,10 +301,11 @@ def error_maps(data: RunData, path: Path) -> None:
             handles.append(
                 Line2D([], [], marker="x", color="cyan", mew=2, ls="none", label="not converged")
             )
-        box = (out.get("extrapolation") or {}).get("inner_box")
-        if box:
-            (a0, a1), (b0, b1) = box["Fe"], box["Fc"]
-            ax.add_patch(_outside_patch(box, fe, fc))
+        box = (out.get("extrapolation") or {}).get("inner_box") or {}
+        if box.get("Fe") and box.get("Fc"):
+            a0, a1 = _cell_edges(fe, *box["Fe"])
+            b0, b1 = _cell_edges(fc, *box["Fc"])
+            ax.add_patch(_outside_patch((a0, a1, b0, b1), fe, fc))
             ax.add_patch(
                 Rectangle((a0, b0), a1 - a0, b1 - b0, fill=False, ec="white", lw=1.8, ls="--")
             )
@@ -430,4 +451,126 @@ def validation_tips(data: RunData, path: Path) -> None:
     _x_z_axes(ax)
     ax.set_title("Tip positions: rod model vs 3D FEM")
     ax.legend(fontsize=8, loc="best")
+    _save(fig, path)
+
+
+def robot_geometry(data: RunData) -> dict[str, float] | None:
+    """Chamber geometry of the resolved config, when it states one.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    dict or None
+        ``count``, ``inner_radius``, ``outer_radius``, ``offset`` [m] and ``length`` [m] from
+        ``config["robot"]``, or None when any of them is missing or not a positive number.
+    """
+    robot = data.config.get("robot")
+    if not isinstance(robot, dict) or not isinstance(robot.get("chambers"), dict):
+        return None
+    chambers = robot["chambers"]
+    values = {
+        "count": chambers.get("count"),
+        "inner_radius": chambers.get("inner_radius"),
+        "outer_radius": chambers.get("outer_radius"),
+        "offset": chambers.get("offset"),
+        "length": robot.get("length", data.workspace.attrs.get("length")),
+    }
+    try:
+        geometry = {k: float(v) for k, v in values.items()}
+    except (TypeError, ValueError):
+        return None
+    if not all(np.isfinite(v) and v > 0 for v in geometry.values()):
+        return None
+    return geometry
+
+
+def robot_sketch(geometry: dict[str, float], path: Path) -> None:
+    """Cross-section and side view of the module drawn to scale from its config.
+
+    Chamber k (k = 1, 2, ...) is drawn at the angle π + 2π(k − 1)/count, so chamber 1 sits on
+    the −x side: extending it bends the module towards +x, the direction in which the tip
+    moves as Fc grows.
+
+    Parameters
+    ----------
+    geometry : dict
+        Output of :func:`robot_geometry`.
+    path : Path
+        PNG to write.
+    """
+    n = int(geometry["count"])
+    ri, ro, a = (
+        geometry["inner_radius"] * MM,
+        geometry["outer_radius"] * MM,
+        geometry["offset"] * MM,
+    )
+    length = geometry["length"] * MM
+    fig = Figure(figsize=(7.6, 4.6), layout="constrained")
+    sec, side = fig.subplots(1, 2, width_ratios=[1.1, 1.0])
+    for k in range(n):
+        angle = np.pi + 2 * np.pi * k / n
+        cx, cy = a * np.cos(angle), a * np.sin(angle)
+        sec.add_patch(patches.Circle((cx, cy), ro, fc="#9ecae1", ec="k", lw=0.8))
+        sec.add_patch(patches.Circle((cx, cy), ri, fc="white", ec="k", lw=0.8))
+        label_r = a + ro + 0.12 * (a + ro)
+        sec.annotate(
+            str(k + 1),
+            (label_r * np.cos(angle), label_r * np.sin(angle)),
+            ha="center",
+            va="center",
+            fontsize=10,
+            color="#b00020" if k == 0 else "k",
+            weight="bold",
+        )
+    sec.plot(0, 0, "k+", ms=10)
+    sec.annotate("", (-a, 0), (0, 0), arrowprops={"arrowstyle": "<->", "lw": 0.9})
+    sec.text(
+        -a / 2,
+        -0.9 * ri,
+        f"a = {a:.3g} mm",
+        ha="center",
+        va="top",
+        fontsize=8,
+        bbox={"fc": "white", "ec": "none", "pad": 1},
+    )
+    sec.set_title(
+        f"Cross-section: {n} chambers, bore {2 * ri:.3g} mm, tube {2 * ro:.3g} mm", fontsize=9
+    )
+    sec.set_aspect("equal")
+    lim = (a + ro) * 1.3
+    sec.set_xlim(-lim, lim)
+    sec.set_ylim(-lim, lim)
+    sec.set_xlabel("x [mm]")
+    sec.set_ylabel("y [mm]")
+    half = a + ro
+    side.add_patch(Rectangle((-half, -length), 2 * half, length, fc="#deebf7", ec="k", lw=0.8))
+    for x0 in (-a, a):
+        side.plot([x0, x0], [0, -length], color="0.4", lw=0.8, ls=":")
+    side.plot([-1.6 * half, 1.6 * half], [0, 0], color="k", lw=3)
+    side.annotate(
+        "",
+        (0, -length - 0.22 * length),
+        (0, -length),
+        arrowprops={"arrowstyle": "-|>", "lw": 1.5, "color": "#b00020"},
+    )
+    side.text(0.08 * half, -length - 0.15 * length, "$F_e$", color="#b00020")
+    side.text(
+        -a,
+        -0.5 * length,
+        "1",
+        ha="center",
+        color="#b00020",
+        weight="bold",
+        bbox={"fc": "white", "ec": "none", "pad": 1},
+    )
+    side.set_title(f"Side view (x–z): L = {length:.4g} mm", fontsize=9)
+    side.set_aspect("equal")
+    side.set_xlim(-1.8 * half, 1.8 * half)
+    side.set_ylim(-1.3 * length, 0.08 * length)
+    side.set_xlabel("x [mm]")
+    side.set_ylabel("z [mm]")
     _save(fig, path)

@@ -46,11 +46,13 @@ def _plotter(pv: Any) -> Any:
     return plotter
 
 
-def _finish(plotter: Any, path: Path, title: str) -> None:
+def _finish(
+    plotter: Any, path: Path, title: str, view: tuple[float, float, float] = (0.3, -1.0, 0.25)
+) -> None:
     """Add axes in millimetres and a title, look at the x–z plane, and write the PNG.
 
-    The camera looks from −y (x to the right, z up), turned a little to show depth, and is
-    then fitted to the scene.
+    The camera looks from ``view`` (mostly −y: x to the right, z up, turned a little to show
+    depth) with a parallel projection fitted to the scene.
     """
     plotter.show_bounds(
         grid="back",
@@ -69,7 +71,7 @@ def _finish(plotter: Any, path: Path, title: str) -> None:
     xmin, xmax, ymin, ymax, zmin, zmax = plotter.bounds
     centre = np.array([(xmin + xmax) / 2, (ymin + ymax) / 2, (zmin + zmax) / 2])
     plotter.camera_position = [
-        tuple(centre + np.array([0.3, -1.0, 0.25])),
+        tuple(centre + np.array(view)),
         tuple(centre),
         (0.0, 0.0, 1.0),
     ]
@@ -105,7 +107,7 @@ def rod_family(data: RunData, path: Path, fe_index: int) -> None:
     lines = ws["centerline"].isel(Fe=fe_index).transpose("Fc", "node", "xyz").values * MM
     ok = converged_grid(data)[fe_index]
     length = float(np.nanmax(np.linalg.norm(np.diff(lines, axis=1), axis=2).sum(axis=1)))
-    radius = max(length / 90.0, 1e-6)
+    radius = max(length / 220.0, 1e-6)
     plotter = _plotter(pv)
     try:
         tubes = []
@@ -138,14 +140,19 @@ def rod_family(data: RunData, path: Path, fe_index: int) -> None:
         tips = tips[np.isfinite(tips).all(axis=1)] * MM
         if tips.size:
             plotter.add_mesh(
-                pv.PolyData(tips), color="#8c8c8c", point_size=6, render_points_as_spheres=True
+                pv.PolyData(tips), color="#8c8c8c", point_size=9, render_points_as_spheres=True
             )
         clamp = pv.Cylinder(
-            center=(0, 0, radius), direction=(0, 0, 1), radius=6 * radius, height=2 * radius
+            center=(0, 0, length / 80), direction=(0, 0, 1), radius=length / 12, height=length / 40
         )
         plotter.add_mesh(clamp, color="#404040")
         fe = float(ws["Fe"].values[fe_index])
-        _finish(plotter, path, f"Deformed rods at Fe = {fe:.3g} N (grey: tips of all cases)")
+        _finish(
+            plotter,
+            path,
+            f"Deformed rods at Fe = {fe:.3g} N (grey: tips of all cases)",
+            view=(0.7, -1.0, 0.35),
+        )
     finally:
         plotter.close()
 
@@ -158,6 +165,53 @@ def _displacement(mesh: Any) -> str | None:
     return None
 
 
+def _straightness(points: np.ndarray) -> float:
+    """Horizontal offset between the centroids of the top and bottom slabs of a point cloud.
+
+    The undeformed module is straight along z, so this is about zero for its reference
+    configuration and about the tip displacement for a deformed one.
+    """
+    z = points[:, 2]
+    band = 0.03 * max(float(np.ptp(z)), 1e-12)
+    top = points[z >= z.max() - band, :2].mean(axis=0)
+    bottom = points[z <= z.min() + band, :2].mean(axis=0)
+    return float(np.linalg.norm(top - bottom))
+
+
+def reference_and_deformed(
+    points: np.ndarray, displacement: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Tell whether mesh points are the reference or the deformed configuration.
+
+    The contract does not fix it (femcheck writes deformed points plus ``displacement``), so
+    the straighter of ``points`` and ``points − displacement`` is taken as the reference.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        Mesh points, shape (n, 3).
+    displacement : numpy.ndarray
+        Displacement at the points, shape (n, 3), same units.
+
+    Returns
+    -------
+    reference, deformed : numpy.ndarray
+        Points of the undeformed and the deformed configuration.
+    stored_deformed : bool
+        True when the file stores the deformed configuration.
+
+    Examples
+    --------
+    >>> ref = np.array([[0, 0, 0], [1, 0, 0], [0, 0, -10], [1, 0, -10]], float)
+    >>> u = np.array([[0, 0, 0], [0, 0, 0], [3, 0, 0], [3, 0, 0]], float)
+    >>> reference_and_deformed(ref + u, u)[2], reference_and_deformed(ref, u)[2]
+    (True, False)
+    """
+    if _straightness(points - displacement) < _straightness(points):
+        return points - displacement, points, True
+    return points, points + displacement, False
+
+
 def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
     """Render a deformed FEM module coloured by |u|, with the rod centreline overlaid.
 
@@ -166,8 +220,9 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
     data : RunData
         The loaded run.
     vtu : Path
-        FEM result mesh (reference coordinates plus a displacement point field, or a mesh
-        already in the deformed configuration when it has no displacement field).
+        FEM result mesh with a displacement point field (its points may be the reference or
+        the deformed configuration, see :func:`reference_and_deformed`), or a mesh already in
+        the deformed configuration when it has no displacement field.
     path : Path
         PNG to write.
     point : int or None
@@ -184,21 +239,22 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
         mesh = mesh.combine()
     name = _displacement(mesh)
     surface = mesh.extract_surface(algorithm=None)
-    surface.points = surface.points * MM
     plotter = _plotter(pv)
     try:
         if name is not None:
             u = np.asarray(surface.point_data[name], dtype=float)
+            ref_points, def_points, _ = reference_and_deformed(np.asarray(surface.points), u)
             reference = surface.copy()
-            surface.points = surface.points + u * MM
+            reference.points = ref_points * MM
+            surface.points = def_points * MM
             surface.point_data["|u| [mm]"] = np.linalg.norm(u, axis=1) * MM
-            plotter.add_mesh(reference, style="wireframe", color="#999999", opacity=0.25)
+            plotter.add_mesh(reference, style="wireframe", color="#999999", opacity=0.2)
             plotter.add_mesh(
                 surface,
                 scalars="|u| [mm]",
                 cmap="plasma",
                 smooth_shading=False,
-                opacity=0.55,
+                opacity=0.6,
                 scalar_bar_args={
                     "title": "displacement [mm]",
                     "color": "black",
@@ -210,8 +266,11 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
             )
             caption = f"deformed FEM mesh coloured by |u| (field '{name}'), undeformed wireframe"
         else:
-            plotter.add_mesh(surface, color="lightsteelblue", opacity=0.55)
+            surface.points = np.asarray(surface.points) * MM
+            plotter.add_mesh(surface, color="lightsteelblue", opacity=0.6)
             caption = "FEM mesh as stored (it has no displacement field)"
+        if float(np.max(surface.points[:, 1])) <= 1e-6 * float(np.ptp(surface.points[:, 2])):
+            caption += "; half model (y ≤ 0, symmetric about the x–z plane)"
         label = ""
         if point is not None and data.validation is not None:
             val = data.validation

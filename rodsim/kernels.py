@@ -288,6 +288,130 @@ def jacobian_blocks(rod_data, load_data, Q: np.ndarray, residual: np.ndarray):
 
 
 @njit(cache=True)
+def _skew(v: np.ndarray, out: np.ndarray) -> None:
+    """``out = [v]x``, the matrix of ``u -> v x u``."""
+    out[0, 0] = out[1, 1] = out[2, 2] = 0.0
+    out[0, 1], out[0, 2] = -v[2], v[1]
+    out[1, 0], out[1, 2] = v[2], -v[0]
+    out[2, 0], out[2, 1] = -v[1], v[0]
+
+
+@njit(cache=True)
+def _mm(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+
+
+@njit(cache=True)
+def _log_derivative(v: np.ndarray, sign: float, out: np.ndarray) -> None:
+    """``I + sign [v]x / 2 + beta [v]x^2``: the inverse SO(3) Jacobian at the rotation -v.
+
+    With ``v = -log(qb qa^T)`` and elements turned as in :func:`rotate_elements`,
+    ``dv/d(delta_b)`` is this with ``sign = +1`` and ``dv/d(delta_a)`` minus this with
+    ``sign = -1``.
+    """
+    theta2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    theta = np.sqrt(theta2)
+    if theta < 1e-4:
+        beta = 1.0 / 12.0 + theta2 / 720.0
+    else:
+        beta = 1.0 / theta2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
+    k = np.empty((3, 3))
+    _skew(v, k)
+    _mm(k, k, out)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = beta * out[i, j] + 0.5 * sign * k[i, j]
+        out[i, i] += 1.0
+
+
+@njit(cache=True)
+def jacobian_linear(rod_data, load_data, Q: np.ndarray, w: np.ndarray, nb: int):
+    """Exact block-tridiagonal Jacobian of :func:`torque_residual` for the ``linear`` law.
+
+    ``w`` holds the stretch vectors of ``Q`` (as left by :func:`torque_residual`). Same layout
+    as :func:`jacobian_blocks`. Per joint, with ``G = dv/d(delta) / D``: ``dm = B G`` and
+    ``d(kappa x m D / 2) = D/2 ([kappa]x B - [m]x) G``; per element, the shear couple
+    ``l (w x q)`` with ``q = Q N`` and ``w = e3 + sigma0 + K^-1 q`` changes by
+    ``l ([w]x [q]x - [q]x K^-1 [q]x) delta``; the tip moment ``tau = Q M`` by ``[tau]x delta``.
+    """
+    rest_lengths, shear_stretch, bend_twist, joint_lengths, base_frame, clamp_joint, _ = rod_data
+    kappa0, _, N, tip_moment = load_data
+    n = Q.shape[0]
+    first = 0 if clamp_joint else 1
+    lower = np.zeros((nb, 3, 3))
+    diag = np.zeros((nb, 3, 3))
+    upper = np.zeros((nb, 3, 3))
+    q = np.empty(3)
+    sq = np.empty((3, 3))
+    sw = np.empty((3, 3))
+    t1 = np.empty((3, 3))
+    t2 = np.empty((3, 3))
+    for i in range(first, n):
+        _matvec(Q[i], N[i], q)
+        _skew(q, sq)
+        _skew(w[i], sw)
+        _mm(sw, sq, t1)
+        for a in range(3):
+            for b in range(3):
+                t2[a, b] = sq[a, b] / shear_stretch[i, a]
+        _mm(sq, t2, sw)
+        r = i - first
+        for a in range(3):
+            for b in range(3):
+                diag[r, a, b] += rest_lengths[i] * (t1[a, b] - sw[a, b])
+    _matvec(Q[n - 1], tip_moment, q)
+    _skew(q, sq)
+    for a in range(3):
+        for b in range(3):
+            diag[nb - 1, a, b] += sq[a, b]
+    v = np.empty(3)
+    kappa = np.empty(3)
+    m = np.empty(3)
+    skm = np.empty((3, 3))
+    h = np.empty((3, 3))
+    g = np.empty((3, 3))
+    dc = np.empty((3, 3))
+    for j in range(first, n):
+        length = joint_lengths[j]
+        relative_rotation_vector(base_frame if j == 0 else Q[j - 1], Q[j], v)
+        for a in range(3):
+            kappa[a] = v[a] / length
+            m[a] = bend_twist[j, a] * (kappa[a] - kappa0[j, a])
+        # H = D/2 ([kappa]x B - [m]x)
+        _skew(kappa, sq)
+        _skew(m, skm)
+        for a in range(3):
+            for b in range(3):
+                h[a, b] = 0.5 * length * (sq[a, b] * bend_twist[j, b] - skm[a, b])
+        rb = j - first  # distal element of the joint
+        ra = rb - 1  # proximal element (-1: the clamp frame, or clamped element 0)
+        for side in range(2):
+            col = rb if side == 0 else ra
+            if col < 0:
+                continue
+            _log_derivative(v, 1.0 if side == 0 else -1.0, g)
+            sign = 1.0 if side == 0 else -1.0
+            for a in range(3):
+                for b in range(3):
+                    g[a, b] *= sign / length
+            _mm(h, g, dc)
+            # rows: distal element gets dc - dm, proximal element dc + dm (dm = B G)
+            for a in range(3):
+                for b in range(3):
+                    dm = bend_twist[j, a] * g[a, b]
+                    if side == 0:
+                        diag[rb, a, b] += dc[a, b] - dm
+                        if ra >= 0:
+                            upper[ra, a, b] += dc[a, b] + dm
+                    else:
+                        lower[rb, a, b] += dc[a, b] - dm
+                        diag[ra, a, b] += dc[a, b] + dm
+    return lower, diag, upper
+
+
+@njit(cache=True)
 def _inverse3(a: np.ndarray, out: np.ndarray) -> float:
     """Inverse of a 3x3 matrix by cofactors into ``out``; returns the determinant."""
     c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
@@ -377,7 +501,10 @@ def newton(rod_data, load_data, Q, tolerance, max_iterations, max_rotation_step)
             return STATUS_OK, it, norm
         if it == max_iterations:
             break
-        lower, diag, upper = jacobian_blocks(rod_data, load_data, Q, res)
+        if rod_data[6]:
+            lower, diag, upper = jacobian_blocks(rod_data, load_data, Q, res)
+        else:
+            lower, diag, upper = jacobian_linear(rod_data, load_data, Q, w, nb)
         if not solve_block_tridiagonal(lower, diag, upper, -res, step):
             return STATUS_SINGULAR, it, norm
         biggest = 0.0
@@ -455,14 +582,47 @@ def continuation(rod_data, basis, Q, p_from, p_to, settings):
 
 
 @njit(cache=True)
+def extrapolate_directors(Q_prev: np.ndarray, Q: np.ndarray, t: float, out: np.ndarray) -> None:
+    """Secant predictor on SO(3): turn each element on from ``Q`` by ``t`` times the rotation
+    that took it from ``Q_prev`` to ``Q`` (``out = exp(t log(Q Q_prev^T)) Q``)."""
+    v = np.empty(3)
+    rot = np.empty((3, 3))
+    for i in range(Q.shape[0]):
+        relative_rotation_vector(Q_prev[i], Q[i], v)
+        for a in range(3):
+            v[a] = -t * v[a]
+        rotation_matrix(v, rot)
+        for a in range(3):
+            for b in range(3):
+                out[i, a, b] = rot[a, 0] * Q[i, 0, b] + rot[a, 1] * Q[i, 1, b] + rot[a, 2] * Q[i, 2, b]
+
+
+@njit(cache=True)
+def _secant_ratio(p_prev, p_here, p_next) -> float:
+    """``t`` with ``p_next - p_here = t (p_here - p_prev)``, or 0 when the three are not on a
+    line (then a secant prediction would point the wrong way)."""
+    d1 = p_here - p_prev
+    d2 = p_next - p_here
+    n1 = np.sqrt((d1 * d1).sum())
+    n2 = np.sqrt((d2 * d2).sum())
+    if n1 == 0.0 or n2 == 0.0:
+        return 0.0
+    cosine = (d1 * d2).sum() / (n1 * n2)
+    return n2 / n1 if cosine > 1.0 - 1e-9 else 0.0
+
+
+@njit(cache=True)
 def solve_cases(rod_data, basis, Q, p_start, params, base, settings):
     """Solve a path of load cases, each warm-started from the last equilibrium reached.
 
     ``Q`` is an equilibrium at ``p_start``; ``params`` (m, P) lists the cases in path order.
+    Where the last two cases and this one lie on a line, Newton starts from the secant
+    prediction; if that fails it falls back to continuation from the last equilibrium.
     Returns ``positions (m, n+1, 3)``, ``status``, ``iterations``, ``residual``, ``load_steps``
     (each (m,)); ``Q`` ends at the last converged case. A case that fails leaves the path at the
     previous equilibrium, so the next case starts from a state that is known to be good.
     """
+    tolerance, max_iterations, max_rotation_step, _ = settings
     m = params.shape[0]
     n = Q.shape[0]
     positions = np.full((m, n + 1, 3), np.nan)
@@ -471,13 +631,34 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings):
     residual = np.zeros(m)
     load_steps = np.zeros(m, dtype=np.int32)
     p_here = p_start.copy()
+    p_prev = p_start.copy()
+    have_prev = False
     w = np.empty((n, 3))
     good = Q.copy()
+    prev = Q.copy()
+    trial = Q.copy()
     for c in range(m):
         good[:] = Q
-        st, it, res, steps = continuation(rod_data, basis, Q, p_here, params[c], settings)
+        st = STATUS_MAX_ITER
+        it = 0
+        t = _secant_ratio(p_prev, p_here, params[c]) if have_prev else 0.0
+        if t > 0.0:
+            extrapolate_directors(prev, Q, t, trial)
+            st, it, res = newton(
+                rod_data, loads_at(params[c], basis), trial, tolerance, max_iterations,
+                max_rotation_step,
+            )
+            steps = 1
+            if st == STATUS_OK:
+                Q[:] = trial
+        if st != STATUS_OK:
+            st, it2, res, steps = continuation(rod_data, basis, Q, p_here, params[c], settings)
+            it += it2
         status[c], iterations[c], residual[c], load_steps[c] = st, it, res, steps
         if st == STATUS_OK:
+            prev[:] = good
+            p_prev[:] = p_here
+            have_prev = True
             p_here[:] = params[c]
             _, sigma0, N, _ = loads_at(p_here, basis)
             stretch_vectors(Q, N, rod_data[1], sigma0, rod_data[6], w)

@@ -186,6 +186,8 @@ def test_user_errors():
         fit_workspace(ds, order="cubic")
     with pytest.raises(UserError, match="--order"):
         fit_workspace(ds.isel(Fe=slice(0, 2), Fc=slice(0, 4)), order=3)  # 8 points, 10 terms
+    with pytest.raises(UserError, match="rank"):
+        fit_workspace(ds.isel(Fe=slice(0, 3)), order=3)  # 3 loads cannot fix an Fe^3 term
     with pytest.raises(UserError, match="--max-order"):
         fit_workspace(ds, max_order=0)
     assert fit_workspace(ds, order="3")["outputs"]["ux"]["order"] == 3
@@ -236,3 +238,12 @@ def test_study_polynomial_against_data_generated_from_it():
     assert comparison["x"]["rmse"] == pytest.approx(0.00053, rel=1e-9)
     assert comparison["z"]["max_abs_error"] == pytest.approx(0.0003464, rel=1e-9)
     assert workspace_points(ds).tip_x.size == FE.size * FC.size
+
+
+def test_checks_that_cannot_determine_the_order_report_null():
+    ds = make_workspace(smooth_x, smooth_z).isel(Fe=slice(0, None, 4))  # Fe = 0, 2, 4, 6 N
+    out = fit_workspace(ds, order=3, extrapolation_margin=0.2)["outputs"]["ux"]
+    # The inner box keeps Fe = 2, 4 N only: two loads cannot fix Fe^2 or Fe^3 terms.
+    assert out["extrapolation"]["inner_box"]["Fe"] == [2.0, 4.0]
+    assert out["extrapolation"]["rmse"] is None and out["extrapolation"]["max_abs_error"] is None
+    assert out["interpolation"]["held_out"] > 0 and out["interpolation"]["rmse"] is not None

@@ -194,14 +194,15 @@ def make_fit(path: Path, ws: xr.Dataset, order: int = 3) -> dict[str, Any]:
 
 
 def _module_mesh(centerline: np.ndarray, rest: np.ndarray) -> meshio.Mesh:
-    """A hexahedral box of the module (reference) with the rod's displacement field."""
+    """A hexahedral box of the module, deformed like femcheck writes it: deformed points plus
+    the ``displacement`` point field."""
     half = 0.012
     nxy, nz = 3, len(rest)
     grid = np.linspace(-half, half, nxy)
     pts, disp = [], []
     for k in range(nz):
         for gx, gy in itertools.product(grid, grid):
-            pts.append(rest[k] + [gx, gy, 0.0])
+            pts.append(centerline[k] + [gx, gy, 0.0])
             disp.append(centerline[k] - rest[k])
     cells = []
 

@@ -16,6 +16,7 @@ from matplotlib.image import imread
 
 import reports.data
 import reports.html
+import reports.render3d
 from pipelines.errors import UserError
 from reports import build_report
 from reports.html import sci
@@ -242,7 +243,7 @@ def test_surrogate_evaluation_reproduces_a_known_cubic() -> None:
     np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-15)
 
 
-@pytest.mark.parametrize("module", [reports.data, reports.html])
+@pytest.mark.parametrize("module", [reports.data, reports.html, reports.render3d])
 def test_docstring_examples(module: object) -> None:
     assert doctest.testmod(module).failed == 0  # type: ignore[arg-type]
 
