@@ -311,12 +311,15 @@ def _fit(data: RunData) -> dict[str, Any] | None:
         if isinstance(v, dict)
     ]
     cases = data.fit.get("cases") if isinstance(data.fit.get("cases"), dict) else {}
+    known = {"softreach_version", "source", "inputs", "scaling", "outputs", "cases"}
+    extra = {k: v for k, v in data.fit.items() if k not in known}
     return {
         "source": data.fit.get("source", ""),
         "inputs": data.fit.get("inputs", []),
         "scaling": scaling,
         "outputs": outputs,
         "cases": [{"name": k, "value": v} for k, v in cases.items()],
+        "extra": _flatten(extra) if extra else [],
         "csv": (data.run_dir / "coefficients.csv").is_file(),
     }
 

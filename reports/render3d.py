@@ -239,14 +239,18 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
         mesh = mesh.combine()
     name = _displacement(mesh)
     surface = mesh.extract_surface(algorithm=None)
+    points = np.asarray(surface.points, dtype=float)
+    half = float(points[:, 1].max()) <= 1e-6 * float(np.ptp(points[:, 2]))
+    flip = np.array([1.0, -1.0, 1.0]) if half else np.ones(3)
+    opacity = 1.0 if half else 0.55
     plotter = _plotter(pv)
     try:
         if name is not None:
             u = np.asarray(surface.point_data[name], dtype=float)
-            ref_points, def_points, _ = reference_and_deformed(np.asarray(surface.points), u)
+            ref_points, def_points, _ = reference_and_deformed(points, u)
             reference = surface.copy()
-            reference.points = ref_points * MM
-            surface.points = def_points * MM
+            reference.points = ref_points * flip * MM
+            surface.points = def_points * flip * MM
             surface.point_data["|u| [mm]"] = np.linalg.norm(u, axis=1) * MM
             plotter.add_mesh(reference, style="wireframe", color="#999999", opacity=0.2)
             plotter.add_mesh(
@@ -254,7 +258,7 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
                 scalars="|u| [mm]",
                 cmap="plasma",
                 smooth_shading=False,
-                opacity=0.6,
+                opacity=opacity,
                 scalar_bar_args={
                     "title": "displacement [mm]",
                     "color": "black",
@@ -266,11 +270,14 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
             )
             caption = f"deformed FEM mesh coloured by |u| (field '{name}'), undeformed wireframe"
         else:
-            surface.points = np.asarray(surface.points) * MM
-            plotter.add_mesh(surface, color="lightsteelblue", opacity=0.6)
+            surface.points = points * flip * MM
+            plotter.add_mesh(surface, color="lightsteelblue", opacity=opacity)
             caption = "FEM mesh as stored (it has no displacement field)"
-        if float(np.max(surface.points[:, 1])) <= 1e-6 * float(np.ptp(surface.points[:, 2])):
-            caption += "; half model (y ≤ 0, symmetric about the x–z plane)"
+        if half:
+            caption += (
+                "; half model (y ≤ 0) mirrored to y ≥ 0 for display, so that its cut face, the "
+                "symmetry plane holding the rod axis, faces the viewer"
+            )
         label = ""
         if point is not None and data.validation is not None:
             val = data.validation

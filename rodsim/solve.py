@@ -231,11 +231,20 @@ def snake_order(shape: tuple[int, int]) -> np.ndarray:
 
 
 def tangent_stiffness(rod: Rod, loads: Loads, equilibrium: Equilibrium) -> np.ndarray:
-    """Tangent of the torque balance in the element rotations at ``equilibrium``.
+    """Tangent stiffness at ``equilibrium``: minus the Jacobian of the torque balance in the
+    rotations of the free elements, dense (3 nb, 3 nb), N m/rad.
 
-    Dense (3 nb, 3 nb) matrix over the ``nb`` free elements, N m/rad. The positions are
-    eliminated exactly (dead loads), so its eigenvalues decide the stability of the
-    equilibrium of the full rod.
+    The positions are eliminated exactly (dead loads), so the equilibrium of the whole rod is
+    stable when every eigenvalue has a positive real part; an eigenvalue crossing zero marks
+    buckling or a fold. Exact for the ``linear`` law, forward differences for ``pyelastica``.
+
+    Examples
+    --------
+    >>> from rodsim import Module, Rod, Section, solve
+    >>> rod = Rod((Module(1.0, 20, Section.isotropic(1.0, 1.0, 1e9, 1e9, 1.0)),))
+    >>> eq = solve(rod, Loads())
+    >>> bool(np.linalg.eigvals(tangent_stiffness(rod, Loads(), eq)).real.min() > 0)
+    True
     """
     node_forces, moment, kappa0, sigma0 = loads.arrays(rod)
     load_data = (kappa0, sigma0, kernels.internal_forces(node_forces), moment)
@@ -243,13 +252,15 @@ def tangent_stiffness(rod: Rod, loads: Loads, equilibrium: Equilibrium) -> np.nd
     residual = np.empty((nb, 3))
     w = np.empty((rod.elements, 3))
     kernels.torque_residual(rod.kernel_data, load_data, equilibrium.directors, w, residual)
-    lower, diag, upper = kernels.jacobian_blocks(
-        rod.kernel_data, load_data, equilibrium.directors, residual
-    )
+    if rod.constitutive == "linear":
+        blocks = kernels.jacobian_linear(rod.kernel_data, load_data, equilibrium.directors, w, nb)
+    else:
+        blocks = kernels.jacobian_blocks(rod.kernel_data, load_data, equilibrium.directors, residual)
+    lower, diag, upper = blocks
     out = np.zeros((3 * nb, 3 * nb))
     for r in range(nb):
-        out[3 * r : 3 * r + 3, 3 * r : 3 * r + 3] = diag[r]
+        out[3 * r : 3 * r + 3, 3 * r : 3 * r + 3] = -diag[r]
         if r > 0:
-            out[3 * r : 3 * r + 3, 3 * r - 3 : 3 * r] = lower[r]
-            out[3 * r - 3 : 3 * r, 3 * r : 3 * r + 3] = upper[r - 1]
+            out[3 * r : 3 * r + 3, 3 * r - 3 : 3 * r] = -lower[r]
+            out[3 * r - 3 : 3 * r, 3 * r : 3 * r + 3] = -upper[r - 1]
     return out

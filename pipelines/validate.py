@@ -1,0 +1,424 @@
+"""The validate stage: the 3D FEM (femcheck) against the rod at chosen points of the workspace.
+
+``run_validation(config, workspace_path, out_dir)`` builds the module from ``[robot]`` and
+``[fem]``, meshes it, solves the FEM at each ``[fem] points`` pair (default: the four corners and
+the centre of the sweep grid), warm-starting each point from the previous converged one, takes
+the rod's tip at the same (Fe, Fc) from ``workspace.nc`` (or solves the rod there when the point
+is off the grid) and writes ``out_dir/validation.nc`` and ``out_dir/fem/*.vtu`` (schema in
+docs/CONTRACTS.md). A point whose Newton fails is recorded with its reason; the others finish.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from pipelines.atomic import atomic_path
+from pipelines.config import Config
+from pipelines.errors import UserError
+from pipelines.version import __version__
+
+VALIDATION = "validation.nc"
+FEM_DIR = "fem"
+
+#: femcheck.geometry.ModuleGeometry field -> config key, for one-line errors.
+GEOMETRY_KEYS = {
+    "length": "robot.length",
+    "chamber_count": "robot.chambers.count",
+    "inner_radius": "robot.chambers.inner_radius",
+    "outer_radius": "robot.chambers.outer_radius",
+    "offset": "robot.chambers.offset",
+    "base_cap_thickness": "fem.caps.base_thickness",
+    "end_cap_thickness": "fem.caps.end_thickness",
+    "cap_rim_width": "fem.caps.rim_width",
+    "link_position_fractions": "fem.links.positions",
+    "link_thickness": "fem.links.thickness",
+    "rings_per_gap": "fem.rings.per_gap",
+    "ring_width": "fem.rings.width",
+    "ring_thickness": "fem.rings.thickness",
+    "ring_youngs_modulus": "fem.rings.youngs_modulus",
+    "ring_poissons_ratio": "fem.rings.poisson_ratio",
+    "h": "fem.mesh_size",
+    "chamber_h": "fem.chamber_mesh_size",
+}
+
+
+@dataclass(frozen=True)
+class RodTip:
+    """The rod's tip at one point: position and displacement (3,) [m], and whether it converged."""
+
+    position: np.ndarray
+    displacement: np.ndarray
+    converged: bool
+
+
+def fem_geometry(config: Config):
+    """The femcheck module geometry of ``config`` (``[robot]`` sizes, ``[fem]`` details), validated.
+
+    Raises
+    ------
+    UserError
+        The geometry cannot be built (overlapping tubes, a ring wider than its gap, ...), with
+        the config key of the offending field.
+    """
+    from femcheck.errors import GeometryError
+    from femcheck.geometry import ModuleGeometry
+
+    robot, fem = config.robot, config.fem
+    geometry = ModuleGeometry(
+        length=robot.length,
+        chamber_count=robot.chambers.count,
+        inner_radius=robot.chambers.inner_radius,
+        outer_radius=robot.chambers.outer_radius,
+        offset=robot.chambers.offset,
+        base_cap_thickness=fem.caps.base_thickness,
+        end_cap_thickness=fem.caps.end_thickness,
+        cap_rim_width=fem.caps.rim_width,
+        link_position_fractions=tuple(fem.links.positions),
+        link_thickness=fem.links.thickness,
+        rings_per_gap=fem.rings.per_gap,
+        ring_width=fem.rings.width,
+        ring_thickness=fem.rings.thickness,
+        ring_youngs_modulus=fem.rings.youngs_modulus,
+        ring_poissons_ratio=fem.rings.poisson_ratio,
+    )
+    try:
+        return geometry.validate()
+    except GeometryError as error:
+        raise _user_error(error) from None
+
+
+def _user_error(error) -> UserError:
+    return UserError(GEOMETRY_KEYS.get(error.field, f"fem.{error.field}"), error.value,
+                     error.allowed)
+
+
+def _check_supported(config: Config) -> None:
+    """Loads and robots the FEM does not model are refused up front (exit 2, one line)."""
+    robot, load = config.robot, config.load
+    if robot.modules:
+        raise UserError("robot.modules", len(robot.modules),
+                        "validate models one module: omit [[robot.modules]]")
+    direction = np.asarray(robot.base_direction) / np.linalg.norm(robot.base_direction)
+    if not np.allclose(direction, [0.0, 0.0, -1.0], atol=1e-12):
+        raise UserError("robot.base_direction", list(robot.base_direction),
+                        "validate hangs the module along -z: [0, 0, -1]")
+    if robot.base_normal is not None:
+        normal = np.asarray(robot.base_normal, dtype=float)
+        normal = normal - (normal @ direction) * direction
+        if not np.allclose(normal / np.linalg.norm(normal), [1.0, 0.0, 0.0], atol=1e-9):
+            raise UserError("robot.base_normal", list(robot.base_normal),
+                            "validate puts chamber 1 on -x: omit it or give [1, 0, 0]")
+    for key in ("tip_moment", "distributed_force"):
+        if any(getattr(load, key)):
+            raise UserError(f"load.{key}", list(getattr(load, key)),
+                            "not modelled by the FEM: [0, 0, 0] for validate")
+
+
+def validation_points(config: Config) -> np.ndarray:
+    """The (Fe, Fc) pairs to check [N], shape (n, 2).
+
+    ``[fem] points`` when given; else the four corners of the sweep grid and the grid point
+    nearest its centre (duplicates removed, so a one-value axis gives fewer points).
+    """
+    if config.fem.points is not None:
+        return np.asarray(config.fem.points, dtype=float).reshape(-1, 2)
+    fe, fc = config.sweep.Fe.grid(), config.sweep.Fc.grid()
+    centre = (fe[np.argmin(np.abs(fe - (fe[0] + fe[-1]) / 2))],
+              fc[np.argmin(np.abs(fc - (fc[0] + fc[-1]) / 2))])
+    points: list[tuple[float, float]] = []
+    for pair in [(fe[0], fc[0]), (fe[-1], fc[0]), (fe[0], fc[-1]), (fe[-1], fc[-1]), centre]:
+        if pair not in points:
+            points.append((float(pair[0]), float(pair[1])))
+    return np.asarray(points)
+
+
+def solve_order(points: np.ndarray) -> list[int]:
+    """Order of solving: greedy nearest neighbour from zero load in grid-scaled (Fe, Fc).
+
+    Each point starts from the previous converged one, so short steps make easy paths.
+    """
+    scale = np.maximum(np.ptp(points, axis=0), 1e-12)
+    scaled = points / scale
+    here, left, order = np.zeros(2), list(range(len(points))), []
+    while left:
+        nearest = min(left, key=lambda k: (np.linalg.norm(scaled[k] - here), k))
+        order.append(nearest)
+        left.remove(nearest)
+        here = scaled[nearest]
+    return order
+
+
+def chamber_forces_at(config: Config, chamber_force: float) -> list[float]:
+    """Force on each chamber of the module [N]: swept Fc on chamber 1 plus ``[load]`` fixed ones."""
+    count = config.robot.chambers.count
+    forces = [0.0] * count
+    if config.load.chamber_forces is not None:
+        for k, value in enumerate(config.load.chamber_forces[0]):
+            forces[k] += float(value)
+    if 1 in (config.sweep.actuated_modules or [1]):
+        forces[0] += float(chamber_force)
+    return forces
+
+
+def half_model_applies(config: Config, points: np.ndarray) -> bool:
+    """Whether the FEM may be cut along y = 0: every load in the x-z plane at every point.
+
+    Raises
+    ------
+    UserError
+        ``[fem] half_model = true`` for loads that are not symmetric.
+    """
+    direction = np.asarray(config.load.direction)
+    count = config.robot.chambers.count
+    symmetric = direction[1] == 0.0 and config.robot.gravity[1] == 0.0
+    for _, chamber_force in points:
+        forces = chamber_forces_at(config, chamber_force)
+        symmetric &= all(forces[k] == forces[(count - k) % count] for k in range(count))
+    if config.fem.half_model is True and not symmetric:
+        raise UserError("fem.half_model", True,
+                        "the loads leave the x-z plane (y load or asymmetric chambers): "
+                        "'auto' or false")
+    return symmetric if config.fem.half_model == "auto" else bool(config.fem.half_model)
+
+
+def fem_material(config: Config, geometry):
+    """Silicone law from ``[robot.material]`` (Neo-Hookean or Yeoh with the same small-strain E),
+    rings from ``[fem.rings]``."""
+    from femcheck.material import yeoh
+    from femcheck.point import module_materials
+
+    material, fem = config.robot.material, config.fem
+    silicone = None
+    if fem.material_model == "yeoh":
+        c10 = material.youngs_modulus / (4.0 * (1.0 + material.poisson_ratio))
+        silicone = yeoh(c10, fem.yeoh_c20_over_c10 * c10, fem.yeoh_c30_over_c10 * c10,
+                        material.poisson_ratio, material.density, name="silicone")
+    return module_materials(geometry, material.youngs_modulus, material.poisson_ratio,
+                            material.density, silicone=silicone)
+
+
+def _same_rod(config: Config, workspace: xr.Dataset) -> None:
+    stored = json.loads(workspace.attrs.get("config", "{}"))
+    mine = json.loads(config.to_json())
+    for section in ("robot", "load", "solver"):
+        if stored.get(section) != mine[section]:
+            raise UserError("workspace.nc", f"[{section}] differs",
+                            "a workspace swept with this config (run `softreach sweep` first)")
+
+
+def rod_tips(config: Config, workspace: xr.Dataset, points: np.ndarray) -> list[RodTip]:
+    """The rod's tip at each (Fe, Fc): read from the grid, or solved when off the grid."""
+    from pipelines.model import build_rod
+    from pipelines.sweep import Chunk, solve_chunk
+
+    fe, fc = workspace["Fe"].values, workspace["Fc"].values
+    straight_tip = build_rod(config).reference_positions[-1]
+    tips = []
+    for tip_load, chamber_force in points:
+        i = np.nonzero(np.isclose(fe, tip_load, rtol=0, atol=1e-9 * max(1.0, np.ptp(fe))))[0]
+        j = np.nonzero(np.isclose(fc, chamber_force, rtol=0, atol=1e-9 * max(1.0, np.ptp(fc))))[0]
+        if i.size and j.size:
+            case = workspace.isel(Fe=int(i[0]), Fc=int(j[0]))
+            position = np.array([float(case[a]) for a in ("x", "y", "z")])
+            converged = bool(int(case["converged"]))
+        else:
+            solved = solve_chunk(Chunk(config.to_json(), np.array([tip_load]),
+                                       np.array([chamber_force])))
+            position = solved["centerline"][0, 0, -1]
+            converged = bool(solved["converged"][0, 0])
+        tips.append(RodTip(position, position - straight_tip, converged))
+    return tips
+
+
+def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Path) -> Path:
+    """Solve the FEM at the validation points and write ``out_dir/validation.nc``.
+
+    Parameters
+    ----------
+    config : Config
+        Resolved configuration; ``[robot]`` and ``[fem]`` define the 3D model.
+    workspace_path : path-like
+        The rod sweep (``workspace.nc``) of the same config.
+    out_dir : path-like
+        Run folder; receives ``validation.nc`` and ``fem/point_XX.vtu``.
+
+    Returns
+    -------
+    Path
+        The written ``validation.nc``.
+
+    Raises
+    ------
+    UserError
+        Unsupported robot or loads, an invalid geometry (before meshing) or a workspace swept
+        with another robot.
+    """
+    from femcheck.errors import GeometryError
+    from femcheck.mesh import build_mesh
+
+    out_dir = Path(out_dir)
+    _check_supported(config)
+    geometry = fem_geometry(config)
+    points = validation_points(config)
+    half = half_model_applies(config, points)
+    with xr.open_dataset(workspace_path) as stored:
+        workspace = stored.load()
+    _same_rod(config, workspace)
+    rods = rod_tips(config, workspace, points)
+    fem = config.fem
+    try:
+        mesh = build_mesh(geometry, fem.mesh_size, half=half, cache_dir=fem.cache_dir,
+                          chamber_h=fem.chamber_mesh_size)
+    except GeometryError as error:
+        raise _user_error(error) from None
+    solutions = _solve_points(config, geometry, mesh, points, out_dir)
+    dataset = _dataset(config, geometry, points, rods, solutions, half, mesh)
+    path = out_dir / VALIDATION
+    with atomic_path(path) as tmp:
+        dataset.to_netcdf(tmp)
+    return path
+
+
+@dataclass
+class _Solution:
+    tip_position: np.ndarray
+    tip_displacement: np.ndarray
+    dofs: int = 0
+    newton_iterations: int = 0
+    load_steps: int = 0
+    wall_time: float = 0.0
+    converged: bool = False
+    load_fraction: float = 0.0
+    reason: str = ""
+    vtu: str = ""
+
+
+def _solve_points(config, geometry, mesh, points, out_dir: Path) -> list[_Solution]:
+    from femcheck.point import FEMProblem, solve_point
+
+    direction = np.asarray(config.load.direction, dtype=float)
+    direction /= np.linalg.norm(direction)
+    nan3 = np.full(3, np.nan)
+    solutions = [_Solution(nan3, nan3) for _ in points]
+    try:
+        problem = FEMProblem(mesh, geometry, fem_material(config, geometry),
+                             linear_solver=config.fem.linear_solver)
+    except (ValueError, RuntimeError, ArithmeticError) as error:
+        for solution in solutions:
+            solution.reason = f"FEM set-up failed: {error}"
+        print(f"validate: FEM set-up failed: {error}")
+        return solutions
+    previous = None
+    for k in solve_order(points):
+        tip_load, chamber_force = points[k]
+        forces = chamber_forces_at(config, chamber_force)
+        start = time.perf_counter()
+        try:
+            result = solve_point(
+                problem=problem, previous=previous, tip_force=tip_load * direction,
+                chamber_forces={f"chamber_{i + 1}": f for i, f in enumerate(forces) if f},
+                gravity=config.robot.gravity)
+        except (ValueError, RuntimeError, ArithmeticError, np.linalg.LinAlgError) as error:
+            solutions[k] = _Solution(nan3, nan3, problem.n_dofs,
+                                     wall_time=time.perf_counter() - start,
+                                     reason=f"{type(error).__name__}: {error}")
+            print(f"validate: point {k} (Fe = {tip_load} N, Fc = {chamber_force} N) failed: "
+                  f"{solutions[k].reason}")
+            continue
+        solution = _Solution(
+            result.tip_position if result.converged else nan3,
+            result.tip_displacement if result.converged else nan3,
+            result.dofs, result.newton_iterations, result.load_steps, result.wall_time,
+            result.converged, result.load_fraction, result.reason)
+        if config.fem.write_vtu:
+            solution.vtu = _write_vtu(result, out_dir, k)
+        solutions[k] = solution
+        if result.converged:
+            previous = result
+        status = "converged" if result.converged else f"stopped at {result.load_fraction:.0%}"
+        print(f"validate: point {k} (Fe = {tip_load} N, Fc = {chamber_force} N): {status}, "
+              f"{result.newton_iterations} iterations, {result.wall_time:.1f} s")
+    return solutions
+
+
+def _write_vtu(result, out_dir: Path, index: int) -> str:
+    import meshio
+
+    relative = Path(FEM_DIR) / f"point_{index:02d}.vtu"
+    with atomic_path(out_dir / relative) as tmp:
+        meshio.write(tmp, result.to_meshio(), file_format="vtu")
+    return relative.as_posix()
+
+
+def _dataset(config, geometry, points, rods, solutions, half, mesh) -> xr.Dataset:
+    from femcheck.geometry import geometry_fields
+
+    def var(values, long_name, units, dtype=float):
+        return ("point", np.asarray(values, dtype=dtype),
+                {"long_name": long_name, "units": units})
+
+    fem_position = np.array([s.tip_position for s in solutions])
+    fem_displacement = np.array([s.tip_displacement for s in solutions])
+    rod_position = np.array([r.position for r in rods])
+    rod_displacement = np.array([r.displacement for r in rods])
+    chamber_pressure = [chamber_forces_at(config, fc)[0] / geometry.chamber_area
+                        for _, fc in points]
+    error = np.linalg.norm(fem_displacement - rod_displacement, axis=1)
+    reasons = ["; ".join(text for text in (s.reason, "" if r.converged else
+                                           "rod case did not converge") if text)
+               for s, r in zip(solutions, rods, strict=True)]
+    data = {
+        "Fe": var(points[:, 0], "tip load along [load] direction", "N"),
+        "Fc": var(points[:, 1], "force of chamber 1", "N"),
+        "pressure": var(chamber_pressure, "pressure of chamber 1, Fc / (pi r_i^2)", "Pa"),
+    }
+    for k, axis in enumerate("xyz"):
+        data[f"fem_{axis}"] = var(fem_position[:, k], f"FEM tip-face centre {axis}", "m")
+        data[f"rod_{axis}"] = var(rod_position[:, k], f"rod tip {axis}", "m")
+    for k, axis in enumerate("xyz"):
+        data[f"fem_u{axis}"] = var(fem_displacement[:, k], f"FEM tip {axis} displacement", "m")
+        data[f"rod_u{axis}"] = var(rod_displacement[:, k], f"rod tip {axis} displacement", "m")
+    for k, axis in enumerate("xyz"):
+        data[f"diff_{axis}"] = var(fem_position[:, k] - rod_position[:, k],
+                                   f"FEM minus rod tip {axis}", "m")
+    data["tip_error"] = var(error, "norm of FEM minus rod tip displacement", "m")
+    data["tip_error_percent_length"] = var(100.0 * error / geometry.length,
+                                           "tip error in percent of the module length", "%")
+    data["dofs"] = var([s.dofs for s in solutions], "FEM free unknowns", "1", np.int64)
+    data["newton_iterations"] = var([s.newton_iterations for s in solutions],
+                                    "Newton iterations (linear solves)", "1", np.int64)
+    data["load_steps"] = var([s.load_steps for s in solutions], "accepted load steps", "1",
+                             np.int64)
+    data["wall_time"] = var([s.wall_time for s in solutions], "FEM wall time of the point", "s")
+    data["converged"] = var([s.converged for s in solutions], "1 if the full load was reached",
+                            "1", np.int8)
+    data["load_fraction"] = var([s.load_fraction for s in solutions],
+                                "reached fraction of the path to the point's load", "1")
+    data["reason"] = ("point", np.array(reasons, dtype=object),
+                      {"long_name": "why the point stopped short ('' if ok)", "units": ""})
+    data["vtu_file"] = ("point", np.array([s.vtu for s in solutions], dtype=object),
+                        {"long_name": "deformed mesh of the point, relative to the run folder "
+                         "('' if none)", "units": ""})
+    attrs = {
+        "title": config.title,
+        "config": config.to_json(),
+        "softreach_version": __version__,
+        "mesh_size": config.fem.mesh_size,
+        "mesh_tetrahedra": int(mesh.t.shape[1]),
+        "mesh_vertices": int(mesh.p.shape[1]),
+        "half_model": int(half),
+        "material_model": config.fem.material_model,
+        "fem_geometry": json.dumps(geometry_fields(geometry)),
+        "rod_stiffness": "config [robot.stiffness]" if config.robot.stiffness is not None
+        else "derived from [robot.material] and [robot.chambers]",
+        "length": geometry.length,
+        "vtu_files": json.dumps([s.vtu for s in solutions if s.vtu]),
+        "units_note": "SI units: m, N, Pa, kg, s",
+    }
+    return xr.Dataset(data, coords={"point": np.arange(len(points))}, attrs=attrs)

@@ -1,0 +1,17 @@
+import pytest
+
+SMALL_TOML = """
+title = "small test study"
+[robot]
+elements = 12
+[sweep]
+Fe = { start = 0.0, stop = 4.0, step = 1.0 }
+Fc = { start = 0.0, stop = 10.0, step = 1.0 }
+"""
+
+
+@pytest.fixture
+def small_config(tmp_path):
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL_TOML)
+    return path

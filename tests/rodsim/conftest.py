@@ -1,0 +1,27 @@
+import numpy as np
+import pytest
+
+from rodsim import Module, Rod, Section, frame_from_direction
+
+HORIZONTAL = frame_from_direction(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+
+
+def uniform_rod(
+    elements: int,
+    length: float = 1.0,
+    bending: float = 1.0,
+    axial: float = 1e12,
+    shear: float = 1e12,
+    density: float = 1.0,
+    constitutive: str = "linear",
+    horizontal: bool = False,
+) -> Rod:
+    """A one-module rod; inextensible and unshearable unless told otherwise."""
+    section = Section.isotropic(bending, bending, axial, shear, density)
+    frame = HORIZONTAL if horizontal else frame_from_direction(np.array([0.0, 0.0, -1.0]))
+    return Rod((Module(length, elements, section),), base_directors=frame, constitutive=constitutive)
+
+
+@pytest.fixture
+def make_rod():
+    return uniform_rod
