@@ -128,7 +128,12 @@ def check_report(
         dom = _run(
             chromium,
             tmp_dir / "profile",
-            ["--virtual-time-budget=10000", "--dump-dom", probe.as_uri()],
+            [
+                f"--window-size={width},1000",
+                "--virtual-time-budget=10000",
+                "--dump-dom",
+                probe.as_uri(),
+            ],
             timeout,
         )
         parser = _Images()

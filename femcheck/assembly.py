@@ -134,13 +134,18 @@ def _edge_keys(a: np.ndarray, b: np.ndarray, nv: int) -> np.ndarray:
 
 
 def curve_to_cylinders(
-    disc: Discretization, cylinders: Sequence[Cylinder], rel_tol: float = 1e-4
+    disc: Discretization,
+    cylinders: Sequence[Cylinder],
+    rel_tol: float = 1e-4,
+    min_jacobian_ratio: float = 0.1,
 ) -> int:
     """Move the mid-edge nodes of boundary facets lying on a cylinder onto that cylinder.
 
     A boundary facet lies on a cylinder when its three vertices are within ``rel_tol * radius``
     of it and its normal is nearly perpendicular to z (so planar caps whose vertices happen to sit
-    on the rim are left flat). The nodes move radially; z is kept.
+    on the rim are left flat). The nodes move radially; z is kept. Where the curved Jacobian of
+    an element (at its quadrature points and nodes) falls below ``min_jacobian_ratio`` times the
+    straight one, its moves are undone, so that every element stays valid.
 
     Parameters
     ----------
@@ -150,37 +155,50 @@ def curve_to_cylinders(
         Surfaces to restore.
     rel_tol : float
         Relative distance tolerance [-].
+    min_jacobian_ratio : float
+        Smallest accepted ratio of curved to straight det J [-].
 
     Returns
     -------
     int
-        Number of mid-edge nodes moved.
+        Number of mid-edge nodes left on a cylinder.
     """
     mesh = disc.mesh
     facets = mesh.facets[:, mesh.boundary_facets()]
     xv = mesh.p.T
-    moved: set[int] = set()
     x0, x1, x2 = xv[facets[0]], xv[facets[1]], xv[facets[2]]
     normal = np.cross(x1 - x0, x2 - x0)
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
     vertical = np.abs(normal[:, 2]) < 0.7
+    straight = disc.X.copy()
     for cyl in cylinders:
         centre = np.array([cyl.cx, cyl.cy])
-        on = np.ones(facets.shape[1], dtype=bool)
+        on = vertical.copy()
         for k in range(3):
             rho = np.linalg.norm(xv[facets[k], :2] - centre, axis=1)
             on &= np.abs(rho - cyl.radius) < rel_tol * cyl.radius
-        on &= vertical
         sel = facets[:, on]
-        if sel.size == 0:
-            continue
         for i, j in TRI_EDGES:
-            for node in disc.edge_node(sel[i], sel[j]):
-                moved.add(int(node))
-                xy = disc.X[node, :2] - centre
-                disc.X[node, :2] = centre + cyl.radius * xy / np.linalg.norm(xy)
+            if sel.size == 0:
+                break
+            nodes = np.unique(disc.edge_node(sel[i], sel[j]))
+            xy = disc.X[nodes, :2] - centre
+            disc.X[nodes, :2] = centre + cyl.radius * xy / np.linalg.norm(xy, axis=1,
+                                                                          keepdims=True)
+    ref = np.vstack([TET_QP, [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
+                     [[0.5, 0, 0], [0.5, 0.5, 0], [0, 0.5, 0], [0, 0, 0.5], [0.5, 0, 0.5],
+                      [0, 0.5, 0.5]]])
+    _, dN, _ = p2_tet_shape(ref)
+    det_straight = np.linalg.det(np.einsum("eai,qaj->eqij", straight[disc.element_nodes], dN))
+    for _ in range(10):
+        det = np.linalg.det(np.einsum("eai,qaj->eqij", disc.X[disc.element_nodes], dN))
+        bad = np.any(det / det_straight < min_jacobian_ratio, axis=1)
+        if not bad.any():
+            break
+        nodes = disc.element_nodes[bad, 4:].ravel()
+        disc.X[nodes] = straight[nodes]
     disc.update_geometry()
-    return len(moved)
+    return int(np.count_nonzero(np.any(disc.X != straight, axis=1)))
 
 
 class Discretization:

@@ -341,8 +341,9 @@ class ModuleGeometry:
         if self.rings_per_gap * self.ring_width >= shortest:
             raise GeometryError(
                 "ring_width", self.ring_width,
-                f"{self.rings_per_gap} rings per gap must fit the shortest gap between links/caps "
-                f"({shortest:.6g} m): ring_width < {shortest / self.rings_per_gap:.6g} m",
+                f"rings_per_gap = {self.rings_per_gap} rings must fit the shortest gap between "
+                f"links/caps ({shortest:.6g} m): ring_width < "
+                f"{shortest / self.rings_per_gap:.6g} m",
             )
         if self.chamber_count >= 2:
             spacing = 2.0 * self.offset * math.sin(math.pi / self.chamber_count)

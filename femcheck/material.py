@@ -190,7 +190,9 @@ class MaterialSet:
         out[:] = _row(self.default)
         for name, mat in self.by_subdomain.items():
             if name not in subdomains:
-                raise KeyError(f"material given for subdomain {name!r}, mesh has {sorted(subdomains)}")
+                raise KeyError(
+                    f"material given for subdomain {name!r}, mesh has {sorted(subdomains)}"
+                )
             out[np.asarray(subdomains[name])] = _row(mat)
         return out
 

@@ -43,7 +43,8 @@ def surface_cylinders(geometry) -> list[Cylinder]:
     if isinstance(geometry, SolidCylinder):
         return [Cylinder(0.0, 0.0, geometry.radius)]
     if isinstance(geometry, ClosedTube):
-        return [Cylinder(0.0, 0.0, geometry.inner_radius), Cylinder(0.0, 0.0, geometry.outer_radius)]
+        return [Cylinder(0.0, 0.0, geometry.inner_radius),
+                Cylinder(0.0, 0.0, geometry.outer_radius)]
     if isinstance(geometry, ModuleGeometry):
         out = [Cylinder(0.0, 0.0, geometry.cap_radius)]
         for cx, cy in geometry.chamber_centres():

@@ -251,8 +251,8 @@ class FemConfig(Strict):
         return self
 
     def quick(self) -> FemConfig:
-        """A coarse variant for ``softreach run --quick``: mesh size at least 6 mm."""
-        return self.model_copy(update={"mesh_size": max(self.mesh_size, 0.006),
+        """A coarse variant for ``softreach run --quick``: mesh size at least 5 mm."""
+        return self.model_copy(update={"mesh_size": max(self.mesh_size, 0.005),
                                        "chamber_mesh_size": None})
 
 

@@ -495,6 +495,7 @@ def page_context(
     return {
         "title": str(ws.attrs.get("title", "") or "softreach run"),
         "run_name": data.run_dir.resolve().name,
+        "sliced": [{"name": k, "value": v} for k, v in data.sliced.items()],
         "versions": _versions(data),
         "robot": _robot(data),
         "robot_config": _flatten(data.config["robot"], "robot")
@@ -557,6 +558,8 @@ def build_report(run_dir: Path, *, render_3d: bool = True) -> Path:
     try:
         fe_index = figures.pick_fe_index(data)
         figs = _figures(data, tmp, fe_index)
+        if (run_dir / "coefficients.csv").is_file():
+            shutil.copyfile(run_dir / "coefficients.csv", tmp / "coefficients.csv")
         renders, errors = _renders(data, tmp, fe_index) if render_3d else ([], [])
         html = render_page(page_context(data, figs, renders, errors))
         (tmp / "index.html").write_text(html, encoding="utf-8")

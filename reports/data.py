@@ -59,6 +59,8 @@ class RunData:
         follow the ``point`` dimension when it has one entry per point), else None.
     missing_vtu : list of str
         Entries of ``vtu_files`` whose file does not exist.
+    sliced : dict
+        Swept dimensions beyond Fe and Fc, each reduced to its first value (name to value).
     """
 
     run_dir: Path
@@ -69,6 +71,7 @@ class RunData:
     vtu_files: list[Path] = field(default_factory=list)
     vtu_points: list[int | None] = field(default_factory=list)
     missing_vtu: list[str] = field(default_factory=list)
+    sliced: dict[str, object] = field(default_factory=dict)
 
 
 def _decode_config(raw: object, key: str) -> dict[str, Any]:
@@ -124,9 +127,15 @@ def load_run(run_dir: Path) -> RunData:
             missing,
             "workspace.nc must hold " + ", ".join(WORKSPACE_VARS) + " over dims Fe, Fc",
         )
+    sliced: dict[str, object] = {}
+    for dim in [d for d in workspace.dims if d not in ("Fe", "Fc", "node", "xyz")]:
+        first = workspace[dim].values[0] if dim in workspace.coords else 0
+        sliced[str(dim)] = first.item() if hasattr(first, "item") else first
+        workspace = workspace.isel({dim: 0})
     data = RunData(
         run_dir=run_dir,
         workspace=workspace,
+        sliced=sliced,
         config=_decode_config(workspace.attrs.get("config"), "workspace.nc config"),
     )
 

@@ -283,46 +283,32 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
             val = data.validation
             fe = float(val["Fe"].values[point])
             fc = float(val["Fc"].values[point])
-            rod = _rod_at(data, fe, fc)
+            rod, interpolated = _rod_at(data, fe, fc)
             label = f"Fe = {fe:.3g} N, Fc = {fc:.3g} N"
             if rod is not None:
                 radius = max(float(np.ptp(surface.points[:, 2])) / 150.0, 1e-6)
                 plotter.add_mesh(_tube(pv, rod * MM, radius), color="black")
                 caption += "; black: rod centreline at the same loads"
+                if interpolated:
+                    caption += " (interpolated linearly between the sweep's grid cases)"
+            else:
+                caption += "; no rod centreline drawn (loads outside the sweep or not finite)"
         _finish(plotter, path, f"FEM: {vtu.name}  {label}")
     finally:
         plotter.close()
     return caption
 
 
-def _rod_at(data: RunData, fe: float, fc: float) -> np.ndarray | None:
-    """Rod centreline [m] at (fe, fc): the grid case if on the grid, else linear interpolation."""
+def _rod_at(data: RunData, fe: float, fc: float) -> tuple[np.ndarray | None, bool]:
+    """Rod centreline [m] at (fe, fc) and whether it was interpolated between grid cases."""
     line = data.workspace["centerline"]
     fes, fcs = line["Fe"].values, line["Fc"].values
     if not (fes.min() <= fe <= fes.max() and fcs.min() <= fc <= fcs.max()):
-        return None
-    if np.isclose(fes, fe).any() and np.isclose(fcs, fc).any():
+        return None, False
+    on_grid = bool(np.isclose(fes, fe).any() and np.isclose(fcs, fc).any())
+    if on_grid:
         chosen = line.isel(Fe=int(np.argmin(abs(fes - fe))), Fc=int(np.argmin(abs(fcs - fc))))
     else:
         chosen = line.interp(Fe=fe, Fc=fc)
     values = chosen.transpose("node", "xyz").values.astype(float)
-    return values if np.isfinite(values).all() else None
-
-
-def is_blank(path: Path) -> bool:
-    """True when a PNG has a single colour (nothing was drawn).
-
-    Parameters
-    ----------
-    path : Path
-        A PNG file.
-
-    Returns
-    -------
-    bool
-        Whether every pixel equals the top-left one.
-    """
-    from matplotlib.image import imread
-
-    img = imread(path)
-    return bool(np.all(img == img[0, 0]))
+    return (values if np.isfinite(values).all() else None), not on_grid

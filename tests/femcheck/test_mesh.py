@@ -157,6 +157,14 @@ def test_rings_are_bonded_to_the_tube_walls_over_their_whole_bore(module_mesh):
     assert abs(bore - contact) <= bore * lateral_area_fraction(ro)
 
 
+def test_chamber_refinement_meshes_the_chamber_walls_at_the_finer_size(cache_dir):
+    chamber_h = H / 2
+    mesh = build_mesh(GEOMETRY, H, half=True, cache_dir=cache_dir, chamber_h=chamber_h)
+    edges = np.unique(mesh.f2e[:, mesh.boundaries["chamber_1"]])
+    x = mesh.p[:, mesh.edges[:, edges]]
+    assert np.linalg.norm(x[:, 0] - x[:, 1], axis=0).max() <= MAX_EDGE_OVER_H * chamber_h
+
+
 def test_a_vertex_sits_at_the_tip_face_centre(module_mesh, half_mesh):
     for mesh in (module_mesh, half_mesh):
         node = tip_centre_node(mesh, GEOMETRY)

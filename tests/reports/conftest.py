@@ -190,6 +190,11 @@ def make_fit(path: Path, ws: xr.Dataset, order: int = 3) -> dict[str, Any]:
         "outputs": outputs,
     }
     path.write_text(json.dumps(fit, indent=1))
+    rows = ["coefficient,term,units,ux,uz"]
+    for k, (term, _, _) in enumerate(_terms(order)):
+        ux, uz = outputs["ux"]["coefficients"][k], outputs["uz"]["coefficients"][k]
+        rows.append(f"c{k},{term},m,{ux!r},{uz!r}")
+    (path.parent / "coefficients.csv").write_text("\n".join(rows) + "\n")
     return fit
 
 

@@ -77,7 +77,11 @@ def test_page_is_self_contained(full_report: Path) -> None:
     page = _parse(full_report)
     assert page.scripts == 0
     for link in page.links:
-        assert not link.startswith(("http:", "https:", "//", "file:")), link
+        assert not link.startswith(("http:", "https:", "//", "file:", "/")), link
+        if not link.startswith("#"):
+            assert "/" not in link, f"{link} is outside the report folder"
+            assert (full_report.parent / link).is_file(), link
+    assert "coefficients.csv" in page.links
 
 
 def test_page_shows_the_study_figures_and_tables(full_report: Path) -> None:
@@ -258,3 +262,14 @@ def test_report_loads_in_headless_chromium(full_report: Path) -> None:
     result = module.check_report(full_report.parent.parent)
     assert result["images"] == len(_parse(full_report).images)
     assert result["failed"] == []
+
+
+def test_extra_swept_dimension_is_sliced_and_said(run_factory: Callable[..., Path]) -> None:
+    import xarray as xr
+
+    run = run_factory(fit=False, validation=False)
+    with xr.open_dataset(run / "workspace.nc") as ds:
+        wider = ds.load().expand_dims(modules=[1, 2])
+    wider.to_netcdf(run / "workspace.nc")
+    html = " ".join(build_report(run, render_3d=False).read_text(encoding="utf-8").split())
+    assert "this report shows the slice at modules = 1" in html

@@ -1,0 +1,186 @@
+"""Specification of the validate stage (pipelines.validate) on a short, coarse module.
+
+The module is 50 mm long with one link and one ring per span, meshed at 5 mm, under small loads
+(Fe <= 0.2 N, Fc <= 0.3 N) so that every point converges in a few Newton iterations.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import meshio
+import numpy as np
+import pytest
+import xarray as xr
+
+import femcheck.mesh
+import femcheck.point
+from pipelines.config import default_config, parse_config
+from pipelines.errors import UserError
+from pipelines.sweep import run_sweep
+from pipelines.validate import (
+    half_model_applies,
+    rod_tips,
+    run_validation,
+    solve_order,
+    validation_points,
+)
+
+CONTRACT_VARS = [
+    "Fe", "Fc", "pressure", "fem_x", "fem_y", "fem_z", "fem_ux", "fem_uy", "fem_uz", "rod_x",
+    "rod_y", "rod_z", "rod_ux", "rod_uy", "rod_uz", "diff_x", "diff_y", "diff_z", "tip_error",
+    "tip_error_percent_length", "dofs", "newton_iterations", "load_steps", "wall_time",
+    "converged", "load_fraction", "reason",
+]
+
+
+def small_config(cache_dir, **fem):
+    return parse_config({
+        "robot": {"length": 0.05, "elements": 10},
+        "sweep": {"Fe": {"values": [0.0, 0.2]}, "Fc": {"values": [0.0, 0.3]}},
+        "execution": {"workers": 1},
+        "fem": {"mesh_size": 0.005, "links": {"positions": [0.5]}, "rings": {"per_gap": 1},
+                "cache_dir": str(cache_dir), **fem},
+    })
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("run")
+    config = small_config(folder / "meshes")
+    run_sweep(config, show_progress=False).to_netcdf(folder / "workspace.nc")
+    return folder
+
+
+@pytest.fixture(scope="module")
+def validation(run_dir):
+    config = small_config(run_dir / "meshes")
+    path = run_validation(config, run_dir / "workspace.nc", run_dir)
+    with xr.open_dataset(path) as dataset:
+        return dataset.load()
+
+
+def test_validation_file_carries_the_contract_variables_with_units(validation):
+    for name in CONTRACT_VARS:
+        assert validation[name].dims == ("point",)
+        assert {"units", "long_name"} <= set(validation[name].attrs)
+    assert {"config", "softreach_version", "mesh_size", "vtu_files"} <= set(validation.attrs)
+
+
+def test_default_points_are_the_grid_corners_and_every_one_reaches_full_load(validation):
+    corners = {(fe, fc) for fe in (0.0, 0.2) for fc in (0.0, 0.3)}
+    assert set(zip(validation.Fe.values, validation.Fc.values, strict=True)) == corners
+    np.testing.assert_array_equal(validation.converged.values, 1)
+    np.testing.assert_array_equal(validation.load_fraction.values, 1.0)
+    assert all(reason == "" for reason in validation.reason.values)
+
+
+def test_unloaded_fem_and_rod_tips_sit_at_the_tip_face_centre(validation):
+    unloaded = validation.where((validation.Fe == 0) & (validation.Fc == 0), drop=True)
+    for source in ("fem", "rod"):
+        tip = [float(unloaded[f"{source}_{axis}"][0]) for axis in "xyz"]
+        np.testing.assert_allclose(tip, [0.0, 0.0, -0.05], atol=1e-12)
+    assert float(unloaded.tip_error[0]) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_tip_error_is_the_distance_between_fem_and_rod_displacements(validation):
+    du = np.array([validation[f"fem_u{a}"] - validation[f"rod_u{a}"] for a in "xyz"])
+    np.testing.assert_allclose(validation.tip_error, np.linalg.norm(du, axis=0), rtol=1e-12)
+    np.testing.assert_allclose(validation.tip_error_percent_length,
+                               100 * validation.tip_error / 0.05, rtol=1e-12)
+
+
+def test_differences_are_fem_minus_rod_positions(validation):
+    for axis in "xyz":
+        np.testing.assert_allclose(validation[f"diff_{axis}"],
+                                   validation[f"fem_{axis}"] - validation[f"rod_{axis}"])
+
+
+def test_pressure_is_chamber_force_over_bore_area(validation):
+    np.testing.assert_allclose(validation.pressure, validation.Fc / (math.pi * 0.004**2))
+
+
+def test_chamber_pressure_bends_both_models_toward_plus_x(validation):
+    actuated = validation.where(validation.Fc > 0, drop=True)
+    assert np.all(actuated.fem_ux > 0) and np.all(actuated.rod_ux > 0)
+
+
+def test_each_point_has_a_deformed_mesh_with_displacement(validation, run_dir):
+    files = json.loads(validation.attrs["vtu_files"])
+    assert len(files) == validation.sizes["point"]
+    mesh = meshio.read(run_dir / files[-1])
+    assert {"displacement"} <= set(mesh.point_data)
+    assert {"max_principal_stretch", "von_mises"} <= set(mesh.cell_data)
+
+
+def test_a_failing_point_is_recorded_with_its_reason_and_the_others_finish(
+        run_dir, tmp_path, monkeypatch):
+    config = small_config(run_dir / "meshes", points=[[0.2, 0.0], [0.2, 0.3], [0.0, 0.3]])
+    solve = femcheck.point.solve_point
+
+    def failing_at_full_pressure(*, chamber_forces, tip_force, **kwargs):
+        if chamber_forces and tip_force[2] != 0:
+            raise RuntimeError("Newton diverged (test)")
+        return solve(chamber_forces=chamber_forces, tip_force=tip_force, **kwargs)
+
+    monkeypatch.setattr(femcheck.point, "solve_point", failing_at_full_pressure)
+    path = run_validation(config, run_dir / "workspace.nc", tmp_path)
+    with xr.open_dataset(path) as result:
+        np.testing.assert_array_equal(result.converged.values, [1, 0, 1])
+        assert "Newton diverged (test)" in str(result.reason.values[1])
+        assert np.isnan(result.fem_ux.values[1]) and np.isfinite(result.fem_ux.values[[0, 2]]).all()
+
+
+def test_a_ring_wider_than_its_gap_is_rejected_before_meshing(run_dir, tmp_path, monkeypatch):
+    def no_gmsh(*args, **kwargs):
+        raise AssertionError("gmsh called before validation")
+
+    monkeypatch.setattr(femcheck.mesh.gmsh, "initialize", no_gmsh)
+    config = small_config(run_dir / "meshes", rings={"per_gap": 1, "width": 0.03})
+    with pytest.raises(UserError, match=r"^fem\.rings\.width = 0\.03: .*gap between links"):
+        run_validation(config, run_dir / "workspace.nc", tmp_path)
+    assert not (tmp_path / "validation.nc").exists()
+
+
+def test_a_workspace_of_another_robot_is_refused(run_dir, tmp_path):
+    config = parse_config({**json.loads(small_config(run_dir / "meshes").to_json()),
+                           "robot": {"length": 0.06, "elements": 10}})
+    with pytest.raises(UserError, match="^workspace.nc"):
+        run_validation(config, run_dir / "workspace.nc", tmp_path)
+
+
+def test_loads_the_fem_does_not_model_are_refused(run_dir, tmp_path):
+    data = json.loads(small_config(run_dir / "meshes").to_json())
+    data["load"]["tip_moment"] = [0.0, 0.01, 0.0]
+    with pytest.raises(UserError, match=r"^load\.tip_moment"):
+        run_validation(parse_config(data), run_dir / "workspace.nc", tmp_path)
+
+
+def test_off_grid_points_take_the_rod_solution_at_that_load(run_dir):
+    config = small_config(run_dir / "meshes")
+    with xr.open_dataset(run_dir / "workspace.nc") as workspace:
+        (tip,) = rod_tips(config, workspace.load(), np.array([[0.1, 0.15]]))
+    single = parse_config({**json.loads(config.to_json()),
+                           "sweep": {"Fe": {"values": [0.1]}, "Fc": {"values": [0.15]}}})
+    swept = run_sweep(single, show_progress=False).isel(Fe=0, Fc=0)
+    np.testing.assert_allclose(tip.position, [float(swept[a]) for a in "xyz"], rtol=1e-12)
+
+
+def test_default_points_of_the_study_are_its_corners_and_centre():
+    np.testing.assert_array_equal(validation_points(default_config()),
+                                  [[0, 0], [6, 0], [0, 10], [6, 10], [3, 5]])
+
+
+def test_points_are_solved_from_the_smallest_load_outward():
+    points = np.array([[6.0, 10.0], [0.0, 0.0], [3.0, 5.0]])
+    assert solve_order(points) == [1, 2, 0]
+
+
+def test_half_model_is_chosen_when_every_load_lies_in_the_x_z_plane():
+    config = default_config()
+    points = validation_points(config)
+    assert half_model_applies(config, points)
+    sideways = parse_config({**json.loads(config.to_json()),
+                             "load": {"direction": [0.0, 0.3, -1.0]}})
+    assert not half_model_applies(sideways, points)
