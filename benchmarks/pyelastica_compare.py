@@ -36,8 +36,15 @@ def pyelastica_tip(fe: float, fc: float, section: Section) -> tuple[np.ndarray, 
     area = section.shear_stretch[2] / 4.75e5
     radius = np.sqrt(area / np.pi)
     rod = ea.CosseratRod.straight_rod(
-        ELEMENTS, np.zeros(3), np.array([0.0, 0.0, -1.0]), np.array([1.0, 0.0, 0.0]),
-        LENGTH, radius, 1100.0, youngs_modulus=4.75e5, shear_modulus=4.75e5 / 2.98,
+        ELEMENTS,
+        np.zeros(3),
+        np.array([0.0, 0.0, -1.0]),
+        np.array([1.0, 0.0, 0.0]),
+        LENGTH,
+        radius,
+        1100.0,
+        youngs_modulus=4.75e5,
+        shear_modulus=4.75e5 / 2.98,
     )
     rod.shear_matrix[:] = np.diag(section.shear_stretch)[:, :, None]
     rod.bend_matrix[:] = np.diag(section.bend_twist)[:, :, None]
@@ -51,13 +58,16 @@ def pyelastica_tip(fe: float, fc: float, section: Section) -> tuple[np.ndarray, 
     dt = 0.01 * LENGTH / ELEMENTS
     if fe:
         sim.add_forcing_to(rod).using(
-            ea.EndpointForces, start_force=np.zeros(3), end_force=np.array([0.0, 0.0, -fe]),
+            ea.EndpointForces,
+            start_force=np.zeros(3),
+            end_force=np.array([0.0, 0.0, -fe]),
             ramp_up_time=0.02,
         )
     # first cantilever bending mode; a damping rate of twice it damps that mode critically
     omega = 1.8751**2 * np.sqrt(section.bend_twist[0] / (section.linear_density * LENGTH**4))
-    sim.dampen(rod).using(ea.AnalyticalLinearDamper, uniform_damping_constant=2 * omega,
-                          time_step=dt)
+    sim.dampen(rod).using(
+        ea.AnalyticalLinearDamper, uniform_damping_constant=2 * omega, time_step=dt
+    )
     sim.finalize()
     stepper = ea.PositionVerlet()
     block = int(round(0.05 / dt))
@@ -86,8 +96,10 @@ def softreach_tip(fe: float, fc: float, section: Section) -> tuple[np.ndarray, f
 
 def main() -> None:
     section = default_section()
-    print(f"{'Fe N':>5} {'Fc N':>5} {'|tip diff| / L':>15} {'sim time s':>10} "
-          f"{'PyElastica s':>12} {'softreach s':>12} {'ratio':>9}")
+    print(
+        f"{'Fe N':>5} {'Fc N':>5} {'|tip diff| / L':>15} {'sim time s':>10} "
+        f"{'PyElastica s':>12} {'softreach s':>12} {'ratio':>9}"
+    )
     worst = 0.0
     ratios = []
     for fe, fc in CASES:
@@ -96,11 +108,15 @@ def main() -> None:
         difference = np.linalg.norm(reference - ours) / LENGTH
         worst = max(worst, difference)
         ratios.append(wall / ours_wall)
-        print(f"{fe:5.1f} {fc:5.1f} {difference:15.2e} {simulated:10.2f} {wall:12.2f} "
-              f"{ours_wall:12.2e} {wall / ours_wall:9.0f}")
+        print(
+            f"{fe:5.1f} {fc:5.1f} {difference:15.2e} {simulated:10.2f} {wall:12.2f} "
+            f"{ours_wall:12.2e} {wall / ours_wall:9.0f}"
+        )
     print(f"largest tip difference: {worst:.2e} L (goal <= 1e-5 L)")
-    print(f"wall-time ratio PyElastica / softreach per case (cold solve): "
-          f"min {min(ratios):.0f}, median {np.median(ratios):.0f}")
+    print(
+        f"wall-time ratio PyElastica / softreach per case (cold solve): "
+        f"min {min(ratios):.0f}, median {np.median(ratios):.0f}"
+    )
 
 
 if __name__ == "__main__":

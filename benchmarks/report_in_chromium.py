@@ -22,6 +22,7 @@ import tempfile
 import time
 from html.parser import HTMLParser
 from pathlib import Path
+from typing import NoReturn
 
 FLAGS = [
     "--headless",
@@ -60,6 +61,12 @@ class _Images(HTMLParser):
             self.body = dict(attrs)
 
 
+def _usage_error(message: str) -> NoReturn:
+    """Print ``message`` to stderr and exit with code 2."""
+    print(message, file=sys.stderr)
+    raise SystemExit(2)
+
+
 def find_chromium() -> str:
     """Path of a Chromium executable.
 
@@ -77,7 +84,7 @@ def find_chromium() -> str:
         path = shutil.which(name)
         if path:
             return path
-    sys.exit("no chromium found: apt-get update && apt-get install -y chromium")
+    _usage_error("no chromium found: apt-get update && apt-get install -y chromium")
 
 
 def _run(chromium: str, profile: Path, args: list[str], timeout: float) -> str:
@@ -113,7 +120,7 @@ def check_report(
     """
     page = (Path(run_dir) / "report" / "index.html").resolve()
     if not page.is_file():
-        sys.exit(f"{page} does not exist: build the report first")
+        _usage_error(f"{page} does not exist: build the report first")
     chromium = find_chromium()
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="report-probe-") as tmp:

@@ -51,19 +51,26 @@ def slope(x: list[float], y: list[float]) -> float:
 def main() -> None:
     study = grid_cases(0.5, 0.5)
     grid_time, ok = best_time(50, study, repeats=10)
-    print(f"default grid: {len(study)} cases, 50 elements: {grid_time * 1e3:.1f} ms "
-          f"({grid_time / len(study) * 1e3:.3f} ms a case), all converged: {ok}")
+    print(
+        f"default grid: {len(study)} cases, 50 elements: {grid_time * 1e3:.1f} ms "
+        f"({grid_time / len(study) * 1e3:.3f} ms a case), all converged: {ok}"
+    )
 
     sizes = [25, 50, 100, 200, 400]
     times = [best_time(n, study, repeats=3)[0] for n in sizes]
-    print("elements: " + ", ".join(f"{n}: {t * 1e3:.1f} ms" for n, t in zip(sizes, times, strict=True)))
+    print(
+        "elements: "
+        + ", ".join(f"{n}: {t * 1e3:.1f} ms" for n, t in zip(sizes, times, strict=True))
+    )
     print(f"  log-log slope in elements: {slope(sizes, times):.2f} (1 = linear)")
 
     steps = [(0.5, 0.5), (0.25, 0.25), (0.1, 0.1), (0.05, 0.05)]
     grids = [grid_cases(*s) for s in steps]
     times = [best_time(50, g, repeats=2)[0] for g in grids]
     counts = [len(g) for g in grids]
-    print("cases: " + ", ".join(f"{c}: {t * 1e3:.0f} ms" for c, t in zip(counts, times, strict=True)))
+    print(
+        "cases: " + ", ".join(f"{c}: {t * 1e3:.0f} ms" for c, t in zip(counts, times, strict=True))
+    )
     print(f"  log-log slope in cases: {slope(counts, times):.2f} (1 = linear)")
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -87,9 +94,11 @@ def main() -> None:
     pyelastica_tip(0.0, 10.0, SECTION)  # compile PyElastica's kernels outside the timing
     walls = [pyelastica_tip(fe, fc, SECTION)[2] for fe, fc in [(0.0, 10.0), (3.0, 5.0), (6.0, 0.0)]]
     per_case = grid_time / len(study)
-    print(f"PyElastica, critically damped, per case: {np.median(walls):.2f} s "
-          f"(whole grid ~{np.median(walls) * len(study) / 60:.1f} min); softreach per case in the "
-          f"grid: {per_case * 1e3:.3f} ms; ratio {np.median(walls) / per_case:.0f}")
+    print(
+        f"PyElastica, critically damped, per case: {np.median(walls):.2f} s "
+        f"(whole grid ~{np.median(walls) * len(study) / 60:.1f} min); softreach per case in the "
+        f"grid: {per_case * 1e3:.3f} ms; ratio {np.median(walls) / per_case:.0f}"
+    )
 
 
 if __name__ == "__main__":

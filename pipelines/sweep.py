@@ -15,7 +15,6 @@ from pipelines.progress import progress_map
 from pipelines.version import __version__
 from rodsim import SolverSettings, snake_order, solve_path
 
-
 # Below this many cases a sweep takes well under a second in one process, less than starting a
 # process pool would cost, so it runs inline unless [execution] workers says otherwise.
 INLINE_BELOW = 5000

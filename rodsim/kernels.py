@@ -96,6 +96,13 @@ def _cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
+def _mm(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+
+
+@njit(cache=True)
 def _matvec(q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     for a in range(3):
         out[a] = q[a, 0] * v[0] + q[a, 1] * v[1] + q[a, 2] * v[2]
@@ -245,11 +252,7 @@ def rotate_elements(Q: np.ndarray, delta: np.ndarray, out: np.ndarray) -> None:
         r = i - first
         neg[0], neg[1], neg[2] = -delta[r, 0], -delta[r, 1], -delta[r, 2]
         rotation_matrix(neg, rot)
-        for a in range(3):
-            for b in range(3):
-                out[i, a, b] = (
-                    rot[a, 0] * Q[i, 0, b] + rot[a, 1] * Q[i, 1, b] + rot[a, 2] * Q[i, 2, b]
-                )
+        _mm(rot, Q[i], out[i])
 
 
 @njit(cache=True)
@@ -294,13 +297,6 @@ def _skew(v: np.ndarray, out: np.ndarray) -> None:
     out[0, 1], out[0, 2] = -v[2], v[1]
     out[1, 0], out[1, 2] = v[2], -v[0]
     out[2, 0], out[2, 1] = -v[1], v[0]
-
-
-@njit(cache=True)
-def _mm(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
 
 
 @njit(cache=True)
@@ -592,9 +588,7 @@ def extrapolate_directors(Q_prev: np.ndarray, Q: np.ndarray, t: float, out: np.n
         for a in range(3):
             v[a] = -t * v[a]
         rotation_matrix(v, rot)
-        for a in range(3):
-            for b in range(3):
-                out[i, a, b] = rot[a, 0] * Q[i, 0, b] + rot[a, 1] * Q[i, 1, b] + rot[a, 2] * Q[i, 2, b]
+        _mm(rot, Q[i], out[i])
 
 
 @njit(cache=True)
@@ -645,7 +639,11 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings):
         if t > 0.0:
             extrapolate_directors(prev, Q, t, trial)
             st, it, res = newton(
-                rod_data, loads_at(params[c], basis), trial, tolerance, max_iterations,
+                rod_data,
+                loads_at(params[c], basis),
+                trial,
+                tolerance,
+                max_iterations,
                 max_rotation_step,
             )
             steps = 1

@@ -255,7 +255,9 @@ def tangent_stiffness(rod: Rod, loads: Loads, equilibrium: Equilibrium) -> np.nd
     if rod.constitutive == "linear":
         blocks = kernels.jacobian_linear(rod.kernel_data, load_data, equilibrium.directors, w, nb)
     else:
-        blocks = kernels.jacobian_blocks(rod.kernel_data, load_data, equilibrium.directors, residual)
+        blocks = kernels.jacobian_blocks(
+            rod.kernel_data, load_data, equilibrium.directors, residual
+        )
     lower, diag, upper = blocks
     out = np.zeros((3 * nb, 3 * nb))
     for r in range(nb):

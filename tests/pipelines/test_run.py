@@ -9,8 +9,10 @@ from pipelines.run import run_all
 
 
 def _stage_times(out):
-    return {p.name: p.stat().st_mtime_ns for p in (out / "workspace.nc", out / "fit.json",
-                                                   out / "report" / "index.html")}
+    return {
+        p.name: p.stat().st_mtime_ns
+        for p in (out / "workspace.nc", out / "fit.json", out / "report" / "index.html")
+    }
 
 
 def test_run_writes_every_stage_and_reruns_nothing_when_nothing_changed(tmp_path, small_config):

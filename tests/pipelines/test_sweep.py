@@ -63,11 +63,15 @@ def test_centerline_ends_at_the_tip(default_workspace):
 
 
 def test_ten_times_finer_grid_converges_everywhere():
-    config = parse_config({
-        "sweep": {"Fe": {"start": 0, "stop": 6, "step": 0.05},
-                  "Fc": {"start": 0, "stop": 10, "step": 0.05}},
-        "execution": {"workers": 1},
-    })
+    config = parse_config(
+        {
+            "sweep": {
+                "Fe": {"start": 0, "stop": 6, "step": 0.05},
+                "Fc": {"start": 0, "stop": 10, "step": 0.05},
+            },
+            "execution": {"workers": 1},
+        }
+    )
     ds = run_sweep(config, show_progress=False)
     assert ds.converged.shape == (121, 201)
     assert int(ds.converged.sum()) == 121 * 201
@@ -79,11 +83,13 @@ def test_results_do_not_depend_on_the_executor(small_config):
     from pipelines.config import load_config
 
     config = load_config(small_config)
-    config = config.model_copy(update={"execution": config.execution.model_copy(
-        update={"chunk_rows": 2, "workers": 1})})
+    config = config.model_copy(
+        update={"execution": config.execution.model_copy(update={"chunk_rows": 2, "workers": 1})}
+    )
     inline = run_sweep(config, show_progress=False)
-    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
-                      dashboard_address=None, processes=True) as cluster:
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None, processes=True
+    ) as cluster:
         remote = run_sweep(config, scheduler=cluster.scheduler_address, show_progress=False)
     for name in ("x", "z", "centerline", "iterations", "converged"):
         assert np.array_equal(inline[name].values, remote[name].values)

@@ -37,7 +37,9 @@ def test_the_installed_command_exits_2_without_a_traceback(tmp_path):
     config.write_text("[robot]\nelements = 0\n")
     done = subprocess.run(
         [sys.executable, "-m", "pipelines.cli", "sweep", str(config), "--out", str(tmp_path / "o")],
-        capture_output=True, text=True, timeout=120,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert done.returncode == 2
     assert "Traceback" not in done.stderr

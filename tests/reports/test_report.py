@@ -252,16 +252,26 @@ def test_docstring_examples(module: object) -> None:
     assert doctest.testmod(module).failed == 0  # type: ignore[arg-type]
 
 
-@pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed")
-def test_report_loads_in_headless_chromium(full_report: Path) -> None:
+def _chromium_checker() -> object:
     script = Path(__file__).parents[2] / "benchmarks" / "report_in_chromium.py"
     spec = importlib.util.spec_from_file_location("report_in_chromium", script)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    result = module.check_report(full_report.parent.parent)
+    return module
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed")
+def test_report_loads_in_headless_chromium(full_report: Path, tmp_path: Path) -> None:
+    checker = _chromium_checker()
+    result = checker.check_report(full_report.parent.parent)  # type: ignore[attr-defined]
     assert result["images"] == len(_parse(full_report).images)
     assert result["failed"] == []
+    broken = tmp_path / "broken"
+    shutil.copytree(full_report.parent, broken / "report")
+    (broken / "report" / "cv.png").unlink()
+    result = checker.check_report(broken)  # type: ignore[attr-defined]
+    assert result["failed"] == ["cv.png"]
 
 
 def test_extra_swept_dimension_is_sliced_and_said(run_factory: Callable[..., Path]) -> None:

@@ -19,7 +19,9 @@ def uniform_rod(
     """A one-module rod; inextensible and unshearable unless told otherwise."""
     section = Section.isotropic(bending, bending, axial, shear, density)
     frame = HORIZONTAL if horizontal else frame_from_direction(np.array([0.0, 0.0, -1.0]))
-    return Rod((Module(length, elements, section),), base_directors=frame, constitutive=constitutive)
+    return Rod(
+        (Module(length, elements, section),), base_directors=frame, constitutive=constitutive
+    )
 
 
 @pytest.fixture

@@ -143,8 +143,12 @@ def test_exact_jacobian_matches_finite_differences_in_a_bent_twisted_state():
     rod = Rod((Module(0.108, 12, section),))
     loads = Loads(tip_force=np.array([1.0, 2.0, -3.0]), tip_moment=np.array([0.01, -0.02, 0.0]))
     node_forces, moment, kappa0, sigma0 = loads.arrays(rod)
-    load_data = (kappa0 + rng.normal(size=kappa0.shape), sigma0,
-                 kernels.internal_forces(node_forces), moment)
+    load_data = (
+        kappa0 + rng.normal(size=kappa0.shape),
+        sigma0,
+        kernels.internal_forces(node_forces),
+        moment,
+    )
     directors = np.empty((12, 3, 3))
     turns = np.cumsum(rng.normal(size=(rod.free_elements, 3)) * 0.3, axis=0)
     kernels.rotate_elements(rod.initial_directors(), turns, directors)

@@ -41,10 +41,10 @@ def test_two_identical_modules_in_series_are_one_module_of_twice_the_length():
     one = Rod((Module(0.2, 40, section),))
     two = Rod((Module(0.1, 20, section), Module(0.1, 20, section)))
     loads_one = Loads(tip_force=np.array([0.5, 0, -2.0]), chamber_forces=(np.array([3.0]),))
-    loads_two = Loads(tip_force=np.array([0.5, 0, -2.0]),
-                      chamber_forces=(np.array([3.0]), np.array([3.0])))
-    assert np.allclose(solve(one, loads_one).positions, solve(two, loads_two).positions,
-                       atol=1e-12)
+    loads_two = Loads(
+        tip_force=np.array([0.5, 0, -2.0]), chamber_forces=(np.array([3.0]), np.array([3.0]))
+    )
+    assert np.allclose(solve(one, loads_one).positions, solve(two, loads_two).positions, atol=1e-12)
 
 
 def test_actuating_only_the_first_module_gives_an_arc_then_its_tangent():
