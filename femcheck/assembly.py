@@ -501,13 +501,15 @@ def _find(indices, lo, hi, col):
     return lo
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _stress_tangent(F, pg, c10, c20, c30, want, P, A):
     """First Piola stress P and dP/dF (A[i,J,k,L]) of the mixed Yeoh form; returns (J, FinvT)."""
     J = (F[0, 0] * (F[1, 1] * F[2, 2] - F[1, 2] * F[2, 1])
          - F[0, 1] * (F[1, 0] * F[2, 2] - F[1, 2] * F[2, 0])
          + F[0, 2] * (F[1, 0] * F[2, 1] - F[1, 1] * F[2, 0]))
-    FiT = np.empty((3, 3))
+    FiT = np.zeros((3, 3))
+    if J <= 0.0:
+        return J, FiT
     FiT[0, 0] = (F[1, 1] * F[2, 2] - F[1, 2] * F[2, 1]) / J
     FiT[0, 1] = -(F[1, 0] * F[2, 2] - F[1, 2] * F[2, 0]) / J
     FiT[0, 2] = (F[1, 0] * F[2, 1] - F[1, 1] * F[2, 0]) / J
@@ -517,8 +519,6 @@ def _stress_tangent(F, pg, c10, c20, c30, want, P, A):
     FiT[2, 0] = (F[0, 1] * F[1, 2] - F[0, 2] * F[1, 1]) / J
     FiT[2, 1] = -(F[0, 0] * F[1, 2] - F[0, 2] * F[1, 0]) / J
     FiT[2, 2] = (F[0, 0] * F[1, 1] - F[0, 1] * F[1, 0]) / J
-    if J <= 0.0:
-        return J, FiT
     I1 = 0.0
     for i in range(3):
         for j in range(3):
@@ -548,7 +548,7 @@ def _stress_tangent(F, pg, c10, c20, c30, want, P, A):
     return J, FiT
 
 
-@nb.njit(cache=True, fastmath=True)
+@nb.njit(cache=True, fastmath=True, error_model="numpy")
 def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, indptr, indices, data, res,
                    want):
     ne = enodes.shape[0]
@@ -639,7 +639,7 @@ def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, indptr, indices,
     return minJ
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _post_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, Cout, Sout, Jout):
     ne = enodes.shape[0]
     nq = wdet.shape[1]

@@ -284,7 +284,7 @@ class ModuleGeometry:
         for name in ("length", "inner_radius", "outer_radius", "base_cap_thickness",
                      "end_cap_thickness", "cap_rim_width"):
             _require_positive(name, getattr(self, name))
-        if not (isinstance(self.chamber_count, int) and self.chamber_count >= 1):
+        if not (isinstance(self.chamber_count, int | np.integer) and self.chamber_count >= 1):
             raise GeometryError("chamber_count", self.chamber_count, "must be an integer >= 1")
         if not (math.isfinite(self.offset) and self.offset >= 0):
             raise GeometryError("offset", self.offset, "must be a finite number >= 0 (m)")
@@ -328,7 +328,7 @@ class ModuleGeometry:
                 )
 
     def _validate_rings(self) -> None:
-        if not (isinstance(self.rings_per_gap, int) and self.rings_per_gap >= 0):
+        if not (isinstance(self.rings_per_gap, int | np.integer) and self.rings_per_gap >= 0):
             raise GeometryError("rings_per_gap", self.rings_per_gap, "must be an integer >= 0")
         if self.rings_per_gap == 0:
             return

@@ -14,7 +14,8 @@ when every load acts in the x-z plane (chamber 1 and an x-z tip load).
 
 A node always sits exactly at the tip-face centre (0, 0, -length). Meshes are cached on disk by a
 SHA-256 of the geometry, the sizes, the half flag, the gmsh version and this module's format
-version; a cache hit does not call gmsh.
+version; a cache hit does not call gmsh. gmsh keeps one global model per process: mesh from one
+thread at a time.
 """
 
 from __future__ import annotations
@@ -155,7 +156,7 @@ def load_mesh(path: str | os.PathLike[str]) -> skfem.MeshTet:
     skfem.MeshTet
         The mesh; meshio's ``gmsh:*`` bookkeeping sets are dropped.
     """
-    mesh = from_meshio(meshio.read(path))
+    mesh = from_meshio(meshio.read(path, file_format="gmsh"))
     subdomains = {k: v for k, v in (mesh.subdomains or {}).items() if not k.startswith("gmsh:")}
     boundaries = {k: v for k, v in (mesh.boundaries or {}).items() if not k.startswith("gmsh:")}
     return skfem.MeshTet(mesh.p, mesh.t, _boundaries=boundaries, _subdomains=subdomains)
@@ -271,8 +272,10 @@ def _generate(geometry: Geometry, h: float, half: bool, chamber_h: float | None)
         tip_point = gmsh.model.occ.addPoint(*geometry.tip_centre)
         volumes = _fragment(pieces, tip_point)
         gmsh.model.occ.synchronize()
-        _add_physical_groups(geometry, volumes, half)
-        _set_sizes(geometry, h, chamber_h)
+        named = _add_physical_groups(geometry, volumes, half)
+        chamber_surfaces = [t for name, tags in named.items() if name.startswith("chamber_")
+                            for t in tags]
+        _set_sizes(geometry, h, chamber_h, chamber_surfaces)
         gmsh.model.mesh.generate(3)
         return _to_meshio()
     except Exception as error:  # gmsh raises bare Exceptions
@@ -303,7 +306,8 @@ def _build_solids(geometry: Geometry) -> list[tuple[str, int]]:
                                   geometry.inner_radius, geometry.outer_radius)),
             ("silicone", occ.addCylinder(0, 0, -length, 0, 0, cap, geometry.outer_radius)),
         ]
-    assert isinstance(geometry, ModuleGeometry)
+    if not isinstance(geometry, ModuleGeometry):
+        raise TypeError(f"cannot mesh a {type(geometry).__name__}")
     pieces: list[tuple[str, int]] = []
     centres = geometry.chamber_centres()
     for slab in geometry.slabs():
@@ -354,7 +358,10 @@ def _surfaces_in_box(surfaces: set[int], lo: NDArray, hi: NDArray) -> list[int]:
     return sorted(t for _, t in inside if t in surfaces)
 
 
-def _add_physical_groups(geometry: Geometry, volumes: dict[str, list[int]], half: bool) -> None:
+def _add_physical_groups(
+    geometry: Geometry, volumes: dict[str, list[int]], half: bool
+) -> dict[str, list[int]]:
+    """Name the boundary surfaces and the volumes; return the surface tags of each boundary."""
     model = gmsh.model
     all_volumes = [(3, t) for tags in volumes.values() for t in tags]
     exterior = {t for _, t in model.getBoundary(all_volumes, combined=True, oriented=False)}
@@ -383,30 +390,27 @@ def _add_physical_groups(geometry: Geometry, volumes: dict[str, list[int]], half
     for name, tags in volumes.items():
         if tags:
             model.addPhysicalGroup(3, tags, name=name)
+    return named
 
 
-def _set_sizes(geometry: Geometry, h: float, chamber_h: float | None) -> None:
+def _set_sizes(geometry: Geometry, h: float, chamber_h: float | None,
+               chamber_surfaces: list[int]) -> None:
     gmsh.option.setNumber("Mesh.MeshSizeMax", h)
     gmsh.option.setNumber("Mesh.MeshSizeMin", 0.0)
     gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
     gmsh.option.setNumber("Mesh.ElementOrder", 1)
-    if chamber_h is None or chamber_h >= h:
+    if chamber_h is None or chamber_h >= h or not chamber_surfaces:
         return
-    groups = dict((name, tag) for tag, name in
-                  ((t, gmsh.model.getPhysicalName(2, t)) for _, t in
-                   gmsh.model.getPhysicalGroups(2)))
-    walls = [s for name, tag in groups.items() if name.startswith("chamber_")
-             for s in gmsh.model.getEntitiesForPhysicalGroup(2, tag)]
+    wall_thickness = geometry.outer_radius - geometry.inner_radius
     field = gmsh.model.mesh.field
     distance = field.add("Distance")
-    field.setNumbers(distance, "SurfacesList", walls)
+    field.setNumbers(distance, "SurfacesList", chamber_surfaces)
     threshold = field.add("Threshold")
     field.setNumber(threshold, "InField", distance)
     field.setNumber(threshold, "SizeMin", chamber_h)
     field.setNumber(threshold, "SizeMax", h)
     field.setNumber(threshold, "DistMin", 0.0)
-    wall = getattr(geometry, "outer_radius", h) - getattr(geometry, "inner_radius", 0.0)
-    field.setNumber(threshold, "DistMax", wall)
+    field.setNumber(threshold, "DistMax", wall_thickness)
     field.setAsBackgroundMesh(threshold)
 
 

@@ -134,6 +134,9 @@ class FEMProblem:
         Sparse direct solver.
     curve : bool
         Move boundary mid-edge nodes onto the geometry's cylinders.
+    fixed : mapping of str to sequence of int, optional
+        Boundary name to the displacement components held at zero. Default: all three on
+        ``clamp``, plus ``u_y`` on ``symmetry`` when the mesh has that boundary.
 
     Attributes
     ----------
@@ -142,20 +145,21 @@ class FEMProblem:
     """
 
     def __init__(self, mesh, geometry=None, material: Material | MaterialSet | None = None,
-                 linear_solver: str = "pardiso", curve: bool = True) -> None:
+                 linear_solver: str = "pardiso", curve: bool = True,
+                 fixed: Mapping[str, Sequence[int]] | None = None) -> None:
         t0 = time.perf_counter()
         self.mesh, self.geometry = mesh, geometry
         self.materials = as_material_set(material if material is not None
                                          else neo_hookean(0.475e6, 0.49))
         boundaries = mesh.boundaries or {}
-        for name in ("clamp", "tip"):
-            if name not in boundaries:
-                raise KeyError(f"mesh has no boundary {name!r} (has {sorted(boundaries)})")
+        if "tip" not in boundaries:
+            raise KeyError(f"mesh has no boundary 'tip' (has {sorted(boundaries)})")
         self.half = "symmetry" in boundaries
-        fixed = {"clamp": (0, 1, 2)}
-        if self.half:
-            fixed["symmetry"] = (1,)
-        self.disc = Discretization(mesh, fixed, self.materials.reference_shear_modulus)
+        if fixed is None:
+            fixed = {"clamp": (0, 1, 2)}
+            if self.half:
+                fixed["symmetry"] = (1,)
+        self.disc = Discretization(mesh, dict(fixed), self.materials.reference_shear_modulus)
         self.curved_nodes = curve_to_cylinders(self.disc, surface_cylinders(geometry)) if curve \
             else 0
         self.constants = self.materials.element_constants(mesh)

@@ -145,7 +145,7 @@ class FacetSet:
                          self.disc.indptr, self.disc.indices, K.data, R, want_tangent)
 
 
-@nb.njit(cache=True, fastmath=True)
+@nb.njit(cache=True, fastmath=True, error_model="numpy")
 def _follower_kernel(x, fnodes, fdofs, N, dN, w, p, indptr, indices, data, res, want):
     nf = fnodes.shape[0]
     nq = w.shape[0]

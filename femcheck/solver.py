@@ -229,11 +229,14 @@ def _newton_step(ts: _Timed, x0: np.ndarray, lam: float, opts: NewtonOptions):
         if not np.all(np.isfinite(dx)):
             return x, it, rnorm, "linear solve failed (singular tangent)"
         alpha = 1.0
+        slope = abs(float(dx @ R))
         for _ in range(opts.line_search_steps + 1):
             xt = x + alpha * dx
             Rt, Kt, min_j, ref_t = ts.evaluate(xt, lam)
             rt = float(np.linalg.norm(Rt))
-            if min_j > 0.0 and np.isfinite(rt) and rt <= (1.0 - 1e-4 * alpha) * rnorm:
+            if min_j > 0.0 and np.isfinite(rt) and (
+                rt <= (1.0 - 1e-4 * alpha) * rnorm or abs(float(dx @ Rt)) <= 0.5 * slope
+            ):
                 break
             alpha *= 0.5
         else:
@@ -246,9 +249,13 @@ def newton_path(system, x0: np.ndarray, solver: LinearSolver,
                 options: NewtonOptions | None = None) -> PathResult:
     """Follow the load fraction from 0 to 1 with adaptive steps.
 
-    Each step starts from a secant predictor (or the last state if that inverts an element);
-    a step whose Newton iterations fail (no convergence, J <= 0, line search exhausted) is
-    rejected and retried with a smaller increment; easy steps let the increment grow.
+    Each step starts from a secant predictor (or the last state if that inverts an element).
+    Each Newton update is backtracked (halving) until it keeps every det F > 0 and either
+    decreases the residual norm or halves the residual's projection on the update
+    (``|dx · R(x + a dx)| <= |dx · R(x)| / 2``, a Matthies–Strang type test that admits the
+    residual growth of large rotations). A step whose iterations fail (no convergence, J <= 0,
+    line search exhausted) is rejected and retried with a smaller increment; easy steps let the
+    increment grow.
 
     Parameters
     ----------

@@ -24,6 +24,7 @@ from reports.data import (
     load_run,
     output_on_grid,
     surrogate_on_grid,
+    tip_xz,
 )
 from reports.html import render_page
 
@@ -144,7 +145,7 @@ def _timings(data: RunData) -> list[dict[str, Any]]:
                     "source": "validation.nc",
                     "name": "sum of wall_time",
                     "value": float(np.nansum(wall)),
-                    "note": f"{wall.size} FEM points, max {np.nanmax(wall):.3g} s",
+                    "note": f"FEM points: {wall.size}, slowest {np.nanmax(wall):.3g} s",
                 }
             )
     return rows
@@ -202,6 +203,7 @@ def _convergence(data: RunData) -> dict[str, Any]:
     return {
         "total": int(ok.size),
         "converged": int(ok.sum()),
+        "has_flag": "converged" in ws,
         "failed": failed[:MAX_FAILED_ROWS],
         "failed_cut": max(len(failed) - MAX_FAILED_ROWS, 0),
     }
@@ -329,7 +331,7 @@ def _validation(data: RunData) -> dict[str, Any] | None:
     val = data.validation
     if val is None:
         return None
-    keys = [k for k in val.data_vars if val[k].dims == ("point",)]
+    keys = [str(k) for k in val.variables if val[k].dims == ("point",)]
     rows = []
     for p in range(val.sizes["point"]):
         row = {k: val[k].values[p] for k in keys}
@@ -361,19 +363,22 @@ def _renders(data: RunData, out: Path, fe_index: int) -> tuple[list[FigureEntry]
     entries: list[FigureEntry] = []
     errors: list[str] = []
     fe = float(data.workspace["Fe"].values[fe_index])
-    try:
-        render3d.rod_family(data, out / "render_rods.png", fe_index)
-        entries.append(
-            FigureEntry(
-                "render_rods.png",
-                "Deformed rods (3D render)",
-                f"Centrelines of workspace.nc at Fe = {fe:.3g} N drawn as tubes coloured by Fc "
-                "(tube radius for visibility, not to scale); grey spheres are the tips of every "
-                "case; red tubes did not converge.",
+    if "centerline" not in data.workspace:
+        errors.append("No rod render: workspace.nc has no centerline.")
+    else:
+        try:
+            render3d.rod_family(data, out / "render_rods.png", fe_index)
+            entries.append(
+                FigureEntry(
+                    "render_rods.png",
+                    "Deformed rods (3D render)",
+                    f"Centrelines of workspace.nc at Fe = {fe:.3g} N drawn as tubes coloured by "
+                    "Fc (tube radius for visibility, not to scale); grey spheres are the tips of "
+                    "every case; red tubes did not converge.",
+                )
             )
-        )
-    except (RuntimeError, OSError, ImportError, ValueError) as exc:
-        errors.append(f"rod render failed: {exc}")
+        except (RuntimeError, OSError, ImportError, ValueError) as exc:
+            errors.append(f"rod render failed: {exc}")
     order = sorted(range(len(data.vtu_files)), key=lambda k: not _point_converged(data, k))
     for k in order[:MAX_FEM_RENDERS]:
         vtu, point = data.vtu_files[k], data.vtu_points[k]
@@ -411,18 +416,24 @@ def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
             "Drawn to scale from config robot.chambers and robot.length; chamber 1 (red) is on "
             "the −x side, so that its force Fc bends the module towards +x.",
         )
-    figures.centerlines(data, out / "centerlines.png", fe_index)
-    entries["centerlines"] = FigureEntry(
-        "centerlines.png",
-        "Centrelines at one tip load (study Fig. 4A)",
-        f"Deformed centrelines (workspace.nc centerline) at Fe = {fe:.3g} N for every Fc, "
-        "in the x–z plane; red circles mark the tips; dashed grey lines did not converge.",
+    if "centerline" in data.workspace:
+        figures.centerlines(data, out / "centerlines.png", fe_index)
+        entries["centerlines"] = FigureEntry(
+            "centerlines.png",
+            "Centrelines at one tip load (study Fig. 4A)",
+            f"Deformed centrelines (workspace.nc centerline) at Fe = {fe:.3g} N for every Fc, "
+            "in the x–z plane; red circles mark the tips; dashed grey lines did not converge.",
+        )
+    what = (
+        "positions (workspace.nc x, z)"
+        if tip_xz(data)[2]
+        else "displacements (workspace.nc ux, uz: the file has no x, z)"
     )
     figures.workspace_lines(data, out / "workspace.png")
     entries["workspace"] = FigureEntry(
         "workspace.png",
         "Tip workspace (study Fig. 4B)",
-        "Tip positions (workspace.nc x, z); each line is one tip load Fe, the points along it "
+        f"Tip {what}; each line is one tip load Fe, the points along it "
         "are the chamber forces Fc; red crosses did not converge.",
     )
     if data.fit is not None:

@@ -18,8 +18,10 @@ import xarray as xr
 
 from pipelines.errors import UserError
 
-WORKSPACE_VARS = ("x", "z", "ux", "uz", "converged", "centerline")
-"""Variables of ``workspace.nc`` that the report cannot do without."""
+WORKSPACE_VARS = ("ux", "uz")
+"""Variables of ``workspace.nc`` that the report cannot do without (a user's measured data may
+have only these over Fe and Fc; ``x``, ``z``, ``converged`` and ``centerline`` are used when
+present)."""
 
 VALIDATION_VARS = (
     "Fe",
@@ -126,6 +128,10 @@ def load_run(run_dir: Path) -> RunData:
             f"{ws_path.name} variables",
             missing,
             "workspace.nc must hold " + ", ".join(WORKSPACE_VARS) + " over dims Fe, Fc",
+        )
+    if "centerline" in workspace and not {"node", "xyz"} <= set(workspace["centerline"].dims):
+        raise UserError(
+            f"{ws_path.name} centerline dims", workspace["centerline"].dims, "(Fe, Fc, node, xyz)"
         )
     sliced: dict[str, object] = {}
     for dim in [d for d in workspace.dims if d not in ("Fe", "Fc", "node", "xyz")]:
@@ -330,7 +336,30 @@ def converged_grid(data: RunData) -> np.ndarray:
     numpy.ndarray
         Boolean array of shape (nFe, nFc).
     """
-    return data.workspace["converged"].transpose("Fe", "Fc").values.astype(int) == 1
+    ws = data.workspace
+    if "converged" not in ws:
+        return np.ones((ws.sizes["Fe"], ws.sizes["Fc"]), dtype=bool)
+    return ws["converged"].transpose("Fe", "Fc").values.astype(int) == 1
+
+
+def tip_xz(data: RunData) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Tip x and z over (Fe, Fc): positions when the workspace has them, else displacements.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    x, z : numpy.ndarray
+        Arrays of shape (nFe, nFc) [m].
+    positions : bool
+        True for tip positions ``x, z``, False for displacements ``ux, uz``.
+    """
+    if "x" in data.workspace and "z" in data.workspace:
+        return output_on_grid(data, "x"), output_on_grid(data, "z"), True
+    return output_on_grid(data, "ux"), output_on_grid(data, "uz"), False
 
 
 def finite_or_none(value: object) -> float | None:

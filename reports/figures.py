@@ -26,6 +26,7 @@ from reports.data import (  # noqa: E402
     evaluate_surrogate,
     output_on_grid,
     surrogate_on_grid,
+    tip_xz,
 )
 
 MM = 1e3
@@ -129,8 +130,8 @@ def workspace_lines(data: RunData, path: Path) -> None:
     """
     ws = data.workspace
     fe = ws["Fe"].values.astype(float)
-    x = output_on_grid(data, "x") * MM
-    z = output_on_grid(data, "z") * MM
+    x, z, positions = tip_xz(data)
+    x, z = x * MM, z * MM
     ok = converged_grid(data)
     norm = colors.Normalize(fe.min(), fe.max())
     cmap = colors.ListedColormap(matplotlib.colormaps["plasma"](np.linspace(0.0, 0.88, 256)))
@@ -144,6 +145,9 @@ def workspace_lines(data: RunData, path: Path) -> None:
         ax.plot(x[~ok], z[~ok], "x", color="red", ms=8, mew=2, ls="none", label="not converged")
         ax.legend(loc="best", fontsize=8)
     _x_z_axes(ax)
+    if not positions:
+        ax.set_xlabel("$u_x$ [mm] (tip displacement: the file has no tip position)")
+        ax.set_ylabel("$u_z$ [mm]")
     ax.set_title("Tip workspace: lines of constant $F_e$, $F_c$ increasing to the right")
     fig.colorbar(cm.ScalarMappable(norm, cmap), ax=ax, label="$F_e$ [N]", shrink=0.8)
     _save(fig, path)
@@ -430,9 +434,16 @@ def validation_tips(data: RunData, path: Path) -> None:
     fem = np.stack([val["fem_x"].values, val["fem_z"].values], axis=1).astype(float) * MM
     fig = Figure(figsize=(6.4, 5.4), layout="constrained")
     ax = fig.add_subplot()
-    x = output_on_grid(data, "x") * MM
-    z = output_on_grid(data, "z") * MM
-    ax.plot(x.ravel(), z.ravel(), ".", color="0.82", ms=3, label="rod workspace (all tips)")
+    x, z, positions = tip_xz(data)
+    if positions:
+        ax.plot(
+            x.ravel() * MM,
+            z.ravel() * MM,
+            ".",
+            color="0.82",
+            ms=3,
+            label="rod workspace (all tips)",
+        )
     for r, f in zip(rod, fem, strict=True):
         ax.plot([r[0], f[0]], [r[1], f[1]], color="0.3", lw=0.8)
     ax.plot(rod[:, 0], rod[:, 1], "o", color="tab:blue", ms=6, label="rod tip")

@@ -301,6 +301,8 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
 
 def _rod_at(data: RunData, fe: float, fc: float) -> tuple[np.ndarray | None, bool]:
     """Rod centreline [m] at (fe, fc) and whether it was interpolated between grid cases."""
+    if "centerline" not in data.workspace:
+        return None, False
     line = data.workspace["centerline"]
     fes, fcs = line["Fe"].values, line["Fc"].values
     if not (fes.min() <= fe <= fes.max() and fcs.min() <= fc <= fcs.max()):

@@ -300,7 +300,7 @@ def _skew(v: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def _log_derivative(v: np.ndarray, sign: float, out: np.ndarray) -> None:
+def _log_derivative(v: np.ndarray, sign: float, k: np.ndarray, out: np.ndarray) -> None:
     """``I + sign [v]x / 2 + beta [v]x^2``: the inverse SO(3) Jacobian at the rotation -v.
 
     With ``v = -log(qb qa^T)`` and elements turned as in :func:`rotate_elements`,
@@ -313,7 +313,6 @@ def _log_derivative(v: np.ndarray, sign: float, out: np.ndarray) -> None:
         beta = 1.0 / 12.0 + theta2 / 720.0
     else:
         beta = 1.0 / theta2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
-    k = np.empty((3, 3))
     _skew(v, k)
     _mm(k, k, out)
     for i in range(3):
@@ -387,7 +386,7 @@ def jacobian_linear(rod_data, load_data, Q: np.ndarray, w: np.ndarray, nb: int):
             col = rb if side == 0 else ra
             if col < 0:
                 continue
-            _log_derivative(v, 1.0 if side == 0 else -1.0, g)
+            _log_derivative(v, 1.0 if side == 0 else -1.0, t1, g)
             sign = 1.0 if side == 0 else -1.0
             for a in range(3):
                 for b in range(3):
@@ -439,31 +438,45 @@ def solve_block_tridiagonal(lower, diag, upper, rhs, out) -> bool:
     nb = diag.shape[0]
     dinv = np.empty((nb, 3, 3))
     y = np.empty((nb, 3))
-    d = diag[0].copy()
+    d = np.empty((3, 3))
+    g = np.empty((3, 3))
+    gu = np.empty((3, 3))
+    tmp = np.empty(3)
     scale = np.abs(diag).max() + 1e-300
-    if abs(_inverse3(d, dinv[0])) < 1e-14 * scale**3:
+    tiny = 1e-14 * scale**3
+    if abs(_inverse3(diag[0], dinv[0])) < tiny:
         return False
     y[0] = rhs[0]
     for r in range(1, nb):
-        g = lower[r] @ dinv[r - 1]
-        d = diag[r] - g @ upper[r - 1]
-        if abs(_inverse3(d, dinv[r])) < 1e-14 * scale**3:
+        _mm(lower[r], dinv[r - 1], g)
+        _mm(g, upper[r - 1], gu)
+        for a in range(3):
+            for b in range(3):
+                d[a, b] = diag[r, a, b] - gu[a, b]
+        if abs(_inverse3(d, dinv[r])) < tiny:
             return False
-        y[r] = rhs[r] - g @ y[r - 1]
-    out[nb - 1] = dinv[nb - 1] @ y[nb - 1]
+        _matvec(g, y[r - 1], tmp)
+        for a in range(3):
+            y[r, a] = rhs[r, a] - tmp[a]
+    _matvec(dinv[nb - 1], y[nb - 1], out[nb - 1])
     for r in range(nb - 2, -1, -1):
-        out[r] = dinv[r] @ (y[r] - upper[r] @ out[r + 1])
+        _matvec(upper[r], out[r + 1], tmp)
+        for a in range(3):
+            tmp[a] = y[r, a] - tmp[a]
+        _matvec(dinv[r], tmp, out[r])
     return True
 
 
 @njit(cache=True)
 def _combine(basis: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Loads at parameters ``p``: ``sum_k p_k basis[k]`` (loads are affine in the parameters)."""
-    out = np.zeros(basis.shape[1:])
+    flat = basis.reshape(basis.shape[0], -1)
+    out = np.zeros(flat.shape[1])
     for k in range(p.shape[0]):
         if p[k] != 0.0:
-            out += p[k] * basis[k]
-    return out
+            for i in range(flat.shape[1]):
+                out[i] += p[k] * flat[k, i]
+    return out.reshape(basis.shape[1:])
 
 
 @njit(cache=True)

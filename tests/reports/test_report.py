@@ -146,7 +146,7 @@ def test_non_converged_cases_are_shown_as_such(full_report: Path) -> None:
 
 def test_user_strings_are_escaped(run_factory: Callable[..., Path]) -> None:
     evil = "<script>alert('x')</script>"
-    run = run_factory(title=evil, validation=False, extra={"note": evil, evil: 1})
+    run = run_factory(title=evil, fit=False, validation=False, extra={"note": evil, evil: 1})
     html = build_report(run, render_3d=False).read_text(encoding="utf-8")
     assert "<script" not in html.lower()
     assert "&lt;script&gt;" in html
@@ -155,7 +155,7 @@ def test_user_strings_are_escaped(run_factory: Callable[..., Path]) -> None:
 def test_without_validation_the_page_says_no_fem_validation(
     run_factory: Callable[..., Path],
 ) -> None:
-    index = build_report(run_factory(validation=False), render_3d=False)
+    index = build_report(run_factory(fit=False, validation=False), render_3d=False)
     html = " ".join(index.read_text(encoding="utf-8").split())
     assert "No FEM validation was run" in html
     assert not (index.parent / "validation_map.png").exists()
@@ -192,14 +192,14 @@ def test_workspace_missing_a_variable_is_a_user_error(run_factory: Callable[...,
 
     run = run_factory(fit=False, validation=False)
     with xr.open_dataset(run / "workspace.nc") as ds:
-        reduced = ds.drop_vars("centerline").load()
+        reduced = ds.drop_vars("uz").load()
     reduced.to_netcdf(run / "workspace.nc")
-    with pytest.raises(UserError, match="centerline"):
+    with pytest.raises(UserError, match="uz"):
         build_report(run)
 
 
 def test_rebuild_replaces_the_old_report(run_factory: Callable[..., Path]) -> None:
-    run = run_factory(validation=False)
+    run = run_factory(fit=False, validation=False)
     first = build_report(run, render_3d=False)
     (first.parent / "stale.png").write_bytes(b"old")
     second = build_report(run, render_3d=False)
@@ -283,3 +283,20 @@ def test_extra_swept_dimension_is_sliced_and_said(run_factory: Callable[..., Pat
     wider.to_netcdf(run / "workspace.nc")
     html = " ".join(build_report(run, render_3d=False).read_text(encoding="utf-8").split())
     assert "this report shows the slice at modules = 1" in html
+
+
+def test_measured_data_with_only_fe_fc_ux_uz_is_reported(run_factory: Callable[..., Path]) -> None:
+    import xarray as xr
+
+    run = run_factory(validation=False)
+    with xr.open_dataset(run / "workspace.nc") as ds:
+        measured = ds[["ux", "uz"]].load()
+    measured.attrs = {}
+    measured.to_netcdf(run / "workspace.nc")
+    index = build_report(run)
+    html = " ".join(index.read_text(encoding="utf-8").split())
+    assert "workspace.nc has no centerline" in html
+    assert "has no converged flag" in html
+    assert "surfaces.png" in html
+    for src in _parse(index).images:
+        assert (index.parent / src).stat().st_size > 1000

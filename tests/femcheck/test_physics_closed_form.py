@@ -1,0 +1,89 @@
+"""Linear-regime checks of the nonlinear FEM against closed forms, each within 2 % (issue 4).
+
+Loads are small (strains ~1e-4 to 1e-3) so that geometric and material nonlinearity stay far
+below the tolerance; what remains is discretisation error plus the end effects that the closed
+forms ignore (the fully clamped face stops the Poisson contraction at the root). Those end
+effects scale with radius/length, so the bars are slender (L/R = 30). ν = 0.49 as in the default
+robot; a ν = 0.4999 case shows that the Taylor–Hood P2/P1 formulation does not lock.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from femcheck.geometry import ClosedTube, SolidCylinder
+from femcheck.material import neo_hookean
+from femcheck.mesh import build_mesh
+from femcheck.point import FEMProblem, solve_point
+
+E, NU = 0.475e6, 0.49
+BAR = SolidCylinder(radius=0.004, length=0.12)
+TUBE = ClosedTube(inner_radius=0.004, outer_radius=0.0075, length=0.1, cap_thickness=0.004)
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("meshes")
+
+
+@pytest.fixture(scope="module")
+def bar_mesh(cache):
+    return build_mesh(BAR, 0.003, cache_dir=cache)
+
+
+def timoshenko(P: float, nu: float) -> float:
+    """Tip deflection PL³/(3EI) + PL/(κGA), κ = 6(1+ν)/(7+6ν) for a solid circle [m]."""
+    R, L = BAR.radius, BAR.length
+    area, inertia = math.pi * R**2, math.pi * R**4 / 4
+    G = E / (2 * (1 + nu))
+    kappa = 6 * (1 + nu) / (7 + 6 * nu)
+    return P * L**3 / (3 * E * inertia) + P * L / (kappa * G * area)
+
+
+def test_axial_stretch_matches_FL_over_EA(bar_mesh):
+    F = 0.01
+    res = solve_point(bar_mesh, BAR, neo_hookean(E, NU), tip_force=(0, 0, -F))
+    assert res.converged
+    exact = F * BAR.length / (E * math.pi * BAR.radius**2)
+    assert -res.tip_displacement[2] == pytest.approx(exact, rel=0.02)
+
+
+@pytest.mark.parametrize("nu", [NU, 0.4999])
+def test_transverse_tip_load_matches_timoshenko(bar_mesh, nu):
+    P = 2e-4
+    res = solve_point(bar_mesh, BAR, neo_hookean(E, nu), tip_force=(P, 0, 0))
+    assert res.converged
+    assert res.tip_displacement[0] == pytest.approx(timoshenko(P, nu), rel=0.02)
+    assert abs(res.tip_displacement[1]) < 1e-3 * res.tip_displacement[0]
+
+
+def lame_radial(r: float, p: float, nu: float) -> float:
+    """Radial displacement of a closed-end thick tube under internal pressure p [m].
+
+    σ_r = A - B/r², σ_θ = A + B/r², σ_z = A (closed ends), A = p a²/(b²-a²), B = A b²:
+    u = r/E [A (1 - 2ν) + B (1 + ν)/r²].
+    """
+    a, b = TUBE.inner_radius, TUBE.outer_radius
+    A = p * a * a / (b * b - a * a)
+    B = A * b * b
+    return r / E * (A * (1 - 2 * nu) + B * (1 + nu) / r**2)
+
+
+def test_closed_tube_under_internal_pressure_matches_lame(cache):
+    mesh = build_mesh(TUBE, 0.0025, cache_dir=cache)
+    problem = FEMProblem(mesh, TUBE, neo_hookean(E, NU))
+    p = 100.0
+    res = solve_point(problem=problem, chamber_pressures=(p,))
+    assert res.converged
+    X = mesh.p.T
+    rho = np.hypot(X[:, 0], X[:, 1])
+    middle = np.abs(X[:, 2] + TUBE.length / 2) < 0.1 * TUBE.length
+    for r in (TUBE.inner_radius, TUBE.outer_radius):
+        on = middle & (np.abs(rho - r) < 1e-9)
+        assert on.sum() >= 10
+        u_r = np.mean((res.displacement[on, 0] * X[on, 0] + res.displacement[on, 1] * X[on, 1])
+                      / rho[on])
+        assert u_r == pytest.approx(lame_radial(r, p, NU), rel=0.02)

@@ -1,0 +1,104 @@
+"""Specification of the load-stepping Newton solver and the point-solve result.
+
+Tolerances: converged states differ only by the Newton tolerance (rtol 1e-8 on the residual),
+so path independence and solver independence are asked to 1e-6 relative. The self-weight check
+is linear (strain 1e-5) with ν = 0 and roller supports, for which u_z = ρg(2Lz' - z'²)/(2E) is
+exact in P2; geometric nonlinearity is then the only error (~strain).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import skfem
+
+from femcheck.material import MaterialSet, neo_hookean
+from femcheck.point import FEMProblem, solve_point
+from femcheck.solver import NewtonOptions
+
+A, LENGTH = 0.01, 0.06
+
+
+def beam(nx=2, nz=8, half=False):
+    y0 = 0.0 if half else -A / 2
+    m = skfem.MeshTet.init_tensor(np.linspace(-A / 2, A / 2, nx + 1),
+                                  np.linspace(y0, A / 2, nx + 1),
+                                  np.linspace(-LENGTH, 0, nz + 1))
+    names = {"clamp": lambda x: x[2] > -1e-12, "tip": lambda x: x[2] < -LENGTH + 1e-12,
+             "x0": lambda x: x[0] < -A / 2 + 1e-12, "y0": lambda x: x[1] < y0 + 1e-12,
+             "chamber_1": lambda x: x[0] > A / 2 - 1e-12}
+    if half:
+        names["symmetry"] = lambda x: x[1] < 1e-12
+    return m.with_boundaries(names)
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return FEMProblem(beam(), None, neo_hookean(1.0e6, 0.45))
+
+
+def test_large_deflection_needs_steps_and_reaches_full_load(problem):
+    # P L² / EI = 8: far beyond a single Newton solve from rest
+    EI = 1.0e6 * A**4 / 12
+    res = solve_point(problem=problem, tip_force=(8 * EI / LENGTH**2, 0, 0),
+                      options=NewtonOptions(initial_step=1.0))
+    assert res.converged and res.load_fraction == 1.0 and res.reason == ""
+    assert res.load_steps >= 2
+    assert res.tip_displacement[0] > 0.5 * LENGTH
+    assert res.tip_displacement[2] > 0.1 * LENGTH  # the tip rises as the beam swings over
+    assert res.principal_stretch.shape == (problem.mesh.t.shape[1], 3)
+    assert res.J.min() > 0
+    mesh = res.to_meshio()
+    assert mesh.point_data["displacement"].shape == (problem.mesh.p.shape[1], 3)
+
+
+def test_warm_start_along_a_path_gives_the_same_state(problem):
+    target = (0.2, 0.0, -0.5)
+    direct = solve_point(problem=problem, tip_force=target)
+    first = solve_point(problem=problem, tip_force=(0.1, 0.0, -0.2))
+    warm = solve_point(previous=first, tip_force=target)
+    assert direct.converged and first.converged and warm.converged
+    np.testing.assert_allclose(warm.tip_displacement, direct.tip_displacement, rtol=1e-6,
+                               atol=1e-12)
+    assert warm.newton_iterations <= direct.newton_iterations
+
+
+def test_superlu_and_pardiso_agree():
+    mesh = beam(nz=4)
+    tip = (0.05, 0.0, -0.3)
+    a = solve_point(mesh, None, neo_hookean(1e6, 0.45), tip_force=tip, linear_solver="pardiso")
+    b = solve_point(mesh, None, neo_hookean(1e6, 0.45), tip_force=tip, linear_solver="superlu")
+    np.testing.assert_allclose(a.tip_displacement, b.tip_displacement, rtol=1e-6)
+
+
+def test_failure_is_reported_never_as_converged(problem):
+    # a follower pressure of 50 shear moduli on one face has no equilibrium nearby
+    res = solve_point(problem=problem, chamber_pressures=(50 * 1e6 / 2.9,),
+                      options=NewtonOptions(min_step=0.05, max_iterations=10))
+    assert not res.converged
+    assert res.load_fraction < 1.0
+    assert res.reason
+    assert res.loads.pressures["chamber_1"] == pytest.approx(
+        res.load_fraction * 50 * 1e6 / 2.9)
+
+
+def test_self_weight_of_a_hanging_bar():
+    rho, g, E = 1000.0, 9.81, 1.0e6
+    mesh = beam(nz=4)
+    mats = MaterialSet(neo_hookean(E, 0.0, density=rho))
+    problem = FEMProblem(mesh, None, mats, fixed={"clamp": (2,), "x0": (0,), "y0": (1,)})
+    res = solve_point(problem=problem, gravity=(0, 0, -g))
+    assert res.converged
+    assert -res.tip_displacement[2] == pytest.approx(rho * g * LENGTH**2 / (2 * E), rel=1e-3)
+
+
+def test_half_model_fixes_uy_and_refuses_y_loads():
+    half = FEMProblem(beam(half=True), None, neo_hookean(1e6, 0.45))
+    full = FEMProblem(beam(), None, neo_hookean(1e6, 0.45))
+    assert half.half and not full.half
+    tip = (0.05, 0.0, -0.3)
+    a = solve_point(problem=half, tip_force=tip)
+    b = solve_point(problem=full, tip_force=tip)
+    np.testing.assert_allclose(a.tip_displacement, b.tip_displacement, rtol=1e-3, atol=1e-9)
+    with pytest.raises(ValueError, match="half model"):
+        half.make_loads(tip_force=(0.0, 0.1, 0.0))
