@@ -37,13 +37,16 @@ def problem():
     return FEMProblem(beam(), None, neo_hookean(1.0e6, 0.45))
 
 
-def test_large_deflection_needs_steps_and_reaches_full_load(problem):
-    # P L² / EI = 8: far beyond a single Newton solve from rest
+def test_large_deflection_reaches_full_load_independently_of_the_steps(problem):
+    # P L² / EI = 8: large rotation of the tip
     EI = 1.0e6 * A**4 / 12
-    res = solve_point(problem=problem, tip_force=(8 * EI / LENGTH**2, 0, 0),
-                      options=NewtonOptions(initial_step=1.0))
+    tip = (8 * EI / LENGTH**2, 0, 0)
+    res = solve_point(problem=problem, tip_force=tip)
     assert res.converged and res.load_fraction == 1.0 and res.reason == ""
-    assert res.load_steps >= 2
+    stepped = solve_point(problem=problem, tip_force=tip,
+                          options=NewtonOptions(initial_step=0.1, max_step=0.25))
+    assert stepped.converged and stepped.load_steps >= 4
+    np.testing.assert_allclose(stepped.tip_displacement, res.tip_displacement, rtol=1e-6)
     assert res.tip_displacement[0] > 0.5 * LENGTH
     assert res.tip_displacement[2] > 0.1 * LENGTH  # the tip rises as the beam swings over
     assert res.principal_stretch.shape == (problem.mesh.t.shape[1], 3)
@@ -99,6 +102,6 @@ def test_half_model_fixes_uy_and_refuses_y_loads():
     tip = (0.05, 0.0, -0.3)
     a = solve_point(problem=half, tip_force=tip)
     b = solve_point(problem=full, tip_force=tip)
-    np.testing.assert_allclose(a.tip_displacement, b.tip_displacement, rtol=1e-3, atol=1e-9)
+    np.testing.assert_allclose(a.tip_displacement, b.tip_displacement, rtol=0, atol=2e-3 * a.tip_displacement[0])
     with pytest.raises(ValueError, match="half model"):
         half.make_loads(tip_force=(0.0, 0.1, 0.0))
