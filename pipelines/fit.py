@@ -355,7 +355,11 @@ def _fit_output(
         )
         if refit.rank == n_terms(order):
             error = refit.surrogate(fe[held_out], fc[held_out]) - values[held_out]
-            interpolation = {"held_out": int(held_out.sum()), **_errors(error)}
+            interpolation = {
+                "held_out": int(held_out.sum()),
+                **_errors(error),
+                "points": np.column_stack([fe[held_out], fc[held_out]]).tolist(),
+            }
 
     box = {
         "Fe": [float(fe[inner].min()), float(fe[inner].max())] if inner.any() else None,

@@ -137,6 +137,7 @@ def test_interpolation_and_extrapolation_errors_follow_their_definition():
     error = monomial_design(E[held], C[held], 3) @ coef - y[held]
     interpolation = result["outputs"]["ux"]["interpolation"]
     assert interpolation["held_out"] == held.sum()
+    assert interpolation["points"] == np.column_stack([E[held], C[held]]).tolist()
     assert interpolation["rmse"] == pytest.approx(np.sqrt(np.mean(error**2)), rel=1e-8)
     assert interpolation["max_abs_error"] == pytest.approx(np.abs(error).max(), rel=1e-8)
 
