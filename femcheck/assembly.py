@@ -335,9 +335,7 @@ class Discretization:
         elem = self.mesh.f2t[0, facets]
         t = self.mesh.t[:, elem]
         fv = self.mesh.facets[:, facets]
-        opposite = np.array(
-            [np.setdiff1d(t[:, k], fv[:, k])[0] for k in range(facets.size)], dtype=np.int64
-        )
+        opposite = t.sum(axis=0, dtype=np.int64) - fv.sum(axis=0, dtype=np.int64)
         x = self.X
         n = np.cross(x[nodes[:, 1]] - x[nodes[:, 0]], x[nodes[:, 2]] - x[nodes[:, 0]])
         inward = np.einsum("ij,ij->i", n, x[opposite] - x[nodes[:, 0]]) > 0
@@ -403,7 +401,7 @@ class Discretization:
         q : numpy.ndarray
             Scaled vertex pressure, shape (n_vertices,) [m].
         constants : numpy.ndarray
-            Per element ``(C10, C20, C30, 1/K, density)``.
+            Per element ``(C10, C20, C30, 1/K, density, k_f, a_x, a_y, a_z)``.
         K : scipy.sparse.csr_matrix
             Matrix from :meth:`new_matrix`; its data is added to.
         R : numpy.ndarray
@@ -548,6 +546,30 @@ def _stress_tangent(F, pg, c10, c20, c30, want, P, A):
     return J, FiT
 
 
+@nb.njit(cache=True, inline="always")
+def _add_fibre(F, kf, a, want, P, A):
+    """Add a tension-only fibre W_f = kf/4 (I4 - 1)², I4 = |F a|², to P and dP/dF."""
+    fa = np.empty(3)
+    for i in range(3):
+        fa[i] = F[i, 0] * a[0] + F[i, 1] * a[1] + F[i, 2] * a[2]
+    i4 = fa[0] * fa[0] + fa[1] * fa[1] + fa[2] * fa[2]
+    if i4 <= 1.0:
+        return
+    s1 = kf * (i4 - 1.0)
+    for i in range(3):
+        for jj in range(3):
+            P[i, jj] += s1 * fa[i] * a[jj]
+    if want:
+        for i in range(3):
+            for jj in range(3):
+                for k in range(3):
+                    for ll in range(3):
+                        v = 2.0 * kf * fa[i] * a[jj] * fa[k] * a[ll]
+                        if i == k:
+                            v += s1 * a[jj] * a[ll]
+                        A[i, jj, k, ll] += v
+
+
 @nb.njit(cache=True, fastmath=True, error_model="numpy")
 def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, indptr, indices, data, res,
                    want):
@@ -563,6 +585,8 @@ def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, indptr, indices,
     T = np.empty((10, 3, 3, 3))
     for e in range(ne):
         c10, c20, c30, invK = mat[e, 0], mat[e, 1], mat[e, 2], mat[e, 3]
+        kf = mat[e, 5]
+        fib = mat[e, 6:9]
         for a in range(10):
             for i in range(3):
                 ue[a, i] = u[enodes[e, a], i]
@@ -581,6 +605,8 @@ def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, indptr, indices,
                 qg += Lq[g, k] * q[enodes[e, k]]
             pg = s * qg
             J, FiT = _stress_tangent(F, pg, c10, c20, c30, want, P, A)
+            if kf > 0.0 and J > 0.0:
+                _add_fibre(F, kf, fib, want, P, A)
             if J < minJ:
                 minJ = J
             if J <= 0.0:
@@ -607,7 +633,7 @@ def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, indptr, indices,
             for a in range(10):
                 for i in range(3):
                     r = 3 * a + i
-                    for b in range(10):
+                    for b in range(a, 10):
                         for k in range(3):
                             acc = 0.0
                             for ll in range(3):
@@ -623,6 +649,10 @@ def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, indptr, indices,
             for k in range(4):
                 for m in range(4):
                     Ke[30 + k, 30 + m] -= w * s * s * invK * Lq[g, k] * Lq[g, m]
+        if want:  # dP/dF has major symmetry: only blocks b >= a were integrated
+            for r in range(30):
+                for c in range(3 * (r // 3 + 1), 30):
+                    Ke[c, r] = Ke[r, c]
         for r in range(34):
             fr = edofs[e, r]
             if fr < 0:
@@ -663,6 +693,8 @@ def _post_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, Cout, Sout, Jout):
             for k in range(4):
                 pg += s * Lq[g, k] * q[enodes[e, k]]
             J, _ = _stress_tangent(F, pg, mat[e, 0], mat[e, 1], mat[e, 2], False, P, A)
+            if mat[e, 5] > 0.0 and J > 0.0:
+                _add_fibre(F, mat[e, 5], mat[e, 6:9], False, P, A)
             vol += w
             Jout[e] += w * J
             for i in range(3):

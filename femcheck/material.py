@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Material", "MaterialSet", "neo_hookean", "yeoh"]
+__all__ = ["HoopReinforcement", "Material", "MaterialSet", "neo_hookean", "yeoh"]
 
 
 @dataclass(frozen=True)
@@ -152,6 +152,65 @@ def yeoh(
 
 
 @dataclass(frozen=True)
+class HoopReinforcement:
+    """Smeared circumferential fibres in the tube walls (the rings as a continuum).
+
+    Every element whose centroid lies at a distance in ``[inner_radius, outer_radius]`` from one
+    of the chamber axes gets the tension-only fibre energy ``W_f = k/4 (I4 - 1)²``,
+    ``I4 = |F a|²``, with ``a`` the hoop direction about that axis; its small-strain hoop
+    modulus is ``2 k``.
+
+    Parameters
+    ----------
+    modulus : float
+        Added small-strain hoop modulus ``2 k`` [Pa] (e.g. ring modulus × ring volume fraction
+        of the wall).
+    centres : tuple of (float, float)
+        Chamber axes (x, y) [m], parallel to z.
+    inner_radius, outer_radius : float
+        Radial extent of the reinforced wall [m].
+    """
+
+    modulus: float
+    centres: tuple[tuple[float, float], ...]
+    inner_radius: float
+    outer_radius: float
+
+    def __post_init__(self) -> None:
+        if not self.modulus > 0.0:
+            raise ValueError(f"hoop modulus must be positive, got {self.modulus} Pa")
+        if not 0.0 <= self.inner_radius < self.outer_radius:
+            raise ValueError("need 0 <= inner_radius < outer_radius for the reinforced wall")
+
+    def element_fibres(self, centroids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Fibre stiffness k [Pa] and hoop unit vector per element.
+
+        Parameters
+        ----------
+        centroids : numpy.ndarray
+            Element centroids (n, 3) [m].
+
+        Returns
+        -------
+        k : numpy.ndarray
+            (n,) [Pa], zero outside the walls.
+        a : numpy.ndarray
+            (n, 3) unit hoop directions (zero outside the walls).
+        """
+        n = centroids.shape[0]
+        k = np.zeros(n)
+        a = np.zeros((n, 3))
+        for cx, cy in self.centres:
+            dx, dy = centroids[:, 0] - cx, centroids[:, 1] - cy
+            rho = np.hypot(dx, dy)
+            inside = (rho >= self.inner_radius) & (rho <= self.outer_radius) & (k == 0.0)
+            k[inside] = 0.5 * self.modulus
+            a[inside, 0] = -dy[inside] / rho[inside]
+            a[inside, 1] = dx[inside] / rho[inside]
+        return k, a
+
+
+@dataclass(frozen=True)
 class MaterialSet:
     """Materials per mesh subdomain.
 
@@ -162,13 +221,16 @@ class MaterialSet:
     by_subdomain : Mapping[str, Material]
         Subdomain name (``mesh.subdomains`` key, e.g. ``"rings"``) to material. Later entries win
         where subdomains overlap.
+    reinforcement : HoopReinforcement, optional
+        Hoop fibres added on top of the elements' own law.
     """
 
     default: Material
     by_subdomain: Mapping[str, Material] = field(default_factory=dict)
+    reinforcement: HoopReinforcement | None = None
 
     def element_constants(self, mesh) -> np.ndarray:
-        """Per-element constants ``(C10, C20, C30, 1/K, density)``, shape (n_elements, 5).
+        """Per-element constants ``(C10, C20, C30, 1/K, density, k_f, a_x, a_y, a_z)``.
 
         Parameters
         ----------
@@ -178,7 +240,8 @@ class MaterialSet:
         Returns
         -------
         numpy.ndarray
-            SI constants per element.
+            SI constants, shape (n_elements, 9); ``k_f`` [Pa] and the unit fibre direction
+            ``a`` are zero without reinforcement.
 
         Raises
         ------
@@ -186,14 +249,19 @@ class MaterialSet:
             If a subdomain named here is missing from the mesh.
         """
         subdomains = mesh.subdomains or {}
-        out = np.empty((mesh.t.shape[1], 5))
-        out[:] = _row(self.default)
+        out = np.zeros((mesh.t.shape[1], 9))
+        out[:, :5] = _row(self.default)
         for name, mat in self.by_subdomain.items():
             if name not in subdomains:
                 raise KeyError(
                     f"material given for subdomain {name!r}, mesh has {sorted(subdomains)}"
                 )
-            out[np.asarray(subdomains[name])] = _row(mat)
+            out[np.asarray(subdomains[name]), :5] = _row(mat)
+        if self.reinforcement is not None:
+            centroids = mesh.p[:, mesh.t].mean(axis=1).T
+            k, a = self.reinforcement.element_fibres(centroids)
+            out[:, 5] = k
+            out[:, 6:9] = a
         return out
 
     @property

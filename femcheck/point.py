@@ -17,12 +17,18 @@ import numpy as np
 
 from femcheck.assembly import Cylinder, Discretization, curve_to_cylinders
 from femcheck.geometry import ClosedTube, ModuleGeometry, SolidCylinder
-from femcheck.material import Material, MaterialSet, as_material_set, neo_hookean
+from femcheck.material import (
+    HoopReinforcement,
+    Material,
+    MaterialSet,
+    as_material_set,
+    neo_hookean,
+)
 from femcheck.pressure import FacetSet
 from femcheck.solver import LinearSolver, NewtonOptions, make_linear_solver, newton_path
 
-__all__ = ["FEMProblem", "Loads", "PointResult", "module_materials", "solve_point",
-           "surface_cylinders"]
+__all__ = ["DEFAULT_HOOP_MODULUS", "FEMProblem", "Loads", "PointResult", "module_materials",
+           "solve_point", "surface_cylinders"]
 
 
 def surface_cylinders(geometry) -> list[Cylinder]:
@@ -57,8 +63,20 @@ def surface_cylinders(geometry) -> list[Cylinder]:
     raise TypeError(f"unknown geometry type {type(geometry).__name__}")
 
 
+DEFAULT_HOOP_MODULUS = 2.0e7
+"""Default smeared hoop reinforcement of the chamber walls [Pa] (about 40 × the silicone's E).
+
+The discrete rings of the default geometry cover a quarter of each span and none of the links:
+with them alone the pressurised chambers balloon between the rings and at the links and Newton
+finds no equilibrium past ~65 % of Fc = 10 N (6 rings per span: ~89 %). The hoop fibres stand
+for the rings' purpose (no radial expansion anywhere along the chamber); smeared over the wall,
+the default rings alone would amount to 1 GPa × (1/3.5) × (6/23.5) ≈ 73 MPa.
+"""
+
+
 def module_materials(geometry, youngs_modulus: float, poisson_ratio: float,
-                     density: float = 0.0, silicone: Material | None = None) -> MaterialSet:
+                     density: float = 0.0, silicone: Material | None = None,
+                     hoop_modulus: float | None = DEFAULT_HOOP_MODULUS) -> MaterialSet:
     """Silicone everywhere, rings with the geometry's own modulus (Neo-Hookean).
 
     Parameters
@@ -71,6 +89,11 @@ def module_materials(geometry, youngs_modulus: float, poisson_ratio: float,
         Silicone density [kg/m^3].
     silicone : Material, optional
         Silicone law (e.g. a Yeoh fit) overriding E and ν.
+    hoop_modulus : float or None
+        Smeared hoop fibres of this small-strain modulus [Pa] in the tube walls along the whole
+        chamber (through the links and caps too), see
+        :class:`~femcheck.material.HoopReinforcement`; ``None`` or 0 leaves them out. Ignored
+        for a geometry without chambers.
 
     Returns
     -------
@@ -81,7 +104,16 @@ def module_materials(geometry, youngs_modulus: float, poisson_ratio: float,
     if isinstance(geometry, ModuleGeometry) and geometry.rings_per_gap > 0:
         rings["rings"] = neo_hookean(geometry.ring_youngs_modulus, geometry.ring_poissons_ratio,
                                      density, name="rings")
-    return MaterialSet(default=base, by_subdomain=rings)
+    fibres = None
+    centres: tuple[tuple[float, float], ...] = ()
+    if isinstance(geometry, ModuleGeometry):
+        centres = tuple((float(x), float(y)) for x, y in geometry.chamber_centres())
+    elif isinstance(geometry, ClosedTube):
+        centres = ((0.0, 0.0),)
+    if hoop_modulus and centres:
+        fibres = HoopReinforcement(hoop_modulus, centres, geometry.inner_radius,
+                                   geometry.outer_radius)
+    return MaterialSet(default=base, by_subdomain=rings, reinforcement=fibres)
 
 
 @dataclass(frozen=True)
@@ -169,7 +201,8 @@ class FEMProblem:
         self.tip_weights = self.tip.area_weights()
         self.tip_area = float(self.tip_weights.sum())
         self.tip_centre = self.tip_weights @ self.disc.X / self.tip_area
-        self.tip_centre[1] = 0.0 if self.half else self.tip_centre[1]
+        if self.half:
+            self.tip_centre[1] = 0.0
         self.full_tip_area = 2.0 * self.tip_area if self.half else self.tip_area
         free = ~self.disc.fixed
         self._tip_unit = [np.zeros(self.disc.n_dofs) for _ in range(3)]

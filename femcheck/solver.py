@@ -7,6 +7,7 @@ the norm of the external load at ``lam`` that the relative tolerance is measured
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -14,6 +15,8 @@ from typing import Protocol
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+_log = logging.getLogger(__name__)
 
 __all__ = [
     "NewtonOptions",
@@ -293,6 +296,8 @@ def newton_path(system, x0: np.ndarray, solver: LinearSolver,
         x_new, its, rnorm, why = _newton_step(ts, x_start, target, opts)
         if why and x_prev is not None and its == 0:
             x_new, its, rnorm, why = _newton_step(ts, out.x, target, opts)
+        _log.info("load %.4f: %s after %d iterations, residual %.3e N", target,
+                  why or "converged", its, rnorm)
         if why:
             out.rejected_steps += 1
             reason = f"at load fraction {target:.4g}: {why}"

@@ -14,8 +14,8 @@ import pytest
 import skfem
 from scipy.optimize import fsolve
 
-from femcheck.assembly import _stress_tangent
-from femcheck.material import Material, neo_hookean, yeoh
+from femcheck.assembly import _add_fibre, _stress_tangent
+from femcheck.material import HoopReinforcement, Material, MaterialSet, neo_hookean, yeoh
 from femcheck.point import FEMProblem, solve_point
 
 C10, C20, C30, PRESSURE = 1.0e5, 2.0e4, 3.0e3, 5.0e4
@@ -151,3 +151,85 @@ def test_global_tangent_matches_finite_differences_with_follower_pressure():
     assert np.linalg.norm(K @ v - fd) <= 1e-6 * np.linalg.norm(fd)
     asym = K - K.T
     assert abs(asym).max() > 1e-6 * abs(K).max()  # the follower part is not symmetric
+
+
+def test_fibre_stress_and_tangent_are_derivatives_of_the_fibre_energy():
+    F = np.diag([1.2, 1.1, 0.9]) + 0.1 * np.random.default_rng(7).standard_normal((3, 3))
+    a = np.array([0.6, 0.8, 0.0])
+    kf = 3.0e5
+
+    def w_fibre(F):
+        i4 = np.sum((F @ a) ** 2)
+        return kf / 4 * (i4 - 1) ** 2 if i4 > 1 else 0.0
+
+    def fibre(F, want=True):
+        P = np.zeros((3, 3))
+        A = np.zeros((3, 3, 3, 3))
+        _add_fibre(F, kf, a, want, P, A)
+        return P, A
+
+    assert np.sum((F @ a) ** 2) > 1.05
+    P, A = fibre(F)
+    h = 1e-6
+    for k in range(3):
+        for ll in range(3):
+            dF = np.zeros((3, 3))
+            dF[k, ll] = h
+            assert (w_fibre(F + dF) - w_fibre(F - dF)) / (2 * h) == pytest.approx(
+                P[k, ll], abs=1e-6 * np.abs(P).max())
+            dP = (fibre(F + dF, False)[0] - fibre(F - dF, False)[0]) / (2 * h)
+            assert np.abs(dP - A[:, :, k, ll]).max() <= 1e-6 * np.abs(A).max()
+    # tension only: a shortened fibre carries nothing
+    P0, A0 = fibre(np.diag([0.9, 0.9, 1.2]))
+    assert not P0.any() and not A0.any()
+
+
+def test_hoop_fibres_stiffen_lateral_expansion_exactly():
+    """Compressed bar with fibres along x (hoop about an axis 1000 km away): closed form."""
+    a_, length = 0.01, 0.02
+    mesh = box(a=a_, length=length)
+    silicone = neo_hookean(1.0e6, 0.45)
+    hoop = HoopReinforcement(modulus=2.0e6, centres=((0.0, -1.0e6),), inner_radius=1.0e6 - 1.0,
+                             outer_radius=1.0e6 + 1.0)
+    problem = FEMProblem(mesh, None, MaterialSet(silicone, reinforcement=hoop),
+                         fixed={"clamp": (2,), "x0": (0,), "y0": (1,)})
+    traction = -0.3 * silicone.shear_modulus  # compression along z: the bar widens
+    res = solve_point(problem=problem, tip_force=(0, 0, -traction * a_ * a_))
+    assert res.converged
+    kf = 0.5 * hoop.modulus
+
+    def nominal(stretch):
+        lx, ly, lz = stretch
+        F = np.diag([lx, ly, lz])
+        J = lx * ly * lz
+        I1 = lx * lx + ly * ly + lz * lz
+        FiT = np.linalg.inv(F).T
+        P = silicone.C10 * J ** (-2 / 3) * (2 * F - 2 / 3 * I1 * FiT) + (
+            (J - 1) * silicone.bulk_modulus * J * FiT)
+        P[0, 0] += kf * (lx * lx - 1) * lx
+        return [P[0, 0], P[1, 1], P[2, 2] - traction]
+
+    lx, ly, lz = fsolve(nominal, [1.05, 1.05, 0.9], xtol=1e-12)
+    assert ly > lx > 1.0 and lz < 0.95
+    assert -res.tip_displacement[2] == pytest.approx((lz - 1) * length, rel=1e-6)
+    corner = np.argmin(np.linalg.norm(mesh.p.T - [a_, a_, -length], axis=1))
+    assert res.displacement[corner, 0] == pytest.approx((lx - 1) * a_, rel=1e-5)
+    assert res.displacement[corner, 1] == pytest.approx((ly - 1) * a_, rel=1e-6)
+
+
+def test_global_tangent_with_hoop_fibres_matches_finite_differences():
+    mesh = box()
+    hoop = HoopReinforcement(modulus=5.0e6, centres=((-0.002, -0.003),), inner_radius=0.0,
+                             outer_radius=1.0)
+    problem = FEMProblem(mesh, None, MaterialSet(neo_hookean(1e6, 0.45), reinforcement=hoop))
+    rng = np.random.default_rng(3)
+    x = 1.5e-4 * rng.standard_normal(problem.n_dofs)
+    loads = problem.make_loads((0.0, 0.0, 0.0))
+    R, K, min_j, _ = problem.evaluate(x, loads)
+    assert min_j > 0.5
+    R, K = R.copy(), K.copy()
+    v = rng.standard_normal(problem.n_dofs)
+    eps = 1e-6 * np.linalg.norm(x) / np.linalg.norm(v)
+    fd = (problem.evaluate(x + eps * v, loads)[0] - problem.evaluate(x - eps * v, loads)[0]) / (
+        2 * eps)
+    assert np.linalg.norm(K @ v - fd) <= 1e-6 * np.linalg.norm(fd)

@@ -102,6 +102,7 @@ def test_half_model_fixes_uy_and_refuses_y_loads():
     tip = (0.05, 0.0, -0.3)
     a = solve_point(problem=half, tip_force=tip)
     b = solve_point(problem=full, tip_force=tip)
-    np.testing.assert_allclose(a.tip_displacement, b.tip_displacement, rtol=0, atol=2e-3 * a.tip_displacement[0])
+    np.testing.assert_allclose(a.tip_displacement, b.tip_displacement, rtol=0,
+                               atol=2e-3 * a.tip_displacement[0])
     with pytest.raises(ValueError, match="half model"):
         half.make_loads(tip_force=(0.0, 0.1, 0.0))

@@ -1,0 +1,146 @@
+"""Speed and mesh convergence of the femcheck point solve on the default module.
+
+Usage::
+
+    python benchmarks/fem_point.py                 # one point (Fe = 6 N, Fc = 10 N), default mesh
+    python benchmarks/fem_point.py --five          # the five default points, warm-started
+    python benchmarks/fem_point.py --solvers       # one tangent: SuperLU vs PARDISO
+    python benchmarks/fem_point.py --convergence   # three mesh sizes at Fc = 10 N, Fe = 6 N
+
+Prints DOFs, set-up, assembly and solve time per Newton iteration, iterations, load steps, wall
+time and peak memory (resident set, from ``getrusage``). Half model (the default loads act in
+the x-z plane), default geometry and silicone (E = 0.475 MPa, ν = 0.49), rings from the geometry
+plus the default smeared hoop fibres in the tube walls (``DEFAULT_HOOP_MODULUS``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+
+import numpy as np
+
+from femcheck.geometry import ModuleGeometry
+from femcheck.mesh import build_mesh
+from femcheck.point import FEMProblem, module_materials, solve_point
+from femcheck.solver import PardisoSolver, SuperLUSolver
+
+DEFAULT_MESH_SIZE = 0.003
+"""Default element size [m] chosen from the convergence study (see femcheck/README.md)."""
+
+
+E, NU = 0.475e6, 0.49
+FIVE_POINTS = [(0.0, 0.0), (6.0, 0.0), (3.0, 5.0), (0.0, 10.0), (6.0, 10.0)]  # (Fe, Fc) [N]
+
+
+def peak_memory_gb() -> float:
+    """Peak resident memory of this process [GB]."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2
+
+
+def build(h: float, geometry: ModuleGeometry) -> FEMProblem:
+    t0 = time.perf_counter()
+    mesh = build_mesh(geometry, h, half=True)
+    t_mesh = time.perf_counter() - t0
+    problem = FEMProblem(mesh, geometry, module_materials(geometry, E, NU))
+    print(f"h = {h * 1e3:.2f} mm: {mesh.t.shape[1]} tets, {problem.n_dofs} DOFs, "
+          f"mesh {t_mesh:.1f} s, set-up {problem.setup_time:.1f} s, nnz {problem.K.nnz}")
+    return problem
+
+
+def report(label: str, res) -> None:
+    u = res.tip_displacement
+    print(f"{label}: converged={res.converged} load_fraction={res.load_fraction:.4f} "
+          f"tip u = ({u[0] * 1e3:.3f}, {u[1] * 1e3:.3f}, {u[2] * 1e3:.3f}) mm, "
+          f"iterations={res.newton_iterations}, load steps={res.load_steps}, "
+          f"assembly/it={res.assembly_time_per_iteration:.3f} s, "
+          f"solve/it={res.solve_time_per_iteration:.3f} s, wall={res.wall_time:.1f} s, "
+          f"max stretch={res.principal_stretch[:, 0].max():.3f}"
+          + (f", reason: {res.reason}" if res.reason else ""))
+
+
+def one_point(h: float, geometry: ModuleGeometry, Fe: float = 6.0, Fc: float = 10.0):
+    t0 = time.perf_counter()
+    problem = build(h, geometry)
+    res = solve_point(problem=problem, tip_force=(0, 0, -Fe), chamber_forces=(Fc, 0, 0))
+    report(f"Fe = {Fe} N, Fc = {Fc} N", res)
+    print(f"total wall (mesh + set-up + solve) {time.perf_counter() - t0:.1f} s, "
+          f"peak memory {peak_memory_gb():.2f} GB")
+    return res
+
+
+def five_points(h: float, geometry: ModuleGeometry) -> None:
+    t0 = time.perf_counter()
+    problem = build(h, geometry)
+    previous = None
+    for Fe, Fc in FIVE_POINTS:
+        res = solve_point(problem=problem, previous=previous, tip_force=(0, 0, -Fe),
+                          chamber_forces=(Fc, 0, 0))
+        report(f"Fe = {Fe} N, Fc = {Fc} N", res)
+        previous = res if res.converged else None
+    print(f"five points: total wall {time.perf_counter() - t0:.1f} s, "
+          f"peak memory {peak_memory_gb():.2f} GB")
+
+
+def solvers(h: float, geometry: ModuleGeometry) -> None:
+    problem = build(h, geometry)
+    loads = problem.make_loads((0, 0, -6.0), chamber_forces=(10.0, 0, 0))
+    R, K, _, _ = problem.evaluate(np.zeros(problem.n_dofs), loads)
+    t0 = time.perf_counter()
+    problem.evaluate(np.zeros(problem.n_dofs), loads)
+    print(f"assembly (residual + tangent) {time.perf_counter() - t0:.3f} s")
+    for solver in (PardisoSolver(), SuperLUSolver()):
+        times = []
+        for _ in range(2):
+            t0 = time.perf_counter()
+            x = solver.solve(K, -R)
+            times.append(time.perf_counter() - t0)
+        rel = np.linalg.norm(K @ x + R) / np.linalg.norm(R)
+        print(f"{solver.name}: first solve {times[0]:.2f} s, repeat (same pattern) "
+              f"{times[1]:.2f} s, relative residual {rel:.1e}")
+
+
+def convergence(sizes: list[float], geometry: ModuleGeometry) -> None:
+    tips = []
+    for h in sizes:
+        problem = build(h, geometry)
+        res = solve_point(problem=problem, tip_force=(0, 0, -6.0), chamber_forces=(10.0, 0, 0))
+        report(f"h = {h * 1e3:.2f} mm", res)
+        tips.append(res.tip_displacement if res.converged else np.full(3, np.nan))
+        del problem, res
+    tips = np.array(tips)
+    finest = tips[-1]
+    for h, tip in zip(sizes, tips, strict=True):
+        diff = np.linalg.norm(tip - finest) / np.linalg.norm(finest)
+        print(f"h = {h * 1e3:.2f} mm: |u - u_finest| / |u_finest| = {100 * diff:.3f} %")
+    d01 = np.linalg.norm(tips[0] - tips[1])
+    d12 = np.linalg.norm(tips[1] - tips[2])
+    order = np.log(d01 / d12) / np.log(sizes[0] / sizes[1])
+    errors = [np.linalg.norm(t - finest) for t in tips[:2]]
+    slope = np.polyfit(np.log(sizes[:2]), np.log(errors), 1)[0]
+    print(f"observed order: {order:.2f} from successive differences (h ratio "
+          f"{sizes[0] / sizes[1]:.3f}); {slope:.2f} from np.polyfit of log|u_h - u_finest|")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--h", type=float, default=DEFAULT_MESH_SIZE, help="element size [m]")
+    parser.add_argument("--five", action="store_true")
+    parser.add_argument("--solvers", action="store_true")
+    parser.add_argument("--convergence", action="store_true")
+    parser.add_argument("--sizes", type=float, nargs=3, default=[0.004, 0.003, 0.00225])
+    args = parser.parse_args()
+    geometry = ModuleGeometry()
+    if args.solvers:
+        solvers(args.h, geometry)
+    elif args.five:
+        five_points(args.h, geometry)
+    elif args.convergence:
+        convergence(args.sizes, geometry)
+    else:
+        one_point(args.h, geometry)
+
+
+if __name__ == "__main__":
+    main()
