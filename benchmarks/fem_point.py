@@ -119,8 +119,10 @@ def convergence(sizes: list[float], geometry: ModuleGeometry) -> None:
     order = np.log(d01 / d12) / np.log(sizes[0] / sizes[1])
     errors = [np.linalg.norm(t - finest) for t in tips[:2]]
     slope = np.polyfit(np.log(sizes[:2]), np.log(errors), 1)[0]
+    monotone = float(np.dot(tips[0] - tips[1], tips[1] - tips[2])) > 0
     print(f"observed order: {order:.2f} from successive differences (h ratio "
-          f"{sizes[0] / sizes[1]:.3f}); {slope:.2f} from np.polyfit of log|u_h - u_finest|")
+          f"{sizes[0] / sizes[1]:.3f}); {slope:.2f} from np.polyfit of log|u_h - u_finest|; "
+          f"{'monotone' if monotone else 'NOT monotone (the order is indicative only)'}")
 
 
 def main() -> None:

@@ -210,6 +210,8 @@ class FemLinks(Strict):
 
     positions: list[Annotated[float, Field(gt=0.0, lt=1.0)]] = [0.25, 0.5, 0.75]  # of length
     thickness: PositiveFloat = 0.003  # m
+    youngs_modulus: PositiveFloat | None = None  # Pa; None: silicone, as [robot.material]
+    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)] = 0.35  # used with youngs_modulus
 
 
 class FemCaps(Strict):
@@ -229,6 +231,9 @@ class FemConfig(Strict):
     points: list[tuple[FiniteFloat, FiniteFloat]] | None = None  # [Fe, Fc] pairs, N
     half_model: bool | Literal["auto"] = "auto"  # auto: when every load lies in the x-z plane
     material_model: Literal["neo-hookean", "yeoh"] = "neo-hookean"
+    # smeared tension-only hoop fibres in the tube walls (femcheck.point.DEFAULT_HOOP_MODULUS);
+    # 0 leaves them out (rings only; the chambers then balloon before Fc = 10 N)
+    hoop_modulus: NonNegativeFloat = 2.0e7  # Pa
     yeoh_c20_over_c10: NonNegativeFloat = 0.18  # Elastosil M4601 ratio (0.02 / 0.11 MPa)
     yeoh_c30_over_c10: NonNegativeFloat = 0.0
     rings: FemRings = FemRings()

@@ -10,6 +10,7 @@ docs/CONTRACTS.md). A point whose Newton fails is recorded with its reason; the 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -188,9 +189,14 @@ def half_model_applies(config: Config, points: np.ndarray) -> bool:
 
 
 def fem_material(config: Config, geometry):
-    """Silicone law from ``[robot.material]`` (Neo-Hookean or Yeoh with the same small-strain E),
-    rings from ``[fem.rings]``."""
-    from femcheck.material import yeoh
+    """Materials of the FEM model, per mesh subdomain.
+
+    Silicone from ``[robot.material]`` (Neo-Hookean, or Yeoh with the same small-strain shear
+    modulus, C10 = E / (4 (1 + nu))), rings from ``[fem.rings]``, links from ``[fem.links]``
+    when it gives them a modulus (else silicone), hoop fibres of ``[fem] hoop_modulus`` [Pa] in
+    the tube walls (none when 0).
+    """
+    from femcheck.material import neo_hookean, yeoh
     from femcheck.point import module_materials
 
     material, fem = config.robot.material, config.fem
@@ -199,8 +205,14 @@ def fem_material(config: Config, geometry):
         c10 = material.youngs_modulus / (4.0 * (1.0 + material.poisson_ratio))
         silicone = yeoh(c10, fem.yeoh_c20_over_c10 * c10, fem.yeoh_c30_over_c10 * c10,
                         material.poisson_ratio, material.density, name="silicone")
-    return module_materials(geometry, material.youngs_modulus, material.poisson_ratio,
-                            material.density, silicone=silicone)
+    materials = module_materials(geometry, material.youngs_modulus, material.poisson_ratio,
+                                 material.density, silicone=silicone,
+                                 hoop_modulus=fem.hoop_modulus or None)
+    if fem.links.youngs_modulus is None or not geometry.link_position_fractions:
+        return materials
+    links = neo_hookean(fem.links.youngs_modulus, fem.links.poisson_ratio, material.density,
+                        name="links")
+    return dataclasses.replace(materials, by_subdomain={**materials.by_subdomain, "links": links})
 
 
 def _same_rod(config: Config, workspace: xr.Dataset) -> None:
@@ -297,6 +309,7 @@ class _Solution:
     load_fraction: float = 0.0
     reason: str = ""
     vtu: str = ""
+    max_stretch: float = float("nan")
 
 
 def _solve_points(config, geometry, mesh, points, out_dir: Path) -> list[_Solution]:
@@ -335,7 +348,8 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path) -> list[_Soluti
             result.tip_position if result.converged else nan3,
             result.tip_displacement if result.converged else nan3,
             result.dofs, result.newton_iterations, result.load_steps, result.wall_time,
-            result.converged, result.load_fraction, result.reason)
+            result.converged, result.load_fraction, result.reason,
+            max_stretch=float(result.principal_stretch[:, 0].max()))
         if config.fem.write_vtu:
             solution.vtu = _write_vtu(result, out_dir, k)
         solutions[k] = solution
@@ -400,6 +414,8 @@ def _dataset(config, geometry, points, rods, solutions, half, mesh) -> xr.Datase
                             "1", np.int8)
     data["load_fraction"] = var([s.load_fraction for s in solutions],
                                 "reached fraction of the path to the point's load", "1")
+    data["max_principal_stretch"] = var([s.max_stretch for s in solutions],
+                                        "largest element principal stretch reached", "1")
     data["reason"] = ("point", np.array(reasons, dtype=object),
                       {"long_name": "why the point stopped short ('' if ok)", "units": ""})
     data["vtu_file"] = ("point", np.array([s.vtu for s in solutions], dtype=object),
@@ -414,6 +430,7 @@ def _dataset(config, geometry, points, rods, solutions, half, mesh) -> xr.Datase
         "mesh_vertices": int(mesh.p.shape[1]),
         "half_model": int(half),
         "material_model": config.fem.material_model,
+        "hoop_modulus": config.fem.hoop_modulus,
         "fem_geometry": json.dumps(geometry_fields(geometry)),
         "rod_stiffness": "config [robot.stiffness]" if config.robot.stiffness is not None
         else "derived from [robot.material] and [robot.chambers]",

@@ -10,7 +10,9 @@ import json
 import os
 import shutil
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -403,78 +405,119 @@ def _point_converged(data: RunData, k: int) -> bool:
     return int(data.validation["converged"].values[point]) == 1
 
 
+def _add_figure(
+    entries: dict[str, FigureEntry],
+    out: Path,
+    name: str,
+    title: str,
+    caption: str,
+    draw: Callable[[Path], None],
+) -> None:
+    """Write one figure with ``draw`` and describe it under its name.
+
+    Parameters
+    ----------
+    entries : dict of str to FigureEntry
+        The figures written so far; ``entries[name]`` is set.
+    out : Path
+        Report folder; the figure is written to ``out / f"{name}.png"``.
+    name : str
+        Name of the figure, also the stem of its PNG file.
+    title : str
+        Heading shown above the picture.
+    caption : str
+        What the picture shows.
+    draw : callable
+        Writes the figure to the path it is given.
+    """
+    file = f"{name}.png"
+    draw(out / file)
+    entries[name] = FigureEntry(file, title, caption)
+
+
 def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
     """Write the matplotlib figures and describe them."""
     fe = float(data.workspace["Fe"].values[fe_index])
-    entries = {}
+    entries: dict[str, FigureEntry] = {}
     geometry = figures.robot_geometry(data)
     if geometry is not None:
-        figures.robot_sketch(geometry, out / "robot.png")
-        entries["robot"] = FigureEntry(
-            "robot.png",
+        _add_figure(
+            entries,
+            out,
+            "robot",
             "The module",
             "Drawn to scale from config robot.chambers and robot.length; chamber 1 (red) is on "
             "the −x side, so that its force Fc bends the module towards +x.",
-        )
-    if "centerline" in data.workspace:
-        figures.centerlines(data, out / "centerlines.png", fe_index)
-        entries["centerlines"] = FigureEntry(
-            "centerlines.png",
-            "Centrelines at one tip load (study Fig. 4A)",
-            f"Deformed centrelines (workspace.nc centerline) at Fe = {fe:.3g} N for every Fc, "
-            "in the x–z plane; red circles mark the tips; dashed grey lines did not converge.",
+            partial(figures.robot_sketch, geometry),
         )
     what = (
         "positions (workspace.nc x, z)"
         if tip_xz(data)[2]
         else "displacements (workspace.nc ux, uz: the file has no x, z)"
     )
-    figures.workspace_lines(data, out / "workspace.png")
-    entries["workspace"] = FigureEntry(
-        "workspace.png",
-        "Tip workspace (study Fig. 4B)",
-        f"Tip {what}; each line is one tip load Fe, the points along it "
-        "are the chamber forces Fc; red crosses did not converge.",
-    )
-    if data.fit is not None:
-        figures.surfaces(data, out / "surfaces.png")
-        entries["surfaces"] = FigureEntry(
-            "surfaces.png",
+    plots: list[tuple[bool, str, str, str, Callable[[RunData, Path], None]]] = [
+        (
+            "centerline" in data.workspace,
+            "centerlines",
+            "Centrelines at one tip load (study Fig. 4A)",
+            f"Deformed centrelines (workspace.nc centerline) at Fe = {fe:.3g} N for every Fc, "
+            "in the x–z plane; red circles mark the tips; dashed grey lines did not converge.",
+            partial(figures.centerlines, fe_index=fe_index),
+        ),
+        (
+            True,
+            "workspace",
+            "Tip workspace (study Fig. 4B)",
+            f"Tip {what}; each line is one tip load Fe, the points along it "
+            "are the chamber forces Fc; red crosses did not converge.",
+            figures.workspace_lines,
+        ),
+        (
+            data.fit is not None,
+            "surfaces",
             "Fitted surfaces and rod data (study Fig. 5)",
             "Surfaces: the polynomials of fit.json evaluated from their monomial coefficients; "
             "blue points: rod data of workspace.nc.",
-        )
-        figures.cv_curves(data, out / "cv.png")
-        entries["cv"] = FigureEntry(
-            "cv.png",
+            figures.surfaces,
+        ),
+        (
+            data.fit is not None,
+            "cv",
             "Cross-validation error against order",
             "Cross-validation RMSE of each order tried (fit.json cv); the star marks the order "
             "used.",
-        )
-        figures.error_maps(data, out / "error_maps.png")
-        entries["error_maps"] = FigureEntry(
-            "error_maps.png",
+            figures.cv_curves,
+        ),
+        (
+            data.fit is not None,
+            "error_maps",
             "Surrogate error maps",
             "|surrogate − rod| of the fit on the full grid at every converged case. The dashed "
             "box is the inner box of the extrapolation test (fitted inside, evaluated on the "
             "hatched rest); circles are the held-out points of the interpolation test when "
             "fit.json lists them.",
-        )
-    if data.validation is not None:
-        figures.validation_map(data, out / "validation_map.png")
-        entries["validation_map"] = FigureEntry(
-            "validation_map.png",
+            figures.error_maps,
+        ),
+        (
+            data.validation is not None,
+            "validation_map",
             "Rod vs FEM tip error",
             "Tip error |u_FEM − u_rod| at each validation point over (Fe, Fc); red squares did "
             "not converge (their error is at a reduced load).",
-        )
-        figures.validation_tips(data, out / "validation_tips.png")
-        entries["validation_tips"] = FigureEntry(
-            "validation_tips.png",
+            figures.validation_map,
+        ),
+        (
+            data.validation is not None,
+            "validation_tips",
             "Rod and FEM tip positions",
             "Rod (circles) and FEM (triangles) tip positions of validation.nc, over the rod "
             "workspace of workspace.nc.",
-        )
+            figures.validation_tips,
+        ),
+    ]
+    for wanted, name, title, caption, plot in plots:
+        if wanted:
+            _add_figure(entries, out, name, title, caption, partial(plot, data))
     return entries
 
 

@@ -273,7 +273,7 @@ def grid_values(data: RunData) -> dict[str, np.ndarray]:
     Parameters
     ----------
     data : RunData
-        The loaded run.
+        The loaded run; its ``Fe`` and ``Fc`` coordinates give the grid.
 
     Returns
     -------
@@ -329,7 +329,7 @@ def converged_grid(data: RunData) -> np.ndarray:
     Parameters
     ----------
     data : RunData
-        The loaded run.
+        The loaded run; without a ``converged`` variable every case counts as converged.
 
     Returns
     -------
@@ -342,13 +342,38 @@ def converged_grid(data: RunData) -> np.ndarray:
     return ws["converged"].transpose("Fe", "Fc").values.astype(int) == 1
 
 
+def centerlines_at(data: RunData, fe_index: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Chamber forces, centrelines and convergence of the cases at one tip load.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; its workspace must hold ``centerline``.
+    fe_index : int
+        Index of the tip load into the ``Fe`` coordinate.
+
+    Returns
+    -------
+    fc : numpy.ndarray
+        The ``Fc`` coordinate [N], shape (nFc,).
+    lines : numpy.ndarray
+        Centreline node positions [m], shape (nFc, nnode, 3).
+    ok : numpy.ndarray
+        Boolean array of shape (nFc,), True where the rod solve converged.
+    """
+    ws = data.workspace
+    fc = ws["Fc"].values.astype(float)
+    lines = ws["centerline"].isel(Fe=fe_index).transpose("Fc", "node", "xyz").values
+    return fc, lines, converged_grid(data)[fe_index]
+
+
 def tip_xz(data: RunData) -> tuple[np.ndarray, np.ndarray, bool]:
     """Tip x and z over (Fe, Fc): positions when the workspace has them, else displacements.
 
     Parameters
     ----------
     data : RunData
-        The loaded run.
+        The loaded run; its workspace may lack ``x`` and ``z``.
 
     Returns
     -------

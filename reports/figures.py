@@ -22,6 +22,7 @@ from matplotlib.path import Path as MplPath  # noqa: E402
 
 from reports.data import (  # noqa: E402
     RunData,
+    centerlines_at,
     converged_grid,
     evaluate_surrogate,
     output_on_grid,
@@ -53,7 +54,7 @@ def pick_fe_index(data: RunData) -> int:
     Parameters
     ----------
     data : RunData
-        The loaded run.
+        The loaded run; the choice is made on its ``Fe`` coordinate.
 
     Returns
     -------
@@ -78,16 +79,13 @@ def centerlines(data: RunData, path: Path, fe_index: int) -> None:
     Parameters
     ----------
     data : RunData
-        The loaded run.
+        The loaded run with a ``centerline`` variable.
     path : Path
         PNG to write.
     fe_index : int
         Index of the tip load into the ``Fe`` coordinate.
     """
-    ws = data.workspace
-    fc = ws["Fc"].values.astype(float)
-    lines = ws["centerline"].isel(Fe=fe_index).transpose("Fc", "node", "xyz").values
-    ok = converged_grid(data)[fe_index]
+    fc, lines, ok = centerlines_at(data, fe_index)
     norm = colors.Normalize(fc.min(), fc.max())
     cmap = matplotlib.colormaps["viridis"]
     fig = Figure(figsize=(6.4, 6.0), layout="constrained")
@@ -103,7 +101,7 @@ def centerlines(data: RunData, path: Path, fe_index: int) -> None:
     ax.plot([-8, 8], [0, 0], color="k", lw=3)
     ax.plot(0, 0, "k^", ms=7)
     _x_z_axes(ax)
-    fe = float(ws["Fe"].values[fe_index])
+    fe = float(data.workspace["Fe"].values[fe_index])
     ax.set_title(f"Centrelines at $F_e$ = {fe:.3g} N for every $F_c$")
     fig.colorbar(cm.ScalarMappable(norm, cmap), ax=ax, label="$F_c$ [N]", shrink=0.8)
     handles = [
@@ -208,7 +206,7 @@ def cv_curves(data: RunData, path: Path) -> None:
     Parameters
     ----------
     data : RunData
-        The loaded run; ``data.fit`` must not be None.
+        The loaded run; ``data.fit`` must not be None (outputs without ``cv`` are left out).
     path : Path
         PNG to write.
     """
@@ -280,7 +278,8 @@ def error_maps(data: RunData, path: Path) -> None:
     Parameters
     ----------
     data : RunData
-        The loaded run; ``data.fit`` must not be None.
+        The loaded run; ``data.fit`` must not be None, and its error checks give the regions
+        drawn.
     path : Path
         PNG to write.
     """
@@ -359,7 +358,7 @@ def validation_map(data: RunData, path: Path) -> None:
     Parameters
     ----------
     data : RunData
-        The loaded run; ``data.validation`` must not be None.
+        The loaded run; ``data.validation`` (its FEM points) must not be None.
     path : Path
         PNG to write.
     """
@@ -423,7 +422,8 @@ def validation_tips(data: RunData, path: Path) -> None:
     Parameters
     ----------
     data : RunData
-        The loaded run; ``data.validation`` must not be None.
+        The loaded run; ``data.validation`` must not be None; the workspace tips form the
+        background.
     path : Path
         PNG to write.
     """
@@ -471,7 +471,7 @@ def robot_geometry(data: RunData) -> dict[str, float] | None:
     Parameters
     ----------
     data : RunData
-        The loaded run.
+        The loaded run; the geometry is read from its resolved config.
 
     Returns
     -------

@@ -85,9 +85,9 @@ def sci(value: object, digits: int = 4) -> Markup:
     Parameters
     ----------
     value : object
-        A number, or None / NaN.
+        A number, or None / NaN (shown as an em dash).
     digits : int, optional
-        Significant digits.
+        Significant digits, of the plain number or of the mantissa.
 
     Returns
     -------

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from reports.data import RunData, converged_grid
+from reports.data import RunData, centerlines_at
 
 MM = 1e3
 WINDOW = (900, 1100)
@@ -95,7 +95,7 @@ def rod_family(data: RunData, path: Path, fe_index: int) -> None:
     Parameters
     ----------
     data : RunData
-        The loaded run.
+        The loaded run; the tubes follow its ``centerline`` variable.
     path : Path
         PNG to write.
     fe_index : int
@@ -103,9 +103,8 @@ def rod_family(data: RunData, path: Path, fe_index: int) -> None:
     """
     pv = pyvista_offscreen()
     ws = data.workspace
-    fc = ws["Fc"].values.astype(float)
-    lines = ws["centerline"].isel(Fe=fe_index).transpose("Fc", "node", "xyz").values * MM
-    ok = converged_grid(data)[fe_index]
+    fc, lines, ok = centerlines_at(data, fe_index)
+    lines = lines * MM
     length = float(np.nanmax(np.linalg.norm(np.diff(lines, axis=1), axis=2).sum(axis=1)))
     radius = max(length / 220.0, 1e-6)
     plotter = _plotter(pv)

@@ -16,6 +16,7 @@ import xarray as xr
 
 import femcheck.mesh
 import femcheck.point
+import pipelines.validate
 from pipelines.config import default_config, parse_config
 from pipelines.errors import UserError
 from pipelines.sweep import run_sweep
@@ -82,6 +83,11 @@ def test_unloaded_fem_and_rod_tips_sit_at_the_tip_face_centre(validation):
         tip = [float(unloaded[f"{source}_{axis}"][0]) for axis in "xyz"]
         np.testing.assert_allclose(tip, [0.0, 0.0, -0.05], atol=1e-12)
     assert float(unloaded.tip_error[0]) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_unloaded_point_is_unstretched(validation):
+    unloaded = validation.where((validation.Fe == 0) & (validation.Fc == 0), drop=True)
+    assert float(unloaded.max_principal_stretch[0]) == pytest.approx(1.0, abs=1e-9)
 
 
 def test_tip_error_is_the_distance_between_fem_and_rod_displacements(validation):
@@ -184,3 +190,33 @@ def test_half_model_is_chosen_when_every_load_lies_in_the_x_z_plane():
     sideways = parse_config({**json.loads(config.to_json()),
                              "load": {"direction": [0.0, 0.3, -1.0]}})
     assert not half_model_applies(sideways, points)
+
+
+def test_yeoh_silicone_keeps_the_small_strain_shear_modulus_of_the_config():
+    config = parse_config({"fem": {"material_model": "yeoh"}})
+    silicone = pipelines.validate.fem_material(config, pipelines.validate.fem_geometry(config))
+    youngs, poisson = config.robot.material.youngs_modulus, config.robot.material.poisson_ratio
+    assert 2 * silicone.default.C10 == pytest.approx(youngs / (2 * (1 + poisson)))
+    assert silicone.default.C20 == pytest.approx(0.18 * silicone.default.C10)
+
+
+def test_links_get_their_own_law_only_when_given_a_modulus():
+    default = parse_config({})
+    stiff = parse_config({"fem": {"links": {"youngs_modulus": 2.0e9}}})
+    for config, has_links in ((default, False), (stiff, True)):
+        materials = pipelines.validate.fem_material(config, pipelines.validate.fem_geometry(config))
+        assert ("links" in materials.by_subdomain) == has_links
+    links = pipelines.validate.fem_material(
+        stiff, pipelines.validate.fem_geometry(stiff)).by_subdomain["links"]
+    assert 2 * links.C10 == pytest.approx(2.0e9 / (2 * 1.35))
+
+
+def test_hoop_fibres_default_to_the_physics_default_and_zero_switches_them_off():
+    from femcheck.point import DEFAULT_HOOP_MODULUS
+
+    default = parse_config({})
+    assert default.fem.hoop_modulus == DEFAULT_HOOP_MODULUS
+    rings_only = parse_config({"fem": {"hoop_modulus": 0.0}})
+    materials = pipelines.validate.fem_material(rings_only,
+                                                pipelines.validate.fem_geometry(rings_only))
+    assert materials.reinforcement is None

@@ -18,6 +18,7 @@ import reports.data
 import reports.html
 import reports.render3d
 from pipelines.errors import UserError
+from pipelines.fit import STUDY_COEFFICIENTS
 from reports import build_report
 from reports.html import sci
 
@@ -217,18 +218,7 @@ def test_surrogate_evaluation_reproduces_a_known_cubic() -> None:
     fe, fc = np.meshgrid(np.linspace(0, 6, 7), np.linspace(0, 10, 11), indexing="ij")
     out = {
         "terms": ["1", "Fe", "Fc", "Fe^2", "Fe*Fc", "Fc^2", "Fe^3", "Fe^2*Fc", "Fe*Fc^2", "Fc^3"],
-        "coefficients": [
-            0.00053,
-            -0.001239,
-            0.00431,
-            0.0005059,
-            -0.0008825,
-            -1.349e-5,
-            -5.366e-5,
-            6.66e-5,
-            4.519e-6,
-            -5.082e-7,
-        ],
+        "coefficients": list(STUDY_COEFFICIENTS["x"]),
     }
     c = out["coefficients"]
     expected = (
