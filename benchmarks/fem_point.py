@@ -90,15 +90,16 @@ def solvers(h: float, geometry: ModuleGeometry) -> None:
     t0 = time.perf_counter()
     problem.evaluate(np.zeros(problem.n_dofs), loads)
     print(f"assembly (residual + tangent) {time.perf_counter() - t0:.3f} s")
-    for solver in (PardisoSolver(), SuperLUSolver()):
+    for solver, repeats in ((PardisoSolver(), 2), (SuperLUSolver(), 1)):
         times = []
-        for _ in range(2):
+        for _ in range(repeats):
             t0 = time.perf_counter()
             x = solver.solve(K, -R)
             times.append(time.perf_counter() - t0)
         rel = np.linalg.norm(K @ x + R) / np.linalg.norm(R)
-        print(f"{solver.name}: first solve {times[0]:.2f} s, repeat (same pattern) "
-              f"{times[1]:.2f} s, relative residual {rel:.1e}")
+        again = f", repeat (ordering reused) {times[1]:.2f} s" if repeats > 1 else ""
+        print(f"{solver.name}: first solve {times[0]:.2f} s{again}, relative residual {rel:.1e}",
+              flush=True)
 
 
 def convergence(sizes: list[float], geometry: ModuleGeometry) -> None:

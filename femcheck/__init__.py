@@ -17,10 +17,11 @@ _EXPORTS = {
                  "SolidCylinder", "geometry_fields"),
     "mesh": ("build_mesh", "curve_bores", "default_cache_dir", "load_mesh", "mesh_cache_key",
              "mesh_file", "tip_centre_node"),
-    "material": ("Material", "MaterialSet", "neo_hookean", "yeoh"),
+    "material": ("HoopReinforcement", "Material", "MaterialSet", "neo_hookean", "yeoh"),
     "pressure": ("chamber_force_from_pressure", "pressure_from_chamber_force"),
     "solver": ("NewtonOptions", "make_linear_solver", "newton_path"),
-    "point": ("FEMProblem", "Loads", "PointResult", "module_materials", "solve_point"),
+    "point": ("DEFAULT_HOOP_MODULUS", "FEMProblem", "Loads", "PointResult", "module_materials",
+              "solve_point", "surface_cylinders"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 

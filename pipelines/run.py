@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -69,10 +70,12 @@ class StageCache:
         Returns whether the stage ran.
         """
         if self.keys.get(name) == key and all(p.exists() for p in outputs):
-            print(f"{name}: up to date")
+            print(f"{name} stage: up to date (inputs unchanged)")
             return False
         self.keys.pop(name, None)
+        start = time.perf_counter()
         action()
+        print(f"{name} stage: done in {time.perf_counter() - start:.1f} s")
         self.keys[name] = key
         with atomic_path(self.path) as tmp:
             tmp.write_text(json.dumps(self.keys, indent=1))

@@ -1,0 +1,57 @@
+"""Specification of the module under the default extreme load (Fe = 6 N, Fc = 10 N), coarse.
+
+A short module (50 mm, one link, one ring per span) on a 5 mm half mesh keeps this in CI. At
+Fc = 10 N the chamber pressure is p = 10 N / (π (4 mm)²) = 199 kPa = 1.25 μ, twice the inflation
+limit of a free Neo-Hookean tube with b/a = 1.875 (μ ln(b/a) = 0.63 μ): without reinforcement
+along the whole chamber there is no equilibrium, and the solver must say so rather than report a
+partial load; with the default smeared hoop fibres the full load is reached. Chamber 1 sits on
+the -x side, so its pressure bends the module toward +x; the hanging load pulls the tip down.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from femcheck.geometry import ModuleGeometry
+from femcheck.mesh import build_mesh
+from femcheck.point import DEFAULT_HOOP_MODULUS, FEMProblem, module_materials, solve_point
+from femcheck.solver import NewtonOptions
+
+GEOMETRY = ModuleGeometry(length=0.05, link_position_fractions=(0.5,), rings_per_gap=1)
+E, NU = 0.475e6, 0.49
+
+
+@pytest.fixture(scope="module")
+def mesh(tmp_path_factory):
+    return build_mesh(GEOMETRY, 0.005, half=True, cache_dir=tmp_path_factory.mktemp("meshes"))
+
+
+def test_pressure_exceeds_the_free_tube_inflation_limit():
+    mu = E / (2 * (1 + NU))
+    p = 10.0 / GEOMETRY.chamber_area
+    assert p > 1.9 * mu * math.log(GEOMETRY.outer_radius / GEOMETRY.inner_radius)
+
+
+def test_hoop_reinforced_module_reaches_full_load(mesh):
+    problem = FEMProblem(mesh, GEOMETRY, module_materials(GEOMETRY, E, NU))
+    assert problem.half
+    assert problem.materials.reinforcement.modulus == DEFAULT_HOOP_MODULUS
+    res = solve_point(problem=problem, tip_force=(0, 0, -6.0), chamber_forces=(10.0, 0, 0))
+    assert res.converged and res.load_fraction == 1.0 and res.reason == ""
+    assert res.tip_displacement[0] > 0.05 * GEOMETRY.length
+    assert res.tip_displacement[2] < 0
+    assert res.tip_displacement[1] == 0.0
+    assert res.J.min() > 0
+
+
+def test_rings_alone_balloon_and_the_failure_is_reported(mesh):
+    problem = FEMProblem(mesh, GEOMETRY, module_materials(GEOMETRY, E, NU, hoop_modulus=None))
+    assert problem.materials.reinforcement is None
+    res = solve_point(problem=problem, tip_force=(0, 0, -6.0), chamber_forces=(10.0, 0, 0),
+                      options=NewtonOptions(min_step=0.05))
+    assert not res.converged
+    assert 0.0 < res.load_fraction < 1.0
+    assert "load fraction" in res.reason
+    assert res.principal_stretch[:, 0].max() > 1.5
