@@ -220,3 +220,8 @@ def test_hoop_fibres_default_to_the_physics_default_and_zero_switches_them_off()
     materials = pipelines.validate.fem_material(rings_only,
                                                 pipelines.validate.fem_geometry(rings_only))
     assert materials.reinforcement is None
+
+
+def test_quick_runs_mesh_at_5_mm_or_coarser():
+    assert parse_config({"fem": {"mesh_size": 0.002}}).fem.quick().mesh_size == 0.005
+    assert parse_config({"fem": {"mesh_size": 0.008}}).fem.quick().mesh_size == 0.008
