@@ -66,7 +66,8 @@ def one_point(h: float, geometry: ModuleGeometry, Fe: float = 6.0, Fc: float = 1
     res = solve_point(problem=problem, tip_force=(0, 0, -Fe), chamber_forces=(Fc, 0, 0))
     report(f"Fe = {Fe} N, Fc = {Fc} N", res)
     print(f"total wall (mesh + set-up + solve) {time.perf_counter() - t0:.1f} s, "
-          f"peak memory {peak_memory_gb():.2f} GB")
+          f"peak memory {peak_memory_gb():.2f} GB, "
+          f"PARDISO general-mode fallbacks {getattr(problem.solver, 'fallbacks', 0)}")
     return res
 
 
@@ -80,7 +81,8 @@ def five_points(h: float, geometry: ModuleGeometry) -> None:
         report(f"Fe = {Fe} N, Fc = {Fc} N", res)
         previous = res if res.converged else None
     print(f"five points: total wall {time.perf_counter() - t0:.1f} s, "
-          f"peak memory {peak_memory_gb():.2f} GB")
+          f"peak memory {peak_memory_gb():.2f} GB, "
+          f"PARDISO general-mode fallbacks {getattr(problem.solver, 'fallbacks', 0)}")
 
 
 def solvers(h: float, geometry: ModuleGeometry) -> None:

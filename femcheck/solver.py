@@ -38,22 +38,56 @@ class LinearSolver(Protocol):
         ...
 
 
-class PardisoSolver:
-    """MKL PARDISO (through pypardiso), real non-symmetric, ordering computed once.
+class _PardisoFixedPattern:
+    """One PARDISO instance whose analysis (ordering) runs once per sparsity pattern."""
 
-    The symbolic analysis (fill-reducing ordering) runs on the first matrix; later matrices must
-    have the identical pattern (the femcheck assembly guarantees it), and only numerical
-    factorisation and solve run (PARDISO phase 23).
+    def __init__(self, mtype: int) -> None:
+        import pypardiso
+
+        self._solver = pypardiso.PyPardisoSolver(mtype=mtype)
+        self._indptr: np.ndarray | None = None
+        self._nnz = -1
+
+    def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
+        if self._indptr is None or A.nnz != self._nnz or not np.array_equal(self._indptr,
+                                                                             A.indptr):
+            self._solver.free_memory(everything=True)
+            self._solver.set_phase(11)
+            self._solver._call_pardiso(A, np.zeros((A.shape[0], 1)))
+            self._indptr, self._nnz = A.indptr.copy(), A.nnz
+        self._solver.set_phase(23)
+        return self._solver._call_pardiso(A, np.asfortranarray(b.reshape(-1, 1)))[:, 0]
+
+    def __del__(self) -> None:
+        try:
+            self._solver.free_memory(everything=True)
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
+
+
+class PardisoSolver:
+    """MKL PARDISO (through pypardiso) with the ordering computed once per pattern.
+
+    The femcheck pattern is structurally symmetric (every coupling lies inside one element), so
+    the fast structurally-symmetric mode (``mtype = 1``, diagonal pivoting with perturbation and
+    iterative refinement) is tried first; when its relative residual exceeds ``check`` the system
+    is solved again in the general non-symmetric mode (``mtype = 11``, with matching and scaling).
+    The symbolic analysis runs on the first matrix of a pattern; later matrices of the same pattern
+    (the femcheck assembly guarantees one) only pay numerical factorisation + solve (phase 23).
+
+    Parameters
+    ----------
+    check : float
+        Largest accepted ``||A x - b|| / ||b||`` of the fast mode [-].
     """
 
     name = "pardiso"
 
-    def __init__(self) -> None:
-        import pypardiso
-
-        self._solver = pypardiso.PyPardisoSolver(mtype=11)
-        self._pattern: tuple[int, int] | None = None
-        self._indptr: np.ndarray | None = None
+    def __init__(self, check: float = 1e-8) -> None:
+        self.check = check
+        self._fast = _PardisoFixedPattern(mtype=1)
+        self._general: _PardisoFixedPattern | None = None
+        self.fallbacks = 0
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         """Solve ``A x = b`` [same units as the system].
@@ -69,23 +103,14 @@ class PardisoSolver:
         -------
         numpy.ndarray
         """
-        key = (A.shape[0], A.nnz)
-        if self._pattern != key or self._indptr is None or not np.array_equal(
-            self._indptr, A.indptr
-        ):
-            self._solver.free_memory(everything=True)
-            self._solver.set_phase(11)
-            self._solver._call_pardiso(A, np.zeros((A.shape[0], 1)))
-            self._pattern = key
-            self._indptr = A.indptr.copy()
-        self._solver.set_phase(23)
-        return self._solver._call_pardiso(A, np.asfortranarray(b.reshape(-1, 1)))[:, 0]
-
-    def __del__(self) -> None:
-        try:
-            self._solver.free_memory(everything=True)
-        except Exception:  # noqa: BLE001 - interpreter shutdown
-            pass
+        x = self._fast.solve(A, b)
+        bnorm = float(np.linalg.norm(b))
+        if np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= self.check * bnorm:
+            return x
+        self.fallbacks += 1
+        if self._general is None:
+            self._general = _PardisoFixedPattern(mtype=11)
+        return self._general.solve(A, b)
 
 
 class SuperLUSolver:

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 import skfem
 
 from femcheck.material import MaterialSet, neo_hookean
 from femcheck.point import FEMProblem, solve_point
-from femcheck.solver import NewtonOptions
+from femcheck.solver import NewtonOptions, PardisoSolver
 
 A, LENGTH = 0.01, 0.06
 
@@ -106,3 +107,15 @@ def test_half_model_fixes_uy_and_refuses_y_loads():
                                atol=2e-3 * a.tip_displacement[0])
     with pytest.raises(ValueError, match="half model"):
         half.make_loads(tip_force=(0.0, 0.1, 0.0))
+
+
+def test_pardiso_solves_a_zero_diagonal_and_its_general_mode_fallback_works():
+    # structurally symmetric with zero pivots, like the incompressible pressure block
+    A = sp.csr_matrix((np.r_[0.0, 1.0, 1.0, 0.0, 2.0, 2.0, 1.0], np.r_[0, 1, 0, 1, 2, 1, 2],
+                       np.r_[0, 2, 5, 7]), shape=(3, 3))
+    b = np.array([1.0, 2.0, 3.0])
+    fast = PardisoSolver()
+    np.testing.assert_allclose(A @ fast.solve(A, b), b, rtol=1e-12)
+    forced = PardisoSolver(check=-1.0)  # reject every fast solve
+    np.testing.assert_allclose(A @ forced.solve(A, b), b, rtol=1e-12)
+    assert forced.fallbacks == 1
