@@ -56,3 +56,48 @@ def test_config_show_prints_a_config_that_config_check_accepts(tmp_path, capsys)
 def test_missing_config_file_is_a_user_error(tmp_path, capsys):
     assert main(["config", "check", str(tmp_path / "absent.toml")]) == 2
     assert "absent.toml" in capsys.readouterr().err
+
+
+def _workspace_without_uz(tmp_path):
+    import numpy as np
+    import xarray as xr
+
+    fe, fc = np.arange(0.0, 3.0), np.arange(0.0, 4.0)
+    path = tmp_path / "measured.nc"
+    xr.Dataset({"ux": (("Fe", "Fc"), np.zeros((3, 4)))}, coords={"Fe": fe, "Fc": fc}).to_netcdf(
+        path
+    )
+    return path
+
+
+def test_fit_of_a_workspace_missing_a_variable_exits_2(tmp_path, capsys):
+    out = tmp_path / "fit"
+    assert main(["fit", str(_workspace_without_uz(tmp_path)), "--out", str(out)]) == 2
+    assert "uz" in capsys.readouterr().err
+    assert not (out / "fit.json").exists()
+
+
+def test_fit_order_the_grid_cannot_support_exits_2(tmp_path, capsys):
+    import numpy as np
+    import xarray as xr
+
+    fe, fc = np.arange(0.0, 3.0), np.arange(0.0, 4.0)
+    grid = np.zeros((3, 4))
+    path = tmp_path / "small.nc"
+    xr.Dataset(
+        {"ux": (("Fe", "Fc"), grid), "uz": (("Fe", "Fc"), grid)}, coords={"Fe": fe, "Fc": fc}
+    ).to_netcdf(path)
+    out = tmp_path / "fit"
+    assert main(["fit", str(path), "--order", "5", "--out", str(out)]) == 2
+    assert "--order" in capsys.readouterr().err
+    assert not (out / "fit.json").exists()
+
+
+def test_inverse_with_a_nan_target_exits_2(capsys):
+    assert main(["inverse", "--Fe", "3", "--x", "nan"]) == 2
+    assert "--x" in capsys.readouterr().err
+
+
+def test_inverse_target_outside_the_workspace_exits_1_with_the_reachable_range(capsys):
+    assert main(["inverse", "--Fe", "3", "--x", "0.5"]) == 1
+    assert "reachable x in" in capsys.readouterr().out
