@@ -499,6 +499,25 @@ def _find(indices, lo, hi, col):
     return lo
 
 
+@nb.njit(cache=True, inline="always")
+def scatter(dofs, Re, Ke, want, res, data, indptr, indices):
+    """Add one element's residual ``Re`` (and tangent ``Ke`` when ``want``) into the global
+    residual and the fixed CSR pattern; negative ``dofs`` are constrained and skipped."""
+    n = dofs.shape[0]
+    for r in range(n):
+        fr = dofs[r]
+        if fr < 0:
+            continue
+        res[fr] += Re[r]
+        if want:
+            lo = indptr[fr]
+            hi = indptr[fr + 1]
+            for c in range(n):
+                fc = dofs[c]
+                if fc >= 0:
+                    data[_find(indices, lo, hi, fc)] += Ke[r, c]
+
+
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def _stress_tangent(F, pg, c10, c20, c30, want, P, A):
     """First Piola stress P and dP/dF (A[i,J,k,L]) of the mixed Yeoh form; returns (J, FinvT)."""
@@ -653,19 +672,7 @@ def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, indptr, indices,
             for r in range(30):
                 for c in range(3 * (r // 3 + 1), 30):
                     Ke[c, r] = Ke[r, c]
-        for r in range(34):
-            fr = edofs[e, r]
-            if fr < 0:
-                continue
-            res[fr] += Re[r]
-            if want:
-                lo = indptr[fr]
-                hi = indptr[fr + 1]
-                for c in range(34):
-                    fc = edofs[e, c]
-                    if fc < 0:
-                        continue
-                    data[_find(indices, lo, hi, fc)] += Ke[r, c]
+        scatter(edofs[e], Re, Ke, want, res, data, indptr, indices)
     return minJ
 
 

@@ -22,7 +22,7 @@ import math
 import numba as nb
 import numpy as np
 
-from femcheck.assembly import TRI_QP, TRI_QW, Discretization, p2_tri_shape
+from femcheck.assembly import TRI_QP, TRI_QW, Discretization, p2_tri_shape, scatter
 
 __all__ = [
     "FacetSet",
@@ -189,24 +189,4 @@ def _follower_kernel(x, fnodes, fdofs, N, dN, w, p, indptr, indices, data, res, 
                     Ke[r + 1, s + 2] -= c * v0
                     Ke[r + 2, s] -= c * v1
                     Ke[r + 2, s + 1] += c * v0
-        for r in range(18):
-            fr = fdofs[f, r]
-            if fr < 0:
-                continue
-            res[fr] += Re[r]
-            if want:
-                lo = indptr[fr]
-                hi = indptr[fr + 1]
-                for c in range(18):
-                    fc = fdofs[f, c]
-                    if fc < 0:
-                        continue
-                    a_ = lo
-                    b_ = hi
-                    while a_ < b_:
-                        mid = (a_ + b_) >> 1
-                        if indices[mid] < fc:
-                            a_ = mid + 1
-                        else:
-                            b_ = mid
-                    data[a_] += Ke[r, c]
+        scatter(fdofs[f], Re, Ke, want, res, data, indptr, indices)
