@@ -31,7 +31,7 @@ from reports.data import (
 from reports.html import render_page
 
 MAX_FEM_RENDERS = 3
-"""At most this many FEM meshes are rendered (converged points first)."""
+"""At most this many FEM meshes are rendered: converged points first, the most loaded first."""
 
 MAX_FAILED_ROWS = 60
 """Rows of the table of non-converged rod cases shown before it is cut."""
@@ -381,7 +381,10 @@ def _renders(data: RunData, out: Path, fe_index: int) -> tuple[list[FigureEntry]
             )
         except (RuntimeError, OSError, ImportError, ValueError) as exc:
             errors.append(f"rod render failed: {exc}")
-    order = sorted(range(len(data.vtu_files)), key=lambda k: not _point_converged(data, k))
+    order = sorted(
+        range(len(data.vtu_files)),
+        key=lambda k: (not _point_converged(data, k), -_point_load(data, k)),
+    )
     for k in order[:MAX_FEM_RENDERS]:
         vtu, point = data.vtu_files[k], data.vtu_points[k]
         name = f"render_fem_{k}.png"
@@ -395,6 +398,14 @@ def _renders(data: RunData, out: Path, fe_index: int) -> tuple[list[FigureEntry]
             FigureEntry(name, f"FEM module {vtu.name} (3D render)", f"{caption}.{status}")
         )
     return entries, errors
+
+
+def _point_load(data: RunData, k: int) -> float:
+    """Fe + Fc of the validation point of the k-th .vtu file (0 if unknown), N."""
+    point = data.vtu_points[k]
+    if point is None or data.validation is None:
+        return 0.0
+    return float(data.validation["Fe"].values[point] + data.validation["Fc"].values[point])
 
 
 def _point_converged(data: RunData, k: int) -> bool:
