@@ -50,3 +50,16 @@ def test_a_failed_stage_leaves_no_result_file_and_keeps_earlier_ones(tmp_path, s
     assert (out / "workspace.nc").exists()
     assert not (out / "fit.json").exists()
     assert not list(out.glob(".*.part"))
+
+
+def test_quick_run_coarsens_the_grid_the_rod_and_the_fem_mesh():
+    from pipelines.config import default_config
+    from pipelines.run import quick_config
+
+    config = default_config()
+    quick = quick_config(config)
+    assert quick.sweep.Fe.step == 2 * config.sweep.Fe.step
+    assert quick.sweep.Fc.step == 2 * config.sweep.Fc.step
+    assert quick.robot.elements == 20
+    assert quick.fem.mesh_size >= 0.005 > config.fem.mesh_size
+    assert quick.fem.enabled == config.fem.enabled
