@@ -52,8 +52,7 @@ def quick_config(config: Config) -> Config:
             module["elements"] = min(module["elements"], 20)
     else:
         data["robot"]["elements"] = min(data["robot"]["elements"], 20)
-    if "fem" in data and hasattr(config, "fem"):
-        data["fem"] = config.fem.quick().model_dump()
+    data["fem"] = config.fem.quick().model_dump()
     return Config.model_validate(data)
 
 
@@ -91,15 +90,9 @@ def run_all(config: Config, out: Path, quick: bool = False, scheduler: str | Non
     sweep_key = _digest("sweep", cfg["robot"], cfg["load"], cfg["sweep"], cfg["solver"])
     cache.run("sweep", sweep_key, [out / WORKSPACE], lambda: sweep_stage(config, out, scheduler))
     keys = [sweep_key]
-    fem = cfg.get("fem")
-    if fem is not None and fem.get("enabled", False):
-        validate_key = _digest("validate", sweep_key, fem)
-        cache.run(
-            "validate",
-            validate_key,
-            [out / VALIDATION],
-            lambda: validate_stage(config, out, scheduler),
-        )
+    if config.fem.enabled:
+        validate_key = _digest("validate", sweep_key, cfg["fem"])
+        cache.run("validate", validate_key, [out / VALIDATION], lambda: validate_stage(config, out))
         keys.append(validate_key)
     elif (out / VALIDATION).exists():
         # a validation from another configuration must not be reported against this one

@@ -44,7 +44,7 @@ def fit_stage(workspace: Path, out: Path, order: int | str, max_order: int) -> P
     return fit_json
 
 
-def validate_stage(config: Config, out: Path, scheduler: str | None = None) -> Path:
+def validate_stage(config: Config, out: Path) -> Path:
     """FEM check of the configured points against ``out/workspace.nc``; writes validation.nc."""
     from pipelines.validate import run_validation
 
@@ -71,8 +71,7 @@ def inverse_for_config(config: Config, tip_load: float, target_x: float, order: 
     workspace.
     """
     from pipelines.fit import fit_workspace
-    from pipelines.inverse import invert_tip_x, rod_forward
-    from pipelines.model import build_rod
+    from pipelines.inverse import invert_tip_x, rest_tip_x, rod_forward
     from pipelines.sweep import run_sweep
 
     dataset = run_sweep(config, show_progress=False)
@@ -82,6 +81,6 @@ def inverse_for_config(config: Config, tip_load: float, target_x: float, order: 
         target_x,
         fit,
         forward=rod_forward(config),
-        x_rest=float(build_rod(config).reference_positions[-1, 0]),
+        x_rest=rest_tip_x(config),
         chamber_area=float(dataset.attrs["chamber_area"]),
     )
