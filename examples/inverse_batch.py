@@ -7,7 +7,8 @@ import numpy as np
 
 from pipelines.config import default_config
 from pipelines.fit import fit_workspace
-from pipelines.inverse import invert_tip_x_batch, rod_forward
+from pipelines.inverse import invert_tip_x_batch
+from pipelines.model import rod_forward
 from pipelines.sweep import run_sweep
 
 config = default_config()

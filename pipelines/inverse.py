@@ -25,7 +25,7 @@ chamber_area=None, tolerance=1e-9, max_forward_calls=40) -> InverseResult``
 ``invert_tip_x_batch(Fe, x, surrogate, **same) -> list[InverseResult]``
     Many targets (``Fe`` and ``x`` broadcast); unreachable ones get ``status="unreachable"``.
 ``reachable_x_range(surrogate, Fe, *, Fc_range=None, x_rest=0.0) -> tuple[float, float]``
-``rod_forward(config) -> Forward``
+``pipelines.model.rod_forward(config) -> Forward``
     ``forward(Fe, Fc) -> tip x`` [m] of the rod solver, built as the sweep builds its cases.
 ``rest_tip_x(config) -> float``
     Tip x of the straight, unloaded robot [m] (pass it as ``x_rest``).
@@ -57,14 +57,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
-from pipelines.config import Config
 from pipelines.errors import UserError
 from pipelines.fit import surrogate_from_fit
-from pipelines.model import build_rod, sweep_loads
 from pipelines.surrogate import PolynomialSurrogate
-from pipelines.sweep import solver_settings
-from rodsim import Equilibrium, Loads, Rod, SolverSettings, solve_path
-from rodsim.solve import STATUS_NAMES
 
 __all__ = [
     "InverseResult",
@@ -73,9 +68,6 @@ __all__ = [
     "invert_tip_x",
     "invert_tip_x_batch",
     "reachable_x_range",
-    "rest_tip_x",
-    "rod_forward",
-    "solver_forward",
 ]
 
 Forward = Callable[[float, float], float]
@@ -479,103 +471,3 @@ def invert_tip_x_batch(
                 )
             )
     return results
-
-
-def rod_forward(config: Config) -> Forward:
-    """The rod solver's tip x as ``forward(Fe, Fc)`` [m] for a resolved config.
-
-    Built exactly as ``softreach sweep`` builds its cases (:func:`pipelines.model.build_rod`,
-    :func:`pipelines.model.sweep_loads`, the config's solver settings).
-
-    Examples
-    --------
-    >>> from pipelines.config import default_config
-    >>> forward = rod_forward(default_config())
-    >>> forward(0.0, 0.0)   # the straight rod hangs from the origin
-    0.0
-    """
-    rod = build_rod(config)
-    loads = sweep_loads(config, rod)
-    return solver_forward(
-        rod,
-        loads.per_tip_load,
-        loads.per_chamber_force,
-        base=loads.base,
-        settings=solver_settings(config),
-    )
-
-
-def rest_tip_x(config: Config) -> float:
-    """Tip x of the straight, unloaded robot of ``config`` [m]: ``x = rest_tip_x + ux``.
-
-    Examples
-    --------
-    >>> from pipelines.config import default_config
-    >>> rest_tip_x(default_config())
-    0.0
-    """
-    return float(build_rod(config).reference_positions[-1, 0])
-
-
-def solver_forward(
-    rod: Rod,
-    unit_Fe: Loads,
-    unit_Fc: Loads,
-    *,
-    base: Loads | None = None,
-    settings: SolverSettings | None = None,
-) -> Forward:
-    """The rod solver's tip x as ``forward(Fe, Fc)`` [m] for a rod and its unit loads.
-
-    The load case is ``base + Fe * unit_Fe + Fc * unit_Fc`` (e.g. a 1 N tip force along the
-    load direction and a 1 N force in chamber 1). Each solve starts from the previous
-    converged equilibrium (the refinement's Fc values are close together), so each costs a
-    few Newton iterations.
-
-    Raises
-    ------
-    RuntimeError
-        If the rod solver does not converge at the requested case.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from rodsim import Loads, Module, Rod, Section
-    >>> rod = Rod((Module(0.1, 20, Section.isotropic(0.015, 0.01, 180.0, 48.0, 0.4)),))
-    >>> forward = solver_forward(rod, Loads(tip_force=np.array([0.0, 0.0, -1.0])),
-    ...                          Loads(tip_moment=np.array([0.0, -0.015, 0.0])))
-    >>> round(forward(0.0, 1.0), 6)     # an arc of curvature 1 1/m: x = (1 - cos(0.1)) / 1
-    0.004996
-    """
-    base = base or Loads()
-    state: dict[str, Any] = {}
-
-    def forward(Fe: float, Fc: float) -> float:
-        values = np.array([[float(Fe), float(Fc)]])
-        result = solve_path(
-            rod,
-            base,
-            [unit_Fe, unit_Fc],
-            values,
-            settings,
-            initial=state.get("equilibrium"),
-            initial_values=state.get("values"),
-        )
-        if not result.converged[0]:
-            raise RuntimeError(
-                f"rod solver did not converge at Fe = {Fe:g} N, Fc = {Fc:g} N "
-                f"({STATUS_NAMES[int(result.status[0])]})"
-            )
-        state["equilibrium"] = Equilibrium(
-            positions=result.positions[0],
-            directors=result.final_directors.copy(),
-            converged=True,
-            status="converged",
-            iterations=int(result.iterations[0]),
-            load_steps=int(result.load_steps[0]),
-            residual=float(result.residual[0]),
-        )
-        state["values"] = np.array([1.0, float(Fe), float(Fc)])
-        return float(result.positions[0, -1, 0])
-
-    return forward

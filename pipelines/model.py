@@ -2,13 +2,27 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from pipelines.config import Chambers, Config, Material, Stiffness
 from pipelines.errors import UserError
-from rodsim import Loads, Module, Rod, Section, chamber_layout, frame_from_direction, tube_bundle
+from rodsim import (
+    Equilibrium,
+    Loads,
+    Module,
+    Rod,
+    Section,
+    SolverSettings,
+    chamber_layout,
+    frame_from_direction,
+    solve_path,
+    tube_bundle,
+)
+from rodsim.solve import STATUS_NAMES
 
 
 def section_of(stiffness: Stiffness | None, material: Material, chambers: Chambers) -> Section:
@@ -114,3 +128,114 @@ def sweep_loads(config: Config, rod: Rod) -> SweepLoads:
         per_tip_load=Loads(tip_force=direction),
         per_chamber_force=Loads(chamber_forces=unit),
     )
+
+
+def solver_settings(config: Config) -> SolverSettings:
+    """The ``[solver]`` section as rodsim settings."""
+    s = config.solver
+    return SolverSettings(
+        s.relative_tolerance, s.max_iterations, s.max_rotation_step, s.min_load_step
+    )
+
+
+Forward = Callable[[float, float], float]
+
+
+def rod_forward(config: Config) -> Forward:
+    """The rod solver's tip x as ``forward(Fe, Fc)`` [m] for a resolved config.
+
+    Built exactly as ``softreach sweep`` builds its cases (:func:`pipelines.model.build_rod`,
+    :func:`pipelines.model.sweep_loads`, the config's solver settings).
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> forward = rod_forward(default_config())
+    >>> forward(0.0, 0.0)   # the straight rod hangs from the origin
+    0.0
+    """
+    rod = build_rod(config)
+    loads = sweep_loads(config, rod)
+    return solver_forward(
+        rod,
+        loads.per_tip_load,
+        loads.per_chamber_force,
+        base=loads.base,
+        settings=solver_settings(config),
+    )
+
+
+def rest_tip_x(config: Config) -> float:
+    """Tip x of the straight, unloaded robot of ``config`` [m]: ``x = rest_tip_x + ux``.
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> rest_tip_x(default_config())
+    0.0
+    """
+    return float(build_rod(config).reference_positions[-1, 0])
+
+
+def solver_forward(
+    rod: Rod,
+    unit_Fe: Loads,
+    unit_Fc: Loads,
+    *,
+    base: Loads | None = None,
+    settings: SolverSettings | None = None,
+) -> Forward:
+    """The rod solver's tip x as ``forward(Fe, Fc)`` [m] for a rod and its unit loads.
+
+    The load case is ``base + Fe * unit_Fe + Fc * unit_Fc`` (e.g. a 1 N tip force along the
+    load direction and a 1 N force in chamber 1). Each solve starts from the previous
+    converged equilibrium (the refinement's Fc values are close together), so each costs a
+    few Newton iterations.
+
+    Raises
+    ------
+    RuntimeError
+        If the rod solver does not converge at the requested case.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rodsim import Loads, Module, Rod, Section
+    >>> rod = Rod((Module(0.1, 20, Section.isotropic(0.015, 0.01, 180.0, 48.0, 0.4)),))
+    >>> forward = solver_forward(rod, Loads(tip_force=np.array([0.0, 0.0, -1.0])),
+    ...                          Loads(tip_moment=np.array([0.0, -0.015, 0.0])))
+    >>> round(forward(0.0, 1.0), 6)     # an arc of curvature 1 1/m: x = (1 - cos(0.1)) / 1
+    0.004996
+    """
+    base = base or Loads()
+    state: dict[str, Any] = {}
+
+    def forward(Fe: float, Fc: float) -> float:
+        values = np.array([[float(Fe), float(Fc)]])
+        result = solve_path(
+            rod,
+            base,
+            [unit_Fe, unit_Fc],
+            values,
+            settings,
+            initial=state.get("equilibrium"),
+            initial_values=state.get("values"),
+        )
+        if not result.converged[0]:
+            raise RuntimeError(
+                f"rod solver did not converge at Fe = {Fe:g} N, Fc = {Fc:g} N "
+                f"({STATUS_NAMES[int(result.status[0])]})"
+            )
+        state["equilibrium"] = Equilibrium(
+            positions=result.positions[0],
+            directors=result.final_directors.copy(),
+            converged=True,
+            status="converged",
+            iterations=int(result.iterations[0]),
+            load_steps=int(result.load_steps[0]),
+            residual=float(result.residual[0]),
+        )
+        state["values"] = np.array([1.0, float(Fe), float(Fc)])
+        return float(result.positions[0, -1, 0])
+
+    return forward

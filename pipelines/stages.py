@@ -71,7 +71,8 @@ def inverse_for_config(config: Config, tip_load: float, target_x: float, order: 
     workspace.
     """
     from pipelines.fit import fit_workspace
-    from pipelines.inverse import invert_tip_x, rest_tip_x, rod_forward
+    from pipelines.inverse import invert_tip_x
+    from pipelines.model import rest_tip_x, rod_forward
     from pipelines.sweep import run_sweep
 
     dataset = run_sweep(config, show_progress=False)

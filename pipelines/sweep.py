@@ -10,10 +10,10 @@ import xarray as xr
 
 from pipelines.config import Config, config_from_json
 from pipelines.executor import executor_for
-from pipelines.model import build_rod, sweep_loads
+from pipelines.model import build_rod, solver_settings, sweep_loads
 from pipelines.progress import progress_map
 from pipelines.version import __version__
-from rodsim import SolverSettings, snake_order, solve_path
+from rodsim import snake_order, solve_path
 
 # Below this many cases a sweep takes well under a second in one process, less than starting a
 # process pool would cost, so it runs inline unless [execution] workers says otherwise.
@@ -27,13 +27,6 @@ class Chunk:
     config_json: str
     tip_loads: np.ndarray  # N, the block's Fe values
     chamber_forces: np.ndarray  # N, all Fc values
-
-
-def solver_settings(config: Config) -> SolverSettings:
-    s = config.solver
-    return SolverSettings(
-        s.relative_tolerance, s.max_iterations, s.max_rotation_step, s.min_load_step
-    )
 
 
 def solve_chunk(chunk: Chunk) -> dict[str, np.ndarray]:

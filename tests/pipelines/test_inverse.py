@@ -18,9 +18,8 @@ from pipelines.inverse import (
     invert_tip_x,
     invert_tip_x_batch,
     reachable_x_range,
-    rest_tip_x,
-    rod_forward,
 )
+from pipelines.model import rest_tip_x, rod_forward
 from pipelines.surrogate import PolynomialSurrogate, Scaling, fit_polynomial
 from pipelines.sweep import run_sweep
 
