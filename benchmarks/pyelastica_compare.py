@@ -23,7 +23,15 @@ CASES = [(0.0, 10.0), (6.0, 10.0), (3.0, 5.0), (6.0, 0.0)]  # (Fe, Fc) in N
 
 
 def default_section() -> Section:
-    return tube_bundle(3, 0.004, 0.0075, 0.0113, 4.75e5, 0.49, 1100.0)
+    return tube_bundle(
+        count=3,
+        inner_radius=0.004,
+        outer_radius=0.0075,
+        offset=0.0113,
+        youngs_modulus=4.75e5,
+        poisson_ratio=0.49,
+        density=1100.0,
+    )
 
 
 def pyelastica_tip(fe: float, fc: float, section: Section) -> tuple[np.ndarray, float, float]:

@@ -17,7 +17,9 @@ HORIZONTAL = frame_from_direction(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0,
 
 
 def tip_error(elements: int, load_parameter: float, constitutive: str) -> tuple[float, int]:
-    section = Section.isotropic(1.0, 1.0, 1e12, 1e12, 1.0)
+    section = Section.isotropic(
+        bending=1.0, torsion=1.0, axial=1e12, shear=1e12, linear_density=1.0
+    )
     rod = Rod(
         (Module(1.0, elements, section),), base_directors=HORIZONTAL, constitutive=constitutive
     )

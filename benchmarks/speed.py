@@ -19,9 +19,17 @@ from pathlib import Path
 
 import numpy as np
 
-from rodsim import Loads, Module, Rod, snake_order, solve_path, tube_bundle
+from rodsim import LoadFamily, Loads, Module, Rod, snake_order, solve_path, tube_bundle
 
-SECTION = tube_bundle(3, 0.004, 0.0075, 0.0113, 4.75e5, 0.49, 1100.0)
+SECTION = tube_bundle(
+    count=3,
+    inner_radius=0.004,
+    outer_radius=0.0075,
+    offset=0.0113,
+    youngs_modulus=4.75e5,
+    poisson_ratio=0.49,
+    density=1100.0,
+)
 UNITS = [Loads(tip_force=np.array([0.0, 0.0, -1.0])), Loads(chamber_forces=(np.array([1.0]),))]
 
 
@@ -34,11 +42,11 @@ def grid_cases(fe_step: float, fc_step: float) -> np.ndarray:
 
 def best_time(elements: int, cases: np.ndarray, repeats: int = 5) -> tuple[float, bool]:
     rod = Rod((Module(0.108, elements, SECTION),))
-    solve_path(rod, Loads(), UNITS, cases[:3])  # compile / warm up
+    solve_path(rod, LoadFamily(UNITS), cases[:3])  # compile / warm up
     best, ok = np.inf, True
     for _ in range(repeats):
         start = time.perf_counter()
-        result = solve_path(rod, Loads(), UNITS, cases)
+        result = solve_path(rod, LoadFamily(UNITS), cases)
         best = min(best, time.perf_counter() - start)
         ok &= bool(result.converged.all())
     return best, ok

@@ -1,28 +1,42 @@
-"""From a validated config to rodsim objects: the robot, and the loads of the sweep."""
+"""From a validated config to rodsim objects: the robot, its loads, its solver; p <-> Fc."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from pipelines.config import Chambers, Config, Material, Stiffness
 from pipelines.errors import UserError
 from rodsim import (
-    Equilibrium,
+    LoadFamily,
     Loads,
     Module,
     Rod,
     Section,
+    Solution,
     SolverSettings,
     chamber_layout,
     frame_from_direction,
     solve_path,
     tube_bundle,
 )
-from rodsim.solve import STATUS_NAMES
+
+
+def chamber_pressure(force: float | np.ndarray, area: float) -> float | np.ndarray:
+    """Chamber pressure from the chamber force: ``p = F / A`` [Pa].
+
+    The one place where the study's chamber force ``Fc`` [N] and the air pressure meet;
+    ``area`` is the bore area of one chamber, :attr:`rodsim.Section.chamber_area` [m^2].
+
+    Examples
+    --------
+    >>> round(chamber_pressure(2.0, np.pi * 0.004**2))
+    39789
+    """
+    if not area > 0.0:
+        raise UserError("chamber_area", area, "a positive area in m^2")
+    return force / area
 
 
 def section_of(stiffness: Stiffness | None, material: Material, chambers: Chambers) -> Section:
@@ -32,13 +46,13 @@ def section_of(stiffness: Stiffness | None, material: Material, chambers: Chambe
     chamber force and moment).
     """
     derived = tube_bundle(
-        chambers.count,
-        chambers.inner_radius,
-        chambers.outer_radius,
-        chambers.offset,
-        material.youngs_modulus,
-        material.poisson_ratio,
-        material.density,
+        count=chambers.count,
+        inner_radius=chambers.inner_radius,
+        outer_radius=chambers.outer_radius,
+        offset=chambers.offset,
+        youngs_modulus=material.youngs_modulus,
+        poisson_ratio=material.poisson_ratio,
+        density=material.density,
     )
     if stiffness is None:
         return derived
@@ -87,17 +101,12 @@ def build_rod(config: Config) -> Rod:
     )
 
 
-@dataclass(frozen=True, eq=False)
-class SweepLoads:
-    """Loads of a sweep: ``base + Fe * per_tip_load + Fc * per_chamber_force``."""
+def load_family(config: Config, rod: Rod) -> LoadFamily:
+    """The sweep's loads ``base + Fe * (1 N tip load) + Fc * (1 N in chamber 1)``.
 
-    base: Loads
-    per_tip_load: Loads
-    per_chamber_force: Loads
-
-
-def sweep_loads(config: Config, rod: Rod) -> SweepLoads:
-    """The fixed loads and the loads per newton of Fe and of Fc, from ``[load]`` and ``[sweep]``."""
+    ``base`` holds the fixed loads of ``[load]`` and gravity; the tip load acts along
+    ``[load] direction``; the chamber force acts on chamber 1 of ``[sweep] actuated_modules``.
+    """
     load = config.load
     count = len(rod.modules)
     fixed = load.chamber_forces
@@ -123,11 +132,7 @@ def sweep_loads(config: Config, rod: Rod) -> SweepLoads:
         distributed_force=np.asarray(load.distributed_force),
         chamber_forces=() if fixed is None else tuple(np.asarray(f, dtype=float) for f in fixed),
     )
-    return SweepLoads(
-        base=base,
-        per_tip_load=Loads(tip_force=direction),
-        per_chamber_force=Loads(chamber_forces=unit),
-    )
+    return LoadFamily((Loads(tip_force=direction), Loads(chamber_forces=unit)), base=base)
 
 
 def solver_settings(config: Config) -> SolverSettings:
@@ -144,8 +149,8 @@ Forward = Callable[[float, float], float]
 def rod_forward(config: Config) -> Forward:
     """The rod solver's tip x as ``forward(Fe, Fc)`` [m] for a resolved config.
 
-    Built exactly as ``softreach sweep`` builds its cases (:func:`pipelines.model.build_rod`,
-    :func:`pipelines.model.sweep_loads`, the config's solver settings).
+    Built exactly as ``softreach sweep`` builds its cases (:func:`build_rod`,
+    :func:`load_family`, the config's solver settings).
 
     Examples
     --------
@@ -155,14 +160,7 @@ def rod_forward(config: Config) -> Forward:
     0.0
     """
     rod = build_rod(config)
-    loads = sweep_loads(config, rod)
-    return solver_forward(
-        rod,
-        loads.per_tip_load,
-        loads.per_chamber_force,
-        base=loads.base,
-        settings=solver_settings(config),
-    )
+    return solver_forward(rod, load_family(config, rod), settings=solver_settings(config))
 
 
 def rest_tip_x(config: Config) -> float:
@@ -178,19 +176,13 @@ def rest_tip_x(config: Config) -> float:
 
 
 def solver_forward(
-    rod: Rod,
-    unit_Fe: Loads,
-    unit_Fc: Loads,
-    *,
-    base: Loads | None = None,
-    settings: SolverSettings | None = None,
+    rod: Rod, family: LoadFamily, *, settings: SolverSettings | None = None
 ) -> Forward:
-    """The rod solver's tip x as ``forward(Fe, Fc)`` [m] for a rod and its unit loads.
+    """The rod solver's tip x as ``forward(Fe, Fc)`` [m] for a rod and a two-parameter family.
 
-    The load case is ``base + Fe * unit_Fe + Fc * unit_Fc`` (e.g. a 1 N tip force along the
-    load direction and a 1 N force in chamber 1). Each solve starts from the previous
-    converged equilibrium (the refinement's Fc values are close together), so each costs a
-    few Newton iterations.
+    The load case is ``family.at((Fe, Fc))`` (e.g. a 1 N tip force along the load direction
+    and a 1 N force in chamber 1). Each solve starts from the previous converged equilibrium
+    (the inverse's Fc values are close together), so each costs a few Newton iterations.
 
     Raises
     ------
@@ -199,43 +191,31 @@ def solver_forward(
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from rodsim import Loads, Module, Rod, Section
-    >>> rod = Rod((Module(0.1, 20, Section.isotropic(0.015, 0.01, 180.0, 48.0, 0.4)),))
-    >>> forward = solver_forward(rod, Loads(tip_force=np.array([0.0, 0.0, -1.0])),
-    ...                          Loads(tip_moment=np.array([0.0, -0.015, 0.0])))
+    >>> from rodsim import LoadFamily, Loads, Module, Rod, Section
+    >>> section = Section.isotropic(bending=0.015, torsion=0.01, axial=180.0, shear=48.0,
+    ...                             linear_density=0.4)
+    >>> rod = Rod((Module(0.1, 20, section),))
+    >>> family = LoadFamily((Loads(tip_force=[0.0, 0.0, -1.0]),
+    ...                      Loads(tip_moment=[0.0, -0.015, 0.0])))
+    >>> forward = solver_forward(rod, family)
     >>> round(forward(0.0, 1.0), 6)     # an arc of curvature 1 1/m: x = (1 - cos(0.1)) / 1
     0.004996
     """
-    base = base or Loads()
-    state: dict[str, Any] = {}
+    state: dict[str, Solution] = {}
 
     def forward(Fe: float, Fc: float) -> float:
-        values = np.array([[float(Fe), float(Fc)]])
-        result = solve_path(
+        case = solve_path(
             rod,
-            base,
-            [unit_Fe, unit_Fc],
-            values,
-            settings,
-            initial=state.get("equilibrium"),
-            initial_values=state.get("values"),
-        )
-        if not result.converged[0]:
+            family,
+            np.array([[float(Fe), float(Fc)]]),
+            settings=settings,
+            start=state.get("last"),
+        )[0]
+        if not case.converged:
             raise RuntimeError(
-                f"rod solver did not converge at Fe = {Fe:g} N, Fc = {Fc:g} N "
-                f"({STATUS_NAMES[int(result.status[0])]})"
+                f"rod solver did not converge at Fe = {Fe:g} N, Fc = {Fc:g} N ({case.message})"
             )
-        state["equilibrium"] = Equilibrium(
-            positions=result.positions[0],
-            directors=result.final_directors.copy(),
-            converged=True,
-            status="converged",
-            iterations=int(result.iterations[0]),
-            load_steps=int(result.load_steps[0]),
-            residual=float(result.residual[0]),
-        )
-        state["values"] = np.array([1.0, float(Fe), float(Fc)])
-        return float(result.positions[0, -1, 0])
+        state["last"] = case
+        return float(case.tip[0])
 
     return forward

@@ -10,10 +10,11 @@ import xarray as xr
 
 from pipelines.config import Config, config_from_json
 from pipelines.executor import executor_for
-from pipelines.model import build_rod, solver_settings, sweep_loads
+from pipelines.model import build_rod, chamber_pressure, load_family, solver_settings
 from pipelines.progress import progress_map
 from pipelines.version import __version__
-from rodsim import snake_order, solve_path
+from rodsim import Status, snake_order, solve_path
+from rodsim.status import flag_attributes
 
 # Below this many cases a sweep takes well under a second in one process, less than starting a
 # process pool would cost, so it runs inline unless [execution] workers says otherwise.
@@ -33,22 +34,16 @@ def solve_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     """Solve one block of the grid; arrays shaped (Fe, Fc, ...) in grid order."""
     config = config_from_json(chunk.config_json)
     rod = build_rod(config)
-    loads = sweep_loads(config, rod)
+    family = load_family(config, rod)
     shape = (len(chunk.tip_loads), len(chunk.chamber_forces))
     grid = np.array(np.meshgrid(chunk.tip_loads, chunk.chamber_forces, indexing="ij"))
     cases = grid.reshape(2, -1).T
     order = snake_order(shape)
-    result = solve_path(
-        rod,
-        loads.base,
-        [loads.per_tip_load, loads.per_chamber_force],
-        cases[order],
-        solver_settings(config),
-    )
+    result = solve_path(rod, family, cases[order], settings=solver_settings(config))
     back = np.argsort(order)
     return {
         "centerline": result.positions[back].reshape(*shape, -1, 3),
-        "converged": result.converged[back].reshape(shape),
+        "status": result.status[back].reshape(shape),
         "iterations": result.iterations[back].reshape(shape),
         "residual": result.residual[back].reshape(shape),
     }
@@ -109,13 +104,26 @@ def workspace_dataset(
             f"tip {axis} displacement from the unloaded, unactuated tip",
             "m",
         )
-    data["converged"] = var(solved["converged"].astype(np.int8), "1 if the case converged", "1")
+    status = solved["status"]
+    data["converged"] = var(
+        (status == Status.CONVERGED).astype(np.int8), "1 if the case converged", "1"
+    )
+    data["status"] = xr.Variable(
+        grid,
+        status.astype(np.int8),
+        {"long_name": "how the rod solve ended (rodsim.Status)", **flag_attributes()},
+    )
     data["iterations"] = var(solved["iterations"].astype(np.int32), "Newton iterations", "1")
     data["residual"] = var(solved["residual"], "max-norm of the torque balance", "N m")
     data["centerline"] = var(centerline, "rod centreline nodes", "m", (*grid, "node", "xyz"))
     coords = {
         "Fe": ("Fe", tip_loads, {"long_name": "tip load along [load] direction", "units": "N"}),
         "Fc": ("Fc", chamber_forces, {"long_name": "force of chamber 1", "units": "N"}),
+        "chamber_pressure": (
+            "Fc",
+            chamber_pressure(chamber_forces, section.chamber_area),
+            {"long_name": "pressure of chamber 1, Fc / chamber_area", "units": "Pa"},
+        ),
         "node": (
             "node",
             np.arange(centerline.shape[2]),
@@ -138,6 +146,9 @@ def workspace_dataset(
         "linear_density": float(section.linear_density),
         "chamber_area": float(section.chamber_area),
         "chamber_offset": float(np.linalg.norm(section.chamber_positions[0])),
+        "chamber_positions": section.chamber_positions.ravel().tolist(),
+        "chamber_positions_note": "chamber centres (d1, d2) in the section frame, m, chamber 1 "
+        "first, flattened",
         "solve_time": elapsed,
         "units_note": "SI units: m, N, Pa, kg, s",
     }

@@ -1,36 +1,49 @@
 """rodsim: geometrically exact static Cosserat rods, solved directly (no time stepping).
 
+Pure numerics: no files, no configuration, no plots; nothing else of softreach is imported.
+
 Public API
 ----------
-Section, tube_bundle, chamber_layout : cross-sections
-Module, Rod, Loads, frame_from_direction : the physical objects
-solve, solve_path, snake_order, SolverSettings, Equilibrium, PathResult : static solves
+Section, tube_bundle, chamber_layout, cowper_shear_factor, min_chamber_offset : sections
+Module, Rod, frame_from_direction : the rod
+Loads, LoadFamily : one load case, and a family of cases linear in k parameters
+solve, solve_path, snake_order, SolverSettings : static solves
+Solution, Status : the one result type and its status vocabulary
 tangent_stiffness : the tangent of the torque balance (stability)
 """
 
-from rodsim.rod import Loads, Module, Rod, frame_from_direction
-from rodsim.section import Section, chamber_layout, cowper_shear_factor, tube_bundle
+from rodsim.loads import LoadFamily, Loads
+from rodsim.rod import Module, Rod, frame_from_direction
+from rodsim.section import (
+    Section,
+    chamber_layout,
+    cowper_shear_factor,
+    min_chamber_offset,
+    tube_bundle,
+)
 from rodsim.solve import (
-    Equilibrium,
-    PathResult,
+    Solution,
     SolverSettings,
     snake_order,
     solve,
     solve_path,
     tangent_stiffness,
 )
+from rodsim.status import Status
 
 __all__ = [
-    "Equilibrium",
+    "LoadFamily",
     "Loads",
     "Module",
-    "PathResult",
     "Rod",
     "Section",
+    "Solution",
     "SolverSettings",
+    "Status",
     "chamber_layout",
     "cowper_shear_factor",
     "frame_from_direction",
+    "min_chamber_offset",
     "snake_order",
     "solve",
     "solve_path",

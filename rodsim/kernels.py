@@ -36,17 +36,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from rodsim.status import Status
+
 # Forward-difference step for Jacobian columns, rad. sqrt(machine eps) balances truncation
 # (~h) against round-off (~eps/h): the Jacobian is then good to ~1e-8 relative, which keeps
 # Newton's contraction far below the tolerances used.
 FD_STEP = 1.0e-8
 
-STATUS_OK = 0
-STATUS_MAX_ITER = 1
-STATUS_LINE_SEARCH = 2
-STATUS_SINGULAR = 3
-STATUS_NO_STRETCH = 4  # pyelastica law: tension so large that no dilatation balances it
-STATUS_NOT_FINITE = 5
+# numba reads module globals as compile-time constants: plain ints named after rodsim.Status
+STATUS_OK = int(Status.CONVERGED)
+STATUS_MAX_ITER = int(Status.MAX_ITERATIONS)
+STATUS_LINE_SEARCH = int(Status.LINE_SEARCH)
+STATUS_SINGULAR = int(Status.SINGULAR)
+STATUS_NO_STRETCH = int(Status.NO_STRETCH)  # pyelastica law: no dilatation balances the tension
+STATUS_NOT_FINITE = int(Status.NOT_FINITE)
 
 
 @njit(cache=True)
@@ -618,14 +621,16 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings):
     ``Q`` is an equilibrium at ``p_start``; ``params`` (m, P) lists the cases in path order.
     Where the last two cases and this one lie on a line, Newton starts from the secant
     prediction; if that fails it falls back to continuation from the last equilibrium.
-    Returns ``positions (m, n+1, 3)``, ``status``, ``iterations``, ``residual``, ``load_steps``
-    (each (m,)); ``Q`` ends at the last converged case. A case that fails leaves the path at the
+    Returns ``positions (m, n+1, 3)``, ``directors (m, n, 3, 3)`` (NaN where a case failed),
+    ``status``, ``iterations``, ``residual``, ``load_steps`` (each (m,)); ``Q`` ends at the last
+    converged case. A case that fails leaves the path at the
     previous equilibrium, so the next case starts from a state that is known to be good.
     """
     tolerance, max_iterations, max_rotation_step, _ = settings
     m = params.shape[0]
     n = Q.shape[0]
     positions = np.full((m, n + 1, 3), np.nan)
+    directors = np.full((m, n, 3, 3), np.nan)
     status = np.zeros(m, dtype=np.int32)
     iterations = np.zeros(m, dtype=np.int32)
     residual = np.zeros(m)
@@ -667,6 +672,7 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings):
             _, sigma0, N, _ = loads_at(p_here, basis)
             stretch_vectors(Q, N, rod_data[1], sigma0, rod_data[6], w)
             positions[c] = node_positions(Q, w, rod_data[0], base)
+            directors[c] = Q
         else:
             Q[:] = good
-    return positions, status, iterations, residual, load_steps
+    return positions, directors, status, iterations, residual, load_steps

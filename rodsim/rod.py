@@ -1,4 +1,4 @@
-"""Physical objects: modules in series make a rod; loads act on it. Discretisation to arrays."""
+"""The physical rod: modules in series, clamped at one end, and its discretisation to arrays."""
 
 from __future__ import annotations
 
@@ -184,74 +184,3 @@ class Rod:
     def initial_directors(self) -> np.ndarray:
         """Directors of the straight rod, (n, 3, 3)."""
         return np.repeat(self.base_directors[None], self.elements, axis=0).copy()
-
-
-@dataclass(frozen=True, eq=False)
-class Loads:
-    """Dead loads and chamber actuation. All vectors in the lab frame.
-
-    Parameters
-    ----------
-    tip_force : array (3,)
-        Force on the tip node, N.
-    tip_moment : array (3,)
-        Moment on the last element, N m.
-    gravity : array (3,)
-        Gravitational acceleration, m/s^2; self-weight is ``linear_density * gravity``.
-    distributed_force : array (3,)
-        Uniform force per unit reference length, N/m.
-    chamber_forces : tuple of arrays
-        One array per module with the force of each of its chambers, N (the study's Fc).
-        Empty means no actuation.
-    """
-
-    tip_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    tip_moment: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    gravity: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    distributed_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    chamber_forces: tuple[np.ndarray, ...] = ()
-
-    def __post_init__(self) -> None:
-        for name in ("tip_force", "tip_moment", "gravity", "distributed_force"):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.shape != (3,):
-                raise ValueError(f"{name} must have three components")
-            object.__setattr__(self, name, value)
-        forces = tuple(np.atleast_1d(np.asarray(f, dtype=float)) for f in self.chamber_forces)
-        object.__setattr__(self, "chamber_forces", forces)
-
-    def arrays(self, rod: Rod) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Discrete loads: node forces (n+1, 3) N, tip moment (3,) N m, rest curvature on the
-        joints (n, 3) 1/m and rest strain on the elements (n, 3). Linear in the loads.
-        """
-        n = rod.elements
-        lengths = rod.rest_lengths
-        density = np.array([rod.modules[k].section.linear_density for k in rod.element_module])
-        per_element = (density[:, None] * self.gravity + self.distributed_force) * lengths[:, None]
-        node_forces = np.zeros((n + 1, 3))
-        node_forces[:-1] += 0.5 * per_element
-        node_forces[1:] += 0.5 * per_element
-        node_forces[-1] += self.tip_force
-        moment = np.zeros((n, 3))
-        stretch = np.zeros(n)
-        if self.chamber_forces and len(self.chamber_forces) != len(rod.modules):
-            raise ValueError(
-                f"chamber_forces has {len(self.chamber_forces)} entries for "
-                f"{len(rod.modules)} modules"
-            )
-        for k, forces in enumerate(self.chamber_forces):
-            section = rod.modules[k].section
-            if forces.size > section.chamber_count:
-                raise ValueError(
-                    f"module {k} has {section.chamber_count} chambers, got {forces.size} forces"
-                )
-            r = section.chamber_positions[: forces.size]
-            # F (r x e3) with r = (r1, r2, 0): (F r2, -F r1, 0), material frame
-            active = np.array([forces @ r[:, 1], -(forces @ r[:, 0]), 0.0])
-            moment[rod.element_module == k] = active
-            stretch[rod.element_module == k] = forces.sum()
-        kappa0 = rod.to_joints(moment) / rod.bend_twist
-        sigma0 = np.zeros((n, 3))
-        if rod.actuation == "moment+axial":
-            sigma0[:, 2] = stretch / rod.shear_stretch[:, 2]
-        return node_forces, self.tip_moment.copy(), kappa0, sigma0

@@ -54,6 +54,7 @@ class Section:
     @classmethod
     def isotropic(
         cls,
+        *,
         bending: float,
         torsion: float,
         axial: float,
@@ -90,6 +91,20 @@ def chamber_layout(count: int, offset: float) -> np.ndarray:
     return offset * np.column_stack([np.cos(angles), np.sin(angles)])
 
 
+def min_chamber_offset(count: int, outer_radius: float) -> float:
+    """Smallest chamber offset at which ``count`` equally spaced tubes do not overlap, m.
+
+    Neighbouring tube axes are ``2 a sin(pi / count)`` apart; they must be more than two
+    outer radii apart.
+
+    Examples
+    --------
+    >>> round(min_chamber_offset(3, 0.0075), 6)   # 2 ro / sqrt(3)
+    0.00866
+    """
+    return outer_radius / float(np.sin(np.pi / count))
+
+
 def cowper_shear_factor(inner_radius: float, outer_radius: float, poisson_ratio: float) -> float:
     """Timoshenko shear coefficient of a hollow circular section (Cowper 1966), dimensionless.
 
@@ -105,6 +120,7 @@ def cowper_shear_factor(inner_radius: float, outer_radius: float, poisson_ratio:
 
 
 def tube_bundle(
+    *,
     count: int,
     inner_radius: float,
     outer_radius: float,
@@ -139,8 +155,9 @@ def tube_bundle(
 
     Examples
     --------
-    >>> s = tube_bundle(3, 0.004, 0.0075, 0.0113, 4.75e5, 0.49, 1100.0)
-    >>> round(s.shear_stretch[2], 1), round(s.bend_twist[0], 5)
+    >>> s = tube_bundle(count=3, inner_radius=0.004, outer_radius=0.0075, offset=0.0113,
+    ...                 youngs_modulus=4.75e5, poisson_ratio=0.49, density=1100.0)
+    >>> round(float(s.shear_stretch[2]), 1), round(float(s.bend_twist[0]), 5)
     (180.2, 0.01476)
     """
     shear_modulus = youngs_modulus / (2.0 * (1.0 + poisson_ratio))

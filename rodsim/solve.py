@@ -2,22 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from rodsim import kernels
-from rodsim.rod import Loads, Rod
-
-STATUS_NAMES = {
-    kernels.STATUS_OK: "converged",
-    kernels.STATUS_MAX_ITER: "Newton reached its iteration limit at the smallest load step",
-    kernels.STATUS_LINE_SEARCH: "line search found no decrease at the smallest load step",
-    kernels.STATUS_SINGULAR: "singular tangent (a fold or bifurcation point)",
-    kernels.STATUS_NO_STRETCH: "tension beyond what the stretch law can balance",
-    kernels.STATUS_NOT_FINITE: "non-finite residual",
-}
+from rodsim.loads import LoadFamily, Loads
+from rodsim.rod import Rod
+from rodsim.status import Status
 
 
 @dataclass(frozen=True)
@@ -44,40 +36,63 @@ class SolverSettings:
 
 
 @dataclass(frozen=True, eq=False)
-class Equilibrium:
-    """A static state of a rod: node positions (n+1, 3) m, directors (n, 3, 3), and how the
-    solver got there (``residual`` is the torque balance max-norm, N m)."""
+class Solution:
+    """Static equilibria of a rod: the one result type of the rod solver.
 
+    A path of ``m`` load cases has a leading case axis on every field; a single solve
+    (:func:`solve`) has none. ``solution[k]`` is the single case ``k`` of a path.
+
+    Attributes
+    ----------
+    values : ndarray (..., k)
+        Load-family parameters of each case (see :class:`rodsim.LoadFamily`).
+    positions : ndarray (..., n+1, 3)
+        Node positions, m; NaN where the case did not converge.
+    directors : ndarray (..., n, 3, 3)
+        Element directors (rows d1, d2, d3); NaN where the case did not converge.
+    status : ndarray (...) of int8
+        :class:`rodsim.Status` codes.
+    iterations, load_steps : ndarray (...) of int32
+        Newton iterations (summed over load steps) and load steps used.
+    residual : ndarray (...)
+        Max-norm of the torque balance at the end, N m.
+    """
+
+    values: np.ndarray
     positions: np.ndarray
     directors: np.ndarray
-    converged: bool
-    status: str
-    iterations: int
-    load_steps: int
-    residual: float
+    status: np.ndarray
+    iterations: np.ndarray
+    load_steps: np.ndarray
+    residual: np.ndarray
+
+    def __len__(self) -> int:
+        if self.status.ndim == 0:
+            raise TypeError("a single-case solution has no length")
+        return len(self.status)
+
+    def __getitem__(self, index: int) -> Solution:
+        if self.status.ndim == 0:
+            raise TypeError("a single-case solution cannot be indexed")
+        return Solution(*(getattr(self, f)[index] for f in self.__dataclass_fields__))
+
+    @property
+    def converged(self) -> bool | np.ndarray:
+        """Whether each case converged (a bool for a single case)."""
+        flag = self.status == Status.CONVERGED
+        return bool(flag) if flag.ndim == 0 else flag
+
+    @property
+    def message(self) -> str | list[str]:
+        """How each case ended, in words (:attr:`rodsim.Status.message`)."""
+        if self.status.ndim == 0:
+            return Status(int(self.status)).message
+        return [Status(int(code)).message for code in self.status]
 
     @property
     def tip(self) -> np.ndarray:
-        """Tip position, m."""
-        return self.positions[-1]
-
-
-@dataclass(frozen=True, eq=False)
-class PathResult:
-    """Equilibria along a path of load cases; arrays indexed by case, in the caller's order."""
-
-    positions: np.ndarray  # (m, n+1, 3), NaN where not converged
-    converged: np.ndarray  # (m,) bool
-    status: np.ndarray  # (m,) int, see STATUS_NAMES
-    iterations: np.ndarray  # (m,) Newton iterations summed over load steps
-    load_steps: np.ndarray  # (m,)
-    residual: np.ndarray  # (m,) N m
-    final_directors: np.ndarray  # (n, 3, 3) directors of the last converged case
-
-
-def _basis(rod: Rod, base: Loads, units: Sequence[Loads]):
-    parts = [ld.arrays(rod) for ld in (base, *units)]
-    return tuple(np.ascontiguousarray(np.array([p[k] for p in parts])) for k in range(4))
+        """Tip position (..., 3), m."""
+        return self.positions[..., -1, :]
 
 
 def _torque_scale(rod: Rod, basis, params: np.ndarray) -> float:
@@ -97,14 +112,13 @@ def _torque_scale(rod: Rod, basis, params: np.ndarray) -> float:
 
 def solve_path(
     rod: Rod,
-    base: Loads,
-    units: Sequence[Loads],
+    family: LoadFamily,
     values: np.ndarray,
+    *,
     settings: SolverSettings | None = None,
-    initial: Equilibrium | None = None,
-    initial_values: np.ndarray | None = None,
-) -> PathResult:
-    """Solve the load cases ``base + sum_k values[c, k] * units[k]`` in the order given.
+    start: Solution | None = None,
+) -> Solution:
+    """Solve the load cases ``family.at(values[c])`` in the order given.
 
     Each case starts from the previous converged one (warm start) and, if Newton fails from
     there, continues the load in halved steps. Order the cases so that neighbours are close,
@@ -113,42 +127,45 @@ def solve_path(
     Parameters
     ----------
     rod : Rod
-    base : Loads
-        Loads present in every case (e.g. gravity).
-    units : sequence of Loads
-        Loads per unit of each swept parameter (e.g. a 1 N tip force, a 1 N chamber force).
-    values : array (m, len(units))
-        Parameter values of each case.
+    family : LoadFamily
+        The loads as a linear family in ``k`` parameters.
+    values : array (m, k)
+        Parameter values of each case (e.g. Fe in N, Fc in N).
     settings : SolverSettings, optional
-    initial, initial_values : optional
-        An equilibrium to start from and the parameter values it belongs to (the base load
-        included as value 1). By default the path starts at the straight, unloaded rod.
+    start : Solution, optional
+        A single converged case of the same family to start from. By default the path starts
+        at the straight, unloaded rod (no base load either).
 
     Returns
     -------
-    PathResult
+    Solution
+        With a leading case axis of length m, in the order of ``values``.
 
     Examples
     --------
     >>> from rodsim import Module, Rod, Section
-    >>> rod = Rod((Module(1.0, 20, Section.isotropic(1.0, 1.0, 1e6, 1e6, 1.0)),))
-    >>> tip_down = Loads(tip_force=np.array([0.0, 0.0, -1.0]))
-    >>> result = solve_path(rod, Loads(), [tip_down], np.array([[1.0], [2.0]]))
-    >>> bool(result.converged.all()), np.round(result.positions[:, -1, 2], 6).tolist()
-    (True, [-1.000001, -1.000002])
+    >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1e6, shear=1e6,
+    ...                             linear_density=1.0)
+    >>> rod = Rod((Module(1.0, 20, section),))
+    >>> tip_down = LoadFamily((Loads(tip_force=np.array([0.0, 0.0, -1.0])),))
+    >>> result = solve_path(rod, tip_down, np.array([[1.0], [2.0]]))   # EA = 1e6 N
+    >>> result.converged.tolist(), np.round(result.tip[:, 2], 6).tolist()
+    ([True, True], [-1.000001, -1.000002])
     """
     settings = settings or SolverSettings()
     values = np.atleast_2d(np.asarray(values, dtype=float))
-    if values.shape[1] != len(units):
-        raise ValueError(f"values has {values.shape[1]} columns for {len(units)} unit loads")
-    basis = _basis(rod, base, units)
+    if values.shape[1] != family.parameters:
+        raise ValueError(f"values has {values.shape[1]} columns for {family.parameters} loads")
+    basis = family.basis(rod)
     params = np.column_stack([np.ones(len(values)), values])
-    if initial is None:
+    if start is None:
         directors = rod.initial_directors()
         p_start = np.zeros(params.shape[1])
     else:
-        directors = initial.directors.copy()
-        p_start = np.asarray(initial_values, dtype=float)
+        if not start.converged:
+            raise ValueError("a path can only start from a converged case")
+        directors = np.ascontiguousarray(start.directors, dtype=float).copy()
+        p_start = np.concatenate([[1.0], np.asarray(start.values, dtype=float)])
     tolerance = settings.relative_tolerance * _torque_scale(
         rod, basis, np.vstack([params, p_start])
     )
@@ -158,62 +175,37 @@ def solve_path(
         settings.max_rotation_step,
         settings.min_load_step,
     )
-    positions, status, iterations, residual, steps = kernels.solve_cases(
+    positions, all_directors, status, iterations, residual, steps = kernels.solve_cases(
         rod.kernel_data, basis, directors, p_start, params, rod.base_position, controls
     )
-    return PathResult(
+    return Solution(
+        values=values,
         positions=positions,
-        converged=status == kernels.STATUS_OK,
-        status=status,
+        directors=all_directors,
+        status=status.astype(np.int8),
         iterations=iterations,
         load_steps=steps,
         residual=residual,
-        final_directors=directors,
     )
 
 
-def solve(
-    rod: Rod,
-    loads: Loads,
-    settings: SolverSettings | None = None,
-    initial: tuple[Equilibrium, Loads] | None = None,
-) -> Equilibrium:
-    """Static equilibrium of ``rod`` under ``loads``.
+def solve(rod: Rod, loads: Loads, *, settings: SolverSettings | None = None) -> Solution:
+    """Static equilibrium of ``rod`` under ``loads``, a single-case :class:`Solution`.
 
-    Starts from the straight rod (or from ``initial = (equilibrium, its loads)``) and
-    continues the load from there, so large deflections stay on the physical branch.
+    Continues the load from the straight, unloaded rod, so large deflections stay on the
+    branch reached by loading quasi-statically.
 
     Examples
     --------
     >>> from rodsim import Module, Rod, Section
-    >>> rod = Rod((Module(1.0, 40, Section.isotropic(1.0, 1.0, 1e9, 1e9, 1.0)),))
+    >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1e9, shear=1e9,
+    ...                             linear_density=1.0)
+    >>> rod = Rod((Module(1.0, 40, section),))
     >>> eq = solve(rod, Loads(tip_moment=np.array([0.0, -np.pi / 2, 0.0])))
     >>> eq.converged, np.round(eq.tip, 4).tolist()   # quarter circle of radius 2/pi
     (True, [0.6366, 0.0, -0.6366])
     """
-    if initial is None:
-        result = solve_path(rod, Loads(), [loads], np.ones((1, 1)), settings)
-    else:
-        start, start_loads = initial
-        result = solve_path(
-            rod,
-            Loads(),
-            [start_loads, loads],
-            np.array([[0.0, 1.0]]),
-            settings,
-            initial=start,
-            initial_values=np.array([0.0, 1.0, 0.0]),
-        )
-    code = int(result.status[0])
-    return Equilibrium(
-        positions=result.positions[0],
-        directors=result.final_directors,
-        converged=bool(result.converged[0]),
-        status=STATUS_NAMES[code],
-        iterations=int(result.iterations[0]),
-        load_steps=int(result.load_steps[0]),
-        residual=float(result.residual[0]),
-    )
+    return solve_path(rod, LoadFamily((loads,)), np.ones((1, 1)), settings=settings)[0]
 
 
 def snake_order(shape: tuple[int, int]) -> np.ndarray:
@@ -230,9 +222,9 @@ def snake_order(shape: tuple[int, int]) -> np.ndarray:
     return index.ravel()
 
 
-def tangent_stiffness(rod: Rod, loads: Loads, equilibrium: Equilibrium) -> np.ndarray:
-    """Tangent stiffness at ``equilibrium``: minus the Jacobian of the torque balance in the
-    rotations of the free elements, dense (3 nb, 3 nb), N m/rad.
+def tangent_stiffness(rod: Rod, loads: Loads, equilibrium: Solution) -> np.ndarray:
+    """Tangent stiffness at a single-case ``equilibrium`` under ``loads``: minus the Jacobian
+    of the torque balance in the rotations of the free elements, dense (3 nb, 3 nb), N m/rad.
 
     The positions are eliminated exactly (dead loads), so the equilibrium of the whole rod is
     stable when every eigenvalue has a positive real part; an eigenvalue crossing zero marks
@@ -241,7 +233,9 @@ def tangent_stiffness(rod: Rod, loads: Loads, equilibrium: Equilibrium) -> np.nd
     Examples
     --------
     >>> from rodsim import Module, Rod, Section, solve
-    >>> rod = Rod((Module(1.0, 20, Section.isotropic(1.0, 1.0, 1e9, 1e9, 1.0)),))
+    >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1e9, shear=1e9,
+    ...                             linear_density=1.0)
+    >>> rod = Rod((Module(1.0, 20, section),))
     >>> eq = solve(rod, Loads())
     >>> bool(np.linalg.eigvals(tangent_stiffness(rod, Loads(), eq)).real.min() > 0)
     True

@@ -7,6 +7,8 @@ elements = 12
 [sweep]
 Fe = { start = 0.0, stop = 4.0, step = 1.0 }
 Fc = { start = 0.0, stop = 10.0, step = 1.0 }
+[fem]
+enabled = false
 """
 
 

@@ -3,6 +3,16 @@ import pytest
 
 from rodsim import Module, Rod, Section, frame_from_direction
 
+#: The default module of the study (embedded default config), stated here as a test input.
+DEFAULT_MODULE = dict(
+    count=3,
+    inner_radius=0.004,
+    outer_radius=0.0075,
+    offset=0.0113,
+    youngs_modulus=4.75e5,
+    poisson_ratio=0.49,
+    density=1100.0,
+)
 HORIZONTAL = frame_from_direction(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
 
 
@@ -17,7 +27,9 @@ def uniform_rod(
     horizontal: bool = False,
 ) -> Rod:
     """A one-module rod; inextensible and unshearable unless told otherwise."""
-    section = Section.isotropic(bending, bending, axial, shear, density)
+    section = Section.isotropic(
+        bending=bending, torsion=bending, axial=axial, shear=shear, linear_density=density
+    )
     frame = HORIZONTAL if horizontal else frame_from_direction(np.array([0.0, 0.0, -1.0]))
     return Rod(
         (Module(length, elements, section),), base_directors=frame, constitutive=constitutive

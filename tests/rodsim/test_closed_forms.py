@@ -5,6 +5,7 @@ import pytest
 
 from rodsim import Loads, Module, Rod, Section, solve, tube_bundle
 
+from .conftest import DEFAULT_MODULE
 from .elastica import cantilever_tip
 
 
@@ -18,7 +19,7 @@ def test_uniform_rest_curvature_without_load_is_a_circular_arc(make_rod, element
     # chamber actuation kappa0 = Fc a / EI; with no load every joint takes kappa0, so each
     # element chord lies along the arc's tangent at its midpoint: nodes sit on the circle up to
     # the chord shortening (kappa l)^2 / 24 per element, accumulated along the rod
-    section = tube_bundle(3, 0.004, 0.0075, 0.0113, 4.75e5, 0.49, 1100.0)
+    section = tube_bundle(**DEFAULT_MODULE)
     rod = Rod((Module(0.108, elements, section),))
     eq = solve(rod, Loads(chamber_forces=(np.array([10.0]),)))
     kappa = 10.0 * 0.0113 / section.bend_twist[1]
@@ -121,7 +122,7 @@ def test_clamped_free_column_buckles_at_pi2_ei_over_4l2(make_rod):
 
 
 def test_section_of_three_tubes_has_the_parallel_axis_stiffness():
-    s = tube_bundle(3, 0.004, 0.0075, 0.0113, 4.75e5, 0.49, 1100.0)
+    s = tube_bundle(**DEFAULT_MODULE)
     area = 3 * np.pi * (0.0075**2 - 0.004**2)
     own = 3 * np.pi / 4 * (0.0075**4 - 0.004**4)
     # three tubes at 120 degrees: sum of squared distances to either bending axis is 3 a^2 / 2

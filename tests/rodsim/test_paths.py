@@ -2,34 +2,48 @@
 
 import numpy as np
 
-from rodsim import Loads, Module, Rod, Section, snake_order, solve, solve_path, tube_bundle
+from rodsim import (
+    LoadFamily,
+    Loads,
+    Module,
+    Rod,
+    Section,
+    Status,
+    snake_order,
+    solve,
+    solve_path,
+    tube_bundle,
+)
+
+from .conftest import DEFAULT_MODULE
 
 
 def test_a_case_that_cannot_converge_is_reported_and_the_path_goes_on(make_rod):
     # PyElastica's stretch law n = EA (e - 1) / e cannot carry a tension beyond EA
     rod = make_rod(10, axial=180.0, constitutive="pyelastica")
     tension = Loads(tip_force=np.array([0.0, 0.0, -1.0]))
-    result = solve_path(rod, Loads(), [tension], np.array([[10.0], [500.0], [20.0]]))
+    result = solve_path(rod, LoadFamily((tension,)), np.array([[10.0], [500.0], [20.0]]))
     assert result.converged.tolist() == [True, False, True]
+    assert Status(int(result.status[1])) is Status.NO_STRETCH
     assert np.isnan(result.positions[1]).all()
     assert np.isfinite(result.residual[1]) or np.isinf(result.residual[1])
     assert result.positions[2, -1, 2] < result.positions[0, -1, 2]
 
 
 def test_warm_started_path_agrees_with_independent_cold_solves():
-    section = tube_bundle(3, 0.004, 0.0075, 0.0113, 4.75e5, 0.49, 1100.0)
+    section = tube_bundle(**DEFAULT_MODULE)
     rod = Rod((Module(0.108, 30, section),))
     units = [Loads(tip_force=np.array([0, 0, -1.0])), Loads(chamber_forces=(np.array([1.0]),))]
     grid = np.array(np.meshgrid([0.0, 3.0, 6.0], [0.0, 5.0, 10.0], indexing="ij")).reshape(2, -1).T
     order = snake_order((3, 3))
-    path = solve_path(rod, Loads(), units, grid[order])
+    path = solve_path(rod, LoadFamily(units), grid[order])
     for k, (fe, fc) in enumerate(grid[order]):
         cold = solve(rod, Loads(tip_force=np.array([0, 0, -fe]), chamber_forces=(np.array([fc]),)))
         assert np.abs(path.positions[k] - cold.positions).max() < 1e-9 * 0.108
 
 
 def test_chamber_one_bends_the_default_rod_toward_plus_x_in_the_xz_plane():
-    section = tube_bundle(3, 0.004, 0.0075, 0.0113, 4.75e5, 0.49, 1100.0)
+    section = tube_bundle(**DEFAULT_MODULE)
     rod = Rod((Module(0.108, 20, section),))
     tip = solve(rod, Loads(chamber_forces=(np.array([5.0]),))).tip
     assert tip[0] > 0.01
@@ -37,7 +51,14 @@ def test_chamber_one_bends_the_default_rod_toward_plus_x_in_the_xz_plane():
 
 
 def test_two_identical_modules_in_series_are_one_module_of_twice_the_length():
-    section = Section.isotropic(0.015, 0.01, 180.0, 48.0, 0.4, chamber_positions=[[-0.01, 0.0]])
+    section = Section.isotropic(
+        bending=0.015,
+        torsion=0.01,
+        axial=180.0,
+        shear=48.0,
+        linear_density=0.4,
+        chamber_positions=[[-0.01, 0.0]],
+    )
     one = Rod((Module(0.2, 40, section),))
     two = Rod((Module(0.1, 20, section), Module(0.1, 20, section)))
     loads_one = Loads(tip_force=np.array([0.5, 0, -2.0]), chamber_forces=(np.array([3.0]),))
@@ -49,7 +70,14 @@ def test_two_identical_modules_in_series_are_one_module_of_twice_the_length():
 
 def test_actuating_only_the_first_module_gives_an_arc_then_its_tangent():
     bending, force, offset, length = 0.015, 3.0, 0.01, 0.1
-    section = Section.isotropic(bending, 0.01, 1e9, 1e9, 0.4, chamber_positions=[[-offset, 0.0]])
+    section = Section.isotropic(
+        bending=bending,
+        torsion=0.01,
+        axial=1e9,
+        shear=1e9,
+        linear_density=0.4,
+        chamber_positions=[[-offset, 0.0]],
+    )
     rod = Rod((Module(length, 50, section), Module(length, 50, section)))
     loads = Loads(chamber_forces=(np.array([force]), np.array([0.0])))
     tip = solve(rod, loads).tip
@@ -60,3 +88,15 @@ def test_actuating_only_the_first_module_gives_an_arc_then_its_tangent():
     # the joint between the modules averages the two rest curvatures over one element:
     # a first-order error of about kappa * l^2 at the junction
     assert np.abs(tip[[0, 2]] - expected).max() < 2 * kappa * (length / 50) ** 2
+
+
+def test_a_path_started_from_one_of_its_cases_continues_where_it_left_off():
+    section = tube_bundle(**DEFAULT_MODULE)
+    rod = Rod((Module(0.108, 20, section),))
+    family = LoadFamily(
+        (Loads(tip_force=np.array([0, 0, -1.0])), Loads(chamber_forces=(np.array([1.0]),)))
+    )
+    whole = solve_path(rod, family, np.array([[1.0, 2.0], [2.0, 4.0], [3.0, 6.0]]))
+    resumed = solve_path(rod, family, np.array([[3.0, 6.0]]), start=whole[1])
+    # the same equilibrium, reached from a neighbour instead of along the whole path
+    assert np.abs(resumed.tip[0] - whole.tip[2]).max() < 1e-9 * 0.108

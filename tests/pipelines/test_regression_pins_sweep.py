@@ -1,0 +1,52 @@
+"""Regression pins of the default study's rod sweep: any change of these numbers is deliberate.
+
+The pinned tips were recorded from the first landing (commit 7f4da86) with the embedded default
+config. Tolerance: Newton stops when the torque balance is below ``relative_tolerance`` (1e-10)
+times the torque scale EI/L + load moments, about 10 EI/L on this grid; a torque residual r
+rotates an element by at most r L / EI, so the tip moves by less than 10 * 1e-10 * L. The pins
+hold to that bound: 1e-9 L.
+"""
+
+import numpy as np
+import pytest
+
+from pipelines.config import default_config
+from pipelines.sweep import run_sweep
+
+LENGTH = 0.108  # m, the default robot
+TOLERANCE = 1e-9 * LENGTH  # m
+
+#: (Fe, Fc) in N -> tip (x, z) in m, from the first landing.
+PINS = {
+    (0.0, 0.0): (0.0, -0.10799999999999992),
+    (6.0, 0.0): (5.639992483397005e-21, -0.11159620453302112),
+    (0.0, 10.0): (0.042165612825412244, -0.09610761296350845),
+    (6.0, 10.0): (0.013970414769281798, -0.11022419521201826),
+    (3.0, 5.0): (0.010738444063813345, -0.10903010395932165),
+}
+
+
+@pytest.fixture(scope="module")
+def workspace():
+    return run_sweep(default_config(), show_progress=False)
+
+
+@pytest.mark.parametrize("loads", list(PINS), ids=lambda p: f"Fe={p[0]:g},Fc={p[1]:g}")
+def test_default_study_tip_is_pinned(workspace, loads):
+    case = workspace.sel(Fe=loads[0], Fc=loads[1])
+    assert int(case.converged) == 1
+    assert abs(float(case.x) - PINS[loads][0]) <= TOLERANCE
+    assert abs(float(case.z) - PINS[loads][1]) <= TOLERANCE
+
+
+def test_a_pure_tip_load_only_stretches_the_rod_by_fe_l_over_ea(workspace):
+    # straight rod, axial dead load: u_z = -Fe L / EA exactly for the linear law
+    axial = workspace.attrs["axial_stiffness"]
+    expected = -6.0 * LENGTH / axial
+    assert float(workspace.uz.sel(Fe=6.0, Fc=0.0)) == pytest.approx(expected, abs=TOLERANCE)
+
+
+def test_the_grid_stores_status_and_pressure(workspace):
+    assert (workspace.status.values == 0).all()
+    area = workspace.attrs["chamber_area"]
+    assert np.allclose(workspace.chamber_pressure * area, workspace.Fc, rtol=1e-15)
