@@ -56,6 +56,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--x", type=float, required=True, help="target tip x, m")
     p.add_argument("--config", help="TOML config (default: the embedded study)")
     p.add_argument("--order", type=str, default="3", help="surrogate order for the first guess")
+    p.add_argument(
+        "--run",
+        metavar="DIR",
+        help="finished run folder: use its fit.json and config instead of sweeping and fitting",
+    )
 
     p = sub.add_parser("validate", help="check rod points against the 3D FEM model")
     p.add_argument("config", nargs="?", help="TOML config (default: the embedded study)")
@@ -104,13 +109,21 @@ def _fit(args: argparse.Namespace) -> int:
 
 
 def _inverse(args: argparse.Namespace) -> int:
-    from pipelines.config import load_config
     from pipelines.inverse import Unreachable
-    from pipelines.stages import inverse_for_config
 
-    config = load_config(args.config)
+    uz = None
     try:
-        result = inverse_for_config(config, args.Fe, args.x, _order(args.order))
+        if args.run is not None:
+            from pipelines.inverse_run import inverse_for_run
+
+            solved = inverse_for_run(Path(args.run), args.Fe, args.x)
+            result, uz = solved.result, solved.uz_surrogate
+        else:
+            from pipelines.config import load_config
+            from pipelines.stages import inverse_for_config
+
+            config = load_config(args.config)
+            result = inverse_for_config(config, args.Fe, args.x, _order(args.order))
     except Unreachable as exc:
         print(str(exc))
         return EXIT_UNREACHABLE
@@ -122,6 +135,8 @@ def _inverse(args: argparse.Namespace) -> int:
         f"tip x residual = {result.residual:.3g} m ({result.status}, "
         f"{result.forward_calls} rod solves; surrogate guess {result.Fc_surrogate:.6g} N)"
     )
+    if uz is not None:
+        print(f"tip uz = {uz:.6g} m (fit.json surrogate at this Fe, Fc)")
     return 0
 
 
@@ -164,12 +179,22 @@ COMMANDS = {
 }
 
 
+def _user_errors() -> tuple[type[Exception], ...]:
+    """The error types that are the user's mistake: :class:`UserError`, and the report's
+    :class:`reports.ReportError` once reports is loaded (importing it just to catch its error
+    would cost every command a second of matplotlib)."""
+    loaded = sys.modules.get("reports.errors")
+    return (UserError,) if loaded is None else (UserError, loaded.ReportError)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``softreach`` console script; returns the exit code."""
     args = _parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)
-    except UserError as error:
+    except Exception as error:
+        if not isinstance(error, _user_errors()):
+            raise
         print(f"softreach {args.command}: error: {error}", file=sys.stderr)
         return EXIT_USER_ERROR
     except KeyboardInterrupt:

@@ -27,12 +27,14 @@ chamber_area=None, tolerance=1e-9, max_forward_calls=40) -> InverseResult``
 ``reachable_x_range(surrogate, Fe, *, Fc_range=None, x_rest=0.0) -> tuple[float, float]``
 ``pipelines.model.rod_forward(config) -> Forward``
     ``forward(Fe, Fc) -> tip x`` [m] of the rod solver, built as the sweep builds its cases.
-``rest_tip_x(config) -> float``
+``pipelines.model.rest_tip_x(config) -> float``
     Tip x of the straight, unloaded robot [m] (pass it as ``x_rest``).
-``solver_forward(rod, unit_Fe, unit_Fc, *, base=None, settings=None) -> Forward``
+``pipelines.model.solver_forward(rod, unit_Fe, unit_Fc, *, base=None, settings=None)``
     The same for a rod and unit loads built by hand.
-``chamber_pressure(Fc, chamber_area) -> float``
-    ``p = Fc / A`` [Pa]; for a circular chamber ``A = pi * ri**2``.
+``pipelines.model.chamber_pressure(force, area) -> float``
+    ``p = F / A`` [Pa], the one definition; ``invert_tip_x`` uses it for ``pressure``.
+``pipelines.inverse_run.inverse_for_run(run_dir, tip_load, target_x) -> InverseRunResult``
+    The inverse from a finished run folder (its ``fit.json`` and resolved config).
 
 ``surrogate`` is a :class:`pipelines.surrogate.PolynomialSurrogate` of ``ux`` or a ``fit.json``
 dict (its ``ux`` output is used). ``Fc_range`` defaults to the surrogate's fitted Fc range.
@@ -58,13 +60,12 @@ from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
 from pipelines.errors import UserError
-from pipelines.fit import surrogate_from_fit
-from pipelines.surrogate import PolynomialSurrogate
+from pipelines.model import chamber_pressure
+from pipelines.surrogate import PolynomialSurrogate, surrogate_from_fit
 
 __all__ = [
     "InverseResult",
     "Unreachable",
-    "chamber_pressure",
     "invert_tip_x",
     "invert_tip_x_batch",
     "reachable_x_range",
@@ -146,19 +147,6 @@ class InverseResult:
     pressure: float | None
     x_range: tuple[float, float]
     Fc_range: tuple[float, float]
-
-
-def chamber_pressure(Fc: float, chamber_area: float) -> float:
-    """Chamber pressure ``p = Fc / A`` [Pa] from the chamber force [N] and area [m^2].
-
-    Examples
-    --------
-    >>> round(chamber_pressure(2.0, math.pi * 0.004**2))
-    39789
-    """
-    if not chamber_area > 0.0:
-        raise UserError("chamber_area", chamber_area, "a positive area in m^2")
-    return Fc / chamber_area
 
 
 def _as_surrogate(surrogate: PolynomialSurrogate | Mapping[str, Any]) -> PolynomialSurrogate:
@@ -419,7 +407,7 @@ def invert_tip_x(
         residual=float(residual),
         refined=forward is not None,
         forward_calls=calls,
-        pressure=None if chamber_area is None else chamber_pressure(float(Fc), chamber_area),
+        pressure=None if chamber_area is None else float(chamber_pressure(float(Fc), chamber_area)),
         x_range=x_range,
         Fc_range=bounds,
     )

@@ -32,7 +32,8 @@ def sweep_stage(config: Config, out: Path, scheduler: str | None = None) -> Path
 
 def fit_stage(workspace: Path, out: Path, order: int | str, max_order: int) -> Path:
     """Fit the surrogates of ``workspace`` and write ``out/fit.json`` and ``coefficients.csv``."""
-    from pipelines.fit import fit_workspace, write_fit
+    from pipelines.fit import fit_workspace
+    from pipelines.fit_files import write_fit
 
     if not workspace.is_file():
         raise UserError("WORKSPACE", str(workspace), "an existing workspace.nc file")
@@ -68,7 +69,8 @@ def inverse_for_config(config: Config, tip_load: float, target_x: float, order: 
 
     Sweeps the configured grid in memory, fits the surrogate of ``ux`` for the first guess
     and refines it with the rod solver; raises ``pipelines.inverse.Unreachable`` outside the
-    workspace.
+    workspace. For a finished run folder use ``pipelines.inverse_run.inverse_for_run``, which
+    reuses its ``fit.json`` instead.
     """
     from pipelines.fit import fit_workspace
     from pipelines.inverse import invert_tip_x

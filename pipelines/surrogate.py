@@ -25,8 +25,12 @@ Public API (stable)
     Least-squares fit with RMSE, max |error|, R^2, cond, rank, leverages and LOO residuals.
 ``brute_force_loo_residuals(Fe, Fc, values, order) -> ndarray``
     Leave-one-out by refitting ``n`` times (a check of the closed form).
-``evaluate_monomial(coefficients, Fe, Fc) -> ndarray``
-    Evaluate Eq. (14)-ordered monomial coefficients (e.g. the study's Tables 1-2).
+``surrogate_from_fit(fit, output="ux") -> PolynomialSurrogate``
+    Rebuild the surrogate of one output from a ``fit.json`` dict.
+
+``PolynomialSurrogate`` is the one evaluator of a polynomial in the project: fitted ones, the
+ones of ``fit.json`` (:func:`surrogate_from_fit`) and the study's own Tables 1-2
+(:func:`PolynomialSurrogate.from_monomial`, see ``pipelines.study``) all go through it.
 
 Examples
 --------
@@ -41,9 +45,12 @@ Examples
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 from math import comb
+from typing import Any
 
 import numpy as np
 from numpy.polynomial import legendre
@@ -56,9 +63,9 @@ __all__ = [
     "PolynomialSurrogate",
     "Scaling",
     "brute_force_loo_residuals",
-    "evaluate_monomial",
     "fit_polynomial",
     "n_terms",
+    "surrogate_from_fit",
     "term_exponents",
     "term_names",
 ]
@@ -205,35 +212,6 @@ def _transform(
     return np.array(out)
 
 
-def evaluate_monomial(coefficients: ArrayLike, Fe: ArrayLike, Fc: ArrayLike) -> NDArray[np.float64]:
-    """Evaluate a polynomial given by monomial coefficients in Eq. (14) order.
-
-    Parameters
-    ----------
-    coefficients : array_like
-        ``c_k`` of the terms ``term_names(order)`` [m N^-(i+j)]; the length fixes the order.
-    Fe, Fc : array_like
-        Tip load and chamber force [N], broadcast together.
-
-    Returns
-    -------
-    ndarray
-        Polynomial value [m].
-
-    Examples
-    --------
-    >>> evaluate_monomial([1.0, 2.0, 3.0], 1.0, 2.0).item()
-    9.0
-    """
-    c = np.asarray(coefficients, dtype=float)
-    order = _order_from_length(c.size)
-    fe, fc = np.broadcast_arrays(np.asarray(Fe, dtype=float), np.asarray(Fc, dtype=float))
-    out = np.zeros(fe.shape)
-    for (i, j), ck in zip(term_exponents(order), c, strict=True):
-        out += ck * fe**i * fc**j
-    return out
-
-
 def _order_from_length(length: int) -> int:
     order = 0
     while n_terms(order) < length:
@@ -310,7 +288,32 @@ class PolynomialSurrogate:
     def from_monomial(
         cls, coefficients: ArrayLike, scaling_Fe: Scaling, scaling_Fc: Scaling
     ) -> PolynomialSurrogate:
-        """Build from Eq. (14)-ordered monomial coefficients (exact inverse conversion)."""
+        """Build from Eq. (14)-ordered monomial coefficients (exact inverse conversion).
+
+        Parameters
+        ----------
+        coefficients : array_like
+            ``c_k`` of the terms ``term_names(order)`` [m N^-(i+j)]; the length
+            ``(k+1)(k+2)/2`` fixes the order ``k``.
+        scaling_Fe, scaling_Fc : Scaling
+            Input maps of the Legendre form [N]; any positive half range represents the
+            same polynomial (a range covering the evaluation points keeps round-off low).
+
+        Returns
+        -------
+        PolynomialSurrogate
+
+        Raises
+        ------
+        UserError
+            If the number of coefficients is not ``(k+1)(k+2)/2`` for an order ``k``.
+
+        Examples
+        --------
+        >>> s = PolynomialSurrogate.from_monomial([1.0, 2.0, 3.0], Scaling(0, 1), Scaling(0, 1))
+        >>> float(s(1.0, 2.0))      # 1 + 2 Fe + 3 Fc
+        9.0
+        """
         c = np.asarray(coefficients, dtype=float)
         order = _order_from_length(c.size)
         t_e = _invert_upper(_legendre_to_power_1d(order, scaling_Fe))
@@ -470,3 +473,72 @@ def brute_force_loo_residuals(
         fit = fit_polynomial(fe[keep], fc[keep], y[keep], order, scaling_Fe=sc_e, scaling_Fc=sc_c)
         out[k] = y[k] - float(fit.surrogate(fe[k], fc[k]))
     return out
+
+
+def _number(value: object) -> float | None:
+    """``value`` as a finite float, else None (bools are not numbers here)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    return float(value) if math.isfinite(value) else None
+
+
+def surrogate_from_fit(fit: Mapping[str, Any], output: str = "ux") -> PolynomialSurrogate:
+    """Rebuild the surrogate of one output from a ``fit.json`` dict.
+
+    Parameters
+    ----------
+    fit : mapping
+        ``fit.json`` content (schema in ``docs/CONTRACTS.md``): needs ``scaling`` (``center``
+        and ``half_range`` [N] of ``Fe`` and ``Fc``) and ``outputs[output]["coefficients"]``
+        (monomial, Eq. (14) order, SI [m N^-(i+j)]).
+    output : str
+        Name of the output, e.g. ``"ux"``.
+
+    Returns
+    -------
+    PolynomialSurrogate
+        The polynomial of ``output``; it evaluates in metres at loads in newtons.
+
+    Raises
+    ------
+    UserError
+        If ``output`` is not in the fit, or the scaling or the coefficients are malformed
+        (missing, not finite numbers, a non-positive half range, a length that is no
+        ``(k+1)(k+2)/2``, or one that disagrees with the stored ``order``).
+
+    Examples
+    --------
+    >>> fit = {"scaling": {"Fe": {"center": 3.0, "half_range": 3.0},
+    ...                    "Fc": {"center": 5.0, "half_range": 5.0}},
+    ...        "outputs": {"ux": {"order": 1, "coefficients": [0.0, 0.0, 4e-3]}}}
+    >>> float(surrogate_from_fit(fit)(1.0, 2.5))    # 4e-3 m/N * 2.5 N
+    0.01
+    """
+    outputs = fit.get("outputs") if isinstance(fit, Mapping) else None
+    if not isinstance(outputs, Mapping):
+        raise UserError("fit.json outputs", None, "an object of fitted outputs (CONTRACTS.md)")
+    if output not in outputs or not isinstance(outputs[output], Mapping):
+        raise UserError("output", output, f"one of {sorted(outputs)}")
+    scalings = []
+    raw_scaling = fit.get("scaling")
+    for name in ("Fe", "Fc"):
+        entry = raw_scaling.get(name) if isinstance(raw_scaling, Mapping) else None
+        center = _number(entry.get("center")) if isinstance(entry, Mapping) else None
+        half = _number(entry.get("half_range")) if isinstance(entry, Mapping) else None
+        if center is None or half is None or half <= 0.0:
+            raise UserError(
+                f"fit.json scaling.{name}", entry, "finite center and positive half_range in N"
+            )
+        scalings.append(Scaling(center, half))
+    entry = outputs[output]
+    raw = entry.get("coefficients")
+    values = [_number(c) for c in raw] if isinstance(raw, list) else []
+    if not values or any(v is None for v in values):
+        raise UserError(f"fit.json outputs.{output}.coefficients", raw, "a list of finite numbers")
+    order = _order_from_length(len(values))
+    stored = entry.get("order", order)
+    if stored != order:
+        raise UserError(
+            f"fit.json outputs.{output}.order", stored, f"{order} ({len(values)} coefficients)"
+        )
+    return PolynomialSurrogate.from_monomial(values, scalings[0], scalings[1])

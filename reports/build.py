@@ -239,11 +239,20 @@ def _cases(data: RunData) -> list[dict[str, Any]]:
         if k in ws
     }
     ok = converged_grid(data)
+    # The pressure of each Fc as the sweep wrote it (workspace.nc chamber_pressure [Pa]); the
+    # report does not convert forces to pressures itself.
+    pressure = (
+        ws["chamber_pressure"].values.astype(float)
+        if "chamber_pressure" in ws and ws["chamber_pressure"].dims == ("Fc",)
+        else None
+    )
     rows = []
     for i in range(fe.size):
         for j in range(fc.size):
             row = {k: v[i, j] for k, v in arrays.items()}
             row.update(Fe=float(fe[i]), Fc=float(fc[j]), converged=bool(ok[i, j]))
+            if pressure is not None:
+                row["pressure"] = float(pressure[j])
             rows.append(row)
     return rows
 
@@ -457,8 +466,8 @@ def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
             out,
             "robot",
             "The module",
-            "Drawn to scale from config robot.chambers and robot.length; chamber 1 (red) is on "
-            "the −x side, so that its force Fc bends the module towards +x.",
+            "Drawn to scale: chamber positions from workspace.nc chamber_positions (section "
+            "frame), bore and tube radii and length from the config; chamber 1 (red) carries Fc.",
             partial(figures.robot_sketch, geometry),
         )
     what = (
@@ -487,7 +496,7 @@ def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
             data.fit is not None,
             "surfaces",
             "Fitted surfaces and rod data (study Fig. 5)",
-            "Surfaces: the polynomials of fit.json evaluated from their monomial coefficients; "
+            "Surfaces: the polynomials of fit.json (pipelines.surrogate.PolynomialSurrogate); "
             "blue points: rod data of workspace.nc.",
             figures.surfaces,
         ),
@@ -613,7 +622,7 @@ def build_report(run_dir: Path, *, render_3d: bool = True) -> Path:
 
     Raises
     ------
-    pipelines.errors.UserError
+    reports.ReportError
         If ``workspace.nc`` is missing or unusable, or another result file is unreadable.
     """
     run_dir = Path(run_dir)

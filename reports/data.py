@@ -1,14 +1,15 @@
 """Read the result files of a run folder into one object, and evaluate fitted surrogates.
 
 Nothing here solves anything: it only reads ``workspace.nc``, ``fit.json`` and
-``validation.nc`` (schemas in ``docs/CONTRACTS.md``) and checks that they are usable.
+``validation.nc`` (schemas in ``docs/CONTRACTS.md``) and checks that they are usable. The
+polynomials of ``fit.json`` are evaluated by :class:`pipelines.surrogate.PolynomialSurrogate`
+(the project's one evaluator), rebuilt with :func:`pipelines.surrogate.surrogate_from_fit`.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,7 +17,13 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from pipelines.errors import UserError
+from pipelines.surrogate import (
+    PolynomialSurrogate,
+    n_terms,
+    surrogate_from_fit,
+    term_names,
+)
+from reports.errors import ReportError
 
 WORKSPACE_VARS = ("ux", "uz")
 """Variables of ``workspace.nc`` that the report cannot do without (a user's measured data may
@@ -34,8 +41,6 @@ VALIDATION_VARS = (
     "converged",
 )
 """Variables of ``validation.nc`` that the report cannot do without."""
-
-_FACTOR = re.compile(r"^\s*([A-Za-z_][A-Za-z_0-9]*)\s*(?:\^\s*(\d+))?\s*$")
 
 
 @dataclass
@@ -63,6 +68,8 @@ class RunData:
         Entries of ``vtu_files`` whose file does not exist.
     sliced : dict
         Swept dimensions beyond Fe and Fc, each reduced to its first value (name to value).
+    surrogates : dict of str to PolynomialSurrogate
+        The polynomial of each output of ``fit.json`` (empty without a fit).
     """
 
     run_dir: Path
@@ -74,6 +81,7 @@ class RunData:
     vtu_points: list[int | None] = field(default_factory=list)
     missing_vtu: list[str] = field(default_factory=list)
     sliced: dict[str, object] = field(default_factory=dict)
+    surrogates: dict[str, PolynomialSurrogate] = field(default_factory=dict)
 
 
 def _decode_config(raw: object, key: str) -> dict[str, Any]:
@@ -83,10 +91,86 @@ def _decode_config(raw: object, key: str) -> dict[str, Any]:
     try:
         value = json.loads(str(raw))
     except json.JSONDecodeError as exc:
-        raise UserError(key, str(raw)[:60], f"a JSON object ({exc.msg})") from exc
+        raise ReportError(key, str(raw)[:60], f"a JSON object ({exc.msg})") from exc
     if not isinstance(value, dict):
-        raise UserError(key, str(raw)[:60], "a JSON object")
+        raise ReportError(key, str(raw)[:60], "a JSON object")
     return value
+
+
+def _finite(value: object) -> bool:
+    return not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
+
+
+def fit_surrogates(fit: dict[str, Any]) -> dict[str, PolynomialSurrogate]:
+    """Check the polynomials of a ``fit.json`` dict and rebuild them.
+
+    Parameters
+    ----------
+    fit : dict
+        ``fit.json`` content with an ``outputs`` object.
+
+    Returns
+    -------
+    dict of str to PolynomialSurrogate
+        One per output; each evaluates in the output's units at ``Fe, Fc`` in newtons.
+
+    Raises
+    ------
+    ReportError
+        If the scaling is not finite centres with positive half ranges [N], or an output's
+        ``terms`` are not ``term_names(order)`` or its ``coefficients`` not one finite number
+        per term.
+
+    Examples
+    --------
+    >>> fit = {"scaling": {"Fe": {"center": 3.0, "half_range": 3.0},
+    ...                    "Fc": {"center": 5.0, "half_range": 5.0}},
+    ...        "outputs": {"ux": {"order": 1, "terms": ["1", "Fe", "Fc"],
+    ...                           "coefficients": [1e-3, 0.0, 2e-3]}}}
+    >>> round(float(fit_surrogates(fit)["ux"](0.0, 2.0)), 12)   # 1e-3 m + 2e-3 m/N * 2 N
+    0.005
+    >>> fit["outputs"]["ux"]["terms"] = ["1", "Fe", "P"]
+    >>> fit_surrogates(fit)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    reports.errors.ReportError: fit.json outputs.ux.terms = ['1', 'Fe', 'P']: the terms of ...
+    """
+    scaling = fit.get("scaling")
+    for name in ("Fe", "Fc"):
+        entry = scaling.get(name) if isinstance(scaling, dict) else None
+        ok = (
+            isinstance(entry, dict)
+            and _finite(entry.get("center"))
+            and _finite(entry.get("half_range"))
+            and entry["half_range"] > 0
+        )
+        if not ok:
+            raise ReportError(
+                f"fit.json scaling.{name}", entry, "finite center and positive half_range in N"
+            )
+    surrogates = {}
+    for name, out in fit["outputs"].items():
+        key = f"fit.json outputs.{name}"
+        order = out.get("order") if isinstance(out, dict) else None
+        if isinstance(order, bool) or not isinstance(order, int) or order < 0:
+            raise ReportError(f"{key}.order", order, "a non-negative integer")
+        if out.get("terms") != term_names(order):
+            raise ReportError(
+                f"{key}.terms",
+                out.get("terms"),
+                f"the terms of order {order} in Eq. (14) order: {term_names(order)}",
+            )
+        coefs = out.get("coefficients")
+        if not (
+            isinstance(coefs, list)
+            and len(coefs) == n_terms(order)
+            and all(_finite(c) for c in coefs)
+        ):
+            raise ReportError(
+                f"{key}.coefficients", coefs, f"{n_terms(order)} finite numbers (one per term)"
+            )
+        surrogates[name] = surrogate_from_fit(fit, name)
+    return surrogates
 
 
 def load_run(run_dir: Path) -> RunData:
@@ -104,14 +188,14 @@ def load_run(run_dir: Path) -> RunData:
 
     Raises
     ------
-    pipelines.errors.UserError
+    ReportError
         If ``workspace.nc`` is missing, unreadable or lacks a variable the report needs, or if
         ``fit.json`` or ``validation.nc`` exist but cannot be read.
     """
     run_dir = Path(run_dir)
     ws_path = run_dir / "workspace.nc"
     if not ws_path.is_file():
-        raise UserError(
+        raise ReportError(
             "run_dir",
             str(run_dir),
             "a run folder containing workspace.nc (run `softreach sweep` first)",
@@ -120,17 +204,17 @@ def load_run(run_dir: Path) -> RunData:
         with xr.open_dataset(ws_path) as ds:
             workspace = ds.load()
     except (OSError, ValueError) as exc:
-        raise UserError(str(ws_path), "unreadable", f"a netCDF file ({exc})") from exc
+        raise ReportError(str(ws_path), "unreadable", f"a netCDF file ({exc})") from exc
     missing = [v for v in WORKSPACE_VARS if v not in workspace.variables]
     missing += [d for d in ("Fe", "Fc") if d not in workspace.dims]
     if missing:
-        raise UserError(
+        raise ReportError(
             f"{ws_path.name} variables",
             missing,
             "workspace.nc must hold " + ", ".join(WORKSPACE_VARS) + " over dims Fe, Fc",
         )
     if "centerline" in workspace and not {"node", "xyz"} <= set(workspace["centerline"].dims):
-        raise UserError(
+        raise ReportError(
             f"{ws_path.name} centerline dims", workspace["centerline"].dims, "(Fe, Fc, node, xyz)"
         )
     sliced: dict[str, object] = {}
@@ -150,9 +234,10 @@ def load_run(run_dir: Path) -> RunData:
         try:
             data.fit = json.loads(fit_path.read_text())
         except (OSError, json.JSONDecodeError) as exc:
-            raise UserError(str(fit_path), "unreadable", f"a JSON file ({exc})") from exc
+            raise ReportError(str(fit_path), "unreadable", f"a JSON file ({exc})") from exc
         if not isinstance(data.fit, dict) or not isinstance(data.fit.get("outputs"), dict):
-            raise UserError(str(fit_path), "no 'outputs' object", "fit.json as in CONTRACTS.md")
+            raise ReportError(str(fit_path), "no 'outputs' object", "fit.json as in CONTRACTS.md")
+        data.surrogates = fit_surrogates(data.fit)
 
     val_path = run_dir / "validation.nc"
     if val_path.is_file():
@@ -160,10 +245,10 @@ def load_run(run_dir: Path) -> RunData:
             with xr.open_dataset(val_path) as ds:
                 data.validation = ds.load()
         except (OSError, ValueError) as exc:
-            raise UserError(str(val_path), "unreadable", f"a netCDF file ({exc})") from exc
+            raise ReportError(str(val_path), "unreadable", f"a netCDF file ({exc})") from exc
         lacking = [v for v in VALIDATION_VARS if v not in data.validation.variables]
         if lacking:
-            raise UserError(
+            raise ReportError(
                 f"{val_path.name} variables",
                 lacking,
                 "validation.nc must hold " + ", ".join(VALIDATION_VARS),
@@ -172,7 +257,7 @@ def load_run(run_dir: Path) -> RunData:
         try:
             listed = json.loads(str(raw))
         except json.JSONDecodeError as exc:
-            raise UserError("validation.nc vtu_files", str(raw)[:60], "a JSON list") from exc
+            raise ReportError("validation.nc vtu_files", str(raw)[:60], "a JSON list") from exc
         listed = listed if isinstance(listed, list) else []
         per_point = len(listed) == data.validation.sizes.get("point", -1)
         for index, rel in enumerate(listed):
@@ -183,88 +268,6 @@ def load_run(run_dir: Path) -> RunData:
             else:
                 data.missing_vtu.append(str(rel))
     return data
-
-
-def parse_term(term: str, inputs: list[str]) -> dict[str, int]:
-    """Parse one monomial label of ``fit.json`` into exponents.
-
-    Parameters
-    ----------
-    term : str
-        A label such as ``"1"``, ``"Fe"``, ``"Fe^2*Fc"``.
-    inputs : list of str
-        The input names the label may use.
-
-    Returns
-    -------
-    dict
-        Exponent of each input that appears in the label.
-
-    Raises
-    ------
-    pipelines.errors.UserError
-        If the label is not a product of powers of the inputs.
-
-    Examples
-    --------
-    >>> parse_term("Fe^2*Fc", ["Fe", "Fc"])
-    {'Fe': 2, 'Fc': 1}
-    >>> parse_term("1", ["Fe", "Fc"])
-    {}
-    """
-    if term.strip() == "1":
-        return {}
-    powers: dict[str, int] = {}
-    for factor in term.split("*"):
-        match = _FACTOR.match(factor)
-        if match is None or match.group(1) not in inputs:
-            raise UserError("fit.json terms", term, f"products of powers of {', '.join(inputs)}")
-        name = match.group(1)
-        powers[name] = powers.get(name, 0) + int(match.group(2) or 1)
-    return powers
-
-
-def evaluate_surrogate(
-    output: dict[str, Any], inputs: list[str], values: dict[str, np.ndarray]
-) -> np.ndarray:
-    """Evaluate a fitted polynomial from its monomial coefficients (SI units).
-
-    Parameters
-    ----------
-    output : dict
-        One entry of ``fit.json`` ``outputs`` (needs ``terms`` and ``coefficients``).
-    inputs : list of str
-        Input names, ``fit.json`` ``inputs``.
-    values : dict of str to numpy.ndarray
-        Input values in SI units, broadcastable against each other.
-
-    Returns
-    -------
-    numpy.ndarray
-        The polynomial's value at the inputs.
-
-    Raises
-    ------
-    pipelines.errors.UserError
-        If the number of terms and coefficients differ, or a term cannot be parsed.
-
-    Examples
-    --------
-    >>> out = {"terms": ["1", "Fe", "Fe*Fc"], "coefficients": [1.0, 2.0, 0.5]}
-    >>> float(evaluate_surrogate(out, ["Fe", "Fc"], {"Fe": np.array(2.0), "Fc": np.array(4.0)}))
-    9.0
-    """
-    terms, coefs = output["terms"], output["coefficients"]
-    if len(terms) != len(coefs):
-        raise UserError("fit.json coefficients", len(coefs), f"{len(terms)} (one per term)")
-    arrays = [np.asarray(v, dtype=float) for v in values.values()]
-    total = np.zeros(np.broadcast_shapes(*(a.shape for a in arrays)))
-    for term, coef in zip(terms, coefs, strict=True):
-        part = np.full_like(total, float(coef))
-        for name, power in parse_term(term, inputs).items():
-            part = part * np.asarray(values[name], dtype=float) ** power
-        total = total + part
-    return total
 
 
 def grid_values(data: RunData) -> dict[str, np.ndarray]:
@@ -291,7 +294,7 @@ def surrogate_on_grid(data: RunData, name: str) -> np.ndarray:
     Parameters
     ----------
     data : RunData
-        The loaded run; ``data.fit`` must not be None.
+        The loaded run; ``name`` must be one of ``data.surrogates``.
     name : str
         An output of ``fit.json`` (e.g. ``"ux"``).
 
@@ -300,9 +303,8 @@ def surrogate_on_grid(data: RunData, name: str) -> np.ndarray:
     numpy.ndarray
         Array of shape (nFe, nFc) in the output's units.
     """
-    assert data.fit is not None
-    inputs = list(data.fit.get("inputs", ["Fe", "Fc"]))
-    return evaluate_surrogate(data.fit["outputs"][name], inputs, grid_values(data))
+    grid = grid_values(data)
+    return data.surrogates[name](grid["Fe"], grid["Fc"])
 
 
 def output_on_grid(data: RunData, name: str) -> np.ndarray:

@@ -24,7 +24,6 @@ from reports.data import (  # noqa: E402
     RunData,
     centerlines_at,
     converged_grid,
-    evaluate_surrogate,
     output_on_grid,
     surrogate_on_grid,
     tip_xz,
@@ -163,7 +162,6 @@ def surfaces(data: RunData, path: Path) -> None:
     """
     assert data.fit is not None
     names = list(data.fit["outputs"])
-    inputs = list(data.fit.get("inputs", ["Fe", "Fc"]))
     ws = data.workspace
     fe = ws["Fe"].values.astype(float)
     fc = ws["Fc"].values.astype(float)
@@ -176,7 +174,7 @@ def surfaces(data: RunData, path: Path) -> None:
     for n, name in enumerate(names):
         ax = fig.add_subplot(1, len(names), n + 1, projection="3d")
         out = data.fit["outputs"][name]
-        surf = evaluate_surrogate(out, inputs, {"Fe": fine_fe, "Fc": fine_fc}) * MM
+        surf = data.surrogates[name](fine_fe, fine_fc) * MM
         ax.plot_surface(fine_fe, fine_fc, surf, cmap="viridis", alpha=0.6, lw=0)
         values = output_on_grid(data, name) * MM
         ax.scatter(grid_fe[ok], grid_fc[ok], values[ok], color="tab:blue", s=6, label="rod data")
@@ -465,46 +463,59 @@ def validation_tips(data: RunData, path: Path) -> None:
     _save(fig, path)
 
 
-def robot_geometry(data: RunData) -> dict[str, float] | None:
-    """Chamber geometry of the resolved config, when it states one.
+def robot_geometry(data: RunData) -> dict[str, Any] | None:
+    """Chamber layout and sizes of the robot, as stated by the result file and its config.
+
+    The chamber positions are read from the ``chamber_positions`` attribute of
+    ``workspace.nc`` (flattened ``[d1_1, d2_1, d1_2, d2_2, ...]`` [m] in the section frame,
+    chamber 1 first); the report does not derive them. Bore and tube radii and the length are
+    read from the resolved config (``robot.chambers``, ``robot.length``).
 
     Parameters
     ----------
     data : RunData
-        The loaded run; the geometry is read from its resolved config.
+        The loaded run.
 
     Returns
     -------
     dict or None
-        ``count``, ``inner_radius``, ``outer_radius``, ``offset`` [m] and ``length`` [m] from
-        ``config["robot"]``, or None when any of them is missing or not a positive number.
+        ``positions`` (list of (d1, d2) [m]), ``inner_radius``, ``outer_radius`` and
+        ``length`` [m]; None when the attribute is absent or malformed, or a size is missing
+        or not a positive number.
     """
+    raw = data.workspace.attrs.get("chamber_positions")
+    if raw is None:
+        return None
+    try:
+        flat = np.asarray(raw, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return None
+    if flat.size < 2 or flat.size % 2 or not np.all(np.isfinite(flat)):
+        return None
     robot = data.config.get("robot")
     if not isinstance(robot, dict) or not isinstance(robot.get("chambers"), dict):
         return None
     chambers = robot["chambers"]
     values = {
-        "count": chambers.get("count"),
         "inner_radius": chambers.get("inner_radius"),
         "outer_radius": chambers.get("outer_radius"),
-        "offset": chambers.get("offset"),
         "length": robot.get("length", data.workspace.attrs.get("length")),
     }
     try:
-        geometry = {k: float(v) for k, v in values.items()}
+        geometry: dict[str, Any] = {k: float(v) for k, v in values.items()}
     except (TypeError, ValueError):
         return None
     if not all(np.isfinite(v) and v > 0 for v in geometry.values()):
         return None
+    geometry["positions"] = [(float(d1), float(d2)) for d1, d2 in flat.reshape(-1, 2)]
     return geometry
 
 
-def robot_sketch(geometry: dict[str, float], path: Path) -> None:
-    """Cross-section and side view of the module drawn to scale from its config.
+def robot_sketch(geometry: dict[str, Any], path: Path) -> None:
+    """Cross-section and side view of the module drawn to scale from its result file.
 
-    Chamber k (k = 1, 2, ...) is drawn at the angle π + 2π(k − 1)/count, so chamber 1 sits on
-    the −x side: extending it bends the module towards +x, the direction in which the tip
-    moves as Fc grows.
+    The chambers are drawn where ``workspace.nc`` ``chamber_positions`` puts them (section
+    frame d1 along x, d2 along y); chamber 1 is labelled in red.
 
     Parameters
     ----------
@@ -513,24 +524,22 @@ def robot_sketch(geometry: dict[str, float], path: Path) -> None:
     path : Path
         PNG to write.
     """
-    n = int(geometry["count"])
-    ri, ro, a = (
-        geometry["inner_radius"] * MM,
-        geometry["outer_radius"] * MM,
-        geometry["offset"] * MM,
-    )
+    centres = np.asarray(geometry["positions"], dtype=float) * MM
+    n = len(centres)
+    ri, ro = geometry["inner_radius"] * MM, geometry["outer_radius"] * MM
+    a = float(np.max(np.hypot(centres[:, 0], centres[:, 1])))
     length = geometry["length"] * MM
     fig = Figure(figsize=(7.6, 4.6), layout="constrained")
     sec, side = fig.subplots(1, 2, width_ratios=[1.1, 1.0])
-    for k in range(n):
-        angle = np.pi + 2 * np.pi * k / n
-        cx, cy = a * np.cos(angle), a * np.sin(angle)
+    for k, (cx, cy) in enumerate(centres):
         sec.add_patch(patches.Circle((cx, cy), ro, fc="#9ecae1", ec="k", lw=0.8))
         sec.add_patch(patches.Circle((cx, cy), ri, fc="white", ec="k", lw=0.8))
-        label_r = a + ro + 0.12 * (a + ro)
+        radius = float(np.hypot(cx, cy))
+        direction = (cx / radius, cy / radius) if radius > 0 else (0.0, 1.0)
+        label_r = 1.12 * (radius + ro)
         sec.annotate(
             str(k + 1),
-            (label_r * np.cos(angle), label_r * np.sin(angle)),
+            (label_r * direction[0], label_r * direction[1]),
             ha="center",
             va="center",
             fontsize=10,
@@ -538,11 +547,12 @@ def robot_sketch(geometry: dict[str, float], path: Path) -> None:
             weight="bold",
         )
     sec.plot(0, 0, "k+", ms=10)
-    sec.annotate("", (-a, 0), (0, 0), arrowprops={"arrowstyle": "<->", "lw": 0.9})
+    first = (float(centres[0, 0]), float(centres[0, 1]))
+    sec.annotate("", first, (0, 0), arrowprops={"arrowstyle": "<->", "lw": 0.9})
     sec.text(
-        -a / 2,
+        first[0] / 2,
         -0.9 * ri,
-        f"a = {a:.3g} mm",
+        f"{np.hypot(*first):.3g} mm",
         ha="center",
         va="top",
         fontsize=8,
@@ -559,7 +569,7 @@ def robot_sketch(geometry: dict[str, float], path: Path) -> None:
     sec.set_ylabel("y [mm]")
     half = a + ro
     side.add_patch(Rectangle((-half, -length), 2 * half, length, fc="#deebf7", ec="k", lw=0.8))
-    for x0 in (-a, a):
+    for x0 in sorted({round(float(x), 9) for x in centres[:, 0]}):
         side.plot([x0, x0], [0, -length], color="0.4", lw=0.8, ls=":")
     side.plot([-1.6 * half, 1.6 * half], [0, 0], color="k", lw=3)
     side.annotate(
@@ -570,7 +580,7 @@ def robot_sketch(geometry: dict[str, float], path: Path) -> None:
     )
     side.text(0.08 * half, -length - 0.15 * length, "$F_e$", color="#b00020")
     side.text(
-        -a,
+        first[0],
         -0.5 * length,
         "1",
         ha="center",

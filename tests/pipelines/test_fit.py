@@ -10,18 +10,12 @@ import pytest
 import xarray as xr
 
 from pipelines.errors import UserError
-from pipelines.fit import (
-    STUDY_COEFFICIENTS,
-    check_masks,
-    compare_with_study,
-    extrapolation_mask,
-    fit_workspace,
-    interpolation_mask,
-    surrogate_from_fit,
-    workspace_points,
-    write_fit,
-)
-from pipelines.surrogate import evaluate_monomial, term_exponents, term_names
+from pipelines.fit import fit_workspace
+from pipelines.fit_checks import check_masks, extrapolation_mask, interpolation_mask
+from pipelines.fit_files import read_fit, write_fit
+from pipelines.study import STUDY_COEFFICIENTS, compare_with_study
+from pipelines.surrogate import surrogate_from_fit, term_names
+from pipelines.workspace_points import workspace_points
 
 FE = np.arange(0.0, 6.25, 0.5)  # the study's grid, N
 FC = np.arange(0.0, 10.25, 0.5)
@@ -53,12 +47,20 @@ def make_workspace(ux, uz, uy=None, converged=None) -> xr.Dataset:
     return xr.Dataset(data, coords=coords, attrs={"title": "synthetic"})
 
 
+def eq14(c, E, C):
+    """The study's Eq. (14), written out."""
+    return (
+        c[0] + c[1] * E + c[2] * C + c[3] * E**2 + c[4] * E * C + c[5] * C**2
+        + c[6] * E**3 + c[7] * E**2 * C + c[8] * E * C**2 + c[9] * C**3
+    )  # fmt: skip
+
+
 def cubic_x(E, C):
-    return evaluate_monomial(X_CUBIC, E, C)
+    return eq14(X_CUBIC, E, C)
 
 
 def cubic_z(E, C):
-    return evaluate_monomial(Z_CUBIC, E, C)
+    return eq14(Z_CUBIC, E, C)
 
 
 def smooth_x(E, C):
@@ -72,7 +74,8 @@ def smooth_z(E, C):
 
 
 def monomial_design(E, C, order):
-    return np.column_stack([E**i * C**j for i, j in term_exponents(order)])
+    """Plain monomial design matrix (any column order: only its span matters here)."""
+    return np.column_stack([E**i * C**j for i in range(order + 1) for j in range(order + 1 - i)])
 
 
 def test_known_cubic_is_recovered_to_round_off():
@@ -129,7 +132,7 @@ def test_interpolation_and_extrapolation_errors_follow_their_definition():
     E, C = np.meshgrid(FE, FC, indexing="ij")
     E, C, y = E.ravel(), C.ravel(), smooth_x(E, C).ravel()
 
-    held = interpolation_mask(E, C, 0.2, seed=0)
+    held = interpolation_mask(E, C, fraction=0.2, seed=0)
     np.testing.assert_array_equal(check_masks(result, E, C)[0], held)
     interior = (E > 0) & (E < 6) & (C > 0) & (C < 10)
     assert held.sum() == round(0.2 * interior.sum()) and not np.any(held & ~interior)
@@ -170,13 +173,13 @@ def test_non_converged_cases_are_skipped_and_counted():
 
 
 def test_uy_is_fitted_only_when_it_varies():
-    result = fit_workspace(make_workspace(cubic_x, cubic_z, uy=lambda E, C: 1e-3 * E * C), 2)
+    result = fit_workspace(make_workspace(cubic_x, cubic_z, uy=lambda E, C: 1e-3 * E * C), order=2)
     assert sorted(result["outputs"]) == ["ux", "uy", "uz"]
     np.testing.assert_allclose(
         result["outputs"]["uy"]["coefficients"], [0, 0, 0, 0, 1e-3, 0], atol=1e-16
     )
     tiny = make_workspace(cubic_x, cubic_z, uy=lambda E, C: 1e-20 * E)
-    assert "uy" not in fit_workspace(tiny, 2)["outputs"]
+    assert "uy" not in fit_workspace(tiny, order=2)["outputs"]
 
 
 def test_user_errors():
@@ -212,6 +215,7 @@ def test_write_fit_round_trips_and_lays_out_tables(tmp_path):
     result = fit_workspace(make_workspace(cubic_x, cubic_z), order="auto", max_order=4)
     json_path, csv_path = write_fit(result, tmp_path / "run")
     assert json.loads(json_path.read_text()) == result
+    assert read_fit(json_path) == result
     rows = list(csv.reader(csv_path.open()))
     assert rows[0] == ["coefficient", "term", "units", "ux", "uz"]
     assert [r[0] for r in rows[1:]] == [f"c{k}" for k in range(10)]
@@ -248,3 +252,30 @@ def test_checks_that_cannot_determine_the_order_report_null():
     assert out["extrapolation"]["inner_box"]["Fe"] == [2.0, 4.0]
     assert out["extrapolation"]["rmse"] is None and out["extrapolation"]["max_abs_error"] is None
     assert out["interpolation"]["held_out"] > 0 and out["interpolation"]["rmse"] is not None
+
+
+def test_read_fit_refuses_missing_and_malformed_files(tmp_path):
+    with pytest.raises(UserError, match="fit.json"):
+        read_fit(tmp_path / "fit.json")
+    (tmp_path / "fit.json").write_text("[1, 2]")
+    with pytest.raises(UserError, match="JSON object"):
+        read_fit(tmp_path / "fit.json")
+    (tmp_path / "fit.json").write_text('{"outputs": {"uz": {}}}')
+    with pytest.raises(UserError, match="output"):
+        read_fit(tmp_path / "fit.json")
+
+
+def test_study_comparison_against_a_hand_computed_case():
+    # One point Fe = 2 N, Fc = 4 N with the tip at x = 0.01 m and uz = 0: the errors are the
+    # study's polynomials there minus the data, computed by hand from Tables 1-2.
+    ds = xr.Dataset(
+        {"ux": ("Fe", [0.01]), "uz": ("Fe", [0.0]), "Fc": ("Fe", [4.0])}, coords={"Fe": [2.0]}
+    )
+    x = 0.00053 - 0.001239 * 2 + 0.00431 * 4 + 0.0005059 * 4 - 0.0008825 * 8 - 1.349e-5 * 16
+    x += -5.366e-5 * 8 + 6.66e-5 * 16 + 4.519e-6 * 32 - 5.082e-7 * 64
+    z = -0.0003464 - 0.0007543 * 2 + 0.0002173 * 4 + 0.0001893 * 4 - 0.0002307 * 8
+    z += 9.324e-5 * 16 - 2.785e-5 * 8 + 3.801e-5 * 16 - 1.54e-5 * 32 - 3.171e-8 * 64
+    comparison = compare_with_study(ds)
+    assert comparison["x"]["max_abs_error"] == pytest.approx(abs(x - 0.01), rel=1e-12)
+    assert comparison["z"]["rmse"] == pytest.approx(abs(z), rel=1e-12)
+    assert comparison["x"]["error_at_origin"] is None

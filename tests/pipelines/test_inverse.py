@@ -14,12 +14,11 @@ from pipelines.errors import UserError
 from pipelines.fit import fit_workspace
 from pipelines.inverse import (
     Unreachable,
-    chamber_pressure,
     invert_tip_x,
     invert_tip_x_batch,
     reachable_x_range,
 )
-from pipelines.model import rest_tip_x, rod_forward
+from pipelines.model import chamber_pressure, rest_tip_x, rod_forward
 from pipelines.surrogate import PolynomialSurrogate, Scaling, fit_polynomial
 from pipelines.sweep import run_sweep
 
@@ -183,3 +182,61 @@ def test_round_trip_on_the_rod_solver():
     assert pressure == pytest.approx(
         invert_tip_x(3.0, 0.01, fit).Fc / (np.pi * 0.004**2), rel=1e-12
     )  # p = Fc / (pi ri^2) with the default bore ri = 4 mm
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    """A run folder of the small config: workspace.nc (with its config) and fit.json."""
+    from pipelines.stages import WORKSPACE, fit_stage, write_dataset
+
+    config = small_config()
+    run = tmp_path_factory.mktemp("run")
+    write_dataset(run_sweep(config, show_progress=False), run / WORKSPACE)
+    fit_stage(run / WORKSPACE, run, 4, 6)
+    return config, run
+
+
+def test_inverse_from_a_run_folder_uses_its_fit_and_does_not_sweep(small_run, monkeypatch, capsys):
+    import pipelines.sweep
+    from pipelines.cli import main
+    from pipelines.inverse_run import inverse_for_run
+
+    config, run = small_run
+
+    def no_sweep(*args, **kwargs):
+        raise AssertionError("inverse --run must not sweep")
+
+    monkeypatch.setattr(pipelines.sweep, "run_sweep", no_sweep)
+    monkeypatch.setattr("pipelines.fit.fit_workspace", no_sweep)
+    forward = rod_forward(config)
+    target = forward(2.5, 6.3)
+    solved = inverse_for_run(run, 2.5, target)
+    assert solved.result.status == "ok" and abs(solved.result.residual) <= 1e-9
+    assert solved.result.Fc == pytest.approx(6.3, abs=1e-6)
+    area = xr.open_dataset(run / "workspace.nc").attrs["chamber_area"]
+    assert solved.result.pressure == pytest.approx(6.3 / area, rel=1e-6)
+    # The surrogate's uz at the solution is the fit's uz near the rod's tip there.
+    ws = xr.open_dataset(run / "workspace.nc")
+    assert solved.uz_surrogate == pytest.approx(float(ws["uz"].interp(Fe=2.5, Fc=6.3)), abs=5e-4)
+    assert main(["inverse", "--run", str(run), "--Fe", "2.5", "--x", repr(target)]) == 0
+    out = capsys.readouterr().out
+    assert float(out.split("Fc = ")[1].split()[0]) == pytest.approx(6.3, abs=1e-6)
+    assert "tip uz = " in out
+
+
+def test_inverse_from_a_run_folder_without_a_valid_fit_exits_2(small_run, tmp_path, capsys):
+    import shutil
+
+    from pipelines.cli import main
+
+    _, run = small_run
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    shutil.copy(run / "workspace.nc", broken / "workspace.nc")
+    assert main(["inverse", "--run", str(broken), "--Fe", "2", "--x", "0.01"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "fit.json" in err[0]
+    (broken / "fit.json").write_text('{"outputs": {"ux": {"coefficients": [1, 2]}}}')
+    assert main(["inverse", "--run", str(broken), "--Fe", "2", "--x", "0.01"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("softreach inverse: error: fit.json")

@@ -10,9 +10,9 @@ from pipelines.surrogate import (
     PolynomialSurrogate,
     Scaling,
     brute_force_loo_residuals,
-    evaluate_monomial,
     fit_polynomial,
     n_terms,
+    surrogate_from_fit,
     term_exponents,
     term_names,
 )
@@ -23,6 +23,24 @@ TABLE_1 = np.array(
      -1.349e-5, -5.366e-5, 6.66e-5, 4.519e-6, -5.082e-7]
 )  # fmt: skip
 EPS = np.finfo(float).eps
+
+
+def table_1_cubic(Fe, Fc):
+    """Eq. (14) with Table 1, written out term by term (independent of the code's term order)."""
+    c = TABLE_1
+    return (
+        c[0] + c[1] * Fe + c[2] * Fc + c[3] * Fe**2 + c[4] * Fe * Fc + c[5] * Fc**2
+        + c[6] * Fe**3 + c[7] * Fe**2 * Fc + c[8] * Fe * Fc**2 + c[9] * Fc**3
+    )  # fmt: skip
+
+
+def power_sum(coefficients, exponents, Fe, Fc):
+    """Sum of c * Fe^i * Fc^j over explicitly given exponents, in extended precision."""
+    fe, fc = np.asarray(Fe, dtype=np.longdouble), np.asarray(Fc, dtype=np.longdouble)
+    total = np.zeros(np.broadcast(fe, fc).shape, dtype=np.longdouble)
+    for c, (i, j) in zip(coefficients, exponents, strict=True):
+        total += np.longdouble(c) * fe**i * fc**j
+    return total.astype(float)
 
 
 @pytest.fixture
@@ -51,7 +69,7 @@ def test_scaling_maps_the_data_range_onto_unit_interval():
 
 def test_cubic_coefficients_recovered_to_round_off(study_grid):
     Fe, Fc = study_grid
-    fit = fit_polynomial(Fe, Fc, evaluate_monomial(TABLE_1, Fe, Fc), order=3)
+    fit = fit_polynomial(Fe, Fc, table_1_cubic(Fe, Fc), order=3)
     # cond(X) ~ 3 in the scaled Legendre basis; the conversion to monomials amplifies round-off
     # by at most max|c_k Fe^i Fc^j| / |c_k| over the box (~1e3 here): far below 1e-10.
     np.testing.assert_allclose(fit.surrogate.monomial_coefficients(), TABLE_1, rtol=1e-10)
@@ -61,7 +79,7 @@ def test_cubic_coefficients_recovered_to_round_off(study_grid):
 
 def test_higher_order_fit_of_a_cubic_has_zero_higher_terms(study_grid):
     Fe, Fc = study_grid
-    fit = fit_polynomial(Fe, Fc, evaluate_monomial(TABLE_1, Fe, Fc), order=5)
+    fit = fit_polynomial(Fe, Fc, table_1_cubic(Fe, Fc), order=5)
     coefficients = fit.surrogate.monomial_coefficients()
     np.testing.assert_allclose(coefficients[:10], TABLE_1, rtol=1e-8)
     # A degree-d term at its largest (Fc = 10 N) contributes below round-off of max|x|.
@@ -85,8 +103,10 @@ def test_monomial_legendre_conversion_is_exact_both_ways():
     assert np.all(np.abs(surrogate.monomial_coefficients() - monomial) <= bound)
     Fe, Fc = rng.uniform(0, 6, 50), rng.uniform(0, 10, 50)
     scale = np.abs(monomial) @ [6.0**i * 10.0**j for i, j in term_exponents(6)]
+    # Exponents of Eq. (14) continued, listed independently of term_exponents.
+    exponents = [(d - k, k) for d in range(7) for k in range(d + 1)]
     np.testing.assert_allclose(
-        surrogate(Fe, Fc), evaluate_monomial(monomial, Fe, Fc), rtol=0, atol=1e-14 * scale
+        surrogate(Fe, Fc), power_sum(monomial, exponents, Fe, Fc), rtol=0, atol=1e-14 * scale
     )
 
 
@@ -138,3 +158,46 @@ def test_too_few_points_for_the_order_is_a_user_error():
         fit_polynomial(Fe, Fc, Fe + Fc, order=3)  # 10 terms, 9 points
     with pytest.raises(UserError):
         fit_polynomial(Fe, Fc, np.full(Fe.shape, np.nan), order=1)
+
+
+def test_surrogate_evaluates_the_study_cubic_written_out(study_grid):
+    Fe, Fc = study_grid
+    for sc_e, sc_c in ((Scaling(3.0, 3.0), Scaling(5.0, 5.0)), (Scaling(0.0, 1.0), Scaling(0, 1))):
+        surrogate = PolynomialSurrogate.from_monomial(TABLE_1, sc_e, sc_c)
+        # |x| <= ~0.04 m on the grid; the exact conversion leaves only evaluation round-off.
+        np.testing.assert_allclose(surrogate(Fe, Fc), table_1_cubic(Fe, Fc), rtol=0, atol=1e-15)
+
+
+def _fit_dict(coefficients, order=None):
+    out = {"coefficients": list(coefficients)}
+    if order is not None:
+        out["order"] = order
+    scaling = {"Fe": {"center": 3.0, "half_range": 3.0}, "Fc": {"center": 5.0, "half_range": 5.0}}
+    return {"scaling": scaling, "outputs": {"ux": out}}
+
+
+def test_surrogate_from_fit_is_the_polynomial_of_the_coefficients(study_grid):
+    Fe, Fc = study_grid
+    surrogate = surrogate_from_fit(_fit_dict(TABLE_1, order=3), "ux")
+    assert surrogate.order == 3
+    np.testing.assert_allclose(surrogate(Fe, Fc), table_1_cubic(Fe, Fc), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    "fit",
+    [
+        {},
+        _fit_dict([1.0, 2.0]),  # no order has 2 terms
+        _fit_dict([1.0, 2.0, 3.0], order=2),  # 3 coefficients are order 1
+        _fit_dict([1.0, None, 3.0]),
+        {**_fit_dict([1.0, 2.0, 3.0]), "scaling": {"Fe": {"center": 0.0, "half_range": 0.0}}},
+    ],
+)
+def test_malformed_fit_dict_is_a_user_error(fit):
+    with pytest.raises(UserError):
+        surrogate_from_fit(fit, "ux")
+
+
+def test_unknown_output_is_a_user_error():
+    with pytest.raises(UserError, match="output"):
+        surrogate_from_fit(_fit_dict(TABLE_1), "uy")

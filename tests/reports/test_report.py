@@ -15,11 +15,10 @@ import pytest
 from matplotlib.image import imread
 
 import reports.data
+import reports.errors
 import reports.html
 import reports.render3d
-from pipelines.errors import UserError
-from pipelines.fit import STUDY_COEFFICIENTS
-from reports import build_report
+from reports import ReportError, build_report
 from reports.html import sci
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -180,22 +179,22 @@ def test_without_held_out_points_only_the_box_is_marked(run_factory: Callable[..
     assert "does not list the held-out points" in html
 
 
-def test_missing_workspace_is_a_user_error(tmp_path: Path) -> None:
-    with pytest.raises(UserError) as err:
+def test_missing_workspace_is_a_report_error(tmp_path: Path) -> None:
+    with pytest.raises(ReportError) as err:
         build_report(tmp_path)
     assert err.value.key == "run_dir"
     assert "workspace.nc" in err.value.allowed
     assert not (tmp_path / "report").exists()
 
 
-def test_workspace_missing_a_variable_is_a_user_error(run_factory: Callable[..., Path]) -> None:
+def test_workspace_missing_a_variable_is_a_report_error(run_factory: Callable[..., Path]) -> None:
     import xarray as xr
 
     run = run_factory(fit=False, validation=False)
     with xr.open_dataset(run / "workspace.nc") as ds:
         reduced = ds.drop_vars("uz").load()
     reduced.to_netcdf(run / "workspace.nc")
-    with pytest.raises(UserError, match="uz"):
+    with pytest.raises(ReportError, match="uz"):
         build_report(run)
 
 
@@ -209,35 +208,92 @@ def test_rebuild_replaces_the_old_report(run_factory: Callable[..., Path]) -> No
     assert not list(run.glob(".report-*"))
 
 
-def test_bad_term_is_a_user_error() -> None:
-    with pytest.raises(UserError):
-        reports.data.parse_term("Fe^2*P", ["Fe", "Fc"])
+def test_bad_terms_in_fit_json_are_a_report_error(run_factory: Callable[..., Path]) -> None:
+    run = run_factory(validation=False)
+    fit = json.loads((run / "fit.json").read_text())
+    fit["outputs"]["ux"]["terms"][7] = "Fe^2*P"
+    (run / "fit.json").write_text(json.dumps(fit))
+    with pytest.raises(ReportError, match="terms"):
+        build_report(run, render_3d=False)
 
 
-def test_surrogate_evaluation_reproduces_a_known_cubic() -> None:
-    fe, fc = np.meshgrid(np.linspace(0, 6, 7), np.linspace(0, 10, 11), indexing="ij")
-    out = {
-        "terms": ["1", "Fe", "Fc", "Fe^2", "Fe*Fc", "Fc^2", "Fe^3", "Fe^2*Fc", "Fe*Fc^2", "Fc^3"],
-        "coefficients": list(STUDY_COEFFICIENTS["x"]),
-    }
-    c = out["coefficients"]
+def test_cli_prints_a_report_error_as_one_line_and_exits_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from pipelines.cli import main
+
+    assert main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        f"softreach report: error: run_dir = {str(tmp_path)!r}: " + err[0].split(": ")[-1]
+    ]
+    assert "workspace.nc" in err[0]
+
+
+def test_surrogate_on_grid_is_the_cubic_written_out(run_factory: Callable[..., Path]) -> None:
+    # Table 1 of the study as a fit.json output: the report must evaluate Eq. (14) exactly.
+    table_1 = [0.00053, -0.001239, 0.00431, 0.0005059, -0.0008825,
+               -1.349e-5, -5.366e-5, 6.66e-5, 4.519e-6, -5.082e-7]  # fmt: skip
+    run = run_factory(validation=False)
+    fit = json.loads((run / "fit.json").read_text())
+    fit["outputs"]["ux"]["coefficients"] = table_1
+    (run / "fit.json").write_text(json.dumps(fit))
+    data = reports.data.load_run(run)
+    fe, fc = np.meshgrid(data.workspace["Fe"].values, data.workspace["Fc"].values, indexing="ij")
+    c = table_1
     expected = (
-        c[0]
-        + c[1] * fe
-        + c[2] * fc
-        + c[3] * fe**2
-        + c[4] * fe * fc
-        + c[5] * fc**2
-        + c[6] * fe**3
-        + c[7] * fe**2 * fc
-        + c[8] * fe * fc**2
-        + c[9] * fc**3
-    )
-    got = reports.data.evaluate_surrogate(out, ["Fe", "Fc"], {"Fe": fe, "Fc": fc})
-    np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-15)
+        c[0] + c[1] * fe + c[2] * fc + c[3] * fe**2 + c[4] * fe * fc + c[5] * fc**2
+        + c[6] * fe**3 + c[7] * fe**2 * fc + c[8] * fe * fc**2 + c[9] * fc**3
+    )  # fmt: skip
+    got = reports.data.surrogate_on_grid(data, "ux")
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-15)
 
 
-@pytest.mark.parametrize("module", [reports.data, reports.html, reports.render3d])
+def test_report_recomputes_the_stored_rmse_from_the_coefficients(full_report: Path) -> None:
+    # conftest fits with plain monomial least squares; the report's evaluation must give the
+    # same residuals (to round-off), independent of how it evaluates the polynomial.
+    run = full_report.parent.parent
+    data = reports.data.load_run(run)
+    fit = json.loads((run / "fit.json").read_text())
+    ok = reports.data.converged_grid(data)
+    for name, out in fit["outputs"].items():
+        err = reports.data.surrogate_on_grid(data, name) - reports.data.output_on_grid(data, name)
+        rmse = float(np.sqrt(np.mean(err[ok] ** 2)))
+        assert rmse == pytest.approx(out["rmse"], rel=1e-6)
+
+
+def test_pressure_column_comes_from_the_workspace_file(run_factory: Callable[..., Path]) -> None:
+    import xarray as xr
+
+    run = run_factory(fit=False, validation=False)
+    with xr.open_dataset(run / "workspace.nc") as ds:
+        ws = ds.load()
+    # Deliberately not Fc / chamber_area: the report must show the file's numbers.
+    ws["chamber_pressure"] = ("Fc", 1000.0 * np.arange(1.0, ws.sizes["Fc"] + 1) + 370.0)
+    ws.to_netcdf(run / "workspace.nc")
+    html = build_report(run, render_3d=False).read_text(encoding="utf-8")
+    assert html.count("<td>1.37</td>") == ws.sizes["Fe"]  # kPa, one row per tip load
+    assert html.count("<td>6.37</td>") == ws.sizes["Fe"]
+
+
+def test_chamber_layout_is_drawn_only_from_the_file(run_factory: Callable[..., Path]) -> None:
+    import xarray as xr
+
+    chambers = {"count": 3, "inner_radius": 0.004, "outer_radius": 0.006, "offset": 0.01}
+    robot = {"length": 0.112, "chambers": chambers}
+    run = run_factory(fit=False, validation=False, robot=robot)
+    index = build_report(run, render_3d=False)
+    assert "robot.png" not in _parse(index).images  # no chamber_positions: no drawing
+    with xr.open_dataset(run / "workspace.nc") as ds:
+        ws = ds.load()
+    ws.attrs["chamber_positions"] = [-0.01, 0.0, 0.005, 0.00866, 0.005, -0.00866]
+    ws.to_netcdf(run / "workspace.nc")
+    index = build_report(run, render_3d=False)
+    assert "robot.png" in _parse(index).images
+    assert (index.parent / "robot.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("module", [reports.data, reports.errors, reports.html, reports.render3d])
 def test_docstring_examples(module: object) -> None:
     assert doctest.testmod(module).failed == 0  # type: ignore[arg-type]
 

@@ -1,0 +1,143 @@
+"""The study's own polynomials (Tables 1-2) and their errors against a workspace.
+
+The study fits third-order polynomials in the tip load ``Fe`` and the chamber force ``Fc``
+(Eq. (14)) over its interval Fe in [0, 6] N, Fc in [0, 10] N, and prints their monomial
+coefficients in Tables 1 (tip x) and 2 (tip z). Here they become
+:class:`pipelines.surrogate.PolynomialSurrogate` objects on that interval (the one evaluator of
+polynomials in the project).
+
+Public API (stable)
+-------------------
+``STUDY_COEFFICIENTS: dict[str, tuple[float, ...]]``
+    Tables 1 (``"x"``) and 2 (``"z"``) in Eq. (14) order [m N^-(i+j)].
+``study_surrogate(name) -> PolynomialSurrogate``
+    The study's polynomial ``"x"`` or ``"z"``.
+``compare_with_study(dataset) -> dict``
+    Errors (polynomial - data) of both against a workspace [m].
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from pipelines.errors import UserError
+from pipelines.fit_checks import error_summary
+from pipelines.surrogate import PolynomialSurrogate, Scaling
+from pipelines.workspace_points import workspace_points
+
+__all__ = [
+    "STUDY_COEFFICIENTS",
+    "STUDY_SCALING_FC",
+    "STUDY_SCALING_FE",
+    "compare_with_study",
+    "study_surrogate",
+]
+
+#: The study's third-order polynomials, Tables 1 and 2, in Eq. (14) order [m N^-(i+j)]:
+#: ``x`` is the tip's horizontal coordinate, ``z`` the tip's vertical displacement (``uz``).
+STUDY_COEFFICIENTS: dict[str, tuple[float, ...]] = {
+    "x": (
+        0.00053,
+        -0.001239,
+        0.00431,
+        0.0005059,
+        -0.0008825,
+        -1.349e-5,
+        -5.366e-5,
+        6.66e-5,
+        4.519e-6,
+        -5.082e-7,
+    ),
+    "z": (
+        -0.0003464,
+        -0.0007543,
+        0.0002173,
+        0.0001893,
+        -0.0002307,
+        9.324e-5,
+        -2.785e-5,
+        3.801e-5,
+        -1.54e-5,
+        -3.171e-8,
+    ),
+}
+
+
+#: The study's interval of tip loads, Fe in [0, 6] N, as a scaling of the Legendre form.
+STUDY_SCALING_FE = Scaling(center=3.0, half_range=3.0)
+#: The study's interval of chamber forces, Fc in [0, 10] N.
+STUDY_SCALING_FC = Scaling(center=5.0, half_range=5.0)
+
+
+def study_surrogate(name: str) -> PolynomialSurrogate:
+    """The study's third-order polynomial of the tip ``"x"`` (Table 1) or ``"z"`` (Table 2).
+
+    Parameters
+    ----------
+    name : str
+        ``"x"`` or ``"z"``.
+
+    Returns
+    -------
+    PolynomialSurrogate
+        Evaluates in metres at ``Fe, Fc`` in newtons (scaled on the study's interval).
+
+    Raises
+    ------
+    UserError
+        If ``name`` is neither ``"x"`` nor ``"z"``.
+
+    Examples
+    --------
+    >>> round(float(study_surrogate("x")(0.0, 0.0)), 8)      # c0 of Table 1 [m]
+    0.00053
+    >>> round(float(study_surrogate("z")(1.0, 0.0)), 10)     # c0 + c1 + c3 + c6 of Table 2
+    -0.00093925
+    """
+    if name not in STUDY_COEFFICIENTS:
+        raise UserError("study polynomial", name, f"one of {sorted(STUDY_COEFFICIENTS)}")
+    return PolynomialSurrogate.from_monomial(
+        STUDY_COEFFICIENTS[name], STUDY_SCALING_FE, STUDY_SCALING_FC
+    )
+
+
+def compare_with_study(dataset: xr.Dataset | str | os.PathLike[str]) -> dict[str, Any]:
+    """Errors (polynomial - data) of the study's Tables 1-2 polynomials on a workspace [m].
+
+    Table 1 is compared with the tip's horizontal coordinate ``x`` (``ux`` if the file has no
+    ``x``), Table 2 with ``uz``.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset or path
+        Workspace in the ``workspace.nc`` schema (its converged, finite cases are used).
+
+    Returns
+    -------
+    dict
+        ``{"x": {...}, "z": {...}}``, each with ``rmse`` and ``max_abs_error`` [m] and
+        ``error_at_origin``: the polynomial at ``Fe = Fc = 0`` minus the data there [m] (None
+        when the workspace has no such case).
+
+    Examples
+    --------
+    >>> import xarray as xr
+    >>> ds = xr.Dataset({"ux": ("Fe", [0.0]), "uz": ("Fe", [0.0]), "Fc": ("Fe", [0.0])},
+    ...                 coords={"Fe": [0.0]})
+    >>> round(compare_with_study(ds)["x"]["error_at_origin"], 8)
+    0.00053
+    """
+    points = workspace_points(dataset)
+    origin = np.flatnonzero((points.Fe == 0.0) & (points.Fc == 0.0))
+    out = {}
+    for name, values in (("x", points.tip_x), ("z", points.outputs["uz"])):
+        error = study_surrogate(name)(points.Fe, points.Fc) - values
+        out[name] = {
+            **error_summary(error),
+            "error_at_origin": float(error[origin[0]]) if origin.size else None,
+        }
+    return out

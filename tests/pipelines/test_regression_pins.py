@@ -1,0 +1,83 @@
+"""Regression pins: the default study's order-3 fit, recorded before the fit refactor.
+
+The numbers below are the ux and uz monomial coefficients (Eq. (14) order, SI) of
+``fit_workspace(run_sweep(default_config()), order=3)`` as computed on 2026-12-15 by the code
+before the split of ``pipelines/fit.py``. A change of the rod model, the sweep or the fit that
+moves them beyond the tolerance fails here.
+
+Tolerance. The rod solver stops at a torque residual of ``relative_tolerance = 1e-10`` of the
+torque scale, which leaves tip errors of about ``1e-10 L`` (L = 0.108 m). A least-squares fit
+maps a data perturbation ``dy`` to ``dc = pinv(M) dy`` (M: monomial design matrix of the used
+cases), so with ``|dy_k| <= eps_tip`` every point, ``|dc_j| <= sum_k |pinv(M)_jk| eps_tip``:
+this is the fit's conditioning as it acts on each coefficient (bounds of 4e-13 .. 5e-11 in SI,
+1e-8 .. 1e-6 relative). A factor 10 covers solver tolerances being a residual, not a tip
+bound, and platform round-off (BLAS, numba); the fit's own round-off (cond ~ 3 in the scaled
+basis, then an exact conversion) is ~1e-16 relative and negligible.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipelines.config import default_config
+from pipelines.fit import fit_workspace
+from pipelines.sweep import run_sweep
+from pipelines.workspace_points import workspace_points
+
+PINNED = {
+    "ux": [
+        0.0006495894501770504,
+        -0.0015323882622085786,
+        0.004288954766582657,
+        0.0006328644671040337,
+        -0.0009329330621841261,
+        -1.2962452696402529e-05,
+        -6.77477585898892e-05,
+        7.505850419933646e-05,
+        4.316111660738764e-06,
+        -4.678707547536189e-07,
+    ],
+    "uz": [
+        -8.164969542284968e-05,
+        -0.0008844461080274031,
+        0.00022454085256358694,
+        0.00022171012061677358,
+        -0.00023840651203914284,
+        8.773050425043331e-05,
+        -3.135463970280614e-05,
+        3.920389539187369e-05,
+        -1.4726683725821187e-05,
+        -4.832772990687347e-08,
+    ],
+}
+#: Tip error left by the rod solver's tolerance, relative to the robot's length [-].
+TIP_ERROR_PER_LENGTH = 1e-10
+SAFETY = 10.0
+
+
+@pytest.fixture(scope="module")
+def default_fit():
+    config = default_config()
+    workspace = run_sweep(config, show_progress=False)
+    return config, workspace, fit_workspace(workspace, order=3)
+
+
+def coefficient_tolerance(workspace, length: float) -> np.ndarray:
+    """|dc_j| for tip errors of TIP_ERROR_PER_LENGTH * L at every used case [SI]."""
+    points = workspace_points(workspace)
+    E, C = points.Fe, points.Fc
+    exponents = [(d - k, k) for d in range(4) for k in range(d + 1)]  # Eq. (14)
+    design = np.column_stack([E**i * C**j for i, j in exponents])
+    bound = np.abs(np.linalg.pinv(design)).sum(axis=1) * TIP_ERROR_PER_LENGTH * length
+    return SAFETY * bound
+
+
+@pytest.mark.parametrize("name", ["ux", "uz"])
+def test_default_study_order_3_coefficients_are_pinned(default_fit, name):
+    config, workspace, fit = default_fit
+    out = fit["outputs"][name]
+    assert out["order"] == 3 and fit["cases"]["used"] == fit["cases"]["total"] == 13 * 21
+    tolerance = coefficient_tolerance(workspace, config.robot.length)
+    got, pinned = np.array(out["coefficients"]), np.array(PINNED[name])
+    assert np.all(np.abs(got - pinned) <= tolerance), (got - pinned) / tolerance
