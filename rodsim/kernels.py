@@ -481,13 +481,28 @@ def _max_abs(a: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def newton(rod_data, load_data, Q, tolerance, max_iterations, max_rotation_step):
+def jacobian_store(nb: int):
+    """Room for the last Jacobian of :func:`newton`: ``(lower, diag, upper, valid)``."""
+    return (
+        np.zeros((nb, 3, 3)),
+        np.zeros((nb, 3, 3)),
+        np.zeros((nb, 3, 3)),
+        np.zeros(1, dtype=np.int64),
+    )
+
+
+@njit(cache=True)
+def newton(rod_data, load_data, Q, tolerance, max_iterations, max_rotation_step, keep):
     """Damped Newton on the torque balance; updates ``Q`` in place.
 
     Returns ``(status, iterations, residual)`` with ``residual`` the max-norm of the torque
     balance (N m). Each step is capped at ``max_rotation_step`` rad per element (so a step
     cannot jump to another winding of the rod) and backtracked until ``|T|^2`` decreases.
+    The last Jacobian is copied into ``keep`` (see :func:`jacobian_store`; ``valid`` is set to
+    1, or 0 when none was needed): at convergence it is the tangent one Newton step before
+    the solution, which the stability check reuses.
     """
+    keep[3][0] = 0
     n = Q.shape[0]
     nb = n - (0 if rod_data[5] else 1)
     w = np.empty((n, 3))
@@ -510,6 +525,10 @@ def newton(rod_data, load_data, Q, tolerance, max_iterations, max_rotation_step)
             lower, diag, upper = jacobian_blocks(rod_data, load_data, Q, res)
         else:
             lower, diag, upper = jacobian_linear(rod_data, load_data, Q, w, nb)
+        keep[0][:] = lower
+        keep[1][:] = diag
+        keep[2][:] = upper
+        keep[3][0] = 1
         if not solve_block_tridiagonal(lower, diag, upper, -res, step):
             return STATUS_SINGULAR, it, norm
         biggest = 0.0
@@ -548,13 +567,14 @@ def loads_at(p, basis):
 
 
 @njit(cache=True)
-def continuation(rod_data, basis, Q, p_from, p_to, settings):
+def continuation(rod_data, basis, Q, p_from, p_to, settings, keep):
     """Follow the equilibrium from load parameters ``p_from`` (where ``Q`` is in equilibrium)
     to ``p_to``, trying the whole way first and halving the load step on failure.
 
     ``settings = (tolerance, max_iterations, max_rotation_step, min_load_step)``. Returns
-    ``(status, newton_iterations, residual, load_steps)``; on failure the status tells why and
-    ``Q`` holds the last equilibrium reached on the way.
+    ``(status, newton_iterations, residual, load_steps, reached)``; on failure the status tells
+    why, ``Q`` holds the last equilibrium reached on the way and ``reached`` its fraction of
+    the way.
     """
     tolerance, max_iterations, max_rotation_step, min_load_step = settings
     lam = 0.0
@@ -570,7 +590,7 @@ def continuation(rod_data, basis, Q, p_from, p_to, settings):
         load_data = loads_at(p_from + target * (p_to - p_from), basis)
         saved[:] = Q
         status, iterations, residual = newton(
-            rod_data, load_data, Q, tolerance, max_iterations, max_rotation_step
+            rod_data, load_data, Q, tolerance, max_iterations, max_rotation_step, keep
         )
         total_iterations += iterations
         if status == STATUS_OK:
@@ -582,97 +602,5 @@ def continuation(rod_data, basis, Q, p_from, p_to, settings):
             Q[:] = saved
             dlam *= 0.5
             if dlam < min_load_step:
-                return status, total_iterations, residual, steps
-    return STATUS_OK, total_iterations, residual, steps
-
-
-@njit(cache=True)
-def extrapolate_directors(Q_prev: np.ndarray, Q: np.ndarray, t: float, out: np.ndarray) -> None:
-    """Secant predictor on SO(3): turn each element on from ``Q`` by ``t`` times the rotation
-    that took it from ``Q_prev`` to ``Q`` (``out = exp(t log(Q Q_prev^T)) Q``)."""
-    v = np.empty(3)
-    rot = np.empty((3, 3))
-    for i in range(Q.shape[0]):
-        relative_rotation_vector(Q_prev[i], Q[i], v)
-        for a in range(3):
-            v[a] = -t * v[a]
-        rotation_matrix(v, rot)
-        _mm(rot, Q[i], out[i])
-
-
-@njit(cache=True)
-def _secant_ratio(p_prev, p_here, p_next) -> float:
-    """``t`` with ``p_next - p_here = t (p_here - p_prev)``, or 0 when the three are not on a
-    line (then a secant prediction would point the wrong way)."""
-    d1 = p_here - p_prev
-    d2 = p_next - p_here
-    n1 = np.sqrt((d1 * d1).sum())
-    n2 = np.sqrt((d2 * d2).sum())
-    if n1 == 0.0 or n2 == 0.0:
-        return 0.0
-    cosine = (d1 * d2).sum() / (n1 * n2)
-    return n2 / n1 if cosine > 1.0 - 1e-9 else 0.0
-
-
-@njit(cache=True)
-def solve_cases(rod_data, basis, Q, p_start, params, base, settings):
-    """Solve a path of load cases, each warm-started from the last equilibrium reached.
-
-    ``Q`` is an equilibrium at ``p_start``; ``params`` (m, P) lists the cases in path order.
-    Where the last two cases and this one lie on a line, Newton starts from the secant
-    prediction; if that fails it falls back to continuation from the last equilibrium.
-    Returns ``positions (m, n+1, 3)``, ``directors (m, n, 3, 3)`` (NaN where a case failed),
-    ``status``, ``iterations``, ``residual``, ``load_steps`` (each (m,)); ``Q`` ends at the last
-    converged case. A case that fails leaves the path at the
-    previous equilibrium, so the next case starts from a state that is known to be good.
-    """
-    tolerance, max_iterations, max_rotation_step, _ = settings
-    m = params.shape[0]
-    n = Q.shape[0]
-    positions = np.full((m, n + 1, 3), np.nan)
-    directors = np.full((m, n, 3, 3), np.nan)
-    status = np.zeros(m, dtype=np.int32)
-    iterations = np.zeros(m, dtype=np.int32)
-    residual = np.zeros(m)
-    load_steps = np.zeros(m, dtype=np.int32)
-    p_here = p_start.copy()
-    p_prev = p_start.copy()
-    have_prev = False
-    w = np.empty((n, 3))
-    good = Q.copy()
-    prev = Q.copy()
-    trial = Q.copy()
-    for c in range(m):
-        good[:] = Q
-        st = STATUS_MAX_ITER
-        it = 0
-        t = _secant_ratio(p_prev, p_here, params[c]) if have_prev else 0.0
-        if t > 0.0:
-            extrapolate_directors(prev, Q, t, trial)
-            st, it, res = newton(
-                rod_data,
-                loads_at(params[c], basis),
-                trial,
-                tolerance,
-                max_iterations,
-                max_rotation_step,
-            )
-            steps = 1
-            if st == STATUS_OK:
-                Q[:] = trial
-        if st != STATUS_OK:
-            st, it2, res, steps = continuation(rod_data, basis, Q, p_here, params[c], settings)
-            it += it2
-        status[c], iterations[c], residual[c], load_steps[c] = st, it, res, steps
-        if st == STATUS_OK:
-            prev[:] = good
-            p_prev[:] = p_here
-            have_prev = True
-            p_here[:] = params[c]
-            _, sigma0, N, _ = loads_at(p_here, basis)
-            stretch_vectors(Q, N, rod_data[1], sigma0, rod_data[6], w)
-            positions[c] = node_positions(Q, w, rod_data[0], base)
-            directors[c] = Q
-        else:
-            Q[:] = good
-    return positions, directors, status, iterations, residual, load_steps
+                return status, total_iterations, residual, steps, lam
+    return STATUS_OK, total_iterations, residual, steps, 1.0

@@ -152,6 +152,12 @@ class Rod:
         return self.to_joints(element)
 
     @property
+    def bending_scale(self) -> float:
+        """``EI / L^2`` with the largest bending stiffness, N: the unit of the stability
+        margin (an axial load in these units lowers it one for one)."""
+        return float(self.bend_twist[:, :2].max() / self.length**2)
+
+    @property
     def clamp_joint(self) -> bool:
         """Whether the clamp is a half-length joint (``linear``) or a rigid first element
         (``pyelastica``, as PyElastica's OneEndFixedBC)."""

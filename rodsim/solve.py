@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rodsim import kernels
+from rodsim import kernels, path
 from rodsim.loads import LoadFamily, Loads
 from rodsim.rod import Rod
 from rodsim.status import Status
@@ -56,6 +56,19 @@ class Solution:
         Newton iterations (summed over load steps) and load steps used.
     residual : ndarray (...)
         Max-norm of the torque balance at the end, N m.
+    unstable_modes : ndarray (...) of int32
+        Negative eigenvalues of the tangent stiffness (0: stable), all six strain modes.
+    stability_margin : ndarray (...)
+        Lowest eigenvalue of ``K v = lambda M v`` (``M``: element lengths) in units of
+        ``EI / L^2`` (largest bending stiffness, total length): pi^2 / 4 for bending of an
+        unloaded cantilever, lowered one for one by an axial compression ``P L^2 / EI``;
+        negative when unstable, NaN where not converged.
+    critical_values : ndarray (..., k)
+        Where a critical point was crossed on the way from the previous case to this one
+        (family parameters, located to 1e-6 relative), else NaN.
+    critical_kind : ndarray (...) of int8
+        0 none, 1 bifurcation (stability lost on a branch that goes on), 2 limit point (the
+        branch folds back; the rod snaps).
     """
 
     values: np.ndarray
@@ -65,6 +78,10 @@ class Solution:
     iterations: np.ndarray
     load_steps: np.ndarray
     residual: np.ndarray
+    unstable_modes: np.ndarray
+    stability_margin: np.ndarray
+    critical_values: np.ndarray
+    critical_kind: np.ndarray
 
     def __len__(self) -> int:
         if self.status.ndim == 0:
@@ -80,6 +97,12 @@ class Solution:
     def converged(self) -> bool | np.ndarray:
         """Whether each case converged (a bool for a single case)."""
         flag = self.status == Status.CONVERGED
+        return bool(flag) if flag.ndim == 0 else flag
+
+    @property
+    def stable(self) -> bool | np.ndarray:
+        """Whether each case converged to a stable equilibrium (a bool for a single case)."""
+        flag = (self.status == Status.CONVERGED) & (self.unstable_modes == 0)
         return bool(flag) if flag.ndim == 0 else flag
 
     @property
@@ -175,8 +198,28 @@ def solve_path(
         settings.max_rotation_step,
         settings.min_load_step,
     )
-    positions, all_directors, status, iterations, residual, steps = kernels.solve_cases(
-        rod.kernel_data, basis, directors, p_start, params, rod.base_position, controls
+    scale = rod.bending_scale
+    (
+        positions,
+        all_directors,
+        status,
+        iterations,
+        residual,
+        steps,
+        unstable,
+        lowest,
+        critical,
+        kind,
+    ) = path.solve_cases(
+        rod.kernel_data,
+        basis,
+        directors,
+        p_start,
+        params,
+        rod.base_position,
+        controls,
+        rod.rest_lengths[rod.elements - rod.free_elements :].copy(),
+        scale,
     )
     return Solution(
         values=values,
@@ -186,6 +229,10 @@ def solve_path(
         iterations=iterations,
         load_steps=steps,
         residual=residual,
+        unstable_modes=unstable,
+        stability_margin=lowest / scale,
+        critical_values=critical[:, 1:],
+        critical_kind=kind,
     )
 
 
