@@ -18,6 +18,10 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from pipelines.errors import UserError
+from rodsim import SolverSettings, min_chamber_offset
+
+#: The rod solver's own defaults, the one source of the ``[solver]`` defaults.
+ROD_SOLVER = SolverSettings()
 
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegativeFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -42,16 +46,16 @@ class Stiffness(Strict):
 
 
 class Material(Strict):
-    youngs_modulus: PositiveFloat = 4.75e5  # Pa
-    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)] = 0.49
-    density: NonNegativeFloat = 1100.0  # kg/m^3
+    youngs_modulus: PositiveFloat  # Pa
+    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)]
+    density: NonNegativeFloat  # kg/m^3
 
 
 class Chambers(Strict):
-    count: Annotated[int, Field(ge=2, le=12)] = 3
-    inner_radius: PositiveFloat = 0.004  # m
-    outer_radius: PositiveFloat = 0.0075  # m
-    offset: PositiveFloat = 0.0113  # chamber axis to robot axis, m
+    count: Annotated[int, Field(ge=2, le=12)]
+    inner_radius: PositiveFloat  # m
+    outer_radius: PositiveFloat  # m
+    offset: PositiveFloat  # chamber axis to robot axis, m
 
     @model_validator(mode="after")
     def _geometry(self) -> Chambers:
@@ -61,13 +65,13 @@ class Chambers(Strict):
                 self.inner_radius,
                 f"must be smaller than outer_radius = {self.outer_radius}",
             )
-        gap = 2.0 * self.offset * math.sin(math.pi / self.count)
-        if gap <= 2.0 * self.outer_radius:
+        least = min_chamber_offset(self.count, self.outer_radius)
+        if self.offset <= least:
             raise UserError(
                 "robot.chambers.offset",
                 self.offset,
                 f"tubes of outer radius {self.outer_radius} m overlap: {self.count} chambers "
-                f"need offset > {self.outer_radius / math.sin(math.pi / self.count):.6g} m",
+                f"need offset > {least:.6g} m",
             )
         return self
 
@@ -83,16 +87,16 @@ class ModuleSpec(Strict):
 
 
 class Robot(Strict):
-    length: PositiveFloat = 0.108  # m
-    elements: Annotated[int, Field(ge=2, le=100_000)] = 50
-    base_direction: Vector = (0.0, 0.0, -1.0)
-    base_normal: Vector | None = None  # d1 at the clamp; default: e_x projected
-    constitutive: Literal["linear", "pyelastica"] = "linear"
-    actuation: Literal["moment", "moment+axial"] = "moment"
-    gravity: Vector = (0.0, 0.0, 0.0)  # m/s^2
+    length: PositiveFloat  # m
+    elements: Annotated[int, Field(ge=2, le=100_000)]
+    base_direction: Vector
+    base_normal: Vector | None = None  # d1 at the clamp; absent: e_x projected
+    constitutive: Literal["linear", "pyelastica"]
+    actuation: Literal["moment", "moment+axial"]
+    gravity: Vector  # m/s^2
     stiffness: Stiffness | None = None
-    material: Material = Material()
-    chambers: Chambers = Chambers()
+    material: Material
+    chambers: Chambers
     modules: list[ModuleSpec] | None = None  # when given, [robot] length/elements are unused
 
     @model_validator(mode="after")
@@ -112,9 +116,9 @@ class Robot(Strict):
 
 
 class Load(Strict):
-    direction: Vector = (0.0, 0.0, -1.0)  # unit direction of the tip load Fe
-    tip_moment: Vector = (0.0, 0.0, 0.0)  # fixed tip moment in every case, N m
-    distributed_force: Vector = (0.0, 0.0, 0.0)  # fixed, N/m
+    direction: Vector  # unit direction of the tip load Fe
+    tip_moment: Vector  # fixed tip moment in every case, N m
+    distributed_force: Vector  # fixed, N/m
     chamber_forces: list[list[NonNegativeFloat]] | None = None  # fixed, per module, N
 
     @model_validator(mode="after")
@@ -163,8 +167,8 @@ def _check_axis(name: str, axis: Axis) -> None:
 
 
 class Sweep(Strict):
-    Fe: Axis = Axis(start=0.0, stop=6.0, step=0.5)  # tip load magnitude, N
-    Fc: Axis = Axis(start=0.0, stop=10.0, step=0.5)  # force of chamber 1, N
+    Fe: Axis  # tip load magnitude, N
+    Fc: Axis  # force of chamber 1, N
     actuated_modules: list[Annotated[int, Field(ge=1)]] | None = None  # 1-based; default all
 
     @model_validator(mode="after")
@@ -175,21 +179,23 @@ class Sweep(Strict):
 
 
 class Solver(Strict):
-    relative_tolerance: Annotated[float, Field(gt=0, lt=1e-3)] = 1e-10
-    max_iterations: Annotated[int, Field(ge=1, le=1000)] = 30
-    max_rotation_step: Annotated[float, Field(gt=0, le=3.0)] = 0.5  # rad
-    min_load_step: Annotated[float, Field(gt=0, lt=1)] = 1.0 / 4096.0
+    """``[solver]``: omitted keys take the rod solver's own defaults (rodsim.SolverSettings)."""
+
+    relative_tolerance: Annotated[float, Field(gt=0, lt=1e-3)] = ROD_SOLVER.relative_tolerance
+    max_iterations: Annotated[int, Field(ge=1, le=1000)] = ROD_SOLVER.max_iterations
+    max_rotation_step: Annotated[float, Field(gt=0, le=3.0)] = ROD_SOLVER.max_rotation_step
+    min_load_step: Annotated[float, Field(gt=0, lt=1)] = ROD_SOLVER.min_load_step
 
 
 class Execution(Strict):
     scheduler: str | None = None  # "tcp://host:port" sends work to a Dask cluster
-    workers: Annotated[int, Field(ge=1, le=256)] | None = None  # local processes; default: cores
-    chunk_rows: Annotated[int, Field(ge=1)] = 8  # Fe rows per sweep task
+    workers: Annotated[int, Field(ge=1, le=256)] | None = None  # local processes; absent: cores
+    chunk_paths: Annotated[int, Field(ge=1)]  # load paths (one per Fc value) per sweep task
 
 
 class Fit(Strict):
-    order: Annotated[int, Field(ge=1, le=12)] | Literal["auto"] = 3
-    max_order: Annotated[int, Field(ge=1, le=12)] = 6
+    order: Annotated[int, Field(ge=1, le=12)] | Literal["auto"]
+    max_order: Annotated[int, Field(ge=1, le=12)]
 
 
 # --- fem section ---
@@ -231,7 +237,7 @@ class FemConfig(Strict):
     points: list[tuple[FiniteFloat, FiniteFloat]] | None = None  # [Fe, Fc] pairs, N
     half_model: bool | Literal["auto"] = "auto"  # auto: when every load lies in the x-z plane
     material_model: Literal["neo-hookean", "yeoh"] = "neo-hookean"
-    # smeared tension-only hoop fibres in the tube walls (femcheck.point.DEFAULT_HOOP_MODULUS);
+    # smeared tension-only hoop fibres in the tube walls (docs/femcheck.md, "Reinforcement");
     # 0 leaves them out (rings only; the chambers then balloon before Fc = 10 N)
     hoop_modulus: NonNegativeFloat = 2.0e7  # Pa
     yeoh_c20_over_c10: NonNegativeFloat = 0.18  # Elastosil M4601 ratio (0.02 / 0.11 MPa)
@@ -240,7 +246,7 @@ class FemConfig(Strict):
     links: FemLinks = FemLinks()
     caps: FemCaps = FemCaps()
     linear_solver: Literal["pardiso", "superlu"] = "pardiso"
-    cache_dir: str | None = None  # mesh cache; default ~/.cache/softreach/meshes
+    cache_dir: str | None = None  # mesh cache; None: <run dir>/.cache/meshes
     write_vtu: bool = True  # DIR/fem/*.vtu deformed meshes
 
     @model_validator(mode="after")
@@ -262,14 +268,17 @@ class FemConfig(Strict):
 
 
 class Config(Strict):
-    title: str = "softreach study"
-    robot: Robot = Robot()
-    load: Load = Load()
-    sweep: Sweep = Sweep()
-    solver: Solver = Solver()
-    execution: Execution = Execution()
-    fit: Fit = Fit()
-    fem: FemConfig = FemConfig()
+    """A whole study. Every value comes from the user's TOML laid over the embedded default
+    (``pipelines/default.toml``, the one place that holds the default robot and study)."""
+
+    title: str
+    robot: Robot
+    load: Load
+    sweep: Sweep
+    solver: Solver
+    execution: Execution
+    fit: Fit
+    fem: FemConfig
 
     def to_json(self) -> str:
         """The resolved configuration as JSON (stored in every result file)."""
@@ -296,10 +305,60 @@ def _from_validation_error(error: ValidationError) -> UserError:
     return UserError(key, first.get("input"), first["msg"].replace("Value error, ", ""))
 
 
+#: Tables whose keys are one value each: a user's table replaces the default's whole (a
+#: ``{values = [...]}`` axis must not inherit the default's ``start/stop/step``).
+ATOMIC_TABLES = ("sweep.Fe", "sweep.Fc", "robot.stiffness")
+#: Module sub-tables that fall back to the robot's (per key) when a module gives them.
+MODULE_SECTIONS = ("material", "chambers", "stiffness")
+
+
+def _overlay(default: dict[str, Any], user: dict[str, Any], where: str = "") -> dict[str, Any]:
+    """``user`` laid over ``default``: tables merge key by key, everything else replaces."""
+    out = dict(default)
+    for key, value in user.items():
+        path = f"{where}.{key}" if where else key
+        below = out.get(key)
+        if isinstance(value, dict) and isinstance(below, dict) and path not in ATOMIC_TABLES:
+            out[key] = _overlay(below, value, path)
+        else:
+            out[key] = value
+    return out
+
+
+def resolve(data: dict[str, Any]) -> dict[str, Any]:
+    """The user's config mapping laid over the embedded default (see :data:`ATOMIC_TABLES`).
+
+    A module of ``[[robot.modules]]`` that gives ``material``, ``chambers`` or ``stiffness``
+    inherits the robot's values of the keys it leaves out.
+
+    Examples
+    --------
+    >>> resolved = resolve({"robot": {"material": {"youngs_modulus": 1e6}}})
+    >>> resolved["robot"]["material"]["youngs_modulus"], resolved["robot"]["material"]["density"]
+    (1000000.0, 1100.0)
+    """
+    merged = _overlay(tomllib.loads(default_toml()), data)
+    robot = merged.get("robot")
+    if isinstance(robot, dict) and isinstance(robot.get("modules"), list):
+        modules = []
+        for spec in robot["modules"]:
+            if isinstance(spec, dict):
+                spec = dict(spec)
+                for section in MODULE_SECTIONS:
+                    inherited = robot.get(section)
+                    if isinstance(spec.get(section), dict) and isinstance(inherited, dict):
+                        spec[section] = _overlay(inherited, spec[section])
+            modules.append(spec)
+        robot = {**robot, "modules": modules}
+        merged["robot"] = robot
+    return merged
+
+
 def parse_config(data: dict[str, Any]) -> Config:
-    """Validate a configuration mapping; raises UserError naming the first bad key."""
+    """Validate a configuration mapping laid over the embedded default; raises UserError
+    naming the first bad key."""
     try:
-        return Config.model_validate(data)
+        return Config.model_validate(resolve(data))
     except ValidationError as error:
         raise _from_validation_error(error) from None
 
@@ -324,7 +383,8 @@ def default_toml() -> str:
 
 
 def default_config() -> Config:
-    return parse_config(tomllib.loads(default_toml()))
+    """The embedded default study (the seed study's grid on the default module)."""
+    return parse_config({})
 
 
 def config_from_json(text: str) -> Config:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -13,7 +14,7 @@ from pipelines.executor import executor_for
 from pipelines.model import build_rod, chamber_pressure, load_family, solver_settings
 from pipelines.progress import progress_map
 from pipelines.version import __version__
-from rodsim import Status, snake_order, solve_path
+from rodsim import Solution, Status, solve_path
 from rodsim.status import flag_attributes
 
 # Below this many cases a sweep takes well under a second in one process, less than starting a
@@ -23,30 +24,71 @@ INLINE_BELOW = 5000
 
 @dataclass(frozen=True)
 class Chunk:
-    """A block of Fe rows, solved as one warm-started snake path (a picklable task)."""
+    """A block of load paths, one per chamber force, each loaded in Fe (a picklable task).
+
+    ``starts`` holds the pressurised, unloaded states (Fe = 0) at ``chamber_forces``, as
+    :func:`pressurise` gives them; without it the block pressurises itself.
+    """
 
     config_json: str
-    tip_loads: np.ndarray  # N, the block's Fe values
-    chamber_forces: np.ndarray  # N, all Fc values
+    tip_loads: np.ndarray  # N, all Fe values of the grid
+    chamber_forces: np.ndarray  # N, the block's Fc values
+    starts: Solution | None = None
+
+
+def pressurise(config: Config, chamber_forces: np.ndarray) -> Solution:
+    """The unloaded robot pressurised quasi-statically through ``chamber_forces`` [N] in
+    increasing order, from the straight rod: the first half of the loading protocol."""
+    rod = build_rod(config)
+    values = np.column_stack([np.zeros(len(chamber_forces)), chamber_forces])
+    return solve_path(rod, load_family(config, rod), values, settings=solver_settings(config))
 
 
 def solve_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
-    """Solve one block of the grid; arrays shaped (Fe, Fc, ...) in grid order."""
+    """Solve one block of load paths; arrays shaped (Fe, Fc, ...) in grid order.
+
+    The loading protocol: pressurise the unloaded robot to Fc, then raise the tip load from 0
+    through the Fe values (see :func:`run_sweep`). Each path depends only on its own Fc, so the
+    result does not depend on how the grid was cut into blocks.
+    """
     config = config_from_json(chunk.config_json)
     rod = build_rod(config)
     family = load_family(config, rod)
-    shape = (len(chunk.tip_loads), len(chunk.chamber_forces))
-    grid = np.array(np.meshgrid(chunk.tip_loads, chunk.chamber_forces, indexing="ij"))
-    cases = grid.reshape(2, -1).T
-    order = snake_order(shape)
-    result = solve_path(rod, family, cases[order], settings=solver_settings(config))
-    back = np.argsort(order)
+    settings = solver_settings(config)
+    starts = chunk.starts if chunk.starts is not None else pressurise(config, chunk.chamber_forces)
+    columns = []
+    for j, chamber_force in enumerate(chunk.chamber_forces):
+        values = np.column_stack([chunk.tip_loads, np.full(len(chunk.tip_loads), chamber_force)])
+        start = starts[j]
+        columns.append(
+            solve_path(
+                rod, family, values, settings=settings, start=start if start.stable else None
+            )
+        )
+
+    def stacked(field: str) -> np.ndarray:
+        return np.stack([getattr(c, field) for c in columns], axis=1)
+
+    critical = np.array([_first_critical(c) for c in columns], dtype=float).reshape(-1, 2)
     return {
-        "centerline": result.positions[back].reshape(*shape, -1, 3),
-        "status": result.status[back].reshape(shape),
-        "iterations": result.iterations[back].reshape(shape),
-        "residual": result.residual[back].reshape(shape),
+        "centerline": stacked("positions"),
+        "status": stacked("status"),
+        "iterations": stacked("iterations"),
+        "residual": stacked("residual"),
+        "unstable_modes": stacked("unstable_modes"),
+        "stability_margin": stacked("stability_margin"),
+        "critical_Fe": critical[:, 0],
+        "critical_kind": critical[:, 1].astype(np.int8),
     }
+
+
+def _first_critical(path: Solution) -> tuple[float, int]:
+    """Tip load [N] and kind of the first critical point along a path in Fe (NaN, 0 if none)."""
+    crossed = np.flatnonzero(path.critical_kind > 0)
+    if not crossed.size:
+        return math.nan, 0
+    k = crossed[0]
+    return float(path.critical_values[k, 0]), int(path.critical_kind[k])
 
 
 def run_sweep(
@@ -54,25 +96,39 @@ def run_sweep(
 ) -> xr.Dataset:
     """Solve the ``[sweep]`` grid of ``config`` and return it as a self-describing Dataset.
 
-    The grid is split into blocks of ``[execution] chunk_rows`` Fe rows; each block is one task
-    (run inline, in a process pool or on a Dask cluster: the blocks, and so the results, are
-    the same everywhere).
+    The state at (Fe, Fc) is the one reached quasi-statically from the unloaded, straight rod
+    by pressurising first (Fc from 0 at Fe = 0, through the grid's Fc values) and then loading
+    (Fe from 0 at that Fc, through the grid's Fe values), as the study does. Along each path
+    every state's stability is checked; where it is lost, the critical load is located and the
+    path continues on a stable branch (:func:`rodsim.solve_path`). The pressurised states are
+    computed once; the load paths are split into blocks of ``[execution] chunk_paths`` Fc
+    values, one task each (inline, in a process pool or on a Dask cluster). Each path depends
+    only on its Fc, so the results do not depend on the blocks or where they ran.
     """
     tip_loads = config.sweep.Fe.grid()
     chamber_forces = config.sweep.Fc.grid()
-    rows = config.execution.chunk_rows
+    size = config.execution.chunk_paths
+    start = time.perf_counter()
+    pressurised = pressurise(config, chamber_forces)
     chunks = [
-        Chunk(config.to_json(), tip_loads[i : i + rows], chamber_forces)
-        for i in range(0, len(tip_loads), rows)
+        Chunk(
+            config.to_json(),
+            tip_loads,
+            chamber_forces[j : j + size],
+            pressurised[j : j + size],
+        )
+        for j in range(0, len(chamber_forces), size)
     ]
     workers = config.execution.workers
     if workers is None and len(tip_loads) * len(chamber_forces) < INLINE_BELOW:
         workers = 1
-    start = time.perf_counter()
     with executor_for(len(chunks), scheduler or config.execution.scheduler, workers) as ex:
         parts = progress_map(ex, solve_chunk, chunks, "sweep", show_progress)
     elapsed = time.perf_counter() - start
-    merged = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    merged = {
+        k: np.concatenate([p[k] for p in parts], axis=1 if parts[0][k].ndim > 1 else 0)
+        for k in parts[0]
+    }
     return workspace_dataset(config, tip_loads, chamber_forces, merged, elapsed)
 
 
@@ -116,6 +172,39 @@ def workspace_dataset(
     data["iterations"] = var(solved["iterations"].astype(np.int32), "Newton iterations", "1")
     data["residual"] = var(solved["residual"], "max-norm of the torque balance", "N m")
     data["centerline"] = var(centerline, "rod centreline nodes", "m", (*grid, "node", "xyz"))
+    converged = status == Status.CONVERGED
+    unstable = solved["unstable_modes"]
+    data["stable"] = var(
+        (converged & (unstable == 0)).astype(np.int8),
+        "1 if the case converged to a stable equilibrium",
+        "1",
+    )
+    data["unstable_modes"] = var(
+        np.where(converged, unstable, -1).astype(np.int8),
+        "negative eigenvalues of the tangent stiffness (-1 where not converged)",
+        "1",
+    )
+    data["stability_margin"] = var(
+        np.where(converged, solved["stability_margin"], np.nan),
+        "lowest eigenvalue of the tangent stiffness per unit rotation and length, in units "
+        "of EI/L^2 (pi^2/4 for an unloaded cantilever's bending; < 0 unstable)",
+        "1",
+    )
+    data["critical_Fe"] = var(
+        solved["critical_Fe"],
+        "first tip load along the path at this Fc where stability is lost (NaN: none)",
+        "N",
+        ("Fc",),
+    )
+    data["critical_kind"] = xr.Variable(
+        ("Fc",),
+        solved["critical_kind"],
+        {
+            "long_name": "kind of that critical point",
+            "flag_values": [0, 1, 2],
+            "flag_meanings": "none bifurcation limit_point",
+        },
+    )
     coords = {
         "Fe": ("Fe", tip_loads, {"long_name": "tip load along [load] direction", "units": "N"}),
         "Fc": ("Fc", chamber_forces, {"long_name": "force of chamber 1", "units": "N"}),
@@ -151,5 +240,8 @@ def workspace_dataset(
         "first, flattened",
         "solve_time": elapsed,
         "units_note": "SI units: m, N, Pa, kg, s",
+        "loading_protocol": "quasi-static from the unloaded straight rod: Fc raised at Fe = 0 "
+        "through the grid's Fc values, then Fe raised from 0 through the grid's Fe values at "
+        "that Fc; on loss of stability the path continues on a stable branch",
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -20,11 +20,14 @@ import numpy as np
 
 from reports import figures, render3d
 from reports.data import (
+    STABILITY_VARS,
     RunData,
     converged_grid,
     finite_or_none,
+    flag_names,
     load_run,
     output_on_grid,
+    stability_grids,
     surrogate_on_grid,
     tip_xz,
 )
@@ -235,7 +238,7 @@ def _cases(data: RunData) -> list[dict[str, Any]]:
     fe, fc = ws["Fe"].values, ws["Fc"].values
     arrays = {
         k: output_on_grid(data, k)
-        for k in ("x", "z", "ux", "uz", "iterations", "residual")
+        for k in ("x", "z", "ux", "uz", "iterations", "residual", "stability_margin")
         if k in ws
     }
     ok = converged_grid(data)
@@ -251,10 +254,58 @@ def _cases(data: RunData) -> list[dict[str, Any]]:
         for j in range(fc.size):
             row = {k: v[i, j] for k, v in arrays.items()}
             row.update(Fe=float(fe[i]), Fc=float(fc[j]), converged=bool(ok[i, j]))
+            if "stable" in ws:
+                row["stable"] = bool(ws["stable"].values[i, j] == 1)
             if pressure is not None:
                 row["pressure"] = float(pressure[j])
             rows.append(row)
     return rows
+
+
+def _stability(data: RunData) -> dict[str, Any]:
+    """Counts, margin range and critical loads of the stability variables of ``workspace.nc``.
+
+    Every number is the file's: the cases are counted by its ``stable`` and ``status`` (or
+    ``converged``) flags, the margin range is that of its ``stability_margin`` and the critical
+    loads are its finite ``critical_Fe`` entries.
+    """
+    ws = data.workspace
+    grids = stability_grids(data)
+    if grids is None:
+        return {"available": False, "missing": [v for v in STABILITY_VARS if v not in ws]}
+    fe, fc = ws["Fe"].values.astype(float), ws["Fc"].values.astype(float)
+    finite = np.isfinite(grids.margin)
+    extremes = {}
+    for key, pick in (("min", np.nanargmin), ("max", np.nanargmax)):
+        if finite.any():
+            i, j = np.unravel_index(pick(grids.margin), grids.margin.shape)
+            extremes[key] = {"value": float(grids.margin[i, j]), "Fe": fe[i], "Fc": fc[j]}
+        else:
+            extremes[key] = None
+    by_status = []
+    if "status" in ws and grids.failed.any():
+        names = flag_names(dict(ws["status"].attrs))
+        codes = output_on_grid(data, "status")[grids.failed].astype(int)
+        for code, count in zip(*np.unique(codes, return_counts=True), strict=True):
+            by_status.append(
+                {"code": int(code), "name": names.get(int(code), ""), "count": int(count)}
+            )
+    protocol = ws.attrs.get("loading_protocol")
+    return {
+        "available": True,
+        "protocol": str(protocol).strip().rstrip(".") if protocol is not None else None,
+        "total": int(grids.margin.size),
+        "stable": int(grids.stable.sum()),
+        "unstable": int(grids.unstable.sum()),
+        "failed": int(grids.failed.sum()),
+        "by_status": by_status,
+        "margin_meaning": str(ws["stability_margin"].attrs.get("long_name", "")),
+        "min": extremes["min"],
+        "max": extremes["max"],
+        "has_critical": "critical_Fe" in ws,
+        "n_fc": int(fc.size),
+        "critical": grids.critical,
+    }
 
 
 def _term_label(term: str) -> str:
@@ -493,6 +544,17 @@ def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
             figures.workspace_lines,
         ),
         (
+            stability_grids(data) is not None,
+            "stability",
+            "Stability map",
+            "Colour: stability margin of each case (workspace.nc stability_margin, lowest "
+            "eigenvalue of the tangent stiffness in units of EI/L²; below 0 unstable). Black "
+            "circles: converged but unstable (stable = 0); red crosses: not converged. The black "
+            "line with markers is critical_Fe, the first tip load along the load path at that "
+            "Fc where stability is lost, marked by its critical_kind.",
+            figures.stability_map,
+        ),
+        (
             data.fit is not None,
             "surfaces",
             "Fitted surfaces and rod data (study Fig. 5)",
@@ -582,6 +644,7 @@ def page_context(
         "timings": _timings(data),
         "convergence": _convergence(data),
         "cases": _cases(data),
+        "stability": _stability(data),
         "figs": figs,
         "fit": _fit(data),
         "validation": _validation(data),

@@ -414,3 +414,115 @@ def finite_or_none(value: object) -> float | None:
     except (TypeError, ValueError):
         return None
     return number if math.isfinite(number) else None
+
+
+STABILITY_VARS = ("stability_margin", "stable")
+"""Variables of ``workspace.nc`` over (Fe, Fc) without which the report shows no stability."""
+
+
+def flag_names(attrs: dict[str, Any]) -> dict[int, str]:
+    """Names of the codes of a CF flag variable, from its ``flag_values`` and ``flag_meanings``.
+
+    Parameters
+    ----------
+    attrs : dict
+        The variable's attributes.
+
+    Returns
+    -------
+    dict of int to str
+        Code to meaning with underscores shown as spaces; empty when the attributes are
+        absent or do not pair up.
+
+    Examples
+    --------
+    >>> flag_names({"flag_values": [0, 1, 2], "flag_meanings": "none bifurcation limit_point"})
+    {0: 'none', 1: 'bifurcation', 2: 'limit point'}
+    >>> flag_names({})
+    {}
+    """
+    values = np.atleast_1d(np.asarray(attrs.get("flag_values", []))).ravel()
+    meanings = str(attrs.get("flag_meanings", "")).split()
+    if values.size != len(meanings):
+        return {}
+    try:
+        codes = [int(v) for v in values]
+    except (TypeError, ValueError):
+        return {}
+    return {c: m.replace("_", " ") for c, m in zip(codes, meanings, strict=True)}
+
+
+@dataclass
+class StabilityGrids:
+    """The stability variables of ``workspace.nc`` on the (Fe, Fc) grid, as the file states them.
+
+    Attributes
+    ----------
+    margin : numpy.ndarray
+        ``stability_margin`` [EI/L²], shape (nFe, nFc); NaN where the file has none.
+    stable : numpy.ndarray
+        Boolean (nFe, nFc): converged and ``stable == 1``.
+    unstable : numpy.ndarray
+        Boolean (nFe, nFc): converged but ``stable == 0``.
+    failed : numpy.ndarray
+        Boolean (nFe, nFc): not converged (``status != 0``, else ``converged == 0``); the
+        three masks do not overlap and together cover the grid.
+    critical : list of dict
+        One entry per Fc with a finite ``critical_Fe``: ``Fc``, ``Fe`` [N], ``kind`` (the code
+        of ``critical_kind``, or None) and ``kind_name``.
+    """
+
+    margin: np.ndarray
+    stable: np.ndarray
+    unstable: np.ndarray
+    failed: np.ndarray
+    critical: list[dict[str, Any]]
+
+
+def stability_grids(data: RunData) -> StabilityGrids | None:
+    """Read the stability variables of the workspace; None when it has none (older files).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; it needs ``stability_margin`` and ``stable`` over (Fe, Fc), and may
+        have ``status``, ``critical_Fe`` and ``critical_kind`` (over Fc).
+
+    Returns
+    -------
+    StabilityGrids or None
+        The file's values, or None when ``stability_margin`` or ``stable`` is absent.
+    """
+    ws = data.workspace
+    if any(v not in ws for v in STABILITY_VARS):
+        return None
+    margin = output_on_grid(data, "stability_margin")
+    stable = output_on_grid(data, "stable") == 1
+    if "status" in ws:
+        converged = output_on_grid(data, "status") == 0
+    else:
+        converged = converged_grid(data)
+    critical: list[dict[str, Any]] = []
+    if "critical_Fe" in ws and ws["critical_Fe"].dims == ("Fc",):
+        fc = ws["Fc"].values.astype(float)
+        crit = ws["critical_Fe"].values.astype(float)
+        has_kind = "critical_kind" in ws and ws["critical_kind"].dims == ("Fc",)
+        kinds = ws["critical_kind"].values if has_kind else None
+        names = flag_names(dict(ws["critical_kind"].attrs)) if has_kind else {}
+        for j in np.flatnonzero(np.isfinite(crit)):
+            kind = int(kinds[j]) if kinds is not None else None
+            critical.append(
+                {
+                    "Fc": float(fc[j]),
+                    "Fe": float(crit[j]),
+                    "kind": kind,
+                    "kind_name": "—" if kind is None else names.get(kind, f"code {kind}"),
+                }
+            )
+    return StabilityGrids(
+        margin=margin,
+        stable=converged & stable,
+        unstable=converged & ~stable,
+        failed=~converged,
+        critical=critical,
+    )

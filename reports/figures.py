@@ -14,7 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
-from matplotlib import cm, colors, patches  # noqa: E402
+from matplotlib import cm, colors, patches, patheffects  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import PathPatch, Rectangle  # noqa: E402
@@ -25,6 +25,7 @@ from reports.data import (  # noqa: E402
     centerlines_at,
     converged_grid,
     output_on_grid,
+    stability_grids,
     surrogate_on_grid,
     tip_xz,
 )
@@ -594,4 +595,130 @@ def robot_sketch(geometry: dict[str, Any], path: Path) -> None:
     side.set_ylim(-1.3 * length, 0.08 * length)
     side.set_xlabel("x [mm]")
     side.set_ylabel("z [mm]")
+    _save(fig, path)
+
+
+WHITE_EDGE = patheffects.withStroke(linewidth=3.2, foreground="w")
+"""Halo that keeps a black line readable on a dark colour map."""
+
+CRITICAL_MARKERS = {1: "D", 2: "^"}
+"""Marker of a critical load by ``critical_kind`` code (1 bifurcation, 2 limit point)."""
+
+
+def _margin_colours(margin: np.ndarray) -> tuple[colors.Normalize, colors.Colormap]:
+    """Linear colour scale of the stability margin: red below 0, white at 0, blue above.
+
+    The scale always includes 0 and at least a tenth of the larger side on each side of it,
+    so the same colour means the same distance from instability in every report, and a margin
+    of round-off size (a neutral equilibrium) is drawn near white.
+    """
+    finite = margin[np.isfinite(margin)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    span = max(abs(lo), abs(hi), 1e-12)
+    vmin, vmax = min(lo, -0.1 * span), max(hi, 0.1 * span)
+    zero = -vmin / (vmax - vmin)
+    base = matplotlib.colormaps["RdBu"]
+    cmap = colors.LinearSegmentedColormap.from_list(
+        "margin",
+        [
+            (0.0, base(0.0)),
+            (0.5 * zero, base(0.25)),
+            (zero, base(0.5)),
+            (zero + 0.5 * (1.0 - zero), base(0.75)),
+            (1.0, base(1.0)),
+        ],
+    )
+    return colors.Normalize(vmin, vmax), cmap
+
+
+def stability_map(data: RunData, path: Path) -> None:
+    """Stability margin over (Fc, Fe) with unstable and failed cases and the critical loads.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; its workspace must hold ``stability_margin`` and ``stable``
+        (:func:`reports.data.stability_grids` is not None).
+    path : Path
+        PNG to write.
+    """
+    grids = stability_grids(data)
+    assert grids is not None
+    ws = data.workspace
+    fe = ws["Fe"].values.astype(float)
+    fc = ws["Fc"].values.astype(float)
+    fig = Figure(figsize=(7.6, 5.4), layout="constrained")
+    ax = fig.add_subplot()
+    ax.set_facecolor("0.88")
+    shown = np.ma.masked_invalid(grids.margin)
+    norm, cmap = _margin_colours(grids.margin)
+    mesh = ax.pcolormesh(fc, fe, shown, shading="nearest", cmap=cmap, norm=norm)
+    fig.colorbar(mesh, ax=ax, label="stability margin, EI/L² (< 0 unstable)")
+    grid_fe, grid_fc = np.meshgrid(fe, fc, indexing="ij")
+    handles: list[Any] = []
+    if grids.unstable.any():
+        ax.plot(
+            grid_fc[grids.unstable],
+            grid_fe[grids.unstable],
+            "o",
+            mfc="none",
+            mec="k",
+            mew=1.6,
+            ms=7,
+            ls="none",
+        )
+        handles.append(
+            Line2D([], [], marker="o", mfc="none", mec="k", mew=1.6, ls="none", label="unstable")
+        )
+    if grids.failed.any():
+        ax.plot(grid_fc[grids.failed], grid_fe[grids.failed], "x", color="red", ms=8, mew=2)
+        handles.append(
+            Line2D([], [], marker="x", color="red", mew=2, ls="none", label="not converged")
+        )
+    if "critical_Fe" in ws and ws["critical_Fe"].dims == ("Fc",):
+        crit = ws["critical_Fe"].values.astype(float)
+        if np.isfinite(crit).any():
+            ax.plot(fc, crit, color="k", lw=1.6, path_effects=[WHITE_EDGE])
+            kinds = sorted({c["kind"] for c in grids.critical}, key=lambda k: (k is None, k))
+            for kind in kinds:
+                rows = [c for c in grids.critical if c["kind"] == kind]
+                marker = CRITICAL_MARKERS.get(kind, "s") if kind is not None else "s"
+                label = rows[0]["kind_name"] if kind is not None else "kind not recorded"
+                ax.plot(
+                    [c["Fc"] for c in rows],
+                    [c["Fe"] for c in rows],
+                    marker,
+                    color="k",
+                    mec="w",
+                    mew=1.2,
+                    ms=7,
+                    ls="none",
+                )
+                handles.append(
+                    Line2D(
+                        [],
+                        [],
+                        marker=marker,
+                        color="k",
+                        mfc="k",
+                        mec="w",
+                        lw=1.6,
+                        path_effects=[WHITE_EDGE],
+                        label=f"critical $F_e$: {label}",
+                    )
+                )
+    ax.set_xlabel("$F_c$ [N]")
+    ax.set_ylabel("$F_e$ [N]")
+    ax.set_title("Stability of the equilibria reached (workspace.nc stability_margin)")
+    if np.isnan(grids.margin).any():
+        handles.append(patches.Patch(fc="0.88", ec="0.6", label="no margin in the file"))
+    if handles:
+        ax.legend(
+            handles=handles,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.12),
+            fontsize=8,
+            ncol=min(len(handles), 3),
+            frameon=False,
+        )
     _save(fig, path)

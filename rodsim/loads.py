@@ -74,7 +74,7 @@ class Loads:
             active = np.array([forces @ r[:, 1], -(forces @ r[:, 0]), 0.0])
             moment[rod.element_module == k] = active
             stretch[rod.element_module == k] = forces.sum()
-        kappa0 = rod.to_joints(moment) / rod.bend_twist
+        kappa0 = rod.rest_curvature(moment)
         sigma0 = np.zeros((n, 3))
         if rod.actuation == "moment+axial":
             sigma0[:, 2] = stretch / rod.shear_stretch[:, 2]

@@ -67,32 +67,52 @@ def _secant_ratio(p_prev, p_here, p_next) -> float:
 
 
 @njit(cache=True)
-def _locate_loss(rod_data, basis, good, p_from, p_to, settings, weights, mode):
-    """Parameters where stability is lost between the stable ``good`` at ``p_from`` and the
-    unstable state at ``p_to``, by bisection to :data:`CRITICAL_RTOL`."""
+def _flow(rod_data, load_data, Q, weights, scale, settings):
+    """The gradient flow from ``Q`` (an equilibrium at a nearby load) to an equilibrium at
+    ``load_data``: the quasi-static step that cannot jump to another branch the way a Newton
+    step may. Returns ``(stable, residual)``; ``Q`` holds the end state (stable or not)."""
+    tolerance, max_iterations, max_rotation_step, _ = settings
+    nb = weights.shape[0]
+    status, _, residual = settle(
+        rod_data,
+        load_data,
+        Q,
+        np.zeros((nb, 3)),
+        weights,
+        0.5 * scale,
+        tolerance,
+        max_iterations,
+        max_rotation_step,
+    )
+    if status != STATUS_OK:
+        return False, residual
+    probe = np.ones((nb, 3))
+    negative, _ = stability(
+        rod_data, load_data, Q, weights, probe, False, jacobian_store(nb), scale
+    )
+    return negative == 0, residual
+
+
+@njit(cache=True)
+def _locate_loss(rod_data, basis, good, p_from, p_to, settings, weights, scale):
+    """Parameters where stability is lost between the stable ``good`` at ``p_from`` and
+    ``p_to``, by bisection to :data:`CRITICAL_RTOL`; each probe follows the gradient flow from
+    the last stable probe."""
     lo, hi = 0.0, 1.0
     delta = p_to - p_from
     span = np.sqrt((delta * delta).sum())
+    below = good.copy()
     trial = good.copy()
-    probe = mode.copy()
-    fresh = jacobian_store(weights.shape[0])
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         here = p_from + mid * delta
         if (hi - lo) * span <= CRITICAL_RTOL * np.sqrt((here * here).sum()):
             break
-        trial[:] = good
-        status, _, _, _, _ = continuation(
-            rod_data, basis, trial, p_from, here, settings, jacobian_store(weights.shape[0])
-        )
-        stable = False
-        if status == STATUS_OK:
-            negative, _ = stability(
-                rod_data, loads_at(here, basis), trial, weights, probe, False, fresh
-            )
-            stable = negative == 0
+        trial[:] = below
+        stable, _ = _flow(rod_data, loads_at(here, basis), trial, weights, scale, settings)
         if stable:
             lo = mid
+            below[:] = trial
         else:
             hi = mid
     return p_from + 0.5 * (lo + hi) * delta
@@ -126,7 +146,14 @@ def _settle_stable(rod_data, load_data, Q, mode, lowest, weights, scale, setting
         if status != STATUS_OK:
             break
         negative, lowest = stability(
-            rod_data, load_data, trial, weights, probe, True, jacobian_store(weights.shape[0])
+            rod_data,
+            load_data,
+            trial,
+            weights,
+            probe,
+            True,
+            jacobian_store(weights.shape[0]),
+            scale,
         )
         if negative == 0:
             Q[:] = trial
@@ -136,7 +163,7 @@ def _settle_stable(rod_data, load_data, Q, mode, lowest, weights, scale, setting
 
 
 @njit(cache=True)
-def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, scale):
+def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, scale, check):
     """Solve a path of load cases, each warm-started from the last equilibrium reached.
 
     ``Q`` is a stable equilibrium at ``p_start``; ``params`` (m, P) lists the cases in path
@@ -145,7 +172,8 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
     ``directors (m, n, 3, 3)`` (NaN where a case failed), ``status``, ``iterations``,
     ``residual``, ``load_steps``, ``unstable_modes``, ``lowest`` (lowest eigenvalue of
     ``K v = lambda M v``), ``critical (m, P)`` (parameters of a critical point crossed on the
-    way to the case, NaN if none) and ``critical_kind``.
+    way to the case, NaN if none) and ``critical_kind``. With ``check`` False the stability
+    of the states is not examined (``unstable_modes`` -1, ``lowest`` NaN): for benchmarks.
     """
     tolerance, max_iterations, max_rotation_step, _ = settings
     m = params.shape[0]
@@ -201,15 +229,31 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
             it += it2
         negative = 0
         value = np.nan
-        if st == STATUS_OK:
-            negative, value = stability(rod_data, load_data, Q, weights, mode, True, keep)
+        switched = False  # left the branch of the previous case: no secant from across it
+        if st == STATUS_OK and not check:
+            negative = -1
+        elif st == STATUS_OK:
+            negative, value = stability(rod_data, load_data, Q, weights, mode, True, keep, scale)
             if negative > 0 and keep[3][0] == 1:
                 # the reused tangent was one Newton step off: confirm with the exact one
-                negative, value = stability(rod_data, load_data, Q, weights, mode, True, fresh)
+                negative, value = stability(
+                    rod_data, load_data, Q, weights, mode, True, fresh, scale
+                )
+            if negative > 0 and here_stable:
+                # Newton may have jumped to an unstable branch: the flow from the last stable
+                # state follows the branch the rod is on
+                trial[:] = good
+                stable, settled = _flow(rod_data, load_data, trial, weights, scale, settings)
+                if stable:
+                    Q[:] = trial
+                    negative, value = stability(
+                        rod_data, load_data, Q, weights, mode, True, fresh, scale
+                    )
+                    res = settled
             if negative > 0:
                 if here_stable:
                     critical[c] = _locate_loss(
-                        rod_data, basis, good, p_here, params[c], settings, weights, mode
+                        rod_data, basis, good, p_here, params[c], settings, weights, scale
                     )
                     kind[c] = BIFURCATION
                 found, used, settled, value2 = _settle_stable(
@@ -218,12 +262,13 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
                 it += used
                 if found:
                     negative, value, res = 0, value2, settled
-        elif here_stable:
+                    switched = True
+        elif here_stable and check:
             # Q is the last equilibrium continuation reached; is it at a fold?
             p_reached = p_here + reached * (params[c] - p_here)
             probe = mode.copy()
             _, near = stability(
-                rod_data, loads_at(p_reached, basis), Q, weights, probe, True, fresh
+                rod_data, loads_at(p_reached, basis), Q, weights, probe, True, fresh, scale
             )
             if near < FOLD_MARGIN * scale:
                 critical[c] = p_reached
@@ -244,17 +289,20 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
             )
             it += used
             if st2 == STATUS_OK:
-                negative, value = stability(rod_data, load_data, trial, weights, probe, True, fresh)
+                negative, value = stability(
+                    rod_data, load_data, trial, weights, probe, True, fresh, scale
+                )
                 if negative == 0:
                     Q[:] = trial
                     mode[:] = probe
                     st = STATUS_OK
                     res = settled
+                    switched = True
         status[c], iterations[c], residual[c], load_steps[c] = st, it, res, steps
         if st == STATUS_OK:
             prev[:] = good
             p_prev[:] = p_here
-            have_prev = True
+            have_prev = not switched
             p_here[:] = params[c]
             _, sigma0, N, _ = loads_at(p_here, basis)
             stretch_vectors(Q, N, rod_data[1], sigma0, rod_data[6], w)

@@ -146,10 +146,49 @@ class Rod:
         return np.concatenate([lengths[:1] / 2, 0.5 * (lengths[1:] + lengths[:-1])])
 
     @cached_property
+    def element_bend_twist(self) -> np.ndarray:
+        """Bending/twist stiffness diagonals of each element's section, N m^2, (n, 3)."""
+        return np.array([self.modules[k].section.bend_twist for k in self.element_module])
+
+    @cached_property
+    def interfaces(self) -> np.ndarray:
+        """Joints between two elements of different bending/twist stiffness, bool (n,)."""
+        element = self.element_bend_twist
+        out = np.zeros(self.elements, dtype=bool)
+        out[1:] = np.any(element[1:] != element[:-1], axis=1)
+        return out
+
+    @cached_property
     def bend_twist(self) -> np.ndarray:
-        """Bending/twist stiffness diagonals on the joints, N m^2, (n, 3)."""
-        element = np.array([self.modules[k].section.bend_twist for k in self.element_module])
-        return self.to_joints(element)
+        """Bending/twist stiffness diagonals on the joints, N m^2, (n, 3).
+
+        Inside a module the section's own; at a joint between modules of different sections
+        (``linear`` law) the series value ``(l_a + l_b) / (l_a / B_a + l_b / B_b)``: the joint
+        spans half of each element, and a moment through it turns each half by its own
+        compliance. This keeps the scheme second-order accurate across the joint. The
+        ``pyelastica`` law keeps PyElastica's length-weighted mean.
+        """
+        element = self.element_bend_twist
+        joints = self.to_joints(element)
+        if self.constitutive == "linear" and self.interfaces.any():
+            lengths = self.rest_lengths[:, None]
+            series = (lengths[1:] + lengths[:-1]) / (
+                lengths[:-1] / element[:-1] + lengths[1:] / element[1:]
+            )
+            joints[1:] = np.where(self.interfaces[1:, None], series, joints[1:])
+        return joints
+
+    def rest_curvature(self, element_moment: np.ndarray) -> np.ndarray:
+        """Rest curvature on the joints, 1/m, (n, 3), of the active moments ``element_moment``
+        (n, 3) N m acting on the elements' sections: ``B^-1 m`` of the section inside a
+        module; at an interface (``linear`` law) the length-weighted mean of the two elements'
+        rest curvatures, so that the joint's rest rotation is that of its two half elements.
+        """
+        kappa0 = self.to_joints(element_moment) / self.bend_twist
+        if self.constitutive == "linear" and self.interfaces.any():
+            per_element = element_moment / self.element_bend_twist
+            kappa0[self.interfaces] = self.to_joints(per_element)[self.interfaces]
+        return kappa0
 
     @property
     def bending_scale(self) -> float:

@@ -27,12 +27,16 @@ class SolverSettings:
         Largest rotation of one element in one Newton step, rad.
     min_load_step : float
         Smallest fraction of a load increment before a case is declared failed.
+    check_stability : bool
+        Examine every state's stability and follow stable branches (see :mod:`rodsim.path`).
+        Off only to measure what the check costs: the states are then not vouched for.
     """
 
     relative_tolerance: float = 1e-10
     max_iterations: int = 30
     max_rotation_step: float = 0.5
     min_load_step: float = 1.0 / 4096.0
+    check_stability: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,7 +92,7 @@ class Solution:
             raise TypeError("a single-case solution has no length")
         return len(self.status)
 
-    def __getitem__(self, index: int) -> Solution:
+    def __getitem__(self, index: int | slice) -> Solution:
         if self.status.ndim == 0:
             raise TypeError("a single-case solution cannot be indexed")
         return Solution(*(getattr(self, f)[index] for f in self.__dataclass_fields__))
@@ -220,6 +224,7 @@ def solve_path(
         controls,
         rod.rest_lengths[rod.elements - rod.free_elements :].copy(),
         scale,
+        settings.check_stability,
     )
     return Solution(
         values=values,

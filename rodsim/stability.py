@@ -29,12 +29,12 @@ import numpy as np
 from numba import njit
 
 from rodsim.kernels import (
+    STATUS_MAX_ITER,
     STATUS_NO_STRETCH,
     STATUS_NOT_FINITE,
+    STATUS_OK,
     jacobian_blocks,
     jacobian_linear,
-    jacobian_store,
-    newton,
     node_positions,
     rotate_elements,
     stretch_vectors,
@@ -45,6 +45,10 @@ from rodsim.kernels import (
 EIGEN_RTOL = 1e-7
 #: Largest element rotation of the push along an unstable mode, rad.
 PUSH = 0.05
+#: Eigenvalues above ``-NEUTRAL * EI / L^2`` count as stable: a neutral mode (zero up to the
+#: tangent's round-off, ~1e-7 here) comes from a symmetry, e.g. a buckled column of round
+#: section may turn about its axis at no cost.
+NEUTRAL = 1e-5
 
 
 @njit(cache=True)
@@ -247,11 +251,17 @@ def lowest_mode(kd, ks, weights, negative, pivot_inverse, mode) -> float:
     if negative != 0:
         return _lowest_dense(kd, ks, weights, mode)
     nb = kd.shape[0]
+    # the last mode, plus a little of everything: a warm start that is never exactly
+    # orthogonal to the lowest mode (a symmetric state would otherwise keep it so for ever)
     x = mode.copy()
+    size = np.sqrt((x * x).sum())
+    for r in range(nb):
+        for a in range(3):
+            x[r, a] += 1e-3 * size * np.sin(7.0 * r + 3.0 * a + 1.0)
     y = np.empty((nb, 3))
     kx = np.empty((nb, 3))
     value = np.inf
-    for _ in range(100):
+    for iteration in range(100):
         norm = 0.0
         for r in range(nb):
             for a in range(3):
@@ -265,7 +275,7 @@ def lowest_mode(kd, ks, weights, negative, pivot_inverse, mode) -> float:
                 y[r, a] = weights[r] * x[r, a]
         _apply(kd, ks, x, kx)
         rayleigh = (x * kx).sum()
-        converged = abs(rayleigh - value) <= EIGEN_RTOL * abs(rayleigh)
+        converged = iteration >= 2 and abs(rayleigh - value) <= EIGEN_RTOL * abs(rayleigh)
         value = rayleigh
         if converged:
             break
@@ -294,13 +304,14 @@ def tangent(rod_data, load_data, Q, keep):
 
 
 @njit(cache=True)
-def stability(rod_data, load_data, Q, weights, mode, need_margin, keep):
+def stability(rod_data, load_data, Q, weights, mode, need_margin, keep, scale):
     """``(unstable_modes, lowest_eigenvalue)`` of the equilibrium ``Q``; ``mode`` is updated
     to the lowest mode when the eigenvalue is computed (else NaN is returned for it). ``keep``
-    may hold Newton's last Jacobian (see :func:`tangent`)."""
+    may hold Newton's last Jacobian (see :func:`tangent`); ``scale`` is EI / L^2 (for
+    :data:`NEUTRAL`)."""
     kd, ks = tangent(rod_data, load_data, Q, keep)
     pivot_inverse = np.empty((kd.shape[0], 3, 3))
-    negative = factor(kd, ks, weights, 0.0, pivot_inverse)
+    negative = factor(kd, ks, weights, -NEUTRAL * scale, pivot_inverse)
     if negative < 0:
         # exactly singular: a critical point; the dense solver gives the modes
         value = _lowest_dense(kd, ks, weights, mode)
@@ -321,7 +332,8 @@ def _tip(rod_data, load_data, Q, base) -> np.ndarray:
 @njit(cache=True)
 def push_direction(rod_data, load_data, Q, mode, base) -> None:
     """Scale ``mode`` to a push of :data:`PUSH` rad and fix its sign by a rule that does not
-    depend on the path: the tip moves toward +x, else (no x motion) toward +y, else +z."""
+    depend on the path: the tip moves toward +y (out of the plane of the study's robot), else
+    (no y motion) toward +x, else toward +z."""
     biggest = 0.0
     for r in range(mode.shape[0]):
         biggest = max(biggest, np.sqrt((mode[r] ** 2).sum()))
@@ -332,7 +344,7 @@ def push_direction(rod_data, load_data, Q, mode, base) -> None:
     rotate_elements(Q, mode, trial)
     move = _tip(rod_data, load_data, trial, base) - _tip(rod_data, load_data, Q, base)
     size = np.sqrt((move**2).sum())
-    for a in range(3):
+    for a in (1, 0, 2):
         if abs(move[a]) > 1e-6 * size:
             if move[a] < 0.0:
                 mode *= -1.0
@@ -341,11 +353,15 @@ def push_direction(rod_data, load_data, Q, mode, base) -> None:
 
 @njit(cache=True)
 def settle(rod_data, load_data, Q, push, weights, mu, tolerance, max_iterations, max_step):
-    """Follow the gradient flow from ``Q`` turned by ``push`` to a stable equilibrium.
+    """Follow the gradient flow from ``Q`` turned by ``push`` to an equilibrium.
 
-    Pseudo-transient continuation with the fixed shift ``mu`` [N m / (rad m)] until the torque
-    balance is within ``1e4 * tolerance``, then Newton. Returns ``(status, iterations,
-    residual)``; ``Q`` holds the end state (not necessarily stable: the caller checks).
+    Pseudo-transient continuation: backward-Euler steps ``(K + mu M) step = T`` with the
+    symmetric tangent ``K``. ``mu`` [N m / (rad m)] starts as given (a pseudo-time step
+    ``1 / mu``: small enough to leave a saddle along its unstable mode), is halved whenever the
+    torque balance improved (the flow then turns into Newton's method near the minimum) and
+    quadrupled whenever ``K + mu M`` is not positive definite (a step must descend). Returns
+    ``(status, iterations, residual)``; ``Q`` holds the end state, whose stability the caller
+    checks.
     """
     n = Q.shape[0]
     nb = push.shape[0]
@@ -356,23 +372,26 @@ def settle(rod_data, load_data, Q, push, weights, mu, tolerance, max_iterations,
     rotate_elements(Q, push, trial)
     Q[:] = trial
     pivot_inverse = np.empty((nb, 3, 3))
-    iterations = 0
-    for _ in range(20 * max_iterations):
+    previous = np.inf
+    norm = np.inf
+    for iteration in range(20 * max_iterations):
         if not torque_residual(rod_data, load_data, Q, w, res):
-            return STATUS_NO_STRETCH, iterations, np.inf
+            return STATUS_NO_STRETCH, iteration, np.inf
         norm = np.abs(res).max()
         if not np.isfinite(norm):
-            return STATUS_NOT_FINITE, iterations, np.inf
-        if norm <= 1e4 * tolerance:
-            break
+            return STATUS_NOT_FINITE, iteration, np.inf
+        if norm <= tolerance:
+            return STATUS_OK, iteration, norm
+        if norm < previous:
+            mu *= 0.5
+        previous = norm
         if rod_data[6]:
             lower, diag, upper = jacobian_blocks(rod_data, load_data, Q, res)
         else:
             lower, diag, upper = jacobian_linear(rod_data, load_data, Q, w, nb)
         kd, ks = symmetric_tangent(lower, diag, upper)
-        if factor(kd, ks, weights, -mu, pivot_inverse) != 0:
-            mu *= 4.0  # K + mu M must be positive definite for a descent step
-            continue
+        while factor(kd, ks, weights, -mu, pivot_inverse) != 0:
+            mu = 4.0 * mu if mu > 0.0 else 1e-3 * weights.sum()
         solve_factored(ks, pivot_inverse, res, step)
         biggest = 0.0
         for r in range(nb):
@@ -381,8 +400,4 @@ def settle(rod_data, load_data, Q, push, weights, mu, tolerance, max_iterations,
             step *= max_step / biggest
         rotate_elements(Q, step, trial)
         Q[:] = trial
-        iterations += 1
-    status, newton_iterations, residual = newton(
-        rod_data, load_data, Q, tolerance, max_iterations, max_step, jacobian_store(nb)
-    )
-    return status, iterations + newton_iterations, residual
+    return STATUS_MAX_ITER, 20 * max_iterations, norm

@@ -6,13 +6,13 @@ before the split of ``pipelines/fit.py``. A change of the rod model, the sweep o
 moves them beyond the tolerance fails here.
 
 Tolerance. The rod solver stops at a torque residual of ``relative_tolerance = 1e-10`` of the
-torque scale, which leaves tip errors of about ``1e-10 L`` (L = 0.108 m). A least-squares fit
+torque scale, which bounds the tip error by ``2.7e-7 L`` (L = 0.108 m; the derivation is in
+``test_regression_pins_sweep.py``). A least-squares fit
 maps a data perturbation ``dy`` to ``dc = pinv(M) dy`` (M: monomial design matrix of the used
 cases), so with ``|dy_k| <= eps_tip`` every point, ``|dc_j| <= sum_k |pinv(M)_jk| eps_tip``:
-this is the fit's conditioning as it acts on each coefficient (bounds of 4e-13 .. 5e-11 in SI,
-1e-8 .. 1e-6 relative). A factor 10 covers solver tolerances being a residual, not a tip
-bound, and platform round-off (BLAS, numba); the fit's own round-off (cond ~ 3 in the scaled
-basis, then an exact conversion) is ~1e-16 relative and negligible.
+this is the fit's conditioning as it acts on each coefficient (3e-5 .. 3e-3 relative with
+that bound). The fit's own round-off (cond ~ 3 in the scaled basis, then an exact conversion)
+is ~1e-16 relative and negligible.
 """
 
 from __future__ import annotations
@@ -52,8 +52,8 @@ PINNED = {
     ],
 }
 #: Tip error left by the rod solver's tolerance, relative to the robot's length [-].
-TIP_ERROR_PER_LENGTH = 1e-10
-SAFETY = 10.0
+TIP_ERROR_PER_LENGTH = 3e-7
+SAFETY = 1.0
 
 
 @pytest.fixture(scope="module")

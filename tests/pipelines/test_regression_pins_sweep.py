@@ -1,10 +1,12 @@
 """Regression pins of the default study's rod sweep: any change of these numbers is deliberate.
 
 The pinned tips were recorded from the first landing (commit 7f4da86) with the embedded default
-config. Tolerance: Newton stops when the torque balance is below ``relative_tolerance`` (1e-10)
-times the torque scale EI/L + load moments, about 10 EI/L on this grid; a torque residual r
-rotates an element by at most r L / EI, so the tip moves by less than 10 * 1e-10 * L. The pins
-hold to that bound: 1e-9 L.
+config. Tolerance, from the solver's stopping rule: Newton stops when every element's torque
+residual is below r = relative_tolerance * (EI/L + Fe_max L + Fc_max a) = 1e-10 * 0.90 N m. A
+residual r (3 per element, 50 elements) moves the rotations by at most |K^-1| |r|_2 <= sqrt(150) r /
+lambda_min, with lambda_min >= 1.5 (EI/L^2) l = 4.1e-3 N m/rad the lowest eigenvalue of the
+tangent (stability margin >= 1.5 on this grid), and the tip by at most L times that:
+2.9e-8 m = 2.7e-7 L. Two warm-start histories may differ by that much; the pins hold to 3e-7 L.
 """
 
 import numpy as np
@@ -14,7 +16,7 @@ from pipelines.config import default_config
 from pipelines.sweep import run_sweep
 
 LENGTH = 0.108  # m, the default robot
-TOLERANCE = 1e-9 * LENGTH  # m
+TOLERANCE = 3e-7 * LENGTH  # m
 
 #: (Fe, Fc) in N -> tip (x, z) in m, from the first landing.
 PINS = {

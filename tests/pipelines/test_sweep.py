@@ -84,7 +84,7 @@ def test_results_do_not_depend_on_the_executor(small_config):
 
     config = load_config(small_config)
     config = config.model_copy(
-        update={"execution": config.execution.model_copy(update={"chunk_rows": 2, "workers": 1})}
+        update={"execution": config.execution.model_copy(update={"chunk_paths": 2, "workers": 1})}
     )
     inline = run_sweep(config, show_progress=False)
     with LocalCluster(
@@ -93,3 +93,72 @@ def test_results_do_not_depend_on_the_executor(small_config):
         remote = run_sweep(config, scheduler=cluster.scheduler_address, show_progress=False)
     for name in ("x", "z", "centerline", "iterations", "converged"):
         assert np.array_equal(inline[name].values, remote[name].values)
+
+
+STANDING = {
+    "robot": {"base_direction": [0.0, 0.0, 1.0]},
+    "sweep": {"Fe": {"start": 0.0, "stop": 4.5, "step": 0.25}, "Fc": {"values": [0.0, 0.05]}},
+    "fem": {"enabled": False},
+}
+
+
+def _standing(chunk_paths: int, workers: int) -> xr.Dataset:
+    config = parse_config(
+        {**STANDING, "execution": {"chunk_paths": chunk_paths, "workers": workers}}
+    )
+    return run_sweep(config, show_progress=False)
+
+
+def test_a_standing_sweep_does_not_depend_on_how_it_was_cut_into_tasks():
+    reference = _standing(1, 1)
+    for chunk_paths, workers in ((8, 1), (100, 1), (1, 2)):
+        other = _standing(chunk_paths, workers)
+        assert np.abs(other.centerline - reference.centerline).max() <= 1e-9 * 0.108
+        assert (other.stable == reference.stable).all()
+        assert np.array_equal(other.critical_Fe, reference.critical_Fe, equal_nan=True)
+
+
+def test_a_standing_column_is_reported_buckled_and_stable_past_its_critical_load():
+    ds = _standing(8, 1)
+    critical = float(ds.critical_Fe.sel(Fc=0.0))
+    assert 2.9 < critical < 3.0  # P (1 + P/GA - P/EA) = pi^2 EI / 4L^2 gives 2.9398 N
+    assert int(ds.critical_kind.sel(Fc=0.0)) == 1
+    beyond = ds.sel(Fe=slice(critical, None), Fc=0.0)
+    assert (beyond.stable == 1).all()
+    assert (np.hypot(beyond.x, beyond.y) > 1e-3).all()  # not the straight, unstable column
+    # a small chamber force is an imperfection: no bifurcation, the rod bends to +x early
+    assert np.isnan(float(ds.critical_Fe.sel(Fc=0.05)))
+    assert float(ds.x.sel(Fe=4.5, Fc=0.05)) > 0.01
+
+
+def test_the_default_study_is_stable_everywhere(default_workspace):
+    ds = default_workspace
+    assert int(ds.stable.sum()) == ds.stable.size
+    # the unloaded module's lowest mode is torsion: margin pi^2 GJ / (4 EI) = 1.656
+    assert float(ds.stability_margin.sel(Fe=0, Fc=0)) == pytest.approx(
+        np.pi**2 / 4 * ds.torsion_stiffness / ds.bending_stiffness, rel=1e-3
+    )
+    assert np.isnan(ds.critical_Fe).all()
+
+
+def test_pressurised_far_past_the_study_the_loaded_robot_escapes_out_of_plane():
+    # over-curled (Fc = 56 N, the tip above its lowest point) the planar state under a tip
+    # load loses stability to a sideways mode
+    config = parse_config(
+        {
+            "sweep": {
+                "Fe": {"start": 0.0, "stop": 5.0, "step": 1.0},
+                "Fc": {"values": [10.0, 56.0]},
+            },
+            "fem": {"enabled": False},
+        }
+    )
+    ds = run_sweep(config, show_progress=False)
+    assert np.isnan(float(ds.critical_Fe.sel(Fc=10.0)))
+    critical = float(ds.critical_Fe.sel(Fc=56.0))
+    assert 0.0 < critical < 5.0
+    assert int(ds.critical_kind.sel(Fc=56.0)) == 1
+    assert (ds.stable == 1).all()
+    # at Fc = 56 N the bent-over robot leaves the x-z plane once it carries more than that
+    assert np.abs(ds.y.sel(Fc=56.0).sel(Fe=slice(None, critical))).max() < 1e-12
+    assert (np.abs(ds.y.sel(Fc=56.0).sel(Fe=slice(critical, None))) > 1e-3).all()

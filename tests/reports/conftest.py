@@ -323,6 +323,51 @@ def make_run(
     return run_dir
 
 
+STATUS_FLAGS = {
+    "flag_values": [0, 1, 2, 3, 4, 5],
+    "flag_meanings": "converged max_iterations line_search singular no_stretch not_finite",
+}
+KIND_FLAGS = {"flag_values": [0, 1, 2], "flag_meanings": "none bifurcation limit_point"}
+PROTOCOL = "Fc first at Fe = 0, then Fe upwards (synthetic protocol)"
+
+
+def add_stability(run_dir: Path, *, critical: bool = True) -> xr.Dataset:
+    """Add the stability variables of a rod sweep to ``run_dir/workspace.nc``, made up.
+
+    Failed cases keep their ``converged = 0`` (status 3, singular), two converged cases are
+    unstable (negative margin, one negative eigenvalue), the rest stable. With ``critical``,
+    ``critical_Fe`` is finite at two chamber forces (a bifurcation and a limit point).
+    """
+    path = run_dir / "workspace.nc"
+    with xr.open_dataset(path) as ds:
+        ws = ds.load()
+    n_fe, n_fc = ws.sizes["Fe"], ws.sizes["Fc"]
+    converged = ws["converged"].values.astype(int) == 1
+    i, j = np.meshgrid(np.arange(n_fe), np.arange(n_fc), indexing="ij")
+    margin = 2.0 - 0.3 * i + 0.05 * j
+    modes = np.zeros((n_fe, n_fc), dtype=np.int8)
+    for a, b in ((n_fe - 2, n_fc - 1), (n_fe - 1, n_fc - 2)):
+        margin[a, b], modes[a, b] = -0.4 - 0.1 * a, 1
+    margin[~converged] = np.nan
+    modes[~converged] = -1
+    status = np.where(converged, 0, 3).astype(np.int8)
+    critical_fe = np.full(n_fc, np.nan)
+    kind = np.zeros(n_fc, dtype=np.int8)
+    if critical:
+        critical_fe[n_fc - 2], kind[n_fc - 2] = 4.125, 1
+        critical_fe[n_fc - 1], kind[n_fc - 1] = 3.875, 2
+    dims2 = ("Fe", "Fc")
+    ws["status"] = (dims2, status, {"long_name": "rod solve outcome", **STATUS_FLAGS})
+    ws["stable"] = (dims2, (converged & (modes == 0)).astype(np.int8), _attrs("1", "stable"))
+    ws["unstable_modes"] = (dims2, modes, _attrs("1", "negative eigenvalues"))
+    ws["stability_margin"] = (dims2, margin, _attrs("1", "lowest eigenvalue, EI/L^2 units"))
+    ws["critical_Fe"] = ("Fc", critical_fe, _attrs("N", "first critical tip load"))
+    ws["critical_kind"] = ("Fc", kind, {"long_name": "kind", **KIND_FLAGS})
+    ws.attrs["loading_protocol"] = PROTOCOL
+    ws.to_netcdf(path)
+    return ws
+
+
 @pytest.fixture
 def run_factory(tmp_path: Path) -> Callable[..., Path]:
     """Return a function making a synthetic run folder under a fresh temporary directory."""
