@@ -9,8 +9,8 @@ Usage::
 
 Prints DOFs, set-up, assembly and solve time per Newton iteration, iterations, load steps, wall
 time and peak memory (resident set, from ``getrusage``). Half model (the default loads act in
-the x-z plane), default geometry and silicone (E = 0.475 MPa, ν = 0.49), rings from the geometry
-plus the default smeared hoop fibres in the tube walls (``DEFAULT_HOOP_MODULUS``).
+the x-z plane); geometry, silicone, rings, hoop fibres and the Fc -> pressure conversion all come
+from the embedded default config (``pipelines/default.toml``) through ``pipelines.validate``.
 """
 
 from __future__ import annotations
@@ -21,16 +21,16 @@ import time
 
 import numpy as np
 
-from femcheck.geometry import ModuleGeometry
-from femcheck.mesh import build_mesh
-from femcheck.point import FEMProblem, module_materials, solve_point
+from femcheck import FEMProblem, ModuleGeometry, build_mesh, solve_point
 from femcheck.solver import PardisoSolver, SuperLUSolver
+from pipelines.config import default_config
+from pipelines.validate import chamber_pressures_at, fem_geometry, fem_material
 
-DEFAULT_MESH_SIZE = 0.003
-"""Default element size [m] chosen from the convergence study (see femcheck/README.md)."""
+CONFIG = default_config()
+DEFAULT_MESH_SIZE = CONFIG.fem.mesh_size
+"""Default element size [m], ``[fem] mesh_size`` (chosen from the convergence study, see
+docs/femcheck.md)."""
 
-
-E, NU = 0.475e6, 0.49
 FIVE_POINTS = [(0.0, 0.0), (6.0, 0.0), (3.0, 5.0), (0.0, 10.0), (6.0, 10.0)]  # (Fe, Fc) [N]
 
 
@@ -43,10 +43,15 @@ def build(h: float, geometry: ModuleGeometry) -> FEMProblem:
     t0 = time.perf_counter()
     mesh = build_mesh(geometry, h, half=True)
     t_mesh = time.perf_counter() - t0
-    problem = FEMProblem(mesh, geometry, module_materials(geometry, E, NU))
+    problem = FEMProblem(mesh, geometry, fem_material(CONFIG, geometry))
     print(f"h = {h * 1e3:.2f} mm: {mesh.t.shape[1]} tets, {problem.n_dofs} DOFs, "
           f"mesh {t_mesh:.1f} s, set-up {problem.setup_time:.1f} s, nnz {problem.K.nnz}")
     return problem
+
+
+def pressures(Fc: float) -> list[float]:
+    """Chamber pressures [Pa] at chamber force ``Fc`` [N] on chamber 1."""
+    return chamber_pressures_at(CONFIG, Fc)
 
 
 def report(label: str, res) -> None:
@@ -63,7 +68,7 @@ def report(label: str, res) -> None:
 def one_point(h: float, geometry: ModuleGeometry, Fe: float = 6.0, Fc: float = 10.0):
     t0 = time.perf_counter()
     problem = build(h, geometry)
-    res = solve_point(problem=problem, tip_force=(0, 0, -Fe), chamber_forces=(Fc, 0, 0))
+    res = solve_point(problem=problem, tip_force=(0, 0, -Fe), chamber_pressures=pressures(Fc))
     report(f"Fe = {Fe} N, Fc = {Fc} N", res)
     print(f"total wall (mesh + set-up + solve) {time.perf_counter() - t0:.1f} s, "
           f"peak memory {peak_memory_gb():.2f} GB, "
@@ -77,7 +82,7 @@ def five_points(h: float, geometry: ModuleGeometry) -> None:
     previous = None
     for Fe, Fc in FIVE_POINTS:
         res = solve_point(problem=problem, previous=previous, tip_force=(0, 0, -Fe),
-                          chamber_forces=(Fc, 0, 0))
+                          chamber_pressures=pressures(Fc))
         report(f"Fe = {Fe} N, Fc = {Fc} N", res)
         previous = res if res.converged else None
     print(f"five points: total wall {time.perf_counter() - t0:.1f} s, "
@@ -87,7 +92,7 @@ def five_points(h: float, geometry: ModuleGeometry) -> None:
 
 def solvers(h: float, geometry: ModuleGeometry) -> None:
     problem = build(h, geometry)
-    loads = problem.make_loads((0, 0, -6.0), chamber_forces=(10.0, 0, 0))
+    loads = problem.make_loads((0, 0, -6.0), chamber_pressures=pressures(10.0))
     R, K, _, _ = problem.evaluate(np.zeros(problem.n_dofs), loads)
     t0 = time.perf_counter()
     problem.evaluate(np.zeros(problem.n_dofs), loads)
@@ -108,7 +113,8 @@ def convergence(sizes: list[float], geometry: ModuleGeometry) -> None:
     tips = []
     for h in sizes:
         problem = build(h, geometry)
-        res = solve_point(problem=problem, tip_force=(0, 0, -6.0), chamber_forces=(10.0, 0, 0))
+        res = solve_point(problem=problem, tip_force=(0, 0, -6.0),
+                          chamber_pressures=pressures(10.0))
         report(f"h = {h * 1e3:.2f} mm", res)
         tips.append(res.tip_displacement if res.converged else np.full(3, np.nan))
         del problem, res
@@ -136,7 +142,7 @@ def main() -> None:
     parser.add_argument("--convergence", action="store_true")
     parser.add_argument("--sizes", type=float, nargs=3, default=[0.004, 0.003, 0.00225])
     args = parser.parse_args()
-    geometry = ModuleGeometry()
+    geometry = fem_geometry(CONFIG)
     if args.solvers:
         solvers(args.h, geometry)
     elif args.five:

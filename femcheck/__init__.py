@@ -1,41 +1,45 @@
 """femcheck: a 3D nonlinear FEM of the pneumatic module, to check the rod model at chosen points.
 
-Geometry and meshing (``femcheck.geometry``, ``femcheck.mesh``) and physics and solver
-(``femcheck.material``, ``femcheck.pressure``, ``femcheck.solver``, ``femcheck.point``). The
-names below are imported lazily, on first use, so that importing femcheck never fails because
-one part (or an optional dependency such as gmsh) is missing; see ``femcheck/README.md``.
+Geometry and meshing (:mod:`femcheck.geometry`, :mod:`femcheck.mesh`: gmsh, in memory) and
+physics and solver (:mod:`femcheck.material`, :mod:`femcheck.pressure`, :mod:`femcheck.solver`,
+:mod:`femcheck.point`). femcheck imports nothing else of the project and reads or writes no
+file; chamber loads are pressures [Pa]. See ``docs/femcheck.md``.
+
+Examples
+--------
+>>> import femcheck
+>>> femcheck.Status.CONVERGED.message
+'converged'
 """
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from femcheck.errors import GeometryError, MeshError
+from femcheck.geometry import ClosedTube, ModuleGeometry, SolidCylinder, geometry_fields
+from femcheck.material import HoopReinforcement, Material, MaterialSet, neo_hookean, yeoh
+from femcheck.mesh import build_mesh, tip_centre_node
+from femcheck.point import FEMProblem, Loads, PointResult, module_materials, solve_point
+from femcheck.solver import SolverSettings, Status
 
-_EXPORTS = {
-    "errors": ("GeometryError", "MeshError"),
-    "geometry": ("ChamberBore", "ClosedTube", "Geometry", "ModuleGeometry", "Slab",
-                 "SolidCylinder", "geometry_fields"),
-    "mesh": ("build_mesh", "curve_bores", "default_cache_dir", "load_mesh", "mesh_cache_key",
-             "mesh_file", "tip_centre_node"),
-    "material": ("HoopReinforcement", "Material", "MaterialSet", "neo_hookean", "yeoh"),
-    "pressure": ("chamber_force_from_pressure", "pressure_from_chamber_force"),
-    "solver": ("NewtonOptions", "make_linear_solver", "newton_path"),
-    "point": ("DEFAULT_HOOP_MODULUS", "FEMProblem", "Loads", "PointResult", "module_materials",
-              "solve_point", "surface_cylinders"),
-}
-_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
-
-__all__ = sorted(_MODULE_OF)
-
-
-def __getattr__(name: str) -> Any:
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module 'femcheck' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"femcheck.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__all__ = [
+    "ClosedTube",
+    "FEMProblem",
+    "GeometryError",
+    "HoopReinforcement",
+    "Loads",
+    "Material",
+    "MaterialSet",
+    "MeshError",
+    "ModuleGeometry",
+    "PointResult",
+    "SolidCylinder",
+    "SolverSettings",
+    "Status",
+    "build_mesh",
+    "geometry_fields",
+    "module_materials",
+    "neo_hookean",
+    "solve_point",
+    "tip_centre_node",
+    "yeoh",
+]

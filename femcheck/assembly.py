@@ -136,6 +136,7 @@ def _edge_keys(a: np.ndarray, b: np.ndarray, nv: int) -> np.ndarray:
 def curve_to_cylinders(
     disc: Discretization,
     cylinders: Sequence[Cylinder],
+    *,
     rel_tol: float = 1e-4,
     min_jacobian_ratio: float = 0.1,
 ) -> int:
@@ -391,7 +392,7 @@ class Discretization:
                              copy=False)
 
     def assemble(self, u: np.ndarray, q: np.ndarray, constants: np.ndarray, K, R: np.ndarray,
-                 want_tangent: bool = True) -> float:
+                 *, want_tangent: bool = True) -> float:
         """Add the volume residual and tangent of the mixed hyperelastic form.
 
         Parameters
@@ -448,7 +449,19 @@ class Discretization:
         return {"principal_stretch": stretch, "cauchy_stress": sig, "von_mises": vm, "J": J}
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Full nodal displacement (n_nodes, 3) and scaled pressure from the free vector."""
+        """Full nodal displacement (n_nodes, 3) [m] and scaled pressure from the free vector.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Free unknowns.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(u, q)``: displacement (n_nodes, 3) [m] with zeros where fixed, and the scaled
+            pressure unknowns (p = (mu_ref / l) q).
+        """
         full = np.zeros(self.n_dofs)
         full[~self.fixed] = x
         return full[: 3 * self.n_nodes].reshape(-1, 3), full[3 * self.n_nodes :]

@@ -2,11 +2,11 @@
 
 Conventions (all SI, metres): the body axis is the z axis, the clamped base face lies in the
 plane z = 0 and the body hangs along -z to z = -length, exactly like the rod; the tip face centre
-is (0, 0, -length). Chamber k (1-based) of a module sits at the angle
-``pi + 2 pi (k - 1) / chamber_count`` about the axis, so chamber 1 is on the -x side and its
-pressure bends the module toward +x. The geometries are plain frozen dataclasses with no
-knowledge of any configuration file; ``validate()`` raises :class:`~femcheck.errors.GeometryError`
-before anything is meshed.
+is (0, 0, -length). femcheck does not place the chambers itself: a module is given the lab
+(x, y) centre of every chamber, chamber k (1-based) being the k-th centre and the boundary
+``chamber_k`` of the mesh. The geometries are plain frozen dataclasses with no knowledge of any
+configuration file and no default sizes; ``validate()`` raises
+:class:`~femcheck.errors.GeometryError` before anything is meshed.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ class Slab:
         return self.z_top - self.z_bottom
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ChamberBore:
     """The exact cylinder of one chamber (its bore), for curving straight-sided facets.
 
@@ -116,7 +116,7 @@ class ChamberBore:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ModuleGeometry:
     """The three-chamber pneumatic module (any chamber count), in metres.
 
@@ -129,16 +129,17 @@ class ModuleGeometry:
     Every plate is a disc of radius ``offset + outer_radius + cap_rim_width`` (the rim keeps the
     disc's edge off the tubes' outer walls, which a tangent disc would touch along a line).
 
+    All fields are keyword-only and required (the study's values live in the configuration).
+
     Attributes
     ----------
     length : float
         Module length, clamp face to tip face [m].
-    chamber_count : int
-        Number of tubes/chambers, evenly spaced about the axis.
     inner_radius, outer_radius : float
         Tube bore and outer radius [m].
-    offset : float
-        Distance of each tube axis from the module axis [m].
+    chamber_centres : tuple of (float, float)
+        Lab (x, y) position of each tube axis [m], chamber 1 first. femcheck trusts them: that
+        the tubes do not overlap is checked where the centres are made.
     base_cap_thickness, end_cap_thickness : float
         Thickness of the clamp-side and free-end caps [m].
     cap_rim_width : float
@@ -159,42 +160,55 @@ class ModuleGeometry:
         Small-strain Poisson's ratio of the ring material [-].
     """
 
-    length: float = 0.108
-    chamber_count: int = 3
-    inner_radius: float = 0.004
-    outer_radius: float = 0.0075
-    offset: float = 0.0113
-    base_cap_thickness: float = 0.004
-    end_cap_thickness: float = 0.004
-    cap_rim_width: float = 0.001
-    link_position_fractions: tuple[float, ...] = (0.25, 0.5, 0.75)
-    link_thickness: float = 0.003
-    rings_per_gap: int = 3
-    ring_width: float = 0.002
-    ring_thickness: float = 0.001
-    ring_youngs_modulus: float = 1.0e9
-    ring_poissons_ratio: float = 0.35
+    length: float
+    inner_radius: float
+    outer_radius: float
+    chamber_centres: tuple[tuple[float, float], ...]
+    base_cap_thickness: float
+    end_cap_thickness: float
+    cap_rim_width: float
+    link_position_fractions: tuple[float, ...]
+    link_thickness: float
+    rings_per_gap: int
+    ring_width: float
+    ring_thickness: float
+    ring_youngs_modulus: float
+    ring_poissons_ratio: float
 
     def __post_init__(self) -> None:
         object.__setattr__(
             self, "link_position_fractions", tuple(float(f) for f in self.link_position_fractions)
         )
+        object.__setattr__(
+            self, "chamber_centres",
+            tuple((float(x), float(y)) for x, y in np.asarray(self.chamber_centres,
+                                                              dtype=float).reshape(-1, 2)),
+        )
 
     # -- derived quantities -------------------------------------------------------------------
     @property
+    def chamber_count(self) -> int:
+        """Number of tubes/chambers [-]."""
+        return len(self.chamber_centres)
+
+    @property
+    def offset(self) -> float:
+        """Largest distance of a tube axis from the module axis [m].
+
+        Rounded to 1e-12 m, so that round-off in centres computed from angles does not change
+        the plates (and the mesh).
+        """
+        return round(max((math.hypot(x, y) for x, y in self.chamber_centres), default=0.0), 12)
+
+    @property
     def cap_radius(self) -> float:
-        """Radius of the caps and linking discs [m]."""
+        """Radius of the caps and linking discs, ``offset + outer_radius + cap_rim_width`` [m]."""
         return self.offset + self.outer_radius + self.cap_rim_width
 
     @property
     def chamber_length(self) -> float:
         """Length of each chamber between the caps [m]."""
         return self.length - self.base_cap_thickness - self.end_cap_thickness
-
-    @property
-    def chamber_area(self) -> float:
-        """Bore cross-section of one chamber, pi r_i^2 [m^2]; Fc = p * chamber_area."""
-        return math.pi * self.inner_radius**2
 
     @property
     def tube_wall_area(self) -> float:
@@ -205,16 +219,6 @@ class ModuleGeometry:
     def tip_centre(self) -> tuple[float, float, float]:
         """Centre of the tip face [m]."""
         return (0.0, 0.0, -self.length)
-
-    def chamber_angles(self) -> NDArray[np.float64]:
-        """Angle of each tube axis about the module axis, from +x toward +y [rad]."""
-        k = np.arange(self.chamber_count)
-        return np.pi + 2.0 * np.pi * k / self.chamber_count
-
-    def chamber_centres(self) -> NDArray[np.float64]:
-        """Tube axis positions (x, y), shape (chamber_count, 2) [m]."""
-        angles = self.chamber_angles()
-        return self.offset * np.column_stack([np.cos(angles), np.sin(angles)])
 
     def slabs(self) -> tuple[Slab, ...]:
         """The plates from the clamp downward: base cap, linking elements, end cap."""
@@ -245,8 +249,9 @@ class ModuleGeometry:
         """The exact bore cylinder of every chamber, chamber 1 first."""
         z_top, z_bottom = -self.base_cap_thickness, -self.length + self.end_cap_thickness
         return tuple(
-            ChamberBore(f"chamber_{k + 1}", float(x), float(y), self.inner_radius, z_top, z_bottom)
-            for k, (x, y) in enumerate(self.chamber_centres())
+            ChamberBore(name=f"chamber_{k + 1}", centre_x=float(x), centre_y=float(y),
+                        radius=self.inner_radius, z_top=z_top, z_bottom=z_bottom)
+            for k, (x, y) in enumerate(self.chamber_centres)
         )
 
     def volumes(self) -> dict[str, float]:
@@ -278,27 +283,19 @@ class ModuleGeometry:
         Raises
         ------
         GeometryError
-            Non-positive sizes, inner radius not below the outer one, tubes (or their rings) that
-            overlap, plates that overlap or leave the length, rings that do not fit their span.
+            Non-positive sizes, no chamber, inner radius not below the outer one, rings of
+            neighbouring tubes that overlap, plates that overlap or leave the length, rings that
+            do not fit their span. That the tubes themselves do not overlap is not checked here.
         """
         for name in ("length", "inner_radius", "outer_radius", "base_cap_thickness",
                      "end_cap_thickness", "cap_rim_width"):
             _require_positive(name, getattr(self, name))
-        if not (isinstance(self.chamber_count, int | np.integer) and self.chamber_count >= 1):
-            raise GeometryError("chamber_count", self.chamber_count, "must be an integer >= 1")
-        if not (math.isfinite(self.offset) and self.offset >= 0):
-            raise GeometryError("offset", self.offset, "must be a finite number >= 0 (m)")
+        if self.chamber_count < 1 or not np.all(np.isfinite(self.chamber_centres)):
+            raise GeometryError("chamber_centres", self.chamber_centres,
+                                "at least one finite (x, y) centre (m)")
         if self.inner_radius >= self.outer_radius:
             raise GeometryError("inner_radius", self.inner_radius,
                                 f"must be < outer_radius = {self.outer_radius} m")
-        if self.chamber_count >= 2:
-            spacing = 2.0 * self.offset * math.sin(math.pi / self.chamber_count)
-            if spacing <= 2.0 * self.outer_radius:
-                raise GeometryError(
-                    "offset", self.offset,
-                    f"tubes overlap: the tube spacing 2*offset*sin(pi/{self.chamber_count}) = "
-                    f"{spacing:.6g} m must exceed 2*outer_radius = {2 * self.outer_radius:.6g} m",
-                )
         if self.chamber_length <= 0:
             raise GeometryError(
                 "end_cap_thickness", self.end_cap_thickness,
@@ -346,7 +343,9 @@ class ModuleGeometry:
                 f"{shortest / self.rings_per_gap:.6g} m",
             )
         if self.chamber_count >= 2:
-            spacing = 2.0 * self.offset * math.sin(math.pi / self.chamber_count)
+            centres = np.asarray(self.chamber_centres)
+            gaps = np.linalg.norm(centres[:, None] - centres[None], axis=2)
+            spacing = float(gaps[~np.eye(self.chamber_count, dtype=bool)].min())
             ring_outer = self.outer_radius + self.ring_thickness
             if spacing <= 2.0 * ring_outer:
                 raise GeometryError(
@@ -368,8 +367,8 @@ class SolidCylinder:
         Cylinder length [m].
     """
 
-    radius: float = 0.01
-    length: float = 0.1
+    radius: float
+    length: float
 
     @property
     def tip_centre(self) -> tuple[float, float, float]:
@@ -391,7 +390,7 @@ class SolidCylinder:
         return self
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ClosedTube:
     """A thick-walled tube on the z axis closed by a solid cap at each end (Lamé check).
 
@@ -409,10 +408,10 @@ class ClosedTube:
         Thickness of each end cap [m].
     """
 
-    inner_radius: float = 0.004
-    outer_radius: float = 0.0075
-    length: float = 0.1
-    cap_thickness: float = 0.004
+    inner_radius: float
+    outer_radius: float
+    length: float
+    cap_thickness: float
 
     @property
     def tip_centre(self) -> tuple[float, float, float]:
@@ -421,8 +420,9 @@ class ClosedTube:
 
     def chamber_bores(self) -> tuple[ChamberBore, ...]:
         """The single bore, ``chamber_1``."""
-        return (ChamberBore("chamber_1", 0.0, 0.0, self.inner_radius, -self.cap_thickness,
-                            -self.length + self.cap_thickness),)
+        return (ChamberBore(name="chamber_1", centre_x=0.0, centre_y=0.0,
+                            radius=self.inner_radius, z_top=-self.cap_thickness,
+                            z_bottom=-self.length + self.cap_thickness),)
 
     def volumes(self) -> dict[str, float]:
         """Exact volume of the single group ``silicone`` [m^3]."""
@@ -446,8 +446,29 @@ class ClosedTube:
 Geometry = ModuleGeometry | SolidCylinder | ClosedTube
 
 
+def _plain(value: object) -> object:
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    return value
+
+
 def geometry_fields(geometry: Geometry) -> dict[str, object]:
-    """All fields of a geometry plus its kind, as plain JSON-ready values (for hashing/attrs)."""
-    fields = dataclasses.asdict(geometry)
-    fields = {k: list(v) if isinstance(v, tuple) else v for k, v in fields.items()}
+    """All fields of a geometry plus its kind, as plain JSON-ready values (for hashing/attrs).
+
+    Parameters
+    ----------
+    geometry : ModuleGeometry or SolidCylinder or ClosedTube
+        Any femcheck geometry.
+
+    Returns
+    -------
+    dict
+        ``kind`` (the class name) and every field; tuples become lists. Lengths in m.
+
+    Examples
+    --------
+    >>> geometry_fields(SolidCylinder(radius=0.01, length=0.1))
+    {'kind': 'SolidCylinder', 'radius': 0.01, 'length': 0.1}
+    """
+    fields = {k: _plain(v) for k, v in dataclasses.asdict(geometry).items()}
     return {"kind": type(geometry).__name__, **fields}

@@ -89,7 +89,8 @@ def _bulk_from(mu: float, nu: float) -> float:
 
 
 def neo_hookean(
-    youngs_modulus: float, poisson_ratio: float, density: float = 0.0, name: str = "neo-hookean"
+    youngs_modulus: float, poisson_ratio: float, *, density: float = 0.0,
+    name: str = "neo-hookean",
 ) -> Material:
     """Neo-Hookean material from small-strain constants.
 
@@ -107,6 +108,12 @@ def neo_hookean(
     Returns
     -------
     Material
+
+    Examples
+    --------
+    >>> silicone = neo_hookean(1.0e6, 0.25)
+    >>> round(silicone.C10), round(silicone.bulk_modulus)   # mu = 400 kPa, K = E / 1.5
+    (200000, 666667)
     """
     if not youngs_modulus > 0.0:
         raise ValueError(f"Young's modulus must be positive, got {youngs_modulus} Pa")
@@ -119,8 +126,9 @@ def neo_hookean(
 def yeoh(
     C10: float,
     C20: float,
-    C30: float = 0.0,
-    poisson_ratio: float = 0.49,
+    C30: float,
+    *,
+    poisson_ratio: float,
     density: float = 0.0,
     name: str = "yeoh",
 ) -> Material:
@@ -140,6 +148,11 @@ def yeoh(
     Returns
     -------
     Material
+
+    Examples
+    --------
+    >>> round(yeoh(1.0e5, 2.0e4, 0.0, poisson_ratio=0.25).youngs_modulus)   # 2 mu (1 + nu)
+    500000
     """
     return Material(
         C10=C10,
@@ -151,7 +164,7 @@ def yeoh(
     )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class HoopReinforcement:
     """Smeared circumferential fibres in the tube walls (the rings as a continuum).
 

@@ -12,19 +12,14 @@ A half model keeps the side y <= 0 of the symmetry plane y = 0, which holds the 
 and chamber 1; for three chambers it keeps half of chamber 1 and all of chamber 2. It is exact
 when every load acts in the x-z plane (chamber 1 and an x-z tip load).
 
-A node always sits exactly at the tip-face centre (0, 0, -length). Meshes are cached on disk by a
-SHA-256 of the geometry, the sizes, the half flag, the gmsh version and this module's format
-version; a cache hit does not call gmsh. gmsh keeps one global model per process: mesh from one
-thread at a time.
+A node always sits exactly at the tip-face centre (0, 0, -length). The mesh is built in memory
+and returned; this module reads and writes no file (caching meshes is the caller's business).
+gmsh keeps one global model per process: mesh from one thread at a time.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
-import os
-import tempfile
-from pathlib import Path
+import math
 
 import gmsh
 import meshio
@@ -32,7 +27,6 @@ import numpy as np
 import skfem
 from numpy.typing import NDArray
 from skfem.io.meshio import from_meshio
-from skfem.quadrature import get_quadrature
 
 from femcheck.errors import GeometryError, MeshError
 from femcheck.geometry import (
@@ -40,49 +34,15 @@ from femcheck.geometry import (
     Geometry,
     ModuleGeometry,
     SolidCylinder,
-    geometry_fields,
 )
 
-MESH_FORMAT_VERSION = 1
-"""Bumped whenever this module changes what it writes for the same inputs."""
-
-_MATERIAL_FIELDS = ("ring_youngs_modulus", "ring_poissons_ratio")
 _GMSH_TET, _GMSH_TRIANGLE = 4, 2
 
 
-def default_cache_dir() -> Path:
-    """Default mesh cache directory, ``~/.cache/softreach/meshes``."""
-    return Path.home() / ".cache" / "softreach" / "meshes"
-
-
-def mesh_cache_key(
-    geometry: Geometry, h: float, half: bool = False, chamber_h: float | None = None
-) -> str:
-    """SHA-256 (hex) identifying a mesh: geometry fields, sizes [m], half flag, gmsh version.
-
-    Material constants stored on the geometry (ring modulus and Poisson's ratio) do not change
-    the mesh and are left out.
-    """
-    fields = {k: v for k, v in geometry_fields(geometry).items() if k not in _MATERIAL_FIELDS}
-    payload = {
-        "geometry": fields,
-        "h": float(h),
-        "chamber_h": None if chamber_h is None else float(chamber_h),
-        "half": bool(half),
-        "gmsh": gmsh.__version__,
-        "format": MESH_FORMAT_VERSION,
-    }
-    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
-
-
 def build_mesh(
-    geometry: Geometry,
-    h: float,
-    half: bool = False,
-    cache_dir: str | os.PathLike[str] | None = None,
-    chamber_h: float | None = None,
+    geometry: Geometry, h: float, *, half: bool = False, chamber_h: float | None = None
 ) -> skfem.MeshTet:
-    """Mesh a geometry with first-order tetrahedra, or load the cached mesh.
+    """Mesh a geometry with first-order tetrahedra, in memory (gmsh, no file).
 
     Parameters
     ----------
@@ -92,8 +52,6 @@ def build_mesh(
         Target element size [m].
     half : bool
         Mesh only the half y <= 0 of the symmetry plane y = 0 and add the boundary ``symmetry``.
-    cache_dir : path-like, optional
-        Mesh cache directory; default :func:`default_cache_dir`.
     chamber_h : float, optional
         Smaller element size on the chamber walls [m], growing to ``h`` one wall thickness away.
 
@@ -108,77 +66,26 @@ def build_mesh(
         The geometry or a size is invalid (raised before gmsh runs).
     MeshError
         gmsh failed on a valid geometry.
-    """
-    return load_mesh(mesh_file(geometry, h, half, cache_dir, chamber_h))
 
-
-def mesh_file(
-    geometry: Geometry,
-    h: float,
-    half: bool = False,
-    cache_dir: str | os.PathLike[str] | None = None,
-    chamber_h: float | None = None,
-) -> Path:
-    """Path of the cached ``.msh`` file for these inputs, meshing first on a cache miss.
-
-    Parameters are those of :func:`build_mesh`.
+    Examples
+    --------
+    >>> mesh = build_mesh(SolidCylinder(radius=0.01, length=0.02), 0.01)
+    >>> sorted(mesh.boundaries), sorted(mesh.subdomains)
+    (['clamp', 'tip'], ['silicone'])
     """
     geometry.validate()
     if not (np.isfinite(h) and h > 0):
         raise GeometryError("h", h, "the mesh size must be a finite number > 0 (m)")
     if chamber_h is not None and not (np.isfinite(chamber_h) and 0 < chamber_h <= h):
         raise GeometryError("chamber_h", chamber_h, f"must be > 0 and <= h = {h} m")
-    directory = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    path = directory / f"{mesh_cache_key(geometry, h, half, chamber_h)}.msh"
-    if not path.exists():
-        directory.mkdir(parents=True, exist_ok=True)
-        mesh = _generate(geometry, h, half, chamber_h)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".msh", dir=directory)
-        os.close(fd)
-        try:
-            meshio.write(tmp, mesh, file_format="gmsh22", binary=True)
-            os.replace(tmp, path)
-        finally:
-            Path(tmp).unlink(missing_ok=True)
-    return path
-
-
-def load_mesh(path: str | os.PathLike[str]) -> skfem.MeshTet:
-    """Read a mesh written by :func:`mesh_file` into scikit-fem, with its named groups.
-
-    Parameters
-    ----------
-    path : path-like
-        A ``.msh`` file.
-
-    Returns
-    -------
-    skfem.MeshTet
-        The mesh; meshio's ``gmsh:*`` bookkeeping sets are dropped.
-    """
-    mesh = from_meshio(meshio.read(path, file_format="gmsh"))
+    mesh = from_meshio(_generate(geometry, h, half, chamber_h))
     subdomains = {k: v for k, v in (mesh.subdomains or {}).items() if not k.startswith("gmsh:")}
     boundaries = {k: v for k, v in (mesh.boundaries or {}).items() if not k.startswith("gmsh:")}
     return skfem.MeshTet(mesh.p, mesh.t, _boundaries=boundaries, _subdomains=subdomains)
 
 
-def curve_bores(
-    mesh: skfem.MeshTet, geometry: Geometry, min_jacobian_ratio: float = 0.1
-) -> skfem.MeshTet2:
-    """Quadratic (isoparametric) copy of a mesh whose chamber walls are exact cylinders.
-
-    The mid-side nodes of every edge of a lateral bore facet (a facet of ``chamber_k`` that does
-    not lie in the plane of either flat end of the bore) are moved radially onto the bore
-    cylinder; all other mid-side nodes stay at the straight edge midpoints, so the flat ends stay
-    flat and gain a circular rim. Use it for P2 fields so that the pressure acts on the true bore:
-    the cap's projected area, which sets the chamber force p * pi * r_i^2, is then exact to
-    O(h^4) instead of short by about (h / r_i)^2 / 6.
-
-    Moving a mid-side node pushes it into the solid by the sagitta (about c^2 / (8 r_i) for an
-    edge of length c), which can invert a flat tetrahedron at the wall. Wherever the Jacobian of
-    a curved element drops below ``min_jacobian_ratio`` times its straight value at any sample
-    point (vertices, edge midpoints and a degree-4 quadrature rule), the moves of that element's
-    edges are undone and the bore stays polygonal there.
+def tip_centre_node(mesh: skfem.MeshTet, geometry: Geometry) -> int:
+    """Index of the vertex at the tip-face centre (0, 0, -length).
 
     Parameters
     ----------
@@ -186,65 +93,11 @@ def curve_bores(
         A mesh from :func:`build_mesh` of ``geometry``.
     geometry : ModuleGeometry or SolidCylinder or ClosedTube
         The geometry it was built from.
-    min_jacobian_ratio : float
-        Smallest allowed ratio of curved to straight Jacobian determinant [-].
 
     Returns
     -------
-    skfem.MeshTet2
-        Same vertices, elements and named groups; curved bores.
-    """
-    curved = skfem.MeshTet2.from_mesh(mesh)
-    curved = curved.with_boundaries(dict(mesh.boundaries or {}))
-    curved = curved.with_subdomains(dict(mesh.subdomains or {}))
-    straight = curved.doflocs.copy()
-    edge_dofs = curved.dofs.edge_dofs[0]
-    moved_edges = []
-    for bore in geometry.chamber_bores():
-        if bore.name not in (mesh.boundaries or {}):
-            continue
-        facets = np.asarray(mesh.boundaries[bore.name])
-        heights = mesh.p[2, mesh.facets[:, facets]]
-        tol = 1e-9 * geometry.length
-        on_top = np.all(np.abs(heights - bore.z_top) < tol, axis=0)
-        on_bottom = np.all(np.abs(heights - bore.z_bottom) < tol, axis=0)
-        edges = np.unique(mesh.f2e[:, facets[~(on_top | on_bottom)]])
-        curved.doflocs[:, edge_dofs[edges]] = bore.project(straight[:, edge_dofs[edges]])
-        moved_edges.append(edges)
-    if not moved_edges:
-        return curved
-    moved = np.zeros(mesh.edges.shape[1], dtype=bool)
-    moved[np.concatenate(moved_edges)] = True
-    while True:
-        candidates = np.nonzero(moved[mesh.t2e].any(axis=0))[0]
-        ratio = _jacobian_ratio(curved, straight, candidates)
-        bad_edges = mesh.t2e[:, candidates[ratio < min_jacobian_ratio]].ravel()
-        bad_edges = bad_edges[moved[bad_edges]]
-        if bad_edges.size == 0:
-            return curved
-        curved.doflocs[:, edge_dofs[bad_edges]] = straight[:, edge_dofs[bad_edges]]
-        moved[bad_edges] = False
-
-
-def _jacobian_ratio(
-    curved: skfem.MeshTet2, straight: NDArray[np.float64], elements: NDArray[np.int64]
-) -> NDArray[np.float64]:
-    """Smallest det(dx/dX) of each P2 element over sample points, over its straight value."""
-    element = skfem.ElementTetP2()
-    quadrature, _ = get_quadrature(element.refdom, 4)
-    points = np.hstack([element.doflocs.T, quadrature])
-    gradients = np.array([element.lbasis(points, i)[1] for i in range(len(element.doflocs))])
-    dofs = curved.dofs.element_dofs[:, elements]
-
-    def determinant(locations: NDArray[np.float64]) -> NDArray[np.float64]:
-        jac = np.einsum("aie,ibq->abeq", locations[:, dofs], gradients)
-        return np.linalg.det(np.moveaxis(jac, (0, 1), (-2, -1)))
-
-    return (determinant(curved.doflocs) / determinant(straight)).min(axis=1)
-
-
-def tip_centre_node(mesh: skfem.MeshTet, geometry: Geometry) -> int:
-    """Index of the vertex at the tip-face centre (0, 0, -length).
+    int
+        Vertex index.
 
     Raises
     ------
@@ -309,7 +162,7 @@ def _build_solids(geometry: Geometry) -> list[tuple[str, int]]:
     if not isinstance(geometry, ModuleGeometry):
         raise TypeError(f"cannot mesh a {type(geometry).__name__}")
     pieces: list[tuple[str, int]] = []
-    centres = geometry.chamber_centres()
+    centres = _counterclockwise(geometry.chamber_centres)
     for slab in geometry.slabs():
         disc = occ.addCylinder(0, 0, slab.z_bottom, 0, 0, slab.thickness, geometry.cap_radius)
         if slab.kind == "link":
@@ -328,6 +181,13 @@ def _build_solids(geometry: Geometry) -> list[tuple[str, int]]:
                                              geometry.outer_radius,
                                              geometry.outer_radius + geometry.ring_thickness)))
     return pieces
+
+
+def _counterclockwise(centres: tuple[tuple[float, float], ...]) -> list[tuple[float, float]]:
+    """The centres counterclockwise about the axis from the first: gmsh then meshes the same
+    module the same way however its chambers are numbered."""
+    first = math.atan2(centres[0][1], centres[0][0])
+    return sorted(centres, key=lambda c: (math.atan2(c[1], c[0]) - first) % (2.0 * math.pi))
 
 
 def _halve(pieces: list[tuple[str, int]]) -> list[tuple[str, int]]:

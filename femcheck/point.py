@@ -1,14 +1,14 @@
 """One-call nonlinear solve of a femcheck mesh at one load point.
 
-``solve_point(mesh, geometry, material, tip_force=(0, 0, -Fe), chamber_forces=(Fc, 0, 0))``
+``solve_point(mesh, geometry, material, tip_force=(0, 0, -Fe), chamber_pressures=(p1, 0, 0))``
 builds (or reuses) a :class:`FEMProblem`, follows the load from the previous point (or from the
 unloaded state) with the load-stepping Newton method of :mod:`femcheck.solver` and returns a
-:class:`PointResult`.
+:class:`PointResult`. Chamber loads are pressures [Pa]; turning a chamber force into a pressure
+is the caller's business.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -25,10 +25,16 @@ from femcheck.material import (
     neo_hookean,
 )
 from femcheck.pressure import FacetSet
-from femcheck.solver import LinearSolver, NewtonOptions, make_linear_solver, newton_path
+from femcheck.solver import (
+    LinearSolver,
+    SolverSettings,
+    Status,
+    make_linear_solver,
+    newton_path,
+)
 
-__all__ = ["DEFAULT_HOOP_MODULUS", "FEMProblem", "Loads", "PointResult", "module_materials",
-           "solve_point", "surface_cylinders"]
+__all__ = ["FEMProblem", "Loads", "PointResult", "module_materials", "solve_point",
+           "surface_cylinders"]
 
 
 def surface_cylinders(geometry) -> list[Cylinder]:
@@ -37,12 +43,19 @@ def surface_cylinders(geometry) -> list[Cylinder]:
     Parameters
     ----------
     geometry : ModuleGeometry or SolidCylinder or ClosedTube or None
+        Lengths in m; ``None`` gives no cylinder.
 
     Returns
     -------
     list of Cylinder
         Chamber bores, tube outer walls, ring outer walls and plate rims for a module; the
         outer surface for a solid cylinder; bore and outer surface for a closed tube.
+
+    Examples
+    --------
+    >>> from femcheck.geometry import SolidCylinder
+    >>> surface_cylinders(SolidCylinder(radius=0.01, length=0.1))
+    [Cylinder(cx=0.0, cy=0.0, radius=0.01)]
     """
     if geometry is None:
         return []
@@ -53,7 +66,7 @@ def surface_cylinders(geometry) -> list[Cylinder]:
                 Cylinder(0.0, 0.0, geometry.outer_radius)]
     if isinstance(geometry, ModuleGeometry):
         out = [Cylinder(0.0, 0.0, geometry.cap_radius)]
-        for cx, cy in geometry.chamber_centres():
+        for cx, cy in geometry.chamber_centres:
             out.append(Cylinder(float(cx), float(cy), geometry.inner_radius))
             out.append(Cylinder(float(cx), float(cy), geometry.outer_radius))
             if geometry.rings_per_gap > 0:
@@ -63,21 +76,14 @@ def surface_cylinders(geometry) -> list[Cylinder]:
     raise TypeError(f"unknown geometry type {type(geometry).__name__}")
 
 
-DEFAULT_HOOP_MODULUS = 2.0e7
-"""Default smeared hoop reinforcement of the chamber walls [Pa] (about 40 × the silicone's E).
-
-The discrete rings of the default geometry cover a quarter of each span and none of the links:
-with them alone the pressurised chambers balloon between the rings and at the links and Newton
-finds no equilibrium past ~65 % of Fc = 10 N (6 rings per span: ~89 %). The hoop fibres stand
-for the rings' purpose (no radial expansion anywhere along the chamber); smeared over the wall,
-the default rings alone would amount to 1 GPa × (1/3.5) × (6/23.5) ≈ 73 MPa.
-"""
-
-
-def module_materials(geometry, youngs_modulus: float, poisson_ratio: float,
-                     density: float = 0.0, silicone: Material | None = None,
-                     hoop_modulus: float | None = DEFAULT_HOOP_MODULUS) -> MaterialSet:
+def module_materials(geometry, youngs_modulus: float, poisson_ratio: float, *,
+                     density: float, hoop_modulus: float | None,
+                     silicone: Material | None = None) -> MaterialSet:
     """Silicone everywhere, rings with the geometry's own modulus (Neo-Hookean).
+
+    The discrete rings of a module alone do not keep a pressurised chamber from ballooning
+    between them; the smeared hoop fibres (``hoop_modulus``) stand for their purpose along the
+    whole chamber (see ``docs/femcheck.md``).
 
     Parameters
     ----------
@@ -98,21 +104,32 @@ def module_materials(geometry, youngs_modulus: float, poisson_ratio: float,
     Returns
     -------
     MaterialSet
+
+    Examples
+    --------
+    >>> from femcheck.geometry import ClosedTube
+    >>> tube = ClosedTube(inner_radius=0.004, outer_radius=0.0075, length=0.1,
+    ...                   cap_thickness=0.004)
+    >>> materials = module_materials(tube, 1.0e6, 0.45, density=0.0, hoop_modulus=2.0e7)
+    >>> materials.reinforcement.modulus, materials.reinforcement.centres
+    (20000000.0, ((0.0, 0.0),))
     """
-    base = silicone or neo_hookean(youngs_modulus, poisson_ratio, density, name="silicone")
+    base = silicone or neo_hookean(youngs_modulus, poisson_ratio, density=density,
+                                     name="silicone")
     rings = {}
     if isinstance(geometry, ModuleGeometry) and geometry.rings_per_gap > 0:
         rings["rings"] = neo_hookean(geometry.ring_youngs_modulus, geometry.ring_poissons_ratio,
-                                     density, name="rings")
+                                     density=density, name="rings")
     fibres = None
     centres: tuple[tuple[float, float], ...] = ()
     if isinstance(geometry, ModuleGeometry):
-        centres = tuple((float(x), float(y)) for x, y in geometry.chamber_centres())
+        centres = geometry.chamber_centres
     elif isinstance(geometry, ClosedTube):
         centres = ((0.0, 0.0),)
     if hoop_modulus and centres:
-        fibres = HoopReinforcement(hoop_modulus, centres, geometry.inner_radius,
-                                   geometry.outer_radius)
+        fibres = HoopReinforcement(modulus=hoop_modulus, centres=centres,
+                                   inner_radius=geometry.inner_radius,
+                                   outer_radius=geometry.outer_radius)
     return MaterialSet(default=base, by_subdomain=rings, reinforcement=fibres)
 
 
@@ -136,11 +153,47 @@ class Loads:
 
     @staticmethod
     def zero(names: Sequence[str]) -> Loads:
-        """No load on the given chambers."""
+        """No load on the given chambers.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Chamber boundary names.
+
+        Returns
+        -------
+        Loads
+            Zero tip force [N], pressures [Pa] and gravity [m/s^2].
+
+        Examples
+        --------
+        >>> Loads.zero(["chamber_1"]).pressures
+        {'chamber_1': 0.0}
+        """
         return Loads(np.zeros(3), dict.fromkeys(names, 0.0), np.zeros(3))
 
     def blend(self, other: Loads, lam: float) -> Loads:
-        """``self + lam (other - self)``."""
+        """The loads ``self + lam (other - self)`` on the linear path to ``other``.
+
+        Parameters
+        ----------
+        other : Loads
+            End of the path.
+        lam : float
+            Path fraction [-].
+
+        Returns
+        -------
+        Loads
+
+        Examples
+        --------
+        >>> zero = Loads.zero(["chamber_1"])
+        >>> full = Loads(np.array([0.0, 0.0, -6.0]), {"chamber_1": 2.0e5}, np.zeros(3))
+        >>> half = zero.blend(full, 0.5)
+        >>> half.tip_force.tolist(), half.pressures
+        ([0.0, 0.0, -3.0], {'chamber_1': 100000.0})
+        """
         names = set(self.pressures) | set(other.pressures)
         return Loads(
             self.tip_force + lam * (other.tip_force - self.tip_force),
@@ -159,9 +212,9 @@ class FEMProblem:
         First-order mesh with boundaries ``clamp``, ``tip`` (and optionally ``chamber_k``,
         ``symmetry``) and optional subdomains.
     geometry : ModuleGeometry or SolidCylinder or ClosedTube or None
-        Used to curve the P2 nodes onto the exact cylinders and to convert chamber forces.
+        Used to curve the P2 nodes onto the exact cylinders and to check mirrored chambers.
     material : Material or MaterialSet
-        Constitutive law(s).
+        Constitutive law(s), required (no default material).
     linear_solver : {"pardiso", "superlu"}
         Sparse direct solver.
     curve : bool
@@ -176,13 +229,12 @@ class FEMProblem:
         True when the mesh has a ``symmetry`` boundary (u_y = 0 there, loads halved).
     """
 
-    def __init__(self, mesh, geometry=None, material: Material | MaterialSet | None = None,
+    def __init__(self, mesh, geometry, material: Material | MaterialSet, *,
                  linear_solver: str = "pardiso", curve: bool = True,
                  fixed: Mapping[str, Sequence[int]] | None = None) -> None:
         t0 = time.perf_counter()
         self.mesh, self.geometry = mesh, geometry
-        self.materials = as_material_set(material if material is not None
-                                         else neo_hookean(0.475e6, 0.49))
+        self.materials = as_material_set(material)
         boundaries = mesh.boundaries or {}
         if "tip" not in boundaries:
             raise KeyError(f"mesh has no boundary 'tip' (has {sorted(boundaries)})")
@@ -222,14 +274,7 @@ class FEMProblem:
         """Number of free unknowns (displacement and pressure)."""
         return self.disc.n_free
 
-    def chamber_radius(self, name: str) -> float:
-        """Bore radius of chamber ``name`` [m] from the geometry."""
-        for bore in self.geometry.chamber_bores() if self.geometry is not None else ():
-            if bore.name == name:
-                return bore.radius
-        raise KeyError(f"geometry has no chamber {name!r}")
-
-    def make_loads(self, tip_force=(0.0, 0.0, 0.0), chamber_pressures=None, chamber_forces=None,
+    def make_loads(self, tip_force=(0.0, 0.0, 0.0), chamber_pressures=None,
                    gravity=None) -> Loads:
         """Validated :class:`Loads` for this mesh.
 
@@ -239,8 +284,6 @@ class FEMProblem:
             Total tip force (3,) [N].
         chamber_pressures : sequence or mapping, optional
             Pressures [Pa], either ``(p1, p2, ...)`` for ``chamber_1, chamber_2, ...`` or a mapping.
-        chamber_forces : sequence or mapping, optional
-            Chamber forces Fc [N], converted with ``p = Fc / (π r_i²)``; exclusive with pressures.
         gravity : sequence of float, optional
             Acceleration (3,) [m/s^2], e.g. ``(0, 0, -9.81)``.
 
@@ -253,17 +296,12 @@ class FEMProblem:
         ValueError
             Loads a half model cannot carry, or a loaded chamber missing from the mesh.
         """
-        if chamber_pressures is not None and chamber_forces is not None:
-            raise ValueError("give chamber_pressures or chamber_forces, not both")
         pressures: dict[str, float] = {}
-        given = chamber_pressures if chamber_pressures is not None else chamber_forces
+        given = chamber_pressures
         if given is not None:
             if not isinstance(given, Mapping):
                 given = {f"chamber_{k + 1}": v for k, v in enumerate(given)}
-            for name, v in given.items():
-                v = float(v)
-                pressures[name] = v if chamber_forces is None else v / (
-                    math.pi * self.chamber_radius(name) ** 2)
+            pressures = {name: float(v) for name, v in given.items()}
         tip = np.asarray(tip_force, dtype=float).reshape(3)
         g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float).reshape(3)
         if self.half and (tip[1] != 0.0 or g[1] != 0.0):
@@ -312,10 +350,11 @@ class FEMProblem:
         u, q = self.disc.split(x)
         self.K.data[:] = 0.0
         R = np.zeros(self.disc.n_free)
-        min_j = self.disc.assemble(u, q, self.constants, self.K, R, want_tangent)
+        min_j = self.disc.assemble(u, q, self.constants, self.K, R, want_tangent=want_tangent)
         ext = np.zeros(self.disc.n_free)
         for name, facets in self.chambers.items():
-            facets.assemble_follower(u, loads.pressures.get(name, 0.0), self.K, ext, want_tangent)
+            facets.assemble_follower(u, loads.pressures.get(name, 0.0), self.K, ext,
+                                     want_tangent=want_tangent)
         for c in range(3):
             if loads.tip_force[c] != 0.0:
                 ext -= loads.tip_force[c] * self._tip_unit[c]
@@ -325,7 +364,18 @@ class FEMProblem:
         return R, self.K, min_j, float(np.linalg.norm(ext))
 
     def tip_displacement(self, x: np.ndarray) -> np.ndarray:
-        """Area-weighted mean displacement of the tip face (its centre) [m], shape (3,)."""
+        """Area-weighted mean displacement of the tip face (its centre) [m], shape (3,).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Free unknowns (a result's ``state``).
+
+        Returns
+        -------
+        numpy.ndarray
+            (3,) [m]; ``u_y`` is 0 in a half model.
+        """
         u, _ = self.disc.split(x)
         out = self.tip_weights @ u / self.tip_area
         if self.half:
@@ -351,12 +401,13 @@ class PointResult:
         Accepted load steps.
     wall_time : float
         Wall time of this call [s] (set-up included when the problem was built here).
-    converged : bool
-        Full load reached; a partial load is never reported as converged.
+    status : Status
+        How the path ended; :attr:`Status.CONVERGED` only at full load.
+    detail : str
+        Where and why the last load step failed ("" when converged).
     load_fraction : float
-        Fraction of the path from the previous point (or from zero) reached [-].
-    reason : str
-        Why it stopped short ("" if converged).
+        Fraction of the path from the previous point (or from zero) reached [-]; kept when
+        the point stops short.
     residual_norm : float
         Final residual norm [N].
     assembly_time_per_iteration, solve_time_per_iteration : float
@@ -387,9 +438,9 @@ class PointResult:
     newton_iterations: int
     load_steps: int
     wall_time: float
-    converged: bool
+    status: Status
+    detail: str
     load_fraction: float
-    reason: str
     residual_norm: float
     assembly_time_per_iteration: float
     solve_time_per_iteration: float
@@ -402,6 +453,18 @@ class PointResult:
     loads: Loads
     state: np.ndarray = field(repr=False)
     problem: FEMProblem = field(repr=False)
+
+    @property
+    def converged(self) -> bool:
+        """True when the full load was reached (``status`` is ``CONVERGED``)."""
+        return self.status is Status.CONVERGED
+
+    @property
+    def reason(self) -> str:
+        """Why the point stopped short: the status message and the detail ("" if converged)."""
+        if self.converged:
+            return ""
+        return f"{self.status.message} ({self.detail})" if self.detail else self.status.message
 
     def to_meshio(self):
         """Deformed first-order mesh with displacement, stretch and stress fields.
@@ -428,7 +491,7 @@ class PointResult:
         )
 
 
-class _Path:
+class _Loading:
     """The load path ``start + lam (target - start)`` as a system for :func:`newton_path`."""
 
     def __init__(self, problem: FEMProblem, start: Loads, target: Loads) -> None:
@@ -439,9 +502,9 @@ class _Path:
 
 
 def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | None = None, *,
-                tip_force=(0.0, 0.0, 0.0), chamber_pressures=None, chamber_forces=None,
+                tip_force=(0.0, 0.0, 0.0), chamber_pressures=None,
                 gravity=None, previous: PointResult | None = None,
-                problem: FEMProblem | None = None, options: NewtonOptions | None = None,
+                problem: FEMProblem | None = None, settings: SolverSettings | None = None,
                 linear_solver: str = "pardiso") -> PointResult:
     """Solve the nonlinear static problem at one load point.
 
@@ -453,21 +516,19 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
     geometry : ModuleGeometry or SolidCylinder or ClosedTube, optional
         Geometry the mesh was built from (curving, chamber radii).
     material : Material or MaterialSet, optional
-        Default: Neo-Hookean E = 0.475 MPa, ν = 0.49.
+        Constitutive law(s); required when the problem is built here.
     tip_force : sequence of float
         Total tip force (3,) [N], e.g. ``(0, 0, -Fe)``.
     chamber_pressures : sequence or mapping, optional
         Follower pressures [Pa] of ``chamber_1, chamber_2, ...``.
-    chamber_forces : sequence or mapping, optional
-        Chamber forces Fc [N] (``p = Fc / (π r_i²)``), instead of pressures.
     gravity : sequence of float, optional
         (3,) [m/s^2]; acts on each material's density.
     previous : PointResult, optional
         Converged or partial result on the same problem: its state and loads start the path.
     problem : FEMProblem, optional
         Reuse a built problem.
-    options : NewtonOptions, optional
-        Tolerances and step control.
+    settings : SolverSettings, optional
+        Tolerances and step control; default ``SolverSettings()``.
     linear_solver : {"pardiso", "superlu"}
         Used when the problem is built here.
 
@@ -482,14 +543,16 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
     if problem is None:
         if mesh is None:
             raise ValueError("give a mesh, a problem or a previous result")
+        if material is None:
+            raise ValueError("give the material with the mesh")
         problem = FEMProblem(mesh, geometry, material, linear_solver=linear_solver)
         setup = problem.setup_time
-    target = problem.make_loads(tip_force, chamber_pressures, chamber_forces, gravity)
+    target = problem.make_loads(tip_force, chamber_pressures, gravity)
     if previous is not None and previous.problem is problem:
         start, x0 = previous.loads, previous.state
     else:
         start, x0 = Loads.zero(list(problem.chambers)), np.zeros(problem.n_dofs)
-    path = newton_path(_Path(problem, start, target), x0, problem.solver, options)
+    path = newton_path(_Loading(problem, start, target), x0, problem.solver, settings=settings)
     reached = start.blend(target, path.load_fraction)
     u, q = problem.disc.split(path.x)
     fields = problem.disc.element_fields(u, q, problem.constants)
@@ -501,9 +564,9 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
         newton_iterations=path.newton_iterations,
         load_steps=path.load_steps,
         wall_time=time.perf_counter() - t0,
-        converged=path.converged,
+        status=path.status,
+        detail=path.detail,
         load_fraction=path.load_fraction,
-        reason=path.reason,
         residual_norm=path.residual_norm,
         assembly_time_per_iteration=path.assembly_time / max(path.assemblies, 1),
         solve_time_per_iteration=path.solve_time / max(path.solves, 1),

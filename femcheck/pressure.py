@@ -11,47 +11,19 @@ and its (non-symmetric) derivative with respect to the displacement of node b is
 
     dR_a/du_b = p ∫ N_a (N_b,t [x_s]_× - N_b,s [x_t]_×) ds dt,
 
-where ``[v]_×`` is the cross-product matrix. Chamber pressure and chamber force are linked by
-``Fc = p π r_i²``.
+where ``[v]_×`` is the cross-product matrix. Loads are pressures [Pa]; the axial force a chamber
+really carries in a deformed state is measured by :meth:`FacetSet.resultant` (p times the
+deformed bore area), not assumed.
 """
 
 from __future__ import annotations
-
-import math
 
 import numba as nb
 import numpy as np
 
 from femcheck.assembly import TRI_QP, TRI_QW, Discretization, p2_tri_shape, scatter
 
-__all__ = [
-    "FacetSet",
-    "chamber_force_from_pressure",
-    "pressure_from_chamber_force",
-]
-
-
-def pressure_from_chamber_force(force: float, inner_radius: float) -> float:
-    """Chamber pressure that gives the chamber force ``Fc = p π r_i²``.
-
-    Parameters
-    ----------
-    force : float
-        Fc [N].
-    inner_radius : float
-        Chamber radius r_i [m].
-
-    Returns
-    -------
-    float
-        p [Pa].
-    """
-    return force / (math.pi * inner_radius**2)
-
-
-def chamber_force_from_pressure(pressure: float, inner_radius: float) -> float:
-    """Chamber force ``Fc = p π r_i²`` [N] of a pressure p [Pa] in a bore of radius r_i [m]."""
-    return pressure * math.pi * inner_radius**2
+__all__ = ["FacetSet"]
 
 
 class FacetSet:
@@ -118,10 +90,23 @@ class FacetSet:
         return out
 
     def resultant(self, pressure: float, u: np.ndarray | None = None) -> np.ndarray:
-        """Resultant force of the pressure on the solid, ``-p ∫ n da`` [N], shape (3,)."""
+        """Resultant force of the pressure on the solid, ``-p ∫ n da`` [N], shape (3,).
+
+        Parameters
+        ----------
+        pressure : float
+            p [Pa].
+        u : numpy.ndarray, optional
+            Nodal displacement (n_nodes, 3) [m]; reference configuration when omitted.
+
+        Returns
+        -------
+        numpy.ndarray
+            The force [N] (zero for a closed cavity; p times the deformed area for one face).
+        """
         return -pressure * self.area_vectors(u).sum(axis=(0, 1))
 
-    def assemble_follower(self, u: np.ndarray, pressure: float, K, R: np.ndarray,
+    def assemble_follower(self, u: np.ndarray, pressure: float, K, R: np.ndarray, *,
                           want_tangent: bool = True) -> None:
         """Add the follower-pressure residual and tangent.
 

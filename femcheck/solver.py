@@ -7,6 +7,7 @@ the norm of the external load at ``lam`` that the relative tolerance is measured
 
 from __future__ import annotations
 
+import enum
 import logging
 import time
 from dataclasses import dataclass, field
@@ -19,13 +20,53 @@ import scipy.sparse.linalg as spla
 _log = logging.getLogger(__name__)
 
 __all__ = [
-    "NewtonOptions",
     "PardisoSolver",
-    "PathResult",
+    "SolverSettings",
+    "Status",
     "SuperLUSolver",
     "make_linear_solver",
     "newton_path",
 ]
+
+
+class Status(enum.IntEnum):
+    """How a load path ended: the one status vocabulary of femcheck.
+
+    ``CONVERGED`` is the only success. A path that stops short ends with
+    ``LOAD_STEP_TOO_SMALL`` or ``MAX_LOAD_STEPS``; the other members name why a single load step
+    failed (the detail text of a result says which one forced the cut-backs).
+
+    Examples
+    --------
+    >>> Status.CONVERGED.message
+    'converged'
+    >>> Status(2).name, bool(Status.CONVERGED), bool(Status.MAX_LOAD_STEPS)
+    ('MAX_LOAD_STEPS', False, True)
+    """
+
+    CONVERGED = 0
+    LOAD_STEP_TOO_SMALL = 1
+    MAX_LOAD_STEPS = 2
+    MAX_ITERATIONS = 3
+    INVERTED_ELEMENT = 4
+    LINE_SEARCH_FAILED = 5
+    LINEAR_SOLVE_FAILED = 6
+
+    @property
+    def message(self) -> str:
+        """One line saying what the status means."""
+        return _MESSAGES[self]
+
+
+_MESSAGES = {
+    Status.CONVERGED: "converged",
+    Status.LOAD_STEP_TOO_SMALL: "load step cut below the minimum without converging",
+    Status.MAX_LOAD_STEPS: "too many load steps without reaching full load",
+    Status.MAX_ITERATIONS: "no convergence within the maximum Newton iterations",
+    Status.INVERTED_ELEMENT: "an element inverted (det F <= 0) in the predicted state",
+    Status.LINE_SEARCH_FAILED: "line search failed (det F <= 0 or no residual decrease)",
+    Status.LINEAR_SOLVE_FAILED: "linear solve failed (singular tangent)",
+}
 
 
 class LinearSolver(Protocol):
@@ -119,12 +160,39 @@ class SuperLUSolver:
     name = "superlu"
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
-        """Solve ``A x = b`` with ``splu`` (MMD on AᵀA + A ordering)."""
+        """Solve ``A x = b`` with ``splu`` (MMD on AᵀA + A ordering).
+
+        Parameters
+        ----------
+        A : scipy.sparse.csr_matrix
+            Square matrix.
+        b : numpy.ndarray
+            Right-hand side.
+
+        Returns
+        -------
+        numpy.ndarray
+            x, in the units of ``b`` over those of ``A``.
+        """
         return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(b)
 
 
 def make_linear_solver(name: str) -> LinearSolver:
     """Linear solver by name: ``"pardiso"`` (default, fast) or ``"superlu"``.
+
+    Parameters
+    ----------
+    name : {"pardiso", "superlu"}
+        Which solver.
+
+    Returns
+    -------
+    LinearSolver
+
+    Examples
+    --------
+    >>> make_linear_solver("superlu").name
+    'superlu'
 
     Raises
     ------
@@ -138,77 +206,60 @@ def make_linear_solver(name: str) -> LinearSolver:
     raise ValueError(f"linear solver {name!r}: use 'pardiso' or 'superlu'")
 
 
-@dataclass(frozen=True)
-class NewtonOptions:
-    """Tolerances and step control of :func:`newton_path`.
+@dataclass(frozen=True, kw_only=True)
+class SolverSettings:
+    """Tolerances and step control of :func:`newton_path` (the names of rodsim's settings).
 
     Attributes
     ----------
-    rtol : float
-        Converged when ``||R|| <= max(rtol * ||f_ext||, atol)`` [-].
-    atol : float
+    relative_tolerance : float
+        Converged when ``||R|| <= max(relative_tolerance * ||f_ext||, absolute_tolerance)`` [-].
+    absolute_tolerance : float
         Absolute residual floor [N] (decides points without load).
     max_iterations : int
         Newton iterations per load step before the step is cut back.
-    initial_step, min_step, max_step : float
-        Load-fraction increments [-].
-    grow, cut : float
-        Step growth after an easy step and cut-back after a failed one [-].
+    initial_load_step, min_load_step, max_load_step : float
+        Load-fraction increments [-]: the first, the smallest before giving up, the largest.
+    load_step_growth, load_step_cut : float
+        Factor on the increment after an easy step and after a failed one [-].
     easy_iterations : int
         A step converging in at most this many iterations lets the next one grow.
-    line_search_steps : int
+    line_search_halvings : int
         Backtracking halvings before the iteration is declared failed.
     max_load_steps : int
         Attempted load steps (accepted + rejected) before giving up.
+
+    Examples
+    --------
+    >>> SolverSettings(min_load_step=0.05).relative_tolerance
+    1e-08
     """
 
-    rtol: float = 1e-8
-    atol: float = 1e-9
+    relative_tolerance: float = 1e-8
+    absolute_tolerance: float = 1e-9
     max_iterations: int = 20
-    initial_step: float = 1.0
-    min_step: float = 1.0 / 512.0
-    max_step: float = 1.0
-    grow: float = 1.5
-    cut: float = 0.5
+    initial_load_step: float = 1.0
+    min_load_step: float = 1.0 / 512.0
+    max_load_step: float = 1.0
+    load_step_growth: float = 1.5
+    load_step_cut: float = 0.5
     easy_iterations: int = 6
-    line_search_steps: int = 6
+    line_search_halvings: int = 6
     max_load_steps: int = 200
 
 
 @dataclass
-class PathResult:
-    """Outcome of :func:`newton_path`.
+class _PathOutcome:
+    """Internal record of :func:`newton_path`, turned into a ``PointResult`` by ``solve_point``.
 
-    Attributes
-    ----------
-    x : numpy.ndarray
-        Last converged state.
-    load_fraction : float
-        Largest load fraction reached with a converged state [-].
-    converged : bool
-        True only when ``load_fraction == 1``.
-    reason : str
-        Why the path stopped short ("" on success).
-    newton_iterations : int
-        Linear solves, including those of rejected steps.
-    load_steps : int
-        Accepted load steps.
-    rejected_steps : int
-        Load steps cut back.
-    residual_norm : float
-        Final residual norm [N].
-    assembly_time, solve_time : float
-        Totals [s].
-    assemblies, solves : int
-        Counts.
-    history : list of tuple
-        ``(lam, iterations, residual_norm)`` of every accepted step.
+    ``x`` is the last converged state, ``load_fraction`` the largest converged load fraction,
+    ``status`` and ``detail`` say how the path ended; counts and times [s] follow.
     """
 
     x: np.ndarray
-    load_fraction: float
-    converged: bool
-    reason: str
+    load_fraction: float = 0.0
+    status: Status = Status.CONVERGED
+    detail: str = ""
     newton_iterations: int = 0
     load_steps: int = 0
     rejected_steps: int = 0
@@ -221,7 +272,7 @@ class PathResult:
 
 
 class _Timed:
-    def __init__(self, system, solver: LinearSolver, out: PathResult) -> None:
+    def __init__(self, system, solver: LinearSolver, out: _PathOutcome) -> None:
         self.system, self.solver, self.out = system, solver, out
 
     def evaluate(self, x, lam):
@@ -240,25 +291,25 @@ class _Timed:
         return dx
 
 
-def _newton_step(ts: _Timed, x0: np.ndarray, lam: float, opts: NewtonOptions):
-    """Newton iterations at fixed load. Returns (x, iterations, rnorm, failure reason)."""
+def _newton_step(ts: _Timed, x0: np.ndarray, lam: float, opts: SolverSettings):
+    """Newton iterations at fixed load. Returns (x, iterations, rnorm, status)."""
     x = x0.copy()
     R, K, min_j, ref = ts.evaluate(x, lam)
     if not min_j > 0.0:
-        return x, 0, np.inf, "J <= 0 in the predicted state"
+        return x, 0, np.inf, Status.INVERTED_ELEMENT
     rnorm = float(np.linalg.norm(R))
     for it in range(opts.max_iterations + 1):
-        tol = max(opts.rtol * ref, opts.atol)
+        tol = max(opts.relative_tolerance * ref, opts.absolute_tolerance)
         if rnorm <= tol:
-            return x, it, rnorm, ""
+            return x, it, rnorm, Status.CONVERGED
         if it == opts.max_iterations:
             break
         dx = ts.solve(K, -R)
         if not np.all(np.isfinite(dx)):
-            return x, it, rnorm, "linear solve failed (singular tangent)"
+            return x, it, rnorm, Status.LINEAR_SOLVE_FAILED
         alpha = 1.0
         slope = abs(float(dx @ R))
-        for _ in range(opts.line_search_steps + 1):
+        for _ in range(opts.line_search_halvings + 1):
             xt = x + alpha * dx
             Rt, Kt, min_j, ref_t = ts.evaluate(xt, lam)
             rt = float(np.linalg.norm(Rt))
@@ -268,13 +319,13 @@ def _newton_step(ts: _Timed, x0: np.ndarray, lam: float, opts: NewtonOptions):
                 break
             alpha *= 0.5
         else:
-            return x, it + 1, rnorm, "line search failed (J <= 0 or no residual decrease)"
+            return x, it + 1, rnorm, Status.LINE_SEARCH_FAILED
         x, R, K, ref, rnorm = xt, Rt, Kt, ref_t, rt
-    return x, opts.max_iterations, rnorm, f"no convergence in {opts.max_iterations} iterations"
+    return x, opts.max_iterations, rnorm, Status.MAX_ITERATIONS
 
 
-def newton_path(system, x0: np.ndarray, solver: LinearSolver,
-                options: NewtonOptions | None = None) -> PathResult:
+def newton_path(system, x0: np.ndarray, solver: LinearSolver, *,
+                settings: SolverSettings | None = None) -> _PathOutcome:
     """Follow the load fraction from 0 to 1 with adaptive steps.
 
     Each step starts from a secant predictor (or the last state if that inverts an element).
@@ -294,23 +345,25 @@ def newton_path(system, x0: np.ndarray, solver: LinearSolver,
         Starting state.
     solver : LinearSolver
         Direct solver.
-    options : NewtonOptions, optional
+    settings : SolverSettings, optional
+        Default: ``SolverSettings()``.
 
     Returns
     -------
-    PathResult
-        Never reports a partial load as converged.
+    _PathOutcome
+        Internal record (``status`` is :attr:`Status.CONVERGED` only at full load).
     """
-    opts = options or NewtonOptions()
-    out = PathResult(x=x0.copy(), load_fraction=0.0, converged=False, reason="")
+    opts = settings or SolverSettings()
+    out = _PathOutcome(x=x0.copy())
     ts = _Timed(system, solver, out)
-    lam, dlam = 0.0, min(opts.initial_step, opts.max_step)
+    lam, dlam = 0.0, min(opts.initial_load_step, opts.max_load_step)
     x_prev, dlam_prev = None, None
     attempts = 0
-    reason = ""
+    status, detail = Status.CONVERGED, ""
     while lam < 1.0:
         if attempts >= opts.max_load_steps:
-            reason = f"{attempts} load steps without reaching full load"
+            status = Status.MAX_LOAD_STEPS
+            detail = f"{attempts} load steps attempted; last failure: {detail or 'none'}"
             break
         attempts += 1
         dlam = min(dlam, 1.0 - lam)
@@ -322,16 +375,17 @@ def newton_path(system, x0: np.ndarray, solver: LinearSolver,
         if why and x_prev is not None and its == 0:
             x_new, its, rnorm, why = _newton_step(ts, out.x, target, opts)
         _log.info("load %.4f: %s after %d iterations, residual %.3e N", target,
-                  why or "converged", its, rnorm)
+                  why.message, its, rnorm)
         if why:
             out.rejected_steps += 1
-            reason = f"at load fraction {target:.4g}: {why}"
-            dlam *= opts.cut
-            if dlam < opts.min_step:
-                reason += f"; step {dlam:.3g} below the minimum {opts.min_step:.3g}"
+            detail = f"at load fraction {target:.4g}: {why.message}"
+            dlam *= opts.load_step_cut
+            if dlam < opts.min_load_step:
+                status = Status.LOAD_STEP_TOO_SMALL
+                detail += f"; step {dlam:.3g} below the minimum {opts.min_load_step:.3g}"
                 break
             continue
-        reason = ""
+        detail = ""
         x_prev, dlam_prev = out.x, target - lam
         out.x, lam = x_new, target
         out.load_fraction = lam
@@ -339,9 +393,9 @@ def newton_path(system, x0: np.ndarray, solver: LinearSolver,
         out.load_steps += 1
         out.history.append((lam, its, rnorm))
         if its <= opts.easy_iterations:
-            dlam = min(dlam_prev * opts.grow, opts.max_step)
+            dlam = min(dlam_prev * opts.load_step_growth, opts.max_load_step)
         else:
             dlam = dlam_prev
-    out.converged = lam >= 1.0
-    out.reason = "" if out.converged else (reason or "stopped before full load")
+    out.status = Status.CONVERGED if lam >= 1.0 else status
+    out.detail = "" if lam >= 1.0 else detail
     return out

@@ -103,7 +103,9 @@ def _config(args: argparse.Namespace) -> int:
 def _fit(args: argparse.Namespace) -> int:
     from pipelines.stages import fit_stage
 
-    path = fit_stage(Path(args.workspace), Path(args.out), _order(args.order), args.max_order)
+    path = fit_stage(
+        Path(args.workspace), Path(args.out), order=_order(args.order), max_order=args.max_order
+    )
     print(f"wrote {path}")
     return 0
 

@@ -204,50 +204,50 @@ class Fit(Strict):
 class FemRings(Strict):
     """Reinforcement rings on every tube (femcheck.geometry.ModuleGeometry ring fields)."""
 
-    per_gap: Annotated[int, Field(ge=0, le=50)] = 3  # rings per tube in each span between plates
-    width: PositiveFloat = 0.002  # axial, m
-    thickness: PositiveFloat = 0.001  # radial, m
-    youngs_modulus: PositiveFloat = 1.0e9  # Pa
-    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)] = 0.35
+    per_gap: Annotated[int, Field(ge=0, le=50)]  # rings per tube in each span between plates
+    width: PositiveFloat  # axial, m
+    thickness: PositiveFloat  # radial, m
+    youngs_modulus: PositiveFloat  # Pa
+    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)]
 
 
 class FemLinks(Strict):
     """Linking plates (discs pierced by the bores) joining the tubes."""
 
-    positions: list[Annotated[float, Field(gt=0.0, lt=1.0)]] = [0.25, 0.5, 0.75]  # of length
-    thickness: PositiveFloat = 0.003  # m
+    positions: list[Annotated[float, Field(gt=0.0, lt=1.0)]]  # of length
+    thickness: PositiveFloat  # m
     youngs_modulus: PositiveFloat | None = None  # Pa; None: silicone, as [robot.material]
-    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)] = 0.35  # used with youngs_modulus
+    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)]  # used with youngs_modulus
 
 
 class FemCaps(Strict):
     """Base cap (clamped face) and end cap (tip face); plates reach rim_width past the tubes."""
 
-    base_thickness: PositiveFloat = 0.004  # m
-    end_thickness: PositiveFloat = 0.004  # m
-    rim_width: PositiveFloat = 0.001  # m
+    base_thickness: PositiveFloat  # m
+    end_thickness: PositiveFloat  # m
+    rim_width: PositiveFloat  # m
 
 
 class FemConfig(Strict):
     """``[fem]``: the 3D check of ``softreach validate`` (geometry from ``[robot]``)."""
 
-    enabled: bool = False  # run the validate stage inside `softreach run`
-    mesh_size: PositiveFloat = 0.003  # target tet size h, m
+    enabled: bool  # run the validate stage inside `softreach run`
+    mesh_size: PositiveFloat  # target tet size h, m
     chamber_mesh_size: PositiveFloat | None = None  # finer size on the chamber walls, m
     points: list[tuple[FiniteFloat, FiniteFloat]] | None = None  # [Fe, Fc] pairs, N
-    half_model: bool | Literal["auto"] = "auto"  # auto: when every load lies in the x-z plane
-    material_model: Literal["neo-hookean", "yeoh"] = "neo-hookean"
+    half_model: bool | Literal["auto"]  # auto: when every load lies in the x-z plane
+    material_model: Literal["neo-hookean", "yeoh"]
     # smeared tension-only hoop fibres in the tube walls (docs/femcheck.md, "Reinforcement");
     # 0 leaves them out (rings only; the chambers then balloon before Fc = 10 N)
-    hoop_modulus: NonNegativeFloat = 2.0e7  # Pa
-    yeoh_c20_over_c10: NonNegativeFloat = 0.18  # Elastosil M4601 ratio (0.02 / 0.11 MPa)
-    yeoh_c30_over_c10: NonNegativeFloat = 0.0
-    rings: FemRings = FemRings()
-    links: FemLinks = FemLinks()
-    caps: FemCaps = FemCaps()
-    linear_solver: Literal["pardiso", "superlu"] = "pardiso"
+    hoop_modulus: NonNegativeFloat  # Pa
+    yeoh_c20_over_c10: NonNegativeFloat  # Elastosil M4601 ratio (0.02 / 0.11 MPa)
+    yeoh_c30_over_c10: NonNegativeFloat
+    rings: FemRings
+    links: FemLinks
+    caps: FemCaps
+    linear_solver: Literal["pardiso", "superlu"]
     cache_dir: str | None = None  # mesh cache; None: <run dir>/.cache/meshes
-    write_vtu: bool = True  # DIR/fem/*.vtu deformed meshes
+    write_vtu: bool  # DIR/fem/*.vtu deformed meshes
 
     @model_validator(mode="after")
     def _sizes(self) -> FemConfig:

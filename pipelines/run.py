@@ -81,7 +81,9 @@ class StageCache:
         return True
 
 
-def run_all(config: Config, out: Path, quick: bool = False, scheduler: str | None = None) -> Path:
+def run_all(
+    config: Config, out: Path, *, quick: bool = False, scheduler: str | None = None
+) -> Path:
     """Run every stage of the study into ``out``; returns the report's index.html."""
     if quick:
         config = quick_config(config)
@@ -102,7 +104,9 @@ def run_all(config: Config, out: Path, quick: bool = False, scheduler: str | Non
         "fit",
         fit_key,
         [out / FIT],
-        lambda: fit_stage(out / WORKSPACE, out, config.fit.order, config.fit.max_order),
+        lambda: fit_stage(
+            out / WORKSPACE, out, order=config.fit.order, max_order=config.fit.max_order
+        ),
     )
     keys.append(fit_key)
     index = out / "report" / "index.html"

@@ -30,7 +30,7 @@ def sweep_stage(config: Config, out: Path, scheduler: str | None = None) -> Path
     return write_dataset(dataset, out / WORKSPACE)
 
 
-def fit_stage(workspace: Path, out: Path, order: int | str, max_order: int) -> Path:
+def fit_stage(workspace: Path, out: Path, *, order: int | str, max_order: int) -> Path:
     """Fit the surrogates of ``workspace`` and write ``out/fit.json`` and ``coefficients.csv``."""
     from pipelines.fit import fit_workspace
     from pipelines.fit_files import write_fit

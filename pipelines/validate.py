@@ -30,10 +30,9 @@ FEM_DIR = "fem"
 #: femcheck.geometry.ModuleGeometry field -> config key, for one-line errors.
 GEOMETRY_KEYS = {
     "length": "robot.length",
-    "chamber_count": "robot.chambers.count",
+    "chamber_centres": "robot.chambers.offset",
     "inner_radius": "robot.chambers.inner_radius",
     "outer_radius": "robot.chambers.outer_radius",
-    "offset": "robot.chambers.offset",
     "base_cap_thickness": "fem.caps.base_thickness",
     "end_cap_thickness": "fem.caps.end_thickness",
     "cap_rim_width": "fem.caps.rim_width",
@@ -58,25 +57,53 @@ class RodTip:
     converged: bool
 
 
+def chamber_centres(config: Config) -> np.ndarray:
+    """Lab (x, y) centre of each chamber at the clamp [m], shape (count, 2), chamber 1 first.
+
+    The rod's layout (:func:`rodsim.chamber_layout`, components along the section directors
+    d1, d2) mapped into the lab with the rod's clamp directors: ``c1 d1 + c2 d2``. For the
+    default robot hanging along -z (d1 = +x, d2 = -y) chamber 1 is at (-offset, 0) and
+    chamber 2 on the +y side.
+    """
+    from pipelines.model import build_rod
+    from rodsim import chamber_layout
+
+    chambers = config.robot.chambers
+    directors = build_rod(config).base_directors
+    layout = chamber_layout(chambers.count, chambers.offset)
+    lab = layout[:, :1] * directors[0] + layout[:, 1:2] * directors[1]
+    return lab[:, :2] + 0.0
+
+
+def chamber_pressures_at(config: Config, chamber_force: float) -> list[float]:
+    """Pressure of each chamber [Pa] at swept chamber force ``chamber_force`` [N].
+
+    :func:`chamber_forces_at` converted once with :func:`pipelines.model.chamber_pressure` over
+    the rod section's ``chamber_area``.
+    """
+    from pipelines.model import build_rod, chamber_pressure
+
+    area = build_rod(config).modules[0].section.chamber_area
+    return [float(chamber_pressure(f, area)) for f in chamber_forces_at(config, chamber_force)]
+
+
 def fem_geometry(config: Config):
     """The femcheck module geometry of ``config`` (``[robot]`` sizes, ``[fem]`` details), validated.
 
     Raises
     ------
     UserError
-        The geometry cannot be built (overlapping tubes, a ring wider than its gap, ...), with
-        the config key of the offending field.
+        The geometry cannot be built (a ring wider than its gap, ...), with the config key of
+        the offending field.
     """
-    from femcheck.errors import GeometryError
-    from femcheck.geometry import ModuleGeometry
+    from femcheck import GeometryError, ModuleGeometry
 
     robot, fem = config.robot, config.fem
     geometry = ModuleGeometry(
         length=robot.length,
-        chamber_count=robot.chambers.count,
+        chamber_centres=tuple(map(tuple, chamber_centres(config))),
         inner_radius=robot.chambers.inner_radius,
         outer_radius=robot.chambers.outer_radius,
-        offset=robot.chambers.offset,
         base_cap_thickness=fem.caps.base_thickness,
         end_cap_thickness=fem.caps.end_thickness,
         cap_rim_width=fem.caps.rim_width,
@@ -196,22 +223,22 @@ def fem_material(config: Config, geometry):
     when it gives them a modulus (else silicone), hoop fibres of ``[fem] hoop_modulus`` [Pa] in
     the tube walls (none when 0).
     """
-    from femcheck.material import neo_hookean, yeoh
-    from femcheck.point import module_materials
+    from femcheck import module_materials, neo_hookean, yeoh
 
     material, fem = config.robot.material, config.fem
     silicone = None
     if fem.material_model == "yeoh":
         c10 = material.youngs_modulus / (4.0 * (1.0 + material.poisson_ratio))
         silicone = yeoh(c10, fem.yeoh_c20_over_c10 * c10, fem.yeoh_c30_over_c10 * c10,
-                        material.poisson_ratio, material.density, name="silicone")
+                        poisson_ratio=material.poisson_ratio, density=material.density,
+                        name="silicone")
     materials = module_materials(geometry, material.youngs_modulus, material.poisson_ratio,
-                                 material.density, silicone=silicone,
+                                 density=material.density, silicone=silicone,
                                  hoop_modulus=fem.hoop_modulus or None)
     if fem.links.youngs_modulus is None or not geometry.link_position_fractions:
         return materials
-    links = neo_hookean(fem.links.youngs_modulus, fem.links.poisson_ratio, material.density,
-                        name="links")
+    links = neo_hookean(fem.links.youngs_modulus, fem.links.poisson_ratio,
+                        density=material.density, name="links")
     return dataclasses.replace(materials, by_subdomain={**materials.by_subdomain, "links": links})
 
 
@@ -228,6 +255,7 @@ def rod_tips(config: Config, workspace: xr.Dataset, points: np.ndarray) -> list[
     """The rod's tip at each (Fe, Fc): read from the grid, or solved when off the grid."""
     from pipelines.model import build_rod
     from pipelines.sweep import Chunk, solve_chunk
+    from rodsim import Status as RodStatus
 
     fe, fc = workspace["Fe"].values, workspace["Fc"].values
     straight_tip = build_rod(config).reference_positions[-1]
@@ -243,7 +271,7 @@ def rod_tips(config: Config, workspace: xr.Dataset, points: np.ndarray) -> list[
             solved = solve_chunk(Chunk(config.to_json(), np.array([tip_load]),
                                        np.array([chamber_force])))
             position = solved["centerline"][0, 0, -1]
-            converged = bool(solved["converged"][0, 0])
+            converged = int(solved["status"][0, 0]) == int(RodStatus.CONVERGED)
         tips.append(RodTip(position, position - straight_tip, converged))
     return tips
 
@@ -258,7 +286,8 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
     workspace_path : path-like
         The rod sweep (``workspace.nc``) of the same config.
     out_dir : path-like
-        Run folder; receives ``validation.nc`` and ``fem/point_XX.vtu``.
+        Run folder; receives ``validation.nc`` and ``fem/point_XX.vtu`` (and the mesh cache
+        ``.cache/meshes/`` unless ``[fem] cache_dir`` is given).
 
     Returns
     -------
@@ -271,8 +300,8 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
         Unsupported robot or loads, an invalid geometry (before meshing) or a workspace swept
         with another robot.
     """
-    from femcheck.errors import GeometryError
-    from femcheck.mesh import build_mesh
+    from femcheck import GeometryError
+    from pipelines.meshcache import cached_mesh, mesh_cache_dir
 
     out_dir = Path(out_dir)
     _check_supported(config)
@@ -285,8 +314,8 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
     rods = rod_tips(config, workspace, points)
     fem = config.fem
     try:
-        mesh = build_mesh(geometry, fem.mesh_size, half=half, cache_dir=fem.cache_dir,
-                          chamber_h=fem.chamber_mesh_size)
+        mesh = cached_mesh(geometry, fem.mesh_size, half=half, chamber_h=fem.chamber_mesh_size,
+                           cache_dir=mesh_cache_dir(fem.cache_dir, out_dir))
     except GeometryError as error:
         raise _user_error(error) from None
     solutions = _solve_points(config, geometry, mesh, points, out_dir)
@@ -313,15 +342,15 @@ class _Solution:
 
 
 def _solve_points(config, geometry, mesh, points, out_dir: Path) -> list[_Solution]:
-    from femcheck.point import FEMProblem, solve_point
+    import femcheck.point
 
     direction = np.asarray(config.load.direction, dtype=float)
     direction /= np.linalg.norm(direction)
     nan3 = np.full(3, np.nan)
     solutions = [_Solution(nan3, nan3) for _ in points]
     try:
-        problem = FEMProblem(mesh, geometry, fem_material(config, geometry),
-                             linear_solver=config.fem.linear_solver)
+        problem = femcheck.point.FEMProblem(mesh, geometry, fem_material(config, geometry),
+                                            linear_solver=config.fem.linear_solver)
     except (ValueError, RuntimeError, ArithmeticError) as error:
         for solution in solutions:
             solution.reason = f"FEM set-up failed: {error}"
@@ -330,12 +359,12 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path) -> list[_Soluti
     previous = None
     for k in solve_order(points):
         tip_load, chamber_force = points[k]
-        forces = chamber_forces_at(config, chamber_force)
+        pressures = chamber_pressures_at(config, chamber_force)
         start = time.perf_counter()
         try:
-            result = solve_point(
+            result = femcheck.point.solve_point(
                 problem=problem, previous=previous, tip_force=tip_load * direction,
-                chamber_forces={f"chamber_{i + 1}": f for i, f in enumerate(forces) if f},
+                chamber_pressures={f"chamber_{i + 1}": p for i, p in enumerate(pressures) if p},
                 gravity=config.robot.gravity)
         except (ValueError, RuntimeError, ArithmeticError, np.linalg.LinAlgError) as error:
             solutions[k] = _Solution(nan3, nan3, problem.n_dofs,
@@ -371,7 +400,7 @@ def _write_vtu(result, out_dir: Path, index: int) -> str:
 
 
 def _dataset(config, geometry, points, rods, solutions, half, mesh) -> xr.Dataset:
-    from femcheck.geometry import geometry_fields
+    from femcheck import geometry_fields
 
     def var(values, long_name, units, dtype=float):
         return ("point", np.asarray(values, dtype=dtype),
@@ -381,8 +410,7 @@ def _dataset(config, geometry, points, rods, solutions, half, mesh) -> xr.Datase
     fem_displacement = np.array([s.tip_displacement for s in solutions])
     rod_position = np.array([r.position for r in rods])
     rod_displacement = np.array([r.displacement for r in rods])
-    chamber_pressure = [chamber_forces_at(config, fc)[0] / geometry.chamber_area
-                        for _, fc in points]
+    chamber_pressure = [chamber_pressures_at(config, fc)[0] for _, fc in points]
     error = np.linalg.norm(fem_displacement - rod_displacement, axis=1)
     reasons = ["; ".join(text for text in (s.reason, "" if r.converged else
                                            "rod case did not converge") if text)

@@ -9,39 +9,57 @@ import numpy as np
 import pytest
 
 from femcheck.errors import GeometryError
-from femcheck.geometry import ClosedTube, ModuleGeometry, SolidCylinder, geometry_fields
+from femcheck.geometry import ModuleGeometry, geometry_fields
+
+from .study import bar, module, tube
 
 
-def test_default_module_is_the_rods_robot():
-    geometry = ModuleGeometry()
-    assert (geometry.length, geometry.chamber_count) == (0.108, 3)
-    assert (geometry.inner_radius, geometry.outer_radius, geometry.offset) == (
-        0.004, 0.0075, 0.0113)
+def test_the_chamber_count_and_offset_follow_from_the_given_centres():
+    geometry = module()
+    assert geometry.chamber_count == 3
+    assert geometry.offset == 0.0113
+    assert module(count=4, offset=0.012).chamber_count == 4
 
 
-def test_default_module_is_valid():
-    assert ModuleGeometry().validate() == ModuleGeometry()
+def test_the_given_centres_are_kept_in_order_as_the_chamber_bores():
+    centres = ((-0.0113, 0.0), (0.00565, 0.0097861), (0.00565, -0.0097861))
+    geometry = module(chamber_centres=centres)
+    assert geometry.chamber_centres == centres
+    bores = geometry.chamber_bores()
+    assert [b.name for b in bores] == ["chamber_1", "chamber_2", "chamber_3"]
+    assert [(b.centre_x, b.centre_y) for b in bores] == list(centres)
 
 
-def test_chamber_1_sits_on_the_minus_x_side_so_its_pressure_bends_toward_plus_x():
-    centre = ModuleGeometry().chamber_centres()[0]
-    np.testing.assert_allclose(centre, [-0.0113, 0.0], atol=1e-15)
+def test_plates_reach_the_rim_width_past_the_outermost_tube():
+    geometry = module()
+    assert geometry.cap_radius == pytest.approx(0.0113 + 0.0075 + 0.001, rel=1e-12)
 
 
-def test_three_tubes_are_120_degrees_apart_at_the_offset():
-    geometry = ModuleGeometry()
-    centres = geometry.chamber_centres()
-    np.testing.assert_allclose(np.hypot(*centres.T), geometry.offset)
-    spacing = [np.linalg.norm(centres[i] - centres[(i + 1) % 3]) for i in range(3)]
-    np.testing.assert_allclose(spacing, 2 * geometry.offset * math.sin(math.pi / 3))
+def test_the_study_module_is_valid():
+    assert module().validate() == module()
+
+
+def test_a_module_needs_the_centre_of_at_least_one_chamber():
+    with pytest.raises(GeometryError, match="^chamber_centres"):
+        module(chamber_centres=()).validate()
+
+
+def test_femcheck_trusts_the_centres_it_is_given_tubes_overlapping_is_the_config_s_check():
+    # 2 a sin(60 deg) = 14.9 mm < 2 ro = 15 mm: overlapping tubes, no rings to collide
+    module(offset=0.0086, rings_per_gap=0).validate()
+
+
+def test_geometry_has_no_default_sizes():
+    with pytest.raises(TypeError):
+        ModuleGeometry()
 
 
 def test_tip_face_centre_is_on_the_axis_one_length_below_the_clamp():
-    assert ModuleGeometry(length=0.2).tip_centre == (0.0, 0.0, -0.2)
+    assert module(length=0.2).tip_centre == (0.0, 0.0, -0.2)
 
 
 def test_plates_and_free_spans_tile_the_length():
-    geometry = ModuleGeometry()
+    geometry = module()
     plates = sum(slab.thickness for slab in geometry.slabs())
     spans = sum(top - bottom for top, bottom in geometry.gaps())
     assert plates + spans == pytest.approx(geometry.length, rel=1e-12)
@@ -50,14 +68,14 @@ def test_plates_and_free_spans_tile_the_length():
 
 
 def test_links_are_centred_at_their_fraction_of_the_length():
-    geometry = ModuleGeometry(link_position_fractions=(0.3, 0.6))
+    geometry = module(link_position_fractions=(0.3, 0.6))
     links = [s for s in geometry.slabs() if s.kind == "link"]
     centres = [-(s.z_top + s.z_bottom) / 2 / geometry.length for s in links]
     np.testing.assert_allclose(centres, [0.3, 0.6])
 
 
 def test_rings_lie_inside_the_free_spans_evenly_spaced():
-    geometry = ModuleGeometry()
+    geometry = module()
     spans = geometry.ring_spans()
     assert len(spans) == geometry.rings_per_gap * len(geometry.gaps())
     for top, bottom in spans:
@@ -69,47 +87,32 @@ def test_rings_lie_inside_the_free_spans_evenly_spaced():
 
 
 def test_chamber_wetted_area_is_bore_wall_plus_both_caps():
-    geometry = ModuleGeometry()
+    geometry = module()
     bore = geometry.chamber_bores()[0]
     r, length = geometry.inner_radius, geometry.chamber_length
     assert bore.wetted_area == pytest.approx(2 * math.pi * r * length + 2 * math.pi * r**2)
 
 
-def test_bore_projection_puts_points_on_the_cylinder_at_the_same_height():
-    bore = ModuleGeometry().chamber_bores()[1]
-    points = np.array([[bore.centre_x + 0.003, bore.centre_x], [bore.centre_y, bore.centre_y
-                                                                 - 0.0035], [-0.02, -0.05]])
-    projected = bore.project(points)
-    np.testing.assert_allclose(bore.radial_distance(projected), bore.radius)
-    np.testing.assert_array_equal(projected[2], points[2])
-
-
-def test_chamber_force_area_is_pi_r_squared():
-    assert ModuleGeometry().chamber_area == pytest.approx(math.pi * 0.004**2)
+def test_radial_distance_is_measured_from_the_bore_axis():
+    bore = module().chamber_bores()[1]
+    points = np.array([[bore.centre_x + 0.003, bore.centre_x], [bore.centre_y,
+                                                                bore.centre_y - 0.004],
+                       [-0.02, -0.05]])
+    np.testing.assert_allclose(bore.radial_distance(points), [0.003, 0.004])
 
 
 def test_geometry_error_is_a_one_line_value_error_naming_field_and_value():
     with pytest.raises(ValueError) as caught:
-        ModuleGeometry(inner_radius=0.008).validate()
+        module(inner_radius=0.008).validate()
     message = str(caught.value)
     assert isinstance(caught.value, GeometryError)
     assert "\n" not in message and message.startswith("inner_radius = 0.008")
     assert caught.value.field == "inner_radius"
 
 
-def test_overlapping_tubes_are_rejected():
-    # three tubes of radius 7.5 mm need 2 a sin(60 deg) > 15 mm, i.e. a > 8.66 mm
-    with pytest.raises(GeometryError, match="^offset = 0.0086: tubes overlap"):
-        ModuleGeometry(offset=0.0086).validate()
-
-
-def test_tubes_just_clear_of_each_other_are_accepted():
-    ModuleGeometry(offset=0.0087, rings_per_gap=0, cap_rim_width=0.001).validate()
-
-
 def test_inner_radius_must_be_below_outer_radius():
     with pytest.raises(GeometryError, match="^inner_radius"):
-        ModuleGeometry(inner_radius=0.0075).validate()
+        module(inner_radius=0.0075).validate()
 
 
 @pytest.mark.parametrize(
@@ -119,11 +122,11 @@ def test_inner_radius_must_be_below_outer_radius():
 @pytest.mark.parametrize("value", [0.0, -0.001, math.nan])
 def test_sizes_must_be_positive(field, value):
     with pytest.raises(GeometryError, match=f"^{field} = "):
-        dataclasses.replace(ModuleGeometry(), **{field: value}).validate()
+        dataclasses.replace(module(), **{field: value}).validate()
 
 
 def test_a_ring_wider_than_its_share_of_the_gap_between_links_is_rejected():
-    geometry = ModuleGeometry()
+    geometry = module()
     shortest = min(top - bottom for top, bottom in geometry.gaps())
     too_wide = shortest / geometry.rings_per_gap
     with pytest.raises(GeometryError, match="^ring_width = .*gap between links"):
@@ -131,63 +134,67 @@ def test_a_ring_wider_than_its_share_of_the_gap_between_links_is_rejected():
 
 
 def test_rings_of_neighbouring_tubes_must_not_overlap():
-    # spacing 19.57 mm leaves 2.28 mm outside each 7.5 mm tube
+    # spacing 2 a sin(60 deg) = 19.57 mm leaves 2.29 mm outside each 7.5 mm tube
+    module(ring_thickness=0.0022).validate()
     with pytest.raises(GeometryError, match="^ring_thickness"):
-        ModuleGeometry(ring_thickness=0.0023).validate()
+        module(ring_thickness=0.0023).validate()
 
 
 @pytest.mark.parametrize("fractions", [(0.5, 1.2), (0.0, 0.5), (0.6, 0.4)])
 def test_links_outside_the_length_or_out_of_order_are_rejected(fractions):
     with pytest.raises(GeometryError, match="^link_position_fractions"):
-        ModuleGeometry(link_position_fractions=fractions).validate()
+        module(link_position_fractions=fractions).validate()
 
 
 def test_a_link_overlapping_the_end_cap_is_rejected():
     with pytest.raises(GeometryError, match="^link_position_fractions"):
-        ModuleGeometry(link_position_fractions=(0.97,)).validate()
+        module(link_position_fractions=(0.97,)).validate()
 
 
 def test_caps_longer_than_the_module_are_rejected():
     with pytest.raises(GeometryError, match="^end_cap_thickness"):
-        ModuleGeometry(base_cap_thickness=0.06, end_cap_thickness=0.05).validate()
+        module(base_cap_thickness=0.06, end_cap_thickness=0.05).validate()
 
 
 def test_a_module_without_links_or_rings_is_valid():
-    ModuleGeometry(link_position_fractions=(), rings_per_gap=0).validate()
+    module(link_position_fractions=(), rings_per_gap=0).validate()
 
 
 def test_solid_cylinder_sizes_must_be_positive():
     with pytest.raises(GeometryError, match="^radius"):
-        SolidCylinder(radius=-0.01).validate()
+        bar(radius=-0.01).validate()
 
 
 def test_closed_tube_bore_must_be_inside_the_wall():
     with pytest.raises(GeometryError, match="^inner_radius"):
-        ClosedTube(inner_radius=0.01, outer_radius=0.008).validate()
+        tube(inner_radius=0.01, outer_radius=0.008).validate()
 
 
 def test_closed_tube_caps_must_leave_a_bore():
     with pytest.raises(GeometryError, match="^cap_thickness"):
-        ClosedTube(length=0.01, cap_thickness=0.005).validate()
+        tube(length=0.01, cap_thickness=0.005).validate()
 
 
 def test_closed_tube_has_one_bore_on_the_axis():
-    (bore,) = ClosedTube().chamber_bores()
+    (bore,) = tube().chamber_bores()
     assert (bore.name, bore.centre_x, bore.centre_y) == ("chamber_1", 0.0, 0.0)
 
 
 def test_geometry_fields_are_json_ready_and_name_the_kind():
-    fields = geometry_fields(ModuleGeometry())
+    fields = geometry_fields(module())
     assert fields["kind"] == "ModuleGeometry"
     assert fields["link_position_fractions"] == [0.25, 0.5, 0.75]
+    assert fields["chamber_centres"][0] == pytest.approx([-0.0113, 0.0], abs=1e-15)
+    assert "offset" not in fields and "chamber_count" not in fields
 
 
-def test_femcheck_exports_both_halves_without_importing_rodsim_or_pipelines():
+def test_femcheck_exports_its_api_without_importing_the_rest_of_the_project():
     import subprocess
     import sys
 
     code = ("import sys, femcheck\n"
             "assert femcheck.ModuleGeometry.__module__ == 'femcheck.geometry'\n"
             "for name in femcheck.__all__: getattr(femcheck, name)\n"
-            "assert not {'rodsim', 'pipelines'} & set(sys.modules), sorted(sys.modules)\n")
+            "assert not {'rodsim', 'pipelines', 'reports'} & set(sys.modules), "
+            "sorted(sys.modules)\n")
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -17,16 +17,20 @@ import time
 import numpy as np
 import pytest
 import skfem
-from skfem import ElementTetP2, FacetBasis, Functional
 
 import femcheck.mesh
+from femcheck.assembly import Discretization, curve_to_cylinders
 from femcheck.errors import GeometryError
-from femcheck.geometry import ClosedTube, ModuleGeometry, SolidCylinder
-from femcheck.mesh import build_mesh, curve_bores, mesh_cache_key, tip_centre_node
+from femcheck.mesh import build_mesh, tip_centre_node
+from femcheck.point import surface_cylinders
+from femcheck.pressure import FacetSet
+from pipelines.meshcache import cached_mesh, mesh_cache_key
+
+from .study import bar, module, short_module, tube
 
 H = 0.004  # coarse on purpose: the defects scale with (h / r)^2 and are bounded exactly
 MAX_EDGE_OVER_H = 1.5
-GEOMETRY = ModuleGeometry()
+GEOMETRY = module()
 
 
 def chord_angle(radius: float, chord: float = MAX_EDGE_OVER_H * H) -> float:
@@ -61,13 +65,22 @@ def cache_dir(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def module_mesh(cache_dir):
-    return build_mesh(GEOMETRY, H, cache_dir=cache_dir)
+def module_mesh():
+    return build_mesh(GEOMETRY, H)
 
 
 @pytest.fixture(scope="module")
-def half_mesh(cache_dir):
-    return build_mesh(GEOMETRY, H, half=True, cache_dir=cache_dir)
+def half_mesh():
+    return build_mesh(GEOMETRY, H, half=True)
+
+
+@pytest.fixture(scope="module")
+def curved(module_mesh):
+    """The P2 discretisation of the module with its mid-edge nodes curved onto the cylinders."""
+    disc = Discretization(module_mesh, {"clamp": (0, 1, 2)}, 1.0)
+    straight = disc.X.copy()
+    moved = curve_to_cylinders(disc, surface_cylinders(GEOMETRY))
+    return disc, straight, moved
 
 
 def test_module_mesh_carries_the_named_groups(module_mesh):
@@ -157,9 +170,9 @@ def test_rings_are_bonded_to_the_tube_walls_over_their_whole_bore(module_mesh):
     assert abs(bore - contact) <= bore * lateral_area_fraction(ro)
 
 
-def test_chamber_refinement_meshes_the_chamber_walls_at_the_finer_size(cache_dir):
+def test_chamber_refinement_meshes_the_chamber_walls_at_the_finer_size():
     chamber_h = H / 2
-    mesh = build_mesh(GEOMETRY, H, half=True, cache_dir=cache_dir, chamber_h=chamber_h)
+    mesh = build_mesh(GEOMETRY, H, half=True, chamber_h=chamber_h)
     edges = np.unique(mesh.f2e[:, mesh.boundaries["chamber_1"]])
     x = mesh.p[:, mesh.edges[:, edges]]
     assert np.linalg.norm(x[:, 0] - x[:, 1], axis=0).max() <= MAX_EDGE_OVER_H * chamber_h
@@ -171,9 +184,10 @@ def test_a_vertex_sits_at_the_tip_face_centre(module_mesh, half_mesh):
         np.testing.assert_allclose(mesh.p[:, node], GEOMETRY.tip_centre, atol=1e-12)
 
 
-def test_half_model_keeps_y_at_most_0_with_chambers_1_and_2(half_mesh):
+def test_half_model_keeps_y_at_most_0_with_chamber_1_and_the_chamber_on_minus_y(half_mesh):
+    # rod numbering: chamber 2 is on +y, chamber 3 on -y
     assert half_mesh.p[1].max() <= 1e-12
-    assert set(half_mesh.boundaries) == {"clamp", "tip", "chamber_1", "chamber_2", "symmetry"}
+    assert set(half_mesh.boundaries) == {"clamp", "tip", "chamber_1", "chamber_3", "symmetry"}
 
 
 def test_half_model_symmetry_face_is_the_plane_y_0(half_mesh):
@@ -198,49 +212,55 @@ def test_circles_are_split_into_chords_no_longer_than_h(module_mesh):
     assert np.linalg.norm(a[:, rim] - b[:, rim], axis=0).max() <= H
 
 
-def test_curved_bores_restore_the_cap_area_that_sets_the_chamber_force(module_mesh):
+def test_curved_bores_restore_the_cap_area_that_sets_the_chamber_force(module_mesh, curved):
     # P2 interpolation of an arc of angle theta errs by at most r theta^3 / (72 sqrt 3) radially
-    curved = curve_bores(module_mesh, GEOMETRY)
+    disc, _, moved = curved
+    assert moved > 0
     bore = GEOMETRY.chamber_bores()[0]
     facets = np.asarray(module_mesh.boundaries[bore.name])
     heights = module_mesh.p[2, module_mesh.facets[:, facets]]
     cap = facets[np.all(np.isclose(heights, bore.z_top), axis=0)]
-    area = Functional(lambda w: 1.0 + 0.0 * w.x[0]).assemble(
-        FacetBasis(curved, ElementTetP2(), facets=cap))
+    area = FacetSet(disc, cap).reference_area()
     theta = chord_angle(bore.radius, chord=H)
     bound = 2 * math.pi * bore.radius**2 * theta**3 / (72 * math.sqrt(3))
-    assert abs(area - math.pi * bore.radius**2) <= bound
+    straight = facet_areas(module_mesh, cap).sum()
+    assert abs(area - math.pi * bore.radius**2) <= bound < math.pi * bore.radius**2 - straight
 
 
-def test_curved_elements_keep_a_positive_jacobian(module_mesh):
-    curved = curve_bores(module_mesh, GEOMETRY)
-    straight = skfem.MeshTet2.from_mesh(module_mesh).doflocs
-    ratio = femcheck.mesh._jacobian_ratio(curved, straight, np.arange(module_mesh.t.shape[1]))
-    assert ratio.min() >= 0.1
+def test_curved_mid_edge_nodes_lie_on_a_cylinder_and_every_element_keeps_its_volume(curved):
+    disc, straight, _ = curved
+    moved = np.any(disc.X != straight, axis=1)
+    on_any = np.zeros(moved.sum(), dtype=bool)
+    for cyl in surface_cylinders(GEOMETRY):
+        rho = np.hypot(disc.X[moved, 0] - cyl.cx, disc.X[moved, 1] - cyl.cy)
+        on_any |= np.abs(rho - cyl.radius) < 1e-12
+    assert on_any.all()
+    np.testing.assert_array_equal(disc.X[moved, 2], straight[moved, 2])  # z is kept
+    assert disc.volumes().min() > 0
 
 
-def test_solid_cylinder_mesh_has_clamp_tip_and_its_volume(cache_dir):
-    cylinder = SolidCylinder(radius=0.01, length=0.1)
-    mesh = build_mesh(cylinder, 0.005, cache_dir=cache_dir)
+def test_solid_cylinder_mesh_has_clamp_tip_and_its_volume():
+    cylinder = bar(radius=0.01, length=0.1)
+    mesh = build_mesh(cylinder, 0.005)
     assert set(mesh.boundaries) == {"clamp", "tip"} and set(mesh.subdomains) == {"silicone"}
     theta = 2.0 * math.asin(MAX_EDGE_OVER_H * 0.005 / 0.02)
     deficit = math.pi * 0.01**2 * (1 - math.sin(theta) / theta) * 0.1
     assert 0.0 < cylinder.volumes()["silicone"] - tet_volumes(mesh).sum() <= deficit
 
 
-def test_closed_tube_mesh_has_one_closed_chamber(cache_dir):
-    tube = ClosedTube()
-    mesh = build_mesh(tube, 0.004, half=True, cache_dir=cache_dir)
+def test_closed_tube_mesh_has_one_closed_chamber():
+    closed = tube()
+    mesh = build_mesh(closed, 0.004, half=True)
     assert set(mesh.boundaries) == {"clamp", "tip", "chamber_1", "symmetry"}
-    (bore,) = tube.chamber_bores()
+    (bore,) = closed.chamber_bores()
     x = mesh.p[:, mesh.facets[:, mesh.boundaries["chamber_1"]]].reshape(3, -1)
     assert np.all(bore.radial_distance(x) <= bore.radius + 1e-9)
 
 
 def test_a_cache_hit_returns_the_same_mesh_without_calling_gmsh(cache_dir, monkeypatch):
-    geometry = ModuleGeometry(length=0.06, link_position_fractions=(0.5,), rings_per_gap=1)
+    geometry = short_module()
     start = time.perf_counter()
-    first = build_mesh(geometry, 0.005, cache_dir=cache_dir)
+    first = cached_mesh(geometry, 0.005, half=False, chamber_h=None, cache_dir=cache_dir)
     miss = time.perf_counter() - start
 
     def no_gmsh(*args, **kwargs):
@@ -248,27 +268,32 @@ def test_a_cache_hit_returns_the_same_mesh_without_calling_gmsh(cache_dir, monke
 
     monkeypatch.setattr(femcheck.mesh.gmsh, "initialize", no_gmsh)
     start = time.perf_counter()
-    second = build_mesh(geometry, 0.005, cache_dir=cache_dir)
+    second = cached_mesh(geometry, 0.005, half=False, chamber_h=None, cache_dir=cache_dir)
     hit = time.perf_counter() - start
+    assert [p.suffix for p in cache_dir.iterdir()] == [".npz"]
     assert hit < miss
     np.testing.assert_array_equal(first.p, second.p)
     np.testing.assert_array_equal(first.t, second.t)
     for name, facets in first.boundaries.items():
         np.testing.assert_array_equal(facets, second.boundaries[name])
+    for name, elements in first.subdomains.items():
+        np.testing.assert_array_equal(elements, second.subdomains[name])
 
 
 def test_cache_key_follows_shape_size_and_half_flag_but_not_ring_material():
-    key = mesh_cache_key(GEOMETRY, H)
-    assert key != mesh_cache_key(GEOMETRY, H / 2)
-    assert key != mesh_cache_key(GEOMETRY, H, half=True)
-    assert key != mesh_cache_key(ModuleGeometry(ring_width=0.0015), H)
-    assert key == mesh_cache_key(ModuleGeometry(ring_youngs_modulus=5e6), H)
+    def key(geometry=GEOMETRY, h=H, half=False):
+        return mesh_cache_key(geometry, h, half=half, chamber_h=None)
+
+    assert key() != key(h=H / 2)
+    assert key() != key(half=True)
+    assert key() != key(module(ring_width=0.0015))
+    assert key() == key(module(ring_youngs_modulus=5e6))
 
 
 @pytest.mark.parametrize(
     ("geometry", "h", "field"),
-    [(ModuleGeometry(offset=0.008), H, "offset"),
-     (ModuleGeometry(ring_width=0.01), H, "ring_width"),
+    [(module(chamber_centres=()), H, "chamber_centres"),
+     (module(ring_width=0.01), H, "ring_width"),
      (GEOMETRY, 0.0, "h"),
      (GEOMETRY, math.inf, "h")])
 def test_bad_input_is_rejected_before_gmsh_runs(geometry, h, field, tmp_path, monkeypatch):
@@ -277,5 +302,7 @@ def test_bad_input_is_rejected_before_gmsh_runs(geometry, h, field, tmp_path, mo
 
     monkeypatch.setattr(femcheck.mesh.gmsh, "initialize", no_gmsh)
     with pytest.raises(GeometryError, match=f"^{field} = "):
-        build_mesh(geometry, h, cache_dir=tmp_path)
+        build_mesh(geometry, h)
+    with pytest.raises(GeometryError, match=f"^{field} = "):
+        cached_mesh(geometry, h, half=False, chamber_h=None, cache_dir=tmp_path)
     assert not any(tmp_path.iterdir())

@@ -25,13 +25,8 @@ TUBE = ClosedTube(inner_radius=0.004, outer_radius=0.0075, length=0.1, cap_thick
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("meshes")
-
-
-@pytest.fixture(scope="module")
-def bar_mesh(cache):
-    return build_mesh(BAR, 0.003, cache_dir=cache)
+def bar_mesh():
+    return build_mesh(BAR, 0.003)
 
 
 def timoshenko(P: float, nu: float) -> float:
@@ -72,8 +67,8 @@ def lame_radial(r: float, p: float, nu: float) -> float:
     return r / E * (A * (1 - 2 * nu) + B * (1 + nu) / r**2)
 
 
-def test_closed_tube_under_internal_pressure_matches_lame(cache):
-    mesh = build_mesh(TUBE, 0.0025, cache_dir=cache)
+def test_closed_tube_under_internal_pressure_matches_lame():
+    mesh = build_mesh(TUBE, 0.0025)
     problem = FEMProblem(mesh, TUBE, neo_hookean(E, NU))
     p = 100.0
     res = solve_point(problem=problem, chamber_pressures=(p,))

@@ -7,8 +7,6 @@ uniaxial checks are held to 1e-8 of the closed form.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 import skfem
@@ -70,20 +68,6 @@ def test_stress_is_energy_derivative_and_tangent_is_stress_derivative(seed):
     assert np.abs(A - A_fd).max() <= 1e-6 * np.abs(A).max()
 
 
-def test_small_strain_constants_map_consistently():
-    mat = neo_hookean(0.475e6, 0.49)
-    mu = 0.475e6 / (2 * 1.49)
-    assert mat.shear_modulus == pytest.approx(mu, rel=1e-14)
-    assert mat.C10 == pytest.approx(mu / 2, rel=1e-14)
-    assert mat.bulk_modulus == pytest.approx(0.475e6 / (3 * (1 - 2 * 0.49)), rel=1e-12)
-    assert mat.youngs_modulus == pytest.approx(0.475e6, rel=1e-12)
-    assert mat.poisson_ratio == pytest.approx(0.49, rel=1e-12)
-    assert math.isinf(neo_hookean(1e6, 0.5).bulk_modulus)
-    y = yeoh(0.11e6, 0.02e6, poisson_ratio=0.49)
-    assert y.shear_modulus == pytest.approx(0.22e6)
-    assert y.poisson_ratio == pytest.approx(0.49, rel=1e-12)
-
-
 def box(nx=2, nz=3, a=0.01, length=0.02, extra=None):
     m = skfem.MeshTet.init_tensor(np.linspace(0, a, nx + 1), np.linspace(0, a, nx + 1),
                                   np.linspace(-length, 0, nz + 1))
@@ -113,7 +97,26 @@ def uniaxial_closed_form(mat: Material, traction: float) -> tuple[float, float]:
     return la, ll
 
 
-@pytest.mark.parametrize("material", [neo_hookean(1.0e6, 0.45), yeoh(1e5, 2e4, 3e3, 0.45)],
+@pytest.mark.parametrize(("material", "youngs", "poisson"),
+                         [(neo_hookean(0.475e6, 0.49), 0.475e6, 0.49),
+                          (yeoh(0.11e6, 0.02e6, 0.0, poisson_ratio=0.3), 0.572e6, 0.3)],
+                         ids=["neo-hookean", "yeoh"])
+def test_a_small_uniaxial_test_measures_the_given_small_strain_constants(material, youngs,
+                                                                          poisson):
+    # a tensile test at strain 1e-7 measures E = stress / strain and nu = -lateral / axial
+    # (for the Yeoh law E = 2 (2 C10) (1 + nu)); the stretches come from the energy alone
+    traction = 1e-7 * youngs
+    la, ll = uniaxial_closed_form(material, traction)
+    assert traction / (la - 1) == pytest.approx(youngs, rel=1e-5)
+    assert (1 - ll) / (la - 1) == pytest.approx(poisson, rel=1e-5)
+
+
+def test_poisson_ratio_one_half_is_incompressible():
+    assert neo_hookean(1e6, 0.5).inverse_bulk == 0.0
+
+
+@pytest.mark.parametrize("material", [neo_hookean(1.0e6, 0.45),
+                                      yeoh(1e5, 2e4, 3e3, poisson_ratio=0.45)],
                          ids=["neo-hookean", "yeoh"])
 def test_homogeneous_uniaxial_large_stretch_matches_closed_form(material):
     a, length = 0.01, 0.02
@@ -136,7 +139,7 @@ def test_homogeneous_uniaxial_large_stretch_matches_closed_form(material):
 
 def test_global_tangent_matches_finite_differences_with_follower_pressure():
     mesh = box(extra={"chamber_1": lambda x: x[0] > 0.01 - 1e-12})
-    problem = FEMProblem(mesh, None, yeoh(1e5, 2e4, 3e3, 0.47))
+    problem = FEMProblem(mesh, None, yeoh(1e5, 2e4, 3e3, poisson_ratio=0.47))
     rng = np.random.default_rng(1)
     x = 2e-4 * rng.standard_normal(problem.n_dofs)
     loads = problem.make_loads((0.1, 0.2, -0.3), chamber_pressures={"chamber_1": 2e5})

@@ -14,32 +14,38 @@ import math
 
 import pytest
 
-from femcheck.geometry import ModuleGeometry
+from femcheck import SolverSettings, Status
 from femcheck.mesh import build_mesh
-from femcheck.point import DEFAULT_HOOP_MODULUS, FEMProblem, module_materials, solve_point
-from femcheck.solver import NewtonOptions
+from femcheck.point import FEMProblem, module_materials, solve_point
 
-GEOMETRY = ModuleGeometry(length=0.05, link_position_fractions=(0.5,), rings_per_gap=1)
-E, NU = 0.475e6, 0.49
+from .study import HOOP_MODULUS, NU, E, short_module
+
+GEOMETRY = short_module()
+RHO = 1070.0  # kg/m^3 (no gravity here: it only needs a value)
+CHAMBER_AREA = math.pi * 0.004**2  # m^2, bore of the study's tubes
+PRESSURE = 10.0 / CHAMBER_AREA  # Pa: Fc = 10 N
 
 
 @pytest.fixture(scope="module")
 def mesh(tmp_path_factory):
-    return build_mesh(GEOMETRY, 0.005, half=True, cache_dir=tmp_path_factory.mktemp("meshes"))
+    return build_mesh(GEOMETRY, 0.005, half=True)
 
 
 def test_pressure_exceeds_the_free_tube_inflation_limit():
     mu = E / (2 * (1 + NU))
-    p = 10.0 / GEOMETRY.chamber_area
+    p = PRESSURE
     assert p > 1.9 * mu * math.log(GEOMETRY.outer_radius / GEOMETRY.inner_radius)
 
 
 def test_hoop_reinforced_module_reaches_full_load(mesh):
-    problem = FEMProblem(mesh, GEOMETRY, module_materials(GEOMETRY, E, NU))
+    problem = FEMProblem(mesh, GEOMETRY, module_materials(GEOMETRY, E, NU, density=RHO,
+                                                          hoop_modulus=HOOP_MODULUS))
     assert problem.half
-    assert problem.materials.reinforcement.modulus == DEFAULT_HOOP_MODULUS
-    res = solve_point(problem=problem, tip_force=(0, 0, -6.0), chamber_forces=(10.0, 0, 0))
+    assert problem.materials.reinforcement.modulus == HOOP_MODULUS
+    res = solve_point(problem=problem, tip_force=(0, 0, -6.0),
+                      chamber_pressures=(PRESSURE, 0, 0))
     assert res.converged and res.load_fraction == 1.0 and res.reason == ""
+    assert res.status is Status.CONVERGED and res.detail == ""
     assert res.tip_displacement[0] > 0.05 * GEOMETRY.length
     assert res.tip_displacement[2] < 0
     assert res.tip_displacement[1] == 0.0
@@ -47,11 +53,15 @@ def test_hoop_reinforced_module_reaches_full_load(mesh):
 
 
 def test_rings_alone_balloon_and_the_failure_is_reported(mesh):
-    problem = FEMProblem(mesh, GEOMETRY, module_materials(GEOMETRY, E, NU, hoop_modulus=None))
+    problem = FEMProblem(mesh, GEOMETRY, module_materials(GEOMETRY, E, NU, density=RHO,
+                                                          hoop_modulus=None))
     assert problem.materials.reinforcement is None
-    res = solve_point(problem=problem, tip_force=(0, 0, -6.0), chamber_forces=(10.0, 0, 0),
-                      options=NewtonOptions(min_step=0.05))
+    res = solve_point(problem=problem, tip_force=(0, 0, -6.0),
+                      chamber_pressures=(PRESSURE, 0, 0),
+                      settings=SolverSettings(min_load_step=0.05))
     assert not res.converged
+    assert res.status is Status.LOAD_STEP_TOO_SMALL
     assert 0.0 < res.load_fraction < 1.0
-    assert "load fraction" in res.reason
+    assert res.reason.startswith(Status.LOAD_STEP_TOO_SMALL.message)
+    assert "load fraction" in res.detail
     assert res.principal_stretch[:, 0].max() > 1.5

@@ -1,4 +1,4 @@
-"""Specification of the chamber pressure load: Fc = p π r_i², the curved bore and its order.
+"""Specification of the chamber pressure load: its cap force, the curved bore and its order.
 
 The axial force that the pressure puts on the cap closing a bore equals p times the projected
 cap area; with the P2 nodes moved onto the true cylinder it must equal p π r_i² to < 0.5 % (the
@@ -18,15 +18,9 @@ from femcheck.geometry import ClosedTube
 from femcheck.material import neo_hookean
 from femcheck.mesh import build_mesh
 from femcheck.point import FEMProblem
-from femcheck.pressure import chamber_force_from_pressure, pressure_from_chamber_force
 
 TUBE = ClosedTube(inner_radius=0.004, outer_radius=0.0075, length=0.04, cap_thickness=0.004)
 MATERIAL = neo_hookean(0.475e6, 0.49)
-
-
-@pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("meshes")
 
 
 def cap_force(problem: FEMProblem, pressure: float) -> float:
@@ -37,15 +31,9 @@ def cap_force(problem: FEMProblem, pressure: float) -> float:
     return float(-pressure * facets.area_vectors()[at_cap].sum(axis=(0, 1))[2])
 
 
-def test_pressure_force_conversion_round_trips():
-    p = pressure_from_chamber_force(10.0, 0.004)
-    assert p == pytest.approx(10.0 / (math.pi * 0.004**2), rel=1e-15)
-    assert chamber_force_from_pressure(p, 0.004) == pytest.approx(10.0, rel=1e-15)
-
-
 @pytest.mark.parametrize("h", [0.004, 0.003])
-def test_cap_force_equals_p_pi_ri2_with_curved_bore(cache, h):
-    mesh = build_mesh(TUBE, h, cache_dir=cache)
+def test_cap_force_equals_p_pi_ri2_with_curved_bore(h):
+    mesh = build_mesh(TUBE, h)
     curved = FEMProblem(mesh, TUBE, MATERIAL)
     straight = FEMProblem(mesh, TUBE, MATERIAL, curve=False)
     p = 1.0e5
@@ -57,22 +45,22 @@ def test_cap_force_equals_p_pi_ri2_with_curved_bore(cache, h):
     assert np.abs(net).max() <= 1e-10 * exact
 
 
-def test_chamber_force_sets_the_pressure(cache):
-    mesh = build_mesh(TUBE, 0.004, cache_dir=cache)
+def test_chamber_loads_are_pressures_and_only_of_chambers_in_the_mesh():
+    mesh = build_mesh(TUBE, 0.004)
     problem = FEMProblem(mesh, TUBE, MATERIAL)
-    loads = problem.make_loads(chamber_forces=(2.0,))
-    assert loads.pressures["chamber_1"] == pytest.approx(2.0 / (math.pi * 0.004**2), rel=1e-15)
-    with pytest.raises(ValueError, match="not both"):
-        problem.make_loads(chamber_forces=(2.0,), chamber_pressures=(1.0,))
+    loads = problem.make_loads(chamber_pressures=(4.0e4,))
+    assert loads.pressures == {"chamber_1": 4.0e4}
+    with pytest.raises(TypeError):
+        problem.make_loads(chamber_forces=(2.0,))
     with pytest.raises(ValueError, match="chamber_2"):
         problem.make_loads(chamber_pressures=(1.0, 1.0))
 
 
-def test_curved_bore_area_error_converges_faster_than_second_order(cache):
+def test_curved_bore_area_error_converges_faster_than_second_order():
     hs = np.array([0.004, 0.003, 0.002])
     errors = []
     for h in hs:
-        problem = FEMProblem(build_mesh(TUBE, h, cache_dir=cache), TUBE, MATERIAL)
+        problem = FEMProblem(build_mesh(TUBE, h), TUBE, MATERIAL)
         exact = math.pi * TUBE.inner_radius**2
         errors.append(abs(-cap_force(problem, 1.0) - exact) / exact)
     order = np.polyfit(np.log(hs), np.log(errors), 1)[0]

@@ -1,6 +1,7 @@
 """Specification of the load-stepping Newton solver and the point-solve result.
 
-Tolerances: converged states differ only by the Newton tolerance (rtol 1e-8 on the residual),
+Tolerances: converged states differ only by the Newton tolerance (relative_tolerance 1e-8 on
+the residual),
 so path independence and solver independence are asked to 1e-6 relative. The self-weight check
 is linear (strain 1e-5) with ν = 0 and roller supports, for which u_z = ρg(2Lz' - z'²)/(2E) is
 exact in P2; geometric nonlinearity is then the only error (~strain).
@@ -15,7 +16,7 @@ import skfem
 
 from femcheck.material import MaterialSet, neo_hookean
 from femcheck.point import FEMProblem, solve_point
-from femcheck.solver import NewtonOptions, PardisoSolver
+from femcheck.solver import PardisoSolver, SolverSettings, Status
 
 A, LENGTH = 0.01, 0.06
 
@@ -45,7 +46,7 @@ def test_large_deflection_reaches_full_load_independently_of_the_steps(problem):
     res = solve_point(problem=problem, tip_force=tip)
     assert res.converged and res.load_fraction == 1.0 and res.reason == ""
     stepped = solve_point(problem=problem, tip_force=tip,
-                          options=NewtonOptions(initial_step=0.1, max_step=0.25))
+                          settings=SolverSettings(initial_load_step=0.1, max_load_step=0.25))
     assert stepped.converged and stepped.load_steps >= 4
     np.testing.assert_allclose(stepped.tip_displacement, res.tip_displacement, rtol=1e-6)
     assert res.tip_displacement[0] > 0.5 * LENGTH
@@ -78,8 +79,9 @@ def test_superlu_and_pardiso_agree():
 def test_failure_is_reported_never_as_converged(problem):
     # a follower pressure of 50 shear moduli on one face has no equilibrium nearby
     res = solve_point(problem=problem, chamber_pressures=(50 * 1e6 / 2.9,),
-                      options=NewtonOptions(min_step=0.05, max_iterations=10))
+                      settings=SolverSettings(min_load_step=0.05, max_iterations=10))
     assert not res.converged
+    assert res.status in (Status.LOAD_STEP_TOO_SMALL, Status.MAX_LOAD_STEPS)
     assert res.load_fraction < 1.0
     assert res.reason
     assert res.loads.pressures["chamber_1"] == pytest.approx(

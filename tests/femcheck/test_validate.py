@@ -19,6 +19,7 @@ import femcheck.point
 import pipelines.validate
 from pipelines.config import default_config, parse_config
 from pipelines.errors import UserError
+from pipelines.model import build_rod
 from pipelines.sweep import run_sweep
 from pipelines.validate import (
     half_model_applies,
@@ -125,10 +126,10 @@ def test_a_failing_point_is_recorded_with_its_reason_and_the_others_finish(
     config = small_config(run_dir / "meshes", points=[[0.2, 0.0], [0.2, 0.3], [0.0, 0.3]])
     solve = femcheck.point.solve_point
 
-    def failing_at_full_pressure(*, chamber_forces, tip_force, **kwargs):
-        if chamber_forces and tip_force[2] != 0:
+    def failing_at_full_pressure(*, chamber_pressures, tip_force, **kwargs):
+        if chamber_pressures and tip_force[2] != 0:
             raise RuntimeError("Newton diverged (test)")
-        return solve(chamber_forces=chamber_forces, tip_force=tip_force, **kwargs)
+        return solve(chamber_pressures=chamber_pressures, tip_force=tip_force, **kwargs)
 
     monkeypatch.setattr(femcheck.point, "solve_point", failing_at_full_pressure)
     path = run_validation(config, run_dir / "workspace.nc", tmp_path)
@@ -211,15 +212,43 @@ def test_links_get_their_own_law_only_when_given_a_modulus():
     assert 2 * links.C10 == pytest.approx(2.0e9 / (2 * 1.35))
 
 
-def test_hoop_fibres_default_to_the_physics_default_and_zero_switches_them_off():
-    from femcheck.point import DEFAULT_HOOP_MODULUS
-
-    default = parse_config({})
-    assert default.fem.hoop_modulus == DEFAULT_HOOP_MODULUS
+def test_hoop_fibres_come_from_the_config_and_zero_switches_them_off():
+    default = default_config()
+    materials = pipelines.validate.fem_material(default, pipelines.validate.fem_geometry(default))
+    assert materials.reinforcement.modulus == default.fem.hoop_modulus == 2.0e7
     rings_only = parse_config({"fem": {"hoop_modulus": 0.0}})
     materials = pipelines.validate.fem_material(rings_only,
                                                 pipelines.validate.fem_geometry(rings_only))
     assert materials.reinforcement is None
+
+
+def test_chamber_1_sits_on_minus_x_and_the_chambers_follow_the_rod_s_d2():
+    # the default robot hangs along -z with d1 = +x, d2 = -y; rodsim puts chamber k at angle
+    # pi + 2 pi (k - 1) / 3 in (d1, d2), so in the lab chamber 2 is on +y and chamber 3 on -y
+    config = default_config()
+    d1, d2, _ = build_rod(config).base_directors
+    np.testing.assert_allclose(d1, [1, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(d2, [0, -1, 0], atol=1e-15)
+    a = config.robot.chambers.offset
+    expected = [[-a, 0.0], [a / 2, a * math.sqrt(3) / 2], [a / 2, -a * math.sqrt(3) / 2]]
+    geometry = pipelines.validate.fem_geometry(config)
+    np.testing.assert_allclose(geometry.chamber_centres, expected, atol=1e-15)
+
+
+def test_chamber_pressures_are_the_rod_s_chamber_force_over_the_bore_area():
+    config = default_config()
+    pressures = pipelines.validate.chamber_pressures_at(config, 10.0)
+    np.testing.assert_allclose(pressures, [10.0 / (math.pi * 0.004**2), 0.0, 0.0], rtol=1e-14)
+
+
+def test_the_mesh_cache_lives_in_the_run_folder_unless_configured(run_dir, tmp_path):
+    config = parse_config({**json.loads(small_config(run_dir / "meshes").to_json())})
+    data = json.loads(config.to_json())
+    data["fem"]["cache_dir"] = None
+    data["fem"]["points"] = [[0.0, 0.0]]
+    data["fem"]["write_vtu"] = False
+    run_validation(parse_config(data), run_dir / "workspace.nc", tmp_path)
+    assert [p.suffix for p in (tmp_path / ".cache" / "meshes").iterdir()] == [".npz"]
 
 
 def test_quick_runs_mesh_at_5_mm_or_coarser():

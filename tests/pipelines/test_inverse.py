@@ -192,7 +192,7 @@ def small_run(tmp_path_factory):
     config = small_config()
     run = tmp_path_factory.mktemp("run")
     write_dataset(run_sweep(config, show_progress=False), run / WORKSPACE)
-    fit_stage(run / WORKSPACE, run, 4, 6)
+    fit_stage(run / WORKSPACE, run, order=4, max_order=6)
     return config, run
 
 

@@ -1,6 +1,7 @@
 """Paths of load cases: warm starts, failures that do not stop the path, modules in series."""
 
 import numpy as np
+import pytest
 
 from rodsim import (
     LoadFamily,
@@ -100,3 +101,58 @@ def test_a_path_started_from_one_of_its_cases_continues_where_it_left_off():
     resumed = solve_path(rod, family, np.array([[3.0, 6.0]]), start=whole[1])
     # the same equilibrium, reached from a neighbour instead of along the whole path
     assert np.abs(resumed.tip[0] - whole.tip[2]).max() < 1e-9 * 0.108
+
+
+def two_segment_elastica_tip(bending, rest_curvature, lengths, load):
+    """Tip (x, z) of an inextensible cantilever of two segments, clamped horizontally along +x,
+    under a dead tip load ``load`` (N) down: on each segment theta' = kappa0 - P (x_L - x) / B
+    (the moment of the tip load about the point s, plus the rest curvature), x' = cos theta,
+    z' = sin theta; x_L is found by shooting. Integrated to 1e-13."""
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
+    def shoot(tip_x):
+        state, start = [0.0, 0.0, 0.0], 0.0
+        for b, k0, length in zip(bending, rest_curvature, lengths, strict=True):
+
+            def rhs(s, u, b=b, k0=k0):
+                return [np.cos(u[2]), np.sin(u[2]), k0 - load * (tip_x - u[0]) / b]
+
+            state = solve_ivp(
+                rhs, (start, start + length), state, method="DOP853", rtol=1e-13, atol=1e-15
+            ).y[:, -1]
+            start += length
+        return state
+
+    tip_x = brentq(lambda xl: shoot(xl)[0] - xl, -2.0, 2.0, xtol=1e-15)
+    return shoot(tip_x)[:2]
+
+
+def test_two_modules_of_different_sections_converge_at_second_order():
+    # module 1 is three times stiffer in bending and pressurised; module 2 is passive
+    from .conftest import HORIZONTAL
+
+    bending, lengths, offset, force, load = (1.0, 0.3), (0.5, 0.5), 0.01, 50.0, 1.0
+    expected = two_segment_elastica_tip(bending, (force * offset / bending[0], 0.0), lengths, load)
+    sizes, errors = [10, 20, 40, 80], []
+    for n in sizes:
+        modules = tuple(
+            Module(
+                length,
+                n // 2,
+                Section.isotropic(
+                    bending=b,
+                    torsion=b,
+                    axial=1e10,
+                    shear=1e10,
+                    linear_density=1.0,
+                    chamber_positions=[[-offset, 0.0]],
+                ),
+            )
+            for b, length in zip(bending, lengths, strict=True)
+        )
+        rod = Rod(modules, base_directors=HORIZONTAL)
+        tip = solve(rod, Loads(tip_force=[0, 0, -load], chamber_forces=([force], [0.0]))).tip
+        errors.append(np.hypot(tip[0] - expected[0], tip[2] - expected[1]))
+    order = np.polyfit(np.log(1.0 / np.array(sizes)), np.log(errors), 1)[0]
+    assert order == pytest.approx(2.0, abs=0.1)

@@ -1,0 +1,84 @@
+"""Regression pins: FEM tip displacements of the default study's five points on a coarse mesh.
+
+The default robot and ``[fem]`` settings (``pipelines/default.toml``) at ``mesh_size = 5 mm``
+(the coarse size of the other tests), half model, each point warm-started from the previous
+one. The numbers were recorded with the code before the femcheck refactor, in the validate
+stage's order (0, 0), (3, 5), (6, 0), (6, 10), (0, 10) N for (Fe, Fc) (chamber forces converted
+inside femcheck, chambers at femcheck's own angles, mesh read back from its file cache); the
+refactored code must give them within the tolerance below. The test walks the cheaper order
+(0, 0), (6, 0), (3, 5), (6, 10), (0, 10) (49 Newton iterations instead of 75): the equilibria do
+not depend on the path (both orders agree to 1e-12 m). They are not a statement of accuracy
+(5 mm is far from converged in h), only of "nothing changed"; re-record them, with a reason,
+when the model is meant to change (mesh, material, loads or solver). They assume the gmsh
+version of the venv.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import femcheck
+import pipelines.validate as validate
+from pipelines.config import parse_config
+
+MESH_SIZE = 0.005  # m
+ORDER = [(0.0, 0.0), (6.0, 0.0), (3.0, 5.0), (6.0, 10.0), (0.0, 10.0)]  # (Fe, Fc) [N]
+
+#: (Fe, Fc) [N] -> FEM tip-face centre displacement (ux, uy, uz) [m], recorded before the
+#: refactor.
+PINS = {
+    (0.0, 0.0): (0.0, 0.0, 0.0),
+    (3.0, 5.0): (0.010109089335296013, 0.0, -0.0029237857709286893),
+    (6.0, 0.0): (-5.643758283299348e-05, 0.0, -0.0022831557578792305),
+    (6.0, 10.0): (0.015562606160264749, 0.0, -0.006190886364842389),
+    (0.0, 10.0): (0.042027646900979286, 0.0, 0.005411179882736107),
+}
+
+#: Tolerance from the Newton tolerance. Newton stops when ||R|| <= relative_tolerance ||f_ext||
+#: (f_ext: the nodal load vector). The residual left in the equations moves the state by
+#: K^-1 R. Its worst effect on the tip is when it acts as one net force along the softest
+#: (bending) mode: spread over the N free unknowns, a residual of norm ||R|| sums to a net force
+#: of at most sqrt(N) ||R||, and the tip moves by that force times the module's tip compliance,
+#: the load-to-stiffness scale max |u| / max F = 42 mm / 10 N that the pins themselves show.
+#: So |du_tip| <= relative_tolerance ||f_ext|| sqrt(N) COMPLIANCE for each of the two states
+#: compared (before and after): SAFETY = 3 covers the two plus the warm-start chain. This
+#: gives 2e-8 m (6, 0) to 5e-7 m (6, 10): below 5 um, i.e. a real change (1 % in the modulus
+#: moves the tip by ~1e-4 m) is caught.
+COMPLIANCE = 0.042 / 10.0  # m/N
+SAFETY = 3.0
+
+
+@pytest.fixture(scope="module")
+def solved():
+    config = parse_config({"fem": {"mesh_size": MESH_SIZE}})
+    geometry = validate.fem_geometry(config)
+    points = validate.validation_points(config)
+    assert {tuple(p) for p in points.tolist()} == set(PINS) == set(ORDER)
+    mesh = femcheck.build_mesh(geometry, MESH_SIZE,
+                               half=validate.half_model_applies(config, points))
+    problem = femcheck.FEMProblem(mesh, geometry, validate.fem_material(config, geometry))
+    direction = np.asarray(config.load.direction) / np.linalg.norm(config.load.direction)
+    results, previous = {}, None
+    for fe, fc in ORDER:
+        pressures = validate.chamber_pressures_at(config, fc)
+        result = femcheck.solve_point(
+            problem=problem, previous=previous, tip_force=fe * direction,
+            chamber_pressures={f"chamber_{i + 1}": p for i, p in enumerate(pressures) if p},
+            gravity=config.robot.gravity)
+        load_norm = problem.evaluate(result.state, result.loads, want_tangent=False)[3]
+        results[(float(fe), float(fc))] = result, load_norm, problem.n_dofs
+        previous = result
+    return results
+
+
+@pytest.mark.parametrize("point", list(PINS), ids=[f"Fe={fe:g},Fc={fc:g}" for fe, fc in PINS])
+def test_fem_tip_displacement_is_pinned(solved, point):
+    result, load_norm, unknowns = solved[point]
+    assert result.converged, result.reason
+    relative_tolerance = femcheck.SolverSettings().relative_tolerance
+    tolerance = SAFETY * relative_tolerance * load_norm * np.sqrt(unknowns) * COMPLIANCE
+    print(f"{point}: tolerance {tolerance:.3g} m, "
+          f"difference {np.abs(result.tip_displacement - PINS[point]).max():.3g} m")
+    assert tolerance < 5e-6  # a pin, not a loose check: below 5 um on a 108 mm module
+    np.testing.assert_allclose(result.tip_displacement, PINS[point], rtol=0, atol=tolerance)
