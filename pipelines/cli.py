@@ -11,7 +11,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from pipelines.errors import UserError
+from pipelines.errors import Interrupted, UserError
 
 EXIT_UNREACHABLE = 1
 EXIT_USER_ERROR = 2
@@ -199,8 +199,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"softreach {args.command}: error: {error}", file=sys.stderr)
         return EXIT_USER_ERROR
-    except KeyboardInterrupt:
-        print(f"softreach {args.command}: interrupted; finished results are kept", file=sys.stderr)
+    except KeyboardInterrupt as interrupt:
+        kept = interrupt.kept if isinstance(interrupt, Interrupted) else "no result was written"
+        print(f"softreach {args.command}: interrupted; {kept}", file=sys.stderr)
         return 130
 
 
