@@ -1,46 +1,120 @@
 """One interface for running independent tasks: inline, a local process pool, or Dask.
 
-Every executor yields results in task order as they become ready, so a stage's output does not
-depend on where its tasks ran, and a progress bar can follow it.
+Every executor yields ``(index, result)`` as each task finishes, so a stage can keep each
+result the moment it exists (and resume after a kill); it places them by index, so its output
+does not depend on where or in which order the tasks ran.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
+import signal
+import sys
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Protocol
 
 from pipelines.errors import UserError
 
+#: Linux prctl option: the signal a process gets when its parent dies.
+PR_SET_PDEATHSIG = 1
+#: Seconds between looks at a stop request while waiting for pool tasks.
+POLL = 0.1
+
+_stop = {"requested": False}
+
+
+def stop_requested() -> bool:
+    """Whether Ctrl-C or SIGTERM arrived inside :func:`graceful_interrupts`."""
+    return _stop["requested"]
+
+
+@contextlib.contextmanager
+def graceful_interrupts() -> Iterator[None]:
+    """Ctrl-C and SIGTERM only set a flag in this block; the executors and the tasks look at it
+    between pieces of work and raise ``KeyboardInterrupt`` there. (A signal arriving inside
+    compiled numba code would otherwise surface as a SystemError.)"""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def request(signum, frame) -> None:
+        _stop["requested"] = True
+
+    previous = {sig: signal.signal(sig, request) for sig in (signal.SIGINT, signal.SIGTERM)}
+    _stop["requested"] = False
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        _stop["requested"] = False
+
+
+def check_stop() -> None:
+    """Raise ``KeyboardInterrupt`` if a stop was requested (call between pieces of work)."""
+    if _stop["requested"]:
+        raise KeyboardInterrupt
+
 
 class Executor(Protocol):
-    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]: ...
+    def map_unordered(
+        self, fn: Callable[[Any], Any], items: Sequence[Any]
+    ) -> Iterator[tuple[int, Any]]: ...
 
 
 class InlineExecutor:
     """Runs tasks one after the other in this process (no start-up cost)."""
 
-    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
-        return (fn(item) for item in items)
+    def map_unordered(
+        self, fn: Callable[[Any], Any], items: Sequence[Any]
+    ) -> Iterator[tuple[int, Any]]:
+        for k, item in enumerate(items):
+            check_stop()
+            yield k, fn(item)
+
+
+def _die_with_parent() -> None:
+    """Pool worker initializer: a worker is killed when its parent dies, even by SIGKILL
+    (Linux prctl); elsewhere it ends when its parent's pool shuts down."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        if os.getppid() == 1:  # the parent died before prctl took effect
+            os._exit(1)
 
 
 class PoolExecutor:
     """A local process pool with one single-threaded worker per core."""
 
     def __init__(self, workers: int) -> None:
-        self._pool = ProcessPoolExecutor(max_workers=workers)
+        self._pool = ProcessPoolExecutor(max_workers=workers, initializer=_die_with_parent)
 
-    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
-        return self._pool.map(fn, items)
+    def map_unordered(
+        self, fn: Callable[[Any], Any], items: Sequence[Any]
+    ) -> Iterator[tuple[int, Any]]:
+        pending = {self._pool.submit(fn, item): k for k, item in enumerate(items)}
+        while pending:
+            done, _ = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)
+            check_stop()
+            for future in done:
+                yield pending.pop(future), future.result()
 
-    def close(self) -> None:
-        self._pool.shutdown()
+    def close(self, *, abort: bool = False) -> None:
+        if abort:
+            # stop now: queued tasks are dropped and running workers are ended
+            for process in list(getattr(self._pool, "_processes", {}).values()):
+                process.terminate()
+        self._pool.shutdown(wait=not abort, cancel_futures=abort)
 
 
 class DaskExecutor:
-    """Tasks on a Dask distributed cluster (``tcp://host:port``), gathered in order."""
+    """Tasks on a Dask distributed cluster (``tcp://host:port``)."""
 
     def __init__(self, address: str) -> None:
         from distributed import Client
@@ -52,11 +126,17 @@ class DaskExecutor:
                 "execution.scheduler", address, f"a reachable Dask scheduler ({error})"
             ) from None
 
-    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
-        futures = self._client.map(fn, list(items), pure=False)
-        return (future.result() for future in futures)
+    def map_unordered(
+        self, fn: Callable[[Any], Any], items: Sequence[Any]
+    ) -> Iterator[tuple[int, Any]]:
+        from distributed import as_completed
 
-    def close(self) -> None:
+        futures = self._client.map(fn, list(items), pure=False)
+        index = {future.key: k for k, future in enumerate(futures)}
+        for future in as_completed(futures):
+            yield index[future.key], future.result()
+
+    def close(self, *, abort: bool = False) -> None:
         self._client.close()
 
 
@@ -68,7 +148,8 @@ def executor_for(
 
     A Dask cluster when ``scheduler`` is given; else a process pool of ``workers`` processes
     (default: the cores of this machine), or inline when there is one task or one worker,
-    where starting processes would cost more than it saves.
+    where starting processes would cost more than it saves. On an exception (Ctrl-C
+    included) the pool is stopped at once rather than waiting for its queue.
     """
     if scheduler:
         if not scheduler.startswith(("tcp://", "tls://", "inproc://")):
@@ -79,6 +160,10 @@ def executor_for(
         executor = PoolExecutor(count) if count > 1 else InlineExecutor()
     try:
         yield executor
-    finally:
+    except BaseException:
+        if hasattr(executor, "close"):
+            executor.close(abort=True)
+        raise
+    else:
         if hasattr(executor, "close"):
             executor.close()

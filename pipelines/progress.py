@@ -3,29 +3,29 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from pipelines.executor import Executor
 
 
-def progress_map(
+def progress_unordered(
     executor: Executor,
     fn: Callable[[Any], Any],
     items: Sequence[Any],
     label: str,
     show: bool = True,
-) -> list[Any]:
-    """``list(executor.map(fn, items))`` with a rich progress bar when stderr is a terminal."""
-    results = executor.map(fn, items)
+) -> Iterator[tuple[int, Any]]:
+    """``executor.map_unordered(fn, items)`` with a rich progress bar when stderr is a
+    terminal; yields ``(index, result)`` as each task finishes."""
+    results = executor.map_unordered(fn, items)
     if not (show and sys.stderr.isatty()) or len(items) < 2:
-        return list(results)
+        yield from results
+        return
     from rich.progress import Progress
 
     with Progress(transient=True) as bar:
         task = bar.add_task(label, total=len(items))
-        out = []
-        for result in results:
-            out.append(result)
+        for index, result in results:
             bar.advance(task)
-        return out
+            yield index, result

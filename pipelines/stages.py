@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
+import shutil
 from pathlib import Path
 
 import xarray as xr
@@ -9,6 +12,7 @@ import xarray as xr
 from pipelines.atomic import atomic_path
 from pipelines.config import Config
 from pipelines.errors import UserError
+from pipelines.version import __version__
 
 WORKSPACE = "workspace.nc"
 VALIDATION = "validation.nc"
@@ -22,12 +26,35 @@ def write_dataset(dataset: xr.Dataset, path: Path) -> Path:
     return path
 
 
+#: The config sections each stage's results depend on (the execution section is not among
+#: them: results do not depend on where or how the work was cut).
+STAGE_SECTIONS = {
+    "sweep": ("robot", "load", "sweep", "solver"),
+    "validate": ("robot", "load", "sweep", "solver", "fem"),
+}
+
+
+def stage_key(stage: str, config: Config) -> str:
+    """Hash of what a stage's results depend on: the softreach version and its config
+    sections (:data:`STAGE_SECTIONS`)."""
+    data = config.model_dump(mode="json")
+    parts = [__version__, stage, *(data[name] for name in STAGE_SECTIONS[stage])]
+    return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
+
+
 def sweep_stage(config: Config, out: Path, scheduler: str | None = None) -> Path:
-    """Solve the sweep grid and write ``out/workspace.nc``."""
+    """Solve the sweep grid and write ``out/workspace.nc``.
+
+    Solved blocks are kept in ``out/.cache/sweep-<key>/`` as they finish, so a killed sweep
+    resumes there; the folder goes once ``workspace.nc`` is written.
+    """
     from pipelines.sweep import run_sweep
 
-    dataset = run_sweep(config, scheduler=scheduler)
-    return write_dataset(dataset, out / WORKSPACE)
+    checkpoint = out / ".cache" / f"sweep-{stage_key('sweep', config)[:16]}"
+    dataset = run_sweep(config, scheduler=scheduler, checkpoint=checkpoint)
+    path = write_dataset(dataset, out / WORKSPACE)
+    shutil.rmtree(checkpoint, ignore_errors=True)
+    return path
 
 
 def fit_stage(workspace: Path, out: Path, *, order: int | str, max_order: int) -> Path:
@@ -46,15 +73,20 @@ def fit_stage(workspace: Path, out: Path, *, order: int | str, max_order: int) -
 
 
 def validate_stage(config: Config, out: Path) -> Path:
-    """FEM check of the configured points against ``out/workspace.nc``; writes validation.nc."""
-    from pipelines.validate import run_validation
+    """FEM check of the configured points against ``out/workspace.nc``; writes validation.nc.
+
+    Finished points are kept in ``out/.cache/validate-<key>/`` until the stage ends, so a rerun
+    after a kill solves only the rest.
+    """
+    from pipelines.validate import run_validation, validation_key
 
     workspace = out / WORKSPACE
     if not workspace.is_file():
         raise UserError(
             "--out", str(out), f"a run folder with {WORKSPACE} (run `softreach sweep` first)"
         )
-    return run_validation(config, workspace, out)
+    checkpoint = out / ".cache" / f"validate-{validation_key(config)}"
+    return run_validation(config, workspace, out, checkpoint_dir=checkpoint)
 
 
 def report_stage(run_dir: Path) -> Path:

@@ -5,14 +5,17 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
+from pipelines.atomic import atomic_path
 from pipelines.config import Config, config_from_json
-from pipelines.executor import executor_for
+from pipelines.errors import Interrupted
+from pipelines.executor import check_stop, executor_for, graceful_interrupts
 from pipelines.model import build_rod, chamber_pressure, load_family, solver_settings
-from pipelines.progress import progress_map
+from pipelines.progress import progress_unordered
 from pipelines.version import __version__
 from rodsim import Solution, Status, solve_path
 from rodsim.status import flag_attributes
@@ -58,6 +61,7 @@ def solve_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     starts = chunk.starts if chunk.starts is not None else pressurise(config, chunk.chamber_forces)
     columns = []
     for j, chamber_force in enumerate(chunk.chamber_forces):
+        check_stop()
         values = np.column_stack([chunk.tip_loads, np.full(len(chunk.tip_loads), chamber_force)])
         start = starts[j]
         columns.append(
@@ -92,7 +96,11 @@ def _first_critical(path: Solution) -> tuple[float, int]:
 
 
 def run_sweep(
-    config: Config, scheduler: str | None = None, show_progress: bool = True
+    config: Config,
+    scheduler: str | None = None,
+    show_progress: bool = True,
+    *,
+    checkpoint: Path | None = None,
 ) -> xr.Dataset:
     """Solve the ``[sweep]`` grid of ``config`` and return it as a self-describing Dataset.
 
@@ -104,6 +112,10 @@ def run_sweep(
     computed once; the load paths are split into blocks of ``[execution] chunk_paths`` Fc
     values, one task each (inline, in a process pool or on a Dask cluster). Each path depends
     only on its Fc, so the results do not depend on the blocks or where they ran.
+
+    With ``checkpoint`` (a folder owned by this stage and these inputs), each block is kept
+    there the moment it is solved and blocks already kept are not solved again: a sweep that
+    was killed resumes where it stopped, with the same result.
     """
     tip_loads = config.sweep.Fe.grid()
     chamber_forces = config.sweep.Fc.grid()
@@ -119,17 +131,77 @@ def run_sweep(
         )
         for j in range(0, len(chamber_forces), size)
     ]
+    parts: list[dict[str, np.ndarray] | None] = [
+        _load_part(checkpoint, k, chunk) if checkpoint else None for k, chunk in enumerate(chunks)
+    ]
+    todo = [k for k, part in enumerate(parts) if part is None]
     workers = config.execution.workers
     if workers is None and len(tip_loads) * len(chamber_forces) < INLINE_BELOW:
         workers = 1
-    with executor_for(len(chunks), scheduler or config.execution.scheduler, workers) as ex:
-        parts = progress_map(ex, solve_chunk, chunks, "sweep", show_progress)
+    try:
+        with (
+            graceful_interrupts(),
+            executor_for(len(todo), scheduler or config.execution.scheduler, workers) as ex,
+        ):
+            pending = [chunks[k] for k in todo]
+            for index, part in progress_unordered(ex, solve_chunk, pending, "sweep", show_progress):
+                parts[todo[index]] = part
+                if checkpoint:
+                    _save_part(checkpoint, todo[index], part)
+    except KeyboardInterrupt:
+        done = sum(part is not None for part in parts)
+        kept = (
+            f"{done} of {len(chunks)} sweep tasks are kept in {checkpoint}; the same command "
+            "resumes from them"
+            if checkpoint
+            else "nothing was kept (an in-memory sweep)"
+        )
+        raise Interrupted(kept) from None
     elapsed = time.perf_counter() - start
     merged = {
         k: np.concatenate([p[k] for p in parts], axis=1 if parts[0][k].ndim > 1 else 0)
         for k in parts[0]
     }
     return workspace_dataset(config, tip_loads, chamber_forces, merged, elapsed)
+
+
+def _part_path(checkpoint: Path, index: int) -> Path:
+    return checkpoint / f"paths_{index:05d}.npz"
+
+
+def _save_part(checkpoint: Path, index: int, part: dict[str, np.ndarray]) -> None:
+    """Keep one solved block, whole or not at all."""
+    with atomic_path(_part_path(checkpoint, index)) as tmp, tmp.open("wb") as handle:
+        np.savez(handle, **part)
+
+
+def _load_part(checkpoint: Path, index: int, chunk: Chunk) -> dict[str, np.ndarray] | None:
+    """A kept block if it is there, complete and of this block's shape; else None (solve it)."""
+    path = _part_path(checkpoint, index)
+    if not path.is_file():
+        return None
+    shape = (len(chunk.tip_loads), len(chunk.chamber_forces))
+    try:
+        with np.load(path, allow_pickle=False) as stored:
+            part = {name: stored[name] for name in PART_FIELDS}
+    except (OSError, ValueError, KeyError, EOFError):
+        return None
+    grid_ok = all(part[name].shape[:2] == shape for name in PART_FIELDS[:6])
+    column_ok = all(part[name].shape == shape[1:] for name in PART_FIELDS[6:])
+    return part if grid_ok and column_ok else None
+
+
+#: What a solved block holds (see :func:`solve_chunk`): six arrays on (Fe, Fc, ...), two on Fc.
+PART_FIELDS = (
+    "centerline",
+    "status",
+    "iterations",
+    "residual",
+    "unstable_modes",
+    "stability_margin",
+    "critical_Fe",
+    "critical_kind",
+)
 
 
 def workspace_dataset(
