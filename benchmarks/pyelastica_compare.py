@@ -15,23 +15,20 @@ import time
 
 import numpy as np
 
-from rodsim import Loads, Module, Rod, Section, solve, tube_bundle
+from pipelines.config import default_config
+from pipelines.model import build_rod
+from rodsim import Loads, Module, Rod, Section, solve
 
-LENGTH = 0.108
+CONFIG = default_config()
+LENGTH = CONFIG.robot.length
+MATERIAL = CONFIG.robot.material
 ELEMENTS = 50
 CASES = [(0.0, 10.0), (6.0, 10.0), (3.0, 5.0), (6.0, 0.0)]  # (Fe, Fc) in N
 
 
 def default_section() -> Section:
-    return tube_bundle(
-        count=3,
-        inner_radius=0.004,
-        outer_radius=0.0075,
-        offset=0.0113,
-        youngs_modulus=4.75e5,
-        poisson_ratio=0.49,
-        density=1100.0,
-    )
+    """The default robot's section, from the embedded default config."""
+    return build_rod(CONFIG).modules[0].section
 
 
 def pyelastica_tip(fe: float, fc: float, section: Section) -> tuple[np.ndarray, float, float]:
@@ -41,7 +38,7 @@ def pyelastica_tip(fe: float, fc: float, section: Section) -> tuple[np.ndarray, 
     class Simulation(ea.BaseSystemCollection, ea.Constraints, ea.Forcing, ea.Damping):
         pass
 
-    area = section.shear_stretch[2] / 4.75e5
+    area = section.shear_stretch[2] / MATERIAL.youngs_modulus
     radius = np.sqrt(area / np.pi)
     rod = ea.CosseratRod.straight_rod(
         ELEMENTS,
@@ -50,9 +47,9 @@ def pyelastica_tip(fe: float, fc: float, section: Section) -> tuple[np.ndarray, 
         np.array([1.0, 0.0, 0.0]),
         LENGTH,
         radius,
-        1100.0,
-        youngs_modulus=4.75e5,
-        shear_modulus=4.75e5 / 2.98,
+        MATERIAL.density,
+        youngs_modulus=MATERIAL.youngs_modulus,
+        shear_modulus=MATERIAL.youngs_modulus / (2 * (1 + MATERIAL.poisson_ratio)),
     )
     rod.shear_matrix[:] = np.diag(section.shear_stretch)[:, :, None]
     rod.bend_matrix[:] = np.diag(section.bend_twist)[:, :, None]

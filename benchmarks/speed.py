@@ -19,17 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from rodsim import LoadFamily, Loads, Module, Rod, snake_order, solve_path, tube_bundle
+from pipelines.config import default_config
+from pipelines.model import build_rod
+from rodsim import LoadFamily, Loads, Module, Rod, snake_order, solve_path
 
-SECTION = tube_bundle(
-    count=3,
-    inner_radius=0.004,
-    outer_radius=0.0075,
-    offset=0.0113,
-    youngs_modulus=4.75e5,
-    poisson_ratio=0.49,
-    density=1100.0,
-)
+#: The default robot's section, from the embedded default config (the one place it is set).
+SECTION = build_rod(default_config()).modules[0].section
 UNITS = [Loads(tip_force=np.array([0.0, 0.0, -1.0])), Loads(chamber_forces=(np.array([1.0]),))]
 
 

@@ -15,17 +15,12 @@ import time
 
 import numpy as np
 
-from rodsim import LoadFamily, Loads, Module, Rod, SolverSettings, solve_path, tube_bundle
+from pipelines.config import default_config
+from pipelines.model import build_rod
+from rodsim import LoadFamily, Loads, Module, Rod, SolverSettings, solve_path
 
-SECTION = tube_bundle(
-    count=3,
-    inner_radius=0.004,
-    outer_radius=0.0075,
-    offset=0.0113,
-    youngs_modulus=4.75e5,
-    poisson_ratio=0.49,
-    density=1100.0,
-)
+#: The default robot's section, from the embedded default config (the one place it is set).
+SECTION = build_rod(default_config()).modules[0].section
 FAMILY = LoadFamily((Loads(tip_force=[0.0, 0.0, -1.0]), Loads(chamber_forces=([1.0],))))
 TIP_LOADS = np.arange(0.0, 6.0 + 1e-9, 0.5)  # N, the study's grid
 CHAMBER_FORCES = np.arange(0.0, 10.0 + 1e-9, 0.5)  # N

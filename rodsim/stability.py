@@ -33,6 +33,7 @@ from rodsim.kernels import (
     STATUS_NO_STRETCH,
     STATUS_NOT_FINITE,
     STATUS_OK,
+    _inverse3,
     jacobian_blocks,
     jacobian_linear,
     node_positions,
@@ -114,28 +115,6 @@ def symmetric_tangent(lower, diag, upper):
 
 
 @njit(cache=True)
-def _inverse_sym3(a: np.ndarray, out: np.ndarray) -> bool:
-    c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
-    c01 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]
-    c02 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]
-    det = a[0, 0] * c00 + a[0, 1] * c01 + a[0, 2] * c02
-    scale = np.abs(a).max()
-    if not np.isfinite(det) or abs(det) <= 1e-15 * scale**3:
-        return False
-    inv = 1.0 / det
-    out[0, 0] = c00 * inv
-    out[1, 0] = c01 * inv
-    out[2, 0] = c02 * inv
-    out[0, 1] = (a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]) * inv
-    out[1, 1] = (a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0]) * inv
-    out[2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) * inv
-    out[0, 2] = (a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]) * inv
-    out[1, 2] = (a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]) * inv
-    out[2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) * inv
-    return True
-
-
-@njit(cache=True)
 def factor(kd, ks, weights, shift, pivot_inverse) -> int:
     """Block LDL^T of ``K - shift M`` (``M = diag(weights)`` per block); returns the number of
     negative eigenvalues (Sylvester), or -1 if a pivot is singular. Stores the pivot inverses
@@ -168,7 +147,8 @@ def factor(kd, ks, weights, shift, pivot_inverse) -> int:
                 mean = 0.5 * (pivot[a, b] + pivot[b, a])
                 pivot[a, b] = mean
                 pivot[b, a] = mean
-        if not _inverse_sym3(pivot, pivot_inverse[r]):
+        scale = np.abs(pivot).max()
+        if abs(_inverse3(pivot, pivot_inverse[r])) <= 1e-15 * scale**3:
             return -1
         negative += _negative_eigenvalues3(pivot)
     return negative
