@@ -505,7 +505,8 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
                 tip_force=(0.0, 0.0, 0.0), chamber_pressures=None,
                 gravity=None, previous: PointResult | None = None,
                 problem: FEMProblem | None = None, settings: SolverSettings | None = None,
-                linear_solver: str = "pardiso") -> PointResult:
+                linear_solver: str = "pardiso", start_state: np.ndarray | None = None,
+                start_loads: Loads | None = None) -> PointResult:
     """Solve the nonlinear static problem at one load point.
 
     Parameters
@@ -525,6 +526,10 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
         (3,) [m/s^2]; acts on each material's density.
     previous : PointResult, optional
         Converged or partial result on the same problem: its state and loads start the path.
+    start_state, start_loads : numpy.ndarray and Loads, optional
+        The ``state`` and ``loads`` of an earlier result on this problem (e.g. kept by the
+        caller between runs), given together instead of ``previous``: the path starts there
+        exactly as it would from that result.
     problem : FEMProblem, optional
         Reuse a built problem.
     settings : SolverSettings, optional
@@ -535,8 +540,18 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
     Returns
     -------
     PointResult
+
+    Raises
+    ------
+    ValueError
+        ``start_state`` without ``start_loads`` (or the reverse), with ``previous``, or of the
+        wrong length.
     """
     t0 = time.perf_counter()
+    if (start_state is None) != (start_loads is None):
+        raise ValueError("give start_state and start_loads together")
+    if start_state is not None and previous is not None:
+        raise ValueError("give either previous or start_state and start_loads")
     setup = 0.0
     if problem is None and previous is not None:
         problem = previous.problem
@@ -548,7 +563,13 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
         problem = FEMProblem(mesh, geometry, material, linear_solver=linear_solver)
         setup = problem.setup_time
     target = problem.make_loads(tip_force, chamber_pressures, gravity)
-    if previous is not None and previous.problem is problem:
+    if start_state is not None and start_loads is not None:
+        x0 = np.asarray(start_state, dtype=float)
+        if x0.shape != (problem.n_dofs,):
+            raise ValueError(f"start_state has shape {x0.shape}, the problem {problem.n_dofs} "
+                             "free unknowns")
+        start = start_loads
+    elif previous is not None and previous.problem is problem:
         start, x0 = previous.loads, previous.state
     else:
         start, x0 = Loads.zero(list(problem.chambers)), np.zeros(problem.n_dofs)

@@ -5,8 +5,9 @@ runs. A mesh is stored as ``<cache dir>/<key>.npz`` (vertices, tetrahedra and ev
 boundary and subdomain, plain numpy arrays, no pickle), where the key is a SHA-256 of the
 geometry, the mesh sizes, the half-model flag, the gmsh and scikit-fem versions and
 :data:`MESH_FORMAT_VERSION`. The cache directory is ``[fem] cache_dir`` when given, else
-``<run dir>/.cache/meshes``. Writes go through :func:`pipelines.atomic.atomic_path`, so a
-cached file is either whole or absent.
+``<run dir>/.cache/meshes``; a given one must lie inside the run folder or inside the user cache
+dir (:func:`user_cache_dir`), never elsewhere (:func:`mesh_cache_dir` refuses it). Writes go
+through :func:`pipelines.atomic.atomic_path`, so a cached file is either whole or absent.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from pipelines.atomic import atomic_path
+from pipelines.errors import UserError
 
 MESH_FORMAT_VERSION = 2
 """Bumped whenever what is stored for the same inputs changes (2: npz written by pipelines)."""
@@ -29,18 +31,48 @@ MATERIAL_FIELDS = ("ring_youngs_modulus", "ring_poissons_ratio")
 _BOUNDARY, _SUBDOMAIN = "boundary:", "subdomain:"
 
 
+def user_cache_dir() -> Path:
+    """The user's softreach cache: ``$XDG_CACHE_HOME/softreach``, else ``~/.cache/softreach``.
+
+    An empty or relative ``XDG_CACHE_HOME`` is ignored, as the XDG spec says.
+    """
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    base = Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache"
+    return base / "softreach"
+
+
 def mesh_cache_dir(cache_dir: str | os.PathLike[str] | None, run_dir: str | os.PathLike[str]
                    ) -> Path:
     """Directory of the mesh cache: ``cache_dir`` if given, else ``<run_dir>/.cache/meshes``.
+
+    A given ``cache_dir`` (``[fem] cache_dir``; relative paths are taken from the working
+    directory) must resolve, symbolic links followed, inside ``run_dir`` or inside
+    :func:`user_cache_dir`.
+
+    Raises
+    ------
+    UserError
+        ``fem.cache_dir`` outside both folders.
 
     Examples
     --------
     >>> mesh_cache_dir(None, "runs/a").as_posix()
     'runs/a/.cache/meshes'
-    >>> mesh_cache_dir("/tmp/m", "runs/a").as_posix()
-    '/tmp/m'
+    >>> mesh_cache_dir("runs/a/meshes", "runs/a").name
+    'meshes'
+    >>> mesh_cache_dir("/etc/m", "runs/a")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    pipelines.errors.UserError: fem.cache_dir = '/etc/m': a folder inside the run folder ...
     """
-    return Path(cache_dir) if cache_dir is not None else Path(run_dir) / ".cache" / "meshes"
+    if cache_dir is None:
+        return Path(run_dir) / ".cache" / "meshes"
+    path = Path(cache_dir).expanduser().resolve()
+    allowed = (Path(run_dir).resolve(), user_cache_dir().expanduser().resolve())
+    if not any(path.is_relative_to(base) for base in allowed):
+        raise UserError("fem.cache_dir", str(cache_dir),
+                        f"a folder inside the run folder ({allowed[0]}) or the user cache dir "
+                        f"({allowed[1]}), or omit it for <run folder>/.cache/meshes")
+    return path
 
 
 def mesh_cache_key(geometry, h: float, *, half: bool, chamber_h: float | None) -> str:

@@ -6,12 +6,21 @@ the centre of the sweep grid), warm-starting each point from the previous conver
 the rod's tip at the same (Fe, Fc) from ``workspace.nc`` (or solves the rod there when the point
 is off the grid) and writes ``out_dir/validation.nc`` and ``out_dir/fem/*.vtu`` (schema in
 docs/CONTRACTS.md). A point whose Newton fails is recorded with its reason; the others finish.
+
+Resume: given ``checkpoint_dir`` (the stage passes ``out_dir/.cache/validate-<key>``, ``key`` from
+:func:`validation_key`), each finished point is kept there as ``point_<k>.npz`` (its results and
+the converged state with the loads it reached) the moment it completes. A rerun reuses every
+whole record, warm-starts the next unsolved point from the stored state of the previous
+converged one, exactly as the uninterrupted run would, and solves only the rest; the finished
+stage writes ``validation.nc`` atomically and removes the folder.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +35,12 @@ from pipelines.version import __version__
 
 VALIDATION = "validation.nc"
 FEM_DIR = "fem"
+
+CHECKPOINT_FORMAT = 1
+"""Bumped whenever what a point record holds changes (old records are then recomputed)."""
+
+#: Config sections that determine validation.nc (with the softreach version).
+KEY_SECTIONS = ("robot", "load", "sweep", "solver", "fem")
 
 #: femcheck.geometry.ModuleGeometry field -> config key, for one-line errors.
 GEOMETRY_KEYS = {
@@ -276,7 +291,21 @@ def rod_tips(config: Config, workspace: xr.Dataset, points: np.ndarray) -> list[
     return tips
 
 
-def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Path) -> Path:
+def validation_key(config: Config) -> str:
+    """SHA-256 (hex) of what determines the validation: ``[robot]``, ``[load]``, ``[sweep]``,
+    ``[solver]``, ``[fem]``, the softreach version and :data:`CHECKPOINT_FORMAT`.
+
+    ``[execution]``, ``[fit]`` and the title do not change a point's result.
+    """
+    data = json.loads(config.to_json())
+    payload = {section: data[section] for section in KEY_SECTIONS}
+    payload["softreach_version"] = __version__
+    payload["checkpoint_format"] = CHECKPOINT_FORMAT
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
+
+
+def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Path, *,
+                   checkpoint_dir: str | Path | None = None) -> Path:
     """Solve the FEM at the validation points and write ``out_dir/validation.nc``.
 
     Parameters
@@ -288,6 +317,10 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
     out_dir : path-like
         Run folder; receives ``validation.nc`` and ``fem/point_XX.vtu`` (and the mesh cache
         ``.cache/meshes/`` unless ``[fem] cache_dir`` is given).
+    checkpoint_dir : path-like, optional
+        Folder of the per-point records (see the module docstring); ``None``: no records, every
+        point is solved. Records whose key is not :func:`validation_key` of ``config``, or that
+        cannot be read whole, are ignored and their points solved again.
 
     Returns
     -------
@@ -297,14 +330,15 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
     Raises
     ------
     UserError
-        Unsupported robot or loads, an invalid geometry (before meshing) or a workspace swept
-        with another robot.
+        Unsupported robot or loads, an invalid geometry (before meshing), a workspace swept
+        with another robot or a ``[fem] cache_dir`` outside the run folder and the user cache.
     """
     from femcheck import GeometryError
     from pipelines.meshcache import cached_mesh, mesh_cache_dir
 
     out_dir = Path(out_dir)
     _check_supported(config)
+    cache_dir = mesh_cache_dir(config.fem.cache_dir, out_dir)
     geometry = fem_geometry(config)
     points = validation_points(config)
     half = half_model_applies(config, points)
@@ -315,14 +349,18 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
     fem = config.fem
     try:
         mesh = cached_mesh(geometry, fem.mesh_size, half=half, chamber_h=fem.chamber_mesh_size,
-                           cache_dir=mesh_cache_dir(fem.cache_dir, out_dir))
+                           cache_dir=cache_dir)
     except GeometryError as error:
         raise _user_error(error) from None
-    solutions = _solve_points(config, geometry, mesh, points, out_dir)
+    records = None if checkpoint_dir is None else _Records(
+        Path(checkpoint_dir), validation_key(config), points, out_dir)
+    solutions = _solve_points(config, geometry, mesh, points, out_dir, records)
     dataset = _dataset(config, geometry, points, rods, solutions, half, mesh)
     path = out_dir / VALIDATION
     with atomic_path(path) as tmp:
         dataset.to_netcdf(tmp)
+    if records is not None:
+        shutil.rmtree(records.folder, ignore_errors=True)
     return path
 
 
@@ -341,7 +379,92 @@ class _Solution:
     max_stretch: float = float("nan")
 
 
-def _solve_points(config, geometry, mesh, points, out_dir: Path) -> list[_Solution]:
+_FLOAT_FIELDS = ("wall_time", "load_fraction", "max_stretch")
+_INT_FIELDS = ("dofs", "newton_iterations", "load_steps")
+
+
+class _Records:
+    """The per-point records of one validation: ``<folder>/point_<k>.npz``, each written whole.
+
+    A record holds every :class:`_Solution` field and, for a converged point, the free unknowns
+    and the loads it reached (what the next point warm-starts from), plus the key and the
+    point's (Fe, Fc) so that a record of another validation is never taken. No pickles.
+    """
+
+    def __init__(self, folder: Path, key: str, points: np.ndarray, out_dir: Path) -> None:
+        self.folder, self.key, self.points, self.out_dir = folder, key, points, out_dir
+
+    def path(self, k: int) -> Path:
+        return self.folder / f"point_{k:02d}.npz"
+
+    def save(self, k: int, solution: _Solution, result=None) -> None:
+        arrays = {
+            "format": np.int64(CHECKPOINT_FORMAT), "key": np.str_(self.key),
+            "index": np.int64(k), "point": np.asarray(self.points[k], dtype=float),
+            "tip_position": np.asarray(solution.tip_position, dtype=float),
+            "tip_displacement": np.asarray(solution.tip_displacement, dtype=float),
+            "converged": np.bool_(solution.converged), "reason": np.str_(solution.reason),
+            "vtu": np.str_(solution.vtu),
+        }
+        arrays.update({name: np.float64(getattr(solution, name)) for name in _FLOAT_FIELDS})
+        arrays.update({name: np.int64(getattr(solution, name)) for name in _INT_FIELDS})
+        if result is not None and result.converged:
+            names = sorted(result.loads.pressures)
+            arrays.update({
+                "state": np.asarray(result.state, dtype=float),
+                "tip_force": np.asarray(result.loads.tip_force, dtype=float),
+                "gravity": np.asarray(result.loads.gravity, dtype=float),
+                "pressure_names": np.array(names, dtype=str),
+                "pressure_values": np.array([result.loads.pressures[n] for n in names],
+                                            dtype=float),
+            })
+        with atomic_path(self.path(k)) as tmp, open(tmp, "wb") as stream:
+            np.savez(stream, **arrays)
+
+    def load(self, k: int, n_dofs: int):
+        """``(solution, start)`` of point ``k`` from its record, or None when there is no
+        whole, matching record; ``start`` is ``(state, loads)`` for a converged point, else
+        None."""
+        from femcheck.point import Loads
+
+        path = self.path(k)
+        if not path.is_file():
+            return None
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                fields = {name: data[name] for name in data.files}
+        except Exception:  # noqa: BLE001 - a damaged record of any kind is solved again
+            return None
+        try:
+            if (int(fields["format"]) != CHECKPOINT_FORMAT or str(fields["key"]) != self.key
+                    or int(fields["index"]) != k
+                    or not np.array_equal(fields["point"], self.points[k])):
+                return None
+            solution = _Solution(
+                fields["tip_position"].astype(float).reshape(3),
+                fields["tip_displacement"].astype(float).reshape(3),
+                converged=bool(fields["converged"]), reason=str(fields["reason"]),
+                vtu=str(fields["vtu"]),
+                **{name: float(fields[name]) for name in _FLOAT_FIELDS},
+                **{name: int(fields[name]) for name in _INT_FIELDS})
+            if solution.vtu and not (self.out_dir / solution.vtu).is_file():
+                return None
+            if not solution.converged:
+                return solution, None
+            state = fields["state"].astype(float)
+            if state.shape != (n_dofs,) or not np.all(np.isfinite(state)):
+                return None
+            names = [str(n) for n in fields["pressure_names"]]
+            loads = Loads(fields["tip_force"].astype(float).reshape(3),
+                          dict(zip(names, map(float, fields["pressure_values"]), strict=True)),
+                          fields["gravity"].astype(float).reshape(3))
+            return solution, (state, loads)
+        except (KeyError, ValueError, TypeError):
+            return None
+
+
+def _solve_points(config, geometry, mesh, points, out_dir: Path,
+                  records: _Records | None = None) -> list[_Solution]:
     import femcheck.point
 
     direction = np.asarray(config.load.direction, dtype=float)
@@ -356,22 +479,32 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path) -> list[_Soluti
             solution.reason = f"FEM set-up failed: {error}"
         print(f"validate: FEM set-up failed: {error}")
         return solutions
-    previous = None
+    start = None  # (state, loads) of the previous converged point
     for k in solve_order(points):
         tip_load, chamber_force = points[k]
+        stored = records.load(k, problem.n_dofs) if records is not None else None
+        if stored is not None:
+            solutions[k] = stored[0]
+            start = stored[1] or start
+            print(f"validate: point {k} (Fe = {tip_load} N, Fc = {chamber_force} N): "
+                  f"reused from {records.path(k)}")
+            continue
         pressures = chamber_pressures_at(config, chamber_force)
-        start = time.perf_counter()
+        warm = {} if start is None else {"start_state": start[0], "start_loads": start[1]}
+        begin = time.perf_counter()
         try:
             result = femcheck.point.solve_point(
-                problem=problem, previous=previous, tip_force=tip_load * direction,
+                problem=problem, tip_force=tip_load * direction,
                 chamber_pressures={f"chamber_{i + 1}": p for i, p in enumerate(pressures) if p},
-                gravity=config.robot.gravity)
+                gravity=config.robot.gravity, **warm)
         except (ValueError, RuntimeError, ArithmeticError, np.linalg.LinAlgError) as error:
             solutions[k] = _Solution(nan3, nan3, problem.n_dofs,
-                                     wall_time=time.perf_counter() - start,
+                                     wall_time=time.perf_counter() - begin,
                                      reason=f"{type(error).__name__}: {error}")
             print(f"validate: point {k} (Fe = {tip_load} N, Fc = {chamber_force} N) failed: "
                   f"{solutions[k].reason}")
+            if records is not None:
+                records.save(k, solutions[k])
             continue
         solution = _Solution(
             result.tip_position if result.converged else nan3,
@@ -382,11 +515,13 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path) -> list[_Soluti
         if config.fem.write_vtu:
             solution.vtu = _write_vtu(result, out_dir, k)
         solutions[k] = solution
+        if records is not None:
+            records.save(k, solution, result)
         if result.converged:
-            previous = result
+            start = (result.state, result.loads)
         status = "converged" if result.converged else f"stopped at {result.load_fraction:.0%}"
         print(f"validate: point {k} (Fe = {tip_load} N, Fc = {chamber_force} N): {status}, "
-              f"{result.newton_iterations} iterations, {result.wall_time:.1f} s")
+              f"{result.newton_iterations} iterations, {result.wall_time:.1f} s", flush=True)
     return solutions
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,7 +66,11 @@ class RunData:
         For each of ``vtu_files``, the index of its validation point (the list is taken to
         follow the ``point`` dimension when it has one entry per point), else None.
     missing_vtu : list of str
-        Entries of ``vtu_files`` whose file does not exist.
+        Entries of ``vtu_files`` whose file does not exist, and entries refused because they
+        lead outside the run folder (marked so).
+    refused_vtu : list of str
+        Entries of ``vtu_files`` that resolve outside the run folder (``../x.vtu``, an absolute
+        path, a symbolic link out): never opened, see :func:`inside_run`.
     sliced : dict
         Swept dimensions beyond Fe and Fc, each reduced to its first value (name to value).
     surrogates : dict of str to PolynomialSurrogate
@@ -80,8 +85,28 @@ class RunData:
     vtu_files: list[Path] = field(default_factory=list)
     vtu_points: list[int | None] = field(default_factory=list)
     missing_vtu: list[str] = field(default_factory=list)
+    refused_vtu: list[str] = field(default_factory=list)
     sliced: dict[str, object] = field(default_factory=dict)
     surrogates: dict[str, PolynomialSurrogate] = field(default_factory=dict)
+
+
+def inside_run(run_dir: Path, entry: object) -> Path | None:
+    """``run_dir / entry`` when it resolves (symbolic links followed) inside ``run_dir``, else
+    None: a path read from a result file is never followed out of the run folder.
+
+    Examples
+    --------
+    >>> inside_run(Path("runs/a"), "fem/point_00.vtu").as_posix()
+    'runs/a/fem/point_00.vtu'
+    >>> inside_run(Path("runs/a"), "../b/x.vtu") is None, inside_run(Path("runs/a"), "/x.vtu")
+    (True, None)
+    """
+    path = run_dir / str(entry)
+    try:
+        inside = path.resolve().is_relative_to(run_dir.resolve())
+    except (OSError, RuntimeError, ValueError):  # a symlink loop, a NUL byte
+        inside = False
+    return path if inside else None
 
 
 def _decode_config(raw: object, key: str) -> dict[str, Any]:
@@ -261,8 +286,13 @@ def load_run(run_dir: Path) -> RunData:
         listed = listed if isinstance(listed, list) else []
         per_point = len(listed) == data.validation.sizes.get("point", -1)
         for index, rel in enumerate(listed):
-            path = run_dir / str(rel)
-            if path.is_file():
+            path = inside_run(run_dir, rel)
+            if path is None:
+                warnings.warn(f"validation.nc vtu_files entry {str(rel)!r} lies outside the run "
+                              f"folder {run_dir}: not opened", stacklevel=2)
+                data.refused_vtu.append(str(rel))
+                data.missing_vtu.append(f"{rel} (outside the run folder, not opened)")
+            elif path.is_file():
                 data.vtu_files.append(path)
                 data.vtu_points.append(index if per_point else None)
             else:

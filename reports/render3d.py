@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from reports.data import RunData, centerlines_at
+from reports.data import RunData, centerlines_at, inside_run
 
 MM = 1e3
 WINDOW = (900, 1100)
@@ -231,7 +231,14 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
     -------
     str
         A caption saying what is shown.
+
+    Raises
+    ------
+    ValueError
+        ``vtu`` lies outside ``data.run_dir`` (it is not opened).
     """
+    if inside_run(data.run_dir, Path(vtu).resolve()) is None:
+        raise ValueError(f"{vtu} lies outside the run folder {data.run_dir}: not opened")
     pv = pyvista_offscreen()
     mesh = pv.read(str(vtu))
     if isinstance(mesh, pv.MultiBlock):

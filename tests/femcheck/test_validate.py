@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import meshio
 import numpy as np
@@ -19,6 +20,7 @@ import femcheck.point
 import pipelines.validate
 from pipelines.config import default_config, parse_config
 from pipelines.errors import UserError
+from pipelines.meshcache import mesh_cache_dir, user_cache_dir
 from pipelines.model import build_rod
 from pipelines.sweep import run_sweep
 from pipelines.validate import (
@@ -26,6 +28,7 @@ from pipelines.validate import (
     rod_tips,
     run_validation,
     solve_order,
+    validation_key,
     validation_points,
 )
 
@@ -37,14 +40,26 @@ CONTRACT_VARS = [
 ]
 
 
-def small_config(cache_dir, **fem):
+def small_config(cache_dir=None, **fem):
+    """The coarse module; its meshes cached in ``cache_dir``, default the user cache dir."""
+    cache_dir = user_cache_dir() / "meshes" if cache_dir is None else cache_dir
     return parse_config({
         "robot": {"length": 0.05, "elements": 10},
         "sweep": {"Fe": {"values": [0.0, 0.2]}, "Fc": {"values": [0.0, 0.3]}},
         "execution": {"workers": 1},
+        "fit": {"order": 1},
         "fem": {"mesh_size": 0.005, "links": {"positions": [0.5]}, "rings": {"per_gap": 1},
                 "cache_dir": str(cache_dir), **fem},
     })
+
+
+@pytest.fixture(scope="module", autouse=True)
+def user_cache(tmp_path_factory):
+    """A user cache dir of this module's own ($XDG_CACHE_HOME), shared by its runs."""
+    with pytest.MonkeyPatch.context() as patch:
+        home = tmp_path_factory.mktemp("xdg")
+        patch.setenv("XDG_CACHE_HOME", str(home))
+        yield home / "softreach"
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +72,7 @@ def run_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def validation(run_dir):
-    config = small_config(run_dir / "meshes")
+    config = small_config()
     path = run_validation(config, run_dir / "workspace.nc", run_dir)
     with xr.open_dataset(path) as dataset:
         return dataset.load()
@@ -123,7 +138,7 @@ def test_each_point_has_a_deformed_mesh_with_displacement(validation, run_dir):
 
 def test_a_failing_point_is_recorded_with_its_reason_and_the_others_finish(
         run_dir, tmp_path, monkeypatch):
-    config = small_config(run_dir / "meshes", points=[[0.2, 0.0], [0.2, 0.3], [0.0, 0.3]])
+    config = small_config(points=[[0.2, 0.0], [0.2, 0.3], [0.0, 0.3]])
     solve = femcheck.point.solve_point
 
     def failing_at_full_pressure(*, chamber_pressures, tip_force, **kwargs):
@@ -144,28 +159,28 @@ def test_a_ring_wider_than_its_gap_is_rejected_before_meshing(run_dir, tmp_path,
         raise AssertionError("gmsh called before validation")
 
     monkeypatch.setattr(femcheck.mesh.gmsh, "initialize", no_gmsh)
-    config = small_config(run_dir / "meshes", rings={"per_gap": 1, "width": 0.03})
+    config = small_config(rings={"per_gap": 1, "width": 0.03})
     with pytest.raises(UserError, match=r"^fem\.rings\.width = 0\.03: .*gap between links"):
         run_validation(config, run_dir / "workspace.nc", tmp_path)
     assert not (tmp_path / "validation.nc").exists()
 
 
 def test_a_workspace_of_another_robot_is_refused(run_dir, tmp_path):
-    config = parse_config({**json.loads(small_config(run_dir / "meshes").to_json()),
+    config = parse_config({**json.loads(small_config().to_json()),
                            "robot": {"length": 0.06, "elements": 10}})
     with pytest.raises(UserError, match="^workspace.nc"):
         run_validation(config, run_dir / "workspace.nc", tmp_path)
 
 
 def test_loads_the_fem_does_not_model_are_refused(run_dir, tmp_path):
-    data = json.loads(small_config(run_dir / "meshes").to_json())
+    data = json.loads(small_config().to_json())
     data["load"]["tip_moment"] = [0.0, 0.01, 0.0]
     with pytest.raises(UserError, match=r"^load\.tip_moment"):
         run_validation(parse_config(data), run_dir / "workspace.nc", tmp_path)
 
 
 def test_off_grid_points_take_the_rod_solution_at_that_load(run_dir):
-    config = small_config(run_dir / "meshes")
+    config = small_config()
     with xr.open_dataset(run_dir / "workspace.nc") as workspace:
         (tip,) = rod_tips(config, workspace.load(), np.array([[0.1, 0.15]]))
     single = parse_config({**json.loads(config.to_json()),
@@ -189,7 +204,8 @@ def test_half_model_is_chosen_when_every_load_lies_in_the_x_z_plane():
     points = validation_points(config)
     assert half_model_applies(config, points)
     sideways = parse_config({**json.loads(config.to_json()),
-                             "load": {"direction": [0.0, 0.3, -1.0]}})
+                             "load": {"direction": list(np.array([0.0, 0.3, -1.0])
+                                                        / math.hypot(0.3, 1.0))}})
     assert not half_model_applies(sideways, points)
 
 
@@ -242,7 +258,7 @@ def test_chamber_pressures_are_the_rod_s_chamber_force_over_the_bore_area():
 
 
 def test_the_mesh_cache_lives_in_the_run_folder_unless_configured(run_dir, tmp_path):
-    config = parse_config({**json.loads(small_config(run_dir / "meshes").to_json())})
+    config = parse_config({**json.loads(small_config().to_json())})
     data = json.loads(config.to_json())
     data["fem"]["cache_dir"] = None
     data["fem"]["points"] = [[0.0, 0.0]]
@@ -254,3 +270,46 @@ def test_the_mesh_cache_lives_in_the_run_folder_unless_configured(run_dir, tmp_p
 def test_quick_runs_mesh_at_5_mm_or_coarser():
     assert parse_config({"fem": {"mesh_size": 0.002}}).fem.quick().mesh_size == 0.005
     assert parse_config({"fem": {"mesh_size": 0.008}}).fem.quick().mesh_size == 0.008
+
+
+@pytest.mark.parametrize("where", ["beside", "dotdot", "absolute"])
+def test_a_mesh_cache_outside_the_run_folder_and_the_user_cache_is_refused(
+        run_dir, tmp_path, monkeypatch, where):
+    def no_gmsh(*args, **kwargs):
+        raise AssertionError("gmsh called for a refused cache dir")
+
+    monkeypatch.setattr(femcheck.mesh.gmsh, "initialize", no_gmsh)
+    out = tmp_path / "run"
+    out.mkdir()
+    cache = {"beside": tmp_path / "elsewhere", "dotdot": out / ".." / "elsewhere",
+             "absolute": Path("/var/tmp/softreach-meshes")}[where]
+    config = small_config(cache)
+    with pytest.raises(UserError, match=r"^fem\.cache_dir = .*inside the run folder"):
+        run_validation(config, run_dir / "workspace.nc", out)
+    assert not cache.exists() and not (out / "validation.nc").exists()
+
+
+def test_the_mesh_cache_may_live_in_the_run_folder_or_the_user_cache(tmp_path, user_cache):
+    run = tmp_path / "run"
+    assert mesh_cache_dir(run / "meshes", run) == (run / "meshes").resolve()
+    assert mesh_cache_dir(user_cache / "m", run) == (user_cache / "m").resolve()
+    assert mesh_cache_dir(None, run) == run / ".cache" / "meshes"
+
+
+def test_a_symbolic_link_out_of_the_run_folder_is_no_way_out(tmp_path):
+    run, outside = tmp_path / "run", tmp_path / "outside"
+    run.mkdir()
+    outside.mkdir()
+    (run / "meshes").symlink_to(outside)
+    with pytest.raises(UserError, match=r"^fem\.cache_dir"):
+        mesh_cache_dir(run / "meshes", run)
+
+
+def test_the_validation_key_changes_with_what_decides_the_points_only():
+    config = small_config()
+    data = json.loads(config.to_json())
+    same = parse_config({**data, "title": "other", "execution": {"workers": 2}})
+    finer = parse_config({**data, "fem": {**data["fem"], "mesh_size": 0.004}})
+    heavier = parse_config({**data, "load": {**data["load"], "direction": [0.0, 0.0, 1.0]}})
+    assert validation_key(same) == validation_key(config)
+    assert len({validation_key(c) for c in (config, finer, heavier)}) == 3
