@@ -7,9 +7,12 @@ the norm of the external load at ``lam`` that the relative tolerance is measured
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import enum
 import logging
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -104,6 +107,33 @@ class _PardisoFixedPattern:
             self._solver.free_memory(everything=True)
         except Exception:  # noqa: BLE001 - interpreter shutdown
             pass
+
+
+@contextlib.contextmanager
+def mkl_threads(count: int | None) -> Iterator[None]:
+    """MKL (and so PARDISO) on ``count`` threads inside the block; ``None`` leaves it as it is.
+
+    With one thread a factorisation is reproducible to the last bit, run to run and process to
+    process; MKL's threaded reductions are not (two solves of one point differ by ~1e-12
+    relative). On this project's 2-core machines one thread was also the faster.
+
+    Examples
+    --------
+    >>> with mkl_threads(1):
+    ...     pass
+    """
+    if count is None:
+        yield
+        return
+    import pypardiso
+
+    mkl = pypardiso.PyPardisoSolver().libmkl
+    before = mkl.MKL_Get_Max_Threads()
+    mkl.MKL_Set_Num_Threads(ctypes.c_int(count))
+    try:
+        yield
+    finally:
+        mkl.MKL_Set_Num_Threads(ctypes.c_int(before))
 
 
 class PardisoSolver:

@@ -19,25 +19,43 @@ Examples
 ['ux', 'uz']
 """
 
-from pipelines.config import Config, default_config, load_config, parse_config
-from pipelines.errors import UserError
-from pipelines.fit import fit_workspace
-from pipelines.inverse import (
-    InverseResult,
-    Unreachable,
-    invert_tip_x,
-    invert_tip_x_batch,
-    reachable_x_range,
-)
-from pipelines.inverse_run import inverse_for_run
-from pipelines.model import build_rod, chamber_pressure, load_family, rest_tip_x, rod_forward
-from pipelines.run import run_all
-from pipelines.stages import fit_stage, report_stage, sweep_stage, validate_stage
-from pipelines.sweep import run_sweep
-from pipelines.validate import run_validation
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: Every public name and the module that defines it. They load on first use, so that a
+#: command such as ``softreach config check`` starts in half a second instead of loading the
+#: solvers, xarray and scipy first (the public names are all listed here all the same).
+_PUBLIC = {
+    "pipelines.config": ("Config", "default_config", "load_config", "parse_config"),
+    "pipelines.errors": ("Interrupted", "UserError"),
+    "pipelines.fit": ("fit_workspace",),
+    "pipelines.inverse": (
+        "InverseResult",
+        "Unreachable",
+        "invert_tip_x",
+        "invert_tip_x_batch",
+        "reachable_x_range",
+    ),
+    "pipelines.inverse_run": ("inverse_for_run",),
+    "pipelines.model": (
+        "build_rod",
+        "chamber_pressure",
+        "load_family",
+        "rest_tip_x",
+        "rod_forward",
+    ),
+    "pipelines.run": ("run_all",),
+    "pipelines.stages": ("fit_stage", "report_stage", "sweep_stage", "validate_stage"),
+    "pipelines.sweep": ("run_sweep",),
+    "pipelines.validate": ("run_validation",),
+}
+_MODULE_OF = {name: module for module, names in _PUBLIC.items() for name in names}
 
 __all__ = [
     "Config",
+    "Interrupted",
     "InverseResult",
     "Unreachable",
     "UserError",
@@ -62,3 +80,16 @@ __all__ = [
     "sweep_stage",
     "validate_stage",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module 'pipelines' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

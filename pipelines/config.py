@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -16,6 +17,7 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Strict as StrictType
 
 from pipelines.errors import UserError
 from rodsim import SolverSettings, min_chamber_offset
@@ -23,10 +25,26 @@ from rodsim import SolverSettings, min_chamber_offset
 #: The rod solver's own defaults, the one source of the ``[solver]`` defaults.
 ROD_SOLVER = SolverSettings()
 
-PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegativeFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+# Strict scalars: a TOML string ("yes", "3") is refused where a number or a boolean is
+# expected, a float (2.0) where a whole number is, and a boolean where a number is. An int
+# is accepted where a float is (``length = 1`` is one metre): pydantic's strict float takes
+# ints (but not bools) and returns a float.
+Float = Annotated[float, StrictType()]
+Int = Annotated[int, StrictType()]
+Bool = Annotated[bool, StrictType()]
+PositiveFloat = Annotated[Float, Field(gt=0, allow_inf_nan=False)]
+NonNegativeFloat = Annotated[Float, Field(ge=0, allow_inf_nan=False)]
+FiniteFloat = Annotated[Float, Field(allow_inf_nan=False)]
+PoissonRatio = Annotated[Float, Field(gt=-1.0, lt=0.5)]
 Vector = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
+
+#: How far from 1 the length of a direction may be (a unit vector written with ~10 digits).
+UNIT_TOLERANCE = 1e-9
+#: Fraction of the machine's RAM that the sweep's results may take when
+#: ``[execution] memory_budget`` is not given.
+RAM_FRACTION = 0.25
+#: float64 values stored per case besides the centreline (tip, status, residual, stability...).
+PER_CASE_VALUES = 20
 
 
 class Strict(BaseModel):
@@ -47,12 +65,12 @@ class Stiffness(Strict):
 
 class Material(Strict):
     youngs_modulus: PositiveFloat  # Pa
-    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)]
+    poisson_ratio: PoissonRatio
     density: NonNegativeFloat  # kg/m^3
 
 
 class Chambers(Strict):
-    count: Annotated[int, Field(ge=2, le=12)]
+    count: Annotated[Int, Field(ge=2, le=12)]
     inner_radius: PositiveFloat  # m
     outer_radius: PositiveFloat  # m
     offset: PositiveFloat  # chamber axis to robot axis, m
@@ -80,15 +98,36 @@ class ModuleSpec(Strict):
     """One module of a multi-module robot; unset sections fall back to the robot's."""
 
     length: PositiveFloat
-    elements: Annotated[int, Field(ge=2, le=100_000)]
+    elements: Annotated[Int, Field(ge=2, le=100_000)]
     stiffness: Stiffness | None = None
     material: Material | None = None
     chambers: Chambers | None = None
 
 
+def check_unit(key: str, vector: tuple[float, float, float]) -> None:
+    """UserError under ``key`` unless ``vector`` has length 1 within :data:`UNIT_TOLERANCE`.
+
+    Examples
+    --------
+    >>> check_unit("load.direction", (0.6, 0.0, -0.8))
+    >>> check_unit("load.direction", (0.0, 0.0, -2.0))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pipelines.errors.UserError: load.direction = [0.0, 0.0, -2.0]: a unit vector (... length 2)
+    """
+    length = math.hypot(*vector)  # no overflow warning for huge components
+    if not abs(length - 1.0) <= UNIT_TOLERANCE:
+        raise UserError(
+            key,
+            list(vector),
+            f"a unit vector (length 1 within {UNIT_TOLERANCE:g}; "
+            f"this one has length {length:.12g})",
+        )
+
+
 class Robot(Strict):
     length: PositiveFloat  # m
-    elements: Annotated[int, Field(ge=2, le=100_000)]
+    elements: Annotated[Int, Field(ge=2, le=100_000)]
     base_direction: Vector
     base_normal: Vector | None = None  # d1 at the clamp; absent: e_x projected
     constitutive: Literal["linear", "pyelastica"]
@@ -101,12 +140,14 @@ class Robot(Strict):
 
     @model_validator(mode="after")
     def _directions(self) -> Robot:
-        if np.linalg.norm(self.base_direction) == 0:
-            raise UserError("robot.base_direction", list(self.base_direction), "a non-zero vector")
+        check_unit("robot.base_direction", self.base_direction)
         if self.base_normal is not None:
-            d = np.asarray(self.base_direction) / np.linalg.norm(self.base_direction)
-            normal = np.asarray(self.base_normal)
-            if np.linalg.norm(normal - (normal @ d) * d) < 1e-9 * max(np.linalg.norm(normal), 1):
+            d = np.asarray(self.base_direction) / math.hypot(*self.base_direction)
+            size = math.hypot(*self.base_normal)
+            normal = np.asarray(self.base_normal) / (size if 0 < size < math.inf else 1.0)
+            if size == 0 or not math.isfinite(size) or np.linalg.norm(
+                normal - (normal @ d) * d
+            ) < 1e-9:
                 raise UserError(
                     "robot.base_normal",
                     list(self.base_normal),
@@ -123,8 +164,7 @@ class Load(Strict):
 
     @model_validator(mode="after")
     def _direction(self) -> Load:
-        if np.linalg.norm(self.direction) == 0:
-            raise UserError("load.direction", list(self.direction), "a non-zero vector")
+        check_unit("load.direction", self.direction)
         return self
 
 
@@ -136,11 +176,16 @@ class Axis(Strict):
     step: FiniteFloat | None = None
     values: list[FiniteFloat] | None = None
 
+    def count(self) -> int:
+        """Number of points of the axis, without building it."""
+        if self.values is not None:
+            return len(self.values)
+        return int(math.floor((self.stop - self.start) / self.step + 1e-9)) + 1
+
     def grid(self) -> np.ndarray:
         if self.values is not None:
             return np.asarray(self.values, dtype=float)
-        count = int(math.floor((self.stop - self.start) / self.step + 1e-9)) + 1
-        return self.start + self.step * np.arange(count)
+        return self.start + self.step * np.arange(self.count())
 
 
 def _check_axis(name: str, axis: Axis) -> None:
@@ -169,7 +214,7 @@ def _check_axis(name: str, axis: Axis) -> None:
 class Sweep(Strict):
     Fe: Axis  # tip load magnitude, N
     Fc: Axis  # force of chamber 1, N
-    actuated_modules: list[Annotated[int, Field(ge=1)]] | None = None  # 1-based; default all
+    actuated_modules: list[Annotated[Int, Field(ge=1)]] | None = None  # 1-based; default all
 
     @model_validator(mode="after")
     def _axes(self) -> Sweep:
@@ -177,25 +222,49 @@ class Sweep(Strict):
         _check_axis("Fc", self.Fc)
         return self
 
+    def cases(self) -> int:
+        """Number of (Fe, Fc) cases of the grid, without building it."""
+        return self.Fe.count() * self.Fc.count()
+
 
 class Solver(Strict):
     """``[solver]``: omitted keys take the rod solver's own defaults (rodsim.SolverSettings)."""
 
-    relative_tolerance: Annotated[float, Field(gt=0, lt=1e-3)] = ROD_SOLVER.relative_tolerance
-    max_iterations: Annotated[int, Field(ge=1, le=1000)] = ROD_SOLVER.max_iterations
-    max_rotation_step: Annotated[float, Field(gt=0, le=3.0)] = ROD_SOLVER.max_rotation_step
-    min_load_step: Annotated[float, Field(gt=0, lt=1)] = ROD_SOLVER.min_load_step
+    relative_tolerance: Annotated[Float, Field(gt=0, lt=1e-3)] = ROD_SOLVER.relative_tolerance
+    max_iterations: Annotated[Int, Field(ge=1, le=1000)] = ROD_SOLVER.max_iterations
+    max_rotation_step: Annotated[Float, Field(gt=0, le=3.0)] = ROD_SOLVER.max_rotation_step
+    min_load_step: Annotated[Float, Field(gt=0, lt=1)] = ROD_SOLVER.min_load_step
+
+
+#: Address schemes of a Dask scheduler (as pipelines.executor accepts them).
+SCHEDULER_SCHEMES = ("tcp://", "tls://", "inproc://")
+
+
+def check_scheduler(key: str, address: str) -> str:
+    """``address`` if it looks like a Dask scheduler address, else UserError under ``key``."""
+    scheme = next((s for s in SCHEDULER_SCHEMES if address.startswith(s)), None)
+    if scheme is None or len(address) == len(scheme):
+        raise UserError(key, address, "a Dask scheduler address like tcp://host:8786")
+    return address
 
 
 class Execution(Strict):
     scheduler: str | None = None  # "tcp://host:port" sends work to a Dask cluster
-    workers: Annotated[int, Field(ge=1, le=256)] | None = None  # local processes; absent: cores
-    chunk_paths: Annotated[int, Field(ge=1)]  # load paths (one per Fc value) per sweep task
+    workers: Annotated[Int, Field(ge=1, le=256)] | None = None  # local processes; absent: cores
+    chunk_paths: Annotated[Int, Field(ge=1)]  # load paths (one per Fc value) per sweep task
+    # largest size of the sweep's results, bytes; absent: a quarter of the machine's RAM
+    memory_budget: PositiveFloat | None = None
+
+    @model_validator(mode="after")
+    def _scheduler(self) -> Execution:
+        if self.scheduler is not None:
+            check_scheduler("execution.scheduler", self.scheduler)
+        return self
 
 
 class Fit(Strict):
-    order: Annotated[int, Field(ge=1, le=12)] | Literal["auto"]
-    max_order: Annotated[int, Field(ge=1, le=12)]
+    order: Annotated[Int, Field(ge=1, le=12)] | Literal["auto"]
+    max_order: Annotated[Int, Field(ge=1, le=12)]
 
 
 # --- fem section ---
@@ -204,20 +273,20 @@ class Fit(Strict):
 class FemRings(Strict):
     """Reinforcement rings on every tube (femcheck.geometry.ModuleGeometry ring fields)."""
 
-    per_gap: Annotated[int, Field(ge=0, le=50)]  # rings per tube in each span between plates
+    per_gap: Annotated[Int, Field(ge=0, le=50)]  # rings per tube in each span between plates
     width: PositiveFloat  # axial, m
     thickness: PositiveFloat  # radial, m
     youngs_modulus: PositiveFloat  # Pa
-    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)]
+    poisson_ratio: PoissonRatio
 
 
 class FemLinks(Strict):
     """Linking plates (discs pierced by the bores) joining the tubes."""
 
-    positions: list[Annotated[float, Field(gt=0.0, lt=1.0)]]  # of length
+    positions: list[Annotated[Float, Field(gt=0.0, lt=1.0)]]  # of length
     thickness: PositiveFloat  # m
     youngs_modulus: PositiveFloat | None = None  # Pa; None: silicone, as [robot.material]
-    poisson_ratio: Annotated[float, Field(gt=-1.0, lt=0.5)]  # used with youngs_modulus
+    poisson_ratio: PoissonRatio  # used with youngs_modulus
 
 
 class FemCaps(Strict):
@@ -231,11 +300,11 @@ class FemCaps(Strict):
 class FemConfig(Strict):
     """``[fem]``: the 3D check of ``softreach validate`` (geometry from ``[robot]``)."""
 
-    enabled: bool  # run the validate stage inside `softreach run`
+    enabled: Bool  # run the validate stage inside `softreach run`
     mesh_size: PositiveFloat  # target tet size h, m
     chamber_mesh_size: PositiveFloat | None = None  # finer size on the chamber walls, m
     points: list[tuple[FiniteFloat, FiniteFloat]] | None = None  # [Fe, Fc] pairs, N
-    half_model: bool | Literal["auto"]  # auto: when every load lies in the x-z plane
+    half_model: Bool | Literal["auto"]  # auto: when every load lies in the x-z plane
     material_model: Literal["neo-hookean", "yeoh"]
     # smeared tension-only hoop fibres in the tube walls (docs/femcheck.md, "Reinforcement");
     # 0 leaves them out (rings only; the chambers then balloon before Fc = 10 N)
@@ -246,8 +315,9 @@ class FemConfig(Strict):
     links: FemLinks
     caps: FemCaps
     linear_solver: Literal["pardiso", "superlu"]
+    solver_threads: Annotated[Int, Field(ge=1, le=1024)] | None = None  # MKL; 1: reproducible
     cache_dir: str | None = None  # mesh cache; None: <run dir>/.cache/meshes
-    write_vtu: bool  # DIR/fem/*.vtu deformed meshes
+    write_vtu: Bool  # DIR/fem/*.vtu deformed meshes
 
     @model_validator(mode="after")
     def _sizes(self) -> FemConfig:
@@ -280,16 +350,135 @@ class Config(Strict):
     fit: Fit
     fem: FemConfig
 
+    @model_validator(mode="after")
+    def _across_sections(self) -> Config:
+        modules = self.robot.modules or [self.robot]
+        fixed = self.load.chamber_forces
+        if fixed is not None:
+            if len(fixed) != len(modules):
+                raise UserError(
+                    "load.chamber_forces", fixed, f"one list per module ({len(modules)})"
+                )
+            for k, (forces, module) in enumerate(zip(fixed, modules, strict=True)):
+                chambers = (module.chambers or self.robot.chambers).count
+                if len(forces) > chambers:
+                    raise UserError(
+                        f"load.chamber_forces[{k}]",
+                        forces,
+                        f"at most {chambers} forces (chambers of module {k + 1})",
+                    )
+        actuated = self.sweep.actuated_modules
+        if actuated is not None and (not actuated or max(actuated) > len(modules)):
+            raise UserError("sweep.actuated_modules", actuated, f"module numbers 1..{len(modules)}")
+        check_results_size(self)
+        return self
+
+    def elements(self) -> int:
+        """Elements of the whole rod (all modules)."""
+        return sum(m.elements for m in self.robot.modules or [self.robot])
+
     def to_json(self) -> str:
         """The resolved configuration as JSON (stored in every result file)."""
         return self.model_dump_json()
 
 
+def results_bytes(cases: int, elements: int) -> int:
+    """Estimated size in bytes of the sweep's results: per case the centreline (elements + 1
+    nodes x 3 float64) and :data:`PER_CASE_VALUES` other float64 values.
+
+    Examples
+    --------
+    >>> results_bytes(273, 50)
+    377832
+    """
+    return cases * ((elements + 1) * 3 * 8 + PER_CASE_VALUES * 8)
+
+
+def default_memory_budget() -> float:
+    """:data:`RAM_FRACTION` of the machine's physical memory in bytes (16 GB if unknown)."""
+    try:
+        ram = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, OSError, ValueError):
+        ram = 0
+    return RAM_FRACTION * (ram if ram > 0 else 64e9)
+
+
+def check_results_size(config: Config) -> None:
+    """UserError naming the sweep grid when its results would exceed the memory budget
+    (``[execution] memory_budget``, default :func:`default_memory_budget`); computed from
+    the axes' counts, without building the grid."""
+    cases = config.sweep.cases()
+    estimate = results_bytes(cases, config.elements())
+    explicit = config.execution.memory_budget
+    budget = explicit if explicit is not None else default_memory_budget()
+    if estimate > budget:
+        source = "[execution] memory_budget" if explicit is not None else (
+            f"{RAM_FRACTION:g} of this machine's RAM; set [execution] memory_budget"
+        )
+        raise UserError(
+            "sweep",
+            f"{config.sweep.Fe.count()} x {config.sweep.Fc.count()} = {cases:.4g} cases",
+            f"results within the memory budget: about {estimate / 1e9:.3g} GB estimated "
+            f"> {budget / 1e9:.3g} GB ({source})",
+        )
+
+
+def fit_terms(order: int) -> int:
+    """Number of terms of a full polynomial of total ``order`` in (Fe, Fc)."""
+    return (order + 1) * (order + 2) // 2
+
+
+def check_fit_order(
+    config: Config, order: int | str | None = None, key: str = "fit.order"
+) -> None:
+    """UserError under ``key`` when the sweep grid cannot determine a fit of ``order``
+    (default ``[fit] order``): on an ``nFe x nFc`` grid a full polynomial of total order k
+    is determined only if k < nFe and k < nFc (then its (k+1)(k+2)/2 terms are at most the
+    cases); ``"auto"`` needs order 1 and a case more, for its cross-validation.
+
+    Not part of the config's own validation (a config only swept or validated may have a
+    grid too small to fit): ``softreach run``, ``config check`` and ``inverse`` call it before
+    any solve.
+
+    Examples
+    --------
+    >>> small = parse_config({"sweep": {"Fe": {"values": [0.0, 1.0]}, "Fc": {"values": [0.0]}}})
+    >>> check_fit_order(small)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pipelines.errors.UserError: fit.order = 3: an order the grid determines: order 3 needs ...
+    """
+    order = config.fit.order if order is None else order
+    n_fe, n_fc = config.sweep.Fe.count(), config.sweep.Fc.count()
+    grid = f"the sweep grid has {n_fe} Fe x {n_fc} Fc values"
+    k = 1 if order == "auto" else int(order)
+    if min(n_fe, n_fc) <= k:
+        what = "auto (its lowest order, 1)" if order == "auto" else f"order {k}"
+        raise UserError(
+            key,
+            order,
+            f"an order the grid determines: {what} needs at least {k + 1} values of each of "
+            f"Fe and Fc ({fit_terms(k)} terms); {grid}",
+        )
+    if order == "auto" and n_fe * n_fc <= fit_terms(1):
+        raise UserError(key, order, f"at least {fit_terms(1) + 1} cases for auto; {grid}")
+
+
 def _key(loc: tuple[Any, ...]) -> str:
     """Dotted key of a pydantic error location, without pydantic's union-branch labels."""
-    labels = ("function-", "constrained-", "literal[", "int", "float", "str", "list[", "tuple[")
+    labels = (
+        "function-", "constrained-", "literal[", "int", "float", "bool", "str", "list[", "tuple["
+    )
     parts = [str(p) for p in loc if not (isinstance(p, str) and p.startswith(labels))]
     return ".".join(parts) or "config"
+
+
+#: What strict scalars accept, in words (pydantic's error types).
+TYPE_WORDS = {
+    "float_type": "a number (not a string or a boolean; no quotes)",
+    "int_type": "a whole number (not a string, a boolean or a decimal; no quotes)",
+    "bool_type": "true or false (a TOML boolean, no quotes)",
+}
 
 
 def _from_validation_error(error: ValidationError) -> UserError:
@@ -302,6 +491,8 @@ def _from_validation_error(error: ValidationError) -> UserError:
         return UserError(
             key, first["input"], "unknown key (check its spelling; see `softreach config show`)"
         )
+    if first["type"] in TYPE_WORDS:
+        return UserError(key, first.get("input"), TYPE_WORDS[first["type"]])
     return UserError(key, first.get("input"), first["msg"].replace("Value error, ", ""))
 
 
@@ -371,7 +562,13 @@ def load_config(path: str | Path | None) -> Config:
     if not path.is_file():
         raise UserError("CONFIG", str(path), "an existing TOML file")
     try:
-        data = tomllib.loads(path.read_text())
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise UserError("CONFIG", str(path), "a UTF-8 TOML file") from None
+    except OSError as error:
+        raise UserError("CONFIG", str(path), f"a readable TOML file ({error.strerror})") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise UserError("CONFIG", str(path), f"valid TOML ({error})") from None
     return parse_config(data)

@@ -59,10 +59,22 @@ def claim(run_dir: str | os.PathLike[str]) -> Iterator[Path]:
         handle.truncate()
         handle.write(f"{os.getpid()}\n")
         handle.flush()
-        remove_stale_parts(folder)
-        yield folder
+        try:
+            remove_stale_parts(folder)
+            yield folder
+        finally:
+            _tidy(cache)
     finally:
         handle.close()  # closing releases the lock
+
+
+def _tidy(cache: Path) -> None:
+    """Leave no trace of a command that wrote nothing: a cache folder holding only the lock
+    goes. The lock file is unlinked while still held, so a command that opens it now finds it
+    locked and one that comes later creates a fresh one: never two holders."""
+    if [p.name for p in cache.iterdir()] == [LOCK]:
+        (cache / LOCK).unlink(missing_ok=True)
+        cache.rmdir()
 
 
 def remove_stale_parts(folder: Path) -> list[Path]:

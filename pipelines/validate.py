@@ -354,7 +354,10 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
         raise _user_error(error) from None
     records = None if checkpoint_dir is None else _Records(
         Path(checkpoint_dir), validation_key(config), points, out_dir)
-    solutions = _solve_points(config, geometry, mesh, points, out_dir, records)
+    from femcheck.solver import mkl_threads
+
+    with mkl_threads(config.fem.solver_threads):
+        solutions = _solve_points(config, geometry, mesh, points, out_dir, records)
     dataset = _dataset(config, geometry, points, rods, solutions, half, mesh)
     path = out_dir / VALIDATION
     with atomic_path(path) as tmp:

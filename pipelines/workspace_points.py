@@ -24,11 +24,14 @@ __all__ = [
     "REQUIRED_VARIABLES",
     "UY_VARIES_RTOL",
     "WorkspacePoints",
+    "check_workspace_file",
     "open_workspace",
     "workspace_points",
 ]
 
 REQUIRED_VARIABLES = ("Fe", "Fc", "ux", "uz")
+#: First bytes of a netCDF file: classic, 64-bit offset, CDF-5, and netCDF-4 (HDF5).
+NETCDF_SIGNATURES = (b"CDF\x01", b"CDF\x02", b"CDF\x05", b"\x89HDF\r\n\x1a\n")
 #: Relative spread of ``uy`` (against ux, uz) below which ``uy`` counts as not varying.
 UY_VARIES_RTOL = 1e-9
 
@@ -61,6 +64,43 @@ class WorkspacePoints:
     skipped_nonfinite: int
 
 
+def check_workspace_file(path: str | os.PathLike[str], key: str = "workspace") -> Path:
+    """``path`` if it is an existing netCDF file that opens, else UserError under ``key``.
+
+    Reads only the signature and the header (the data stay on disk), so a text file or a
+    damaged file is refused before any work.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> text = pathlib.Path(tempfile.mkdtemp()) / "notes.nc"
+    >>> _ = text.write_text("Fe,Fc,ux")
+    >>> check_workspace_file(text)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pipelines.errors.UserError: workspace = '...notes.nc': a netCDF file (... no netCDF signature)
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(key, str(path), "an existing workspace.nc file")
+    try:
+        with path.open("rb") as handle:
+            head = handle.read(8)
+    except OSError as exc:
+        raise UserError(key, str(path), f"a readable file ({exc.strerror})") from None
+    if not head.startswith(NETCDF_SIGNATURES):
+        raise UserError(
+            key, str(path), "a netCDF file (workspace.nc schema; this one has no netCDF signature)"
+        )
+    try:
+        with xr.open_dataset(path):
+            pass
+    except Exception as exc:  # noqa: BLE001 - whatever the backend raises, the file is at fault
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UserError(key, str(path), f"a readable netCDF file ({reason})") from None
+    return path
+
+
 def open_workspace(dataset: xr.Dataset | str | os.PathLike[str]) -> xr.Dataset:
     """The dataset itself, or the netCDF file ``dataset`` names, loaded into memory.
 
@@ -87,13 +127,12 @@ def open_workspace(dataset: xr.Dataset | str | os.PathLike[str]) -> xr.Dataset:
     """
     if isinstance(dataset, xr.Dataset):
         return dataset
-    path = Path(dataset)
-    if not path.is_file():
-        raise UserError("workspace", str(path), "an existing workspace.nc file")
+    path = check_workspace_file(dataset)
     try:
         return xr.load_dataset(path)
-    except (OSError, ValueError) as exc:
-        raise UserError("workspace", str(path), f"a readable netCDF file ({exc})") from exc
+    except (OSError, ValueError, RuntimeError, KeyError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UserError("workspace", str(path), f"a readable netCDF file ({reason})") from exc
 
 
 def workspace_points(dataset: xr.Dataset | str | os.PathLike[str]) -> WorkspacePoints:

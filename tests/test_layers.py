@@ -74,3 +74,11 @@ def test_the_solvers_do_no_file_io():
             text = path.read_text()
             found = [c for c in calls if c in text]
             assert not found, f"{path.relative_to(ROOT)} calls {found}"
+
+
+def test_the_public_names_of_pipelines_are_listed_once_and_all_load():
+    import pipelines
+
+    assert pipelines.__all__ == sorted(pipelines._MODULE_OF)
+    for name in pipelines.__all__:
+        assert getattr(pipelines, name).__module__ == pipelines._MODULE_OF[name]

@@ -1,0 +1,1208 @@
+"""A fourth-order static solver for the ``linear`` law: shooting with RK4 on the continuum rod.
+
+The continuum equations (the study's Eqs. 7-8) with dead loads::
+
+    p' = R v,   R' = R [u]x,   n' = -f,   m' = n x p' (- l, zero here)
+    v = e3 + sigma0 + K^-1 R^T n,   u = kappa0 + B^-1 R^T m
+
+``R`` has the directors as columns (``R = Q^T`` of :mod:`rodsim.kernels`), ``n, m`` are lab
+vectors, the clamp fixes ``p(0), R(0)`` and the free tip has ``n(L)`` = tip force, ``m(L)`` =
+tip moment. As in the discrete solver the force balance is solved in closed form: with dead
+loads ``n(s) = F_tip + int_s^L f`` is known (piecewise linear, one slope per module), so the
+boundary value problem has three unknowns, the clamp moment ``m(0)``, and three residuals,
+``m(L) - M_tip``. Each residual evaluation is one RK4 pass over a grid of ``steps`` steps that
+has a node on every module boundary (the stiffness and rest strains jump there), so the
+scheme is fourth order in the step. The Jacobian ``dm(L)/dm(0)`` comes from the variational
+equations integrated alongside (exact for the discrete map up to round-off)::
+
+    dtheta' = du - u x dtheta,  du = B^-1 ((R^T m) x dtheta + R^T dm)
+    dm'     = R ((R^T n) x (dtheta x v + K^-1 ((R^T n) x dtheta)))
+
+(``dR = R [dtheta]x``, rotation in the material frame), and is reused along a path as long as
+it contracts the residual (a chord Newton step costs one plain RK4 pass, a fresh Jacobian
+four).
+
+Output at the rod's nodes and element midpoints: cubic Hermite interpolation of the RK4
+states and their derivatives between the step nodes (fourth order, like the integration);
+the interpolated frames are made orthonormal by a polar (Newton-Schulz) iteration.
+
+Stability: the discrete tangent of :mod:`rodsim.stability` evaluated at the discrete state
+reconstructed from the continuum solution (directors = the frame at the element midpoints).
+That state is an equilibrium of the discrete torque balance only up to its O(h^2) truncation
+error, so the inertia and margin agree with the discrete solver's to O(h^2) (tested on the
+standing column); near a critical point both are equally exact to that order. Where a case
+is unstable or shooting fails, the rest of the path is handed to the discrete path solver
+(:func:`rodsim.solve_path`), which locates the critical point and follows a stable branch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from rodsim.kernels import (
+    STATUS_MAX_ITER,
+    STATUS_NOT_FINITE,
+    STATUS_OK,
+    STATUS_SINGULAR,
+    _inverse3,
+    jacobian_store,
+    loads_at,
+)
+from rodsim.loads import LoadFamily, Loads
+from rodsim.path import _secant_ratio
+from rodsim.rod import Rod
+from rodsim.stability import stability
+from rodsim.status import Status
+
+#: RK4 steps over the whole rod by default: ~1e-8 m tip error on the study's grid (see
+#: benchmarks/shooting_vs_peer.py).
+DEFAULT_STEPS = 16
+#: The state: p (3), R row-major (9), m (3); then per Jacobian column dtheta (3), dm (3).
+BASE = 15
+FULL = BASE + 18
+#: A chord step (with a Jacobian from an earlier state) is kept when it shrinks the residual
+#: at least by this factor; else the Jacobian is recomputed.
+CHORD_CONTRACTION = 0.25
+
+
+# ----------------------------------------------------------------------------------------
+# the continuum rod and its loads as arrays
+
+
+def continuum_data(rod: Rod) -> tuple:
+    """Per module: reference length, 1/B, 1/K, linear density; ``(lengths, binv, kinv,
+    density)``."""
+    lengths = np.array([m.length for m in rod.modules])
+    binv = np.array([1.0 / m.section.bend_twist for m in rod.modules])
+    kinv = np.array([1.0 / m.section.shear_stretch for m in rod.modules])
+    density = np.array([m.section.linear_density for m in rod.modules])
+    return lengths, binv, kinv, density
+
+
+def step_grid(rod: Rod, steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """RK4 step starts (S,), sizes (S,) and modules (S,): ``steps`` in all, shared among the
+    modules by length (at least one each), uniform inside a module."""
+    lengths = np.array([m.length for m in rod.modules])
+    counts = np.maximum(1, np.round(steps * lengths / lengths.sum()).astype(int))
+    starts, sizes, module = [], [], []
+    s = 0.0
+    for k, (length, count) in enumerate(zip(lengths, counts, strict=True)):
+        edges = s + length * np.arange(count + 1) / count
+        starts.extend(edges[:-1])
+        sizes.extend(np.diff(edges))
+        module.extend([k] * count)
+        s += length
+    return np.array(starts), np.array(sizes), np.array(module, dtype=np.int64)
+
+
+def continuum_basis(rod: Rod, family: LoadFamily) -> tuple:
+    """The continuum loads of the base and each unit, stacked (P, ...): tip force (P, 3), tip
+    moment (P, 3), distributed force per module (P, M, 3) incl. self-weight, rest curvature
+    ``kappa0`` (P, M, 3) and rest stretch ``sigma0`` (P, M, 3) per module (material)."""
+    parts = (family.base, *family.units)
+    nm = len(rod.modules)
+    tip_force = np.zeros((len(parts), 3))
+    tip_moment = np.zeros((len(parts), 3))
+    force = np.zeros((len(parts), nm, 3))
+    kappa0 = np.zeros((len(parts), nm, 3))
+    sigma0 = np.zeros((len(parts), nm, 3))
+    for p, ld in enumerate(parts):
+        ld.arrays(rod)  # the discrete loads' own checks (chamber counts)
+        tip_force[p] = ld.tip_force
+        tip_moment[p] = ld.tip_moment
+        for k, module in enumerate(rod.modules):
+            section = module.section
+            force[p, k] = section.linear_density * ld.gravity + ld.distributed_force
+            if k < len(ld.chamber_forces):
+                forces = ld.chamber_forces[k]
+                r = section.chamber_positions[: forces.size]
+                active = np.array([forces @ r[:, 1], -(forces @ r[:, 0]), 0.0])
+                kappa0[p, k] = active / section.bend_twist
+                if rod.actuation == "moment+axial":
+                    sigma0[p, k, 2] = forces.sum() / section.shear_stretch[2]
+    return tuple(np.ascontiguousarray(a) for a in (tip_force, tip_moment, force, kappa0, sigma0))
+
+
+# ----------------------------------------------------------------------------------------
+# compiled kernels
+
+
+@njit(cache=True)
+def _combine_loads(cbasis, p, lengths, out):
+    """Loads at parameters ``p`` into ``out = (tip_force, tip_moment, f (M,3), kappa0 (M,3),
+    sigma0 (M,3), n_end (M,3))``; ``n_end[k]`` is the internal force at module k's far end."""
+    tip_force, tip_moment, force, kappa0, sigma0 = cbasis
+    F, M, f, k0, s0, n_end = out
+    F[:] = 0.0
+    M[:] = 0.0
+    f[:] = 0.0
+    k0[:] = 0.0
+    s0[:] = 0.0
+    for q in range(p.shape[0]):
+        w = p[q]
+        if w == 0.0:
+            continue
+        for a in range(3):
+            F[a] += w * tip_force[q, a]
+            M[a] += w * tip_moment[q, a]
+        for k in range(f.shape[0]):
+            for a in range(3):
+                f[k, a] += w * force[q, k, a]
+                k0[k, a] += w * kappa0[q, k, a]
+                s0[k, a] += w * sigma0[q, k, a]
+    nm = f.shape[0]
+    for a in range(3):
+        n_end[nm - 1, a] = F[a]
+    for k in range(nm - 2, -1, -1):
+        for a in range(3):
+            n_end[k, a] = n_end[k + 1, a] + f[k + 1, a] * lengths[k + 1]
+
+
+@njit(cache=True)
+def _rhs(y, nx, ny, nz, k, loads, binv, kinv, var, dy):
+    """Derivative of the state ``y`` in module ``k`` where the internal force is ``n``."""
+    k0 = loads[3]
+    s0 = loads[4]
+    r00, r01, r02 = y[3], y[4], y[5]
+    r10, r11, r12 = y[6], y[7], y[8]
+    r20, r21, r22 = y[9], y[10], y[11]
+    mx, my, mz = y[12], y[13], y[14]
+    # material components R^T m, R^T n
+    mm0 = r00 * mx + r10 * my + r20 * mz
+    mm1 = r01 * mx + r11 * my + r21 * mz
+    mm2 = r02 * mx + r12 * my + r22 * mz
+    nn0 = r00 * nx + r10 * ny + r20 * nz
+    nn1 = r01 * nx + r11 * ny + r21 * nz
+    nn2 = r02 * nx + r12 * ny + r22 * nz
+    u0 = k0[k, 0] + binv[k, 0] * mm0
+    u1 = k0[k, 1] + binv[k, 1] * mm1
+    u2 = k0[k, 2] + binv[k, 2] * mm2
+    v0 = s0[k, 0] + kinv[k, 0] * nn0
+    v1 = s0[k, 1] + kinv[k, 1] * nn1
+    v2 = 1.0 + s0[k, 2] + kinv[k, 2] * nn2
+    px = r00 * v0 + r01 * v1 + r02 * v2
+    py = r10 * v0 + r11 * v1 + r12 * v2
+    pz = r20 * v0 + r21 * v1 + r22 * v2
+    dy[0], dy[1], dy[2] = px, py, pz
+    # R [u]x: column j of R' is R (u x e_j)
+    dy[3] = r01 * u2 - r02 * u1
+    dy[4] = r02 * u0 - r00 * u2
+    dy[5] = r00 * u1 - r01 * u0
+    dy[6] = r11 * u2 - r12 * u1
+    dy[7] = r12 * u0 - r10 * u2
+    dy[8] = r10 * u1 - r11 * u0
+    dy[9] = r21 * u2 - r22 * u1
+    dy[10] = r22 * u0 - r20 * u2
+    dy[11] = r20 * u1 - r21 * u0
+    # m' = n x p'
+    dy[12] = ny * pz - nz * py
+    dy[13] = nz * px - nx * pz
+    dy[14] = nx * py - ny * px
+    if not var:
+        return
+    for c in range(3):
+        o = BASE + 6 * c
+        t0, t1, t2 = y[o], y[o + 1], y[o + 2]
+        dmx, dmy, dmz = y[o + 3], y[o + 4], y[o + 5]
+        # du = B^-1 ((R^T m) x dtheta + R^T dm)
+        du0 = binv[k, 0] * (mm1 * t2 - mm2 * t1 + r00 * dmx + r10 * dmy + r20 * dmz)
+        du1 = binv[k, 1] * (mm2 * t0 - mm0 * t2 + r01 * dmx + r11 * dmy + r21 * dmz)
+        du2 = binv[k, 2] * (mm0 * t1 - mm1 * t0 + r02 * dmx + r12 * dmy + r22 * dmz)
+        dy[o] = du0 - (u1 * t2 - u2 * t1)
+        dy[o + 1] = du1 - (u2 * t0 - u0 * t2)
+        dy[o + 2] = du2 - (u0 * t1 - u1 * t0)
+        # w = dtheta x v + K^-1 ((R^T n) x dtheta); dm' = R ((R^T n) x w)
+        w0 = t1 * v2 - t2 * v1 + kinv[k, 0] * (nn1 * t2 - nn2 * t1)
+        w1 = t2 * v0 - t0 * v2 + kinv[k, 1] * (nn2 * t0 - nn0 * t2)
+        w2 = t0 * v1 - t1 * v0 + kinv[k, 2] * (nn0 * t1 - nn1 * t0)
+        z0 = nn1 * w2 - nn2 * w1
+        z1 = nn2 * w0 - nn0 * w2
+        z2 = nn0 * w1 - nn1 * w0
+        dy[o + 3] = r00 * z0 + r01 * z1 + r02 * z2
+        dy[o + 4] = r10 * z0 + r11 * z1 + r12 * z2
+        dy[o + 5] = r20 * z0 + r21 * z1 + r22 * z2
+
+
+@njit(cache=True)
+def _force_at(s, k, loads, module_end, out):
+    f = loads[2]
+    n_end = loads[5]
+    d = module_end[k] - s
+    for a in range(3):
+        out[a] = n_end[k, a] + f[k, a] * d
+
+
+@njit(cache=True)
+def shoot(x, var, grid, rod_c, loads, work, Y, residual, J):
+    """One RK4 pass from the clamp with clamp moment ``x`` (lab, N m): the tip moment residual
+    ``m(L) - M_tip`` into ``residual`` and, with ``var``, its Jacobian into ``J``. ``Y`` (S+1,
+    15) gets the states at the step nodes. Returns False when the state is not finite."""
+    starts, sizes, module, module_end = grid
+    base_position, R0, binv, kinv = rod_c
+    y, yt, k1, k2, k3, k4, nv = work
+    size = FULL if var else BASE
+    y[:] = 0.0
+    for a in range(3):
+        y[a] = base_position[a]
+        y[12 + a] = x[a]
+        for b in range(3):
+            y[3 + 3 * a + b] = R0[a, b]
+    if var:
+        for c in range(3):
+            y[BASE + 6 * c + 3 + c] = 1.0
+    for a in range(BASE):
+        Y[0, a] = y[a]
+    for j in range(starts.shape[0]):
+        k = module[j]
+        h = sizes[j]
+        s = starts[j]
+        _force_at(s, k, loads, module_end, nv)
+        _rhs(y, nv[0], nv[1], nv[2], k, loads, binv, kinv, var, k1)
+        _force_at(s + 0.5 * h, k, loads, module_end, nv)
+        for a in range(size):
+            yt[a] = y[a] + 0.5 * h * k1[a]
+        _rhs(yt, nv[0], nv[1], nv[2], k, loads, binv, kinv, var, k2)
+        for a in range(size):
+            yt[a] = y[a] + 0.5 * h * k2[a]
+        _rhs(yt, nv[0], nv[1], nv[2], k, loads, binv, kinv, var, k3)
+        _force_at(s + h, k, loads, module_end, nv)
+        for a in range(size):
+            yt[a] = y[a] + h * k3[a]
+        _rhs(yt, nv[0], nv[1], nv[2], k, loads, binv, kinv, var, k4)
+        sixth = h / 6.0
+        for a in range(size):
+            y[a] += sixth * (k1[a] + 2.0 * (k2[a] + k3[a]) + k4[a])
+        for a in range(BASE):
+            Y[j + 1, a] = y[a]
+    M = loads[1]
+    for a in range(3):
+        residual[a] = y[12 + a] - M[a]
+    if var:
+        for c in range(3):
+            for a in range(3):
+                J[a, c] = y[BASE + 6 * c + 3 + a]
+    return np.isfinite(residual[0] + residual[1] + residual[2])
+
+
+@njit(cache=True)
+def _norm_inf(r):
+    return max(abs(r[0]), abs(r[1]), abs(r[2]))
+
+
+@njit(cache=True)
+def _broyden(Jinv, alpha, dx, r, rt):
+    """Good Broyden update of the inverse Jacobian after the step ``alpha dx`` that took the
+    residual from ``r`` to ``rt`` (Sherman-Morrison): the chord steps along a path then
+    converge superlinearly."""
+    dr = rt - r
+    hdr = np.empty(3)
+    for a in range(3):
+        hdr[a] = Jinv[a, 0] * dr[0] + Jinv[a, 1] * dr[1] + Jinv[a, 2] * dr[2]
+    denom = 0.0
+    for a in range(3):
+        denom += alpha * dx[a] * hdr[a]
+    if denom == 0.0 or not np.isfinite(denom):
+        return
+    row = np.empty(3)  # dx^T Jinv
+    for b in range(3):
+        row[b] = alpha * (dx[0] * Jinv[0, b] + dx[1] * Jinv[1, b] + dx[2] * Jinv[2, b])
+    for a in range(3):
+        diff = (alpha * dx[a] - hdr[a]) / denom
+        for b in range(3):
+            Jinv[a, b] += diff * row[b]
+
+
+@njit(cache=True)
+def newton(
+    x, grid, rod_c, loads, work, Y, Jinv, have_jacobian, tolerance, max_iterations, max_step
+):
+    """Newton on the tip moment residual in the clamp moment ``x`` (updated in place).
+
+    ``Jinv`` holds the inverse Jacobian of an earlier state when ``have_jacobian[0]`` is 1: a
+    chord step with it is tried first and kept while it contracts the residual by
+    :data:`CHORD_CONTRACTION`; else the Jacobian is recomputed here. Steps are capped at
+    ``max_step`` (N m) and backtracked until the residual decreases. Returns ``(status,
+    iterations, residual)``; on success ``Y`` holds the trajectory of ``x``."""
+    r = np.empty(3)
+    rt = np.empty(3)
+    J = np.empty((3, 3))
+    dx = np.empty(3)
+    xt = np.empty(3)
+    if not shoot(x, False, grid, rod_c, loads, work, Y, r, J):
+        return STATUS_NOT_FINITE, 0, np.inf
+    norm = _norm_inf(r)
+    iterations = 0
+    fresh = False
+    for _ in range(3 * max_iterations):
+        if norm <= tolerance:
+            return STATUS_OK, iterations, norm
+        if iterations >= max_iterations:
+            break
+        if have_jacobian[0] == 0:
+            if not shoot(x, True, grid, rod_c, loads, work, Y, r, J):
+                return STATUS_NOT_FINITE, iterations, np.inf
+            if _inverse3(J, Jinv) == 0.0:
+                return STATUS_SINGULAR, iterations, norm
+            have_jacobian[0] = 1
+            fresh = True
+        for a in range(3):
+            dx[a] = -(Jinv[a, 0] * r[0] + Jinv[a, 1] * r[1] + Jinv[a, 2] * r[2])
+        big = np.sqrt(dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2)
+        alpha = 1.0 if big <= max_step else max_step / big
+        iterations += 1
+        accepted = False
+        for _ in range(1 if not fresh else 30):
+            for a in range(3):
+                xt[a] = x[a] + alpha * dx[a]
+            ok = shoot(xt, False, grid, rod_c, loads, work, Y, rt, J)
+            trial = _norm_inf(rt) if ok else np.inf
+            limit = (1.0 - 1e-4 * alpha) * norm if fresh else CHORD_CONTRACTION * norm
+            if trial <= limit or trial <= tolerance:
+                accepted = True
+                break
+            alpha *= 0.5
+        if accepted:
+            _broyden(Jinv, alpha, dx, r, rt)
+            x[:] = xt
+            r[:] = rt
+            norm = trial
+            fresh = False
+        elif fresh:
+            return STATUS_MAX_ITER, iterations, norm
+        else:
+            have_jacobian[0] = 0  # the chord did not contract: a fresh Jacobian at x
+    if norm <= tolerance:
+        return STATUS_OK, iterations, norm
+    return STATUS_MAX_ITER, iterations, norm
+
+
+@njit(cache=True)
+def continuation(
+    x, cbasis, p_from, p_to, grid, rod_c, loads, work, Y, Jinv, have_jacobian, controls, lengths
+):
+    """Follow the clamp moment ``x`` (in equilibrium at ``p_from``) to ``p_to`` in halved load
+    steps on failure. Returns ``(status, iterations, residual, load_steps)``."""
+    tolerance, max_iterations, max_step, min_load_step = controls
+    lam = 0.0
+    dlam = 1.0
+    total = 0
+    steps = 0
+    saved = x.copy()
+    residual = np.inf
+    status = STATUS_OK
+    p = p_from.copy()
+    while lam < 1.0:
+        target = min(lam + dlam, 1.0)
+        if target > 1.0 - 1e-12:
+            target = 1.0
+        for q in range(p.shape[0]):
+            p[q] = p_from[q] + target * (p_to[q] - p_from[q])
+        _combine_loads(cbasis, p, lengths, loads)
+        saved[:] = x
+        status, used, residual = newton(
+            x,
+            grid,
+            rod_c,
+            loads,
+            work,
+            Y,
+            Jinv,
+            have_jacobian,
+            tolerance,
+            max_iterations,
+            max_step,
+        )
+        total += used
+        if status == STATUS_OK:
+            lam = target
+            steps += 1
+            if used <= max_iterations // 3:
+                dlam *= 2.0
+        else:
+            x[:] = saved
+            have_jacobian[0] = 0
+            dlam *= 0.5
+            if dlam < min_load_step:
+                return status, total, residual, steps
+    return STATUS_OK, total, residual, steps
+
+
+@njit(cache=True)
+def _hermite_weights(t, h, out):
+    """Cubic Hermite weights of ``y0, f0, y1, f1`` at the fraction ``t`` of a step ``h``."""
+    t2 = t * t
+    t3 = t2 * t
+    out[0] = 2.0 * t3 - 3.0 * t2 + 1.0
+    out[1] = (t3 - 2.0 * t2 + t) * h
+    out[2] = -2.0 * t3 + 3.0 * t2
+    out[3] = (t3 - t2) * h
+
+
+@njit(cache=True)
+def _hermite(y0, y1, f0, f1, w, a):
+    """Cubic Hermite interpolant of component ``a`` with the weights ``w``."""
+    return w[0] * y0[a] + w[1] * f0[a] + w[2] * y1[a] + w[3] * f1[a]
+
+
+@njit(cache=True)
+def dense_output(grid, rod_c, loads, work, Y, node_s, mid_s, positions, directors):
+    """Positions at the node arclengths ``node_s`` and directors (rows, ``Q = R^T``) at the
+    element midpoints ``mid_s`` from the step states ``Y``, by cubic Hermite interpolation
+    (derivatives from the ODE at both ends of each step, in that step's module)."""
+    starts, sizes, module, module_end = grid
+    base_position, R0, binv, kinv = rod_c
+    nv = work[6]
+    S = starts.shape[0]
+    f0 = np.empty(BASE)
+    f1 = np.empty(BASE)
+    y0 = np.empty(BASE)
+    y1 = np.empty(BASE)
+    r = np.empty((3, 3))
+    r2 = np.empty((3, 3))
+    weights = np.empty(4)
+    inode = 0
+    imid = 0
+    nn = node_s.shape[0]
+    nmid = mid_s.shape[0]
+    for j in range(S):
+        k = module[j]
+        s = starts[j]
+        h = sizes[j]
+        end = s + h if j < S - 1 else np.inf
+        for a in range(BASE):
+            y0[a] = Y[j, a]
+            y1[a] = Y[j + 1, a]
+        if j == 0 or module[j - 1] != k:
+            _force_at(s, k, loads, module_end, nv)
+            _rhs(y0, nv[0], nv[1], nv[2], k, loads, binv, kinv, False, f0)
+        else:
+            f0[:] = f1  # the same state and module: the derivative at the step's start
+        _force_at(s + h, k, loads, module_end, nv)
+        _rhs(y1, nv[0], nv[1], nv[2], k, loads, binv, kinv, False, f1)
+        while inode < nn and node_s[inode] <= end:
+            t = min(max((node_s[inode] - s) / h, 0.0), 1.0)
+            _hermite_weights(t, h, weights)
+            for a in range(3):
+                positions[inode, a] = _hermite(y0, y1, f0, f1, weights, a)
+            inode += 1
+        while imid < nmid and mid_s[imid] <= end:
+            t = min(max((mid_s[imid] - s) / h, 0.0), 1.0)
+            _hermite_weights(t, h, weights)
+            for a in range(3):
+                for b in range(3):
+                    r[a, b] = _hermite(y0, y1, f0, f1, weights, 3 + 3 * a + b)
+            # polar projection onto SO(3): R <- R (3 I - R^T R) / 2 (the interpolant is
+            # orthogonal to O(h^4), so one step leaves O(h^8))
+            for _ in range(1):
+                for a in range(3):
+                    for b in range(3):
+                        acc = 0.0
+                        for c in range(3):
+                            acc += r[c, a] * r[c, b]
+                        r2[a, b] = -0.5 * acc
+                    r2[a, a] += 1.5
+                for a in range(3):
+                    row0 = r[a, 0] * r2[0, 0] + r[a, 1] * r2[1, 0] + r[a, 2] * r2[2, 0]
+                    row1 = r[a, 0] * r2[0, 1] + r[a, 1] * r2[1, 1] + r[a, 2] * r2[2, 1]
+                    row2 = r[a, 0] * r2[0, 2] + r[a, 1] * r2[1, 2] + r[a, 2] * r2[2, 2]
+                    r[a, 0], r[a, 1], r[a, 2] = row0, row1, row2
+            for a in range(3):
+                for b in range(3):
+                    directors[imid, a, b] = r[b, a]
+            imid += 1
+
+
+@njit(cache=True)
+def initial_moment(rod_c, grid, loads, x):
+    """Clamp moment of the loads on the straight rod (moment balance of the whole rod with
+    the reference shape): ``M + (p(L) - p0) x F + int (p(s) - p0) x f ds``, plus the moment
+    that holds the rest curvature straight; a cold start for Newton."""
+    starts, sizes, module, module_end = grid
+    base_position, R0, binv, kinv = rod_c
+    F, M, f, k0 = loads[0], loads[1], loads[2], loads[3]
+    L = module_end[module_end.shape[0] - 1]
+    d3 = R0[:, 2]
+    for a in range(3):
+        x[a] = M[a]
+    cross = np.empty(3)
+    cross[0] = d3[1] * F[2] - d3[2] * F[1]
+    cross[1] = d3[2] * F[0] - d3[0] * F[2]
+    cross[2] = d3[0] * F[1] - d3[1] * F[0]
+    x += L * cross
+    s = 0.0
+    for k in range(module_end.shape[0]):
+        length = module_end[k] - s
+        arm = 0.5 * (module_end[k] + s) * length  # int s ds over the module
+        cross[0] = d3[1] * f[k, 2] - d3[2] * f[k, 1]
+        cross[1] = d3[2] * f[k, 0] - d3[0] * f[k, 2]
+        cross[2] = d3[0] * f[k, 1] - d3[1] * f[k, 0]
+        x += arm * cross
+        s = module_end[k]
+    # rest curvature of the first module, held straight: m = -B kappa0 (lab)
+    for a in range(3):
+        for b in range(3):
+            x[a] -= R0[a, b] * k0[0, b] / binv[0, b]
+
+
+@njit(cache=True)
+def solve_cases(
+    cbasis,
+    grid,
+    rod_c,
+    lengths,
+    x_start,
+    p_start,
+    params,
+    controls,
+    node_s,
+    mid_s,
+    check,
+    rod_data,
+    basis,
+    weights,
+    scale,
+):
+    """The compiled path walk: each case warm-started from the last (secant prediction of the
+    clamp moment when the cases lie on a line), load continuation where Newton fails.
+
+    Returns per case positions, directors, status, iterations, residual, load steps, unstable
+    modes and the lowest eigenvalue (discrete tangent at the reconstructed state; -1 / NaN
+    without ``check``), and the clamp moments ``x`` (m, 3). Stops at the first case that
+    failed or is unstable (``stopped`` is its index, else m): the caller hands the rest of the
+    path to the discrete solver.
+    """
+    tolerance, max_iterations, max_step, min_load_step = controls
+    m = params.shape[0]
+    n = mid_s.shape[0]
+    nb = weights.shape[0]
+    S = grid[0].shape[0]
+    nm = lengths.shape[0]
+    positions = np.full((m, n + 1, 3), np.nan)
+    directors = np.full((m, n, 3, 3), np.nan)
+    status = np.zeros(m, dtype=np.int32)
+    iterations = np.zeros(m, dtype=np.int32)
+    residual = np.full(m, np.inf)
+    load_steps = np.zeros(m, dtype=np.int32)
+    unstable = np.zeros(m, dtype=np.int32)
+    lowest = np.full(m, np.nan)
+    clamp = np.full((m, 3), np.nan)
+    loads = (
+        np.zeros(3),
+        np.zeros(3),
+        np.zeros((nm, 3)),
+        np.zeros((nm, 3)),
+        np.zeros((nm, 3)),
+        np.zeros((nm, 3)),
+    )
+    work = (
+        np.zeros(FULL),
+        np.zeros(FULL),
+        np.zeros(FULL),
+        np.zeros(FULL),
+        np.zeros(FULL),
+        np.zeros(FULL),
+        np.zeros(3),
+    )
+    Y = np.zeros((S + 1, BASE))
+    Jinv = np.zeros((3, 3))
+    have_jacobian = np.zeros(1, dtype=np.int64)
+    mode = np.empty((nb, 3))
+    for r in range(nb):
+        for a in range(3):
+            mode[r, a] = 1.0 + 0.1 * np.sin(3.0 * r + a)
+    fresh = jacobian_store(nb)
+    x = x_start.copy()
+    x_prev = x_start.copy()
+    x_pp = x_start.copy()
+    p_pp = p_start.copy()
+    have_pp = False
+    trial = np.empty(3)
+    p_here = p_start.copy()
+    p_prev = p_start.copy()
+    have_prev = False
+    stopped = m
+    for c in range(m):
+        _combine_loads(cbasis, params[c], lengths, loads)
+        st = STATUS_MAX_ITER
+        it = 0
+        res = np.inf
+        steps = 0
+        t = _secant_ratio(p_prev, p_here, params[c]) if have_prev else 0.0
+        t0 = _secant_ratio(p_pp, p_prev, p_here) if have_pp and t > 0.0 else 0.0
+        if t0 > 0.0:
+            # quadratic through the last three cases on the line (coordinates -1 - 1/t0, -1, 0)
+            tp = -1.0 - 1.0 / t0
+            w_here = (t + 1.0) * (t - tp) / (1.0 * (0.0 - tp))
+            w_prev = t * (t - tp) / ((-1.0) * (-1.0 - tp))
+            w_pp = t * (t + 1.0) / (tp * (tp + 1.0))
+            for a in range(3):
+                trial[a] = w_here * x[a] + w_prev * x_prev[a] + w_pp * x_pp[a]
+        else:
+            for a in range(3):
+                trial[a] = x[a] + t * (x[a] - x_prev[a])
+        st, it, res = newton(
+            trial,
+            grid,
+            rod_c,
+            loads,
+            work,
+            Y,
+            Jinv,
+            have_jacobian,
+            tolerance,
+            max_iterations,
+            max_step,
+        )
+        steps = 1
+        if st != STATUS_OK:
+            trial[:] = x
+            have_jacobian[0] = 0
+            st, it2, res, steps = continuation(
+                trial,
+                cbasis,
+                p_here,
+                params[c],
+                grid,
+                rod_c,
+                loads,
+                work,
+                Y,
+                Jinv,
+                have_jacobian,
+                controls,
+                lengths,
+            )
+            it += it2
+        status[c], iterations[c], residual[c], load_steps[c] = st, it, res, steps
+        if st != STATUS_OK:
+            stopped = c
+            break
+        x_pp[:] = x_prev
+        p_pp[:] = p_prev
+        have_pp = have_prev
+        x_prev[:] = x
+        x[:] = trial
+        p_prev[:] = p_here
+        p_here[:] = params[c]
+        have_prev = True
+        clamp[c] = x
+        dense_output(grid, rod_c, loads, work, Y, node_s, mid_s, positions[c], directors[c])
+        if check:
+            load_data = loads_at(params[c], basis)
+            negative, value = stability(
+                rod_data, load_data, directors[c], weights, mode, True, fresh, scale
+            )
+            unstable[c] = negative
+            lowest[c] = value
+            if negative > 0:
+                stopped = c
+                break
+        else:
+            unstable[c] = -1
+    return (
+        positions,
+        directors,
+        status,
+        iterations,
+        residual,
+        load_steps,
+        unstable,
+        lowest,
+        clamp,
+        stopped,
+    )
+
+
+@njit(cache=True)
+def moment_from_positions(positions, node_s, loads, lengths, x):
+    """Clamp moment of a known shape (node positions at ``node_s``) by the moment balance of
+    the whole rod: ``M + (p(L) - p0) x F + int (p - p0) x f ds`` (trapezoidal in ``s``)."""
+    F, M, f = loads[0], loads[1], loads[2]
+    nn = positions.shape[0]
+    for a in range(3):
+        x[a] = M[a]
+    arm = np.empty(3)
+    for a in range(3):
+        arm[a] = positions[nn - 1, a] - positions[0, a]
+    x[0] += arm[1] * F[2] - arm[2] * F[1]
+    x[1] += arm[2] * F[0] - arm[0] * F[2]
+    x[2] += arm[0] * F[1] - arm[1] * F[0]
+    k = 0
+    end = lengths[0]
+    for i in range(nn - 1):
+        mid = 0.5 * (node_s[i] + node_s[i + 1])
+        while mid > end and k < lengths.shape[0] - 1:
+            k += 1
+            end += lengths[k]
+        ds = node_s[i + 1] - node_s[i]
+        for a in range(3):
+            arm[a] = 0.5 * (positions[i, a] + positions[i + 1, a]) - positions[0, a]
+        x[0] += ds * (arm[1] * f[k, 2] - arm[2] * f[k, 1])
+        x[1] += ds * (arm[2] * f[k, 0] - arm[0] * f[k, 2])
+        x[2] += ds * (arm[0] * f[k, 1] - arm[1] * f[k, 0])
+
+
+def pack(cbasis, grid, rod_c, lengths, node_s, mid_s, tolerance_data, max_iterations):
+    """The static data of :func:`solve_one` as one float and one int array (a compiled call
+    then unboxes two arrays instead of some twenty)."""
+    floats = np.concatenate(
+        [
+            np.ravel(a)
+            for a in (
+                *cbasis,
+                grid[0],
+                grid[1],
+                grid[3],
+                *rod_c,
+                lengths,
+                node_s,
+                mid_s,
+                tolerance_data,
+            )
+        ]
+    )
+    P, nm = cbasis[2].shape[:2]
+    ints = np.concatenate(
+        [[P, nm, grid[0].shape[0], mid_s.shape[0], max_iterations], grid[2]]
+    ).astype(np.int64)
+    return np.ascontiguousarray(floats), ints
+
+
+@njit(cache=True)
+def _take(F, at, size):
+    return F[at : at + size], at + size
+
+
+@njit(cache=True)
+def unpack(F, ints):
+    """The tuples of :func:`pack` back, as views."""
+    P, nm, S, n, max_iterations = ints[0], ints[1], ints[2], ints[3], ints[4]
+    module = ints[5 : 5 + S]
+    at = 0
+    tip_force, at = _take(F, at, 3 * P)
+    tip_moment, at = _take(F, at, 3 * P)
+    force, at = _take(F, at, 3 * P * nm)
+    kappa0, at = _take(F, at, 3 * P * nm)
+    sigma0, at = _take(F, at, 3 * P * nm)
+    starts, at = _take(F, at, S)
+    sizes, at = _take(F, at, S)
+    module_end, at = _take(F, at, nm)
+    base_position, at = _take(F, at, 3)
+    R0, at = _take(F, at, 9)
+    binv, at = _take(F, at, 3 * nm)
+    kinv, at = _take(F, at, 3 * nm)
+    lengths, at = _take(F, at, nm)
+    node_s, at = _take(F, at, n + 1)
+    mid_s, at = _take(F, at, n)
+    tol, at = _take(F, at, 4 + P)
+    cbasis = (
+        tip_force.reshape((P, 3)),
+        tip_moment.reshape((P, 3)),
+        force.reshape((P, nm, 3)),
+        kappa0.reshape((P, nm, 3)),
+        sigma0.reshape((P, nm, 3)),
+    )
+    grid = (starts, sizes, module, module_end)
+    rod_c = (base_position, R0.reshape((3, 3)), binv.reshape((nm, 3)), kinv.reshape((nm, 3)))
+    return cbasis, grid, rod_c, lengths, node_s, mid_s, tol, max_iterations
+
+
+@njit(cache=True)
+def solve_one(F, ints, params, state, have_jacobian, positions, directors):
+    """One case at ``params`` into the preallocated ``positions``, ``directors``.
+
+    ``F, ints`` from :func:`pack`; ``state = (x (3), Jinv (9), warm)``: Newton starts from the
+    clamp moment ``x`` when ``warm`` (else from the moment balance of the straight rod), with
+    load continuation from the unloaded rod where that fails; ``x``, ``Jinv`` and ``warm`` are
+    updated on success. Returns ``(status, iterations, residual, load_steps)``."""
+    cbasis, grid, rod_c, lengths, node_s, mid_s, tol, max_iterations = unpack(F, ints)
+    P = params.shape[0]
+    # tol = (relative tolerance, torque base, max_step, min_load_step, per-part scales (P))
+    scale = tol[1]
+    for q in range(P):
+        scale += abs(params[q]) * tol[4 + q]
+    tolerance = tol[0] * scale
+    controls = (tolerance, max_iterations, tol[2], tol[3])
+    nm = lengths.shape[0]
+    S = grid[0].shape[0]
+    loads = (
+        np.empty(3),
+        np.empty(3),
+        np.empty((nm, 3)),
+        np.empty((nm, 3)),
+        np.empty((nm, 3)),
+        np.empty((nm, 3)),
+    )
+    work = (
+        np.empty(FULL),
+        np.empty(FULL),
+        np.empty(FULL),
+        np.empty(FULL),
+        np.empty(FULL),
+        np.empty(FULL),
+        np.empty(3),
+    )
+    Y = np.empty((S + 1, BASE))
+    Jinv = state[3:12].reshape((3, 3))
+    _combine_loads(cbasis, params, lengths, loads)
+    trial = np.empty(3)
+    if state[12] != 0.0:
+        trial[:] = state[:3]
+    else:
+        have_jacobian[0] = 0
+        initial_moment(rod_c, grid, loads, trial)
+    st, it, res = newton(
+        trial, grid, rod_c, loads, work, Y, Jinv, have_jacobian, tolerance, max_iterations, tol[2]
+    )
+    steps = 1
+    if st != STATUS_OK:
+        # from the straight, unloaded rod (clamp moment zero, no base load either)
+        trial[:] = 0.0
+        have_jacobian[0] = 0
+        st, it2, res, steps = continuation(
+            trial,
+            cbasis,
+            np.zeros_like(params),
+            params,
+            grid,
+            rod_c,
+            loads,
+            work,
+            Y,
+            Jinv,
+            have_jacobian,
+            controls,
+            lengths,
+        )
+        it += it2
+    if st == STATUS_OK:
+        state[:3] = trial
+        state[12] = 1.0
+        dense_output(grid, rod_c, loads, work, Y, node_s, mid_s, positions, directors)
+    return st, it, res, steps
+
+
+# ----------------------------------------------------------------------------------------
+# Python entries
+
+
+def _load_scales(rod: Rod, cbasis: tuple) -> tuple[float, np.ndarray]:
+    """Torque scale of the problem ``base + sum_q |p_q| c_q`` (as the discrete solver's:
+    stiffness / length plus the moments of the loads), for the Newton tolerance."""
+    tip_force, tip_moment, force, kappa0, _ = cbasis
+    lengths = np.array([m.length for m in rod.modules])
+    bend = np.array([m.section.bend_twist for m in rod.modules])
+    per_part = (
+        (np.abs(tip_force) + np.abs(force * lengths[None, :, None]).sum(axis=1)).max(axis=1)
+        * rod.length
+        + np.abs(tip_moment).max(axis=1)
+        + np.abs(kappa0 * bend[None]).max(axis=(1, 2))
+    )
+    return float(bend.max() / rod.length), per_part
+
+
+class ShootingSolver:
+    """Compiled single solves of one rod and load family with preallocated buffers.
+
+    ``solve(values)`` starts from the last converged case of this solver (warm) or, the first
+    time, from the moment balance of the straight rod (cold), with load continuation from the
+    unloaded rod where Newton fails. The result is a single-case :class:`rodsim.Solution`
+    (stability checked with the discrete tangent when ``settings.check_stability``).
+
+    Parameters
+    ----------
+    rod : Rod
+        ``linear`` law only.
+    family : LoadFamily
+    settings : SolverSettings, optional
+    steps : int, optional
+        RK4 steps over the rod (default :data:`DEFAULT_STEPS`; ``settings.shooting_steps``
+        if the settings have it).
+
+    Examples
+    --------
+    >>> from rodsim import Module, Rod, Section
+    >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1e9, shear=1e9,
+    ...                             linear_density=1.0)
+    >>> rod = Rod((Module(1.0, 20, section),))
+    >>> solver = ShootingSolver(rod, LoadFamily((Loads(tip_moment=[0.0, -1.0, 0.0]),)))
+    >>> eq = solver.solve([np.pi / 2])   # quarter circle of radius 2/pi
+    >>> eq.converged, np.round(eq.tip, 6).tolist()
+    (True, [0.63662, 0.0, -0.63662])
+    """
+
+    def __init__(self, rod: Rod, family: LoadFamily, settings=None, steps: int | None = None):
+        from rodsim.solve import SolverSettings
+
+        if rod.constitutive != "linear":
+            raise ValueError("shooting solves the linear law only; use the discrete solver")
+        self.rod = rod
+        self.family = family
+        self.settings = settings or SolverSettings()
+        steps = steps or getattr(self.settings, "shooting_steps", None) or DEFAULT_STEPS
+        self.steps = int(steps)
+        lengths, binv, kinv, _ = continuum_data(rod)
+        self.lengths = lengths
+        starts, sizes, module = step_grid(rod, self.steps)
+        self.grid = (starts, sizes, module, np.cumsum(lengths))
+        self.rod_c = (
+            np.asarray(rod.base_position, dtype=float).copy(),
+            np.ascontiguousarray(rod.base_directors.T),
+            np.ascontiguousarray(binv),
+            np.ascontiguousarray(kinv),
+        )
+        self.cbasis = continuum_basis(rod, family)
+        self.node_s = np.concatenate([[0.0], np.cumsum(rod.rest_lengths)])
+        self.mid_s = self.node_s[:-1] + 0.5 * rod.rest_lengths
+        self.torque_base, self.torque_per_part = _load_scales(rod, self.cbasis)
+        bend_min = min(float(m.section.bend_twist.min()) for m in rod.modules)
+        self.max_step = 4.0 * self.settings.max_rotation_step * bend_min / rod.length
+        tolerance_data = np.concatenate(
+            [
+                [
+                    self.settings.relative_tolerance,
+                    self.torque_base,
+                    self.max_step,
+                    self.settings.min_load_step,
+                ],
+                self.torque_per_part,
+            ]
+        )
+        self.packed = pack(
+            self.cbasis,
+            self.grid,
+            self.rod_c,
+            lengths,
+            self.node_s,
+            self.mid_s,
+            tolerance_data,
+            int(self.settings.max_iterations),
+        )
+        self.state = np.zeros(13)  # clamp moment, inverse Jacobian, warm flag
+        self.have_jacobian = np.zeros(1, dtype=np.int64)
+        self.positions = np.empty((rod.elements + 1, 3))
+        self.directors = np.empty((rod.elements, 3, 3))
+        self._params = np.zeros(family.parameters + 1)
+        self._discrete = None
+
+    @property
+    def x(self) -> np.ndarray:
+        """The clamp moment of the last case solved, N m (lab)."""
+        return self.state[:3]
+
+    def controls(self, params: np.ndarray) -> tuple:
+        """``(tolerance, max_iterations, max_step, min_load_step)`` for cases up to
+        ``params`` (P,) or (m, P) in absolute value."""
+        reach = np.abs(np.atleast_2d(params)).max(axis=0)
+        tolerance = self.settings.relative_tolerance * (
+            self.torque_base + float(reach @ self.torque_per_part)
+        )
+        return (
+            tolerance,
+            int(self.settings.max_iterations),
+            float(self.max_step),
+            float(self.settings.min_load_step),
+        )
+
+    def clamp_moment(self, solution, values) -> np.ndarray:
+        """Clamp moment of a converged single-case ``solution`` at ``values`` (its shape's
+        moment balance): how a path or solve starts from any solver's result."""
+        params = np.concatenate([[1.0], np.asarray(values, dtype=float).reshape(-1)])
+        nm = len(self.lengths)
+        loads = (np.zeros(3), np.zeros(3), *(np.zeros((nm, 3)) for _ in range(4)))
+        _combine_loads(self.cbasis, params, self.lengths, loads)
+        x = np.zeros(3)
+        moment_from_positions(
+            np.ascontiguousarray(solution.positions), self.node_s, loads, self.lengths, x
+        )
+        return x
+
+    def solve(self, values, start=None, *, cold: bool = False):
+        """The single case at ``values`` (k,), a single-case Solution; warm from ``start`` (a
+        converged single-case Solution) or the last case solved, unless ``cold``."""
+        params = self._params
+        params[0] = 1.0
+        params[1:] = values
+        state = self.state
+        if start is not None:
+            state[:3] = self.clamp_moment(start, start.values)
+            state[12] = 1.0
+            self.have_jacobian[0] = 0
+        elif cold:
+            state[12] = 0.0
+        st, it, res, steps = solve_one(
+            *self.packed, params, state, self.have_jacobian, self.positions, self.directors
+        )
+        return self._solution(params, st, it, res, steps)
+
+    def _solution(self, params, st, it, res, steps):
+        from rodsim.solve import Solution
+
+        converged = st == STATUS_OK
+        unstable, margin = 0, np.nan
+        if converged and self.settings.check_stability:
+            unstable, margin = self.stability(params)
+        elif converged:
+            unstable = -1
+        if converged:
+            positions, directors = self.positions.copy(), self.directors.copy()
+        else:
+            positions = np.full_like(self.positions, np.nan)
+            directors = np.full_like(self.directors, np.nan)
+        return Solution(
+            values=params[1:].copy(),
+            positions=positions,
+            directors=directors,
+            status=np.int8(st),
+            iterations=np.int32(it),
+            load_steps=np.int32(steps),
+            residual=np.float64(res),
+            unstable_modes=np.int32(unstable),
+            stability_margin=np.float64(margin),
+            critical_values=np.full(self.family.parameters, np.nan),
+            critical_kind=np.int8(0),
+        )
+
+    def stability(self, params: np.ndarray) -> tuple[int, float]:
+        """``(unstable_modes, margin)`` of the last solved state: the discrete tangent at the
+        reconstructed discrete state (see the module notes)."""
+        if self._discrete is None:
+            rod = self.rod
+            nb = rod.free_elements
+            mode = np.ones((nb, 3)) + 0.1 * np.sin(3.0 * np.arange(nb)[:, None] + np.arange(3))
+            self._discrete = (
+                self.family.basis(rod),
+                rod.rest_lengths[rod.elements - nb :].copy(),
+                rod.bending_scale,
+                mode,
+                jacobian_store(nb),
+            )
+        basis, weights, scale, mode, store = self._discrete
+        negative, value = stability(
+            self.rod.kernel_data,
+            loads_at(params, basis),
+            self.directors,
+            weights,
+            mode,
+            True,
+            store,
+            scale,
+        )
+        return int(negative), float(value / scale)
+
+
+def solve_path_shooting(
+    rod: Rod,
+    family: LoadFamily,
+    values: np.ndarray,
+    *,
+    settings=None,
+    start=None,
+    steps: int | None = None,
+):
+    """:func:`rodsim.solve_path` by shooting (RK4, fourth order) for the ``linear`` law.
+
+    Same arguments and the same :class:`rodsim.Solution`: positions at the rod's nodes,
+    directors at its element midpoints (the continuum solution there), stability from the
+    discrete tangent at that state. From the first case that is unstable (or where shooting
+    fails) on, the rest of the path is solved by the discrete path solver (which locates the
+    critical point and follows a stable branch), starting from the last case solved here.
+
+    Examples
+    --------
+    >>> from rodsim import Module, Rod, Section
+    >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1e6, shear=1e6,
+    ...                             linear_density=1.0)
+    >>> rod = Rod((Module(1.0, 20, section),))
+    >>> tip_down = LoadFamily((Loads(tip_force=np.array([0.0, 0.0, -1.0])),))
+    >>> result = solve_path_shooting(rod, tip_down, np.array([[1.0], [2.0]]))
+    >>> result.converged.tolist(), np.round(result.tip[:, 2], 6).tolist()
+    ([True, True], [-1.000001, -1.000002])
+    """
+    from rodsim.solve import Solution, solve_path
+
+    solver = ShootingSolver(rod, family, settings, steps)
+    settings = solver.settings
+    values = np.atleast_2d(np.asarray(values, dtype=float))
+    if values.shape[1] != family.parameters:
+        raise ValueError(f"values has {values.shape[1]} columns for {family.parameters} loads")
+    params = np.column_stack([np.ones(len(values)), values])
+    if start is None:
+        p_start = np.zeros(params.shape[1])
+        x_start = np.zeros(3)
+    else:
+        if not start.converged:
+            raise ValueError("a path can only start from a converged case")
+        p_start = np.concatenate([[1.0], np.asarray(start.values, dtype=float)])
+        x_start = solver.clamp_moment(start, start.values)
+    controls = solver.controls(np.vstack([params, p_start]))
+    nb = rod.free_elements
+    (
+        positions,
+        directors,
+        status,
+        iterations,
+        residual,
+        load_steps,
+        unstable,
+        lowest,
+        _,
+        stopped,
+    ) = solve_cases(
+        solver.cbasis,
+        solver.grid,
+        solver.rod_c,
+        solver.lengths,
+        x_start,
+        p_start,
+        params,
+        controls,
+        solver.node_s,
+        solver.mid_s,
+        bool(settings.check_stability),
+        rod.kernel_data,
+        family.basis(rod),
+        rod.rest_lengths[rod.elements - nb :].copy(),
+        rod.bending_scale,
+    )
+    m = len(values)
+    result = dict(
+        values=values,
+        positions=positions,
+        directors=directors,
+        status=status.astype(np.int8),
+        iterations=iterations,
+        load_steps=load_steps,
+        residual=residual,
+        unstable_modes=unstable,
+        stability_margin=lowest / rod.bending_scale,
+        critical_values=np.full(values.shape, np.nan),
+        critical_kind=np.zeros(m, dtype=np.int8),
+    )
+    if stopped < m:
+        # the discrete path solver takes over from the last case solved here
+        if stopped > 0:
+            begin = Solution(**{k: v[stopped - 1] for k, v in result.items()})
+        else:
+            begin = start
+        rest = solve_path(rod, family, values[stopped:], settings=settings, start=begin)
+        for name in result:
+            result[name][stopped:] = getattr(rest, name)
+    return Solution(**result)
+
+
+def shooting_solve(rod: Rod, loads: Loads, *, settings=None, steps: int | None = None):
+    """:func:`rodsim.solve` by shooting: a single-case Solution (cold start)."""
+    return solve_path_shooting(
+        rod, LoadFamily((loads,)), np.ones((1, 1)), settings=settings, steps=steps
+    )[0]
+
+
+__all__ = [
+    "DEFAULT_STEPS",
+    "ShootingSolver",
+    "Status",
+    "shooting_solve",
+    "solve_path_shooting",
+]

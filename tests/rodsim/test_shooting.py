@@ -1,0 +1,257 @@
+"""The fourth-order shooting solver (rodsim.shooting) against closed forms, the discrete
+solver's continuum limit and the discrete tangent's stability verdicts."""
+
+import numpy as np
+import pytest
+
+from rodsim import (
+    LoadFamily,
+    Loads,
+    Module,
+    Rod,
+    Section,
+    SolverSettings,
+    frame_from_direction,
+    snake_order,
+    solve,
+    solve_path,
+    tube_bundle,
+)
+from rodsim.shooting import ShootingSolver, shooting_solve, solve_path_shooting
+
+from .conftest import DEFAULT_MODULE, HORIZONTAL
+from .elastica import cantilever_tip
+from .test_paths import two_segment_elastica_tip
+from .test_stability import TIP_DOWN, shear_stretch_critical_load, standing
+
+SECTION = tube_bundle(**DEFAULT_MODULE)
+UNITS = (Loads(tip_force=np.array([0.0, 0.0, -1.0])), Loads(chamber_forces=(np.array([1.0]),)))
+NO_CHECK = SolverSettings(check_stability=False)
+
+
+def default_rod(elements: int = 50, actuation: str = "moment") -> Rod:
+    return Rod((Module(0.108, elements, SECTION),), actuation=actuation)
+
+
+def study_grid(step: float = 1.0) -> np.ndarray:
+    fe = np.arange(0.0, 6.0 + 1e-9, step)
+    fc = np.arange(0.0, 10.0 + 1e-9, step)
+    cases = np.array(np.meshgrid(fe, fc, indexing="ij")).reshape(2, -1).T
+    return cases[snake_order((len(fe), len(fc)))]
+
+
+def observed_order(steps, errors) -> float:
+    return float(np.polyfit(np.log(1.0 / np.asarray(steps)), np.log(errors), 1)[0])
+
+
+def discrete_limit(rod_of, loads, sizes=(200, 400)) -> np.ndarray:
+    """Richardson extrapolation of the discrete (second-order) tip: the continuum tip to
+    O(h^4)."""
+    coarse, fine = (solve(rod_of(n), loads).tip for n in sizes)
+    return (4.0 * fine - coarse) / 3.0
+
+
+def test_tip_error_on_the_study_grid_converges_at_fourth_order():
+    rod, cases = default_rod(), study_grid(1.0)
+    reference = solve_path_shooting(rod, LoadFamily(UNITS), cases, settings=NO_CHECK, steps=512)
+    steps = [4, 8, 16, 32]
+    errors = []
+    for n in steps:
+        path = solve_path_shooting(rod, LoadFamily(UNITS), cases, settings=NO_CHECK, steps=n)
+        assert path.converged.all()
+        errors.append(np.abs(path.tip - reference.tip).max())
+    assert observed_order(steps, errors) >= 3.8
+    assert errors[2] < 3e-8  # 16 steps: the default, below 1e-8 m at the default 16..20
+
+
+def test_the_default_robot_agrees_with_the_discrete_solvers_continuum_limit():
+    loads = Loads(tip_force=np.array([0.0, 0.0, -3.0]), chamber_forces=(np.array([5.0]),))
+    limit = discrete_limit(default_rod, loads)
+    tip = shooting_solve(default_rod(), loads, steps=64).tip
+    assert np.abs(tip - limit).max() < 2e-10
+    # and at 50 elements the discrete solver is off by its O(h^2) error, ~1e-6 m
+    assert np.abs(solve(default_rod(), loads).tip - limit).max() > 1e-8
+
+
+def test_all_load_kinds_at_once_agree_with_the_discrete_limit():
+    # tip force and moment off-plane, gravity, a distributed force, two chambers, axial
+    # actuation: every term of the continuum equations, in 3D
+    section = Section(
+        bend_twist=[0.02, 0.015, 0.01],
+        shear_stretch=[40.0, 50.0, 180.0],
+        linear_density=0.4,
+        chamber_positions=[[-0.01, 0.0], [0.005, 0.0087]],
+    )
+
+    def rod_of(n):
+        return Rod((Module(0.108, n, section),), actuation="moment+axial")
+
+    loads = Loads(
+        tip_force=np.array([0.5, -0.3, -2.0]),
+        tip_moment=np.array([0.01, 0.004, -0.003]),
+        gravity=np.array([0.0, 0.0, -9.81]),
+        distributed_force=np.array([1.0, 0.5, 0.0]),
+        chamber_forces=(np.array([4.0, 2.0]),),
+    )
+    limit = discrete_limit(rod_of, loads)
+    eq = shooting_solve(rod_of(50), loads, steps=64)
+    assert eq.converged
+    assert np.abs(eq.tip - limit).max() < 1e-9
+    assert abs(eq.tip[1]) > 1e-3  # really out of plane
+
+
+@pytest.mark.parametrize("load_parameter", [0.5, 2.0, 10.0, 20.0])
+def test_tip_loaded_cantilever_matches_the_elastica_to_1e8(make_rod, load_parameter):
+    # PL^2/EI = 20 needs load continuation to stay on the primary branch
+    rod = make_rod(50, horizontal=True)
+    eq = shooting_solve(rod, Loads(tip_force=np.array([0.0, 0.0, -load_parameter])), steps=64)
+    reach, deflection = cantilever_tip(load_parameter)
+    assert eq.converged
+    assert np.hypot(eq.tip[0] - reach, eq.tip[2] + deflection) <= 1e-8
+
+
+def test_cantilever_error_converges_at_fourth_order(make_rod):
+    reach, deflection = cantilever_tip(5.0)
+    rod = make_rod(20, horizontal=True)
+    steps, errors = [8, 16, 32, 64], []
+    for n in steps:
+        tip = shooting_solve(rod, Loads(tip_force=np.array([0, 0, -5.0])), steps=n).tip
+        errors.append(np.hypot(tip[0] - reach, tip[2] + deflection))
+    assert observed_order(steps, errors) == pytest.approx(4.0, abs=0.3)
+
+
+def test_axial_tip_load_stretches_the_rod_by_pl_over_ea(make_rod):
+    rod = make_rod(20, axial=180.0, length=0.108)
+    eq = shooting_solve(rod, Loads(tip_force=np.array([0.0, 0.0, -6.0])))
+    assert eq.tip[2] == pytest.approx(-0.108 * (1 + 6.0 / 180.0), rel=1e-12)
+    assert np.allclose(eq.positions[:, 2], -np.linspace(0, 0.108, 21) * (1 + 6 / 180), rtol=1e-12)
+
+
+def test_small_transverse_tip_load_gives_the_timoshenko_deflection(make_rod):
+    bending, length, shear, load = 1.0, 1.0, 6.0, 1e-3
+    rod = make_rod(20, bending=bending, shear=shear, horizontal=True)
+    eq = shooting_solve(rod, Loads(tip_force=np.array([0.0, 0.0, -load])))
+    expected = load * length**3 / (3 * bending) + load * length / shear
+    assert -eq.tip[2] == pytest.approx(expected, rel=1e-5)  # nonlinearity ~ alpha^2 ~ 1e-7
+
+
+def test_horizontal_rod_under_self_weight_sags_by_wl4_over_8ei(make_rod):
+    bending, density, g = 1.0, 1e-4, 9.81
+    rod = make_rod(20, bending=bending, density=density, horizontal=True)
+    eq = shooting_solve(rod, Loads(gravity=np.array([0.0, 0.0, -g])))
+    assert -eq.tip[2] == pytest.approx(density * g / (8 * bending), rel=1e-5)
+
+
+def test_rest_curvature_gives_the_circular_arc_at_every_node():
+    rod = default_rod(10)
+    eq = shooting_solve(rod, Loads(chamber_forces=(np.array([10.0]),)))
+    kappa = 10.0 * 0.0113 / SECTION.bend_twist[1]
+    s = np.linspace(0.0, 0.108, 11)
+    exact = np.column_stack([(1 - np.cos(kappa * s)) / kappa, 0 * s, -np.sin(kappa * s) / kappa])
+    # no chord error here: the nodes are points of the continuum solution
+    assert np.abs(eq.positions - exact).max() < 1e-10
+    # the directors at element midpoints: d3 is the arc's tangent there
+    mid = 0.5 * (s[1:] + s[:-1])
+    tangent = np.column_stack([np.sin(kappa * mid), 0 * mid, -np.cos(kappa * mid)])
+    assert np.abs(eq.directors[:, 2] - tangent).max() < 1e-10
+    assert np.allclose(np.einsum("nij,nkj->nik", eq.directors, eq.directors), np.eye(3))
+
+
+def test_two_modules_of_different_sections_match_the_two_segment_elastica():
+    bending, lengths, offset, force, load = (1.0, 0.3), (0.5, 0.5), 0.01, 50.0, 1.0
+    expected = two_segment_elastica_tip(bending, (force * offset / bending[0], 0.0), lengths, load)
+    modules = tuple(
+        Module(
+            length,
+            10,
+            Section.isotropic(
+                bending=b,
+                torsion=b,
+                axial=1e10,
+                shear=1e10,
+                linear_density=1.0,
+                chamber_positions=[[-offset, 0.0]],
+            ),
+        )
+        for b, length in zip(bending, lengths, strict=True)
+    )
+    rod = Rod(modules, base_directors=HORIZONTAL)
+    loads = Loads(tip_force=[0, 0, -load], chamber_forces=([force], [0.0]))
+    errors = []
+    for steps in (16, 32):
+        tip = shooting_solve(rod, loads, steps=steps).tip
+        errors.append(np.hypot(tip[0] - expected[0], tip[2] - expected[1]))
+    assert errors[1] < 1e-8
+    assert errors[0] / errors[1] > 12  # fourth order across the module joint (2^4 = 16)
+
+
+def test_warm_path_agrees_with_cold_single_solves_and_the_fast_entry():
+    rod, cases = default_rod(), study_grid(2.0)
+    family = LoadFamily(UNITS)
+    path = solve_path_shooting(rod, family, cases)
+    solver = ShootingSolver(rod, family)
+    assert path.converged.all() and path.stable.all()
+    for k, (fe, fc) in enumerate(cases):
+        loads = Loads(tip_force=np.array([0, 0, -fe]), chamber_forces=(np.array([fc]),))
+        cold = shooting_solve(rod, loads)
+        assert np.abs(path.positions[k] - cold.positions).max() < 1e-10
+        fast = solver.solve([fe, fc])  # warm from the previous case
+        assert np.abs(fast.positions - cold.positions).max() < 1e-10
+        assert fast.unstable_modes == 0
+        assert fast.stability_margin == pytest.approx(path.stability_margin[k], rel=1e-6)
+    # a start from a discrete solution (its clamp moment from its shape)
+    discrete = solve_path(rod, family, cases[:1])
+    resumed = solver.solve(cases[0], start=discrete[0])
+    assert np.abs(resumed.positions - path.positions[0]).max() < 1e-10
+
+
+def test_stability_of_the_standing_column_agrees_with_the_discrete_tangent():
+    bending, shear, axial = (
+        SECTION.bend_twist[0],
+        SECTION.shear_stretch[0],
+        SECTION.shear_stretch[2],
+    )
+    expected = shear_stretch_critical_load(bending, shear, axial, 0.108)
+    loads = np.arange(0.0, 4.01, 0.25)[:, None]
+    rod = standing(SECTION)
+    ours = solve_path_shooting(rod, LoadFamily((TIP_DOWN,)), loads)
+    theirs = solve_path(rod, LoadFamily((TIP_DOWN,)), loads)
+    assert ours.stable.all()
+    # before the critical load: the same verdicts and margins (the discrete tangent at the
+    # continuum state, O(h^2) from the discrete equilibrium: straight here, so equal)
+    below = loads[:, 0] < expected
+    assert np.allclose(ours.stability_margin[below], theirs.stability_margin[below], rtol=1e-6)
+    # past it the discrete solver takes over: it locates the bifurcation and buckles the rod
+    crossed = np.flatnonzero(ours.critical_kind == 1)
+    assert crossed.size == 1
+    assert ours.critical_values[crossed[0], 0] == pytest.approx(expected, rel=5e-3)
+    assert np.allclose(ours.critical_values[crossed[0]], theirs.critical_values[crossed[0]])
+    assert np.abs(ours.tip[-1] - theirs.tip[-1]).max() < 1e-9
+
+
+def test_margins_of_a_bent_robot_agree_with_the_discrete_solvers():
+    rod, cases = default_rod(), study_grid(3.0)
+    ours = solve_path_shooting(rod, LoadFamily(UNITS), cases)
+    theirs = solve_path(rod, LoadFamily(UNITS), cases)
+    assert (ours.unstable_modes == theirs.unstable_modes).all()
+    # bent states: the discrete and continuum equilibria differ by O(h^2), the margins too
+    assert np.allclose(ours.stability_margin, theirs.stability_margin, rtol=1e-3)
+
+
+def test_the_pyelastica_law_is_left_to_the_discrete_solver(make_rod):
+    with pytest.raises(ValueError, match="linear law"):
+        ShootingSolver(make_rod(10, constitutive="pyelastica"), LoadFamily(UNITS[:1]))
+
+
+def test_an_upside_down_clamp_frame_and_a_base_offset_are_honoured():
+    base = np.array([0.1, -0.2, 0.3])
+    frame = frame_from_direction(np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    rod = Rod((Module(0.108, 20, SECTION),), base_position=base, base_directors=frame)
+    loads = Loads(tip_force=np.array([0.3, 0.0, -2.0]), chamber_forces=(np.array([4.0]),))
+    ours = shooting_solve(rod, loads, steps=64)
+
+    def rod_of(n):
+        return Rod((Module(0.108, n, SECTION),), base_position=base, base_directors=frame)
+
+    assert np.abs(ours.tip - discrete_limit(rod_of, loads)).max() < 1e-9
+    assert np.allclose(ours.positions[0], base)
