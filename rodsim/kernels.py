@@ -42,6 +42,8 @@ from rodsim.status import Status
 # (~h) against round-off (~eps/h): the Jacobian is then good to ~1e-8 relative, which keeps
 # Newton's contraction far below the tolerances used.
 FD_STEP = 1.0e-8
+#: Largest last Newton step, rad, after which its Jacobian still stands for the solution's.
+REUSE_STEP = 1.0e-5
 
 # numba reads module globals as compile-time constants: plain ints named after rodsim.Status
 STATUS_OK = int(Status.CONVERGED)
@@ -498,9 +500,9 @@ def newton(rod_data, load_data, Q, tolerance, max_iterations, max_rotation_step,
     Returns ``(status, iterations, residual)`` with ``residual`` the max-norm of the torque
     balance (N m). Each step is capped at ``max_rotation_step`` rad per element (so a step
     cannot jump to another winding of the rod) and backtracked until ``|T|^2`` decreases.
-    The last Jacobian is copied into ``keep`` (see :func:`jacobian_store`; ``valid`` is set to
-    1, or 0 when none was needed): at convergence it is the tangent one Newton step before
-    the solution, which the stability check reuses.
+    The last Jacobian is copied into ``keep`` (see :func:`jacobian_store`) when the step taken
+    from it was at most :data:`REUSE_STEP` rad (``valid`` 1; else 0): at convergence it is
+    then the solution's tangent to that relative accuracy, and the stability check reuses it.
     """
     keep[3][0] = 0
     n = Q.shape[0]
@@ -525,15 +527,18 @@ def newton(rod_data, load_data, Q, tolerance, max_iterations, max_rotation_step,
             lower, diag, upper = jacobian_blocks(rod_data, load_data, Q, res)
         else:
             lower, diag, upper = jacobian_linear(rod_data, load_data, Q, w, nb)
-        keep[0][:] = lower
-        keep[1][:] = diag
-        keep[2][:] = upper
-        keep[3][0] = 1
         if not solve_block_tridiagonal(lower, diag, upper, -res, step):
             return STATUS_SINGULAR, it, norm
         biggest = 0.0
         for r in range(nb):
             biggest = max(biggest, np.sqrt(step[r, 0] ** 2 + step[r, 1] ** 2 + step[r, 2] ** 2))
+        # a tangent taken this close to the solution is the solution's to ~REUSE_STEP relative
+        keep[3][0] = 0
+        if biggest <= REUSE_STEP:
+            keep[0][:] = lower
+            keep[1][:] = diag
+            keep[2][:] = upper
+            keep[3][0] = 1
         alpha = 1.0 if biggest <= max_rotation_step else max_rotation_step / biggest
         accepted = False
         for _ in range(30):

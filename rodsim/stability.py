@@ -11,7 +11,8 @@ is used.
   is a congruence, so (Sylvester) the number of negative eigenvalues of ``K`` is the number of
   negative eigenvalues of the 3x3 pivots ``D_r``.
 - **Margin.** The lowest eigenvalue of ``K v = lambda M v`` with ``M = diag(l_i)`` (the element
-  lengths: the discrete L2 product of rotation fields), scaled by ``L^2 / EI``. This is
+  lengths: the discrete L2 product of rotation fields), scaled by ``L^2 / EI``, to ~1e-6
+  relative (inverse iteration; a block iteration when the low modes cluster). This is
   independent of the number of elements and comparable across robots: an unloaded cantilever
   has ``pi^2 / 4`` in bending (``pi^2 GJ / (4 EI)`` in torsion), and an axial compression P
   lowers the bending value by ``P L^2 / EI``, so the margin is the dimensionless load that
@@ -42,8 +43,13 @@ from rodsim.kernels import (
     torque_residual,
 )
 
-#: Rayleigh-quotient change below which inverse iteration stops (relative).
-EIGEN_RTOL = 1e-7
+#: Relative eigen-residual at which inverse iteration stops: the eigenvalue is then good to
+#: about its square over the relative gap to the next one (~1e-6 relative).
+EIGEN_RTOL = 1e-3
+#: Inverse iterations at most before a block iteration takes over (low modes in a cluster).
+MAX_EIGEN_ITERATIONS = 30
+#: Vectors of the block iteration that takes over when the low modes cluster.
+BLOCK = 4
 #: Largest element rotation of the push along an unstable mode, rad.
 PUSH = 0.05
 #: Eigenvalues above ``-NEUTRAL * EI / L^2`` count as stable: a neutral mode (zero up to the
@@ -241,7 +247,7 @@ def lowest_mode(kd, ks, weights, negative, pivot_inverse, mode) -> float:
     y = np.empty((nb, 3))
     kx = np.empty((nb, 3))
     value = np.inf
-    for iteration in range(100):
+    for iteration in range(MAX_EIGEN_ITERATIONS):
         norm = 0.0
         for r in range(nb):
             for a in range(3):
@@ -254,13 +260,77 @@ def lowest_mode(kd, ks, weights, negative, pivot_inverse, mode) -> float:
                 x[r, a] /= norm
                 y[r, a] = weights[r] * x[r, a]
         _apply(kd, ks, x, kx)
-        rayleigh = (x * kx).sum()
-        converged = iteration >= 2 and abs(rayleigh - value) <= EIGEN_RTOL * abs(rayleigh)
-        value = rayleigh
-        if converged:
-            break
+        value = (x * kx).sum()  # the Rayleigh quotient, x being M-normalised
+        # stop on the eigen-residual |K x - value M x|_(M^-1), not on a stalling quotient:
+        # near-equal low modes make the quotient creep while x is still a mixture
+        misfit = 0.0
+        for r in range(nb):
+            for a in range(3):
+                misfit += (kx[r, a] - value * y[r, a]) ** 2 / weights[r]
+        if iteration >= 1 and np.sqrt(misfit) <= EIGEN_RTOL * abs(value):
+            mode[:] = x
+            return value
         solve_factored(ks, pivot_inverse, y, x)
-    mode[:] = x
+    # not separated in that many steps: the low modes lie close together (a cluster, e.g.
+    # bending about both axes and torsion of a round rod); a block of vectors separates them
+    return _lowest_block(kd, ks, weights, pivot_inverse, x, mode)
+
+
+@njit(cache=True)
+def _lowest_block(kd, ks, weights, pivot_inverse, start, mode) -> float:
+    """Lowest eigenpair by subspace iteration with a block of :data:`BLOCK` vectors and
+    Rayleigh-Ritz: it converges at the ratio of the lowest to the (BLOCK+1)-th eigenvalue, so
+    a cluster of up to BLOCK close modes does not slow it down."""
+    nb = kd.shape[0]
+    block = np.empty((BLOCK, nb, 3))
+    block[0] = start
+    for b in range(1, BLOCK):
+        for r in range(nb):
+            for a in range(3):
+                block[b, r, a] = np.sin(5.0 * b * r + 11.0 * a + 3.0 * b)
+    applied = np.empty((BLOCK, nb, 3))
+    y = np.empty((nb, 3))
+    value = np.inf
+    for _ in range(MAX_EIGEN_ITERATIONS):
+        # M-orthonormalise (modified Gram-Schmidt), then Rayleigh-Ritz on the span
+        for b in range(BLOCK):
+            for c in range(b):
+                dot = 0.0
+                for r in range(nb):
+                    dot += weights[r] * (block[b, r] * block[c, r]).sum()
+                block[b] -= dot * block[c]
+            norm = 0.0
+            for r in range(nb):
+                norm += weights[r] * (block[b, r] ** 2).sum()
+            block[b] /= np.sqrt(norm)
+        for b in range(BLOCK):
+            _apply(kd, ks, block[b], applied[b])
+        ritz = np.empty((BLOCK, BLOCK))
+        for b in range(BLOCK):
+            for c in range(BLOCK):
+                ritz[b, c] = 0.5 * ((block[b] * applied[c]).sum() + (block[c] * applied[b]).sum())
+        values, vectors = np.linalg.eigh(ritz)
+        rotated = np.zeros((BLOCK, nb, 3))
+        kx = np.zeros((nb, 3))
+        for b in range(BLOCK):
+            for c in range(BLOCK):
+                rotated[b] += vectors[c, b] * block[c]
+                if b == 0:
+                    kx += vectors[c, 0] * applied[c]
+        block[:] = rotated
+        value = values[0]
+        misfit = 0.0
+        for r in range(nb):
+            for a in range(3):
+                misfit += (kx[r, a] - value * weights[r] * block[0, r, a]) ** 2 / weights[r]
+        if np.sqrt(misfit) <= EIGEN_RTOL * abs(value):
+            break
+        for b in range(BLOCK):
+            for r in range(nb):
+                for a in range(3):
+                    y[r, a] = weights[r] * block[b, r, a]
+            solve_factored(ks, pivot_inverse, y, block[b])
+    mode[:] = block[0]
     return value
 
 

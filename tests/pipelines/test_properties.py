@@ -130,11 +130,12 @@ def test_a_converged_case_is_an_equilibrium_with_the_right_stability_flag(case):
     negative = int(np.sum(eigenvalues < threshold))
     assert int(solution.unstable_modes) == negative
     assert solution.stable == (negative == 0)
-    # the margin's sign agrees with the flag (its value comes from inverse iteration on the
-    # Newton tangent, and is not compared here to the dense lowest eigenvalue)
+    # the margin is the lowest eigenvalue in units of EI/L^2: inverse (or block) iteration on
+    # the Newton tangent stops at an eigen-residual of 1e-3, which leaves ~1e-6 relative; the
+    # tangent may be Newton's last, at most 1e-5 rad from the solution (1e-5 relative)
     margin = float(solution.stability_margin)
-    if np.isfinite(margin):
-        assert (margin >= -NEUTRAL) if negative == 0 else (margin < 0)
+    lowest = eigenvalues[0] / unit
+    assert margin == pytest.approx(lowest, rel=5e-5, abs=5e-5)
 
 
 def _numeric_paths(node, where=()):
