@@ -180,7 +180,7 @@ def _inverse(args: argparse.Namespace) -> int:
 
             config = load_config(args.config)
             _check_inverse_target(config, tip_load, target_x, order)
-            result = inverse_for_config(config, tip_load, target_x, order)
+            result = inverse_for_config(config, tip_load, target_x, order=order)
     except Unreachable as exc:
         print(str(exc))
         return EXIT_UNREACHABLE

@@ -64,12 +64,16 @@ class Stiffness(Strict):
 
 
 class Material(Strict):
+    """``[robot.material]``: the silicone (E in Pa, density in kg/m^3)."""
+
     youngs_modulus: PositiveFloat  # Pa
     poisson_ratio: PoissonRatio
     density: NonNegativeFloat  # kg/m^3
 
 
 class Chambers(Strict):
+    """``[robot.chambers]``: equally spaced tubes (radii and offset in m)."""
+
     count: Annotated[Int, Field(ge=2, le=12)]
     inner_radius: PositiveFloat  # m
     outer_radius: PositiveFloat  # m
@@ -126,6 +130,8 @@ def check_unit(key: str, vector: tuple[float, float, float]) -> None:
 
 
 class Robot(Strict):
+    """``[robot]``: the rod, its clamp, its laws and its section (SI units)."""
+
     length: PositiveFloat  # m
     elements: Annotated[Int, Field(ge=2, le=100_000)]
     base_direction: Vector
@@ -157,6 +163,8 @@ class Robot(Strict):
 
 
 class Load(Strict):
+    """``[load]``: the direction of the tip load Fe and the loads fixed in every case."""
+
     direction: Vector  # unit direction of the tip load Fe
     tip_moment: Vector  # fixed tip moment in every case, N m
     distributed_force: Vector  # fixed, N/m
@@ -183,6 +191,7 @@ class Axis(Strict):
         return int(math.floor((self.stop - self.start) / self.step + 1e-9)) + 1
 
     def grid(self) -> np.ndarray:
+        """The axis values, ascending, in the axis' unit."""
         if self.values is not None:
             return np.asarray(self.values, dtype=float)
         return self.start + self.step * np.arange(self.count())
@@ -212,6 +221,8 @@ def _check_axis(name: str, axis: Axis) -> None:
 
 
 class Sweep(Strict):
+    """``[sweep]``: the grid of tip loads Fe and chamber forces Fc, N."""
+
     Fe: Axis  # tip load magnitude, N
     Fc: Axis  # force of chamber 1, N
     actuated_modules: list[Annotated[Int, Field(ge=1)]] | None = None  # 1-based; default all
@@ -249,6 +260,8 @@ def check_scheduler(key: str, address: str) -> str:
 
 
 class Execution(Strict):
+    """``[execution]``: where the work runs; results do not depend on it."""
+
     scheduler: str | None = None  # "tcp://host:port" sends work to a Dask cluster
     workers: Annotated[Int, Field(ge=1, le=256)] | None = None  # local processes; absent: cores
     chunk_paths: Annotated[Int, Field(ge=1)]  # load paths (one per Fc value) per sweep task
@@ -263,6 +276,8 @@ class Execution(Strict):
 
 
 class Fit(Strict):
+    """``[fit]``: the surrogates' total order, or ``auto`` (cross-validated)."""
+
     order: Annotated[Int, Field(ge=1, le=12)] | Literal["auto"]
     max_order: Annotated[Int, Field(ge=1, le=12)]
 

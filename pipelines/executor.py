@@ -62,9 +62,13 @@ def check_stop() -> None:
 
 
 class Executor(Protocol):
+    """What a stage needs of an executor: run ``fn`` on every item, yield as they finish."""
+
     def map_unordered(
         self, fn: Callable[[Any], Any], items: Sequence[Any]
-    ) -> Iterator[tuple[int, Any]]: ...
+    ) -> Iterator[tuple[int, Any]]:
+        """``(index, fn(items[index]))`` for every item, in the order they finish."""
+        ...
 
 
 class InlineExecutor:
@@ -73,6 +77,7 @@ class InlineExecutor:
     def map_unordered(
         self, fn: Callable[[Any], Any], items: Sequence[Any]
     ) -> Iterator[tuple[int, Any]]:
+        """The tasks one after the other, looking for a stop request between them."""
         for k, item in enumerate(items):
             check_stop()
             yield k, fn(item)
@@ -98,6 +103,7 @@ class PoolExecutor:
     def map_unordered(
         self, fn: Callable[[Any], Any], items: Sequence[Any]
     ) -> Iterator[tuple[int, Any]]:
+        """All tasks submitted at once; results as they finish."""
         pending = {self._pool.submit(fn, item): k for k, item in enumerate(items)}
         while pending:
             done, _ = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)
@@ -106,6 +112,7 @@ class PoolExecutor:
                 yield pending.pop(future), future.result()
 
     def close(self, *, abort: bool = False) -> None:
+        """Shut the pool down; with ``abort`` at once, ending running workers."""
         if abort:
             # stop now: queued tasks are dropped and running workers are ended
             for process in list(getattr(self._pool, "_processes", {}).values()):
@@ -129,6 +136,7 @@ class DaskExecutor:
     def map_unordered(
         self, fn: Callable[[Any], Any], items: Sequence[Any]
     ) -> Iterator[tuple[int, Any]]:
+        """All tasks on the cluster; results as they finish."""
         from distributed import as_completed
 
         futures = self._client.map(fn, list(items), pure=False)
@@ -137,6 +145,7 @@ class DaskExecutor:
             yield index[future.key], future.result()
 
     def close(self, *, abort: bool = False) -> None:
+        """Leave the cluster (its workers belong to it)."""
         self._client.close()
 
 

@@ -13,6 +13,7 @@ def progress_unordered(
     executor: Executor,
     fn: Callable[[Any], Any],
     items: Sequence[Any],
+    *,
     label: str,
     show: bool = True,
 ) -> Iterator[tuple[int, Any]]:

@@ -96,7 +96,9 @@ def report_stage(run_dir: Path) -> Path:
     return build_report(run_dir)
 
 
-def inverse_for_config(config: Config, tip_load: float, target_x: float, order: int | str):
+def inverse_for_config(
+    config: Config, tip_load: float, target_x: float, *, order: int | str
+):
     """Chamber force putting the tip at ``target_x`` (m) under ``tip_load`` (N) for ``config``.
 
     Sweeps the configured grid in memory, fits the surrogate of ``ux`` for the first guess

@@ -144,7 +144,9 @@ def run_sweep(
             executor_for(len(todo), scheduler or config.execution.scheduler, workers) as ex,
         ):
             pending = [chunks[k] for k in todo]
-            for index, part in progress_unordered(ex, solve_chunk, pending, "sweep", show_progress):
+            for index, part in progress_unordered(
+                ex, solve_chunk, pending, label="sweep", show=show_progress
+            ):
                 parts[todo[index]] = part
                 if checkpoint:
                     _save_part(checkpoint, todo[index], part)

@@ -113,6 +113,7 @@ class Rod:
 
     @property
     def elements(self) -> int:
+        """Number of elements of all modules."""
         return int(sum(m.elements for m in self.modules))
 
     @cached_property

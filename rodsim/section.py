@@ -74,6 +74,7 @@ class Section:
 
     @property
     def chamber_count(self) -> int:
+        """Number of chambers in the section."""
         return self.chamber_positions.shape[0]
 
 
