@@ -50,6 +50,9 @@ EIGEN_RTOL = 1e-3
 MAX_EIGEN_ITERATIONS = 30
 #: Vectors of the block iteration that takes over when the low modes cluster.
 BLOCK = 4
+#: Relative margin below an eigenvalue found at which the inertia must show no eigenvalue:
+#: certifies it is the lowest (to this much).
+CERTIFY = 1e-5
 #: Largest element rotation of the push along an unstable mode, rad.
 PUSH = 0.05
 #: Eigenvalues above ``-NEUTRAL * EI / L^2`` count as stable: a neutral mode (zero up to the
@@ -268,12 +271,21 @@ def lowest_mode(kd, ks, weights, negative, pivot_inverse, mode) -> float:
             for a in range(3):
                 misfit += (kx[r, a] - value * y[r, a]) ** 2 / weights[r]
         if iteration >= 1 and np.sqrt(misfit) <= EIGEN_RTOL * abs(value):
-            mode[:] = x
-            return value
+            # an eigenpair, but the lowest? Sylvester: K - s M has no negative eigenvalue for
+            # s just below it only if none lies lower (a warm start that is itself a higher
+            # eigenvector, e.g. torsion once a bending mode has crossed below it, passes the
+            # residual test at once)
+            if factor(kd, ks, weights, (1.0 - CERTIFY) * value, np.empty_like(pivot_inverse)) == 0:
+                mode[:] = x
+                return value
+            break
         solve_factored(ks, pivot_inverse, y, x)
-    # not separated in that many steps: the low modes lie close together (a cluster, e.g.
+    # not found in that many steps, or not the lowest: the low modes lie close together (e.g.
     # bending about both axes and torsion of a round rod); a block of vectors separates them
-    return _lowest_block(kd, ks, weights, pivot_inverse, x, mode)
+    value = _lowest_block(kd, ks, weights, pivot_inverse, x, mode)
+    if factor(kd, ks, weights, (1.0 - CERTIFY) * value, np.empty_like(pivot_inverse)) == 0:
+        return value
+    return _lowest_dense(kd, ks, weights, mode)
 
 
 @njit(cache=True)
