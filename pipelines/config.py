@@ -245,6 +245,8 @@ class Solver(Strict):
     max_iterations: Annotated[Int, Field(ge=1, le=1000)] = ROD_SOLVER.max_iterations
     max_rotation_step: Annotated[Float, Field(gt=0, le=3.0)] = ROD_SOLVER.max_rotation_step
     min_load_step: Annotated[Float, Field(gt=0, lt=1)] = ROD_SOLVER.min_load_step
+    method: Literal["shooting", "discrete"] = ROD_SOLVER.method  # shooting: 4th order (linear law)
+    shooting_steps: Annotated[Int, Field(ge=2, le=100_000)] = ROD_SOLVER.shooting_steps
 
 
 #: Address schemes of a Dask scheduler (as pipelines.executor accepts them).

@@ -137,10 +137,7 @@ def load_family(config: Config, rod: Rod) -> LoadFamily:
 
 def solver_settings(config: Config) -> SolverSettings:
     """The ``[solver]`` section as rodsim settings."""
-    s = config.solver
-    return SolverSettings(
-        s.relative_tolerance, s.max_iterations, s.max_rotation_step, s.min_load_step
-    )
+    return SolverSettings(**config.solver.model_dump())
 
 
 Forward = Callable[[float, float], float]

@@ -7,7 +7,8 @@ Public API
 Section, tube_bundle, chamber_layout, cowper_shear_factor, min_chamber_offset : sections
 Module, Rod, frame_from_direction : the rod
 Loads, LoadFamily : one load case, and a family of cases linear in k parameters
-solve, solve_path, snake_order, SolverSettings : static solves
+solve, solve_path, snake_order, SolverSettings : static solves (shooting or discrete)
+ShootingSolver : a fast, reusable single solve (fourth order, ``linear`` law)
 Solution, Status : the one result type and its status vocabulary
 tangent_stiffness : the tangent of the torque balance (stability)
 """
@@ -21,6 +22,7 @@ from rodsim.section import (
     min_chamber_offset,
     tube_bundle,
 )
+from rodsim.shooting import ShootingSolver
 from rodsim.solve import (
     Solution,
     SolverSettings,
@@ -37,6 +39,7 @@ __all__ = [
     "Module",
     "Rod",
     "Section",
+    "ShootingSolver",
     "Solution",
     "SolverSettings",
     "Status",

@@ -30,17 +30,25 @@ Stability: the discrete tangent of :mod:`rodsim.stability` evaluated at the disc
 reconstructed from the continuum solution (directors = the frame at the element midpoints).
 That state is an equilibrium of the discrete torque balance only up to its O(h^2) truncation
 error, so the inertia and margin agree with the discrete solver's to O(h^2) (tested on the
-standing column); near a critical point both are equally exact to that order. Where a case
-is unstable or shooting fails, the rest of the path is handed to the discrete path solver
-(:func:`rodsim.solve_path`), which locates the critical point and follows a stable branch.
+standing column and the study's robot). Along a path the sign of ``det dm(L)/dm(0)`` is
+watched as well: it changes where the tangent of the continuum problem is singular (a
+conjugate point at the tip, the Jacobi test; it gives the parity of the unstable modes, not
+their number). A case that is unstable, where that sign changes, or where Newton does not
+converge from the prediction (a fold may lie in between, which shooting could jump over
+unnoticed) is handed to the discrete path solver (:func:`rodsim.solve_path`, started from
+the previous case), which locates the critical point and follows a stable branch; shooting
+resumes from its result. Those cases carry the discrete solver's second-order accuracy.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 from numba import njit
 
 from rodsim.kernels import (
+    STATUS_LINE_SEARCH,
     STATUS_MAX_ITER,
     STATUS_NOT_FINITE,
     STATUS_OK,
@@ -55,12 +63,22 @@ from rodsim.rod import Rod
 from rodsim.stability import stability
 from rodsim.status import Status
 
-#: RK4 steps over the whole rod by default: ~1e-8 m tip error on the study's grid (see
-#: benchmarks/shooting_vs_peer.py).
-DEFAULT_STEPS = 16
+#: RK4 steps over the whole rod by default: 7.5e-9 m max tip error on the study's grid
+#: (benchmarks/shooting_vs_peer.py; 6 steps reach 1e-6 m). The error goes as (kappa h)^4:
+#: a rod curled far past the study's range (kappa L ~ 5) needs ~64 for 1e-8 m.
+DEFAULT_STEPS = 20
 #: The state: p (3), R row-major (9), m (3); then per Jacobian column dtheta (3), dm (3).
 BASE = 15
 FULL = BASE + 18
+#: Newton steps in the clamp moment are capped at this many times ``max_rotation_step``
+#: (rad) of rotation over the rod, ``|dm| L / EI_min``: a step cannot wind the rod round.
+MAX_STEP_TURNS = 16.0
+#: Halvings of a Newton step before it counts as failed (then the load is continued in
+#: smaller steps: far from the solution the shooting map may fold, where backtracking stalls).
+LINE_SEARCH_HALVINGS = 8
+#: Newton trials integrate the variational equations too while the residual is above this
+#: many tolerances (the next iteration will need the Jacobian there).
+FULL_TRIAL_RESIDUAL = 1e4
 #: A chord step (with a Jacobian from an earlier state) is kept when it shrinks the residual
 #: at least by this factor; else the Jacobian is recomputed.
 CHORD_CONTRACTION = 0.25
@@ -333,7 +351,8 @@ def newton(
         return STATUS_NOT_FINITE, 0, np.inf
     norm = _norm_inf(r)
     iterations = 0
-    fresh = False
+    slow = 0
+    exact = False  # whether Jinv is the exact inverse Jacobian at x
     for _ in range(3 * max_iterations):
         if norm <= tolerance:
             return STATUS_OK, iterations, norm
@@ -345,33 +364,54 @@ def newton(
             if _inverse3(J, Jinv) == 0.0:
                 return STATUS_SINGULAR, iterations, norm
             have_jacobian[0] = 1
-            fresh = True
+            exact = True
+        fresh = exact
+        # far from convergence the next iteration will need the Jacobian at the trial point:
+        # integrate the variational equations along with the trial (one pass instead of two)
+        var_trial = fresh and norm > FULL_TRIAL_RESIDUAL * tolerance
         for a in range(3):
             dx[a] = -(Jinv[a, 0] * r[0] + Jinv[a, 1] * r[1] + Jinv[a, 2] * r[2])
         big = np.sqrt(dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2)
         alpha = 1.0 if big <= max_step else max_step / big
         iterations += 1
         accepted = False
-        for _ in range(1 if not fresh else 30):
+        phi = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+        for _ in range(1 if not fresh else LINE_SEARCH_HALVINGS + 1):
             for a in range(3):
                 xt[a] = x[a] + alpha * dx[a]
-            ok = shoot(xt, False, grid, rod_c, loads, work, Y, rt, J)
+            ok = shoot(xt, var_trial, grid, rod_c, loads, work, Y, rt, J)
             trial = _norm_inf(rt) if ok else np.inf
-            limit = (1.0 - 1e-4 * alpha) * norm if fresh else CHORD_CONTRACTION * norm
-            if trial <= limit or trial <= tolerance:
+            if fresh:
+                good = ok and rt[0] ** 2 + rt[1] ** 2 + rt[2] ** 2 <= (1.0 - 1e-4 * alpha) * phi
+            else:
+                good = trial <= CHORD_CONTRACTION * norm
+            if good or trial <= tolerance:
                 accepted = True
                 break
             alpha *= 0.5
+        if accepted and fresh and trial > 0.9 * norm:
+            slow += 1
+            if slow >= 3:  # creeping along a fold of the shooting map: continue the load
+                return STATUS_LINE_SEARCH, iterations, norm
         if accepted:
-            _broyden(Jinv, alpha, dx, r, rt)
+            if var_trial and _inverse3(J, Jinv) != 0.0:
+                exact = True  # J was integrated at the new point
+            else:
+                _broyden(Jinv, alpha, dx, r, rt)
+                exact = False
+                if fresh and alpha < 1.0:
+                    have_jacobian[0] = 0  # far from the solution: no chord steps yet
             x[:] = xt
             r[:] = rt
             norm = trial
-            fresh = False
         elif fresh:
-            return STATUS_MAX_ITER, iterations, norm
+            # no descent along the Newton direction: the shooting map folds between here and
+            # the solution; load continuation gets there in smaller steps
+            return STATUS_LINE_SEARCH, iterations, norm
         else:
             have_jacobian[0] = 0  # the chord did not contract: a fresh Jacobian at x
+            exact = False
+            iterations -= 1  # (one plain pass, not counted as a Newton iteration)
     if norm <= tolerance:
         return STATUS_OK, iterations, norm
     return STATUS_MAX_ITER, iterations, norm
@@ -516,11 +556,11 @@ def dense_output(grid, rod_c, loads, work, Y, node_s, mid_s, positions, director
 @njit(cache=True)
 def initial_moment(rod_c, grid, loads, x):
     """Clamp moment of the loads on the straight rod (moment balance of the whole rod with
-    the reference shape): ``M + (p(L) - p0) x F + int (p(s) - p0) x f ds``, plus the moment
-    that holds the rest curvature straight; a cold start for Newton."""
+    the reference shape): ``M + (p(L) - p0) x F + int (p(s) - p0) x f ds``; a cold start for
+    Newton (rest curvature needs no clamp moment: an unloaded actuated rod has m = 0)."""
     starts, sizes, module, module_end = grid
     base_position, R0, binv, kinv = rod_c
-    F, M, f, k0 = loads[0], loads[1], loads[2], loads[3]
+    F, M, f = loads[0], loads[1], loads[2]
     L = module_end[module_end.shape[0] - 1]
     d3 = R0[:, 2]
     for a in range(3):
@@ -539,10 +579,36 @@ def initial_moment(rod_c, grid, loads, x):
         cross[2] = d3[0] * f[k, 1] - d3[1] * f[k, 0]
         x += arm * cross
         s = module_end[k]
-    # rest curvature of the first module, held straight: m = -B kappa0 (lab)
-    for a in range(3):
-        for b in range(3):
-            x[a] -= R0[a, b] * k0[0, b] / binv[0, b]
+
+
+@njit(cache=True)
+def _det3(a) -> float:
+    return (
+        a[0, 0] * (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1])
+        - a[0, 1] * (a[1, 0] * a[2, 2] - a[1, 2] * a[2, 0])
+        + a[0, 2] * (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0])
+    )
+
+
+@njit(cache=True)
+def _refresh_mode(mode):
+    """The last lowest mode plus a tenth of a fixed mixture of all modes: the warm start of
+    inverse iteration. Without the mixture a mode kept orthogonal to the new lowest one by a
+    symmetry (torsion of a straight column, when compression makes bending the lowest) stays
+    in its own subspace and inverse iteration stops at the wrong eigenvalue."""
+    size = np.sqrt((mode * mode).sum())
+    if not np.isfinite(size) or size == 0.0:
+        size = 1.0
+        mode[:] = 0.0
+    nb = mode.shape[0]
+    mix = 0.0
+    for r in range(nb):
+        for a in range(3):
+            mix += (1.0 + 0.1 * np.sin(3.0 * r + a)) ** 2
+    mix = np.sqrt(mix)
+    for r in range(nb):
+        for a in range(3):
+            mode[r, a] += 0.1 * size / mix * (1.0 + 0.1 * np.sin(3.0 * r + a))
 
 
 @njit(cache=True)
@@ -553,6 +619,7 @@ def solve_cases(
     lengths,
     x_start,
     p_start,
+    shape_start,
     params,
     controls,
     node_s,
@@ -563,14 +630,18 @@ def solve_cases(
     weights,
     scale,
 ):
-    """The compiled path walk: each case warm-started from the last (secant prediction of the
-    clamp moment when the cases lie on a line), load continuation where Newton fails.
+    """The compiled path walk: each case warm-started from the last (quadratic or secant
+    prediction of the clamp moment when the cases lie on a line, else the last clamp moment
+    plus the moment of the load change on the last shape, ``shape_start`` at ``p_start``),
+    load continuation where Newton fails.
 
     Returns per case positions, directors, status, iterations, residual, load steps, unstable
     modes and the lowest eigenvalue (discrete tangent at the reconstructed state; -1 / NaN
-    without ``check``), and the clamp moments ``x`` (m, 3). Stops at the first case that
-    failed or is unstable (``stopped`` is its index, else m): the caller hands the rest of the
-    path to the discrete solver.
+    without ``check``), and the clamp moments ``x`` (m, 3). Stops (``stopped`` is its index,
+    else m) at the first case that is unstable, failed, needed load continuation (Newton did
+    not converge from the prediction; the first case may continue the load from ``p_start``)
+    or where the sign of the shooting Jacobian's determinant changed (a singular point was
+    crossed): the caller has the discrete solver take that case and resumes from it.
     """
     tolerance, max_iterations, max_step, min_load_step = controls
     m = params.shape[0]
@@ -613,6 +684,7 @@ def solve_cases(
             mode[r, a] = 1.0 + 0.1 * np.sin(3.0 * r + a)
     fresh = jacobian_store(nb)
     x = x_start.copy()
+    shape = shape_start.copy()
     x_prev = x_start.copy()
     x_pp = x_start.copy()
     p_pp = p_start.copy()
@@ -622,6 +694,7 @@ def solve_cases(
     p_prev = p_start.copy()
     have_prev = False
     stopped = m
+    last_sign = 0
     for c in range(m):
         _combine_loads(cbasis, params[c], lengths, loads)
         st = STATUS_MAX_ITER
@@ -638,9 +711,11 @@ def solve_cases(
             w_pp = t * (t + 1.0) / (tp * (tp + 1.0))
             for a in range(3):
                 trial[a] = w_here * x[a] + w_prev * x_prev[a] + w_pp * x_pp[a]
-        else:
+        elif t > 0.0:
             for a in range(3):
                 trial[a] = x[a] + t * (x[a] - x_prev[a])
+        else:
+            _predict(x, shape, node_s, loads, cbasis, p_here, lengths, trial)
         st, it, res = newton(
             trial,
             grid,
@@ -655,6 +730,11 @@ def solve_cases(
             max_step,
         )
         steps = 1
+        if st != STATUS_OK and c > 0:
+            # Newton did not converge from the prediction: a fold or another branch may lie in
+            # between, where shooting could jump unnoticed; the discrete solver takes the case
+            stopped = c
+            break
         if st != STATUS_OK:
             trial[:] = x
             have_jacobian[0] = 0
@@ -678,6 +758,17 @@ def solve_cases(
         if st != STATUS_OK:
             stopped = c
             break
+        # the sign of det dm(L)/dm(0) changes where the tangent is singular (the continuum
+        # Jacobi test: a conjugate point at the tip): a critical point was crossed
+        # (Jinv: Newton's last inverse Jacobian, Broyden-updated; 0 when none was needed yet)
+        sign = 0
+        if have_jacobian[0] == 1:
+            sign = 1 if _det3(Jinv) > 0.0 else -1
+        if sign * last_sign < 0:
+            stopped = c
+            break
+        if sign != 0:
+            last_sign = sign
         x_pp[:] = x_prev
         p_pp[:] = p_prev
         have_pp = have_prev
@@ -688,7 +779,9 @@ def solve_cases(
         have_prev = True
         clamp[c] = x
         dense_output(grid, rod_c, loads, work, Y, node_s, mid_s, positions[c], directors[c])
+        shape[:] = positions[c]
         if check:
+            _refresh_mode(mode)
             load_data = loads_at(params[c], basis)
             negative, value = stability(
                 rod_data, load_data, directors[c], weights, mode, True, fresh, scale
@@ -809,13 +902,38 @@ def unpack(F, ints):
 
 
 @njit(cache=True)
+def _predict(x, positions, node_s, loads, cbasis, p_old, lengths, out):
+    """``x`` plus the change of the loads' moment about the clamp from ``p_old`` to the
+    loads in ``loads``, both on the shape ``positions``: a predictor that is exact while the
+    shape does not change."""
+    nm = lengths.shape[0]
+    old = (
+        np.empty(3),
+        np.empty(3),
+        np.empty((nm, 3)),
+        np.empty((nm, 3)),
+        np.empty((nm, 3)),
+        np.empty((nm, 3)),
+    )
+    _combine_loads(cbasis, p_old, lengths, old)
+    new_moment = np.empty(3)
+    old_moment = np.empty(3)
+    moment_from_positions(positions, node_s, loads, lengths, new_moment)
+    moment_from_positions(positions, node_s, old, lengths, old_moment)
+    for a in range(3):
+        out[a] = x[a] + new_moment[a] - old_moment[a]
+
+
+@njit(cache=True)
 def solve_one(F, ints, params, state, have_jacobian, positions, directors):
     """One case at ``params`` into the preallocated ``positions``, ``directors``.
 
-    ``F, ints`` from :func:`pack`; ``state = (x (3), Jinv (9), warm)``: Newton starts from the
-    clamp moment ``x`` when ``warm`` (else from the moment balance of the straight rod), with
-    load continuation from the unloaded rod where that fails; ``x``, ``Jinv`` and ``warm`` are
-    updated on success. Returns ``(status, iterations, residual, load_steps)``."""
+    ``F, ints`` from :func:`pack`; ``state = (x (3), Jinv (9), warm, last params (P))``: when
+    ``warm``, Newton starts from the clamp moment ``x`` of the last case (whose shape
+    ``positions`` still holds) plus the moment of the load change on that shape; else from the
+    moment balance of the straight rod; load continuation from the unloaded rod where that
+    fails. ``state`` is updated on success. Returns ``(status, iterations, residual,
+    load_steps)``."""
     cbasis, grid, rod_c, lengths, node_s, mid_s, tol, max_iterations = unpack(F, ints)
     P = params.shape[0]
     # tol = (relative tolerance, torque base, max_step, min_load_step, per-part scales (P))
@@ -848,7 +966,8 @@ def solve_one(F, ints, params, state, have_jacobian, positions, directors):
     _combine_loads(cbasis, params, lengths, loads)
     trial = np.empty(3)
     if state[12] != 0.0:
-        trial[:] = state[:3]
+        # the last clamp moment, corrected by the moment of the load change on the last shape
+        _predict(state[:3], positions, node_s, loads, cbasis, state[13:], lengths, trial)
     else:
         have_jacobian[0] = 0
         initial_moment(rod_c, grid, loads, trial)
@@ -879,6 +998,7 @@ def solve_one(F, ints, params, state, have_jacobian, positions, directors):
     if st == STATUS_OK:
         state[:3] = trial
         state[12] = 1.0
+        state[13:] = params
         dense_output(grid, rod_c, loads, work, Y, node_s, mid_s, positions, directors)
     return st, it, res, steps
 
@@ -957,7 +1077,7 @@ class ShootingSolver:
         self.mid_s = self.node_s[:-1] + 0.5 * rod.rest_lengths
         self.torque_base, self.torque_per_part = _load_scales(rod, self.cbasis)
         bend_min = min(float(m.section.bend_twist.min()) for m in rod.modules)
-        self.max_step = 4.0 * self.settings.max_rotation_step * bend_min / rod.length
+        self.max_step = MAX_STEP_TURNS * self.settings.max_rotation_step * bend_min / rod.length
         tolerance_data = np.concatenate(
             [
                 [
@@ -979,7 +1099,8 @@ class ShootingSolver:
             tolerance_data,
             int(self.settings.max_iterations),
         )
-        self.state = np.zeros(13)  # clamp moment, inverse Jacobian, warm flag
+        # clamp moment, inverse Jacobian, warm flag, parameters of the last case
+        self.state = np.zeros(13 + family.parameters + 1)
         self.have_jacobian = np.zeros(1, dtype=np.int64)
         self.positions = np.empty((rod.elements + 1, 3))
         self.directors = np.empty((rod.elements, 3, 3))
@@ -1028,6 +1149,9 @@ class ShootingSolver:
         if start is not None:
             state[:3] = self.clamp_moment(start, start.values)
             state[12] = 1.0
+            state[13] = 1.0
+            state[14:] = start.values
+            self.positions[:] = start.positions
             self.have_jacobian[0] = 0
         elif cold:
             state[12] = 0.0
@@ -1079,6 +1203,7 @@ class ShootingSolver:
                 jacobian_store(nb),
             )
         basis, weights, scale, mode, store = self._discrete
+        _refresh_mode(mode)
         negative, value = stability(
             self.rod.kernel_data,
             loads_at(params, basis),
@@ -1105,9 +1230,11 @@ def solve_path_shooting(
 
     Same arguments and the same :class:`rodsim.Solution`: positions at the rod's nodes,
     directors at its element midpoints (the continuum solution there), stability from the
-    discrete tangent at that state. From the first case that is unstable (or where shooting
-    fails) on, the rest of the path is solved by the discrete path solver (which locates the
-    critical point and follows a stable branch), starting from the last case solved here.
+    discrete tangent at that state. A case that is unstable, where Newton does not converge
+    from the prediction, or where the sign of the shooting Jacobian changes (a critical point
+    in between) is handed to the discrete path solver (:func:`rodsim.solve_path`, from the
+    previous case: it locates critical points and follows a stable branch), and shooting
+    resumes from its result; those cases have the discrete solver's (second-order) accuracy.
 
     Examples
     --------
@@ -1127,68 +1254,92 @@ def solve_path_shooting(
     values = np.atleast_2d(np.asarray(values, dtype=float))
     if values.shape[1] != family.parameters:
         raise ValueError(f"values has {values.shape[1]} columns for {family.parameters} loads")
+    if start is not None and not start.converged:
+        raise ValueError("a path can only start from a converged case")
     params = np.column_stack([np.ones(len(values)), values])
-    if start is None:
-        p_start = np.zeros(params.shape[1])
-        x_start = np.zeros(3)
-    else:
-        if not start.converged:
-            raise ValueError("a path can only start from a converged case")
-        p_start = np.concatenate([[1.0], np.asarray(start.values, dtype=float)])
-        x_start = solver.clamp_moment(start, start.values)
-    controls = solver.controls(np.vstack([params, p_start]))
+    p_all = params if start is None else np.vstack([params, np.r_[1.0, start.values]])
+    controls = solver.controls(p_all)
     nb = rod.free_elements
-    (
-        positions,
-        directors,
-        status,
-        iterations,
-        residual,
-        load_steps,
-        unstable,
-        lowest,
-        _,
-        stopped,
-    ) = solve_cases(
-        solver.cbasis,
-        solver.grid,
-        solver.rod_c,
-        solver.lengths,
-        x_start,
-        p_start,
-        params,
-        controls,
-        solver.node_s,
-        solver.mid_s,
-        bool(settings.check_stability),
-        rod.kernel_data,
-        family.basis(rod),
-        rod.rest_lengths[rod.elements - nb :].copy(),
-        rod.bending_scale,
-    )
+    basis = family.basis(rod)
+    weights = rod.rest_lengths[rod.elements - nb :].copy()
     m = len(values)
+    n = rod.elements
     result = dict(
         values=values,
-        positions=positions,
-        directors=directors,
-        status=status.astype(np.int8),
-        iterations=iterations,
-        load_steps=load_steps,
-        residual=residual,
-        unstable_modes=unstable,
-        stability_margin=lowest / rod.bending_scale,
+        positions=np.full((m, n + 1, 3), np.nan),
+        directors=np.full((m, n, 3, 3), np.nan),
+        status=np.zeros(m, dtype=np.int8),
+        iterations=np.zeros(m, dtype=np.int32),
+        load_steps=np.zeros(m, dtype=np.int32),
+        residual=np.full(m, np.inf),
+        unstable_modes=np.zeros(m, dtype=np.int32),
+        stability_margin=np.full(m, np.nan),
         critical_values=np.full(values.shape, np.nan),
         critical_kind=np.zeros(m, dtype=np.int8),
     )
-    if stopped < m:
-        # the discrete path solver takes over from the last case solved here
-        if stopped > 0:
-            begin = Solution(**{k: v[stopped - 1] for k, v in result.items()})
+    fields = (
+        "positions",
+        "directors",
+        "status",
+        "iterations",
+        "residual",
+        "load_steps",
+        "unstable_modes",
+        "stability_margin",
+    )
+    # the fallback must not dispatch back here once SolverSettings has a ``method``
+    discrete = (
+        dataclasses.replace(settings, method="discrete")
+        if hasattr(settings, "method")
+        else settings
+    )
+    begin = start  # the state the next stretch of shooting starts from (None: unloaded)
+    first = 0
+    while first < m:
+        if begin is None:
+            p_start = np.zeros(params.shape[1])
+            x_start = np.zeros(3)
+            shape_start = rod.reference_positions.copy()
         else:
-            begin = start
-        rest = solve_path(rod, family, values[stopped:], settings=settings, start=begin)
+            p_start = np.concatenate([[1.0], np.asarray(begin.values, dtype=float)])
+            x_start = solver.clamp_moment(begin, begin.values)
+            shape_start = np.ascontiguousarray(begin.positions, dtype=float).copy()
+        out = solve_cases(
+            solver.cbasis,
+            solver.grid,
+            solver.rod_c,
+            solver.lengths,
+            x_start,
+            p_start,
+            shape_start,
+            params[first:],
+            controls,
+            solver.node_s,
+            solver.mid_s,
+            bool(settings.check_stability),
+            rod.kernel_data,
+            basis,
+            weights,
+            rod.bending_scale,
+        )
+        stopped = int(out[-1])
+        done = slice(first, first + stopped)
+        for name, array in zip(fields, out[:8], strict=True):
+            result[name][done] = array[:stopped]
+        result["stability_margin"][done] /= rod.bending_scale
+        if first + stopped >= m:
+            break
+        # the discrete path solver takes case c from the last case solved
+        c = first + stopped
+        if c > 0 and result["status"][c - 1] == Status.CONVERGED:
+            begin = Solution(**{k: v[c - 1] for k, v in result.items()})
+        other = solve_path(rod, family, values[c : c + 1], settings=discrete, start=begin)
         for name in result:
-            result[name][stopped:] = getattr(rest, name)
+            if name != "values":
+                result[name][c] = getattr(other, name)[0]
+        if other.converged[0]:
+            begin = other[0]
+        first = c + 1
     return Solution(**result)
 
 
@@ -1202,7 +1353,6 @@ def shooting_solve(rod: Rod, loads: Loads, *, settings=None, steps: int | None =
 __all__ = [
     "DEFAULT_STEPS",
     "ShootingSolver",
-    "Status",
     "shooting_solve",
     "solve_path_shooting",
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -30,6 +31,13 @@ class SolverSettings:
     check_stability : bool
         Examine every state's stability and follow stable branches (see :mod:`rodsim.path`).
         Off only to measure what the check costs: the states are then not vouched for.
+    method : {"shooting", "discrete"}
+        ``shooting``: the continuum equations by RK4 shooting, fourth order in the step
+        (:mod:`rodsim.shooting`; the ``linear`` law only, unstable cases and folds handed to
+        the discrete solver). ``discrete``: the second-order discrete rod of
+        :mod:`rodsim.kernels` (always for the ``pyelastica`` law).
+    shooting_steps : int
+        RK4 steps over the rod for ``shooting`` (tip error ~1e-8 m at 20 on the study's robot).
     """
 
     relative_tolerance: float = 1e-10
@@ -37,6 +45,8 @@ class SolverSettings:
     max_rotation_step: float = 0.5
     min_load_step: float = 1.0 / 4096.0
     check_stability: bool = True
+    method: Literal["shooting", "discrete"] = "shooting"
+    shooting_steps: int = 20
 
 
 @dataclass(frozen=True, eq=False)
@@ -180,6 +190,10 @@ def solve_path(
     ([True, True], [-1.000001, -1.000002])
     """
     settings = settings or SolverSettings()
+    if settings.method == "shooting" and rod.constitutive == "linear":
+        from rodsim.shooting import solve_path_shooting
+
+        return solve_path_shooting(rod, family, values, settings=settings, start=start)
     values = np.atleast_2d(np.asarray(values, dtype=float))
     if values.shape[1] != family.parameters:
         raise ValueError(f"values has {values.shape[1]} columns for {family.parameters} loads")

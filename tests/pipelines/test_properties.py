@@ -38,7 +38,7 @@ from rodsim import (
 from rodsim.stability import NEUTRAL
 
 OFFSET = 0.0113  # chamber axis to robot axis, m (the default module's)
-SETTINGS = SolverSettings()
+SETTINGS = SolverSettings(method="discrete")  # the discrete torque balance is checked
 
 
 def log_uniform(low: float, high: float) -> st.SearchStrategy[float]:

@@ -1,8 +1,10 @@
 """Regression pins: the default study's order-3 fit, recorded before the fit refactor.
 
 The numbers below are the ux and uz monomial coefficients (Eq. (14) order, SI) of
-``fit_workspace(run_sweep(default_config()), order=3)`` as computed on 2026-12-15 by the code
-before the split of ``pipelines/fit.py``. A change of the rod model, the sweep or the fit that
+``fit_workspace(run_sweep(default_config()), order=3)``, re-recorded on 2026-12-15 when the
+default rod solver became the fourth-order shooting solver (they moved by up to 1e-4 relative,
+the discrete 50-element scheme's error; the fit itself was checked bit-identical across the
+split of ``pipelines/fit.py`` before that). A change of the rod model, the sweep or the fit that
 moves them beyond the tolerance fails here.
 
 Tolerance. The rod solver stops at a torque residual of ``relative_tolerance = 1e-10`` of the
@@ -27,28 +29,28 @@ from pipelines.workspace_points import workspace_points
 
 PINNED = {
     "ux": [
-        0.0006495894501770504,
-        -0.0015323882622085786,
-        0.004288954766582657,
-        0.0006328644671040337,
-        -0.0009329330621841261,
-        -1.2962452696402529e-05,
-        -6.77477585898892e-05,
-        7.505850419933646e-05,
-        4.316111660738764e-06,
-        -4.678707547536189e-07,
+        0.0006495239919901298,
+        -0.0015322115126154444,
+        0.004288975986106202,
+        0.0006327828252776796,
+        -0.0009328892890216537,
+        -1.2965447170953114e-05,
+        -6.773825902799391e-05,
+        7.505154167460775e-05,
+        4.317106953141252e-06,
+        -4.680056485895738e-07,
     ],
     "uz": [
-        -8.164969542284968e-05,
-        -0.0008844461080274031,
-        0.00022454085256358694,
-        0.00022171012061677358,
-        -0.00023840651203914284,
-        8.773050425043331e-05,
-        -3.135463970280614e-05,
-        3.920389539187369e-05,
-        -1.4726683725821187e-05,
-        -4.832772990687347e-08,
+        -8.166504248849475e-05,
+        -0.0008844238100925035,
+        0.00022455060367936768,
+        0.0002217027735502939,
+        -0.0002384142321740117,
+        8.774139728847462e-05,
+        -3.1353949013625317e-05,
+        3.9204944812745957e-05,
+        -1.472783106173707e-05,
+        -4.8349647172463786e-08,
     ],
 }
 #: Tip error left by the rod solver's tolerance, relative to the robot's length [-].

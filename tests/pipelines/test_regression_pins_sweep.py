@@ -1,12 +1,15 @@
 """Regression pins of the default study's rod sweep: any change of these numbers is deliberate.
 
-The pinned tips were recorded from the first landing (commit 7f4da86) with the embedded default
-config. Tolerance, from the solver's stopping rule: Newton stops when every element's torque
-residual is below r = relative_tolerance * (EI/L + Fe_max L + Fc_max a) = 1e-10 * 0.90 N m. A
-residual r (3 per element, 50 elements) moves the rotations by at most |K^-1| |r|_2 <= sqrt(150) r /
-lambda_min, with lambda_min >= 1.5 (EI/L^2) l = 4.1e-3 N m/rad the lowest eigenvalue of the
-tangent (stability margin >= 1.5 on this grid), and the tip by at most L times that:
-2.9e-8 m = 2.7e-7 L. Two warm-start histories may differ by that much; the pins hold to 3e-7 L.
+The pinned tips were first recorded from the first landing (commit 7f4da86, the discrete
+50-element rod) and re-recorded when the fourth-order shooting solver became the default: they
+moved by at most 1.1e-6 m, the discrete scheme's discretisation error.
+
+Tolerance, from the stopping rule of the discrete solver (the looser of the two): Newton stops
+when every element's torque residual is below r = relative_tolerance * (EI/L + Fe_max L +
+Fc_max a) = 1e-10 * 0.90 N m. A residual r (3 per element, 50 elements) moves the rotations
+by at most |K^-1| |r|_2 <= sqrt(150) r / lambda_min, with lambda_min >= 1.5 (EI/L^2) l =
+4.1e-3 N m/rad the lowest eigenvalue of the tangent (margin >= 1.5 on this grid), and the tip
+by at most L times that: 2.9e-8 m = 2.7e-7 L. The pins hold to 3e-7 L.
 """
 
 import numpy as np
@@ -18,13 +21,13 @@ from pipelines.sweep import run_sweep
 LENGTH = 0.108  # m, the default robot
 TOLERANCE = 3e-7 * LENGTH  # m
 
-#: (Fe, Fc) in N -> tip (x, z) in m, from the first landing.
+#: (Fe, Fc) in N -> tip (x, z) in m (shooting, 20 RK4 steps).
 PINS = {
     (0.0, 0.0): (0.0, -0.10799999999999992),
-    (6.0, 0.0): (5.639992483397005e-21, -0.11159620453302112),
-    (0.0, 10.0): (0.042165612825412244, -0.09610761296350845),
-    (6.0, 10.0): (0.013970414769281798, -0.11022419521201826),
-    (3.0, 5.0): (0.010738444063813345, -0.10903010395932165),
+    (6.0, 0.0): (0.0, -0.11159620453302113),
+    (0.0, 10.0): (0.042165130443924934, -0.09610651589841336),
+    (6.0, 10.0): (0.01397104839008409, -0.11022379182528752),
+    (3.0, 5.0): (0.010738835183045223, -0.10902993710314866),
 }
 
 

@@ -49,7 +49,7 @@ def test_displacement_is_measured_from_the_straight_hanging_tip(default_workspac
 def test_chamber_force_moves_the_tip_to_plus_x_and_y_stays_zero(default_workspace):
     ds = default_workspace
     assert (ds.x.sel(Fe=0).diff("Fc") > 0).all()
-    assert np.abs(ds.y).max() < 1e-12
+    assert np.abs(ds.y).max() < 1e-9 * 0.108  # zero to the solver's tolerance
 
 
 def test_tip_load_lowers_the_tip(default_workspace):

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from rodsim import Module, Rod, Section, frame_from_direction
+from rodsim import Module, Rod, Section, SolverSettings, frame_from_direction
 
 #: The default module of the study (embedded default config), stated here as a test input.
 DEFAULT_MODULE = dict(
@@ -13,6 +13,8 @@ DEFAULT_MODULE = dict(
     poisson_ratio=0.49,
     density=1100.0,
 )
+#: The second-order discrete rod, for tests of that scheme itself.
+DISCRETE = SolverSettings(method="discrete")
 HORIZONTAL = frame_from_direction(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
 
 

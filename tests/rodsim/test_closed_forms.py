@@ -5,7 +5,7 @@ import pytest
 
 from rodsim import Loads, Module, Rod, Section, solve, tube_bundle
 
-from .conftest import DEFAULT_MODULE
+from .conftest import DEFAULT_MODULE, DISCRETE
 from .elastica import cantilever_tip
 
 
@@ -48,11 +48,13 @@ def test_tip_loaded_cantilever_matches_the_elliptic_integral_elastica(make_rod, 
 
 
 def test_cantilever_tip_error_converges_at_second_order(make_rod):
+    # the discrete rod (the shooting solver's order is tested in test_shooting.py)
     sizes = np.array([12, 25, 50, 100])
     reach, deflection = cantilever_tip(5.0)
     errors = []
     for n in sizes:
-        tip = solve(make_rod(int(n), horizontal=True), Loads(tip_force=np.array([0, 0, -5.0]))).tip
+        rod = make_rod(int(n), horizontal=True)
+        tip = solve(rod, Loads(tip_force=np.array([0, 0, -5.0])), settings=DISCRETE).tip
         errors.append(np.hypot(tip[0] - reach, tip[2] + deflection))
     assert observed_order(1.0 / sizes, errors) == pytest.approx(2.0, abs=0.15)
 

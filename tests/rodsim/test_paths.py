@@ -16,7 +16,7 @@ from rodsim import (
     tube_bundle,
 )
 
-from .conftest import DEFAULT_MODULE
+from .conftest import DEFAULT_MODULE, DISCRETE
 
 
 def test_a_case_that_cannot_converge_is_reported_and_the_path_goes_on(make_rod):
@@ -152,7 +152,8 @@ def test_two_modules_of_different_sections_converge_at_second_order():
             for b, length in zip(bending, lengths, strict=True)
         )
         rod = Rod(modules, base_directors=HORIZONTAL)
-        tip = solve(rod, Loads(tip_force=[0, 0, -load], chamber_forces=([force], [0.0]))).tip
+        loads = Loads(tip_force=[0, 0, -load], chamber_forces=([force], [0.0]))
+        tip = solve(rod, loads, settings=DISCRETE).tip  # the discrete rod's joints
         errors.append(np.hypot(tip[0] - expected[0], tip[2] - expected[1]))
     order = np.polyfit(np.log(1.0 / np.array(sizes)), np.log(errors), 1)[0]
     assert order == pytest.approx(2.0, abs=0.1)

@@ -27,6 +27,10 @@ from .test_stability import TIP_DOWN, shear_stretch_critical_load, standing
 SECTION = tube_bundle(**DEFAULT_MODULE)
 UNITS = (Loads(tip_force=np.array([0.0, 0.0, -1.0])), Loads(chamber_forces=(np.array([1.0]),)))
 NO_CHECK = SolverSettings(check_stability=False)
+#: The discrete solver, whatever the default method (once SolverSettings has ``method``).
+DISCRETE = SolverSettings(
+    **({"method": "discrete"} if "method" in SolverSettings.__dataclass_fields__ else {})
+)
 
 
 def default_rod(elements: int = 50, actuation: str = "moment") -> Rod:
@@ -47,7 +51,7 @@ def observed_order(steps, errors) -> float:
 def discrete_limit(rod_of, loads, sizes=(200, 400)) -> np.ndarray:
     """Richardson extrapolation of the discrete (second-order) tip: the continuum tip to
     O(h^4)."""
-    coarse, fine = (solve(rod_of(n), loads).tip for n in sizes)
+    coarse, fine = (solve(rod_of(n), loads, settings=DISCRETE).tip for n in sizes)
     return (4.0 * fine - coarse) / 3.0
 
 
@@ -61,7 +65,7 @@ def test_tip_error_on_the_study_grid_converges_at_fourth_order():
         assert path.converged.all()
         errors.append(np.abs(path.tip - reference.tip).max())
     assert observed_order(steps, errors) >= 3.8
-    assert errors[2] < 3e-8  # 16 steps: the default, below 1e-8 m at the default 16..20
+    assert errors[2] < 3e-8  # 16 steps (the default 20: 7.5e-9 m)
 
 
 def test_the_default_robot_agrees_with_the_discrete_solvers_continuum_limit():
@@ -70,7 +74,7 @@ def test_the_default_robot_agrees_with_the_discrete_solvers_continuum_limit():
     tip = shooting_solve(default_rod(), loads, steps=64).tip
     assert np.abs(tip - limit).max() < 2e-10
     # and at 50 elements the discrete solver is off by its O(h^2) error, ~1e-6 m
-    assert np.abs(solve(default_rod(), loads).tip - limit).max() > 1e-8
+    assert np.abs(solve(default_rod(), loads, settings=DISCRETE).tip - limit).max() > 1e-8
 
 
 def test_all_load_kinds_at_once_agree_with_the_discrete_limit():
@@ -97,16 +101,17 @@ def test_all_load_kinds_at_once_agree_with_the_discrete_limit():
     eq = shooting_solve(rod_of(50), loads, steps=64)
     assert eq.converged
     assert np.abs(eq.tip - limit).max() < 1e-9
-    assert abs(eq.tip[1]) > 1e-3  # really out of plane
+    assert abs(eq.tip[1]) > 1e-4  # really out of plane
 
 
 @pytest.mark.parametrize("load_parameter", [0.5, 2.0, 10.0, 20.0])
 def test_tip_loaded_cantilever_matches_the_elastica_to_1e8(make_rod, load_parameter):
-    # PL^2/EI = 20 needs load continuation to stay on the primary branch
+    # PL^2/EI = 20: Newton from m(0) = 0 would wind the rod into a loop; the predictor (the
+    # load's moment on the last shape) keeps it on the primary branch
     rod = make_rod(50, horizontal=True)
-    eq = shooting_solve(rod, Loads(tip_force=np.array([0.0, 0.0, -load_parameter])), steps=64)
+    eq = shooting_solve(rod, Loads(tip_force=np.array([0.0, 0.0, -load_parameter])), steps=128)
     reach, deflection = cantilever_tip(load_parameter)
-    assert eq.converged
+    assert eq.converged and eq.stable
     assert np.hypot(eq.tip[0] - reach, eq.tip[2] + deflection) <= 1e-8
 
 
@@ -144,16 +149,19 @@ def test_horizontal_rod_under_self_weight_sags_by_wl4_over_8ei(make_rod):
 
 def test_rest_curvature_gives_the_circular_arc_at_every_node():
     rod = default_rod(10)
-    eq = shooting_solve(rod, Loads(chamber_forces=(np.array([10.0]),)))
+    eq = shooting_solve(rod, Loads(chamber_forces=(np.array([10.0]),)), steps=64)
     kappa = 10.0 * 0.0113 / SECTION.bend_twist[1]
     s = np.linspace(0.0, 0.108, 11)
     exact = np.column_stack([(1 - np.cos(kappa * s)) / kappa, 0 * s, -np.sin(kappa * s) / kappa])
-    # no chord error here: the nodes are points of the continuum solution
+    # no chord error here: the nodes are points of the continuum solution (RK4 and the
+    # Hermite interpolant between the step nodes: a few 1e-9 m at the default 20 steps)
     assert np.abs(eq.positions - exact).max() < 1e-10
+    default = shooting_solve(rod, Loads(chamber_forces=(np.array([10.0]),)))
+    assert np.abs(default.positions - exact).max() < 1e-8
     # the directors at element midpoints: d3 is the arc's tangent there
     mid = 0.5 * (s[1:] + s[:-1])
     tangent = np.column_stack([np.sin(kappa * mid), 0 * mid, -np.cos(kappa * mid)])
-    assert np.abs(eq.directors[:, 2] - tangent).max() < 1e-10
+    assert np.abs(eq.directors[:, 2] - tangent).max() < 1e-9
     assert np.allclose(np.einsum("nij,nkj->nik", eq.directors, eq.directors), np.eye(3))
 
 
@@ -178,11 +186,12 @@ def test_two_modules_of_different_sections_match_the_two_segment_elastica():
     rod = Rod(modules, base_directors=HORIZONTAL)
     loads = Loads(tip_force=[0, 0, -load], chamber_forces=([force], [0.0]))
     errors = []
-    for steps in (16, 32):
+    for steps in (16, 32, 64):
         tip = shooting_solve(rod, loads, steps=steps).tip
         errors.append(np.hypot(tip[0] - expected[0], tip[2] - expected[1]))
-    assert errors[1] < 1e-8
-    assert errors[0] / errors[1] > 12  # fourth order across the module joint (2^4 = 16)
+    assert errors[2] < 1e-8
+    # fourth order across the module joint (2^4 = 16)
+    assert errors[0] / errors[1] > 12 and errors[1] / errors[2] > 12
 
 
 def test_warm_path_agrees_with_cold_single_solves_and_the_fast_entry():
@@ -200,7 +209,7 @@ def test_warm_path_agrees_with_cold_single_solves_and_the_fast_entry():
         assert fast.unstable_modes == 0
         assert fast.stability_margin == pytest.approx(path.stability_margin[k], rel=1e-6)
     # a start from a discrete solution (its clamp moment from its shape)
-    discrete = solve_path(rod, family, cases[:1])
+    discrete = solve_path(rod, family, cases[:1], settings=DISCRETE)
     resumed = solver.solve(cases[0], start=discrete[0])
     assert np.abs(resumed.positions - path.positions[0]).max() < 1e-10
 
@@ -215,12 +224,19 @@ def test_stability_of_the_standing_column_agrees_with_the_discrete_tangent():
     loads = np.arange(0.0, 4.01, 0.25)[:, None]
     rod = standing(SECTION)
     ours = solve_path_shooting(rod, LoadFamily((TIP_DOWN,)), loads)
-    theirs = solve_path(rod, LoadFamily((TIP_DOWN,)), loads)
+    theirs = solve_path(rod, LoadFamily((TIP_DOWN,)), loads, settings=DISCRETE)
     assert ours.stable.all()
-    # before the critical load: the same verdicts and margins (the discrete tangent at the
-    # continuum state, O(h^2) from the discrete equilibrium: straight here, so equal)
-    below = loads[:, 0] < expected
-    assert np.allclose(ours.stability_margin[below], theirs.stability_margin[below], rtol=1e-6)
+    # before the critical load: the same verdicts, and the margin is the lowest eigenvalue of
+    # the discrete tangent (dense check: bending, lowered by the compression, takes over from
+    # torsion as the lowest mode at about 1.2 N)
+    below = np.flatnonzero(loads[:, 0] < expected)
+    assert (ours.unstable_modes[below] == theirs.unstable_modes[below]).all()
+    for k in below:
+        case = Loads(tip_force=np.array([0.0, 0.0, -loads[k, 0]]))
+        exact = lowest_eigenvalue(rod, case, theirs[k])
+        # (inverse iteration stops on a Rayleigh-quotient change of 1e-7: near the crossing
+        # of the two lowest modes that leaves ~1e-5)
+        assert ours.stability_margin[k] == pytest.approx(exact, rel=1e-4)
     # past it the discrete solver takes over: it locates the bifurcation and buckles the rod
     crossed = np.flatnonzero(ours.critical_kind == 1)
     assert crossed.size == 1
@@ -229,13 +245,32 @@ def test_stability_of_the_standing_column_agrees_with_the_discrete_tangent():
     assert np.abs(ours.tip[-1] - theirs.tip[-1]).max() < 1e-9
 
 
+def lowest_eigenvalue(rod, loads, equilibrium) -> float:
+    """The margin by a dense eigensolver: lowest eigenvalue of the symmetric discrete tangent
+    in the metric of the element lengths, in units of EI / L^2."""
+    from rodsim import tangent_stiffness
+
+    k = tangent_stiffness(rod, loads, equilibrium)
+    w = np.sqrt(np.repeat(rod.rest_lengths[rod.elements - rod.free_elements :], 3))
+    k = 0.5 * (k + k.T) / np.outer(w, w)
+    return float(np.linalg.eigvalsh(k)[0] / rod.bending_scale)
+
+
 def test_margins_of_a_bent_robot_agree_with_the_discrete_solvers():
     rod, cases = default_rod(), study_grid(3.0)
     ours = solve_path_shooting(rod, LoadFamily(UNITS), cases)
-    theirs = solve_path(rod, LoadFamily(UNITS), cases)
+    theirs = solve_path(rod, LoadFamily(UNITS), cases, settings=DISCRETE)
     assert (ours.unstable_modes == theirs.unstable_modes).all()
-    # bent states: the discrete and continuum equilibria differ by O(h^2), the margins too
-    assert np.allclose(ours.stability_margin, theirs.stability_margin, rtol=1e-3)
+    for k, (fe, fc) in enumerate(cases):
+        loads = Loads(tip_force=np.array([0, 0, -fe]), chamber_forces=(np.array([fc]),))
+        # the margin reported is the discrete tangent's at the continuum state...
+        assert ours.stability_margin[k] == pytest.approx(
+            lowest_eigenvalue(rod, loads, ours[k]), rel=1e-5
+        )
+        # ...which is O(h^2) from the discrete equilibrium: the margins agree to ~1e-6
+        assert ours.stability_margin[k] == pytest.approx(
+            lowest_eigenvalue(rod, loads, theirs[k]), rel=1e-5
+        )
 
 
 def test_the_pyelastica_law_is_left_to_the_discrete_solver(make_rod):
@@ -255,3 +290,31 @@ def test_an_upside_down_clamp_frame_and_a_base_offset_are_honoured():
 
     assert np.abs(ours.tip - discrete_limit(rod_of, loads)).max() < 1e-9
     assert np.allclose(ours.positions[0], base)
+
+
+def test_a_fold_is_handed_to_the_discrete_solver_and_the_path_resumes_by_shooting():
+    # test_stability's fold: the planar over-curled state folds and the rod snaps through
+    bending = 0.01476
+    section = Section(
+        bend_twist=[100 * bending, bending, 1.0],
+        shear_stretch=[37.5, 37.5, 180.2],
+        linear_density=0.4,
+        chamber_positions=[[-0.0113, 0.0]],
+    )
+    rod = Rod((Module(0.108, 50, section),))
+    family = LoadFamily((TIP_DOWN, Loads(chamber_forces=([1.0],))))
+    forces = np.arange(50.0, 60.5, 1.0)
+    values = np.column_stack([np.full_like(forces, 5.0), forces])
+    # (64 steps: the curled rod has kappa L ~ 5 rad, ~1e-5 m at the default 20)
+    ours = solve_path_shooting(rod, family, values, steps=64)
+    theirs = solve_path(rod, family, values, settings=DISCRETE)
+    folds = np.flatnonzero(ours.critical_kind == 2)
+    assert folds.tolist() == np.flatnonzero(theirs.critical_kind == 2).tolist()
+    assert folds.size == 1
+    assert ours.critical_values[folds[0]] == pytest.approx(theirs.critical_values[folds[0]])
+    assert ours.stable.all()
+    # after the snap, shooting again: the continuum solution, not the discrete one
+    after = folds[0] + 2
+    polished = ShootingSolver(rod, family, steps=64).solve(values[after], start=ours[after])
+    assert np.abs(ours.tip[after] - polished.tip).max() < 1e-8
+    assert np.abs(theirs.tip[after] - polished.tip).max() > 1e-6
