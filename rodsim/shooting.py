@@ -612,6 +612,30 @@ def _refresh_mode(mode):
 
 
 @njit(cache=True)
+def _buffers(modules: int, steps: int):
+    """Work arrays of one shooting solve: the loads at a case (as :func:`_combine_loads` fills
+    them), the RK4 stages and the states at the step nodes."""
+    loads = (
+        np.zeros(3),
+        np.zeros(3),
+        np.zeros((modules, 3)),
+        np.zeros((modules, 3)),
+        np.zeros((modules, 3)),
+        np.zeros((modules, 3)),
+    )
+    work = (
+        np.zeros(FULL),
+        np.zeros(FULL),
+        np.zeros(FULL),
+        np.zeros(FULL),
+        np.zeros(FULL),
+        np.zeros(FULL),
+        np.zeros(3),
+    )
+    return loads, work, np.zeros((steps + 1, BASE))
+
+
+@njit(cache=True)
 def solve_cases(
     cbasis,
     grid,
@@ -658,24 +682,7 @@ def solve_cases(
     unstable = np.zeros(m, dtype=np.int32)
     lowest = np.full(m, np.nan)
     clamp = np.full((m, 3), np.nan)
-    loads = (
-        np.zeros(3),
-        np.zeros(3),
-        np.zeros((nm, 3)),
-        np.zeros((nm, 3)),
-        np.zeros((nm, 3)),
-        np.zeros((nm, 3)),
-    )
-    work = (
-        np.zeros(FULL),
-        np.zeros(FULL),
-        np.zeros(FULL),
-        np.zeros(FULL),
-        np.zeros(FULL),
-        np.zeros(FULL),
-        np.zeros(3),
-    )
-    Y = np.zeros((S + 1, BASE))
+    loads, work, Y = _buffers(nm, S)
     Jinv = np.zeros((3, 3))
     have_jacobian = np.zeros(1, dtype=np.int64)
     mode = np.empty((nb, 3))
@@ -944,24 +951,7 @@ def solve_one(F, ints, params, state, have_jacobian, positions, directors):
     controls = (tolerance, max_iterations, tol[2], tol[3])
     nm = lengths.shape[0]
     S = grid[0].shape[0]
-    loads = (
-        np.empty(3),
-        np.empty(3),
-        np.empty((nm, 3)),
-        np.empty((nm, 3)),
-        np.empty((nm, 3)),
-        np.empty((nm, 3)),
-    )
-    work = (
-        np.empty(FULL),
-        np.empty(FULL),
-        np.empty(FULL),
-        np.empty(FULL),
-        np.empty(FULL),
-        np.empty(FULL),
-        np.empty(3),
-    )
-    Y = np.empty((S + 1, BASE))
+    loads, work, Y = _buffers(nm, S)
     Jinv = state[3:12].reshape((3, 3))
     _combine_loads(cbasis, params, lengths, loads)
     trial = np.empty(3)
