@@ -26,11 +26,6 @@ POLL = 0.1
 _stop = {"requested": False}
 
 
-def stop_requested() -> bool:
-    """Whether Ctrl-C or SIGTERM arrived inside :func:`graceful_interrupts`."""
-    return _stop["requested"]
-
-
 @contextlib.contextmanager
 def graceful_interrupts() -> Iterator[None]:
     """Ctrl-C and SIGTERM only set a flag in this block; the executors and the tasks look at it

@@ -572,6 +572,24 @@ def loads_at(p, basis):
 
 
 @njit(cache=True)
+def next_load_step(converged, iterations, max_iterations, lam, target, dlam, steps):
+    """The load-step policy of both path solvers: after an accepted step at ``target`` the
+    fraction moves there and an easy step (at most a third of ``max_iterations``) doubles the
+    next one; after a failed step it is halved. Returns ``(lam, dlam, steps)``."""
+    if converged:
+        return target, dlam * 2.0 if iterations <= max_iterations // 3 else dlam, steps + 1
+    return lam, dlam * 0.5, steps
+
+
+@njit(cache=True)
+def next_target(lam, dlam):
+    """The load fraction the next step tries: ``lam + dlam``, or the end when that is within
+    round-off of it."""
+    target = lam + dlam
+    return 1.0 if target > 1.0 - 1e-12 else target
+
+
+@njit(cache=True)
 def continuation(rod_data, basis, Q, p_from, p_to, settings, keep):
     """Follow the equilibrium from load parameters ``p_from`` (where ``Q`` is in equilibrium)
     to ``p_to``, trying the whole way first and halving the load step on failure.
@@ -589,23 +607,17 @@ def continuation(rod_data, basis, Q, p_from, p_to, settings, keep):
     saved = Q.copy()
     residual = 0.0
     while lam < 1.0:
-        target = lam + dlam
-        if target > 1.0 - 1e-12:
-            target = 1.0
+        target = next_target(lam, dlam)
         load_data = loads_at(p_from + target * (p_to - p_from), basis)
         saved[:] = Q
         status, iterations, residual = newton(
             rod_data, load_data, Q, tolerance, max_iterations, max_rotation_step, keep
         )
         total_iterations += iterations
-        if status == STATUS_OK:
-            lam = target
-            steps += 1
-            if iterations <= max_iterations // 3:
-                dlam *= 2.0
-        else:
+        ok = status == STATUS_OK
+        lam, dlam, steps = next_load_step(ok, iterations, max_iterations, lam, target, dlam, steps)
+        if not ok:
             Q[:] = saved
-            dlam *= 0.5
             if dlam < min_load_step:
                 return status, total_iterations, residual, steps, lam
     return STATUS_OK, total_iterations, residual, steps, 1.0

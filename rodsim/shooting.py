@@ -56,6 +56,8 @@ from rodsim.kernels import (
     _inverse3,
     jacobian_store,
     loads_at,
+    next_load_step,
+    next_target,
 )
 from rodsim.loads import LoadFamily, Loads
 from rodsim.path import _secant_ratio
@@ -433,9 +435,7 @@ def continuation(
     status = STATUS_OK
     p = p_from.copy()
     while lam < 1.0:
-        target = min(lam + dlam, 1.0)
-        if target > 1.0 - 1e-12:
-            target = 1.0
+        target = next_target(lam, dlam)
         for q in range(p.shape[0]):
             p[q] = p_from[q] + target * (p_to[q] - p_from[q])
         _combine_loads(cbasis, p, lengths, loads)
@@ -454,15 +454,11 @@ def continuation(
             max_step,
         )
         total += used
-        if status == STATUS_OK:
-            lam = target
-            steps += 1
-            if used <= max_iterations // 3:
-                dlam *= 2.0
-        else:
+        ok = status == STATUS_OK
+        lam, dlam, steps = next_load_step(ok, used, max_iterations, lam, target, dlam, steps)
+        if not ok:
             x[:] = saved
             have_jacobian[0] = 0
-            dlam *= 0.5
             if dlam < min_load_step:
                 return status, total, residual, steps
     return STATUS_OK, total, residual, steps
