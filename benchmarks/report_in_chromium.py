@@ -3,12 +3,17 @@
 Usage::
 
     python benchmarks/report_in_chromium.py RUN_DIR [--screenshot FILE] [--width PX]
+                                                    [--top FILE]
 
 The report page itself has no script. A probe copy of it is written to a temporary folder with
 a ``<base>`` pointing at ``RUN_DIR/report/`` and a small onload script that marks every
-``<img>`` with whether it decoded (``naturalWidth > 0``); Chromium's ``--dump-dom`` prints the
-marked DOM, which is parsed here. A full-page screenshot of the real page is written too.
-Exit code 0 when the page has images and all of them loaded, 1 otherwise, 2 on bad usage.
+``<img>`` with whether it decoded (``naturalWidth > 0``) and records the page's width and
+height; Chromium's ``--dump-dom`` prints the marked DOM, which is parsed here. ``--screenshot``
+writes a full-page screenshot of the real page; ``--top`` writes what a reader sees first, the
+1400 x 900 top screen (``docs/report-top.png``). The page must not scroll sideways at the window
+width (wide tables scroll inside their own boxes): ``overflow`` is the number of pixels it does.
+Exit code 0 when the page has images, all of them loaded and nothing overflows, 1 otherwise, 2
+on bad usage.
 """
 
 from __future__ import annotations
@@ -40,10 +45,19 @@ window.addEventListener("load", function () {
     img.setAttribute("data-natural", img.naturalWidth + "x" + img.naturalHeight);
   }
   document.body.setAttribute("data-height", String(document.documentElement.scrollHeight));
+  document.body.setAttribute("data-width", String(document.documentElement.scrollWidth));
+  document.body.setAttribute("data-window", String(window.innerWidth));
+  const summary = document.getElementById("summary");
+  if (summary) {
+    const bottom = summary.getBoundingClientRect().bottom + window.scrollY;
+    document.body.setAttribute("data-summary-bottom", String(Math.ceil(bottom)));
+  }
   document.body.setAttribute("data-probe", "done");
 });
 </script>"""
 MAX_HEIGHT = 16000
+TOP_SCREEN = (1400, 900)
+"""Window of the top-screen screenshot [CSS px]: a laptop's first screen."""
 
 
 class _Images(HTMLParser):
@@ -115,8 +129,10 @@ def check_report(
     Returns
     -------
     dict
-        ``images`` (count), ``loaded`` (count), ``failed`` (list of src), ``height`` (page
-        height in pixels), ``seconds`` and ``screenshot`` (path or None).
+        ``images`` (count), ``loaded`` (count), ``failed`` (list of src), ``height`` and
+        ``width`` (page size in pixels), ``overflow`` (pixels the page scrolls sideways),
+        ``summary_bottom`` (where the findings box ends, pixels from the top; None without
+        one), ``seconds`` and ``screenshot`` (path or None).
     """
     page = (Path(run_dir) / "report" / "index.html").resolve()
     if not page.is_file():
@@ -163,15 +179,60 @@ def check_report(
                 timeout,
             )
     failed = [str(i.get("src")) for i in parser.images if i.get("data-loaded") != "true"]
+    scroll_width = int(parser.body.get("data-width") or width)
+    window = int(parser.body.get("data-window") or width)
     return {
         "images": len(parser.images),
         "loaded": len(parser.images) - len(failed),
         "failed": failed,
         "sizes": {str(i.get("src")): i.get("data-natural") for i in parser.images},
         "height": height,
+        "width": scroll_width,
+        "overflow": max(scroll_width - window, 0),
+        "summary_bottom": int(parser.body["data-summary-bottom"])
+        if parser.body.get("data-summary-bottom")
+        else None,
         "seconds": round(time.perf_counter() - start, 2),
         "screenshot": str(screenshot) if screenshot is not None else None,
     }
+
+
+def top_screenshot(run_dir: Path, target: Path, timeout: float = 90.0) -> Path:
+    """Screenshot of the report's top screen, :data:`TOP_SCREEN` pixels, in headless Chromium.
+
+    Parameters
+    ----------
+    run_dir : Path
+        Run folder holding ``report/index.html``.
+    target : Path
+        PNG to write.
+    timeout : float, optional
+        Seconds allowed for the Chromium run.
+
+    Returns
+    -------
+    Path
+        ``target``, resolved.
+    """
+    page = (Path(run_dir) / "report" / "index.html").resolve()
+    if not page.is_file():
+        _usage_error(f"{page} does not exist: build the report first")
+    target = Path(target).resolve()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    width, height = TOP_SCREEN
+    with tempfile.TemporaryDirectory(prefix="report-top-") as tmp:
+        _run(
+            find_chromium(),
+            Path(tmp) / "profile",
+            [
+                f"--window-size={width},{height}",
+                f"--screenshot={target}",
+                "--virtual-time-budget=10000",
+                page.as_uri(),
+            ],
+            timeout,
+        )
+    return target
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -193,12 +254,19 @@ def main(argv: list[str] | None = None) -> int:
         "--screenshot", type=Path, default=None, help="full-page PNG to write (default: none)"
     )
     parser.add_argument("--width", type=int, default=1280)
+    parser.add_argument(
+        "--top", type=Path, default=None, help="PNG of the 1400 x 900 top screen (default: none)"
+    )
     args = parser.parse_args(argv)
     result = check_report(args.run_dir, args.screenshot, args.width)
+    if args.top is not None:
+        result["top"] = str(top_screenshot(args.run_dir, args.top))
     print(json.dumps(result, indent=1))
     ok = result["images"] > 0 and not result["failed"]
     print("all images loaded" if ok else "SOME IMAGES DID NOT LOAD")
-    return 0 if ok else 1
+    if result["overflow"]:
+        print(f"THE PAGE SCROLLS SIDEWAYS by {result['overflow']} px at {args.width} px")
+    return 0 if ok and not result["overflow"] else 1
 
 
 if __name__ == "__main__":

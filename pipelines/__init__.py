@@ -28,9 +28,11 @@ from typing import Any
 #: command such as ``softreach config check`` starts in half a second instead of loading the
 #: solvers, xarray and scipy first (the public names are all listed here all the same).
 _PUBLIC = {
+    "pipelines.axes": ("StudyAxis", "study_axes"),
     "pipelines.config": ("Config", "default_config", "load_config", "parse_config"),
     "pipelines.errors": ("Interrupted", "UserError"),
     "pipelines.fit": ("fit_workspace",),
+    "pipelines.fit_groups": ("fit_study", "group_fits"),
     "pipelines.inverse": (
         "InverseResult",
         "Unreachable",
@@ -57,13 +59,16 @@ __all__ = [
     "Config",
     "Interrupted",
     "InverseResult",
+    "StudyAxis",
     "Unreachable",
     "UserError",
     "build_rod",
     "chamber_pressure",
     "default_config",
     "fit_stage",
+    "fit_study",
     "fit_workspace",
+    "group_fits",
     "inverse_for_run",
     "invert_tip_x",
     "invert_tip_x_batch",
@@ -77,6 +82,7 @@ __all__ = [
     "run_all",
     "run_sweep",
     "run_validation",
+    "study_axes",
     "sweep_stage",
     "validate_stage",
 ]

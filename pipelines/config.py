@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -197,8 +198,19 @@ class Axis(Strict):
         return self.start + self.step * np.arange(self.count())
 
 
+def axis_key(name: str) -> str:
+    """The dotted key of a ``[sweep]`` axis as a user writes it (quoted when dotted).
+
+    Examples
+    --------
+    >>> axis_key("Fe"), axis_key("robot.length")
+    ('sweep.Fe', 'sweep."robot.length"')
+    """
+    return f'sweep."{name}"' if "." in name else f"sweep.{name}"
+
+
 def _check_axis(name: str, axis: Axis) -> None:
-    key = f"sweep.{name}"
+    key = axis_key(name)
     if axis.values is not None:
         if any(v is not None for v in (axis.start, axis.stop, axis.step)):
             raise UserError(
@@ -220,22 +232,78 @@ def _check_axis(name: str, axis: Axis) -> None:
         raise UserError(f"{key}.step", axis.step, "at most a million points per axis")
 
 
+#: ``[sweep]`` keys that name a chamber: ``Fc<k>`` its force [N], ``pressure<k>`` its pressure
+#: [Pa] (the force is ``p * A`` with the bore area); ``Fc`` is ``Fc1``, the study's axis.
+CHAMBER_AXIS = re.compile(r"(Fc|pressure)([1-9][0-9]*)")
+#: Config sections whose numeric keys may be swept by their dotted names.
+SWEEPABLE_SECTIONS = ("robot", "load", "solver")
+#: A swept quantity that is no config key: the tip load's angle from -z towards +x in the
+#: x-z plane, degrees (it replaces ``[load] direction`` by ``(sin a, 0, -cos a)``).
+LOAD_ANGLE = "load.angle"
+#: What a ``[sweep]`` key may be, in words.
+AXIS_NAMES = (
+    "Fe, Fc, Fc1..FcN, pressure1..pressureN, load.angle, or a numeric config key of "
+    "[robot], [load] or [solver] by its dotted name in quotes, e.g. \"robot.length\""
+)
+
+
+def chamber_axis(name: str) -> tuple[int, str] | None:
+    """``(chamber number, "force" | "pressure")`` of a chamber axis name, else None.
+
+    Examples
+    --------
+    >>> chamber_axis("Fc"), chamber_axis("Fc3"), chamber_axis("pressure2"), chamber_axis("Fe")
+    ((1, 'force'), (3, 'force'), (2, 'pressure'), None)
+    """
+    if name == "Fc":
+        return 1, "force"
+    match = CHAMBER_AXIS.fullmatch(name)
+    if match is None:
+        return None
+    return int(match.group(2)), "force" if match.group(1) == "Fc" else "pressure"
+
+
 class Sweep(Strict):
-    """``[sweep]``: the grid of tip loads Fe and chamber forces Fc, N."""
+    """``[sweep]``: the axes of the study, each ``{start, stop, step}`` or ``{values}``.
+
+    ``Fe`` (tip load, N) and the study's ``Fc`` (force of chamber 1, N) come first; more axes
+    follow in the order written (:data:`AXIS_NAMES`); ``Fc1`` or ``pressure1`` replaces ``Fc``.
+    """
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+    __pydantic_extra__: dict[str, Axis] = Field(init=False)
 
     Fe: Axis  # tip load magnitude, N
-    Fc: Axis  # force of chamber 1, N
+    Fc: Axis | None = None  # force of chamber 1, N (absent when Fc1 or pressure1 is swept)
     actuated_modules: list[Annotated[Int, Field(ge=1)]] | None = None  # 1-based; default all
 
     @model_validator(mode="after")
     def _axes(self) -> Sweep:
-        _check_axis("Fe", self.Fe)
-        _check_axis("Fc", self.Fc)
+        chambers: dict[int, str] = {}
+        for name, axis in self.axes().items():
+            _check_axis(name, axis)
+            chamber = chamber_axis(name)
+            if chamber is not None:
+                if chamber[0] in chambers:
+                    raise UserError(
+                        f"sweep.{name}",
+                        axis.model_dump(exclude_none=True),
+                        f"one axis per chamber (chamber {chamber[0]} is already swept as "
+                        f"{chambers[chamber[0]]})",
+                    )
+                chambers[chamber[0]] = name
+            elif name != "Fe" and name.split(".")[0] not in SWEEPABLE_SECTIONS:
+                raise UserError(axis_key(name), axis.model_dump(exclude_none=True), AXIS_NAMES)
         return self
 
+    def axes(self) -> dict[str, Axis]:
+        """Every swept axis by its config name, in the declared order (Fe first)."""
+        first = {"Fe": self.Fe} | ({"Fc": self.Fc} if self.Fc is not None else {})
+        return first | dict(self.__pydantic_extra__ or {})
+
     def cases(self) -> int:
-        """Number of (Fe, Fc) cases of the grid, without building it."""
-        return self.Fe.count() * self.Fc.count()
+        """Number of cases of the grid, without building it."""
+        return math.prod(axis.count() for axis in self.axes().values())
 
 
 class Solver(Strict):
@@ -282,6 +350,8 @@ class Fit(Strict):
 
     order: Annotated[Int, Field(ge=1, le=12)] | Literal["auto"]
     max_order: Annotated[Int, Field(ge=1, le=12)]
+    # the two sweep axes the polynomials are fitted over, at every value of the other axes
+    inputs: tuple[str, str]
 
 
 # --- fem section ---
@@ -331,7 +401,8 @@ class FemConfig(Strict):
     rings: FemRings
     links: FemLinks
     caps: FemCaps
-    linear_solver: Literal["pardiso", "superlu"]
+    # auto: PARDISO where MKL loads, else SuperLU (portable); superlu forces the fallback
+    linear_solver: Literal["auto", "pardiso", "superlu"]
     solver_threads: Annotated[Int, Field(ge=1, le=1024)] | None = None  # MKL; 1: reproducible
     cache_dir: str | None = None  # mesh cache; None: <run dir>/.cache/meshes
     write_vtu: Bool  # DIR/fem/*.vtu deformed meshes
@@ -354,6 +425,15 @@ class FemConfig(Strict):
                                        "chamber_mesh_size": None})
 
 
+class Simulate(Strict):
+    """``[simulate]``: ``softreach simulate``, the robot's motion under loads applied at t = 0."""
+
+    t_end: Annotated[Float, Field(gt=0, allow_inf_nan=False)]  # simulated time, s
+    # damping ratio of the robot's first mode (mass-proportional Rayleigh damping); 1: critical
+    damping: NonNegativeFloat
+    tolerance: Annotated[Float, Field(gt=0, lt=1e-2)]  # local error per step / robot length
+
+
 class Config(Strict):
     """A whole study. Every value comes from the user's TOML laid over the embedded default
     (``pipelines/default.toml``, the one place that holds the default robot and study)."""
@@ -366,6 +446,7 @@ class Config(Strict):
     execution: Execution
     fit: Fit
     fem: FemConfig
+    simulate: Simulate
 
     @model_validator(mode="after")
     def _across_sections(self) -> Config:
@@ -387,8 +468,55 @@ class Config(Strict):
         actuated = self.sweep.actuated_modules
         if actuated is not None and (not actuated or max(actuated) > len(modules)):
             raise UserError("sweep.actuated_modules", actuated, f"module numbers 1..{len(modules)}")
+        self._check_swept_keys(modules)
+        axes = list(self.sweep.axes())
+        inputs = self.fit_inputs()
+        if len(set(inputs)) != 2 or any(n not in axes for n in inputs):
+            raise UserError("fit.inputs", list(self.fit.inputs), f"two sweep axes of {axes}")
         check_results_size(self)
         return self
+
+    def fit_inputs(self) -> tuple[str, str]:
+        """``[fit] inputs`` as sweep axis names: ``Fc`` is chamber 1's axis under whichever
+        name it is swept (``Fc1``, ``pressure1``)."""
+        axes = self.sweep.axes()
+        first = next((n for n in axes if chamber_axis(n) is not None and chamber_axis(n)[0] == 1),
+                     "Fc")
+        a, b = (first if n == "Fc" and "Fc" not in axes else n for n in self.fit.inputs)
+        return a, b
+
+    def _check_swept_keys(self, modules: list[Any]) -> None:
+        """Chamber axes name chambers the actuated modules have; config axes name numeric
+        keys, and every value they take gives a valid config."""
+        actuated = self.sweep.actuated_modules or range(1, len(modules) + 1)
+        fewest = min((modules[k - 1].chambers or self.robot.chambers).count for k in actuated)
+        data = self.model_dump()
+        for name, axis in self.sweep.axes().items():
+            chamber = chamber_axis(name)
+            if chamber is not None:
+                if chamber[0] > fewest:
+                    raise UserError(
+                        axis_key(name), axis.model_dump(exclude_none=True),
+                        f"a chamber the actuated modules have (1..{fewest})",
+                    )
+                continue
+            if name == "Fe":
+                continue
+            if name != LOAD_ANGLE:
+                current = _dotted(data, name)
+                if isinstance(current, bool) or not isinstance(current, int | float):
+                    raise UserError(
+                        axis_key(name), axis.model_dump(exclude_none=True),
+                        f"{AXIS_NAMES} ({name} is "
+                        f"{'not a key' if current is None else 'not a number'} of this config)",
+                    )
+            for value in axis.grid():
+                try:
+                    with_value(self, {name: float(value)})
+                except UserError as error:
+                    raise UserError(
+                        axis_key(name), float(value), f"a value that gives a valid config: {error}"
+                    ) from None
 
     def elements(self) -> int:
         """Elements of the whole rod (all modules)."""
@@ -397,6 +525,47 @@ class Config(Strict):
     def to_json(self) -> str:
         """The resolved configuration as JSON (stored in every result file)."""
         return self.model_dump_json()
+
+
+def _dotted(data: dict[str, Any], name: str) -> Any:
+    """The value at a dotted key of a config mapping, or None."""
+    node: Any = data
+    for part in name.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def with_value(config: Config, values: dict[str, float]) -> Config:
+    """``config`` with the swept config keys in ``values`` set, and those axes removed from
+    ``[sweep]``: one robot of a study over robot axes.
+
+    A key whose default is a whole number takes whole values only; :data:`LOAD_ANGLE` [deg]
+    sets ``[load] direction`` to ``(sin a, 0, -cos a)``.
+
+    Examples
+    --------
+    >>> study = parse_config({"sweep": {"robot.length": {"values": [0.06, 0.15]}}})
+    >>> list(study.sweep.axes())
+    ['Fe', 'Fc', 'robot.length']
+    >>> robot = with_value(study, {"robot.length": 0.15})
+    >>> robot.robot.length, list(robot.sweep.axes())
+    (0.15, ['Fe', 'Fc'])
+    """
+    data = json.loads(config.to_json())
+    for name, value in values.items():
+        data["sweep"].pop(name, None)
+        if name == LOAD_ANGLE:
+            angle = math.radians(value)
+            data["load"]["direction"] = [math.sin(angle), 0.0, -math.cos(angle)]
+            continue
+        *path, leaf = name.split(".")
+        node = data
+        for part in path:
+            node = node[part]
+        node[leaf] = int(value) if isinstance(node[leaf], int) and value == int(value) else value
+    return parse_config(data)
 
 
 def results_bytes(cases: int, elements: int) -> int:
@@ -432,9 +601,10 @@ def check_results_size(config: Config) -> None:
         source = "[execution] memory_budget" if explicit is not None else (
             f"{RAM_FRACTION:g} of this machine's RAM; set [execution] memory_budget"
         )
+        counts = " x ".join(str(axis.count()) for axis in config.sweep.axes().values())
         raise UserError(
             "sweep",
-            f"{config.sweep.Fe.count()} x {config.sweep.Fc.count()} = {cases:.4g} cases",
+            f"{counts} = {cases:.4g} cases",
             f"results within the memory budget: about {estimate / 1e9:.3g} GB estimated "
             f"> {budget / 1e9:.3g} GB ({source})",
         )
@@ -466,8 +636,10 @@ def check_fit_order(
     pipelines.errors.UserError: fit.order = 3: an order the grid determines: order 3 needs ...
     """
     order = config.fit.order if order is None else order
-    n_fe, n_fc = config.sweep.Fe.count(), config.sweep.Fc.count()
-    grid = f"the sweep grid has {n_fe} Fe x {n_fc} Fc values"
+    first, second = config.fit_inputs()
+    axes = config.sweep.axes()
+    n_fe, n_fc = axes[first].count(), axes[second].count()
+    grid = f"the sweep grid has {n_fe} {first} x {n_fc} {second} values"
     k = 1 if order == "auto" else int(order)
     if min(n_fe, n_fc) <= k:
         what = "auto (its lowest order, 1)" if order == "auto" else f"order {k}"
@@ -475,7 +647,7 @@ def check_fit_order(
             key,
             order,
             f"an order the grid determines: {what} needs at least {k + 1} values of each of "
-            f"Fe and Fc ({fit_terms(k)} terms); {grid}",
+            f"{first} and {second} ({fit_terms(k)} terms); {grid}",
         )
     if order == "auto" and n_fe * n_fc <= fit_terms(1):
         raise UserError(key, order, f"at least {fit_terms(1) + 1} cases for auto; {grid}")
@@ -513,9 +685,9 @@ def _from_validation_error(error: ValidationError) -> UserError:
     return UserError(key, first.get("input"), first["msg"].replace("Value error, ", ""))
 
 
-#: Tables whose keys are one value each: a user's table replaces the default's whole (a
-#: ``{values = [...]}`` axis must not inherit the default's ``start/stop/step``).
-ATOMIC_TABLES = ("sweep.Fe", "sweep.Fc", "robot.stiffness")
+#: Tables whose keys are one value each: a user's table replaces the default's whole (so does
+#: every ``[sweep]`` axis: a ``{values = [...]}`` axis must not inherit ``start/stop/step``).
+ATOMIC_TABLES = ("robot.stiffness",)  # and every axis of [sweep]
 #: Module sub-tables that fall back to the robot's (per key) when a module gives them.
 MODULE_SECTIONS = ("material", "chambers", "stiffness")
 
@@ -526,7 +698,8 @@ def _overlay(default: dict[str, Any], user: dict[str, Any], where: str = "") -> 
     for key, value in user.items():
         path = f"{where}.{key}" if where else key
         below = out.get(key)
-        if isinstance(value, dict) and isinstance(below, dict) and path not in ATOMIC_TABLES:
+        atomic = path in ATOMIC_TABLES or path.startswith("sweep.")
+        if isinstance(value, dict) and isinstance(below, dict) and not atomic:
             out[key] = _overlay(below, value, path)
         else:
             out[key] = value
@@ -545,7 +718,17 @@ def resolve(data: dict[str, Any]) -> dict[str, Any]:
     >>> resolved["robot"]["material"]["youngs_modulus"], resolved["robot"]["material"]["density"]
     (1000000.0, 1100.0)
     """
-    merged = _overlay(tomllib.loads(default_toml()), data)
+    default = tomllib.loads(default_toml())
+    sweep = data.get("sweep")
+    if isinstance(sweep, dict):
+        first = [k for k in ("Fc1", "pressure1") if sweep.get(k) is not None]
+        if first and sweep.get("Fc") is not None:
+            raise UserError(
+                f"sweep.{first[0]}", sweep[first[0]], "no Fc beside it (Fc is Fc1, chamber 1)"
+            )
+        if first:
+            del default["sweep"]["Fc"]  # chamber 1 is swept under its other name
+    merged = _overlay(default, data)
     robot = merged.get("robot")
     if isinstance(robot, dict) and isinstance(robot.get("modules"), list):
         modules = []
@@ -571,10 +754,14 @@ def parse_config(data: dict[str, Any]) -> Config:
         raise _from_validation_error(error) from None
 
 
-def load_config(path: str | Path | None) -> Config:
-    """Read and validate a TOML config; ``None`` gives the embedded default."""
+def load_config(path: str | Path | None, *, preset: str | None = None) -> Config:
+    """Read and validate a TOML config; ``None`` gives the embedded default.
+
+    ``preset`` names a shipped preset (:mod:`pipelines.presets`): it is laid over the default
+    and the file over it; an unknown name is a UserError under ``--preset``.
+    """
     if path is None:
-        return default_config()
+        return default_config() if preset is None else parse_config(_with_preset(preset, {}))
     path = Path(path)
     if not path.is_file():
         raise UserError("CONFIG", str(path), "an existing TOML file")
@@ -588,7 +775,14 @@ def load_config(path: str | Path | None) -> Config:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise UserError("CONFIG", str(path), f"valid TOML ({error})") from None
-    return parse_config(data)
+    return parse_config(data if preset is None else _with_preset(preset, data))
+
+
+def _with_preset(preset: str, data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` laid over the shipped preset ``preset`` (the hook of :func:`load_config`)."""
+    from pipelines.presets import over_preset
+
+    return over_preset(preset, data)
 
 
 def default_toml() -> str:

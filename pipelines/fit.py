@@ -98,6 +98,7 @@ def _fit_output(
     max_order: int,
     held_out: NDArray[np.bool_],
     inner: NDArray[np.bool_],
+    inputs: tuple[str, str],
 ) -> dict[str, Any]:
     scaling_Fe, scaling_Fc = Scaling.from_values(fe), Scaling.from_values(fc)
     top = max(max_order, order or 0)
@@ -128,7 +129,7 @@ def _fit_output(
     return {
         "order": order,
         "units": units,
-        "terms": term_names(order),
+        "terms": term_names(order, inputs),
         "coefficients": [float(c) for c in fit.surrogate.monomial_coefficients()],
         "rmse": fit.rmse,
         "max_abs_error": fit.max_abs_error,
@@ -142,6 +143,7 @@ def _fit_output(
         },
         "interpolation": interpolation,
         "extrapolation": extrapolation,
+        "linear_share": _finite_or_none(fit.surrogate.linear_share()),
     }
 
 
@@ -154,6 +156,7 @@ def fit_workspace(
     extrapolation_margin: float = 0.1,
     seed: int = 0,
     source: str = "",
+    inputs: tuple[str, str] = ("Fe", "Fc"),
 ) -> dict[str, Any]:
     """Fit polynomial surrogates of the tip displacements of a workspace.
 
@@ -176,6 +179,10 @@ def fit_workspace(
         Seed of the hold-out selection (the result is reproducible).
     source : str
         Recorded as ``"source"``; default: the file the dataset was read from.
+    inputs : (str, str)
+        The names the dataset's ``Fe`` and ``Fc`` stand for (``"inputs"``, the scaling keys
+        and the term names of fit.json); see :func:`pipelines.fit_groups.fit_study` for a
+        study over other or more axes.
 
     Returns
     -------
@@ -226,15 +233,19 @@ def fit_workspace(
             max_order=max_order,
             held_out=held_out,
             inner=inner,
+            inputs=inputs,
         )
         for name, values in points.outputs.items()
     }
-    scalings = {"Fe": Scaling.from_values(points.Fe), "Fc": Scaling.from_values(points.Fc)}
+    scalings = {
+        inputs[0]: Scaling.from_values(points.Fe),
+        inputs[1]: Scaling.from_values(points.Fc),
+    }
     scaling = {k: {"center": s.center, "half_range": s.half_range} for k, s in scalings.items()}
     return {
         "softreach_version": importlib.metadata.version("softreach"),
         "source": source or str(ds.encoding.get("source", "")),
-        "inputs": ["Fe", "Fc"],
+        "inputs": list(inputs),
         "scaling": scaling,
         "outputs": outputs,
         "cases": {

@@ -23,8 +23,25 @@ from pipelines.surrogate import surrogate_from_fit, term_exponents, term_names
 __all__ = ["read_fit", "write_fit"]
 
 
-def _coefficient_units(units: str, degree: int) -> str:
-    return units if degree == 0 else f"{units}/N" if degree == 1 else f"{units}/N^{degree}"
+def _coefficient_units(units: str, i: int, j: int, inputs: tuple[str, str]) -> str:
+    """Units of the coefficient of ``a^i b^j`` for inputs in units ``inputs``.
+
+    Examples
+    --------
+    >>> _coefficient_units("m", 1, 2, ("N", "N")), _coefficient_units("m", 1, 1, ("N", "m"))
+    ('m/N^3', 'm/(N*m)')
+    """
+    if inputs[0] == inputs[1]:
+        degree = i + j
+        return units if degree == 0 else f"{units}/{_power(inputs[0], degree)}"
+    parts = [_power(u, k) for u, k in zip(inputs, (i, j), strict=True) if k]
+    if not parts:
+        return units
+    return f"{units}/{parts[0]}" if len(parts) == 1 else f"{units}/({'*'.join(parts)})"
+
+
+def _power(unit: str, k: int) -> str:
+    return unit if k == 1 else f"{unit}^{k}"
 
 
 def write_fit(result: dict[str, Any], out_dir: str | os.PathLike[str]) -> tuple[Path, Path]:
@@ -32,12 +49,14 @@ def write_fit(result: dict[str, Any], out_dir: str | os.PathLike[str]) -> tuple[
 
     ``coefficients.csv`` is laid out like the study's Tables 1-2, one column per output:
     ``coefficient, term, units, ux, uz[, uy]`` with rows ``c0, c1, ...`` in Eq. (14) order
-    (cells are empty past an output's own order). Units are those of ``ux`` (m) per N^degree.
+    (cells are empty past an output's own order); the units are those of the output (m) over
+    the inputs' (N for Fe and Fc). A fit of a study with more axes has one block of rows per
+    group, led by one column per group axis.
 
     Parameters
     ----------
     result : dict
-        Output of :func:`pipelines.fit.fit_workspace` (JSON-serialisable, no NaN).
+        Output of :func:`pipelines.fit_groups.fit_study` (JSON-serialisable, no NaN).
     out_dir : path
         Folder to write into (created if needed).
 
@@ -58,17 +77,27 @@ def write_fit(result: dict[str, Any], out_dir: str | os.PathLike[str]) -> tuple[
     json_path, csv_path = out / "fit.json", out / "coefficients.csv"
     with atomic_path(json_path) as tmp:
         tmp.write_text(json.dumps(result, indent=2, allow_nan=False) + "\n")
-    outputs = result["outputs"]
-    top = max(o["order"] for o in outputs.values())
-    units = next(iter(outputs.values()))["units"]
+    inputs = tuple(result.get("inputs", ("Fe", "Fc")))
+    input_units = result.get("input_units", {})
+    units_in = tuple(input_units.get(n, "N") for n in inputs)
+    dims = result.get("groups", {}).get("dims", [])
+    groups = [(g["at"], g["outputs"]) for g in result["fits"]] if dims else [
+        ({}, result["outputs"])
+    ]
     with atomic_path(csv_path) as tmp, tmp.open("w", newline="") as handle:
         writer = csv.writer(handle, lineterminator="\n")
-        writer.writerow(["coefficient", "term", "units", *outputs])
-        for k, ((i, j), term) in enumerate(zip(term_exponents(top), term_names(top), strict=True)):
-            row = [f"c{k}", term, _coefficient_units(units, i + j)]
-            for o in outputs.values():
-                row.append(repr(o["coefficients"][k]) if k < len(o["coefficients"]) else "")
-            writer.writerow(row)
+        header_outputs = list(groups[0][1])
+        writer.writerow([*dims, "coefficient", "term", "units", *header_outputs])
+        for at, outputs in groups:
+            top = max(o["order"] for o in outputs.values())
+            units = next(iter(outputs.values()))["units"]
+            terms = zip(term_exponents(top), term_names(top, inputs), strict=True)
+            for k, ((i, j), term) in enumerate(terms):
+                row = [*(repr(at[d]) for d in dims), f"c{k}", term,
+                       _coefficient_units(units, i, j, units_in)]
+                for o in outputs.values():
+                    row.append(repr(o["coefficients"][k]) if k < len(o["coefficients"]) else "")
+                writer.writerow(row)
     return json_path, csv_path
 
 
@@ -111,5 +140,9 @@ def read_fit(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise UserError("fit.json", str(path), f"a JSON object ({message})") from exc
     if not isinstance(fit, dict):
         raise UserError("fit.json", str(path), "a JSON object (see docs/CONTRACTS.md)")
-    surrogate_from_fit(fit, "ux")
+    groups = fit.get("fits")
+    if isinstance(groups, list) and groups and isinstance(groups[0], dict):
+        surrogate_from_fit({**fit, **groups[0]}, "ux")
+    else:
+        surrogate_from_fit(fit, "ux")
     return fit

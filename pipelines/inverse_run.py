@@ -29,7 +29,13 @@ from pipelines.fit_files import read_fit
 from pipelines.inverse import InverseResult, invert_tip_x
 from pipelines.surrogate import surrogate_from_fit
 
-__all__ = ["InverseRunResult", "RunInputs", "inverse_for_run", "load_run_inputs"]
+__all__ = [
+    "InverseRunResult",
+    "RunInputs",
+    "inverse_3d_for_run",
+    "inverse_for_run",
+    "load_run_inputs",
+]
 
 
 @dataclass(frozen=True)
@@ -121,7 +127,11 @@ def load_run_inputs(run_dir: str | os.PathLike[str]) -> RunInputs:
 
 
 def inverse_for_run(
-    run_dir: str | os.PathLike[str], tip_load: float, target_x: float
+    run_dir: str | os.PathLike[str],
+    tip_load: float,
+    target_x: float,
+    *,
+    inputs: RunInputs | None = None,
 ) -> InverseRunResult:
     """Chamber force putting the tip at ``target_x`` [m] under ``tip_load`` [N], from a run.
 
@@ -137,6 +147,8 @@ def inverse_for_run(
         Tip load Fe [N], within the fitted range.
     target_x : float
         Target tip x [m].
+    inputs : RunInputs, optional
+        The run's inputs when already read (:func:`load_run_inputs`).
 
     Returns
     -------
@@ -151,7 +163,7 @@ def inverse_for_run(
     """
     from pipelines.model import rest_tip_x, rod_forward
 
-    inputs = load_run_inputs(run_dir)
+    inputs = inputs or load_run_inputs(run_dir)
     result = invert_tip_x(
         tip_load,
         target_x,
@@ -164,3 +176,22 @@ def inverse_for_run(
     if "uz" in inputs.fit["outputs"] and math.isfinite(result.Fc):
         uz = float(surrogate_from_fit(inputs.fit, "uz")(result.Fe, result.Fc))
     return InverseRunResult(result=result, uz_surrogate=uz)
+
+
+def inverse_3d_for_run(run_dir: str | os.PathLike[str], tip_load: float, target):
+    """The three chamber forces putting the tip at ``target`` (x, y, z) [m] under
+    ``tip_load`` [N], on the rod of a run's config, started from the run's own tips at that
+    load when its workspace has them (:func:`pipelines.inverse3d.inverse_3d_for_config`)."""
+    from pipelines.inverse3d import inverse_3d_for_config
+    from pipelines.reach3d import chamber_grids
+
+    path = Path(run_dir) / "workspace.nc"
+    if not path.is_file():
+        raise UserError("--run", str(run_dir), "a run folder with workspace.nc")
+    with xr.open_dataset(path) as dataset:
+        config = config_from_json(dataset.attrs["config"])
+        found = chamber_grids(dataset.load())
+    grid = None
+    if found is not None:
+        grid = next((g for g in found[1] if g.Fe == tip_load), None)
+    return inverse_3d_for_config(config, Fe=tip_load, target=target, grid=grid)

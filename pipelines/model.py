@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -101,11 +101,29 @@ def build_rod(config: Config) -> Rod:
     )
 
 
-def load_family(config: Config, rod: Rod) -> LoadFamily:
-    """The sweep's loads ``base + Fe * (1 N tip load) + Fc * (1 N in chamber 1)``.
+#: A swept chamber quantity: (chamber number from 1, "force" in N or "pressure" in Pa).
+ChamberAxis = tuple[int, str]
+
+
+def load_family(
+    config: Config, rod: Rod, *, chambers: Sequence[ChamberAxis] = ((1, "force"),)
+) -> LoadFamily:
+    """The sweep's loads ``base + Fe * (1 N tip load) + sum_k v_k * (unit of chamber k)``.
 
     ``base`` holds the fixed loads of ``[load]`` and gravity; the tip load acts along
-    ``[load] direction``; the chamber force acts on chamber 1 of ``[sweep] actuated_modules``.
+    ``[load] direction``. Each entry of ``chambers`` adds one component acting on that chamber
+    of every module of ``[sweep] actuated_modules``: 1 N of chamber force (``"force"``), or
+    1 Pa of pressure (``"pressure"``: the force ``p * A`` with each module's own bore area).
+    The default, chamber 1's force, is the study's ``(Fe, Fc)`` family.
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> config = default_config()
+    >>> rod = build_rod(config)
+    >>> family = load_family(config, rod, chambers=((1, "force"), (2, "pressure")))
+    >>> [round(float(f[1]), 9) for f in family.at((0.0, 0.0, 1e5)).chamber_forces]
+    [5.026548246]
     """
     load = config.load
     count = len(rod.modules)
@@ -124,15 +142,28 @@ def load_family(config: Config, rod: Rod) -> LoadFamily:
     for index in actuated:
         if index > count:
             raise UserError("sweep.actuated_modules", actuated, f"module numbers 1..{count}")
-    unit = tuple(np.array([1.0 if k + 1 in actuated else 0.0]) for k in range(count))
-    direction = np.asarray(load.direction) / np.linalg.norm(load.direction)
+    components = [Loads(tip_force=np.asarray(load.direction) / np.linalg.norm(load.direction))]
+    for chamber, kind in chambers:
+        per_module = []
+        for k, module in enumerate(rod.modules):
+            section = module.section
+            if k + 1 in actuated and chamber > section.chamber_count:
+                raise UserError(
+                    "sweep", f"chamber {chamber}", f"chambers 1..{section.chamber_count} of "
+                    f"module {k + 1}"
+                )
+            unit = np.zeros(chamber)
+            if k + 1 in actuated:
+                unit[chamber - 1] = section.chamber_area if kind == "pressure" else 1.0
+            per_module.append(unit)
+        components.append(Loads(chamber_forces=tuple(per_module)))
     base = Loads(
         tip_moment=np.asarray(load.tip_moment),
         gravity=np.asarray(config.robot.gravity),
         distributed_force=np.asarray(load.distributed_force),
         chamber_forces=() if fixed is None else tuple(np.asarray(f, dtype=float) for f in fixed),
     )
-    return LoadFamily((Loads(tip_force=direction), Loads(chamber_forces=unit)), base=base)
+    return LoadFamily(tuple(components), base=base)
 
 
 def solver_settings(config: Config) -> SolverSettings:
@@ -158,6 +189,29 @@ def rod_forward(config: Config) -> Forward:
     """
     rod = build_rod(config)
     return solver_forward(rod, load_family(config, rod), settings=solver_settings(config))
+
+
+def rod_tip(config: Config, tip_load: float, chamber_force: float) -> np.ndarray:
+    """The rod's tip (x, y, z) [m] at tip load ``tip_load`` and chamber-1 force
+    ``chamber_force`` [N], reached from the unloaded rod as :func:`rod_forward` does.
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> np.round(rod_tip(default_config(), 3.0, 5.0) * 1e3, 2).tolist()   # mm
+    [10.74, 0.0, -109.03]
+    """
+    rod = build_rod(config)
+    case = solve_path(
+        rod,
+        load_family(config, rod),
+        np.array([[0.0, chamber_force], [tip_load, chamber_force]]),
+        settings=solver_settings(config),
+    )[-1]
+    if not case.converged:
+        raise RuntimeError(f"rod solver did not converge at Fe = {tip_load:g} N, "
+                           f"Fc = {chamber_force:g} N ({case.message})")
+    return np.asarray(case.tip, dtype=float)
 
 
 def rest_tip_x(config: Config) -> float:

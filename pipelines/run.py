@@ -23,9 +23,11 @@ from pipelines.stages import (
     FIT,
     VALIDATION,
     WORKSPACE,
+    fem_checkable,
     fit_stage,
     report_stage,
     stage_key,
+    sweep_outputs,
     sweep_stage,
     validate_stage,
 )
@@ -151,11 +153,16 @@ def run_all(
         cache = StageCache(out)
         sweep_key = stage_key("sweep", config)
         cache.run(
-            "sweep", sweep_key, [out / WORKSPACE], lambda: sweep_stage(config, out, scheduler)
+            "sweep",
+            sweep_key,
+            sweep_outputs(config, out),
+            lambda: sweep_stage(config, out, scheduler),
         )
         workspace = cache.output_digests("sweep")
         keys = [sweep_key]
-        if config.fem.enabled:
+        if config.fem.enabled and not fem_checkable(config):
+            print("validate stage: skipped (the FEM check is for studies over Fe and Fc only)")
+        if config.fem.enabled and fem_checkable(config):
             validate_key = _digest("validate", stage_key("validate", config), workspace)
             cache.run(
                 "validate", validate_key, [out / VALIDATION], lambda: validate_stage(config, out)
@@ -170,7 +177,11 @@ def run_all(
             fit_key,
             [out / FIT],
             lambda: fit_stage(
-                out / WORKSPACE, out, order=config.fit.order, max_order=config.fit.max_order
+                out / WORKSPACE,
+                out,
+                order=config.fit.order,
+                max_order=config.fit.max_order,
+                inputs=config.fit_inputs(),
             ),
         )
         keys.append(fit_key)

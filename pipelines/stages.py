@@ -17,6 +17,7 @@ from pipelines.version import __version__
 WORKSPACE = "workspace.nc"
 VALIDATION = "validation.nc"
 FIT = "fit.json"
+REACH = "reach3d.json"
 
 
 def write_dataset(dataset: xr.Dataset, path: Path) -> Path:
@@ -52,24 +53,71 @@ def sweep_stage(config: Config, out: Path, scheduler: str | None = None) -> Path
 
     checkpoint = out / ".cache" / f"sweep-{stage_key('sweep', config)[:16]}"
     dataset = run_sweep(config, scheduler=scheduler, checkpoint=checkpoint)
+    reach_file(dataset, out)
     path = write_dataset(dataset, out / WORKSPACE)
     shutil.rmtree(checkpoint, ignore_errors=True)
     return path
 
 
-def fit_stage(workspace: Path, out: Path, *, order: int | str, max_order: int) -> Path:
-    """Fit the surrogates of ``workspace`` and write ``out/fit.json`` and ``coefficients.csv``."""
-    from pipelines.fit import fit_workspace
+def sweep_outputs(config: Config, out: Path) -> list[Path]:
+    """The files the sweep stage writes for ``config``: the workspace, and the reachable
+    volume for a study over Fe and the three chambers."""
+    from pipelines.config import chamber_axis
+
+    names = list(config.sweep.axes())
+    chambers = sorted(c[0] for c in map(chamber_axis, names) if c is not None)
+    three = chambers == [1, 2, 3] and len(names) == 4
+    return [out / WORKSPACE, *([out / REACH] if three else [])]
+
+
+def reach_file(dataset: xr.Dataset, out: Path) -> Path | None:
+    """For a study over Fe and three chambers, write ``out/reach3d.json``: the reachable
+    volume per tip load and its checks (:func:`pipelines.reach3d.reach_from_workspace`);
+    remove a stale one otherwise. Returns the file, or None."""
+    from pipelines.reach3d import reach_from_workspace
+
+    path = out / REACH
+    summary = reach_from_workspace(dataset)
+    if summary is None:
+        path.unlink(missing_ok=True)
+        return None
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    return path
+
+
+def fit_stage(
+    workspace: Path,
+    out: Path,
+    *,
+    order: int | str,
+    max_order: int,
+    inputs: tuple[str, str] = ("Fe", "Fc"),
+) -> Path:
+    """Fit the surrogates of ``workspace`` over ``inputs`` (at every value of its other axes)
+    and write ``out/fit.json`` and ``coefficients.csv``."""
     from pipelines.fit_files import write_fit
+    from pipelines.fit_groups import fit_study
+    from pipelines.study import study_block
 
     if not workspace.is_file():
         raise UserError("WORKSPACE", str(workspace), "an existing workspace.nc file")
     with xr.open_dataset(workspace) as dataset:
-        result = fit_workspace(
-            dataset.load(), order=order, max_order=max_order, source=str(workspace)
+        result = fit_study(
+            dataset.load(), inputs=inputs, order=order, max_order=max_order,
+            source=str(workspace),
         )
+        if "outputs" in result and result["inputs"] == ["Fe", "Fc"]:
+            # the study's Tables 1-2 are polynomials in (Fe, Fc) of one robot
+            result["study"] = study_block(dataset)
     fit_json, _ = write_fit(result, out)
     return fit_json
+
+
+def fem_checkable(config: Config) -> bool:
+    """Whether the FEM check applies: it compares the rod at points of a study over the tip
+    load and chamber 1 only (one robot, the axes Fe and Fc)."""
+    return list(config.sweep.axes()) == ["Fe", "Fc"]
 
 
 def validate_stage(config: Config, out: Path) -> Path:
@@ -85,15 +133,36 @@ def validate_stage(config: Config, out: Path) -> Path:
         raise UserError(
             "--out", str(out), f"a run folder with {WORKSPACE} (run `softreach sweep` first)"
         )
+    if not fem_checkable(config):
+        raise UserError(
+            "sweep", list(config.sweep.axes()), "the axes Fe and Fc only: the FEM check "
+            "compares one robot's tip at points of (Fe, Fc)"
+        )
     checkpoint = out / ".cache" / f"validate-{validation_key(config)}"
     return run_validation(config, workspace, out, checkpoint_dir=checkpoint)
 
 
 def report_stage(run_dir: Path) -> Path:
-    """Write ``run_dir/report/index.html`` from the result files in ``run_dir``."""
-    from reports import build_report
+    """Write ``run_dir/report/index.html`` from the result files in ``run_dir``: the report
+    of a study over Fe and Fc, the three-chamber workspace page of a study over Fe and three
+    chambers, or else the side-by-side page of a study's robots."""
+    dims = ["Fe", "Fc"]  # a folder without a readable workspace: the report says what is wrong
+    try:
+        with xr.open_dataset(run_dir / WORKSPACE) as dataset:
+            dims = [d for d in dataset["ux"].dims if d not in ("node", "xyz")]
+    except (OSError, ValueError, KeyError):
+        pass
+    if (run_dir / REACH).is_file():
+        from reports.workspace3d import build_workspace3d_page
 
-    return build_report(run_dir)
+        return build_workspace3d_page(run_dir, run_dir / "report")
+    if dims == ["Fe", "Fc"]:
+        from reports import build_report
+
+        return build_report(run_dir)
+    from reports.compare import build_comparison
+
+    return build_comparison([run_dir], run_dir / "report")
 
 
 def inverse_for_config(

@@ -14,6 +14,9 @@ Public API (stable)
     The study's polynomial ``"x"`` or ``"z"``.
 ``compare_with_study(dataset) -> dict``
     Errors (polynomial - data) of both against a workspace [m].
+``study_block(dataset) -> dict``
+    The ``"study"`` block of ``fit.json``: Tables 1-2, our own order-3 coefficients on the
+    same interval, and the study's errors against the workspace (schema in CONTRACTS.md).
 """
 
 from __future__ import annotations
@@ -26,16 +29,23 @@ import xarray as xr
 
 from pipelines.errors import UserError
 from pipelines.fit_checks import error_summary
-from pipelines.surrogate import PolynomialSurrogate, Scaling
-from pipelines.workspace_points import workspace_points
+from pipelines.surrogate import PolynomialSurrogate, Scaling, fit_polynomial, n_terms, term_names
+from pipelines.workspace_points import open_workspace, workspace_points
 
 __all__ = [
     "STUDY_COEFFICIENTS",
     "STUDY_SCALING_FC",
     "STUDY_SCALING_FE",
     "compare_with_study",
+    "study_block",
     "study_surrogate",
 ]
+
+#: The study's polynomial order (Eq. (14)).
+STUDY_ORDER = 3
+#: Tolerance on the interval bounds when deciding that a case lies inside the study's
+#: interval [N] (grid values such as 0.1 * 60 may land a few ulp outside).
+INTERVAL_TOLERANCE = 1e-9
 
 #: The study's third-order polynomials, Tables 1 and 2, in Eq. (14) order [m N^-(i+j)]:
 #: ``x`` is the tip's horizontal coordinate, ``z`` the tip's vertical displacement (``uz``).
@@ -141,3 +151,104 @@ def compare_with_study(dataset: xr.Dataset | str | os.PathLike[str]) -> dict[str
             "error_at_origin": float(error[origin[0]]) if origin.size else None,
         }
     return out
+
+
+def _inside_interval(fe: np.ndarray, fc: np.ndarray) -> np.ndarray:
+    """True for the cases inside the study's interval Fe in [0, 6] N, Fc in [0, 10] N."""
+    inside = np.ones(fe.shape, dtype=bool)
+    for values, scaling in ((fe, STUDY_SCALING_FE), (fc, STUDY_SCALING_FC)):
+        lo, hi = scaling.bounds
+        inside &= (values >= lo - INTERVAL_TOLERANCE) & (values <= hi + INTERVAL_TOLERANCE)
+    return inside
+
+
+def _our_cubic(fe: np.ndarray, fc: np.ndarray, values: np.ndarray) -> dict[str, Any] | None:
+    """Our own order-3 least-squares polynomial of the same cases, in Eq. (14) order [m]."""
+    if values.size <= n_terms(STUDY_ORDER):
+        return None
+    fit = fit_polynomial(
+        fe, fc, values, STUDY_ORDER, scaling_Fe=STUDY_SCALING_FE, scaling_Fc=STUDY_SCALING_FC
+    )
+    if fit.rank < n_terms(STUDY_ORDER):
+        return None
+    return {
+        "coefficients": [float(c) for c in fit.surrogate.monomial_coefficients()],
+        "rmse": fit.rmse,
+        "max_abs_error": fit.max_abs_error,
+    }
+
+
+def study_block(dataset: xr.Dataset | str | os.PathLike[str]) -> dict[str, Any]:
+    """The study's Tables 1-2 beside our own cubic and their errors on a workspace.
+
+    Only the converged, finite cases inside the study's interval (Fe in [0, 6] N, Fc in
+    [0, 10] N) are used, so that neither polynomial is extrapolated. Table 1 is compared with
+    the tip's horizontal coordinate ``x`` (``ux`` if the file has no ``x``), Table 2 with the
+    tip's vertical displacement ``uz``.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset or path
+        Workspace in the ``workspace.nc`` schema.
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``source``, ``order``, ``terms``, ``interval`` (``{"Fe": [lo, hi], "Fc":
+        [lo, hi]}`` [N]), ``cases`` (``used``, ``inside_interval``) and ``outputs``
+        ``{"x": ..., "z": ...}``, each with ``table`` (1 or 2), ``compared_with`` (the
+        workspace variable), ``units``, ``coefficients`` (the study's, m N^-(i+j)),
+        ``ours`` (our order-3 coefficients, ``rmse`` and ``max_abs_error`` of that fit on
+        the same cases, or None when they do not determine a cubic), ``rmse``,
+        ``max_abs_error`` and ``error_at_origin`` of the study's polynomial minus the data
+        [m], and ``worst`` (``Fe``, ``Fc`` [N] and ``error`` [m] of the largest
+        difference). Errors are None when no case lies inside the interval.
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> fe, fc = np.arange(0.0, 7.0), np.arange(0.0, 11.0, 2.0)
+    >>> zero = xr.DataArray(np.zeros((7, 6)), dims=("Fe", "Fc"))
+    >>> ds = xr.Dataset({"ux": zero, "uz": zero}, coords={"Fe": fe, "Fc": fc})
+    >>> block = study_block(ds)
+    >>> block["outputs"]["x"]["error_at_origin"], block["cases"]["inside_interval"]
+    (0.00053, 42)
+    >>> block["outputs"]["z"]["ours"]["coefficients"] == [0.0] * 10   # data all zero
+    True
+    """
+    ds = open_workspace(dataset)
+    points = workspace_points(ds)
+    inside = _inside_interval(points.Fe, points.Fc)
+    fe, fc = points.Fe[inside], points.Fc[inside]
+    origin = np.flatnonzero((fe == 0.0) & (fc == 0.0))
+    outputs: dict[str, Any] = {}
+    for table, name, data_name, values in (
+        (1, "x", "x" if "x" in ds.variables else "ux", points.tip_x[inside]),
+        (2, "z", "uz", points.outputs["uz"][inside]),
+    ):
+        error = study_surrogate(name)(fe, fc) - values
+        worst = None
+        if error.size:
+            k = int(np.argmax(np.abs(error)))
+            worst = {"Fe": float(fe[k]), "Fc": float(fc[k]), "error": float(error[k])}
+        outputs[name] = {
+            "table": table,
+            "compared_with": data_name,
+            "units": "m",
+            "coefficients": list(STUDY_COEFFICIENTS[name]),
+            "ours": _our_cubic(fe, fc, values),
+            **error_summary(error),
+            "error_at_origin": float(error[origin[0]]) if origin.size else None,
+            "worst": worst,
+        }
+    return {
+        "source": "the seed study, Tables 1 (x) and 2 (z): third-order polynomials, Eq. (14)",
+        "order": STUDY_ORDER,
+        "terms": term_names(STUDY_ORDER),
+        "interval": {
+            "Fe": list(STUDY_SCALING_FE.bounds),
+            "Fc": list(STUDY_SCALING_FC.bounds),
+        },
+        "cases": {"used": int(points.Fe.size), "inside_interval": int(inside.sum())},
+        "outputs": outputs,
+    }

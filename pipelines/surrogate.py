@@ -101,17 +101,20 @@ def _power_name(name: str, power: int) -> str:
     return "" if power == 0 else name if power == 1 else f"{name}^{power}"
 
 
-def term_names(order: int) -> list[str]:
-    """Names of the monomial terms in Eq. (14) order.
+def term_names(order: int, inputs: tuple[str, str] = ("Fe", "Fc")) -> list[str]:
+    """Names of the monomial terms in Eq. (14) order, in the two ``inputs``.
 
     Examples
     --------
     >>> term_names(3)
     ['1', 'Fe', 'Fc', 'Fe^2', 'Fe*Fc', 'Fc^2', 'Fe^3', 'Fe^2*Fc', 'Fe*Fc^2', 'Fc^3']
+    >>> term_names(1, ("Fc1", "Fc2"))
+    ['1', 'Fc1', 'Fc2']
     """
+    first, second = inputs
     names = []
     for i, j in term_exponents(order):
-        parts = [p for p in (_power_name("Fe", i), _power_name("Fc", j)) if p]
+        parts = [p for p in (_power_name(first, i), _power_name(second, j)) if p]
         names.append("*".join(parts) if parts else "1")
     return names
 
@@ -274,6 +277,33 @@ class PolynomialSurrogate:
         for (i, j), coef in zip(exps, self.legendre_coefficients, strict=True):
             out += coef * v_e[:, i] * d_c[:, j]
         return (out / self.scaling_Fc.half_range**n).reshape(fe.shape)
+
+    def linear_share(self) -> float:
+        """The share of the polynomial's variation over its box carried by its linear part.
+
+        On the box of the scalings (each input over ``center +- half_range``), the L2 norm
+        of the linear part over the L2 norm of the polynomial minus its mean,
+        ``||P1 u|| / ||u - mean u||`` in [0, 1], where ``P1 u`` is the orthogonal projection
+        onto the functions linear in the inputs with zero mean: 1 for a plane, 0 when the
+        best plane is flat. Its square is the fraction of the variance over the box that the
+        best linear fit explains. In the Legendre basis the norms are sums of squared
+        coefficients weighted by ``1 / ((2i + 1)(2j + 1))``; NaN for a constant.
+
+        Examples
+        --------
+        >>> box = Scaling(0.0, 1.0)
+        >>> PolynomialSurrogate.from_monomial([0.0, 2.0, 0.0], box, box).linear_share()
+        1.0
+        >>> s = PolynomialSurrogate.from_monomial([0.0, 1.0, 0.0, 0.0, 0.0, 1.0], box, box)
+        >>> round(s.linear_share(), 6)   # x + y^2: sqrt((1/3) / (1/3 + 4/45)) = sqrt(15/19)
+        0.888523
+        """
+        weights = np.array([1.0 / ((2 * i + 1) * (2 * j + 1)) for i, j in
+                            term_exponents(self.order)])
+        energy = weights * self.legendre_coefficients**2
+        degree = np.array([i + j for i, j in term_exponents(self.order)])
+        total = float(energy[degree > 0].sum())
+        return math.sqrt(float(energy[degree == 1].sum()) / total) if total > 0 else math.nan
 
     def monomial_coefficients(self) -> NDArray[np.float64]:
         """Coefficients in the study's monomial basis, Eq. (14) order, SI [m N^-(i+j)].
@@ -521,13 +551,17 @@ def surrogate_from_fit(fit: Mapping[str, Any], output: str = "ux") -> Polynomial
         raise UserError("output", output, f"one of {sorted(outputs)}")
     scalings = []
     raw_scaling = fit.get("scaling")
-    for name in ("Fe", "Fc"):
+    inputs = fit.get("inputs", ["Fe", "Fc"])
+    if not (isinstance(inputs, list) and len(inputs) == 2 and all(isinstance(n, str)
+                                                                  for n in inputs)):
+        raise UserError("fit.json inputs", inputs, "the names of the two inputs")
+    for name in inputs:
         entry = raw_scaling.get(name) if isinstance(raw_scaling, Mapping) else None
         center = _number(entry.get("center")) if isinstance(entry, Mapping) else None
         half = _number(entry.get("half_range")) if isinstance(entry, Mapping) else None
         if center is None or half is None or half <= 0.0:
             raise UserError(
-                f"fit.json scaling.{name}", entry, "finite center and positive half_range in N"
+                f"fit.json scaling.{name}", entry, "finite center and positive half_range"
             )
         scalings.append(Scaling(center, half))
     entry = outputs[output]

@@ -1,14 +1,20 @@
-"""Build ``DIR/report/index.html`` and its PNG figures from the result files of a run folder.
+"""Build ``DIR/report/index.html`` and its figures from the result files of a run folder.
 
 The report never runs a solver: every number on the page is read from, or computed from, the
-files in the run folder (``workspace.nc``, ``fit.json``, ``validation.nc``, ``fem/*.vtu``).
+files in the run folder (``workspace.nc``, ``fit.json``, ``validation.nc``, ``fem/*.vtu``,
+``trajectory.nc``). The page opens with the findings; the configuration, solver settings,
+timings and versions are in its appendix. Every figure is written as PNG (for the page), SVG
+and PDF (for papers); the FEM meshes are copied with their points in the reference
+configuration so that ParaView's Warp By Vector deforms them once.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import secrets
 import shutil
+import struct
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,10 +23,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
 
-from reports import figures, render3d
+from reports import figures, findings, render3d
 from reports.data import (
     STABILITY_VARS,
+    TRAJECTORY,
     RunData,
     converged_grid,
     finite_or_none,
@@ -31,7 +39,8 @@ from reports.data import (
     surrogate_on_grid,
     tip_xz,
 )
-from reports.html import render_page
+from reports.environment import current_environment, file_dates
+from reports.html import render_page, term_label
 
 MAX_FEM_RENDERS = 3
 """At most this many FEM meshes are rendered: converged points first, the most loaded first."""
@@ -57,6 +66,32 @@ SOLVER_ATTRS = ("elements", "constitutive", "actuation")
 SOLVER_SECTIONS = ("solver", "numerics")
 """Top-level config sections shown again under solver settings when present."""
 
+RESULT_FILES = ("workspace.nc", "validation.nc", "fit.json", "coefficients.csv", TRAJECTORY)
+"""Result files whose versions and modification times the appendix lists."""
+
+VALIDATION_COLUMNS = frozenset(
+    {
+        "Fe",
+        "Fc",
+        "pressure",
+        "tip_error",
+        "tip_error_percent_length",
+        "dofs",
+        "newton_iterations",
+        "load_steps",
+        "wall_time",
+        "converged",
+        "load_fraction",
+        "reason",
+        "vtu_file",
+        "max_principal_stretch",
+    }
+    | {f"{side}_{q}" for side in ("fem", "rod") for q in ("x", "y", "z", "ux", "uy", "uz")}
+    | {f"diff_{a}" for a in "xyz"}
+)
+"""Per-point variables of ``validation.nc`` with a place of their own on the page; any other
+per-point variable is shown in an extra table (files written by later versions)."""
+
 
 @dataclass
 class FigureEntry:
@@ -70,11 +105,23 @@ class FigureEntry:
         Heading shown above the picture.
     caption : str
         What the picture shows.
+    formats : tuple of str
+        Other formats written beside the PNG with the same stem (``svg``, ``pdf``).
+    width : int or None
+        Width to show it at [CSS px] (its size as designed), None for the PNG's own.
     """
 
     file: str
     title: str
     caption: str
+    formats: tuple[str, ...] = figures.VECTOR_FORMATS
+    width: int | None = None
+
+    @property
+    def others(self) -> list[tuple[str, str]]:
+        """``(format, file name)`` of the other formats, e.g. ``("svg", "cv.svg")``."""
+        stem = Path(self.file).stem
+        return [(fmt, f"{stem}.{fmt}") for fmt in self.formats]
 
 
 def _flatten(value: Any, prefix: str = "") -> list[tuple[str, str]]:
@@ -116,7 +163,34 @@ def _versions(data: RunData) -> list[dict[str, Any]]:
         rows += _attr_rows(data.fit, "version", "fit.json")
     if data.validation is not None:
         rows += _attr_rows(data.validation.attrs, "version", "validation.nc")
+    if data.trajectory is not None:
+        rows += _attr_rows(data.trajectory.attrs, "version", TRAJECTORY)
     return rows
+
+
+def _environment(data: RunData) -> dict[str, Any]:
+    """Software, commit, date and machine of this report build, and when each file was written.
+
+    The stages record only their softreach version (``versions``); a stage version that
+    differs from the installed softreach is flagged, since the packages listed are those of
+    the report build.
+    """
+    env = current_environment()
+    installed = env.packages[0][1] if env.packages else ""
+    stages = _versions(data)
+    mismatch = sorted(
+        {str(r["value"]) for r in stages if r["name"] == "softreach_version"} - {installed}
+    )
+    return {
+        "packages": env.packages,
+        "python": env.python,
+        "commit": env.commit,
+        "date": env.date,
+        "machine": env.machine,
+        "stages": stages,
+        "mismatch": mismatch,
+        "written": file_dates(data.run_dir, RESULT_FILES),
+    }
 
 
 def _timings(data: RunData) -> list[dict[str, Any]]:
@@ -308,16 +382,6 @@ def _stability(data: RunData) -> dict[str, Any]:
     }
 
 
-def _term_label(term: str) -> str:
-    """Readable monomial label: ``Fe^2*Fc`` becomes ``Fe²·Fc``."""
-    superscripts = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
-    parts = []
-    for factor in term.split("*"):
-        base, _, power = factor.partition("^")
-        parts.append(base.strip() + power.strip().translate(superscripts))
-    return "·".join(parts)
-
-
 def _fit(data: RunData) -> dict[str, Any] | None:
     """Fit summaries, coefficient tables and a recomputed RMSE for each output."""
     if data.fit is None:
@@ -337,7 +401,7 @@ def _fit(data: RunData) -> dict[str, Any] | None:
             and abs(recomputed - stored) <= 0.02 * stored + 1e-12
         )
         coefs = [
-            {"index": k, "term": _term_label(t), "value": c}
+            {"index": k, "term": term_label(t), "value": c}
             for k, (t, c) in enumerate(zip(out["terms"], out["coefficients"], strict=True))
         ]
         cv = out.get("cv") or {}
@@ -367,6 +431,7 @@ def _fit(data: RunData) -> dict[str, Any] | None:
                 "extrap": {k: extrap.get(k) for k in ("rmse", "max_abs_error")},
                 "box": box if box.get("Fe") and box.get("Fc") else None,
                 "has_points": bool(interp.get("points")),
+                "reason": findings.order_reason(data, name),
             }
         )
     scaling = [
@@ -375,7 +440,7 @@ def _fit(data: RunData) -> dict[str, Any] | None:
         if isinstance(v, dict)
     ]
     cases = data.fit.get("cases") if isinstance(data.fit.get("cases"), dict) else {}
-    known = {"softreach_version", "source", "inputs", "scaling", "outputs", "cases"}
+    known = {"softreach_version", "source", "inputs", "scaling", "outputs", "cases", "study"}
     extra = {k: v for k, v in data.fit.items() if k not in known}
     return {
         "source": data.fit.get("source", ""),
@@ -408,8 +473,27 @@ def _validation(data: RunData) -> dict[str, Any] | None:
         else np.full(err.shape, np.nan)
     )
     good = ok & np.isfinite(err)
+    extra = [
+        {
+            "name": k,
+            "units": str(val[k].attrs.get("units", "")),
+            "long_name": str(val[k].attrs.get("long_name", "")),
+        }
+        for k in keys
+        if k not in VALIDATION_COLUMNS
+        and k in val.data_vars
+        and np.issubdtype(val[k].dtype, np.number)
+    ]
     return {
         "rows": rows,
+        "extra": extra,
+        "attrs": [
+            {"name": k, "value": v}
+            for k, v in val.attrs.items()
+            if k not in ("config", "vtu_files", "fem_geometry")
+        ],
+        "half_model": bool(int(val.attrs.get("half_model", 0))),
+        "cause": findings.fem_cause(data),
         "n": len(rows),
         "converged": int(ok.sum()),
         "max_error": float(err[good].max()) if good.any() else None,
@@ -420,8 +504,11 @@ def _validation(data: RunData) -> dict[str, Any] | None:
     }
 
 
-def _renders(data: RunData, out: Path, fe_index: int) -> tuple[list[FigureEntry], list[str]]:
+def _renders(
+    data: RunData, out: Path, fe_index: int, formats: tuple[str, ...]
+) -> tuple[list[FigureEntry], list[str]]:
     """PyVista renders; a failing render is reported on the page instead of the picture."""
+    others = tuple(f for f in formats if f != "png")
     entries: list[FigureEntry] = []
     errors: list[str] = []
     fe = float(data.workspace["Fe"].values[fe_index])
@@ -429,7 +516,7 @@ def _renders(data: RunData, out: Path, fe_index: int) -> tuple[list[FigureEntry]
         errors.append("No rod render: workspace.nc has no centerline.")
     else:
         try:
-            render3d.rod_family(data, out / "render_rods.png", fe_index)
+            render3d.rod_family(data, out / "render_rods.png", fe_index, formats=others)
             entries.append(
                 FigureEntry(
                     "render_rods.png",
@@ -437,6 +524,8 @@ def _renders(data: RunData, out: Path, fe_index: int) -> tuple[list[FigureEntry]
                     f"Centrelines of workspace.nc at Fe = {fe:.3g} N drawn as tubes coloured by "
                     "Fc (tube radius for visibility, not to scale); grey spheres are the tips of "
                     "every case; red tubes did not converge.",
+                    others,
+                    RENDER_WIDTH,
                 )
             )
         except (RuntimeError, OSError, ImportError, ValueError) as exc:
@@ -449,15 +538,84 @@ def _renders(data: RunData, out: Path, fe_index: int) -> tuple[list[FigureEntry]
         vtu, point = data.vtu_files[k], data.vtu_points[k]
         name = f"render_fem_{k}.png"
         try:
-            caption = render3d.fem_module(data, vtu, out / name, point)
+            caption = render3d.fem_module(data, vtu, out / name, point, formats=others)
         except (RuntimeError, OSError, ImportError, ValueError) as exc:
             errors.append(f"FEM render of {vtu.name} failed: {exc}")
             continue
         status = "" if _point_converged(data, k) else " This FEM point did NOT converge."
         entries.append(
-            FigureEntry(name, f"FEM module {vtu.name} (3D render)", f"{caption}.{status}")
+            FigureEntry(
+                name,
+                f"FEM module {vtu.name} (3D render)",
+                f"{caption}.{status}",
+                others,
+                RENDER_WIDTH,
+            )
         )
     return entries, errors
+
+
+def _vtu_exports(data: RunData, out: Path) -> tuple[list[dict[str, Any]], list[str]]:
+    """Copies of the FEM meshes with reference points (``fem_point_XX.vtu``) in the report.
+
+    Returns the rows of the files table (source, copy, what the source stores, field, load)
+    and the messages of meshes that could not be copied.
+    """
+    rows: list[dict[str, Any]] = []
+    errors: list[str] = []
+    for vtu, point in zip(data.vtu_files, data.vtu_points, strict=True):
+        name = f"fem_{vtu.stem}.vtu"
+        try:
+            info = render3d.write_reference_vtu(data, vtu, out / name)
+        except (RuntimeError, OSError, ImportError, ValueError) as exc:
+            errors.append(f"{vtu.name} not copied: {exc}")
+            continue
+        loads = ""
+        if point is not None and data.validation is not None:
+            loads = (
+                f"Fe = {float(data.validation['Fe'].values[point]):.3g} N, "
+                f"Fc = {float(data.validation['Fc'].values[point]):.3g} N"
+            )
+        rows.append(
+            {
+                "source": vtu.relative_to(data.run_dir).as_posix(),
+                "file": name,
+                "stored": info["stored"],
+                "field": info["field"],
+                "loads": loads,
+                "size": (out / name).stat().st_size,
+            }
+        )
+    return rows, errors
+
+
+def _dynamics(data: RunData) -> dict[str, Any] | None:
+    """Variables and final values of ``trajectory.nc``, when the run has one."""
+    traj = data.trajectory
+    if traj is None:
+        return None
+    time = traj["time"].values.astype(float)
+    rows = []
+    for name, var in traj.data_vars.items():
+        final = None
+        if var.dims == ("time",) and np.issubdtype(var.dtype, np.number):
+            final = float(var.values[-1])
+        rows.append(
+            {
+                "name": str(name),
+                "dims": ", ".join(str(d) for d in var.dims),
+                "units": str(var.attrs.get("units", "")),
+                "long_name": str(var.attrs.get("long_name", "")),
+                "final": final,
+            }
+        )
+    return {
+        "samples": int(time.size),
+        "start": float(time.min()) if time.size else None,
+        "end": float(time.max()) if time.size else None,
+        "rows": rows,
+        "attrs": [{"name": k, "value": v} for k, v in traj.attrs.items() if k != "config"],
+    }
 
 
 def _point_load(data: RunData, k: int) -> float:
@@ -482,32 +640,67 @@ def _add_figure(
     name: str,
     title: str,
     caption: str,
-    draw: Callable[[Path], None],
+    draw: Callable[[], Figure],
+    formats: tuple[str, ...],
 ) -> None:
-    """Write one figure with ``draw`` and describe it under its name.
+    """Draw one figure, write it in ``formats`` and describe it under its name.
 
     Parameters
     ----------
     entries : dict of str to FigureEntry
         The figures written so far; ``entries[name]`` is set.
     out : Path
-        Report folder; the figure is written to ``out / f"{name}.png"``.
+        Report folder; the figure is written to ``out / f"{name}.png"`` (and ``.svg``,
+        ``.pdf`` beside it).
     name : str
-        Name of the figure, also the stem of its PNG file.
+        Name of the figure, also the stem of its files.
     title : str
         Heading shown above the picture.
     caption : str
         What the picture shows.
     draw : callable
-        Writes the figure to the path it is given.
+        Returns the figure.
+    formats : tuple of str
+        Formats written (:data:`reports.figures.FORMATS`; PNG always, for the page).
     """
     file = f"{name}.png"
-    draw(out / file)
-    entries[name] = FigureEntry(file, title, caption)
+    figures.save(draw(), out / file, ("png", *(f for f in formats if f != "png")))
+    width = round(png_size(out / file)[0] * CSS_PX_PER_INCH / figures.DPI)
+    entries[name] = FigureEntry(
+        file, title, caption, tuple(f for f in formats if f != "png"), width
+    )
 
 
-def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
-    """Write the matplotlib figures and describe them."""
+CSS_PX_PER_INCH = 120
+"""CSS pixels per inch of a figure on the page: 1.25 times its printed size, so that its 9 pt
+text reads like the page's own (PNG at 200 dpi stays sharp on high-density screens)."""
+
+RENDER_WIDTH = 560
+"""Width of a 3D render on the page [CSS px] (its PNG is larger, for zooming and print)."""
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    """Width and height [pixels] of a PNG, from its IHDR chunk (PNG spec, 11.2.2).
+
+    Parameters
+    ----------
+    path : Path
+        A PNG file.
+
+    Returns
+    -------
+    tuple of int
+    """
+    with open(path, "rb") as handle:
+        head = handle.read(24)
+    width, height = struct.unpack(">II", head[16:24])
+    return int(width), int(height)
+
+
+def _figures(
+    data: RunData, out: Path, fe_index: int, formats: tuple[str, ...]
+) -> dict[str, FigureEntry]:
+    """Write the matplotlib figures in ``formats`` and describe them."""
     fe = float(data.workspace["Fe"].values[fe_index])
     entries: dict[str, FigureEntry] = {}
     geometry = figures.robot_geometry(data)
@@ -518,40 +711,53 @@ def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
             "robot",
             "The module",
             "Drawn to scale: chamber positions from workspace.nc chamber_positions (section "
-            "frame), bore and tube radii and length from the config; chamber 1 (red) carries Fc.",
+            "frame), bore and tube radii and length from the config; chamber 1 (labelled in "
+            "vermillion) carries Fc.",
             partial(figures.robot_sketch, geometry),
+            formats,
         )
     what = (
         "positions (workspace.nc x, z)"
         if tip_xz(data)[2]
         else "displacements (workspace.nc ux, uz: the file has no x, z)"
     )
-    plots: list[tuple[bool, str, str, str, Callable[[RunData, Path], None]]] = [
+    study = " Dashed black: the study's polynomials (Tables 1–2) on lines of constant Fe."
+    plots: list[tuple[bool, str, str, str, Callable[[RunData], Figure]]] = [
         (
             "centerline" in data.workspace,
             "centerlines",
             "Centrelines at one tip load (study Fig. 4A)",
             f"Deformed centrelines (workspace.nc centerline) at Fe = {fe:.3g} N for every Fc, "
-            "in the x–z plane; red circles mark the tips; dashed grey lines did not converge.",
+            "in the x–z plane; circles mark the tips; dashed grey lines did not converge.",
             partial(figures.centerlines, fe_index=fe_index),
         ),
         (
             True,
             "workspace",
             "Tip workspace (study Fig. 4B)",
-            f"Tip {what}; each line is one tip load Fe, the points along it "
-            "are the chamber forces Fc; red crosses did not converge.",
+            f"Tip {what}. Coloured lines: constant tip load Fe, Fc increasing to the right "
+            "(as in the study); grey lines: constant chamber force Fc, labelled in N at the "
+            "largest Fe." + (study if data.study else "") + " Crosses: not converged.",
             figures.workspace_lines,
+        ),
+        (
+            bool(data.study),
+            "study_difference",
+            "The study's polynomials minus our rod",
+            "Tables 1 (x) and 2 (z) of the study evaluated on our grid minus our rod "
+            "(workspace.nc x and uz), in mm; contours labelled in mm, the bold one is zero.",
+            figures.study_differences,
         ),
         (
             stability_grids(data) is not None,
             "stability",
             "Stability map",
             "Colour: stability margin of each case (workspace.nc stability_margin, lowest "
-            "eigenvalue of the tangent stiffness in units of EI/L²; below 0 unstable). Black "
-            "circles: converged but unstable (stable = 0); red crosses: not converged. The black "
-            "line with markers is critical_Fe, the first tip load along the load path at that "
-            "Fc where stability is lost, marked by its critical_kind.",
+            "eigenvalue of the tangent stiffness in units of EI/L²; below 0 unstable; the "
+            "dashed line is margin 0 when the map crosses it). Open circles: converged but "
+            "unstable (stable = 0); crosses: not converged. The black line with markers is "
+            "critical_Fe, the first tip load along the load path at that Fc where stability "
+            "is lost, marked by its critical_kind.",
             figures.stability_map,
         ),
         (
@@ -559,15 +765,15 @@ def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
             "surfaces",
             "Fitted surfaces and rod data (study Fig. 5)",
             "Surfaces: the polynomials of fit.json (pipelines.surrogate.PolynomialSurrogate); "
-            "blue points: rod data of workspace.nc.",
+            "blue points: rod data of workspace.nc"
+            + ("; black wireframe: the study's Tables 1–2." if data.study else "."),
             figures.surfaces,
         ),
         (
             data.fit is not None,
             "cv",
             "Cross-validation error against order",
-            "Cross-validation RMSE of each order tried (fit.json cv); the star marks the order "
-            "used.",
+            "Leave-one-out RMSE of each order tried (fit.json cv); the star marks the order used.",
             figures.cv_curves,
         ),
         (
@@ -584,8 +790,8 @@ def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
             data.validation is not None,
             "validation_map",
             "Rod vs FEM tip error",
-            "Tip error |u_FEM − u_rod| at each validation point over (Fe, Fc); red squares did "
-            "not converge (their error is at a reduced load).",
+            "Tip error |u_FEM − u_rod| in mm at each validation point over (Fe, Fc); "
+            "squares with a thick edge did not converge (their error is at a reduced load).",
             figures.validation_map,
         ),
         (
@@ -596,10 +802,18 @@ def _figures(data: RunData, out: Path, fe_index: int) -> dict[str, FigureEntry]:
             "workspace of workspace.nc.",
             figures.validation_tips,
         ),
+        (
+            data.trajectory is not None
+            and any(n in data.trajectory for n in figures.TRAJECTORY_TIP),
+            "trajectory",
+            "Tip against time (study Fig. 3)",
+            "Tip coordinates of trajectory.nc against time, and its energies when recorded.",
+            figures.trajectory_tip,
+        ),
     ]
     for wanted, name, title, caption, plot in plots:
         if wanted:
-            _add_figure(entries, out, name, title, caption, partial(plot, data))
+            _add_figure(entries, out, name, title, caption, partial(plot, data), formats)
     return entries
 
 
@@ -608,6 +822,7 @@ def page_context(
     figs: dict[str, FigureEntry],
     renders: list[FigureEntry],
     render_errors: list[str],
+    vtu: tuple[list[dict[str, Any]], list[str]] = ([], []),
 ) -> dict[str, Any]:
     """Gather every value the page shows.
 
@@ -621,6 +836,8 @@ def page_context(
         The 3D renders.
     render_errors : list of str
         Messages of renders that failed.
+    vtu : tuple of (list of dict, list of str), optional
+        Rows of the reference-configuration mesh copies and messages of failed copies.
 
     Returns
     -------
@@ -628,28 +845,47 @@ def page_context(
         Template variables of ``index.html``.
     """
     ws = data.workspace
+    stability = _stability(data)
+    comparison = findings.study_comparison(data)
+    cause = findings.fem_cause(data)
+    cards = [
+        findings.surrogate_finding(data),
+        findings.study_finding(data, comparison),
+        findings.fem_finding(data, cause),
+        findings.stability_finding(stability),
+        findings.dynamics_finding(data),
+    ]
+    environment = _environment(data)
     return {
         "title": str(ws.attrs.get("title", "") or "softreach run"),
         "run_name": data.run_dir.resolve().name,
+        "built": environment["date"],
         "sliced": [{"name": k, "value": v} for k, v in data.sliced.items()],
-        "versions": _versions(data),
+        "summary": {
+            "computed": findings.computed(data),
+            "findings": [c for c in cards if c is not None],
+        },
+        "assumptions": findings.assumptions(data),
+        "study": comparison,
+        "environment": environment,
         "robot": _robot(data),
-        "robot_config": _flatten(data.config["robot"], "robot")
-        if isinstance(data.config.get("robot"), dict)
-        else [],
         "grid": _grid(data),
         "config_sections": _config_sections(data.config),
-        "config_json": json.dumps(data.config, indent=2, sort_keys=False),
         "solver": _solver(data),
         "timings": _timings(data),
         "convergence": _convergence(data),
         "cases": _cases(data),
-        "stability": _stability(data),
+        "stability": stability,
         "figs": figs,
         "fit": _fit(data),
         "validation": _validation(data),
+        "dynamics": _dynamics(data),
         "renders": renders,
         "render_errors": render_errors,
+        "vtu_rows": vtu[0],
+        "vtu_errors": vtu[1],
+        "has_config_json": bool(data.config),
+        "dpi": figures.DPI,
     }
 
 
@@ -664,11 +900,15 @@ def _replace_dir(new: Path, target: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-def build_report(run_dir: Path, *, render_3d: bool = True) -> Path:
-    """Write ``run_dir/report/index.html`` with its PNG figures beside it.
+def build_report(
+    run_dir: Path, *, render_3d: bool = True, formats: tuple[str, ...] = figures.FORMATS
+) -> Path:
+    """Write ``run_dir/report/index.html`` with its figures and files beside it.
 
-    The page is self-contained (relative image links, no scripts, no network) and is put in
-    place only when complete: it is built in a temporary folder that replaces ``report/``.
+    The page is self-contained (relative links, no scripts, no network) and is put in place
+    only when complete: it is built in a temporary folder that replaces ``report/``. Beside
+    it: every figure as PNG, SVG and PDF, ``coefficients.csv``, ``config.json`` and, with
+    ``render_3d``, the FEM meshes in the reference configuration (``fem_point_XX.vtu``).
 
     Parameters
     ----------
@@ -676,7 +916,10 @@ def build_report(run_dir: Path, *, render_3d: bool = True) -> Path:
         Run folder with ``workspace.nc`` and optionally ``fit.json``, ``validation.nc`` and the
         ``.vtu`` files listed there.
     render_3d : bool, optional
-        Make the PyVista renders (default True).
+        Make the PyVista renders and the reference-configuration mesh copies (default True).
+    formats : tuple of str, optional
+        Formats of every figure, some of :data:`reports.figures.FORMATS` (default all); the
+        PNG is always written, for the page.
 
     Returns
     -------
@@ -690,17 +933,32 @@ def build_report(run_dir: Path, *, render_3d: bool = True) -> Path:
     """
     run_dir = Path(run_dir)
     data = load_run(run_dir)
-    tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=run_dir))
-    tmp.chmod(0o755)
+    tmp = _new_folder(run_dir, ".report-")
     try:
         fe_index = figures.pick_fe_index(data)
-        figs = _figures(data, tmp, fe_index)
+        figs = _figures(data, tmp, fe_index, formats)
         if (run_dir / "coefficients.csv").is_file():
             shutil.copyfile(run_dir / "coefficients.csv", tmp / "coefficients.csv")
-        renders, errors = _renders(data, tmp, fe_index) if render_3d else ([], [])
-        html = render_page(page_context(data, figs, renders, errors))
+        if data.config:
+            (tmp / "config.json").write_text(json.dumps(data.config, indent=2) + "\n")
+        renders, errors = _renders(data, tmp, fe_index, formats) if render_3d else ([], [])
+        vtu = _vtu_exports(data, tmp) if render_3d else ([], [])
+        html = render_page(page_context(data, figs, renders, errors, vtu))
         (tmp / "index.html").write_text(html, encoding="utf-8")
         _replace_dir(tmp, run_dir / "report")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return run_dir / "report" / "index.html"
+
+
+def _new_folder(parent: Path, prefix: str) -> Path:
+    """A new, uniquely named folder in ``parent`` with the mode ``mkdir`` gives under the
+    umask (0755 under 022: the report is as readable as any folder the user makes), unlike
+    ``tempfile.mkdtemp``'s private 0700."""
+    while True:
+        path = parent / f"{prefix}{os.getpid()}-{secrets.token_hex(4)}"
+        try:
+            path.mkdir()
+        except FileExistsError:
+            continue
+        return path

@@ -43,6 +43,12 @@ VALIDATION_VARS = (
 )
 """Variables of ``validation.nc`` that the report cannot do without."""
 
+STUDY_OUTPUTS = {"x": 1, "z": 2}
+"""The study's polynomials in the ``study`` block of ``fit.json``, with their table number."""
+
+TRAJECTORY = "trajectory.nc"
+"""Optional result of ``softreach simulate`` (damped dynamics over the dimension ``time``)."""
+
 
 @dataclass
 class RunData:
@@ -75,6 +81,14 @@ class RunData:
         Swept dimensions beyond Fe and Fc, each reduced to its first value (name to value).
     surrogates : dict of str to PolynomialSurrogate
         The polynomial of each output of ``fit.json`` (empty without a fit).
+    study : dict of str to PolynomialSurrogate
+        The study's Tables 1-2 polynomials (``"x"``, ``"z"``) from the ``study`` block of
+        ``fit.json`` (empty when the block is absent).
+    study_ours : dict of str to PolynomialSurrogate
+        Our own order-3 polynomials of the same block (``"x"``, ``"z"``; an entry is absent
+        when the block has none).
+    trajectory : xarray.Dataset or None
+        Contents of ``trajectory.nc`` (dynamics over ``time``), or None when absent.
     """
 
     run_dir: Path
@@ -88,6 +102,15 @@ class RunData:
     refused_vtu: list[str] = field(default_factory=list)
     sliced: dict[str, object] = field(default_factory=dict)
     surrogates: dict[str, PolynomialSurrogate] = field(default_factory=dict)
+    study: dict[str, PolynomialSurrogate] = field(default_factory=dict)
+    study_ours: dict[str, PolynomialSurrogate] = field(default_factory=dict)
+    trajectory: xr.Dataset | None = None
+
+    @property
+    def study_block(self) -> dict[str, Any] | None:
+        """The ``study`` block of ``fit.json`` (schema in CONTRACTS.md), or None."""
+        block = self.fit.get("study") if self.fit is not None else None
+        return block if isinstance(block, dict) and self.study else None
 
 
 def inside_run(run_dir: Path, entry: object) -> Path | None:
@@ -198,13 +221,103 @@ def fit_surrogates(fit: dict[str, Any]) -> dict[str, PolynomialSurrogate]:
     return surrogates
 
 
+def _interval_scaling(block: dict[str, Any]) -> dict[str, Any]:
+    """The ``scaling`` entry of a fit.json dict equivalent to the block's ``interval``."""
+    interval = block.get("interval")
+    scaling: dict[str, Any] = {}
+    for name in ("Fe", "Fc"):
+        bounds = interval.get(name) if isinstance(interval, dict) else None
+        ok = (
+            isinstance(bounds, list)
+            and len(bounds) == 2
+            and all(_finite(b) for b in bounds)
+            and bounds[1] > bounds[0]
+        )
+        if not ok:
+            raise ReportError(f"fit.json study.interval.{name}", bounds, "[low, high] in N")
+        scaling[name] = {
+            "center": 0.5 * (bounds[0] + bounds[1]),
+            "half_range": 0.5 * (bounds[1] - bounds[0]),
+        }
+    return scaling
+
+
+def study_surrogates(
+    fit: dict[str, Any],
+) -> tuple[dict[str, PolynomialSurrogate], dict[str, PolynomialSurrogate]]:
+    """Rebuild the polynomials of the ``study`` block of a ``fit.json`` dict.
+
+    Parameters
+    ----------
+    fit : dict
+        ``fit.json`` content; without a ``study`` block nothing is rebuilt.
+
+    Returns
+    -------
+    study, ours : dict of str to PolynomialSurrogate
+        The study's Tables 1-2 (``"x"``, ``"z"``) and our own cubic of the same cases (an
+        output is left out of ``ours`` when the block has none); both evaluate in metres at
+        ``Fe, Fc`` in newtons.
+
+    Raises
+    ------
+    ReportError
+        If the block's ``interval`` is not two increasing finite bounds per force, or an
+        output's coefficients are not 10 finite numbers (a cubic in Eq. (14) order).
+
+    Examples
+    --------
+    >>> table_1 = [0.00053, -0.001239, 0.00431, 0.0005059, -0.0008825,
+    ...            -1.349e-5, -5.366e-5, 6.66e-5, 4.519e-6, -5.082e-7]
+    >>> block = {"interval": {"Fe": [0.0, 6.0], "Fc": [0.0, 10.0]},
+    ...          "outputs": {"x": {"coefficients": table_1, "ours": None},
+    ...                      "z": {"coefficients": [0.0] * 10, "ours": None}}}
+    >>> study, ours = study_surrogates({"study": block})
+    >>> round(float(study["x"](0.0, 1.0)), 10), sorted(ours)   # c0 + c2 + c5 + c9 [m]
+    (0.0048260018, [])
+    """
+    block = fit.get("study")
+    if block is None:
+        return {}, {}
+    if not isinstance(block, dict) or not isinstance(block.get("outputs"), dict):
+        raise ReportError("fit.json study", str(block)[:60], "the study block of CONTRACTS.md")
+    scaling = _interval_scaling(block)
+    study: dict[str, PolynomialSurrogate] = {}
+    ours: dict[str, PolynomialSurrogate] = {}
+    for name in STUDY_OUTPUTS:
+        out = block["outputs"].get(name)
+        if not isinstance(out, dict):
+            raise ReportError(f"fit.json study.outputs.{name}", out, "an object (CONTRACTS.md)")
+        own = out.get("ours")
+        for target, key, coefs in (
+            (study, f"study.outputs.{name}.coefficients", out.get("coefficients")),
+            (
+                ours,
+                f"study.outputs.{name}.ours.coefficients",
+                own.get("coefficients") if isinstance(own, dict) else None,
+            ),
+        ):
+            if coefs is None and target is ours:
+                continue
+            if not (
+                isinstance(coefs, list)
+                and len(coefs) == n_terms(3)
+                and all(_finite(c) for c in coefs)
+            ):
+                raise ReportError(f"fit.json {key}", coefs, "10 finite numbers (a cubic)")
+            fake = {"scaling": scaling, "outputs": {name: {"order": 3, "coefficients": coefs}}}
+            target[name] = surrogate_from_fit(fake, name)
+    return study, ours
+
+
 def load_run(run_dir: Path) -> RunData:
     """Read the result files of ``run_dir``.
 
     Parameters
     ----------
     run_dir : Path
-        A run folder holding ``workspace.nc`` and optionally ``fit.json`` and ``validation.nc``.
+        A run folder holding ``workspace.nc`` and optionally ``fit.json``, ``validation.nc``
+        and ``trajectory.nc``.
 
     Returns
     -------
@@ -215,7 +328,7 @@ def load_run(run_dir: Path) -> RunData:
     ------
     ReportError
         If ``workspace.nc`` is missing, unreadable or lacks a variable the report needs, or if
-        ``fit.json`` or ``validation.nc`` exist but cannot be read.
+        ``fit.json``, ``validation.nc`` or ``trajectory.nc`` exist but cannot be read.
     """
     run_dir = Path(run_dir)
     ws_path = run_dir / "workspace.nc"
@@ -263,6 +376,19 @@ def load_run(run_dir: Path) -> RunData:
         if not isinstance(data.fit, dict) or not isinstance(data.fit.get("outputs"), dict):
             raise ReportError(str(fit_path), "no 'outputs' object", "fit.json as in CONTRACTS.md")
         data.surrogates = fit_surrogates(data.fit)
+        data.study, data.study_ours = study_surrogates(data.fit)
+
+    trajectory_path = run_dir / TRAJECTORY
+    if trajectory_path.is_file():
+        try:
+            with xr.open_dataset(trajectory_path) as ds:
+                data.trajectory = ds.load()
+        except (OSError, ValueError) as exc:
+            raise ReportError(str(trajectory_path), "unreadable", f"a netCDF file ({exc})") from exc
+        if "time" not in data.trajectory.dims:
+            raise ReportError(
+                f"{TRAJECTORY} dims", tuple(data.trajectory.dims), "a dimension 'time' (s)"
+            )
 
     val_path = run_dir / "validation.nc"
     if val_path.is_file():
@@ -288,8 +414,11 @@ def load_run(run_dir: Path) -> RunData:
         for index, rel in enumerate(listed):
             path = inside_run(run_dir, rel)
             if path is None:
-                warnings.warn(f"validation.nc vtu_files entry {str(rel)!r} lies outside the run "
-                              f"folder {run_dir}: not opened", stacklevel=2)
+                warnings.warn(
+                    f"validation.nc vtu_files entry {str(rel)!r} lies outside the run "
+                    f"folder {run_dir}: not opened",
+                    stacklevel=2,
+                )
                 data.refused_vtu.append(str(rel))
                 data.missing_vtu.append(f"{rel} (outside the run folder, not opened)")
             elif path.is_file():
@@ -556,3 +685,49 @@ def stability_grids(data: RunData) -> StabilityGrids | None:
         failed=~converged,
         critical=critical,
     )
+
+
+def study_target(data: RunData, name: str) -> tuple[np.ndarray, str]:
+    """The workspace quantity a study polynomial is compared with, on the (Fe, Fc) grid.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+    name : str
+        ``"x"`` (Table 1: the tip's horizontal coordinate, ``ux`` when the file has no ``x``)
+        or ``"z"`` (Table 2: the tip's vertical displacement ``uz``).
+
+    Returns
+    -------
+    values : numpy.ndarray
+        Shape (nFe, nFc) [m].
+    variable : str
+        The workspace variable used.
+    """
+    if name == "x":
+        variable = "x" if "x" in data.workspace else "ux"
+    else:
+        variable = "uz"
+    return output_on_grid(data, variable), variable
+
+
+def study_difference(data: RunData, name: str) -> np.ndarray:
+    """The study's polynomial minus our rod on the workspace grid, NaN where not converged.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; ``data.study`` must hold ``name``.
+    name : str
+        ``"x"`` or ``"z"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (nFe, nFc) [m].
+    """
+    grid = grid_values(data)
+    values, _ = study_target(data, name)
+    diff = data.study[name](grid["Fe"], grid["Fc"]) - values
+    return np.where(converged_grid(data), diff, np.nan)

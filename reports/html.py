@@ -111,6 +111,31 @@ def sci(value: object, digits: int = 4) -> Markup:
     return Markup(f"{mantissa}·10<sup>{int(exponent)}</sup>".replace("-", "−"))
 
 
+def term_label(term: str) -> str:
+    """Readable monomial of Eq. (14): ``Fe^2*Fc`` becomes ``Fe²·Fc``.
+
+    Parameters
+    ----------
+    term : str
+        A term name of ``fit.json`` (``1``, ``Fe``, ``Fe^2*Fc``, ...).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> term_label("Fe^2*Fc"), term_label("1")
+    ('Fe²·Fc', '1')
+    """
+    superscripts = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
+    parts = []
+    for factor in term.split("*"):
+        base, _, power = factor.partition("^")
+        parts.append(base.strip() + power.strip().translate(superscripts))
+    return "·".join(parts)
+
+
 def environment() -> Environment:
     """The Jinja2 environment of the report: autoescape on, strict undefined variables.
 
@@ -126,7 +151,7 @@ def environment() -> Environment:
         trim_blocks=True,
         lstrip_blocks=True,
     )
-    env.filters.update(num=num, mm=mm, sci=sci)
+    env.filters.update(num=num, mm=mm, sci=sci, term=term_label)
     return env
 
 

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from reports.data import RunData, centerlines_at, inside_run
+from reports.figures import COLOUR_MAPS, raster_formats
 
 MM = 1e3
 WINDOW = (900, 1100)
@@ -54,13 +55,19 @@ def _finish(
     The camera looks from ``view`` (mostly −y: x to the right, z up, turned a little to show
     depth) with a parallel projection fitted to the scene.
     """
+    xmin, xmax, ymin, ymax, zmin, zmax = plotter.bounds
+    axes = [
+        round_bounds(lo, hi, count)
+        for lo, hi, count in ((xmin, xmax, 4), (ymin, ymax, 3), (zmin, zmax, 6))
+    ]
     plotter.show_bounds(
+        bounds=[b for lo, hi, _ in axes for b in (lo, hi)],
         grid="back",
         location="outer",
         fmt="%.0f",
-        n_xlabels=4,
-        n_ylabels=2,
-        n_zlabels=6,
+        n_xlabels=axes[0][2],
+        n_ylabels=axes[1][2],
+        n_zlabels=axes[2][2],
         xtitle="x [mm]",
         ytitle="y [mm]",
         ztitle="z [mm]",
@@ -81,12 +88,57 @@ def _finish(
     plotter.screenshot(str(path))
 
 
+ROUND_STEPS = (1.0, 2.0, 2.5, 5.0, 10.0)
+"""Tick spacings allowed, times a power of ten."""
+
+
+def round_bounds(low: float, high: float, count: int) -> tuple[float, float, int]:
+    """Axis bounds at round ticks covering [low, high] with about ``count`` labels.
+
+    Parameters
+    ----------
+    low, high : float
+        Data range (any units).
+    count : int
+        Wanted number of labels (at least 2).
+
+    Returns
+    -------
+    low, high : float
+        Multiples of the chosen spacing, ``low <= data <= high``.
+    labels : int
+        Number of labels from ``low`` to ``high`` at that spacing.
+
+    Examples
+    --------
+    >>> round_bounds(-123.4, 0.0, 6)
+    (-125.0, 0.0, 6)
+    >>> round_bounds(-19.8, 57.6, 4)
+    (-20.0, 60.0, 5)
+    """
+    span = max(high - low, 1e-12)
+    power = 10.0 ** np.floor(np.log10(span / max(count - 1, 1)))
+    best: tuple[float, float, float, int] | None = None
+    for step in (k * power * scale for scale in (0.1, 1.0, 10.0) for k in ROUND_STEPS):
+        lo = float(np.floor(low / step + 1e-9) * step)
+        hi = float(np.ceil(high / step - 1e-9) * step)
+        labels = int(round((hi - lo) / step)) + 1
+        # as many labels as asked, and bounds as close to the data as they can be
+        score = abs(labels - count) + 2.0 * ((hi - lo) / span - 1.0)
+        if best is None or score < best[0]:
+            best = (score, lo + 0.0, hi + 0.0, labels)
+    assert best is not None
+    return best[1], best[2], best[3]
+
+
 def _tube(pv: Any, points_mm: np.ndarray, radius: float) -> Any:
     """A tube along a polyline given in millimetres."""
     return pv.lines_from_points(points_mm).tube(radius=radius, n_sides=16, capping=True)
 
 
-def rod_family(data: RunData, path: Path, fe_index: int) -> None:
+def rod_family(
+    data: RunData, path: Path, fe_index: int, *, formats: tuple[str, ...] = ("svg", "pdf")
+) -> None:
     """Render the deformed rods of one tip load, every chamber force, as tubes coloured by Fc.
 
     Tips of every other case are drawn as small grey spheres to show the whole workspace;
@@ -97,9 +149,11 @@ def rod_family(data: RunData, path: Path, fe_index: int) -> None:
     data : RunData
         The loaded run; the tubes follow its ``centerline`` variable.
     path : Path
-        PNG to write.
+        PNG to write (SVG and PDF companions beside it).
     fe_index : int
         Index of the tip load into the ``Fe`` coordinate.
+    formats : tuple of str, optional
+        Companion formats of the PNG (:func:`reports.figures.raster_formats`).
     """
     pv = pyvista_offscreen()
     ws = data.workspace
@@ -123,7 +177,7 @@ def rod_family(data: RunData, path: Path, fe_index: int) -> None:
             plotter.add_mesh(
                 pv.merge(tubes),
                 scalars="Fc [N]",
-                cmap="viridis",
+                cmap=COLOUR_MAPS["fc"],
                 smooth_shading=True,
                 clim=(fc.min(), fc.max()),
                 scalar_bar_args={
@@ -154,6 +208,7 @@ def rod_family(data: RunData, path: Path, fe_index: int) -> None:
         )
     finally:
         plotter.close()
+    raster_formats(path, formats)
 
 
 def _displacement(mesh: Any) -> str | None:
@@ -211,8 +266,141 @@ def reference_and_deformed(
     return points, points + displacement, False
 
 
-def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
+MIRROR_Y = np.array([1.0, -1.0, 1.0])
+"""Reflection across the plane y = 0 (the symmetry plane of a half model)."""
+
+
+def is_half_model(data: RunData, points: np.ndarray) -> bool:
+    """Whether a FEM mesh is the half model cut along y = 0.
+
+    ``validation.nc`` says so in its ``half_model`` attribute; without it, a mesh lying on
+    one side of y = 0 (to 1e-6 of its length) is taken as a half model.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+    points : numpy.ndarray
+        Mesh points [m], shape (n, 3).
+
+    Returns
+    -------
+    bool
+    """
+    if data.validation is not None and "half_model" in data.validation.attrs:
+        return bool(int(data.validation.attrs["half_model"]))
+    tol = 1e-6 * float(np.ptp(points[:, 2]))
+    return bool(points[:, 1].max() <= tol or points[:, 1].min() >= -tol)
+
+
+def mirrored(pv: Any, mesh: Any, vectors: tuple[str, ...]) -> Any:
+    """``mesh`` merged with its reflection across y = 0: the full module of a half model.
+
+    Parameters
+    ----------
+    pv : module
+        PyVista.
+    mesh : pyvista.DataSet
+        A surface or volume mesh on one side of y = 0.
+    vectors : tuple of str
+        Point arrays that are vectors: their y component changes sign in the reflection.
+
+    Returns
+    -------
+    pyvista.DataSet
+        Both halves, point data carried over.
+    """
+    other = mesh.copy()
+    other.points = np.asarray(mesh.points) * MIRROR_Y
+    for name in vectors:
+        if name in other.point_data:
+            other.point_data[name] = np.asarray(mesh.point_data[name]) * MIRROR_Y
+    return pv.merge([mesh, other])
+
+
+def vtu_configuration(vtu: Path) -> dict[str, Any]:
+    """What a FEM ``.vtu`` file stores: its displacement field and which configuration its
+    points are in.
+
+    Parameters
+    ----------
+    vtu : Path
+        A FEM result mesh.
+
+    Returns
+    -------
+    dict
+        ``field`` (name of the displacement point array, or None) and ``stored`` (``"deformed"``,
+        ``"reference"`` or ``"unknown"`` without a displacement field).
+    """
+    pv = pyvista_offscreen()
+    mesh = pv.read(str(vtu))
+    if isinstance(mesh, pv.MultiBlock):
+        mesh = mesh.combine()
+    name = _displacement(mesh)
+    if name is None:
+        return {"field": None, "stored": "unknown"}
+    points = np.asarray(mesh.points, dtype=float)
+    _, _, deformed = reference_and_deformed(points, np.asarray(mesh.point_data[name], float))
+    return {"field": name, "stored": "deformed" if deformed else "reference"}
+
+
+def write_reference_vtu(data: RunData, vtu: Path, target: Path) -> dict[str, Any]:
+    """Write ``vtu`` with its points in the reference (undeformed) configuration.
+
+    ParaView's *Warp By Vector* adds the displacement to the points: on this file it gives
+    the deformed module once (on a file that already stores deformed points it would deform
+    twice). Every point and cell array of the source is kept.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run (``vtu`` must lie inside its folder).
+    vtu : Path
+        Source mesh with a displacement point field.
+    target : Path
+        File to write (VTK XML unstructured grid, binary).
+
+    Returns
+    -------
+    dict
+        ``field`` (displacement array name) and ``stored`` (what the source held:
+        ``"deformed"`` or ``"reference"``).
+
+    Raises
+    ------
+    ValueError
+        If ``vtu`` lies outside the run folder or has no displacement field.
+    """
+    if inside_run(data.run_dir, Path(vtu).resolve()) is None:
+        raise ValueError(f"{vtu} lies outside the run folder {data.run_dir}: not opened")
+    pv = pyvista_offscreen()
+    mesh = pv.read(str(vtu))
+    if isinstance(mesh, pv.MultiBlock):
+        mesh = mesh.combine()
+    name = _displacement(mesh)
+    if name is None:
+        raise ValueError(f"{vtu.name} has no displacement point field")
+    points = np.asarray(mesh.points, dtype=float)
+    u = np.asarray(mesh.point_data[name], dtype=float)
+    reference, _, deformed = reference_and_deformed(points, u)
+    mesh.points = reference
+    mesh.save(str(target), binary=True)
+    return {"field": name, "stored": "deformed" if deformed else "reference"}
+
+
+def fem_module(
+    data: RunData,
+    vtu: Path,
+    path: Path,
+    point: int | None,
+    *,
+    formats: tuple[str, ...] = ("svg", "pdf"),
+) -> str:
     """Render a deformed FEM module coloured by |u|, with the rod centreline overlaid.
+
+    A half model (cut along the symmetry plane y = 0) is mirrored to the full module for the
+    picture; the module is drawn half transparent so that the rod centreline inside shows.
 
     Parameters
     ----------
@@ -223,9 +411,12 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
         the deformed configuration, see :func:`reference_and_deformed`), or a mesh already in
         the deformed configuration when it has no displacement field.
     path : Path
-        PNG to write.
+        PNG to write (SVG and PDF companions beside it, see
+        :func:`reports.figures.raster_formats`).
     point : int or None
         Index of the validation point the mesh belongs to (for the rod overlay), or None.
+    formats : tuple of str, optional
+        Companion formats of the PNG (:func:`reports.figures.raster_formats`).
 
     Returns
     -------
@@ -246,25 +437,26 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
     name = _displacement(mesh)
     surface = mesh.extract_surface(algorithm=None)
     points = np.asarray(surface.points, dtype=float)
-    half = float(points[:, 1].max()) <= 1e-6 * float(np.ptp(points[:, 2]))
-    flip = np.array([1.0, -1.0, 1.0]) if half else np.ones(3)
-    opacity = 1.0 if half else 0.55
+    half = is_half_model(data, np.asarray(mesh.points, dtype=float))
     plotter = _plotter(pv)
     try:
         if name is not None:
             u = np.asarray(surface.point_data[name], dtype=float)
             ref_points, def_points, _ = reference_and_deformed(points, u)
             reference = surface.copy()
-            reference.points = ref_points * flip * MM
-            surface.points = def_points * flip * MM
+            reference.points = ref_points * MM
+            surface.points = def_points * MM
             surface.point_data["|u| [mm]"] = np.linalg.norm(u, axis=1) * MM
-            plotter.add_mesh(reference, style="wireframe", color="#999999", opacity=0.2)
+            if half:
+                reference = mirrored(pv, reference, ())
+                surface = mirrored(pv, surface, (name,))
+            plotter.add_mesh(reference, style="wireframe", color="#999999", opacity=0.12)
             plotter.add_mesh(
                 surface,
                 scalars="|u| [mm]",
-                cmap="plasma",
+                cmap=COLOUR_MAPS["displacement"],
                 smooth_shading=False,
-                opacity=opacity,
+                opacity=0.55,
                 scalar_bar_args={
                     "title": "displacement [mm]",
                     "color": "black",
@@ -276,13 +468,15 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
             )
             caption = f"deformed FEM mesh coloured by |u| (field '{name}'), undeformed wireframe"
         else:
-            surface.points = points * flip * MM
-            plotter.add_mesh(surface, color="lightsteelblue", opacity=opacity)
+            surface.points = points * MM
+            if half:
+                surface = mirrored(pv, surface, ())
+            plotter.add_mesh(surface, color="lightsteelblue", opacity=0.55)
             caption = "FEM mesh as stored (it has no displacement field)"
         if half:
             caption += (
-                "; half model (y ≤ 0) mirrored to y ≥ 0 for display, so that its cut face, the "
-                "symmetry plane holding the rod axis, faces the viewer"
+                "; the FEM solved the half model y ≤ 0 (symmetry plane y = 0), mirrored here "
+                "to the full module"
             )
         label = ""
         if point is not None and data.validation is not None:
@@ -292,7 +486,7 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
             rod, interpolated = _rod_at(data, fe, fc)
             label = f"Fe = {fe:.3g} N, Fc = {fc:.3g} N"
             if rod is not None:
-                radius = max(float(np.ptp(surface.points[:, 2])) / 150.0, 1e-6)
+                radius = max(float(np.ptp(surface.points[:, 2])) / 90.0, 1e-6)
                 plotter.add_mesh(_tube(pv, rod * MM, radius), color="black")
                 caption += "; black: rod centreline at the same loads"
                 if interpolated:
@@ -302,6 +496,7 @@ def fem_module(data: RunData, vtu: Path, path: Path, point: int | None) -> str:
         _finish(plotter, path, f"FEM: {vtu.name}  {label}")
     finally:
         plotter.close()
+    raster_formats(path, formats)
     return caption
 
 

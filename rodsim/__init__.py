@@ -1,4 +1,4 @@
-"""rodsim: geometrically exact static Cosserat rods, solved directly (no time stepping).
+"""rodsim: geometrically exact Cosserat rods: statics solved directly, and dynamics.
 
 Pure numerics: no files, no configuration, no plots; nothing else of softreach is imported.
 
@@ -7,12 +7,25 @@ Public API
 Section, tube_bundle, chamber_layout, cowper_shear_factor, min_chamber_offset : sections
 Module, Rod, frame_from_direction : the rod
 Loads, LoadFamily : one load case, and a family of cases linear in k parameters
-solve, solve_path, snake_order, SolverSettings : static solves (shooting or discrete)
+solve, solve_path, solve_paths, snake_order, SolverSettings : static solves (shooting or discrete)
 ShootingSolver : a fast, reusable single solve (fourth order, ``linear`` law)
 Solution, Status : the one result type and its status vocabulary
 tangent_stiffness : the tangent of the torque balance (stability)
+simulate, LoadHistory, Damping, DynamicsSettings, RodState, Trajectory : dynamics (implicit
+    midpoint on SO(3), or PyElastica's position Verlet) on the same discrete rod
+natural_frequencies, rod_inertia : small vibrations, and the inertia taken from the section
 """
 
+from rodsim.dynamics import (
+    Damping,
+    DynamicsSettings,
+    LoadHistory,
+    RodState,
+    Trajectory,
+    natural_frequencies,
+    rod_inertia,
+    simulate,
+)
 from rodsim.loads import LoadFamily, Loads
 from rodsim.rod import Module, Rod, frame_from_direction
 from rodsim.section import (
@@ -29,27 +42,37 @@ from rodsim.solve import (
     snake_order,
     solve,
     solve_path,
+    solve_paths,
     tangent_stiffness,
 )
 from rodsim.status import Status
 
 __all__ = [
+    "Damping",
+    "DynamicsSettings",
     "LoadFamily",
+    "LoadHistory",
     "Loads",
     "Module",
     "Rod",
+    "RodState",
     "Section",
     "ShootingSolver",
     "Solution",
     "SolverSettings",
     "Status",
+    "Trajectory",
     "chamber_layout",
     "cowper_shear_factor",
     "frame_from_direction",
     "min_chamber_offset",
+    "natural_frequencies",
+    "rod_inertia",
+    "simulate",
     "snake_order",
     "solve",
     "solve_path",
+    "solve_paths",
     "tangent_stiffness",
     "tube_bundle",
 ]

@@ -1092,6 +1092,16 @@ class ShootingSolver:
         self.directors = np.empty((rod.elements, 3, 3))
         self._params = np.zeros(family.parameters + 1)
         self._discrete = None
+        self._basis = None
+
+    def discrete_basis(self) -> tuple[np.ndarray, np.ndarray]:
+        """The family's loads on the discrete rod and the free elements' lengths (for the
+        stability test of each state), computed once."""
+        if self._basis is None:
+            nb = self.rod.free_elements
+            weights = self.rod.rest_lengths[self.rod.elements - nb :].copy()
+            self._basis = (self.family.basis(self.rod), weights)
+        return self._basis
 
     @property
     def x(self) -> np.ndarray:
@@ -1211,6 +1221,7 @@ def solve_path_shooting(
     settings=None,
     start=None,
     steps: int | None = None,
+    solver: ShootingSolver | None = None,
 ):
     """:func:`rodsim.solve_path` by shooting (RK4, fourth order) for the ``linear`` law.
 
@@ -1221,6 +1232,8 @@ def solve_path_shooting(
     in between) is handed to the discrete path solver (:func:`rodsim.solve_path`, from the
     previous case: it locates critical points and follows a stable branch), and shooting
     resumes from its result; those cases have the discrete solver's (second-order) accuracy.
+    ``solver``, a :class:`ShootingSolver` of this rod and family, saves its set-up when many
+    paths are solved (:func:`rodsim.solve_paths`).
 
     Examples
     --------
@@ -1235,7 +1248,7 @@ def solve_path_shooting(
     """
     from rodsim.solve import Solution, solve_path
 
-    solver = ShootingSolver(rod, family, settings, steps)
+    solver = solver or ShootingSolver(rod, family, settings, steps)
     settings = solver.settings
     values = np.atleast_2d(np.asarray(values, dtype=float))
     if values.shape[1] != family.parameters:
@@ -1245,9 +1258,7 @@ def solve_path_shooting(
     params = np.column_stack([np.ones(len(values)), values])
     p_all = params if start is None else np.vstack([params, np.r_[1.0, start.values]])
     controls = solver.controls(p_all)
-    nb = rod.free_elements
-    basis = family.basis(rod)
-    weights = rod.rest_lengths[rod.elements - nb :].copy()
+    basis, weights = solver.discrete_basis()
     m = len(values)
     n = rod.elements
     result = dict(

@@ -274,18 +274,63 @@ def solve(rod: Rod, loads: Loads, *, settings: SolverSettings | None = None) -> 
     return solve_path(rod, LoadFamily((loads,)), np.ones((1, 1)), settings=settings)[0]
 
 
-def snake_order(shape: tuple[int, int]) -> np.ndarray:
-    """Flat indices of a 2D grid in boustrophedon order: each case is a neighbour of the last.
+def solve_paths(
+    rod: Rod,
+    family: LoadFamily,
+    paths: list[np.ndarray],
+    *,
+    settings: SolverSettings | None = None,
+    starts: list[Solution | None] | None = None,
+) -> list[Solution]:
+    """Several independent paths of one rod and load family, :func:`solve_path` each
+    (``paths[k]`` from ``starts[k]``, None: the unloaded rod), with the solver set up once.
+
+    The same results as separate :func:`solve_path` calls, without their per-call set-up
+    (about 2 ms for the shooting solver), which dominates short paths.
+
+    Examples
+    --------
+    >>> from rodsim import Module, Rod, Section
+    >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1e6, shear=1e6,
+    ...                             linear_density=1.0)
+    >>> rod = Rod((Module(1.0, 20, section),))
+    >>> tip_down = LoadFamily((Loads(tip_force=np.array([0.0, 0.0, -1.0])),))
+    >>> one, two = solve_paths(rod, tip_down, [np.array([[1.0]]), np.array([[2.0]])])
+    >>> round(float(one.tip[0, 2]), 6), round(float(two.tip[0, 2]), 6)
+    (-1.000001, -1.000002)
+    """
+    settings = settings or SolverSettings()
+    starts = starts if starts is not None else [None] * len(paths)
+    if settings.method == "shooting" and rod.constitutive == "linear":
+        from rodsim.shooting import ShootingSolver, solve_path_shooting
+
+        solver = ShootingSolver(rod, family, settings)
+        return [
+            solve_path_shooting(rod, family, v, settings=settings, start=s, solver=solver)
+            for v, s in zip(paths, starts, strict=True)
+        ]
+    return [
+        solve_path(rod, family, v, settings=settings, start=s)
+        for v, s in zip(paths, starts, strict=True)
+    ]
+
+
+def snake_order(shape: tuple[int, ...]) -> np.ndarray:
+    """Flat (C-order) indices of a grid in boustrophedon order: each case is a neighbour of
+    the last (one step along one axis), in any number of dimensions.
 
     Examples
     --------
     >>> snake_order((2, 3)).tolist()
     [0, 1, 2, 5, 4, 3]
+    >>> snake_order((2, 2, 2)).tolist()
+    [0, 1, 3, 2, 6, 7, 5, 4]
     """
-    rows, cols = shape
-    index = np.arange(rows * cols).reshape(rows, cols)
-    index[1::2] = index[1::2, ::-1]
-    return index.ravel()
+    if len(shape) <= 1:
+        return np.arange(shape[0] if shape else 1)
+    inner = snake_order(tuple(shape[1:]))
+    rows = [(inner if i % 2 == 0 else inner[::-1]) + i * inner.size for i in range(shape[0])]
+    return np.concatenate(rows)
 
 
 def tangent_stiffness(rod: Rod, loads: Loads, equilibrium: Solution) -> np.ndarray:

@@ -210,6 +210,33 @@ CONFIG_CASES = {
         "[sweep]\nactuated_modules = [2]\n", "sweep.actuated_modules"
     ),
     "actuated module 0": config_case("[sweep]\nactuated_modules = [0]\n", "sweep.actuated_modules"),
+    # axes beyond Fe and Fc
+    "Fc beside Fc1": config_case(
+        "[sweep]\nFc = { values = [0.0] }\nFc1 = { values = [0.0] }\n", "sweep.Fc1"
+    ),
+    "a chamber the robot lacks": config_case("[sweep]\nFc4 = { values = [0.0] }\n", "sweep.Fc4"),
+    "a chamber swept twice": config_case(
+        "[sweep]\nFc2 = { values = [0.0] }\npressure2 = { values = [0.0] }\n", "sweep.pressure2"
+    ),
+    "an unknown axis": config_case("[sweep]\nFd = { values = [0.0] }\n", "sweep.Fd"),
+    "a misspelt config key": config_case(
+        '[sweep]\n"robot.lenght" = { values = [0.1] }\n', 'sweep."robot.lenght"'
+    ),
+    "a config key that is no number": config_case(
+        '[sweep]\n"robot.actuation" = { values = [1.0] }\n', 'sweep."robot.actuation"'
+    ),
+    "a config key outside robot, load, solver": config_case(
+        '[sweep]\n"fem.mesh_size" = { values = [0.003] }\n', 'sweep."fem.mesh_size"'
+    ),
+    "a robot value the robot refuses": config_case(
+        '[sweep]\n"robot.length" = { values = [-0.1, 0.1] }\n', 'sweep."robot.length"'
+    ),
+    "a decimal value of a whole-number key": config_case(
+        '[sweep]\n"robot.elements" = { values = [10.5] }\n', 'sweep."robot.elements"'
+    ),
+    "fit inputs not sweep axes": config_case(
+        '[fit]\ninputs = ["Fe", "robot.length"]\n', "fit.inputs", "config"
+    ),
     "1e9-case grid (config check)": config_case(HUGE, "sweep", "config"),
     "1e9-case grid (run)": config_case(HUGE, "sweep", "run"),
     "1e9-case grid (sweep)": config_case(HUGE, "sweep"),
@@ -300,6 +327,13 @@ FILE_CASES = {
         lambda d: ["fit", _damaged(d), "--out", str(d / "o")],
         "WORKSPACE",
     ),
+    "fit --inputs not axes of the workspace": Case(
+        lambda d: ["fit", _workspace(d), "--inputs", "Fe,robot.length", "--out", _existing_out(d)],
+        "--inputs",
+    ),
+    "fit --inputs one name": Case(
+        lambda d: ["fit", _workspace(d), "--inputs", "Fe", "--out", _existing_out(d)], "--inputs"
+    ),
     "fit --order 0": Case(
         lambda d: ["fit", _workspace(d), "--order", "0", "--out", _existing_out(d)], "--order"
     ),
@@ -342,6 +376,24 @@ FILE_CASES = {
     "inverse --run without fit.json": Case(
         lambda d: ["inverse", "--run", _run_without_fit(d), "--Fe", "1", "--x", "0.01"],
         "fit.json",
+    ),
+    "inverse CONFIG and --config": Case(
+        lambda d: ["inverse", _write(d, "a.toml", SMALL), "--config", _write(d, "b.toml", SMALL),
+                   "--Fe", "1", "--x", "0.01"],
+        "--config",
+    ),
+    "inverse without --x or --target": Case(lambda d: ["inverse", "--Fe", "1"], "--target"),
+    "inverse --x and --target": Case(
+        lambda d: ["inverse", "--Fe", "1", "--x", "0.01", "--target", "0,0,-0.1"], "--target"
+    ),
+    "inverse --target of two numbers": Case(
+        lambda d: ["inverse", "--Fe", "1", "--target", "0.01,-0.1"], "--target"
+    ),
+    "inverse --target with a word": Case(
+        lambda d: ["inverse", "--Fe", "1", "--target", "0.01,zero,-0.1"], "--target"
+    ),
+    "inverse --target on a one-chamber sweep": Case(
+        lambda d: ["inverse", "--Fe", "1", "--target", "0.01,0,-0.1"], "sweep"
     ),
     "inverse target unreachable": Case(
         lambda d: ["inverse", "--config", _write(d, "s.toml", SMALL), "--Fe", "1", "--x",

@@ -221,7 +221,11 @@ def test_inverse_from_a_run_folder_uses_its_fit_and_does_not_sweep(small_run, mo
     assert main(["inverse", "--run", str(run), "--Fe", "2.5", "--x", repr(target)]) == 0
     out = capsys.readouterr().out
     assert float(out.split("Fc = ")[1].split()[0]) == pytest.approx(6.3, abs=1e-6)
-    assert "tip uz = " in out
+    # the tip the rod reaches there, all three coordinates
+    x, y, z = (float(v) for v in out.split("tip (")[1].split(")")[0].split(","))
+    assert x == pytest.approx(target, abs=1e-9)
+    assert z == pytest.approx(float(ws["z"].interp(Fe=2.5, Fc=6.3)), abs=5e-4)
+    ws.close()
 
 
 def test_inverse_from_a_run_folder_without_a_valid_fit_exits_2(small_run, tmp_path, capsys):

@@ -17,6 +17,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
+PNG_ONLY = ("png",)
+"""Figure formats of the reports built by tests that check no vector file (faster)."""
+
 LENGTH = 0.112
 BENDING_STIFFNESS = 0.02
 AXIAL_STIFFNESS = 400.0
@@ -137,8 +140,55 @@ def _design(fe: np.ndarray, fc: np.ndarray, order: int) -> np.ndarray:
     return np.stack([fe**p * fc**q for _, p, q in _terms(order)], axis=1)
 
 
-def make_fit(path: Path, ws: xr.Dataset, order: int = 3) -> dict[str, Any]:
-    """Write a schema-exact fit.json fitted (monomial least squares) to ``ws``."""
+TABLE_1 = [0.00053, -0.001239, 0.00431, 0.0005059, -0.0008825,
+           -1.349e-5, -5.366e-5, 6.66e-5, 4.519e-6, -5.082e-7]  # fmt: skip
+TABLE_2 = [-0.0003464, -0.0007543, 0.0002173, 0.0001893, -0.0002307,
+           9.324e-5, -2.785e-5, 3.801e-5, -1.54e-5, -3.171e-8]  # fmt: skip
+"""The study's Tables 1-2 as printed (Eq. (14) order, SI)."""
+
+
+def make_study_block(ws: xr.Dataset) -> dict[str, Any]:
+    """The fit.json ``study`` block of ``ws``, computed here by plain monomial algebra."""
+    fe2, fc2 = np.meshgrid(ws["Fe"].values, ws["Fc"].values, indexing="ij")
+    ok = ws["converged"].values.astype(bool)
+    fe, fc = fe2[ok], fc2[ok]
+    a = _design(fe, fc, 3)
+    outputs = {}
+    for name, table, data_name in (("x", TABLE_1, "x"), ("z", TABLE_2, "uz")):
+        y = ws[data_name].values[ok]
+        err = a @ np.array(table) - y
+        coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+        own = a @ coef - y
+        k = int(np.argmax(np.abs(err)))
+        origin = np.flatnonzero((fe == 0) & (fc == 0))
+        outputs[name] = {
+            "table": 1 if name == "x" else 2,
+            "compared_with": data_name,
+            "units": "m",
+            "coefficients": list(table),
+            "ours": {
+                "coefficients": [float(c) for c in coef],
+                "rmse": float(np.sqrt(np.mean(own**2))),
+                "max_abs_error": float(np.max(np.abs(own))),
+            },
+            "rmse": float(np.sqrt(np.mean(err**2))),
+            "max_abs_error": float(np.max(np.abs(err))),
+            "error_at_origin": float(err[origin[0]]) if origin.size else None,
+            "worst": {"Fe": float(fe[k]), "Fc": float(fc[k]), "error": float(err[k])},
+        }
+    return {
+        "source": "the seed study, Tables 1 (x) and 2 (z)",
+        "order": 3,
+        "terms": [t for t, _, _ in _terms(3)],
+        "interval": {"Fe": [0.0, 6.0], "Fc": [0.0, 10.0]},
+        "cases": {"used": int(ok.sum()), "inside_interval": int(ok.sum())},
+        "outputs": outputs,
+    }
+
+
+def make_fit(path: Path, ws: xr.Dataset, order: int = 3, study: bool = True) -> dict[str, Any]:
+    """Write a schema-exact fit.json fitted (monomial least squares) to ``ws``, with the
+    study's block unless ``study`` is False."""
     fe2, fc2 = np.meshgrid(ws["Fe"].values, ws["Fc"].values, indexing="ij")
     ok = ws["converged"].values.astype(bool)
     fe, fc = fe2[ok], fc2[ok]
@@ -189,6 +239,8 @@ def make_fit(path: Path, ws: xr.Dataset, order: int = 3) -> dict[str, Any]:
         },
         "outputs": outputs,
     }
+    if study:
+        fit["study"] = make_study_block(ws)
     path.write_text(json.dumps(fit, indent=1))
     rows = ["coefficient,term,units,ux,uz"]
     for k, (term, _, _) in enumerate(_terms(order)):
@@ -303,6 +355,14 @@ def make_validation(path: Path, ws: xr.Dataset, run_dir: Path) -> xr.Dataset:
     return ds
 
 
+def quick_report(run_dir: Path) -> Path:
+    """``build_report`` without 3D renders and with PNG figures only (for tests that check
+    neither)."""
+    from reports import build_report
+
+    return build_report(run_dir, render_3d=False, formats=PNG_ONLY)
+
+
 def make_run(
     run_dir: Path,
     *,
@@ -383,3 +443,50 @@ def run_factory(tmp_path: Path) -> Callable[..., Path]:
 def full_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A complete synthetic run folder: workspace, fit, validation and .vtu files."""
     return make_run(tmp_path_factory.mktemp("full") / "run")
+
+
+@pytest.fixture(scope="session")
+def full_report(full_run: Path) -> Path:
+    """The report of a complete run (workspace, fit, validation with .vtu files), with its 3D
+    renders and every figure format."""
+    from reports import build_report
+
+    return build_report(full_run)
+
+
+def add_trajectory(run_dir: Path) -> xr.Dataset:
+    """Write a ``trajectory.nc`` (``softreach simulate``'s schema) of a tip settling in x."""
+    time = np.linspace(0.0, 2.0, 41)
+    ds = xr.Dataset(
+        {
+            "x": ("time", 0.01 * (1 - np.exp(-time)), _attrs("m", "tip x")),
+            "y": ("time", np.zeros_like(time), _attrs("m", "tip y")),
+            "z": ("time", np.full_like(time, -LENGTH), _attrs("m", "tip z")),
+            "kinetic_energy": ("time", np.exp(-time), _attrs("J", "kinetic energy")),
+        },
+        coords={"time": ("time", time, _attrs("s", "time"))},
+    )
+    ds.to_netcdf(run_dir / "trajectory.nc")
+    return ds
+
+
+@pytest.fixture(scope="session")
+def variant_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The report of a run holding what later versions add or older ones lack: a
+    ``trajectory.nc``, a per-point validation variable the page has no column for
+    (``identified_tip_error_percent_length``) and a fit.json without the study's block."""
+    run = make_run(tmp_path_factory.mktemp("variant") / "run")
+    add_trajectory(run)
+    path = run / "validation.nc"
+    with xr.open_dataset(path) as ds:
+        val = ds.load()
+    val["identified_tip_error_percent_length"] = (
+        "point",
+        np.array([0.25, 0.75, np.nan]),
+        _attrs("%", "tip error of the FEM-identified rod"),
+    )
+    val.to_netcdf(path)
+    fit = json.loads((run / "fit.json").read_text())
+    del fit["study"]
+    (run / "fit.json").write_text(json.dumps(fit))
+    return quick_report(run)

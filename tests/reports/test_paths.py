@@ -55,13 +55,13 @@ def test_the_report_still_renders_and_names_the_refused_entries(escaping_run, mo
     opened: list[Path] = []
     render = reports.render3d.fem_module
 
-    def spy(data, vtu, path, point):
+    def spy(data, vtu, path, point, **options):
         opened.append(Path(vtu))
-        return render(data, vtu, path, point)
+        return render(data, vtu, path, point, **options)
 
     monkeypatch.setattr(reports.render3d, "fem_module", spy)
     with pytest.warns(UserWarning):
-        index = build_report(run)
+        index = build_report(run, formats=("png",))
     page = index.read_text(encoding="utf-8")
     assert "outside the run folder, not opened" in page
     assert all(entry in page for entry in escaping)
@@ -70,18 +70,28 @@ def test_the_report_still_renders_and_names_the_refused_entries(escaping_run, mo
 
 
 def test_the_renderer_refuses_a_mesh_outside_the_run_folder_without_opening_it(
-        run_factory: Callable[..., Path], tmp_path: Path, monkeypatch) -> None:
+    run_factory: Callable[..., Path], tmp_path: Path, monkeypatch
+) -> None:
     run = run_factory(validation=False)
     data = load_run(run)
-    monkeypatch.setattr(reports.render3d, "pyvista_offscreen",
-                        lambda: pytest.fail("PyVista asked to open a file outside the run"))
+    monkeypatch.setattr(
+        reports.render3d,
+        "pyvista_offscreen",
+        lambda: pytest.fail("PyVista asked to open a file outside the run"),
+    )
     with pytest.raises(ValueError, match="outside the run folder"):
         reports.render3d.fem_module(data, run / ".." / "x.vtu", tmp_path / "x.png", None)
 
 
-@pytest.mark.parametrize("entry, inside", [
-    ("fem/point_00.vtu", True), ("fem/../fem/point_00.vtu", True), ("../x.vtu", False),
-    ("fem/../../x.vtu", False), ("/etc/passwd", False),
-])
+@pytest.mark.parametrize(
+    "entry, inside",
+    [
+        ("fem/point_00.vtu", True),
+        ("fem/../fem/point_00.vtu", True),
+        ("../x.vtu", False),
+        ("fem/../../x.vtu", False),
+        ("/etc/passwd", False),
+    ],
+)
 def test_inside_run_resolves_before_deciding(tmp_path: Path, entry: str, inside: bool) -> None:
     assert (inside_run(tmp_path / "run", entry) is not None) is inside

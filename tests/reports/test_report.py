@@ -21,6 +21,8 @@ import reports.render3d
 from reports import ReportError, build_report
 from reports.html import sci
 
+from .conftest import quick_report
+
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
@@ -48,12 +50,6 @@ def _parse(index: Path) -> _Page:
     page = _Page()
     page.feed(index.read_text(encoding="utf-8"))
     return page
-
-
-@pytest.fixture(scope="module")
-def full_report(full_run: Path) -> Path:
-    """The report of a complete run (workspace, fit, validation with .vtu files)."""
-    return build_report(full_run)
 
 
 def test_report_is_written_where_promised(full_report: Path) -> None:
@@ -147,7 +143,7 @@ def test_non_converged_cases_are_shown_as_such(full_report: Path) -> None:
 def test_user_strings_are_escaped(run_factory: Callable[..., Path]) -> None:
     evil = "<script>alert('x')</script>"
     run = run_factory(title=evil, fit=False, validation=False, extra={"note": evil, evil: 1})
-    html = build_report(run, render_3d=False).read_text(encoding="utf-8")
+    html = quick_report(run).read_text(encoding="utf-8")
     assert "<script" not in html.lower()
     assert "&lt;script&gt;" in html
 
@@ -155,14 +151,14 @@ def test_user_strings_are_escaped(run_factory: Callable[..., Path]) -> None:
 def test_without_validation_the_page_says_no_fem_validation(
     run_factory: Callable[..., Path],
 ) -> None:
-    index = build_report(run_factory(fit=False, validation=False), render_3d=False)
+    index = quick_report(run_factory(fit=False, validation=False))
     html = " ".join(index.read_text(encoding="utf-8").split())
     assert "No FEM validation was run" in html
     assert not (index.parent / "validation_map.png").exists()
 
 
 def test_without_fit_the_page_says_so(run_factory: Callable[..., Path]) -> None:
-    index = build_report(run_factory(fit=False, validation=False), render_3d=False)
+    index = quick_report(run_factory(fit=False, validation=False))
     html = index.read_text(encoding="utf-8")
     assert "No fit.json" in html
     assert "surfaces.png" not in html
@@ -175,7 +171,7 @@ def test_without_held_out_points_only_the_box_is_marked(run_factory: Callable[..
     for out in fit["outputs"].values():
         del out["interpolation"]["points"]
     (run / "fit.json").write_text(json.dumps(fit))
-    html = " ".join(build_report(run, render_3d=False).read_text(encoding="utf-8").split())
+    html = " ".join(quick_report(run).read_text(encoding="utf-8").split())
     assert "does not list the held-out points" in html
 
 
@@ -200,9 +196,9 @@ def test_workspace_missing_a_variable_is_a_report_error(run_factory: Callable[..
 
 def test_rebuild_replaces_the_old_report(run_factory: Callable[..., Path]) -> None:
     run = run_factory(fit=False, validation=False)
-    first = build_report(run, render_3d=False)
+    first = quick_report(run)
     (first.parent / "stale.png").write_bytes(b"old")
-    second = build_report(run, render_3d=False)
+    second = quick_report(run)
     assert second == first
     assert not (second.parent / "stale.png").exists()
     assert not list(run.glob(".report-*"))
@@ -214,7 +210,7 @@ def test_bad_terms_in_fit_json_are_a_report_error(run_factory: Callable[..., Pat
     fit["outputs"]["ux"]["terms"][7] = "Fe^2*P"
     (run / "fit.json").write_text(json.dumps(fit))
     with pytest.raises(ReportError, match="terms"):
-        build_report(run, render_3d=False)
+        quick_report(run)
 
 
 def test_cli_prints_a_report_error_as_one_line_and_exits_2(
@@ -271,7 +267,7 @@ def test_pressure_column_comes_from_the_workspace_file(run_factory: Callable[...
     # Deliberately not Fc / chamber_area: the report must show the file's numbers.
     ws["chamber_pressure"] = ("Fc", 1000.0 * np.arange(1.0, ws.sizes["Fc"] + 1) + 370.0)
     ws.to_netcdf(run / "workspace.nc")
-    html = build_report(run, render_3d=False).read_text(encoding="utf-8")
+    html = quick_report(run).read_text(encoding="utf-8")
     assert html.count("<td>1.37</td>") == ws.sizes["Fe"]  # kPa, one row per tip load
     assert html.count("<td>6.37</td>") == ws.sizes["Fe"]
 
@@ -282,13 +278,13 @@ def test_chamber_layout_is_drawn_only_from_the_file(run_factory: Callable[..., P
     chambers = {"count": 3, "inner_radius": 0.004, "outer_radius": 0.006, "offset": 0.01}
     robot = {"length": 0.112, "chambers": chambers}
     run = run_factory(fit=False, validation=False, robot=robot)
-    index = build_report(run, render_3d=False)
+    index = quick_report(run)
     assert "robot.png" not in _parse(index).images  # no chamber_positions: no drawing
     with xr.open_dataset(run / "workspace.nc") as ds:
         ws = ds.load()
     ws.attrs["chamber_positions"] = [-0.01, 0.0, 0.005, 0.00866, 0.005, -0.00866]
     ws.to_netcdf(run / "workspace.nc")
-    index = build_report(run, render_3d=False)
+    index = quick_report(run)
     assert "robot.png" in _parse(index).images
     assert (index.parent / "robot.png").stat().st_size > 1000
 
@@ -310,9 +306,14 @@ def _chromium_checker() -> object:
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed")
 def test_report_loads_in_headless_chromium(full_report: Path, tmp_path: Path) -> None:
     checker = _chromium_checker()
-    result = checker.check_report(full_report.parent.parent)  # type: ignore[attr-defined]
+    result = checker.check_report(full_report.parent.parent, width=1400)  # type: ignore[attr-defined]
     assert result["images"] == len(_parse(full_report).images)
     assert result["failed"] == []
+    assert result["summary_bottom"] is not None and result["summary_bottom"] <= 900, (
+        "the findings fill the 1400 x 900 top screen"
+    )
+    narrow = checker.check_report(full_report.parent.parent, width=900)  # type: ignore[attr-defined]
+    assert narrow["overflow"] == 0, "the page scrolls sideways at 900 px"
     broken = tmp_path / "broken"
     shutil.copytree(full_report.parent, broken / "report")
     (broken / "report" / "cv.png").unlink()
@@ -327,7 +328,7 @@ def test_extra_swept_dimension_is_sliced_and_said(run_factory: Callable[..., Pat
     with xr.open_dataset(run / "workspace.nc") as ds:
         wider = ds.load().expand_dims(modules=[1, 2])
     wider.to_netcdf(run / "workspace.nc")
-    html = " ".join(build_report(run, render_3d=False).read_text(encoding="utf-8").split())
+    html = " ".join(quick_report(run).read_text(encoding="utf-8").split())
     assert "this report shows the slice at modules = 1" in html
 
 
@@ -339,7 +340,7 @@ def test_measured_data_with_only_fe_fc_ux_uz_is_reported(run_factory: Callable[.
         measured = ds[["ux", "uz"]].load()
     measured.attrs = {}
     measured.to_netcdf(run / "workspace.nc")
-    index = build_report(run)
+    index = quick_report(run)
     html = " ".join(index.read_text(encoding="utf-8").split())
     assert "workspace.nc has no centerline" in html
     assert "has no converged flag" in html

@@ -11,10 +11,9 @@ import pytest
 import xarray as xr
 from matplotlib.image import imread
 
-from reports import build_report
 from reports.html import num
 
-from .conftest import PROTOCOL, add_stability, make_run
+from .conftest import PROTOCOL, add_stability, make_run, quick_report
 
 
 def _section(index: Path) -> str:
@@ -37,7 +36,7 @@ def stability_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, xr.Da
     """A run folder whose workspace carries stability variables, and its report."""
     run = make_run(tmp_path_factory.mktemp("stability") / "run", fit=False, validation=False)
     ws = add_stability(run)
-    build_report(run, render_3d=False)
+    quick_report(run)
     return run, ws
 
 
@@ -94,7 +93,7 @@ def test_without_critical_loads_the_table_is_replaced_by_a_sentence(
 ) -> None:
     run = run_factory(fit=False, validation=False)
     add_stability(run, critical=False)
-    index = build_report(run, render_3d=False)
+    index = quick_report(run)
     section = _section(index)
     assert "Critical loads" not in section
     assert "No critical load" in section
@@ -102,7 +101,7 @@ def test_without_critical_loads_the_table_is_replaced_by_a_sentence(
 
 
 def test_old_workspace_without_stability_still_renders(run_factory: Callable[..., Path]) -> None:
-    index = build_report(run_factory(fit=False, validation=False), render_3d=False)
+    index = quick_report(run_factory(fit=False, validation=False))
     section = _section(index)
     assert "Stability not available" in section
     assert "stability_margin" in section

@@ -1,0 +1,120 @@
+"""Shipped presets: named partial configs laid over the embedded default, below a user's file.
+
+A preset is a TOML file ``pipelines/presets/NAME.toml`` in the config schema that names only
+what differs from ``pipelines/default.toml``. ``--preset NAME`` on a command lays it over the
+default and the user's config file (if any) over it, key by key, exactly as a config file is
+laid over the default (:func:`pipelines.config.resolve`). ``paper`` holds the rod calibrated to
+the study's Tables 1-2 (``softreach calibrate``; the command is in its header and the README).
+
+Public API (stable)
+-------------------
+``preset_names() -> list[str]``
+    The shipped presets.
+``preset_toml(name) -> str``
+    The preset's text, with its comments.
+``preset_data(name) -> dict``
+    The preset as a config mapping (not yet laid over the default).
+``over_preset(name, data) -> dict``
+    ``data`` (a user's config mapping) laid over the preset.
+``add_preset_argument(parser)``
+    The ``--preset NAME`` option of a command that takes a config.
+
+Examples
+--------
+>>> "paper" in preset_names()
+True
+>>> over_preset("paper", {"robot": {"elements": 20}})["robot"]["elements"]
+20
+"""
+
+from __future__ import annotations
+
+import argparse
+import tomllib
+from importlib import resources
+from typing import Any
+
+from pipelines.errors import UserError
+
+__all__ = ["add_preset_argument", "over_preset", "preset_data", "preset_names", "preset_toml"]
+
+#: Folder of the presets inside the ``pipelines`` package (installed as package data).
+PRESET_FOLDER = "presets"
+
+
+def preset_names() -> list[str]:
+    """Names of the shipped presets (``pipelines/presets/*.toml``), sorted.
+
+    Examples
+    --------
+    >>> preset_names()
+    ['paper']
+    """
+    folder = resources.files("pipelines").joinpath(PRESET_FOLDER)
+    return sorted(
+        entry.name.removesuffix(".toml")
+        for entry in folder.iterdir()
+        if entry.is_file() and entry.name.endswith(".toml")
+    )
+
+
+def preset_toml(name: str) -> str:
+    """The text of preset ``name``, as shipped (TOML with comments).
+
+    Raises
+    ------
+    UserError
+        Under ``--preset`` if no preset has that name (the shipped ones are listed).
+
+    Examples
+    --------
+    >>> preset_toml("nope")
+    Traceback (most recent call last):
+    ...
+    pipelines.errors.UserError: --preset = 'nope': one of ['paper']
+    """
+    names = preset_names()
+    if name not in names:
+        raise UserError("--preset", name, f"one of {names}")
+    return resources.files("pipelines").joinpath(PRESET_FOLDER, f"{name}.toml").read_text()
+
+
+def preset_data(name: str) -> dict[str, Any]:
+    """Preset ``name`` as a config mapping (only the keys it sets).
+
+    Examples
+    --------
+    >>> preset_data("paper")["robot"]["constitutive"]
+    'pyelastica'
+    """
+    return tomllib.loads(preset_toml(name))
+
+
+def over_preset(name: str, data: dict[str, Any]) -> dict[str, Any]:
+    """A user's config mapping ``data`` laid over preset ``name`` (tables merge key by key,
+    the atomic tables of :data:`pipelines.config.ATOMIC_TABLES` are replaced whole); the
+    result is then laid over the default like any config (:func:`pipelines.config.resolve`).
+    """
+    from pipelines.config import _overlay
+
+    return _overlay(preset_data(name), data)
+
+
+def add_preset_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--preset NAME`` to a command that takes a config; pass ``args.preset`` to
+    :func:`pipelines.config.load_config` (``load_config(path, preset=args.preset)``), which
+    refuses an unknown name with a one-line :class:`UserError`.
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_preset_argument(parser)
+    >>> parser.parse_args(["--preset", "paper"]).preset
+    'paper'
+    """
+    parser.add_argument(
+        "--preset",
+        metavar="NAME",
+        help="a shipped preset laid over the default before CONFIG "
+        "(`softreach config show --preset NAME` prints it; 'paper': the study's rod)",
+    )

@@ -1,0 +1,695 @@
+"""Rod dynamics on the static solver's discrete rod: implicit midpoint on SO(3), and PyElastica's
+explicit position Verlet for comparison.
+
+The rod is the one of :mod:`rodsim.kernels` (same elements, joints, clamp and both constitutive
+laws, all six strain modes): its elastic torques are the static solver's torque balance, so a
+damped run comes to rest on the static solver's equilibrium (``SolverSettings(method=
+"discrete")``). Inertia comes from the section (:func:`rod_inertia`). Loads may change in time
+(:class:`LoadHistory`: steps and ramps of pressure, a payload added or dropped, gravity
+switched on). Damping (:class:`Damping`) is Rayleigh's (mass- and stiffness-proportional) and
+PyElastica's analytical linear damper.
+
+- ``scheme="midpoint"`` (default): implicit midpoint rule, with the directors updated on SO(3)
+  (Simo and Wong 1991), solved by Newton on the block-tridiagonal tangent; second order,
+  unconditionally stable, no numerical damping (energy is kept to O(h^2) without drift);
+  adaptive steps from a local error estimate, landing on every time where the loads jump
+  or bend.
+- ``scheme="verlet"``: PyElastica 1.0's position Verlet with a fixed step (stable only below
+  about ``2 / omega_max``, the element-scale axial and shear waves: PyElastica uses
+  ``0.01 L / n``).
+
+Details of the discrete equations: :mod:`rodsim._dynamics_kernels`; the model and its checks:
+``docs/dynamics.md``.
+"""
+
+from __future__ import annotations
+
+import time as clock
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from rodsim import _dynamics_kernels as dk
+from rodsim.loads import LoadFamily, Loads
+from rodsim.rod import Rod
+from rodsim.solve import Solution
+
+__all__ = [
+    "Damping",
+    "DynamicsSettings",
+    "LoadHistory",
+    "RodState",
+    "Trajectory",
+    "natural_frequencies",
+    "rod_inertia",
+    "simulate",
+]
+
+
+def rod_inertia(rod: Rod) -> tuple[np.ndarray, np.ndarray]:
+    """Lumped node masses (kg, (n+1,)) and element mass second moments (kg m^2, (n, 3)).
+
+    Each element's mass ``rho A l`` goes half to each of its nodes (the same split as its
+    weight in :meth:`rodsim.Loads.arrays`). Its second moment about (d1, d2, d3) is
+    ``rho A l (EI_1, EI_2, EI_1 + EI_2) / EA``: for a section of one material the squared
+    radius of gyration ``I / A`` is ``EI / EA``, and the polar moment is ``I_1 + I_2``.
+
+    Examples
+    --------
+    >>> from rodsim import Module, Rod, tube_bundle
+    >>> section = tube_bundle(count=3, inner_radius=0.004, outer_radius=0.0075, offset=0.0113,
+    ...                       youngs_modulus=4.75e5, poisson_ratio=0.49, density=1100.0)
+    >>> mass, inertia = rod_inertia(Rod((Module(0.108, 4, section),)))
+    >>> round(float(mass.sum()), 6)   # rho A L, kg
+    0.045066
+    >>> round(float(inertia[0, 0] / (1100.0 * 0.027)) * 1e8, 4)   # I_1 of the bundle, 1e-8 m^4
+    3.1071
+    """
+    lengths = rod.rest_lengths
+    density = np.array([rod.modules[k].section.linear_density for k in rod.element_module])
+    element_mass = density * lengths
+    mass = np.zeros(rod.elements + 1)
+    mass[:-1] += 0.5 * element_mass
+    mass[1:] += 0.5 * element_mass
+    bend = rod.element_bend_twist
+    gyration = np.column_stack([bend[:, 0], bend[:, 1], bend[:, 0] + bend[:, 1]])
+    inertia = element_mass[:, None] * gyration / rod.shear_stretch[:, 2:3]
+    return mass, inertia
+
+
+@dataclass(frozen=True, eq=False)
+class RodState:
+    """Positions, directors and their rates: one instant of a moving rod.
+
+    Parameters
+    ----------
+    positions : array (n+1, 3)
+        Node positions, m.
+    velocities : array (n+1, 3)
+        Node velocities, m/s.
+    directors : array (n, 3, 3)
+        Element directors as rows (d1, d2, d3).
+    angular_velocities : array (n, 3)
+        Element angular velocities in the material frame, rad/s.
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    directors: np.ndarray
+    angular_velocities: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("positions", "velocities", "directors", "angular_velocities"):
+            value = np.ascontiguousarray(getattr(self, name), dtype=float)
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"{name} must be finite")
+            object.__setattr__(self, name, value)
+        n = self.directors.shape[0]
+        shapes = {
+            "positions": (n + 1, 3),
+            "velocities": (n + 1, 3),
+            "directors": (n, 3, 3),
+            "angular_velocities": (n, 3),
+        }
+        for name, shape in shapes.items():
+            if getattr(self, name).shape != shape:
+                raise ValueError(f"{name} has shape {getattr(self, name).shape}, not {shape}")
+
+    @classmethod
+    def at_rest(cls, rod: Rod, equilibrium: Solution | None = None) -> RodState:
+        """The rod at rest: straight and unloaded, or in a single-case static ``equilibrium``
+        of the same rod (solve it with ``SolverSettings(method="discrete")``, the discrete rod
+        that the dynamics moves; a shooting solution lies on the continuum curve instead)."""
+        if equilibrium is None:
+            positions, directors = rod.reference_positions, rod.initial_directors()
+        else:
+            if not equilibrium.converged:
+                raise ValueError("a rod can only start at rest in a converged equilibrium")
+            positions, directors = equilibrium.positions, equilibrium.directors
+        return cls(
+            positions=positions,
+            velocities=np.zeros((rod.elements + 1, 3)),
+            directors=directors,
+            angular_velocities=np.zeros((rod.elements, 3)),
+        )
+
+    @property
+    def tip(self) -> np.ndarray:
+        """Tip position (3,), m."""
+        return self.positions[-1]
+
+
+@dataclass(frozen=True, eq=False)
+class LoadHistory:
+    """Loads that change in time: a :class:`rodsim.LoadFamily` whose parameters are
+    piecewise linear in time.
+
+    Parameters
+    ----------
+    family : LoadFamily
+        The loads as ``base + sum_k p_k units[k]``.
+    times : array (m,)
+        Non-decreasing times, s. Two equal times make a jump (a step): the later value holds
+        from that time on. Before the first time and after the last the values are constant.
+    values : array (m, k)
+        Parameter values at those times; linear in between (a ramp).
+
+    Examples
+    --------
+    A payload of 2 N added at t = 0.1 s, and a chamber force ramped to 5 N over 0.2 s:
+
+    >>> family = LoadFamily((Loads(tip_force=[0, 0, -1.0]), Loads(chamber_forces=([1.0],))))
+    >>> history = LoadHistory(family, [0.0, 0.1, 0.1, 0.2], [[0, 0], [0, 2.5], [2, 2.5], [2, 5]])
+    >>> history.at(0.05).tolist(), history.at(0.1).tolist(), history.at(0.3).tolist()
+    ([0.0, 1.25], [2.0, 2.5], [2.0, 5.0])
+    """
+
+    family: LoadFamily
+    times: np.ndarray
+    values: np.ndarray
+
+    def __post_init__(self) -> None:
+        times = np.ascontiguousarray(np.atleast_1d(self.times), dtype=float)
+        values = np.ascontiguousarray(np.atleast_2d(self.values), dtype=float)
+        if values.shape[0] == 1 and times.size > 1 and self.family.parameters == values.size:
+            values = np.repeat(values, times.size, axis=0)
+        if times.ndim != 1 or times.size == 0 or values.shape != (
+            times.size,
+            self.family.parameters,
+        ):
+            raise ValueError(
+                f"times (m,) and values (m, {self.family.parameters}) are needed, got "
+                f"{times.shape} and {values.shape}"
+            )
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(values))):
+            raise ValueError("times and values must be finite")
+        if np.any(np.diff(times) < 0):
+            raise ValueError("times must not decrease")
+        if np.any(times[2:] == times[:-2]):
+            raise ValueError("at most two equal times (one jump) at an instant")
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "values", values)
+
+    @classmethod
+    def constant(cls, loads: Loads) -> LoadHistory:
+        """``loads`` at every time (switched on before the run starts)."""
+        return cls(LoadFamily((loads,)), np.zeros(1), np.ones((1, 1)))
+
+    def at(self, time: float) -> np.ndarray:
+        """Parameter values (k,) at ``time`` (s)."""
+        return dk.parameters_at(self.times, self.values, float(time))[1:]
+
+    def loads_at(self, time: float) -> Loads:
+        """The load case at ``time`` (s)."""
+        return self.family.at(self.at(time))
+
+    def breakpoints(self, start: float, end: float) -> np.ndarray:
+        """Times in ``(start, end)`` where the loads jump or change slope, s (sorted)."""
+        inside = np.unique(self.times[(self.times > start) & (self.times < end)])
+        return inside
+
+    def jumps_at(self, time: float) -> bool:
+        """Whether the loads jump at ``time``."""
+        same = np.flatnonzero(self.times == time)
+        return same.size == 2 and not np.array_equal(self.values[same[0]], self.values[same[1]])
+
+
+@dataclass(frozen=True)
+class Damping:
+    """Damping of the rod's motion (all zero: none).
+
+    Parameters
+    ----------
+    mass : float
+        Rayleigh's mass-proportional coefficient ``alpha``, 1/s: a force ``-alpha m v`` on
+        every node and a torque ``-alpha J om`` on every element (in the midpoint equations).
+        ``alpha = 2 zeta omega`` gives the damping ratio ``zeta`` at angular frequency
+        ``omega`` (:meth:`ratio`).
+    stiffness : float
+        Rayleigh's stiffness-proportional coefficient ``beta``, s: Kelvin-Voigt stresses
+        ``beta K dw/dt`` and couples ``beta B dkappa/dt`` on all six strains (damping ratio
+        ``beta omega / 2`` at ``omega``: it damps the fast axial and shear waves most).
+        Implicit scheme only.
+    analytical : float
+        PyElastica's ``AnalyticalLinearDamper`` with ``uniform_damping_constant = nu``, 1/s:
+        the exact decay ``v, om *= exp(-nu dt)`` applied between the steps (Strang-split
+        around each implicit step, after the kick in position Verlet, as PyElastica does).
+        The same physics as ``mass = nu``, integrated differently.
+
+    Examples
+    --------
+    >>> Damping.ratio(0.5, 40.0)
+    Damping(mass=40.0, stiffness=0.0, analytical=0.0)
+    """
+
+    mass: float = 0.0
+    stiffness: float = 0.0
+    analytical: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "stiffness", "analytical"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ValueError(f"damping {name} must be finite and >= 0, got {value}")
+
+    @classmethod
+    def ratio(cls, zeta: float, omega: float) -> Damping:
+        """Mass-proportional damping with ratio ``zeta`` (1: critical) at ``omega`` (rad/s)."""
+        return cls(mass=2.0 * zeta * omega)
+
+
+@dataclass(frozen=True)
+class DynamicsSettings:
+    """Time-integration controls.
+
+    Parameters
+    ----------
+    scheme : {"midpoint", "verlet"}
+        Implicit midpoint on SO(3), or PyElastica's explicit position Verlet.
+    time_step : float, optional
+        s. Verlet: its fixed step (required). Midpoint: the first step (default: from the
+        initial acceleration and the tolerance), and every step when not ``adaptive``.
+    adaptive : bool
+        Midpoint: choose each step from the local error estimate.
+    tolerance : float
+        Largest local error of one step, as a fraction of the rod length (node positions;
+        element rotations times their length), estimated from the distance between Newton's
+        converged step and its predictor ``h v + h^2/2 a`` (Milne's device: a third of it
+        when the acceleration is the step's start value, a sixth when it lags by a step).
+        A mode left at rest with an error below the tolerance is not damped by the rule
+        (steps far beyond its period reflect it about the equilibrium): the end of a damped
+        run is on the static solution to about this tolerance.
+    max_step, min_step : float
+        Bounds of the adaptive step, s (``max_step`` None: unbounded). A step that needs
+        less than ``min_step`` stops the run (``RuntimeError``).
+    newton_tolerance : float
+        Newton stops when its last correction moved no node (and no element rotation times
+        its length) by more than this fraction of the step tolerance.
+    max_newton_iterations : int
+        Per attempt of a step; a step that fails is retried at half the size.
+    record_every : int
+        Keep every this many steps in the :class:`Trajectory` (the last step always).
+    """
+
+    scheme: Literal["midpoint", "verlet"] = "midpoint"
+    time_step: float | None = None
+    adaptive: bool = True
+    tolerance: float = 1e-6
+    max_step: float | None = None
+    min_step: float = 1e-10
+    newton_tolerance: float = 1e-3
+    max_newton_iterations: int = 12
+    record_every: int = 1
+
+    def __post_init__(self) -> None:
+        if self.scheme not in ("midpoint", "verlet"):
+            raise ValueError(f"unknown scheme {self.scheme!r}")
+        if self.scheme == "verlet" and self.time_step is None:
+            raise ValueError("position Verlet needs a fixed time_step")
+        if self.time_step is not None and not self.time_step > 0:
+            raise ValueError("time_step must be positive")
+        if not self.tolerance > 0 or not self.newton_tolerance > 0:
+            raise ValueError("tolerances must be positive")
+        if self.record_every < 1:
+            raise ValueError("record_every must be at least 1")
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A simulated motion: the recorded instants and how the integration went.
+
+    Attributes
+    ----------
+    time : ndarray (m,)
+        s, the start first.
+    positions : ndarray (m, n+1, 3)
+        Node positions, m.
+    kinetic_energy, potential_energy, dissipated_energy : ndarray (m,)
+        J. Potential: elastic energy plus the potential ``-F . x`` of the dead node forces
+        (tip load, weight, distributed force) at that instant's loads (a dead tip moment has
+        none). Dissipated: the work of the damping since the start. While the loads are
+        constant, kinetic + potential + dissipated stays constant up to the integration error.
+    step_sizes : ndarray (m,)
+        Length of the step that ended at each instant, s (NaN at the start).
+    final : RodState
+        The state at the end.
+    steps, rejected, newton_iterations, jacobians : int
+        Steps taken, steps rejected (error or Newton), Newton iterations and tangents built.
+    wall_time : float
+        s.
+    """
+
+    time: np.ndarray
+    positions: np.ndarray
+    kinetic_energy: np.ndarray
+    potential_energy: np.ndarray
+    dissipated_energy: np.ndarray
+    step_sizes: np.ndarray
+    final: RodState
+    steps: int
+    rejected: int
+    newton_iterations: int
+    jacobians: int
+    wall_time: float
+
+    @property
+    def tip(self) -> np.ndarray:
+        """Tip positions (m, 3), m."""
+        return self.positions[:, -1, :]
+
+    @property
+    def total_energy(self) -> np.ndarray:
+        """Kinetic + potential + dissipated energy (m,), J."""
+        return self.kinetic_energy + self.potential_energy + self.dissipated_energy
+
+
+def _model(rod: Rod, damping: Damping) -> tuple:
+    mass, inertia = rod_inertia(rod)
+    return (
+        rod.kernel_data,
+        mass,
+        np.ascontiguousarray(inertia),
+        float(damping.mass),
+        float(damping.stiffness),
+        rod.constitutive == "pyelastica",
+    )
+
+
+def _energies(model, basis, history: LoadHistory, t, x, v, Q, om) -> tuple[float, float]:
+    p = dk.parameters_at(history.times, history.values, t)
+    forces, _, kappa0, sigma0 = dk.loads_from_parameters(basis, p)
+    kinetic = dk.kinetic_energy(model, x, v, Q, om)
+    potential = dk.strain_energy(model[0], kappa0, sigma0, x, Q) + dk.load_potential(forces, x)
+    return float(kinetic), float(potential)
+
+
+def simulate(
+    rod: Rod,
+    history: LoadHistory,
+    *,
+    t_end: float,
+    initial: RodState | None = None,
+    damping: Damping | None = None,
+    settings: DynamicsSettings | None = None,
+    t_start: float = 0.0,
+) -> Trajectory:
+    """Move ``rod`` from ``initial`` under the loads of ``history`` until ``t_end``.
+
+    Parameters
+    ----------
+    rod : Rod
+    history : LoadHistory
+        The loads in time (:meth:`LoadHistory.constant` for fixed loads).
+    t_end : float
+        End time, s.
+    initial : RodState, optional
+        Start state (default: straight and at rest).
+    damping : Damping, optional
+        Default none.
+    settings : DynamicsSettings, optional
+    t_start : float
+        Start time, s.
+
+    Returns
+    -------
+    Trajectory
+
+    Raises
+    ------
+    RuntimeError
+        When a step cannot be completed above ``settings.min_step`` (or, in Verlet, the
+        stretch law fails: the step is beyond its stability limit).
+
+    Examples
+    --------
+    A cantilever released from a 0.01 N tip load (PL^3 / 3EI = 3.3 mm) swings up:
+
+    >>> from rodsim import Module, Rod, Section, SolverSettings, frame_from_direction, solve
+    >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1e5, shear=1e5,
+    ...                             linear_density=1.0)
+    >>> frame = frame_from_direction(np.array([1.0, 0, 0]), np.array([0, 0, 1.0]))
+    >>> rod = Rod((Module(1.0, 18, section),), base_directors=frame)
+    >>> discrete = SolverSettings(method="discrete")
+    >>> bent = solve(rod, Loads(tip_force=[0, 0, -0.01]), settings=discrete)
+    >>> run = simulate(rod, LoadHistory.constant(Loads()), t_end=0.5,
+    ...                initial=RodState.at_rest(rod, bent))
+    >>> round(float(run.tip[0, 2]), 4), bool(run.tip[-1, 2] > run.tip[0, 2])
+    (-0.0033, True)
+    """
+    settings = settings or DynamicsSettings()
+    damping = damping or Damping()
+    initial = initial or RodState.at_rest(rod)
+    if initial.directors.shape[0] != rod.elements:
+        raise ValueError(
+            f"the state has {initial.directors.shape[0]} elements, the rod {rod.elements}"
+        )
+    if not t_end > t_start:
+        raise ValueError(f"t_end must be after t_start = {t_start}, got {t_end}")
+    model = _model(rod, damping)
+    basis = history.family.basis(rod)
+    x = initial.positions.copy()
+    v = initial.velocities.copy()
+    Q = initial.directors.copy()
+    om = initial.angular_velocities.copy()
+    v[0] = 0.0
+    if not rod.clamp_joint:
+        om[0] = 0.0
+    started = clock.perf_counter()
+    if settings.scheme == "verlet":
+        if damping.stiffness > 0.0:
+            raise ValueError("stiffness-proportional damping needs the implicit scheme")
+        return _run_verlet(rod, model, basis, history, damping, settings, t_start, t_end,
+                           x, v, Q, om, started)
+    return _run_midpoint(rod, model, basis, history, damping, settings, t_start, t_end,
+                         x, v, Q, om, started)
+
+
+def _run_verlet(rod, model, basis, history, damping, settings, t0, t_end, x, v, Q, om, started):
+    dt = float(settings.time_step)
+    steps = int(np.ceil((t_end - t0) / dt - 1e-9))
+    every = settings.record_every
+    rows = steps // every + 1
+    n = rod.elements
+    rec = (
+        np.zeros(rows),
+        np.zeros((rows, n + 1, 3)),
+        np.zeros(rows),
+        np.zeros(rows),
+        np.zeros(rows),
+    )
+    kinetic, potential = _energies(model, basis, history, t0, x, v, Q, om)
+    rec[0][0], rec[1][0], rec[2][0], rec[3][0] = t0, x, kinetic, potential
+    ok = dk.verlet_run(model, basis, history.times, history.values, float(damping.analytical),
+                       x, v, Q, om, t0, dt, steps, every, rec)
+    if not ok:
+        raise RuntimeError(
+            f"position Verlet diverged at dt = {dt:g} s (beyond its stability limit)"
+        )
+    final_dissipated = rec[4][0]
+    rec[4][0] = 0.0
+    kept = slice(0, rows)
+    time = rec[0][kept]
+    if steps % every:
+        kinetic, potential = _energies(model, basis, history, t0 + steps * dt, x, v, Q, om)
+        time = np.append(time, t0 + steps * dt)
+        rec = (time, np.concatenate([rec[1], x[None]]), np.append(rec[2], kinetic),
+               np.append(rec[3], potential), np.append(rec[4], final_dissipated))
+    step_sizes = np.full(len(time), dt * every)
+    step_sizes[0] = np.nan
+    return Trajectory(
+        time=rec[0],
+        positions=rec[1],
+        kinetic_energy=rec[2],
+        potential_energy=rec[3],
+        dissipated_energy=rec[4],
+        step_sizes=step_sizes,
+        final=RodState(x, v, Q, om),
+        steps=steps,
+        rejected=0,
+        newton_iterations=0,
+        jacobians=0,
+        wall_time=clock.perf_counter() - started,
+    )
+
+
+def _loads(basis, history: LoadHistory, t: float) -> tuple:
+    return dk.loads_from_parameters(basis, dk.parameters_at(history.times, history.values, t))
+
+
+#: Records per buffer of the compiled midpoint loop (it returns to grow them).
+_CHUNK = 4096
+_FAILURES = {
+    dk.RUN_MIN_STEP_NEWTON: "Newton does not converge",
+    dk.RUN_MIN_STEP_ERROR: "the error estimate asks for smaller steps",
+    dk.RUN_NO_STRETCH: "the stretch law has no solution",
+}
+
+
+def _run_midpoint(rod, model, basis, history, damping, settings, t0, t_end, x, v, Q, om, started):
+    n = rod.elements
+    lengths = rod.rest_lengths
+    tolerance = settings.tolerance * rod.length
+    max_step = np.inf if settings.max_step is None else float(settings.max_step)
+    breaks = np.append(history.breakpoints(t0, t_end), t_end)
+    jumps = np.array([history.jumps_at(b) for b in breaks])
+    factors = (
+        np.zeros((n, 6, 6)),
+        np.zeros((n, 6, 6)),
+        np.zeros((n, 6, 6)),
+        np.zeros((n, 6, 6)),
+        np.zeros((n, 6), dtype=np.int64),
+        np.zeros((n, 6, 6)),
+    )
+    acc, alpha = np.zeros_like(x), np.zeros_like(om)
+    if not dk.accelerations(model, _loads(basis, history, t0), x, v, Q, om, acc, alpha):
+        raise RuntimeError(f"the stretch law has no solution at t = {t0:g} s")
+    if settings.time_step is not None:
+        h = float(settings.time_step)
+    else:
+        scale = max(np.abs(acc).max(), (np.linalg.norm(alpha, axis=1) * lengths).max())
+        h = min(max_step, t_end - t0,
+                0.1 * np.sqrt(2.0 * tolerance / scale) if scale > 0 else (t_end - t0) / 100.0)
+    control = np.array([t0, h, 0.0, 0.0, np.nan])
+    counts = np.zeros(6, dtype=np.int64)
+    controls = (
+        tolerance,
+        settings.newton_tolerance * tolerance,
+        settings.max_newton_iterations,
+        max_step,
+        float(settings.min_step),
+        settings.adaptive,
+        settings.record_every,
+        float(t_end),
+    )
+    chunks = []
+    first = _buffers(1, n)
+    kinetic, potential = _energies(model, basis, history, t0, x, v, Q, om)
+    first[0][0], first[1][0], first[2][0], first[3][0], first[5][0] = (
+        t0, x, kinetic, potential, np.nan
+    )
+    chunks.append(first)
+    while True:
+        rec = _buffers(_CHUNK, n)
+        counts[4] = 0
+        status = dk.midpoint_run(
+            model, basis, (history.times, history.values), breaks, jumps,
+            float(damping.analytical), x, v, Q, om, acc, alpha, factors, control, counts,
+            controls, rec,
+        )
+        chunks.append(tuple(part[: counts[4]] for part in rec))
+        if status == dk.RUN_DONE:
+            break
+        if status != dk.RUN_FULL:
+            raise RuntimeError(
+                f"no step above min_step = {settings.min_step:g} s at t = {control[0]:.6g} s "
+                f"({_FAILURES[status]})"
+            )
+    parts = [np.concatenate([chunk[k] for chunk in chunks]) for k in range(6)]
+    return Trajectory(
+        time=parts[0],
+        positions=parts[1],
+        kinetic_energy=parts[2],
+        potential_energy=parts[3],
+        dissipated_energy=parts[4],
+        step_sizes=parts[5],
+        final=RodState(x, v, Q, om),
+        steps=int(counts[0]),
+        rejected=int(counts[1]),
+        newton_iterations=int(counts[2]),
+        jacobians=int(counts[3]),
+        wall_time=clock.perf_counter() - started,
+    )
+
+
+def _buffers(rows: int, elements: int) -> tuple[np.ndarray, ...]:
+    """Room for ``rows`` records: time, positions, kinetic, potential, dissipated, step."""
+    return (
+        np.zeros(rows),
+        np.zeros((rows, elements + 1, 3)),
+        np.zeros(rows),
+        np.zeros(rows),
+        np.zeros(rows),
+        np.zeros(rows),
+    )
+
+
+def natural_frequencies(
+    rod: Rod,
+    loads: Loads | None = None,
+    *,
+    state: RodState | None = None,
+    count: int = 6,
+) -> np.ndarray:
+    """Lowest angular frequencies (rad/s) of small vibrations about a rest state.
+
+    The stiffness is the tangent of the node forces and element torques (central differences
+    in the element rotations and node positions); the mass the lumped masses and element
+    second moments of :func:`rod_inertia`. All six strain modes and rotary inertia count, as
+    in the time integration.
+
+    Parameters
+    ----------
+    rod : Rod
+    loads : Loads, optional
+        The loads at rest (default none).
+    state : RodState, optional
+        The equilibrium under ``loads`` (default: the straight rod, an equilibrium without
+        loads).
+    count : int
+        How many frequencies.
+
+    Examples
+    --------
+    The first bending frequency of a slender cantilever, 1.8751^2 sqrt(EI / (rho A L^4)):
+
+    >>> from rodsim import Module, Rod, Section
+    >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1e5, shear=1e5,
+    ...                             linear_density=1.0)
+    >>> omega = natural_frequencies(Rod((Module(1.0, 40, section),)), count=1)
+    >>> round(float(omega[0] / 1.8751**2), 3)
+    1.0
+    """
+    loads = loads or Loads()
+    state = state or RodState.at_rest(rod)
+    model = _model(rod, Damping())
+    node_forces, tip_moment, kappa0, sigma0 = (np.ascontiguousarray(a) for a in loads.arrays(rod))
+    n = rod.elements
+    first = 0 if rod.clamp_joint else 1
+    mass, inertia = model[1], model[2]
+
+    def generalised(x, Q) -> np.ndarray:
+        w, N = np.empty((n, 3)), np.empty((n, 3))
+        force, torque = np.empty((n + 1, 3)), np.empty((n, 3))
+        if not dk.internal_loads(model[0], kappa0, sigma0, tip_moment, x, Q, w, N, force, torque):
+            raise ValueError("the stretch law has no solution at this state")
+        return np.concatenate([torque[first:].ravel(), (force + node_forces)[1:].ravel()])
+
+    size = 3 * (n - first) + 3 * n
+    stiffness = np.zeros((size, size))
+    step_rotation, step_position = 1e-6, 1e-6 * rod.rest_lengths.min()
+    rotated = np.empty((3, 3))
+    for column in range(size):
+        columns = []
+        for sign in (1.0, -1.0):
+            x = state.positions.copy()
+            Q = state.directors.copy()
+            if column < 3 * (n - first):
+                i, a = divmod(column, 3)
+                delta = np.zeros(3)
+                delta[a] = sign * step_rotation
+                dk._rotate(Q[first + i], delta, 1.0, rotated)
+                Q[first + i] = rotated
+                step = step_rotation
+            else:
+                j, a = divmod(column - 3 * (n - first), 3)
+                x[j + 1, a] += sign * step_position
+                step = step_position
+            columns.append(generalised(x, Q))
+        stiffness[:, column] = -(columns[0] - columns[1]) / (2.0 * step)
+    diagonal = np.concatenate([inertia[first:].ravel(), np.repeat(mass[1:], 3)])
+    scale = 1.0 / np.sqrt(diagonal)
+    dynamic = scale[:, None] * stiffness * scale[None, :]
+    squared = np.linalg.eigvalsh(0.5 * (dynamic + dynamic.T))
+    return np.sqrt(np.clip(squared[:count], 0.0, None))
+
