@@ -18,10 +18,18 @@ from femcheck.errors import GeometryError, MeshError
 from femcheck.geometry import ClosedTube, ModuleGeometry, SolidCylinder, geometry_fields
 from femcheck.material import HoopReinforcement, Material, MaterialSet, neo_hookean, yeoh
 from femcheck.mesh import build_mesh, tip_centre_node
-from femcheck.point import FEMProblem, Loads, PointResult, module_materials, solve_point
+from femcheck.point import (
+    ChamberMeasure,
+    FEMProblem,
+    Loads,
+    PointResult,
+    module_materials,
+    solve_point,
+)
 from femcheck.solver import SolverSettings, Status
 
 __all__ = [
+    "ChamberMeasure",
     "ClosedTube",
     "FEMProblem",
     "GeometryError",

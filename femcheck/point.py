@@ -27,14 +27,15 @@ from femcheck.material import (
 from femcheck.pressure import FacetSet
 from femcheck.solver import (
     LinearSolver,
+    ProgressCallback,
     SolverSettings,
     Status,
     make_linear_solver,
     newton_path,
 )
 
-__all__ = ["FEMProblem", "Loads", "PointResult", "module_materials", "solve_point",
-           "surface_cylinders"]
+__all__ = ["ChamberMeasure", "FEMProblem", "Loads", "PointResult", "module_materials",
+           "solve_point", "surface_cylinders"]
 
 
 def surface_cylinders(geometry) -> list[Cylinder]:
@@ -203,6 +204,24 @@ class Loads:
         )
 
 
+@dataclass(frozen=True)
+class ChamberMeasure:
+    """How a pressurised chamber deformed (see :meth:`FEMProblem.chamber_measures`).
+
+    Attributes
+    ----------
+    volume_ratio : float
+        Deformed over reference chamber volume [-].
+    end_force : numpy.ndarray
+        Resultant of the pressure on the face closing the chamber at its free end, full body
+        (3,) [N]: the axial push the chamber really exerts, ``p`` times the deformed face area
+        (``p pi r_i^2`` before deformation).
+    """
+
+    volume_ratio: float
+    end_force: np.ndarray
+
+
 class FEMProblem:
     """Everything about a mesh that does not change between load points.
 
@@ -215,8 +234,9 @@ class FEMProblem:
         Used to curve the P2 nodes onto the exact cylinders and to check mirrored chambers.
     material : Material or MaterialSet
         Constitutive law(s), required (no default material).
-    linear_solver : {"pardiso", "superlu"}
-        Sparse direct solver.
+    linear_solver : {"auto", "pardiso", "superlu"}
+        Sparse direct solver; ``"auto"``: PARDISO where MKL loads, else SuperLU (see
+        :func:`~femcheck.solver.make_linear_solver`; ``solver.name`` says which).
     curve : bool
         Move boundary mid-edge nodes onto the geometry's cylinders.
     fixed : mapping of str to sequence of int, optional
@@ -230,7 +250,7 @@ class FEMProblem:
     """
 
     def __init__(self, mesh, geometry, material: Material | MaterialSet, *,
-                 linear_solver: str = "pardiso", curve: bool = True,
+                 linear_solver: str = "auto", curve: bool = True,
                  fixed: Mapping[str, Sequence[int]] | None = None) -> None:
         t0 = time.perf_counter()
         self.mesh, self.geometry = mesh, geometry
@@ -363,6 +383,48 @@ class FEMProblem:
         R += ext
         return R, self.K, min_j, float(np.linalg.norm(ext))
 
+    def chamber_measures(self, x: np.ndarray, loads: Loads) -> dict[str, ChamberMeasure]:
+        """Volume and end-face force of every chamber in the state ``x`` (full body).
+
+        The volume enclosed by a chamber's wetted surface is ``-1/3 ∮ x · n da`` (``n`` out of
+        the solid); the symmetry plane y = 0 closing a cut chamber adds nothing (``x · n = y =
+        0`` there), so the ratio is exact for a half model too. The end-face force is the
+        resultant ``-p ∫ n da`` of the pressure on the face closing the bore at its free end,
+        mirrored to the full body when the half model cuts the chamber.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Free unknowns (a result's ``state``).
+        loads : Loads
+            The loads of that state (the pressures).
+
+        Returns
+        -------
+        dict of str to ChamberMeasure
+            By chamber boundary name; empty without a geometry that names its bores.
+        """
+        u, _ = self.disc.split(x)
+        bores = {b.name: b for b in self.geometry.chamber_bores()} if self.geometry else {}
+        out = {}
+        for name, facets in self.chambers.items():
+            if name not in bores:
+                continue
+            bore = bores[name]
+            ref_vectors, def_vectors = facets.area_vectors(), facets.area_vectors(u)
+            X = self.disc.X[facets.nodes]
+            volume_ref = -np.einsum("fai,fai->", X, ref_vectors) / 3.0
+            volume_def = -np.einsum("fai,fai->", X + u[facets.nodes], def_vectors) / 3.0
+            z = X[:, :3, 2].mean(axis=1)
+            end = np.abs(z - bore.z_bottom) < 1e-9 * max(1.0, abs(bore.z_bottom))
+            pressure = loads.pressures.get(name, 0.0)
+            force = -pressure * def_vectors[end].sum(axis=(0, 1))
+            if self.half and abs(bore.centre_y) < 1e-12:
+                force = np.array([2.0 * force[0], 0.0, 2.0 * force[2]])
+            out[name] = ChamberMeasure(volume_ratio=float(volume_def / volume_ref),
+                                       end_force=force)
+        return out
+
     def tip_displacement(self, x: np.ndarray) -> np.ndarray:
         """Area-weighted mean displacement of the tip face (its centre) [m], shape (3,).
 
@@ -426,6 +488,8 @@ class PointResult:
         Per-element mean det F [-].
     loads : Loads
         The loads reached (full target only when converged).
+    chambers : dict of str to ChamberMeasure
+        Per chamber: volume ratio and end-face force at the state reached.
     state : numpy.ndarray
         Free unknowns (for warm starts).
     problem : FEMProblem
@@ -451,6 +515,7 @@ class PointResult:
     von_mises: np.ndarray
     J: np.ndarray
     loads: Loads
+    chambers: dict[str, ChamberMeasure]
     state: np.ndarray = field(repr=False)
     problem: FEMProblem = field(repr=False)
 
@@ -467,19 +532,20 @@ class PointResult:
         return f"{self.status.message} ({self.detail})" if self.detail else self.status.message
 
     def to_meshio(self):
-        """Deformed first-order mesh with displacement, stretch and stress fields.
+        """First-order mesh in the reference configuration with displacement, stretch and
+        stress fields (ParaView's Warp By Vector on ``displacement`` shows the deformed module).
 
         Returns
         -------
         meshio.Mesh
-            Points at the deformed positions [m]; point data ``displacement``; cell data
+            Points at the undeformed positions [m]; point data ``displacement`` [m]; cell data
             ``max_principal_stretch``, ``principal_stretch``, ``von_mises`` [Pa], ``J``.
         """
         import meshio
 
         mesh = self.problem.mesh
         return meshio.Mesh(
-            mesh.p.T + self.displacement,
+            mesh.p.T.copy(),
             [("tetra", mesh.t.T)],
             point_data={"displacement": self.displacement},
             cell_data={
@@ -505,8 +571,9 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
                 tip_force=(0.0, 0.0, 0.0), chamber_pressures=None,
                 gravity=None, previous: PointResult | None = None,
                 problem: FEMProblem | None = None, settings: SolverSettings | None = None,
-                linear_solver: str = "pardiso", start_state: np.ndarray | None = None,
-                start_loads: Loads | None = None) -> PointResult:
+                linear_solver: str = "auto", start_state: np.ndarray | None = None,
+                start_loads: Loads | None = None,
+                progress: ProgressCallback | None = None) -> PointResult:
     """Solve the nonlinear static problem at one load point.
 
     Parameters
@@ -534,8 +601,10 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
         Reuse a built problem.
     settings : SolverSettings, optional
         Tolerances and step control; default ``SolverSettings()``.
-    linear_solver : {"pardiso", "superlu"}
+    linear_solver : {"auto", "pardiso", "superlu"}
         Used when the problem is built here.
+    progress : callable, optional
+        Called with a :class:`~femcheck.solver.NewtonProgress` after every Newton iteration.
 
     Returns
     -------
@@ -573,7 +642,8 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
         start, x0 = previous.loads, previous.state
     else:
         start, x0 = Loads.zero(list(problem.chambers)), np.zeros(problem.n_dofs)
-    path = newton_path(_Loading(problem, start, target), x0, problem.solver, settings=settings)
+    path = newton_path(_Loading(problem, start, target), x0, problem.solver, settings=settings,
+                       progress=progress)
     reached = start.blend(target, path.load_fraction)
     u, q = problem.disc.split(path.x)
     fields = problem.disc.element_fields(u, q, problem.constants)
@@ -598,6 +668,7 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
         von_mises=fields["von_mises"],
         J=fields["J"],
         loads=reached,
+        chambers=problem.chamber_measures(path.x, reached),
         state=path.x,
         problem=problem,
     )

@@ -10,9 +10,11 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import enum
+import functools
 import logging
+import os
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -23,12 +25,15 @@ import scipy.sparse.linalg as spla
 _log = logging.getLogger(__name__)
 
 __all__ = [
+    "NewtonProgress",
     "PardisoSolver",
     "SolverSettings",
     "Status",
     "SuperLUSolver",
     "make_linear_solver",
+    "nested_dissection_order",
     "newton_path",
+    "pardiso_available",
 ]
 
 
@@ -82,12 +87,31 @@ class LinearSolver(Protocol):
         ...
 
 
+@functools.cache
+def _mkl_library() -> str | None:
+    """Path of MKL's runtime library as pypardiso finds it, or None without pypardiso / MKL.
+
+    pypardiso searches the whole environment for it on every new solver (over a second on a
+    full venv); after the first search its documented ``PYPARDISO_MKL_RT`` variable is set to
+    the result (unless the user set it), so later solvers load it directly.
+    """
+    try:
+        import pypardiso
+
+        path = pypardiso.PyPardisoSolver().libmkl._name
+    except (ImportError, OSError):
+        return None
+    os.environ.setdefault("PYPARDISO_MKL_RT", path)
+    return path
+
+
 class _PardisoFixedPattern:
     """One PARDISO instance whose analysis (ordering) runs once per sparsity pattern."""
 
     def __init__(self, mtype: int) -> None:
         import pypardiso
 
+        _mkl_library()
         self._solver = pypardiso.PyPardisoSolver(mtype=mtype)
         self._indptr: np.ndarray | None = None
         self._nnz = -1
@@ -122,12 +146,10 @@ def mkl_threads(count: int | None) -> Iterator[None]:
     >>> with mkl_threads(1):
     ...     pass
     """
-    if count is None:
+    if count is None or not pardiso_available():
         yield
         return
-    import pypardiso
-
-    mkl = pypardiso.PyPardisoSolver().libmkl
+    mkl = ctypes.CDLL(_mkl_library())
     before = mkl.MKL_Get_Max_Threads()
     mkl.MKL_Set_Num_Threads(ctypes.c_int(count))
     try:
@@ -185,34 +207,156 @@ class PardisoSolver:
 
 
 class SuperLUSolver:
-    """SciPy SuperLU with a fresh factorisation per matrix (for comparison)."""
+    """SciPy SuperLU on a nested-dissection ordering computed once per sparsity pattern.
+
+    The portable solver: SciPy and pymetis have wheels where MKL has none (macOS on Apple
+    silicon). On the first matrix of a pattern the unknowns whose rows share one pattern (the
+    components of a node) are merged, METIS orders the merged graph by nested dissection and
+    the permuted structure is kept; every later matrix is only permuted (a fixed map of its
+    data) and factorised in that order without row interchanges (``diag_pivot_thresh = 0``,
+    SuperLU still pivots off an exactly zero diagonal). A solve whose relative residual exceeds
+    ``check`` is refactorised with threshold partial pivoting (counted in ``fallbacks``). On a
+    platform without pymetis SuperLU's own COLAMD ordering is used (several times slower).
+
+    Parameters
+    ----------
+    check : float
+        Largest accepted ``||A x - b|| / ||b||`` of the unpivoted factorisation [-].
+
+    Examples
+    --------
+    >>> A = sp.csr_matrix(np.array([[4.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 2.0]]))
+    >>> x = SuperLUSolver().solve(A, np.array([1.0, 2.0, 3.0]))
+    >>> bool(np.allclose(A @ x, [1.0, 2.0, 3.0]))
+    True
+    """
 
     name = "superlu"
 
+    def __init__(self, check: float = 1e-8) -> None:
+        self.check = check
+        self.fallbacks = 0
+        self._indptr: np.ndarray | None = None
+        self._indices: np.ndarray | None = None
+
+    def _analyse(self, A: sp.csr_matrix) -> None:
+        n = A.shape[0]
+        order = nested_dissection_order(A)
+        self.ordering = "metis" if order is not None else "colamd"
+        perm = np.arange(n) if order is None else order
+        # each entry marked by its position + 1 (no zero a sparse operation might drop)
+        marker = sp.csr_matrix((np.arange(1, A.nnz + 1, dtype=np.float64), A.indices,
+                                A.indptr), shape=A.shape)
+        permuted = marker[perm][:, perm].tocsc()
+        permuted.sort_indices()
+        self._map = permuted.data.astype(np.int64) - 1
+        self._structure = (permuted.indices.copy(), permuted.indptr.copy())
+        self._perm = perm
+        self._indptr, self._indices = A.indptr.copy(), A.indices.copy()
+
     def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
-        """Solve ``A x = b`` with ``splu`` (MMD on AᵀA + A ordering).
+        """Solve ``A x = b`` [same units as the system].
 
         Parameters
         ----------
         A : scipy.sparse.csr_matrix
-            Square matrix.
+            Square matrix with sorted indices and the fixed pattern.
         b : numpy.ndarray
             Right-hand side.
 
         Returns
         -------
         numpy.ndarray
-            x, in the units of ``b`` over those of ``A``.
         """
-        return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(b)
+        if (self._indptr is None or A.nnz != self._indices.size
+                or not np.array_equal(self._indptr, A.indptr)
+                or not np.array_equal(self._indices, A.indices)):
+            self._analyse(A)
+        permuted = sp.csc_matrix((A.data[self._map], *self._structure), shape=A.shape)
+        colperm = "NATURAL" if self.ordering == "metis" else "COLAMD"
+        bp = b[self._perm]
+        y = spla.splu(permuted, permc_spec=colperm, diag_pivot_thresh=0.0).solve(bp)
+        if not (np.all(np.isfinite(y))
+                and np.linalg.norm(permuted @ y - bp) <= self.check * np.linalg.norm(bp)):
+            self.fallbacks += 1
+            y = spla.splu(permuted, permc_spec=colperm, diag_pivot_thresh=1.0).solve(bp)
+        x = np.empty_like(y)
+        x[self._perm] = y
+        return x
 
 
-def make_linear_solver(name: str) -> LinearSolver:
-    """Linear solver by name: ``"pardiso"`` (default, fast) or ``"superlu"``.
+def nested_dissection_order(A: sp.csr_matrix) -> np.ndarray | None:
+    """A fill-reducing symmetric ordering of ``A``'s pattern: METIS nested dissection.
+
+    Unknowns whose rows have the same pattern (the three displacement components of a P2 node
+    and a vertex's pressure) are merged first, so METIS orders nodes, not unknowns.
 
     Parameters
     ----------
-    name : {"pardiso", "superlu"}
+    A : scipy.sparse.csr_matrix
+        Square, structurally symmetric, sorted indices.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        ``perm`` with ``A[perm][:, perm]`` the reordered matrix; None without pymetis.
+
+    Examples
+    --------
+    >>> A = sp.csr_matrix(sp.diags([1.0, 4.0, 1.0], [-1, 0, 1], shape=(6, 6)))
+    >>> sorted(nested_dissection_order(A).tolist())
+    [0, 1, 2, 3, 4, 5]
+    """
+    try:
+        import pymetis
+    except ImportError:
+        return None
+    n = A.shape[0]
+    rows = np.repeat(np.arange(n), np.diff(A.indptr))
+    counts = np.diff(A.indptr).astype(np.int64)
+    cols = A.indices.astype(np.int64)
+    signature = np.column_stack([
+        counts, np.bincount(rows, cols, minlength=n).astype(np.int64),
+        np.bincount(rows, (cols * cols) % 1_000_003, minlength=n).astype(np.int64),
+        A.indices[A.indptr[:-1]], A.indices[A.indptr[1:] - 1]])
+    _, group = np.unique(signature, axis=0, return_inverse=True)
+    group = group.ravel()
+    n_groups = int(group.max()) + 1
+    merge = sp.csr_matrix((np.ones(n), (np.arange(n), group)), shape=(n, n_groups))
+    pattern = sp.csr_matrix((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape)
+    graph = (merge.T @ pattern @ merge).tocsr()
+    graph.setdiag(0.0)
+    graph.eliminate_zeros()
+    graph.sort_indices()
+    if graph.nnz == 0:
+        return np.argsort(group, kind="stable")
+    order, _ = pymetis.nested_dissection(
+        pymetis.CSRAdjacency(graph.indptr.astype(np.int32), graph.indices.astype(np.int32)))
+    rank = np.empty(n_groups, dtype=np.int64)
+    rank[np.asarray(order)] = np.arange(n_groups)
+    return np.lexsort((np.arange(n), rank[group]))
+
+
+def pardiso_available() -> bool:
+    """Whether MKL PARDISO (pypardiso and its MKL library) can be loaded here.
+
+    Examples
+    --------
+    >>> isinstance(pardiso_available(), bool)
+    True
+    """
+    return _mkl_library() is not None
+
+
+def make_linear_solver(name: str) -> LinearSolver:
+    """Linear solver by name: ``"auto"``, ``"pardiso"`` or ``"superlu"``.
+
+    ``"auto"`` is PARDISO where MKL can be loaded (the fast path) and the portable
+    :class:`SuperLUSolver` elsewhere; the returned solver's ``name`` says which.
+
+    Parameters
+    ----------
+    name : {"auto", "pardiso", "superlu"}
         Which solver.
 
     Returns
@@ -223,17 +367,21 @@ def make_linear_solver(name: str) -> LinearSolver:
     --------
     >>> make_linear_solver("superlu").name
     'superlu'
+    >>> make_linear_solver("auto").name in ("pardiso", "superlu")
+    True
 
     Raises
     ------
     ValueError
         Unknown name.
     """
+    if name == "auto":
+        name = "pardiso" if pardiso_available() else "superlu"
     if name == "pardiso":
         return PardisoSolver()
     if name == "superlu":
         return SuperLUSolver()
-    raise ValueError(f"linear solver {name!r}: use 'pardiso' or 'superlu'")
+    raise ValueError(f"linear solver {name!r}: use 'auto', 'pardiso' or 'superlu'")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -301,13 +449,63 @@ class _PathOutcome:
     history: list = field(default_factory=list)
 
 
-class _Timed:
-    def __init__(self, system, solver: LinearSolver, out: _PathOutcome) -> None:
-        self.system, self.solver, self.out = system, solver, out
+@dataclass(frozen=True)
+class NewtonProgress:
+    """Where a load path is, passed to a progress callback after every Newton iteration.
 
-    def evaluate(self, x, lam):
+    Attributes
+    ----------
+    load_fraction : float
+        Last converged load fraction [-].
+    target : float
+        Load fraction of the step being solved [-].
+    newton_iterations : int
+        Linear solves so far along the path.
+    residual_norm, initial_residual_norm, tolerance : float
+        ||R|| now, at the start of the step, and the convergence tolerance [N].
+
+    Examples
+    --------
+    >>> p = NewtonProgress(0.0, 1.0, 3, 1e-6, 1.0, 1e-8)
+    >>> round(p.fraction_done, 3)   # 6 of 8 decades of the residual
+    0.75
+    """
+
+    load_fraction: float
+    target: float
+    newton_iterations: int
+    residual_norm: float
+    initial_residual_norm: float
+    tolerance: float
+
+    @property
+    def fraction_done(self) -> float:
+        """Estimated fraction of the whole path done [-]: the converged load plus the step's
+        share of residual decades already gained."""
+        span = np.log(self.initial_residual_norm / self.tolerance)
+        gained = np.log(self.initial_residual_norm / max(self.residual_norm, self.tolerance))
+        step = float(np.clip(gained / span, 0.0, 1.0)) if span > 0 else 1.0
+        return self.load_fraction + step * (self.target - self.load_fraction)
+
+
+ProgressCallback = Callable[[NewtonProgress], None]
+
+
+class _Timed:
+    def __init__(self, system, solver: LinearSolver, out: _PathOutcome,
+                 progress: ProgressCallback | None = None) -> None:
+        self.system, self.solver, self.out = system, solver, out
+        self.progress = progress
+        self.lam = 0.0
+
+    def report(self, target: float, rnorm: float, r0: float, tol: float) -> None:
+        if self.progress is not None:
+            self.progress(NewtonProgress(self.lam, target, self.out.newton_iterations, rnorm,
+                                         r0, tol))
+
+    def evaluate(self, x, lam, want_tangent=True):
         t0 = time.perf_counter()
-        res = self.system.evaluate(x, lam, True)
+        res = self.system.evaluate(x, lam, want_tangent)
         self.out.assembly_time += time.perf_counter() - t0
         self.out.assemblies += 1
         return res
@@ -328,8 +526,10 @@ def _newton_step(ts: _Timed, x0: np.ndarray, lam: float, opts: SolverSettings):
     if not min_j > 0.0:
         return x, 0, np.inf, Status.INVERTED_ELEMENT
     rnorm = float(np.linalg.norm(R))
+    r0 = rnorm
     for it in range(opts.max_iterations + 1):
         tol = max(opts.relative_tolerance * ref, opts.absolute_tolerance)
+        ts.report(lam, rnorm, r0, tol)
         if rnorm <= tol:
             return x, it, rnorm, Status.CONVERGED
         if it == opts.max_iterations:
@@ -339,9 +539,11 @@ def _newton_step(ts: _Timed, x0: np.ndarray, lam: float, opts: SolverSettings):
             return x, it, rnorm, Status.LINEAR_SOLVE_FAILED
         alpha = 1.0
         slope = abs(float(dx @ R))
-        for _ in range(opts.line_search_halvings + 1):
+        for halving in range(opts.line_search_halvings + 1):
             xt = x + alpha * dx
-            Rt, Kt, min_j, ref_t = ts.evaluate(xt, lam)
+            # the full step comes with its tangent (usually accepted); shorter trials are
+            # residual-only, the tangent assembled once one is accepted
+            Rt, Kt, min_j, ref_t = ts.evaluate(xt, lam, want_tangent=halving == 0)
             rt = float(np.linalg.norm(Rt))
             if min_j > 0.0 and np.isfinite(rt) and (
                 rt <= (1.0 - 1e-4 * alpha) * rnorm or abs(float(dx @ Rt)) <= 0.5 * slope
@@ -350,12 +552,15 @@ def _newton_step(ts: _Timed, x0: np.ndarray, lam: float, opts: SolverSettings):
             alpha *= 0.5
         else:
             return x, it + 1, rnorm, Status.LINE_SEARCH_FAILED
+        if halving:
+            Rt, Kt, min_j, ref_t = ts.evaluate(xt, lam)
         x, R, K, ref, rnorm = xt, Rt, Kt, ref_t, rt
     return x, opts.max_iterations, rnorm, Status.MAX_ITERATIONS
 
 
 def newton_path(system, x0: np.ndarray, solver: LinearSolver, *,
-                settings: SolverSettings | None = None) -> _PathOutcome:
+                settings: SolverSettings | None = None,
+                progress: ProgressCallback | None = None) -> _PathOutcome:
     """Follow the load fraction from 0 to 1 with adaptive steps.
 
     Each step starts from a secant predictor (or the last state if that inverts an element).
@@ -377,6 +582,9 @@ def newton_path(system, x0: np.ndarray, solver: LinearSolver, *,
         Direct solver.
     settings : SolverSettings, optional
         Default: ``SolverSettings()``.
+    progress : callable, optional
+        Called with a :class:`NewtonProgress` after every Newton iteration (e.g. to draw a
+        progress line); it must not change the solve.
 
     Returns
     -------
@@ -385,7 +593,7 @@ def newton_path(system, x0: np.ndarray, solver: LinearSolver, *,
     """
     opts = settings or SolverSettings()
     out = _PathOutcome(x=x0.copy())
-    ts = _Timed(system, solver, out)
+    ts = _Timed(system, solver, out, progress)
     lam, dlam = 0.0, min(opts.initial_load_step, opts.max_load_step)
     x_prev, dlam_prev = None, None
     attempts = 0
@@ -418,6 +626,7 @@ def newton_path(system, x0: np.ndarray, solver: LinearSolver, *,
         detail = ""
         x_prev, dlam_prev = out.x, target - lam
         out.x, lam = x_new, target
+        ts.lam = lam
         out.load_fraction = lam
         out.residual_norm = rnorm
         out.load_steps += 1

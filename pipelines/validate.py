@@ -21,6 +21,7 @@ import dataclasses
 import hashlib
 import json
 import shutil
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,8 +37,15 @@ from pipelines.version import __version__
 VALIDATION = "validation.nc"
 FEM_DIR = "fem"
 
-CHECKPOINT_FORMAT = 1
+CHECKPOINT_FORMAT = 2
 """Bumped whenever what a point record holds changes (old records are then recomputed)."""
+
+#: The one meaning of Fc in the rod and in the FEM (validation.nc attribute).
+CHAMBER_FORCE_DEFINITION = (
+    "Fc = p * pi * r_i^2: the chamber pressure times the undeformed bore area. The rod takes Fc "
+    "(moment Fc a, and Fc/EA with moment+axial); the FEM applies the pressure p = Fc / (pi "
+    "r_i^2) as a follower load; chamber_force_carried is what that pressure pushes on the "
+    "deformed end face")
 
 #: Config sections that determine validation.nc (with the softreach version).
 KEY_SECTIONS = ("robot", "load", "sweep", "solver", "fem")
@@ -356,9 +364,10 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
         Path(checkpoint_dir), validation_key(config), points, out_dir)
     from femcheck.solver import mkl_threads
 
-    with mkl_threads(config.fem.solver_threads):
-        solutions = _solve_points(config, geometry, mesh, points, out_dir, records)
-    dataset = _dataset(config, geometry, points, rods, solutions, half, mesh)
+    with mkl_threads(config.fem.solver_threads), _FemProgress(len(points)) as progress:
+        solutions, solver_name = _solve_points(config, geometry, mesh, points, out_dir, records,
+                                               progress)
+    dataset = _dataset(config, geometry, points, rods, solutions, half, mesh, solver_name)
     path = out_dir / VALIDATION
     with atomic_path(path) as tmp:
         dataset.to_netcdf(tmp)
@@ -380,9 +389,12 @@ class _Solution:
     reason: str = ""
     vtu: str = ""
     max_stretch: float = float("nan")
+    chamber_force_carried: float = float("nan")
+    chamber_volume_ratio: float = float("nan")
 
 
-_FLOAT_FIELDS = ("wall_time", "load_fraction", "max_stretch")
+_FLOAT_FIELDS = ("wall_time", "load_fraction", "max_stretch", "chamber_force_carried",
+                 "chamber_volume_ratio")
 _INT_FIELDS = ("dofs", "newton_iterations", "load_steps")
 
 
@@ -466,8 +478,58 @@ class _Records:
             return None
 
 
+class _FemProgress:
+    """A rich progress line for the FEM stage on a terminal (silent otherwise): the points
+    done plus the current point's estimated share (:attr:`NewtonProgress.fraction_done`),
+    with the Newton iteration, the residual and an ETA. femcheck only calls back."""
+
+    def __init__(self, total: int, *, show: bool = True) -> None:
+        self.total, self.show, self.done = total, show and sys.stderr.isatty(), 0
+        self._bar = self._task = None
+        self.label = ""
+
+    def __enter__(self) -> _FemProgress:
+        if self.show:
+            from rich.progress import (
+                BarColumn,
+                Progress,
+                TaskProgressColumn,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+
+            self._bar = Progress(TextColumn("{task.description}"), BarColumn(),
+                                 TaskProgressColumn(), TimeElapsedColumn(),
+                                 TextColumn("ETA"), TimeRemainingColumn(), transient=True)
+            self._bar.__enter__()
+            self._task = self._bar.add_task("FEM", total=self.total)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._bar is not None:
+            self._bar.__exit__(*exc)
+
+    def start_point(self, label: str) -> None:
+        self.label = label
+
+    def finish_point(self) -> None:
+        self.done += 1
+        if self._bar is not None:
+            self._bar.update(self._task, completed=self.done)
+
+    def __call__(self, state) -> None:
+        if self._bar is not None:
+            self._bar.update(
+                self._task, completed=self.done + state.fraction_done,
+                description=f"FEM {self.done + 1}/{self.total} {self.label} it "
+                            f"{state.newton_iterations} |R| {state.residual_norm:.0e}")
+
+
 def _solve_points(config, geometry, mesh, points, out_dir: Path,
-                  records: _Records | None = None) -> list[_Solution]:
+                  records: _Records | None = None,
+                  progress: _FemProgress | None = None) -> tuple[list[_Solution], str]:
+    """Solve (or reuse) every point; the solutions and the linear solver's name."""
     import femcheck.point
 
     direction = np.asarray(config.load.direction, dtype=float)
@@ -481,7 +543,7 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path,
         for solution in solutions:
             solution.reason = f"FEM set-up failed: {error}"
         print(f"validate: FEM set-up failed: {error}")
-        return solutions
+        return solutions, config.fem.linear_solver
     start = None  # (state, loads) of the previous converged point
     for k in solve_order(points):
         tip_load, chamber_force = points[k]
@@ -491,15 +553,19 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path,
             start = stored[1] or start
             print(f"validate: point {k} (Fe = {tip_load} N, Fc = {chamber_force} N): "
                   f"reused from {records.path(k)}")
+            if progress is not None:
+                progress.finish_point()
             continue
         pressures = chamber_pressures_at(config, chamber_force)
         warm = {} if start is None else {"start_state": start[0], "start_loads": start[1]}
         begin = time.perf_counter()
+        if progress is not None:
+            progress.start_point(f"({tip_load:g}, {chamber_force:g}) N")
         try:
             result = femcheck.point.solve_point(
                 problem=problem, tip_force=tip_load * direction,
                 chamber_pressures={f"chamber_{i + 1}": p for i, p in enumerate(pressures) if p},
-                gravity=config.robot.gravity, **warm)
+                gravity=config.robot.gravity, progress=progress, **warm)
         except (ValueError, RuntimeError, ArithmeticError, np.linalg.LinAlgError) as error:
             solutions[k] = _Solution(nan3, nan3, problem.n_dofs,
                                      wall_time=time.perf_counter() - begin,
@@ -508,6 +574,8 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path,
                   f"{solutions[k].reason}")
             if records is not None:
                 records.save(k, solutions[k])
+            if progress is not None:
+                progress.finish_point()
             continue
         solution = _Solution(
             result.tip_position if result.converged else nan3,
@@ -515,6 +583,10 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path,
             result.dofs, result.newton_iterations, result.load_steps, result.wall_time,
             result.converged, result.load_fraction, result.reason,
             max_stretch=float(result.principal_stretch[:, 0].max()))
+        first = result.chambers.get("chamber_1")
+        if result.converged and first is not None:
+            solution.chamber_force_carried = float(np.linalg.norm(first.end_force))
+            solution.chamber_volume_ratio = first.volume_ratio
         if config.fem.write_vtu:
             solution.vtu = _write_vtu(result, out_dir, k)
         solutions[k] = solution
@@ -525,7 +597,9 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path,
         status = "converged" if result.converged else f"stopped at {result.load_fraction:.0%}"
         print(f"validate: point {k} (Fe = {tip_load} N, Fc = {chamber_force} N): {status}, "
               f"{result.newton_iterations} iterations, {result.wall_time:.1f} s", flush=True)
-    return solutions
+        if progress is not None:
+            progress.finish_point()
+    return solutions, problem.solver.name
 
 
 def _write_vtu(result, out_dir: Path, index: int) -> str:
@@ -537,7 +611,8 @@ def _write_vtu(result, out_dir: Path, index: int) -> str:
     return relative.as_posix()
 
 
-def _dataset(config, geometry, points, rods, solutions, half, mesh) -> xr.Dataset:
+def _dataset(config, geometry, points, rods, solutions, half, mesh,
+             solver_name: str) -> xr.Dataset:
     from femcheck import geometry_fields
 
     def var(values, long_name, units, dtype=float):
@@ -582,6 +657,11 @@ def _dataset(config, geometry, points, rods, solutions, half, mesh) -> xr.Datase
                                 "reached fraction of the path to the point's load", "1")
     data["max_principal_stretch"] = var([s.max_stretch for s in solutions],
                                         "largest element principal stretch reached", "1")
+    data["chamber_force_carried"] = var(
+        [s.chamber_force_carried for s in solutions],
+        "chamber 1: pressure times the deformed area of the face closing its free end", "N")
+    data["chamber_volume_ratio"] = var([s.chamber_volume_ratio for s in solutions],
+                                       "chamber 1: deformed over undeformed volume", "1")
     data["reason"] = ("point", np.array(reasons, dtype=object),
                       {"long_name": "why the point stopped short ('' if ok)", "units": ""})
     data["vtu_file"] = ("point", np.array([s.vtu for s in solutions], dtype=object),
@@ -597,6 +677,8 @@ def _dataset(config, geometry, points, rods, solutions, half, mesh) -> xr.Datase
         "half_model": int(half),
         "material_model": config.fem.material_model,
         "hoop_modulus": config.fem.hoop_modulus,
+        "linear_solver": solver_name,
+        "chamber_force_definition": CHAMBER_FORCE_DEFINITION,
         "fem_geometry": json.dumps(geometry_fields(geometry)),
         "rod_stiffness": "config [robot.stiffness]" if config.robot.stiffness is not None
         else "derived from [robot.material] and [robot.chambers]",

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from femcheck import SolverSettings, Status
@@ -50,6 +51,12 @@ def test_hoop_reinforced_module_reaches_full_load(mesh):
     assert res.tip_displacement[2] < 0
     assert res.tip_displacement[1] == 0.0
     assert res.J.min() > 0
+    # the dilated chamber pushes on more than its undeformed bore, Fc = p pi r_i^2 = 10 N
+    # (measured +13 %), along the tip's axis, which the bending turned toward +x
+    chamber = res.chambers["chamber_1"]
+    assert chamber.volume_ratio > 1.1
+    assert np.linalg.norm(chamber.end_force) > 1.05 * 10.0
+    assert chamber.end_force[0] > 0 > chamber.end_force[2]
 
 
 def test_rings_alone_balloon_and_the_failure_is_reported(mesh):

@@ -66,3 +66,23 @@ def test_curved_bore_area_error_converges_faster_than_second_order():
     order = np.polyfit(np.log(hs), np.log(errors), 1)[0]
     assert order > 2.0
     assert errors[-1] < 5e-4
+
+
+@pytest.mark.parametrize("half", [False, True])
+def test_chamber_volume_and_end_push_scale_exactly_under_a_uniform_dilation(half):
+    # x = λ X (no clamp held here) maps every volume by λ³ and every area by λ²: the chamber's
+    # volume ratio is λ³ and its end-face push λ² p times the reference face area (π r_i² to
+    # the curved-bore accuracy), along -z; a half model reports the full body's numbers
+    # (at 4 mm the half model's end face has four triangles and two uncurved rim edges)
+    mesh = build_mesh(TUBE, 0.003, half=half)
+    problem = FEMProblem(mesh, TUBE, MATERIAL, fixed={})
+    stretch, p = 1.1, 3.0e4
+    u = (stretch - 1.0) * problem.disc.X
+    full = np.zeros(problem.disc.n_dofs)
+    full[: 3 * problem.disc.n_nodes] = u.ravel()
+    loads = problem.make_loads(chamber_pressures=(p,))
+    measure = problem.chamber_measures(full[~problem.disc.fixed], loads)["chamber_1"]
+    assert measure.volume_ratio == pytest.approx(stretch**3, rel=1e-12)
+    push = stretch**2 * p * math.pi * TUBE.inner_radius**2
+    np.testing.assert_allclose(measure.end_force, [0.0, 0.0, -push], rtol=5e-3,
+                               atol=1e-12 * push)

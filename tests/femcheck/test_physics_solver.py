@@ -9,16 +9,27 @@ exact in P2; geometric nonlinearity is then the only error (~strain).
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
 import skfem
 
+import femcheck.solver as solver_module
 from femcheck.material import MaterialSet, neo_hookean
 from femcheck.point import FEMProblem, solve_point
-from femcheck.solver import PardisoSolver, SolverSettings, Status
+from femcheck.solver import (
+    PardisoSolver,
+    SolverSettings,
+    Status,
+    SuperLUSolver,
+    make_linear_solver,
+)
 
 A, LENGTH = 0.01, 0.06
+needs_mkl = pytest.mark.skipif(not solver_module.pardiso_available(),
+                               reason="MKL (PARDISO) has no wheel on this platform")
 
 
 def beam(nx=2, nz=8, half=False):
@@ -55,6 +66,20 @@ def test_large_deflection_reaches_full_load_independently_of_the_steps(problem):
     assert res.J.min() > 0
     mesh = res.to_meshio()
     assert mesh.point_data["displacement"].shape == (problem.mesh.p.shape[1], 3)
+    # reference points plus the displacement field: Warp By Vector deforms it once
+    np.testing.assert_array_equal(mesh.points, problem.mesh.p.T)
+
+
+def test_progress_is_reported_after_every_iteration_and_ends_at_full_load(problem):
+    seen = []
+    res = solve_point(problem=problem, tip_force=(0.2, 0.0, -0.5), progress=seen.append,
+                      settings=SolverSettings(initial_load_step=0.5))
+    assert res.converged and res.load_steps == 2
+    assert [s.newton_iterations for s in seen] == sorted(s.newton_iterations for s in seen)
+    assert seen[-1].newton_iterations == res.newton_iterations
+    assert seen[-1].residual_norm <= seen[-1].tolerance and seen[-1].fraction_done == 1.0
+    assert {s.target for s in seen} == {0.5, 1.0}
+    assert all(0.0 <= s.fraction_done <= 1.0 for s in seen)
 
 
 def test_warm_start_along_a_path_gives_the_same_state(problem):
@@ -68,6 +93,7 @@ def test_warm_start_along_a_path_gives_the_same_state(problem):
     assert warm.newton_iterations <= direct.newton_iterations
 
 
+@needs_mkl
 def test_superlu_and_pardiso_agree():
     mesh = beam(nz=4)
     tip = (0.05, 0.0, -0.3)
@@ -111,6 +137,35 @@ def test_half_model_fixes_uy_and_refuses_y_loads():
         half.make_loads(tip_force=(0.0, 0.1, 0.0))
 
 
+def test_superlu_solves_zero_diagonals_and_repeats_itself_bit_for_bit():
+    # the incompressible pressure block has zero pivots: SuperLU must still solve exactly
+    A = sp.csr_matrix((np.r_[0.0, 1.0, 1.0, 0.0, 2.0, 2.0, 1.0], np.r_[0, 1, 0, 1, 2, 1, 2],
+                       np.r_[0, 2, 5, 7]), shape=(3, 3))
+    b = np.array([1.0, 2.0, 3.0])
+    np.testing.assert_allclose(A @ SuperLUSolver().solve(A, b), b, rtol=1e-12)
+    mesh = beam(nz=4)
+    tip = (0.05, 0.0, -0.3)
+    runs = [solve_point(mesh, None, neo_hookean(1e6, 0.45), tip_force=tip,
+                        linear_solver="superlu") for _ in range(2)]
+    assert runs[0].problem.solver.name == "superlu"
+    np.testing.assert_array_equal(runs[0].state, runs[1].state)
+
+
+def test_auto_picks_pardiso_with_mkl_and_superlu_without(monkeypatch):
+    expected = "pardiso" if solver_module.pardiso_available() else "superlu"
+    assert make_linear_solver("auto").name == expected
+    solver_module._mkl_library.cache_clear()
+    monkeypatch.setitem(sys.modules, "pypardiso", None)  # import fails as without the wheel
+    try:
+        assert not solver_module.pardiso_available()
+        assert make_linear_solver("auto").name == "superlu"
+        with solver_module.mkl_threads(1):  # nothing to set without MKL
+            pass
+    finally:
+        solver_module._mkl_library.cache_clear()
+
+
+@needs_mkl
 def test_pardiso_solves_a_zero_diagonal_and_its_general_mode_fallback_works():
     # structurally symmetric with zero pivots, like the incompressible pressure block
     A = sp.csr_matrix((np.r_[0.0, 1.0, 1.0, 0.0, 2.0, 2.0, 1.0], np.r_[0, 1, 0, 1, 2, 1, 2],

@@ -14,7 +14,6 @@ thread: in this process through ``MKL_Set_Num_Threads``, in the subprocess throu
 
 from __future__ import annotations
 
-import ctypes
 import json
 import os
 import signal
@@ -29,6 +28,7 @@ import pytest
 import xarray as xr
 
 import femcheck.point
+from femcheck.solver import mkl_threads
 from pipelines.config import load_config
 from pipelines.stages import validate_stage
 from pipelines.sweep import run_sweep
@@ -67,18 +67,16 @@ points = [[0.2, 0.0], [0.2, 0.3], [0.0, 0.3]]
 links = {positions = [0.5]}
 rings = {per_gap = 1}
 """
+if os.environ.get("SOFTREACH_FEM_SOLVER") == "superlu":  # see conftest.py: the subprocess too
+    CONFIG += 'linear_solver = "superlu"\n'
 
 
 @pytest.fixture(scope="module")
 def one_mkl_thread():
-    """MKL (PARDISO) on one thread in this process for the module, then as before."""
-    import pypardiso
-
-    mkl = pypardiso.PyPardisoSolver().libmkl
-    before = mkl.MKL_Get_Max_Threads()
-    mkl.MKL_Set_Num_Threads(ctypes.c_int(1))
-    yield
-    mkl.MKL_Set_Num_Threads(ctypes.c_int(before))
+    """MKL (PARDISO) on one thread in this process for the module, then as before (nothing
+    to do without MKL: the SuperLU fallback is single-threaded)."""
+    with mkl_threads(1):
+        yield
 
 
 @pytest.fixture(scope="module")

@@ -36,7 +36,7 @@ CONTRACT_VARS = [
     "Fe", "Fc", "pressure", "fem_x", "fem_y", "fem_z", "fem_ux", "fem_uy", "fem_uz", "rod_x",
     "rod_y", "rod_z", "rod_ux", "rod_uy", "rod_uz", "diff_x", "diff_y", "diff_z", "tip_error",
     "tip_error_percent_length", "dofs", "newton_iterations", "load_steps", "wall_time",
-    "converged", "load_fraction", "reason",
+    "converged", "load_fraction", "reason", "chamber_force_carried", "chamber_volume_ratio",
 ]
 
 
@@ -82,7 +82,8 @@ def test_validation_file_carries_the_contract_variables_with_units(validation):
     for name in CONTRACT_VARS:
         assert validation[name].dims == ("point",)
         assert {"units", "long_name"} <= set(validation[name].attrs)
-    assert {"config", "softreach_version", "mesh_size", "vtu_files"} <= set(validation.attrs)
+    assert {"config", "softreach_version", "mesh_size", "vtu_files", "linear_solver",
+            "chamber_force_definition"} <= set(validation.attrs)
 
 
 def test_default_points_are_the_grid_corners_and_every_one_reaches_full_load(validation):
@@ -134,6 +135,33 @@ def test_each_point_has_a_deformed_mesh_with_displacement(validation, run_dir):
     mesh = meshio.read(run_dir / files[-1])
     assert {"displacement"} <= set(mesh.point_data)
     assert {"max_principal_stretch", "von_mises"} <= set(mesh.cell_data)
+
+
+def test_the_portable_solver_forced_by_the_config_gives_the_same_validation(
+        validation, run_dir, tmp_path):
+    # SuperLU and PARDISO solve the same Newton systems: the converged states differ only by
+    # the Newton tolerance (1e-8 of the load), far below 1e-9 m on these 0.05 m tips
+    # (and equilibria do not depend on the path that reached them)
+    config = small_config(linear_solver="superlu", points=[[0.2, 0.3]], write_vtu=False)
+    path = run_validation(config, run_dir / "workspace.nc", tmp_path)
+    same = validation.where((validation.Fe == 0.2) & (validation.Fc == 0.3), drop=True)
+    with xr.open_dataset(path) as forced:
+        assert forced.attrs["linear_solver"] == "superlu"
+        assert validation.attrs["linear_solver"] in ("pardiso", "superlu")
+        for axis in "xyz":
+            np.testing.assert_allclose(forced[f"fem_u{axis}"], same[f"fem_u{axis}"],
+                                       rtol=0, atol=1e-9)
+
+
+def test_fc_has_one_meaning_and_the_chamber_s_real_push_is_reported(validation):
+    # Fc = p pi r_i^2 on both sides; the pressure on the dilated bore's end face pushes more
+    assert "p * pi * r_i^2" in validation.attrs["chamber_force_definition"]
+    actuated = validation.where(validation.Fc > 0, drop=True)
+    assert np.all(actuated.chamber_volume_ratio > 1.0)
+    # at 6 kPa (0.04 mu) the end face, held by its cap, barely dilates: the push is Fc to 1 %
+    np.testing.assert_allclose(actuated.chamber_force_carried, actuated.Fc, rtol=1e-2)
+    idle = validation.where(validation.Fc == 0, drop=True)
+    np.testing.assert_allclose(idle.chamber_force_carried, 0.0, atol=1e-12)
 
 
 def test_a_failing_point_is_recorded_with_its_reason_and_the_others_finish(
