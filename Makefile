@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT ?= runs/default
 
-.PHONY: run test lint bench clean
+.PHONY: run test test-slow lint bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -17,10 +17,17 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/softreach run --out $(OUT)
 
+# The suite without its slow tier (pyproject's `slow` marker): within 5 minutes from a fresh
+# clone. `make test-slow` runs the slow tier and the FEM tests on the portable solver; CI runs
+# both.
 test: $(STAMP)
-	$(BIN)/ruff check rodsim femcheck pipelines reports tests benchmarks examples
+	$(BIN)/ruff check rodsim femcheck pipelines reports tests benchmarks examples conftest.py
 	$(BIN)/lint-imports --no-cache
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -m "not slow"
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -q -m slow
+	SOFTREACH_FEM_SOLVER=superlu $(BIN)/python -m pytest -q tests/femcheck
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'

@@ -22,6 +22,9 @@ import femcheck
 import pipelines.validate as validate
 from pipelines.config import parse_config
 
+#: The FEM at the default points (40 s): the slow tier (`make test-slow`).
+pytestmark = pytest.mark.slow
+
 MESH_SIZE = 0.005  # m
 ORDER = [(0.0, 0.0), (6.0, 0.0), (3.0, 5.0), (6.0, 10.0), (0.0, 10.0)]  # (Fe, Fc) [N]
 

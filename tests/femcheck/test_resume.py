@@ -40,6 +40,9 @@ from pipelines.validate import (
     validation_key,
 )
 
+#: A killed FEM validation resumed (20 s): the slow tier (`make test-slow`).
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).parents[2]
 
 CONFIG = """\

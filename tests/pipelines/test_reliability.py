@@ -17,6 +17,9 @@ import xarray as xr
 from pipelines.cli import main
 from pipelines.runfolder import claim
 
+#: Whole runs in subprocesses, killed and resumed (minutes): the slow tier (`make test-slow`).
+pytestmark = pytest.mark.slow
+
 LARGE_TOML = """
 title = "a sweep of about ten seconds"
 [sweep]

@@ -11,6 +11,9 @@ from pipelines.config import load_config
 from pipelines.model import build_rod
 from rodsim import Loads, SolverSettings, solve
 
+#: `softreach simulate` compiles the dynamics kernels (minutes cold): the slow tier.
+pytestmark = pytest.mark.slow
+
 SMALL = """
 [robot]
 elements = 8

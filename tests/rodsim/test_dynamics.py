@@ -16,6 +16,9 @@ from rodsim.dynamics import (
 
 from .conftest import DEFAULT_MODULE, DISCRETE, HORIZONTAL
 
+#: The first dynamics call compiles its kernels (minutes cold): the slow tier (`make test-slow`).
+pytestmark = pytest.mark.slow
+
 #: Euler-Bernoulli's first root of 1 + cos(b) cosh(b) = 0 (clamped-free), and the second.
 BETA_1, BETA_2 = 1.8751, 4.6941
 
