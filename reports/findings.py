@@ -21,6 +21,7 @@ from reports.data import (
     grid_values,
     study_target,
 )
+from reports.html import _finite as _number
 from reports.html import mm, num
 
 CUBIC_RESOLUTION = 2.0
@@ -96,17 +97,6 @@ def _section(config: dict[str, Any], *keys: str) -> dict[str, Any]:
     for key in keys:
         node = node.get(key) if isinstance(node, dict) else None
     return node if isinstance(node, dict) else {}
-
-
-def _number(value: object) -> float | None:
-    """``value`` as a finite float, else None."""
-    if value is None or isinstance(value, bool):
-        return None
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return None
-    return number if math.isfinite(number) else None
 
 
 def _axis_text(values: np.ndarray, name: str) -> str:

@@ -59,6 +59,7 @@ def test_hoop_reinforced_module_reaches_full_load(mesh):
     assert chamber.end_force[0] > 0 > chamber.end_force[2]
 
 
+@pytest.mark.slow  # a Newton run to failure (15-35 s)
 def test_rings_alone_balloon_and_the_failure_is_reported(mesh):
     problem = FEMProblem(mesh, GEOMETRY, module_materials(GEOMETRY, E, NU, density=RHO,
                                                           hoop_modulus=None))

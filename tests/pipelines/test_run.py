@@ -3,6 +3,8 @@
 import json
 import time
 
+import pytest
+
 from pipelines.cli import main
 from pipelines.config import load_config
 from pipelines.run import run_all
@@ -25,6 +27,7 @@ def test_run_writes_every_stage_and_reruns_nothing_when_nothing_changed(tmp_path
     assert _stage_times(out) == first
 
 
+@pytest.mark.slow  # two whole runs (25 s)
 def test_changing_only_the_fit_order_reruns_fit_and_report_only(tmp_path, small_config):
     out = tmp_path / "run"
     run_all(load_config(small_config), out)
@@ -39,6 +42,7 @@ def test_changing_only_the_fit_order_reruns_fit_and_report_only(tmp_path, small_
     assert json.loads((out / "fit.json").read_text())["outputs"]["ux"]["order"] == 2
 
 
+@pytest.mark.slow  # a whole run with a failing stage (11 s)
 def test_a_failed_stage_leaves_no_result_file_and_keeps_earlier_ones(tmp_path, small_config):
     out = tmp_path / "run"
     run_all(load_config(small_config), out)

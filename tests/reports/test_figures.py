@@ -14,6 +14,9 @@ from matplotlib.lines import Line2D
 from reports import figures
 from reports.data import load_run
 
+#: Every figure of a full report in three formats (20 s): the slow tier (`make test-slow`).
+pytestmark = pytest.mark.slow
+
 INCH = 0.0254  # m
 
 
