@@ -16,7 +16,6 @@ from typing import NoReturn
 from pipelines.errors import Interrupted, UserError
 from pipelines.runfolder import claim
 
-EXIT_UNREACHABLE = 1
 EXIT_USER_ERROR = 2
 
 
@@ -32,12 +31,6 @@ def _order(text: str, key: str = "--order") -> int | str:
         allowed = "a whole number >= 1 or 'auto'" if key == "--order" else "a whole number >= 1"
         raise UserError(key, text, allowed)
     return order
-
-
-def _finite(value: float, key: str, what: str) -> float:
-    if not math.isfinite(value):
-        raise UserError(key, value, f"a finite {what}")
-    return value
 
 
 class _Parser(argparse.ArgumentParser):

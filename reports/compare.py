@@ -20,6 +20,7 @@ import math
 import os
 import shutil
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,7 +31,8 @@ from jinja2 import Environment, StrictUndefined, select_autoescape
 from matplotlib.figure import Figure
 
 from reports.errors import ReportError
-from reports.figures import DPI, FORMATS, MM, PALETTE
+from reports.figures import FORMATS, MM, PALETTE, save
+from reports.html import mm, num
 
 #: Dims of a workspace that are no study axes.
 NOT_AXES = ("node", "xyz")
@@ -111,12 +113,9 @@ def load_members(runs: list[Path]) -> list[Member]:
 
 
 def _save(fig: Figure, stem: Path) -> dict[str, str]:
-    files = {}
-    for fmt in FORMATS:
-        path = stem.with_suffix(f".{fmt}")
-        fig.savefig(path, dpi=DPI, bbox_inches="tight")
-        files[fmt] = path.name
-    return files
+    """The figure in every format (:func:`reports.figures.save`), by format: file name."""
+    save(fig, stem.with_suffix(".png"))
+    return {fmt: stem.with_suffix(f".{fmt}").name for fmt in FORMATS}
 
 
 def _colour(k: int) -> str:
@@ -350,30 +349,24 @@ terms). Then the fit's error on the grid and on held-out cases, and the linear s
 """
 
 
-def _fmt_mm(value: float | None) -> str:
-    return "—" if value is None or not math.isfinite(value) else f"{value * MM:.4g}"
-
-
-def _fmt_sci(value: float | None) -> str:
-    return "—" if value is None else f"{value:.4g}"
-
-
-def _fmt_share(value: float | None) -> str:
-    return "—" if value is None or not math.isfinite(value) else f"{value:.4f}"
-
-
 def build_comparison(runs: list[Path], out: Path) -> Path:
     """Write ``out/index.html`` (and its figures) comparing the robots of ``runs``."""
     members = load_members(runs)
+    return staged(out, lambda stage: _build(members, runs, stage))
+
+
+def staged(out: Path, build: Callable[[Path], Path]) -> Path:
+    """Run ``build`` in a temporary folder inside ``out``, then move its files into ``out``,
+    the page it returns last: the page appears only when everything it shows is there."""
     out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".compare-", dir=out))
+    stage = Path(tempfile.mkdtemp(prefix=".page-", dir=out))
     try:
-        index = _build(members, runs, stage)
-        for path in sorted(stage.iterdir(), key=lambda p: p.name == "index.html"):
-            os.replace(path, out / path.name)  # the page last: it appears only when complete
+        page = build(stage)
+        for path in sorted(stage.iterdir(), key=lambda p: p == page):
+            os.replace(path, out / path.name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
-    return out / index.name
+    return out / page.name
 
 
 def _build(members: list[Member], runs: list[Path], out: Path) -> Path:
@@ -414,9 +407,9 @@ def _build(members: list[Member], runs: list[Path], out: Path) -> Path:
         diffs=differences(members),
         tables=tables,
         trends=trends,
-        mm=_fmt_mm,
-        sci=_fmt_sci,
-        share=_fmt_share,
+        mm=mm,
+        sci=num,
+        share=num,
     )
     index = out / "index.html"
     index.write_text(page)

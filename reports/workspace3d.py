@@ -8,12 +8,19 @@ check: those come from the run's files). Geometry is scaled to millimetres for d
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from jinja2 import Environment, StrictUndefined, select_autoescape
+from matplotlib.figure import Figure
 
+from reports.compare import staged
+from reports.errors import ReportError
+from reports.figures import FORMATS, save
+from reports.html import num as number
 from reports.render3d import MM, WINDOW, _finish, _plotter, pyvista_offscreen
 
 CHAMBER_DIMS = ("Fc1", "Fc2", "Fc3")
@@ -150,17 +157,6 @@ would fill the bowl the set forms). {{ cases }} cases, {{ stable }} stable.</p>
 def build_workspace3d_page(run_dir: Path, out: Path) -> Path:
     """Write ``out/index.html``: the three-chamber workspace of a run (``workspace.nc`` and
     ``reach3d.json``), its render, the volume against the tip load and its checks."""
-    import json
-    import os
-    import shutil
-    import tempfile
-
-    from jinja2 import Environment, StrictUndefined, select_autoescape
-    from matplotlib.figure import Figure
-
-    from reports.errors import ReportError
-    from reports.figures import DPI, FORMATS
-
     try:
         reach = json.loads((run_dir / "reach3d.json").read_text())
         workspace = xr.load_dataset(run_dir / "workspace.nc")
@@ -168,70 +164,63 @@ def build_workspace3d_page(run_dir: Path, out: Path) -> Path:
         raise ReportError(
             "run_dir", str(run_dir), f"readable reach3d.json and workspace.nc ({error})"
         ) from None
+    return staged(out, lambda stage: _page(workspace, reach, stage))
+
+
+def _page(workspace: xr.Dataset, reach: dict, stage: Path) -> Path:
+    """The 3D page and its figures, written into ``stage``."""
     names = reach["chambers"]
     ws = workspace.rename(dict(zip(names, CHAMBER_DIMS, strict=True)))
-    out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
-    try:
-        fe = ws["Fe"].values
-        shown = sorted({0, len(fe) // 2, len(fe) - 1})
-        layers = [(f"Fe = {fe[i]:g} N", tips_on_chamber_grid(ws, fe_index=i)) for i in shown]
-        caption = render_workspace3d(layers, stage / "workspace3d.png")
-        loads = reach["loads"]
-        fig = Figure(figsize=(5.0, 3.4))
-        ax = fig.add_subplot()
-        ax.plot(
-            [x["Fe"] for x in loads],
-            [np.nan if x["volume_cm3"] is None else x["volume_cm3"] for x in loads],
-            marker="o",
-            color="#0072B2",
-        )
-        ax.set_xlabel("tip load Fe [N]")
-        ax.set_ylabel("reachable volume [cm³]")
-        ax.set_ylim(bottom=0)
-        volume = {}
-        for fmt in FORMATS:
-            fig.savefig(stage / f"volume.{fmt}", dpi=DPI, bbox_inches="tight")
-            volume[fmt] = f"volume.{fmt}"
+    fe = ws["Fe"].values
+    shown = sorted({0, len(fe) // 2, len(fe) - 1})
+    layers = [(f"Fe = {fe[i]:g} N", tips_on_chamber_grid(ws, fe_index=i)) for i in shown]
+    caption = render_workspace3d(layers, stage / "workspace3d.png")
+    loads = reach["loads"]
+    fig = Figure(figsize=(5.0, 3.4))
+    ax = fig.add_subplot()
+    ax.plot(
+        [x["Fe"] for x in loads],
+        [np.nan if x["volume_cm3"] is None else x["volume_cm3"] for x in loads],
+        marker="o",
+        color="#0072B2",
+    )
+    ax.set_xlabel("tip load Fe [N]")
+    ax.set_ylabel("reachable volume [cm³]")
+    ax.set_ylim(bottom=0)
+    save(fig, stage / "volume.png")
+    volume = {fmt: f"volume.{fmt}" for fmt in FORMATS}
 
-        def number(value, digits=4):
-            return "—" if value is None else f"{value:.{digits}g}"
-
-        rows = [
-            {
-                "Fe": f"{x['Fe']:g}",
-                "volume": number(x["volume_cm3"]),
-                "change": "—"
-                if x["relative_change"] is None
-                else f"{100 * x['relative_change']:+.1f} %",
-                "shape": " × ".join(map(str, x["shape"])),
-                "valid": "yes" if x["valid"] else "no",
-                "det": f"{number(x.get('det_min'), 3)} … {number(x.get('det_max'), 3)}",
-                "folded": x.get("folded", "—"),
-                "crossings": x.get("self_intersections", "—"),
-            }
-            for x in loads
-        ]
-        box = ", ".join(
-            f"{n} {float(workspace[n].min()):g}–{float(workspace[n].max()):g}" for n in names
-        )
-        env = Environment(autoescape=select_autoescape(default=True), undefined=StrictUndefined)
-        page = env.from_string(PAGE).render(
-            title=workspace.attrs.get("title", "Three-chamber workspace"),
-            box=box,
-            first=rows[0]["volume"],
-            last=rows[-1]["volume"],
-            loads=rows,
-            boundary=reach["boundary"],
-            render="workspace3d.png",
-            caption=caption,
-            volume=volume,
-            cases=int(workspace["ux"].size),
-            stable=int(workspace["stable"].sum()),
-        )
-        (stage / "index.html").write_text(page, encoding="utf-8")
-        for path in sorted(stage.iterdir(), key=lambda p: p.name == "index.html"):
-            os.replace(path, out / path.name)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
-    return out / "index.html"
+    rows = [
+        {
+            "Fe": f"{x['Fe']:g}",
+            "volume": number(x["volume_cm3"]),
+            "change": "—"
+            if x["relative_change"] is None
+            else f"{100 * x['relative_change']:+.1f} %",
+            "shape": " × ".join(map(str, x["shape"])),
+            "valid": "yes" if x["valid"] else "no",
+            "det": f"{number(x.get('det_min'), 3)} … {number(x.get('det_max'), 3)}",
+            "folded": x.get("folded", "—"),
+            "crossings": x.get("self_intersections", "—"),
+        }
+        for x in loads
+    ]
+    box = ", ".join(
+        f"{n} {float(workspace[n].min()):g}–{float(workspace[n].max()):g}" for n in names
+    )
+    env = Environment(autoescape=select_autoescape(default=True), undefined=StrictUndefined)
+    page = env.from_string(PAGE).render(
+        title=workspace.attrs.get("title", "Three-chamber workspace"),
+        box=box,
+        first=rows[0]["volume"],
+        last=rows[-1]["volume"],
+        loads=rows,
+        boundary=reach["boundary"],
+        render="workspace3d.png",
+        caption=caption,
+        volume=volume,
+        cases=int(workspace["ux"].size),
+        stable=int(workspace["stable"].sum()),
+    )
+    (stage / "index.html").write_text(page, encoding="utf-8")
+    return stage / "index.html"
