@@ -2,8 +2,9 @@
 
 On the default robot and the study's 13 x 21 grid (Fe 0..6 N along -z, Fc 0..10 N, step
 0.5 N, snake order), single thread: the grid's max tip error against a reference of 1000 RK4
-steps (the peer's way of measuring), the warm cost a case of a whole path, and the cost of a
-single solve from Python (cold: from the straight rod; warm: from the last case), for several
+steps (the peer's way of measuring), the warm cost a case of a whole path, the set-up of a
+rod and load family (once per rod: a sweep's paths share it), and the cost of a single solve
+from Python (cold: from the straight rod; warm: from the last case), for several
 RK4 step counts; then the smallest step counts that reach 1e-6 m and 1e-8 m side by side with
 the discrete solver and the peer (JohnDTill/ContinuumRobotExamples, Cpp_5 / Cpp_3, C++).
 
@@ -34,6 +35,8 @@ PEER_ISSUE = {
     "Cpp_5 (planar) 7 steps": (6.3e-7, 7.2),
     "Cpp_5 (planar) 20 steps tol 1e-16": (1.0e-8, 19.8),
 }
+#: The discrete solver (50 elements, warm, no stability check) on the issue's machine, s a case.
+ISSUE_DISCRETE_50 = 45.8e-6
 UNITS = (Loads(tip_force=np.array([0.0, 0.0, -1.0])), Loads(chamber_forces=(np.array([1.0]),)))
 FAMILY = LoadFamily(UNITS)
 TARGETS = (1e-6, 1e-8)
@@ -66,9 +69,12 @@ def path_cost(rod: Rod, cases, steps: int | None, check: bool, repeats: int):
         def run():
             return solve_path(rod, FAMILY, cases, settings=settings)
     else:
+        # the set-up of a rod and load family is made once (as rodsim.solve_paths does for a
+        # sweep's many paths) and timed on its own in main()
+        solver = ShootingSolver(rod, FAMILY, settings, steps)
 
         def run():
-            return solve_path_shooting(rod, FAMILY, cases, settings=settings, steps=steps)
+            return solve_path_shooting(rod, FAMILY, cases, solver=solver)
 
     return best(run, repeats) / len(cases), run()
 
@@ -150,6 +156,9 @@ def main() -> None:
         if rows[b][0] > 0
     ]
     print("  observed order: " + ", ".join(f"{o:.2f}" for o in orders))
+    plain = SolverSettings(check_stability=False)
+    setup = best(lambda: ShootingSolver(rod, FAMILY, plain, 6).discrete_basis(), args.repeats)
+    print(f"  set-up of a rod and its loads (once per rod, not above): {setup * 1e6:.0f} us")
 
     print("\ndiscrete (second order), warm path, no stability check:")
     discrete = {}
@@ -186,6 +195,16 @@ def main() -> None:
         for label, (peer_error, peer_cost) in peer.items():
             if peer_error <= 3 * target and peer_error >= target / 30:
                 print(f"           peer {label}: {peer_error:.1e} m, {peer_cost:.1f} us a case")
+    # the machine is shared: the discrete solver's time here against the issue's (same code,
+    # measured beside the peer there) scales this run's figures to the peer's machine
+    scale = ISSUE_DISCRETE_50 / discrete[50][1]
+    for target in TARGETS:
+        steps = min((s for s, (e, _) in rows.items() if e <= target), default=None)
+        if steps is not None:
+            print(
+                f"  {target:.0e} m, scaled by the discrete solver's time to the issue's machine"
+                f" (x{scale:.2f}): shooting {rows[steps][1] * scale * 1e6:.1f} us a case"
+            )
     print(
         f"  discrete 50 elements: {discrete[50][0]:.1e} m, {discrete[50][1] * 1e6:.1f} us a case;"
         f" 400 elements: {discrete[400][0]:.1e} m, {discrete[400][1] * 1e6:.1f} us a case"

@@ -179,63 +179,145 @@ def _combine_loads(cbasis, p, lengths, out):
             n_end[k, a] = n_end[k + 1, a] + f[k + 1, a] * lengths[k + 1]
 
 
-@njit(cache=True)
-def _rhs(y, nx, ny, nz, k, loads, binv, kinv, var, dy):
-    """Derivative of the state ``y`` in module ``k`` where the internal force is ``n``."""
+@njit(cache=True, inline="always")
+def _module_constants(loads, binv, kinv, k):
+    """Module ``k``'s ``(kappa0, sigma0, 1/B, 1/K)`` as one 12-tuple of scalars."""
     k0 = loads[3]
     s0 = loads[4]
+    return (
+        k0[k, 0], k0[k, 1], k0[k, 2], s0[k, 0], s0[k, 1], s0[k, 2],
+        binv[k, 0], binv[k, 1], binv[k, 2], kinv[k, 0], kinv[k, 1], kinv[k, 2],
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _strains(y, nx, ny, nz, c):
+    """Material moment and force ``R^T m``, ``R^T n`` and the strains ``u``, ``v`` of the state
+    ``y`` (the 15 values p, R row-major, m) where the internal force is ``n``; ``c`` from
+    :func:`_module_constants`. Returns the four 3-tuples."""
     r00, r01, r02 = y[3], y[4], y[5]
     r10, r11, r12 = y[6], y[7], y[8]
     r20, r21, r22 = y[9], y[10], y[11]
     mx, my, mz = y[12], y[13], y[14]
-    # material components R^T m, R^T n
-    mm0 = r00 * mx + r10 * my + r20 * mz
-    mm1 = r01 * mx + r11 * my + r21 * mz
-    mm2 = r02 * mx + r12 * my + r22 * mz
-    nn0 = r00 * nx + r10 * ny + r20 * nz
-    nn1 = r01 * nx + r11 * ny + r21 * nz
-    nn2 = r02 * nx + r12 * ny + r22 * nz
-    u0 = k0[k, 0] + binv[k, 0] * mm0
-    u1 = k0[k, 1] + binv[k, 1] * mm1
-    u2 = k0[k, 2] + binv[k, 2] * mm2
-    v0 = s0[k, 0] + kinv[k, 0] * nn0
-    v1 = s0[k, 1] + kinv[k, 1] * nn1
-    v2 = 1.0 + s0[k, 2] + kinv[k, 2] * nn2
+    mm = (
+        r00 * mx + r10 * my + r20 * mz,
+        r01 * mx + r11 * my + r21 * mz,
+        r02 * mx + r12 * my + r22 * mz,
+    )
+    nn = (
+        r00 * nx + r10 * ny + r20 * nz,
+        r01 * nx + r11 * ny + r21 * nz,
+        r02 * nx + r12 * ny + r22 * nz,
+    )
+    u = (c[0] + c[6] * mm[0], c[1] + c[7] * mm[1], c[2] + c[8] * mm[2])
+    v = (c[3] + c[9] * nn[0], c[4] + c[10] * nn[1], 1.0 + c[5] + c[11] * nn[2])
+    return mm, nn, u, v
+
+
+@njit(cache=True, inline="always")
+def _derivative(y, nx, ny, nz, u, v):
+    """The state's derivative (15-tuple) from its strains: ``p' = R v``, ``R' = R [u]x`` (column
+    j of R' is R (u x e_j)), ``m' = n x p'``."""
+    r00, r01, r02 = y[3], y[4], y[5]
+    r10, r11, r12 = y[6], y[7], y[8]
+    r20, r21, r22 = y[9], y[10], y[11]
+    u0, u1, u2 = u
+    v0, v1, v2 = v
     px = r00 * v0 + r01 * v1 + r02 * v2
     py = r10 * v0 + r11 * v1 + r12 * v2
     pz = r20 * v0 + r21 * v1 + r22 * v2
-    dy[0], dy[1], dy[2] = px, py, pz
-    # R [u]x: column j of R' is R (u x e_j)
-    dy[3] = r01 * u2 - r02 * u1
-    dy[4] = r02 * u0 - r00 * u2
-    dy[5] = r00 * u1 - r01 * u0
-    dy[6] = r11 * u2 - r12 * u1
-    dy[7] = r12 * u0 - r10 * u2
-    dy[8] = r10 * u1 - r11 * u0
-    dy[9] = r21 * u2 - r22 * u1
-    dy[10] = r22 * u0 - r20 * u2
-    dy[11] = r20 * u1 - r21 * u0
-    # m' = n x p'
-    dy[12] = ny * pz - nz * py
-    dy[13] = nz * px - nx * pz
-    dy[14] = nx * py - ny * px
-    if not var:
-        return
-    for c in range(3):
-        o = BASE + 6 * c
+    return (
+        px, py, pz,
+        r01 * u2 - r02 * u1, r02 * u0 - r00 * u2, r00 * u1 - r01 * u0,
+        r11 * u2 - r12 * u1, r12 * u0 - r10 * u2, r10 * u1 - r11 * u0,
+        r21 * u2 - r22 * u1, r22 * u0 - r20 * u2, r20 * u1 - r21 * u0,
+        ny * pz - nz * py, nz * px - nx * pz, nx * py - ny * px,
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _rhs15(y, nx, ny, nz, c):
+    """The derivative of the state 15-tuple ``y`` where the internal force is ``n``."""
+    _, _, u, v = _strains(y, nx, ny, nz, c)
+    return _derivative(y, nx, ny, nz, u, v)
+
+
+@njit(cache=True, inline="always")
+def _axpy15(y, h, k):
+    """``y + h k`` for state 15-tuples (kept in registers: a pass stays off the heap)."""
+    return (
+        y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2], y[3] + h * k[3], y[4] + h * k[4],
+        y[5] + h * k[5], y[6] + h * k[6], y[7] + h * k[7], y[8] + h * k[8], y[9] + h * k[9],
+        y[10] + h * k[10], y[11] + h * k[11], y[12] + h * k[12], y[13] + h * k[13],
+        y[14] + h * k[14],
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _rk4_part(y, s, k1, k2, k3, k4, a):
+    return y[a] + s * (k1[a] + 2.0 * (k2[a] + k3[a]) + k4[a])
+
+
+@njit(cache=True, inline="always")
+def _rk4_15(y, h, k1, k2, k3, k4):
+    """The RK4 update ``y + h/6 (k1 + 2 (k2 + k3) + k4)`` of a state 15-tuple."""
+    s = h / 6.0
+    return (
+        _rk4_part(y, s, k1, k2, k3, k4, 0), _rk4_part(y, s, k1, k2, k3, k4, 1),
+        _rk4_part(y, s, k1, k2, k3, k4, 2), _rk4_part(y, s, k1, k2, k3, k4, 3),
+        _rk4_part(y, s, k1, k2, k3, k4, 4), _rk4_part(y, s, k1, k2, k3, k4, 5),
+        _rk4_part(y, s, k1, k2, k3, k4, 6), _rk4_part(y, s, k1, k2, k3, k4, 7),
+        _rk4_part(y, s, k1, k2, k3, k4, 8), _rk4_part(y, s, k1, k2, k3, k4, 9),
+        _rk4_part(y, s, k1, k2, k3, k4, 10), _rk4_part(y, s, k1, k2, k3, k4, 11),
+        _rk4_part(y, s, k1, k2, k3, k4, 12), _rk4_part(y, s, k1, k2, k3, k4, 13),
+        _rk4_part(y, s, k1, k2, k3, k4, 14),
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _row(Y, j):
+    """Row ``j`` of the step states ``Y`` as a 15-tuple."""
+    return (
+        Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4], Y[j, 5], Y[j, 6], Y[j, 7], Y[j, 8],
+        Y[j, 9], Y[j, 10], Y[j, 11], Y[j, 12], Y[j, 13], Y[j, 14],
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _rhs_variational(y, nx, ny, nz, c, dy):
+    """Derivative of the state array ``y`` with its three Jacobian columns (33 values) where
+    the internal force is ``n``, into ``dy``; ``c`` from :func:`_module_constants`."""
+    base = (
+        y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12],
+        y[13], y[14],
+    )  # fmt: skip
+    mm, nn, u, v = _strains(base, nx, ny, nz, c)
+    d = _derivative(base, nx, ny, nz, u, v)
+    for a in range(BASE):
+        dy[a] = d[a]
+    r00, r01, r02 = y[3], y[4], y[5]
+    r10, r11, r12 = y[6], y[7], y[8]
+    r20, r21, r22 = y[9], y[10], y[11]
+    mm0, mm1, mm2 = mm
+    nn0, nn1, nn2 = nn
+    u0, u1, u2 = u
+    v0, v1, v2 = v
+    b0, b1, b2, q0, q1, q2 = c[6], c[7], c[8], c[9], c[10], c[11]
+    for col in range(3):
+        o = BASE + 6 * col
         t0, t1, t2 = y[o], y[o + 1], y[o + 2]
         dmx, dmy, dmz = y[o + 3], y[o + 4], y[o + 5]
         # du = B^-1 ((R^T m) x dtheta + R^T dm)
-        du0 = binv[k, 0] * (mm1 * t2 - mm2 * t1 + r00 * dmx + r10 * dmy + r20 * dmz)
-        du1 = binv[k, 1] * (mm2 * t0 - mm0 * t2 + r01 * dmx + r11 * dmy + r21 * dmz)
-        du2 = binv[k, 2] * (mm0 * t1 - mm1 * t0 + r02 * dmx + r12 * dmy + r22 * dmz)
+        du0 = b0 * (mm1 * t2 - mm2 * t1 + r00 * dmx + r10 * dmy + r20 * dmz)
+        du1 = b1 * (mm2 * t0 - mm0 * t2 + r01 * dmx + r11 * dmy + r21 * dmz)
+        du2 = b2 * (mm0 * t1 - mm1 * t0 + r02 * dmx + r12 * dmy + r22 * dmz)
         dy[o] = du0 - (u1 * t2 - u2 * t1)
         dy[o + 1] = du1 - (u2 * t0 - u0 * t2)
         dy[o + 2] = du2 - (u0 * t1 - u1 * t0)
         # w = dtheta x v + K^-1 ((R^T n) x dtheta); dm' = R ((R^T n) x w)
-        w0 = t1 * v2 - t2 * v1 + kinv[k, 0] * (nn1 * t2 - nn2 * t1)
-        w1 = t2 * v0 - t0 * v2 + kinv[k, 1] * (nn2 * t0 - nn0 * t2)
-        w2 = t0 * v1 - t1 * v0 + kinv[k, 2] * (nn0 * t1 - nn1 * t0)
+        w0 = t1 * v2 - t2 * v1 + q0 * (nn1 * t2 - nn2 * t1)
+        w1 = t2 * v0 - t0 * v2 + q1 * (nn2 * t0 - nn0 * t2)
+        w2 = t0 * v1 - t1 * v0 + q2 * (nn0 * t1 - nn1 * t0)
         z0 = nn1 * w2 - nn2 * w1
         z1 = nn2 * w0 - nn0 * w2
         z2 = nn0 * w1 - nn1 * w0
@@ -244,13 +326,44 @@ def _rhs(y, nx, ny, nz, k, loads, binv, kinv, var, dy):
         dy[o + 5] = r20 * z0 + r21 * z1 + r22 * z2
 
 
-@njit(cache=True)
-def _force_at(s, k, loads, module_end, out):
+@njit(cache=True, inline="always")
+def _force(s, k, loads, module_end):
+    """The internal force ``n(s)`` in module ``k``: with dead loads it is known in closed
+    form, ``n_end[k] + f[k] (s_end - s)``."""
     f = loads[2]
     n_end = loads[5]
     d = module_end[k] - s
-    for a in range(3):
-        out[a] = n_end[k, a] + f[k, a] * d
+    return n_end[k, 0] + f[k, 0] * d, n_end[k, 1] + f[k, 1] * d, n_end[k, 2] + f[k, 2] * d
+
+
+@njit(cache=True)
+def _shoot_base(x, grid, rod_c, loads, Y):
+    """The RK4 pass of :func:`shoot` without the variational equations, its state held in
+    scalars (twice as fast as through arrays); returns the tip state (15-tuple)."""
+    starts, sizes, module, module_end = grid
+    p0, R0, binv, kinv = rod_c
+    y = (
+        p0[0], p0[1], p0[2], R0[0, 0], R0[0, 1], R0[0, 2], R0[1, 0], R0[1, 1], R0[1, 2],
+        R0[2, 0], R0[2, 1], R0[2, 2], x[0], x[1], x[2],
+    )  # fmt: skip
+    for a in range(BASE):
+        Y[0, a] = y[a]
+    for j in range(starts.shape[0]):
+        k = module[j]
+        h = sizes[j]
+        s = starts[j]
+        c = _module_constants(loads, binv, kinv, k)
+        n0x, n0y, n0z = _force(s, k, loads, module_end)
+        nhx, nhy, nhz = _force(s + 0.5 * h, k, loads, module_end)
+        n1x, n1y, n1z = _force(s + h, k, loads, module_end)
+        k1 = _rhs15(y, n0x, n0y, n0z, c)
+        k2 = _rhs15(_axpy15(y, 0.5 * h, k1), nhx, nhy, nhz, c)
+        k3 = _rhs15(_axpy15(y, 0.5 * h, k2), nhx, nhy, nhz, c)
+        k4 = _rhs15(_axpy15(y, h, k3), n1x, n1y, n1z, c)
+        y = _rk4_15(y, h, k1, k2, k3, k4)
+        for a in range(BASE):
+            Y[j + 1, a] = y[a]
+    return y
 
 
 @njit(cache=True)
@@ -258,50 +371,53 @@ def shoot(x, var, grid, rod_c, loads, work, Y, residual, J):
     """One RK4 pass from the clamp with clamp moment ``x`` (lab, N m): the tip moment residual
     ``m(L) - M_tip`` into ``residual`` and, with ``var``, its Jacobian into ``J``. ``Y`` (S+1,
     15) gets the states at the step nodes. Returns False when the state is not finite."""
+    M = loads[1]
+    if not var:
+        tip = _shoot_base(x, grid, rod_c, loads, Y)
+        for a in range(3):
+            residual[a] = tip[12 + a] - M[a]
+        return np.isfinite(residual[0] + residual[1] + residual[2])
     starts, sizes, module, module_end = grid
     base_position, R0, binv, kinv = rod_c
-    y, yt, k1, k2, k3, k4, nv = work
-    size = FULL if var else BASE
+    y, yt, k1, k2, k3, k4 = work[:6]
     y[:] = 0.0
     for a in range(3):
         y[a] = base_position[a]
         y[12 + a] = x[a]
         for b in range(3):
             y[3 + 3 * a + b] = R0[a, b]
-    if var:
-        for c in range(3):
-            y[BASE + 6 * c + 3 + c] = 1.0
+    for col in range(3):
+        y[BASE + 6 * col + 3 + col] = 1.0
     for a in range(BASE):
         Y[0, a] = y[a]
     for j in range(starts.shape[0]):
         k = module[j]
         h = sizes[j]
         s = starts[j]
-        _force_at(s, k, loads, module_end, nv)
-        _rhs(y, nv[0], nv[1], nv[2], k, loads, binv, kinv, var, k1)
-        _force_at(s + 0.5 * h, k, loads, module_end, nv)
-        for a in range(size):
+        c = _module_constants(loads, binv, kinv, k)
+        n0x, n0y, n0z = _force(s, k, loads, module_end)
+        nhx, nhy, nhz = _force(s + 0.5 * h, k, loads, module_end)
+        n1x, n1y, n1z = _force(s + h, k, loads, module_end)
+        _rhs_variational(y, n0x, n0y, n0z, c, k1)
+        for a in range(FULL):
             yt[a] = y[a] + 0.5 * h * k1[a]
-        _rhs(yt, nv[0], nv[1], nv[2], k, loads, binv, kinv, var, k2)
-        for a in range(size):
+        _rhs_variational(yt, nhx, nhy, nhz, c, k2)
+        for a in range(FULL):
             yt[a] = y[a] + 0.5 * h * k2[a]
-        _rhs(yt, nv[0], nv[1], nv[2], k, loads, binv, kinv, var, k3)
-        _force_at(s + h, k, loads, module_end, nv)
-        for a in range(size):
+        _rhs_variational(yt, nhx, nhy, nhz, c, k3)
+        for a in range(FULL):
             yt[a] = y[a] + h * k3[a]
-        _rhs(yt, nv[0], nv[1], nv[2], k, loads, binv, kinv, var, k4)
+        _rhs_variational(yt, n1x, n1y, n1z, c, k4)
         sixth = h / 6.0
-        for a in range(size):
+        for a in range(FULL):
             y[a] += sixth * (k1[a] + 2.0 * (k2[a] + k3[a]) + k4[a])
         for a in range(BASE):
             Y[j + 1, a] = y[a]
-    M = loads[1]
     for a in range(3):
         residual[a] = y[12 + a] - M[a]
-    if var:
-        for c in range(3):
-            for a in range(3):
-                J[a, c] = y[BASE + 6 * c + 3 + a]
+    for col in range(3):
+        for a in range(3):
+            J[a, col] = y[BASE + 6 * col + 3 + a]
     return np.isfinite(residual[0] + residual[1] + residual[2])
 
 
@@ -315,22 +431,22 @@ def _broyden(Jinv, alpha, dx, r, rt):
     """Good Broyden update of the inverse Jacobian after the step ``alpha dx`` that took the
     residual from ``r`` to ``rt`` (Sherman-Morrison): the chord steps along a path then
     converge superlinearly."""
-    dr = rt - r
-    hdr = np.empty(3)
-    for a in range(3):
-        hdr[a] = Jinv[a, 0] * dr[0] + Jinv[a, 1] * dr[1] + Jinv[a, 2] * dr[2]
-    denom = 0.0
-    for a in range(3):
-        denom += alpha * dx[a] * hdr[a]
+    d0, d1, d2 = rt[0] - r[0], rt[1] - r[1], rt[2] - r[2]
+    h0 = Jinv[0, 0] * d0 + Jinv[0, 1] * d1 + Jinv[0, 2] * d2
+    h1 = Jinv[1, 0] * d0 + Jinv[1, 1] * d1 + Jinv[1, 2] * d2
+    h2 = Jinv[2, 0] * d0 + Jinv[2, 1] * d1 + Jinv[2, 2] * d2
+    s0, s1, s2 = alpha * dx[0], alpha * dx[1], alpha * dx[2]
+    denom = s0 * h0 + s1 * h1 + s2 * h2
     if denom == 0.0 or not np.isfinite(denom):
         return
-    row = np.empty(3)  # dx^T Jinv
-    for b in range(3):
-        row[b] = alpha * (dx[0] * Jinv[0, b] + dx[1] * Jinv[1, b] + dx[2] * Jinv[2, b])
-    for a in range(3):
-        diff = (alpha * dx[a] - hdr[a]) / denom
-        for b in range(3):
-            Jinv[a, b] += diff * row[b]
+    # (s - H dr) (s^T H) / (s^T H dr)
+    row0 = s0 * Jinv[0, 0] + s1 * Jinv[1, 0] + s2 * Jinv[2, 0]
+    row1 = s0 * Jinv[0, 1] + s1 * Jinv[1, 1] + s2 * Jinv[2, 1]
+    row2 = s0 * Jinv[0, 2] + s1 * Jinv[1, 2] + s2 * Jinv[2, 2]
+    for a, diff in enumerate(((s0 - h0) / denom, (s1 - h1) / denom, (s2 - h2) / denom)):
+        Jinv[a, 0] += diff * row0
+        Jinv[a, 1] += diff * row1
+        Jinv[a, 2] += diff * row2
 
 
 @njit(cache=True)
@@ -344,11 +460,8 @@ def newton(
     :data:`CHORD_CONTRACTION`; else the Jacobian is recomputed here. Steps are capped at
     ``max_step`` (N m) and backtracked until the residual decreases. Returns ``(status,
     iterations, residual)``; on success ``Y`` holds the trajectory of ``x``."""
-    r = np.empty(3)
-    rt = np.empty(3)
-    J = np.empty((3, 3))
-    dx = np.empty(3)
-    xt = np.empty(3)
+    vectors, J = work[6], work[7]
+    r, rt, dx, xt = vectors[0], vectors[1], vectors[2], vectors[3]
     if not shoot(x, False, grid, rod_c, loads, work, Y, r, J):
         return STATUS_NOT_FINITE, 0, np.inf
     norm = _norm_inf(r)
@@ -464,88 +577,89 @@ def continuation(
     return STATUS_OK, total, residual, steps
 
 
-@njit(cache=True)
-def _hermite_weights(t, h, out):
+@njit(cache=True, inline="always")
+def _hermite_weights(t, h):
     """Cubic Hermite weights of ``y0, f0, y1, f1`` at the fraction ``t`` of a step ``h``."""
     t2 = t * t
     t3 = t2 * t
-    out[0] = 2.0 * t3 - 3.0 * t2 + 1.0
-    out[1] = (t3 - 2.0 * t2 + t) * h
-    out[2] = -2.0 * t3 + 3.0 * t2
-    out[3] = (t3 - t2) * h
+    return 2.0 * t3 - 3.0 * t2 + 1.0, (t3 - 2.0 * t2 + t) * h, -2.0 * t3 + 3.0 * t2, (t3 - t2) * h
 
 
-@njit(cache=True)
-def _hermite(y0, y1, f0, f1, w, a):
+@njit(cache=True, inline="always")
+def _hermite(w, y0, y1, f0, f1, a):
     """Cubic Hermite interpolant of component ``a`` with the weights ``w``."""
     return w[0] * y0[a] + w[1] * f0[a] + w[2] * y1[a] + w[3] * f1[a]
 
 
 @njit(cache=True)
-def dense_output(grid, rod_c, loads, work, Y, node_s, mid_s, positions, directors):
+def dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions, directors):
     """Positions at the node arclengths ``node_s`` and directors (rows, ``Q = R^T``) at the
     element midpoints ``mid_s`` from the step states ``Y``, by cubic Hermite interpolation
     (derivatives from the ODE at both ends of each step, in that step's module)."""
     starts, sizes, module, module_end = grid
-    base_position, R0, binv, kinv = rod_c
-    nv = work[6]
+    _, _, binv, kinv = rod_c
     S = starts.shape[0]
-    f0 = np.empty(BASE)
-    f1 = np.empty(BASE)
-    y0 = np.empty(BASE)
-    y1 = np.empty(BASE)
-    r = np.empty((3, 3))
-    r2 = np.empty((3, 3))
-    weights = np.empty(4)
     inode = 0
     imid = 0
     nn = node_s.shape[0]
     nmid = mid_s.shape[0]
+    f1 = _row(Y, 0)
     for j in range(S):
         k = module[j]
         s = starts[j]
         h = sizes[j]
         end = s + h if j < S - 1 else np.inf
-        for a in range(BASE):
-            y0[a] = Y[j, a]
-            y1[a] = Y[j + 1, a]
+        c = _module_constants(loads, binv, kinv, k)
+        y0 = _row(Y, j)
+        y1 = _row(Y, j + 1)
         if j == 0 or module[j - 1] != k:
-            _force_at(s, k, loads, module_end, nv)
-            _rhs(y0, nv[0], nv[1], nv[2], k, loads, binv, kinv, False, f0)
+            nx, ny, nz = _force(s, k, loads, module_end)
+            f0 = _rhs15(y0, nx, ny, nz, c)
         else:
-            f0[:] = f1  # the same state and module: the derivative at the step's start
-        _force_at(s + h, k, loads, module_end, nv)
-        _rhs(y1, nv[0], nv[1], nv[2], k, loads, binv, kinv, False, f1)
+            f0 = f1  # the same state and module: the derivative at the step's start
+        nx, ny, nz = _force(s + h, k, loads, module_end)
+        f1 = _rhs15(y1, nx, ny, nz, c)
         while inode < nn and node_s[inode] <= end:
-            t = min(max((node_s[inode] - s) / h, 0.0), 1.0)
-            _hermite_weights(t, h, weights)
+            w = _hermite_weights(min(max((node_s[inode] - s) / h, 0.0), 1.0), h)
             for a in range(3):
-                positions[inode, a] = _hermite(y0, y1, f0, f1, weights, a)
+                positions[inode, a] = _hermite(w, y0, y1, f0, f1, a)
             inode += 1
         while imid < nmid and mid_s[imid] <= end:
-            t = min(max((mid_s[imid] - s) / h, 0.0), 1.0)
-            _hermite_weights(t, h, weights)
-            for a in range(3):
-                for b in range(3):
-                    r[a, b] = _hermite(y0, y1, f0, f1, weights, 3 + 3 * a + b)
-            # polar projection onto SO(3): R <- R (3 I - R^T R) / 2 (the interpolant is
-            # orthogonal to O(h^4), so one step leaves O(h^8))
-            for _ in range(1):
-                for a in range(3):
-                    for b in range(3):
-                        acc = 0.0
-                        for c in range(3):
-                            acc += r[c, a] * r[c, b]
-                        r2[a, b] = -0.5 * acc
-                    r2[a, a] += 1.5
-                for a in range(3):
-                    row0 = r[a, 0] * r2[0, 0] + r[a, 1] * r2[1, 0] + r[a, 2] * r2[2, 0]
-                    row1 = r[a, 0] * r2[0, 1] + r[a, 1] * r2[1, 1] + r[a, 2] * r2[2, 1]
-                    row2 = r[a, 0] * r2[0, 2] + r[a, 1] * r2[1, 2] + r[a, 2] * r2[2, 2]
-                    r[a, 0], r[a, 1], r[a, 2] = row0, row1, row2
-            for a in range(3):
-                for b in range(3):
-                    directors[imid, a, b] = r[b, a]
+            w = _hermite_weights(min(max((mid_s[imid] - s) / h, 0.0), 1.0), h)
+            a00, a01, a02 = (
+                _hermite(w, y0, y1, f0, f1, 3),
+                _hermite(w, y0, y1, f0, f1, 4),
+                _hermite(w, y0, y1, f0, f1, 5),
+            )
+            a10, a11, a12 = (
+                _hermite(w, y0, y1, f0, f1, 6),
+                _hermite(w, y0, y1, f0, f1, 7),
+                _hermite(w, y0, y1, f0, f1, 8),
+            )
+            a20, a21, a22 = (
+                _hermite(w, y0, y1, f0, f1, 9),
+                _hermite(w, y0, y1, f0, f1, 10),
+                _hermite(w, y0, y1, f0, f1, 11),
+            )
+            # one polar (Newton-Schulz) step onto SO(3), R <- R C with C = (3 I - R^T R) / 2:
+            # the interpolant is orthogonal to O(h^4), so one step leaves O(h^8)
+            c00 = 1.5 - 0.5 * (a00 * a00 + a10 * a10 + a20 * a20)
+            c11 = 1.5 - 0.5 * (a01 * a01 + a11 * a11 + a21 * a21)
+            c22 = 1.5 - 0.5 * (a02 * a02 + a12 * a12 + a22 * a22)
+            c01 = -0.5 * (a00 * a01 + a10 * a11 + a20 * a21)
+            c02 = -0.5 * (a00 * a02 + a10 * a12 + a20 * a22)
+            c12 = -0.5 * (a01 * a02 + a11 * a12 + a21 * a22)
+            # directors are the rows of Q = (R C)^T
+            D = directors[imid]
+            D[0, 0] = a00 * c00 + a01 * c01 + a02 * c02
+            D[1, 0] = a00 * c01 + a01 * c11 + a02 * c12
+            D[2, 0] = a00 * c02 + a01 * c12 + a02 * c22
+            D[0, 1] = a10 * c00 + a11 * c01 + a12 * c02
+            D[1, 1] = a10 * c01 + a11 * c11 + a12 * c12
+            D[2, 1] = a10 * c02 + a11 * c12 + a12 * c22
+            D[0, 2] = a20 * c00 + a21 * c01 + a22 * c02
+            D[1, 2] = a20 * c01 + a21 * c11 + a22 * c12
+            D[2, 2] = a20 * c02 + a21 * c12 + a22 * c22
             imid += 1
 
 
@@ -610,7 +724,8 @@ def _refresh_mode(mode):
 @njit(cache=True)
 def _buffers(modules: int, steps: int):
     """Work arrays of one shooting solve: the loads at a case (as :func:`_combine_loads` fills
-    them), the RK4 stages and the states at the step nodes."""
+    them), the RK4 stages of a pass with the variational equations and the states at the
+    step nodes."""
     loads = (
         np.zeros(3),
         np.zeros(3),
@@ -626,7 +741,8 @@ def _buffers(modules: int, steps: int):
         np.zeros(FULL),
         np.zeros(FULL),
         np.zeros(FULL),
-        np.zeros(3),
+        np.zeros((4, 3)),  # Newton's residual, trial residual, step and trial point
+        np.zeros((3, 3)),  # the Jacobian of a pass with the variational equations
     )
     return loads, work, np.zeros((steps + 1, BASE))
 
@@ -781,7 +897,7 @@ def solve_cases(
         p_here[:] = params[c]
         have_prev = True
         clamp[c] = x
-        dense_output(grid, rod_c, loads, work, Y, node_s, mid_s, positions[c], directors[c])
+        dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions[c], directors[c])
         shape[:] = positions[c]
         if check:
             _refresh_mode(mode)
@@ -985,7 +1101,7 @@ def solve_one(F, ints, params, state, have_jacobian, positions, directors):
         state[:3] = trial
         state[12] = 1.0
         state[13:] = params
-        dense_output(grid, rod_c, loads, work, Y, node_s, mid_s, positions, directors)
+        dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions, directors)
     return st, it, res, steps
 
 
