@@ -135,12 +135,10 @@ def continuum_basis(rod: Rod, family: LoadFamily) -> tuple:
             section = module.section
             force[p, k] = section.linear_density * ld.gravity + ld.distributed_force
             if k < len(ld.chamber_forces):
-                forces = ld.chamber_forces[k]
-                r = section.chamber_positions[: forces.size]
-                active = np.array([forces @ r[:, 1], -(forces @ r[:, 0]), 0.0])
+                active, axial = section.actuation(ld.chamber_forces[k])
                 kappa0[p, k] = active / section.bend_twist
                 if rod.actuation == "moment+axial":
-                    sigma0[p, k, 2] = forces.sum() / section.shear_stretch[2]
+                    sigma0[p, k, 2] = axial / section.shear_stretch[2]
     return tuple(np.ascontiguousarray(a) for a in (tip_force, tip_moment, force, kappa0, sigma0))
 
 
@@ -191,10 +189,11 @@ def _module_constants(loads, binv, kinv, k):
 
 
 @njit(cache=True, inline="always")
-def _strains(y, nx, ny, nz, c):
+def _strains(y, n, c):
     """Material moment and force ``R^T m``, ``R^T n`` and the strains ``u``, ``v`` of the state
-    ``y`` (the 15 values p, R row-major, m) where the internal force is ``n``; ``c`` from
-    :func:`_module_constants`. Returns the four 3-tuples."""
+    ``y`` (the 15 values p, R row-major, m) where the internal force is ``n`` (3-tuple);
+    ``c`` from :func:`_module_constants`. Returns the four 3-tuples."""
+    nx, ny, nz = n
     r00, r01, r02 = y[3], y[4], y[5]
     r10, r11, r12 = y[6], y[7], y[8]
     r20, r21, r22 = y[9], y[10], y[11]
@@ -215,9 +214,10 @@ def _strains(y, nx, ny, nz, c):
 
 
 @njit(cache=True, inline="always")
-def _derivative(y, nx, ny, nz, u, v):
+def _derivative(y, n, u, v):
     """The state's derivative (15-tuple) from its strains: ``p' = R v``, ``R' = R [u]x`` (column
     j of R' is R (u x e_j)), ``m' = n x p'``."""
+    nx, ny, nz = n
     r00, r01, r02 = y[3], y[4], y[5]
     r10, r11, r12 = y[6], y[7], y[8]
     r20, r21, r22 = y[9], y[10], y[11]
@@ -236,10 +236,10 @@ def _derivative(y, nx, ny, nz, u, v):
 
 
 @njit(cache=True, inline="always")
-def _rhs15(y, nx, ny, nz, c):
+def _rhs15(y, n, c):
     """The derivative of the state 15-tuple ``y`` where the internal force is ``n``."""
-    _, _, u, v = _strains(y, nx, ny, nz, c)
-    return _derivative(y, nx, ny, nz, u, v)
+    _, _, u, v = _strains(y, n, c)
+    return _derivative(y, n, u, v)
 
 
 @njit(cache=True, inline="always")
@@ -284,15 +284,15 @@ def _row(Y, j):
 
 
 @njit(cache=True)
-def _rhs_variational(y, nx, ny, nz, c, dy):
+def _rhs_variational(y, n, c, dy):
     """Derivative of the state array ``y`` with its three Jacobian columns (33 values) where
     the internal force is ``n``, into ``dy``; ``c`` from :func:`_module_constants`."""
     base = (
         y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12],
         y[13], y[14],
     )  # fmt: skip
-    mm, nn, u, v = _strains(base, nx, ny, nz, c)
-    d = _derivative(base, nx, ny, nz, u, v)
+    mm, nn, u, v = _strains(base, n, c)
+    d = _derivative(base, n, u, v)
     for a in range(BASE):
         dy[a] = d[a]
     r00, r01, r02 = y[3], y[4], y[5]
@@ -336,30 +336,36 @@ def _force(s, k, loads, module_end):
     return n_end[k, 0] + f[k, 0] * d, n_end[k, 1] + f[k, 1] * d, n_end[k, 2] + f[k, 2] * d
 
 
+@njit(cache=True, inline="always")
+def _step(j, grid, rod_c, loads):
+    """RK4 step ``j``: its size, its module's constants and the internal force at its start,
+    middle and end."""
+    starts, sizes, module, module_end = grid
+    k = module[j]
+    h = sizes[j]
+    s = starts[j]
+    c = _module_constants(loads, rod_c[2], rod_c[3], k)
+    n0 = _force(s, k, loads, module_end)
+    return h, c, n0, _force(s + 0.5 * h, k, loads, module_end), _force(s + h, k, loads, module_end)
+
+
 @njit(cache=True)
 def _shoot_base(x, grid, rod_c, loads, Y):
     """The RK4 pass of :func:`shoot` without the variational equations, its state held in
     scalars (twice as fast as through arrays); returns the tip state (15-tuple)."""
-    starts, sizes, module, module_end = grid
-    p0, R0, binv, kinv = rod_c
+    p0, R0 = rod_c[0], rod_c[1]
     y = (
         p0[0], p0[1], p0[2], R0[0, 0], R0[0, 1], R0[0, 2], R0[1, 0], R0[1, 1], R0[1, 2],
         R0[2, 0], R0[2, 1], R0[2, 2], x[0], x[1], x[2],
     )  # fmt: skip
     for a in range(BASE):
         Y[0, a] = y[a]
-    for j in range(starts.shape[0]):
-        k = module[j]
-        h = sizes[j]
-        s = starts[j]
-        c = _module_constants(loads, binv, kinv, k)
-        n0x, n0y, n0z = _force(s, k, loads, module_end)
-        nhx, nhy, nhz = _force(s + 0.5 * h, k, loads, module_end)
-        n1x, n1y, n1z = _force(s + h, k, loads, module_end)
-        k1 = _rhs15(y, n0x, n0y, n0z, c)
-        k2 = _rhs15(_axpy15(y, 0.5 * h, k1), nhx, nhy, nhz, c)
-        k3 = _rhs15(_axpy15(y, 0.5 * h, k2), nhx, nhy, nhz, c)
-        k4 = _rhs15(_axpy15(y, h, k3), n1x, n1y, n1z, c)
+    for j in range(grid[0].shape[0]):
+        h, c, n0, nh, n1 = _step(j, grid, rod_c, loads)
+        k1 = _rhs15(y, n0, c)
+        k2 = _rhs15(_axpy15(y, 0.5 * h, k1), nh, c)
+        k3 = _rhs15(_axpy15(y, 0.5 * h, k2), nh, c)
+        k4 = _rhs15(_axpy15(y, h, k3), n1, c)
         y = _rk4_15(y, h, k1, k2, k3, k4)
         for a in range(BASE):
             Y[j + 1, a] = y[a]
@@ -377,8 +383,7 @@ def shoot(x, var, grid, rod_c, loads, work, Y, residual, J):
         for a in range(3):
             residual[a] = tip[12 + a] - M[a]
         return np.isfinite(residual[0] + residual[1] + residual[2])
-    starts, sizes, module, module_end = grid
-    base_position, R0, binv, kinv = rod_c
+    base_position, R0 = rod_c[0], rod_c[1]
     y, yt, k1, k2, k3, k4 = work[:6]
     y[:] = 0.0
     for a in range(3):
@@ -390,24 +395,18 @@ def shoot(x, var, grid, rod_c, loads, work, Y, residual, J):
         y[BASE + 6 * col + 3 + col] = 1.0
     for a in range(BASE):
         Y[0, a] = y[a]
-    for j in range(starts.shape[0]):
-        k = module[j]
-        h = sizes[j]
-        s = starts[j]
-        c = _module_constants(loads, binv, kinv, k)
-        n0x, n0y, n0z = _force(s, k, loads, module_end)
-        nhx, nhy, nhz = _force(s + 0.5 * h, k, loads, module_end)
-        n1x, n1y, n1z = _force(s + h, k, loads, module_end)
-        _rhs_variational(y, n0x, n0y, n0z, c, k1)
+    for j in range(grid[0].shape[0]):
+        h, c, n0, nh, n1 = _step(j, grid, rod_c, loads)
+        _rhs_variational(y, n0, c, k1)
         for a in range(FULL):
             yt[a] = y[a] + 0.5 * h * k1[a]
-        _rhs_variational(yt, nhx, nhy, nhz, c, k2)
+        _rhs_variational(yt, nh, c, k2)
         for a in range(FULL):
             yt[a] = y[a] + 0.5 * h * k2[a]
-        _rhs_variational(yt, nhx, nhy, nhz, c, k3)
+        _rhs_variational(yt, nh, c, k3)
         for a in range(FULL):
             yt[a] = y[a] + h * k3[a]
-        _rhs_variational(yt, n1x, n1y, n1z, c, k4)
+        _rhs_variational(yt, n1, c, k4)
         sixth = h / 6.0
         for a in range(FULL):
             y[a] += sixth * (k1[a] + 2.0 * (k2[a] + k3[a]) + k4[a])
@@ -613,12 +612,10 @@ def dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions, directors):
         y0 = _row(Y, j)
         y1 = _row(Y, j + 1)
         if j == 0 or module[j - 1] != k:
-            nx, ny, nz = _force(s, k, loads, module_end)
-            f0 = _rhs15(y0, nx, ny, nz, c)
+            f0 = _rhs15(y0, _force(s, k, loads, module_end), c)
         else:
             f0 = f1  # the same state and module: the derivative at the step's start
-        nx, ny, nz = _force(s + h, k, loads, module_end)
-        f1 = _rhs15(y1, nx, ny, nz, c)
+        f1 = _rhs15(y1, _force(s + h, k, loads, module_end), c)
         while inode < nn and node_s[inode] <= end:
             w = _hermite_weights(min(max((node_s[inode] - s) / h, 0.0), 1.0), h)
             for a in range(3):
