@@ -1,4 +1,5 @@
-"""Rod dynamics: softreach's implicit midpoint rule against PyElastica 1.0's position Verlet.
+"""Rod dynamics: softreach's implicit schemes (midpoint, generalised-alpha) against PyElastica
+1.0's position Verlet.
 
 The same damped run in both (the seed study's way to statics): the default robot, 50
 elements, PyElastica's discrete equations (``constitutive="pyelastica"``; the robot's
@@ -10,13 +11,15 @@ PyElastica's AnalyticalLinearDamper with ``uniform_damping_constant = 2 omega_1`
    same equations: the tip histories must agree to round-off);
 2. the reference motion (adaptive midpoint at tolerance 1e-10, cross-checked by Richardson
    extrapolation of the explicit scheme, which the damper's splitting makes first order);
-3. PyElastica at 1, 2 and 4 times its step (2/omega_max is 4.8 times it) and the midpoint rule
-   at tolerances 1e-4 ... 1e-9: tip-history error against the reference (at each run's own
-   output instants), steps, mean step and wall time; then the step-size and wall-time ratios
-   at equal accuracy;
+3. PyElastica at 1, 2 and 4 times its step (2/omega_max is 4.8 times it), the midpoint rule
+   and generalised-alpha (rho_inf 0.5) at tolerances 1e-4 ... 1e-9: tip-history error against
+   the reference (at each run's own output instants), steps, mean step and wall time; then the
+   step-size and wall-time ratios at equal accuracy, and side by side per scheme;
 4. the acceptance numbers of the dynamics: first period against Euler-Bernoulli (a slender
    cantilever) and Timoshenko (the robot), the damped end state against the static solver,
    and the energy of the undamped midpoint rule over 100 periods.
+5. the damped run as a way to statics: when the tip is within 1e-6 L of the static solution
+   for good, in PyElastica and in both implicit schemes (steps and wall time to get there).
 
 Run: ``.venv/bin/python benchmarks/dynamics_vs_pyelastica.py`` (needs the ``bench`` extra).
 """
@@ -157,9 +160,14 @@ def our_history(case: Case) -> LoadHistory:
     return LoadHistory(family, times, values)
 
 
-def midpoint(case: Case, tolerance: float):
+#: The implicit schemes compared (generalised-alpha at DynamicsSettings' rho_inf).
+SCHEMES = ("midpoint", "generalized_alpha")
+
+
+def implicit(case: Case, tolerance: float, scheme: str = "midpoint"):
+    settings = DynamicsSettings(scheme=scheme, tolerance=tolerance)
     return simulate(our_rod(), our_history(case), t_end=case.t_end,
-                    damping=Damping(analytical=NU), settings=DynamicsSettings(tolerance=tolerance))
+                    damping=Damping(analytical=NU), settings=settings)
 
 
 def verlet(case: Case, dt: float, every: int):
@@ -183,7 +191,7 @@ def comparison(case: Case) -> None:
     same = np.linalg.norm(ours.tip[: len(pe_tip)] - pe_tip, axis=1).max() / LENGTH
     print(f"1. softreach's position Verlet vs PyElastica 1.0 at dt = {PYELASTICA_STEP:.3g} s: "
           f"max tip difference {same:.2e} L (wall {ours.wall_time:.2f} s vs {pe_wall:.2f} s)")
-    reference = midpoint(case, 1e-10)
+    reference = implicit(case, 1e-10)
     half = verlet(case, PYELASTICA_STEP / 2, 2 * every)
     quarter = verlet(case, PYELASTICA_STEP / 4, 4 * every)
     rows = min(len(half.tip), len(quarter.tip))
@@ -207,24 +215,35 @@ def comparison(case: Case) -> None:
         pe_rows[factor] = (error, steps, dt, wall)
         print(f"   {'PyElastica dt = ' + str(factor) + ' x 0.01 L/n':<34} {error:10.2e} "
               f"{steps:8d} {dt:12.3e} {wall:8.2f}")
-    ours_rows = []
-    for tolerance in (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 1e-9):
-        run = midpoint(case, tolerance)
-        error = history_error(run.time, run.tip, reference.time, reference.tip)
-        mean = case.t_end / run.steps
-        ours_rows.append((tolerance, error, run.steps, mean, run.wall_time))
-        print(f"   {'midpoint, tolerance ' + format(tolerance, 'g'):<34} {error:10.2e} "
-              f"{run.steps:8d} {mean:12.3e} {run.wall_time:8.2f}")
-    print("   ratios at equal accuracy (the loosest tolerance at least as accurate):")
-    for factor, (error, _, dt, wall) in pe_rows.items():
-        match = [r for r in ours_rows if r[1] <= error]
-        if not match:
-            print(f"   PyElastica {factor} x: no tolerance tried reaches {error:.2e} L")
-            continue
-        tolerance, our_error, our_steps, our_step, our_wall = match[0]
-        print(f"   vs PyElastica {factor} x ({error:.1e} L): tolerance {tolerance:g} "
-              f"({our_error:.1e} L): mean step {our_step / dt:.0f} x larger, "
-              f"wall time {wall / our_wall:.0f} x less")
+    summary = []
+    for scheme in SCHEMES:
+        ours_rows = []
+        for tolerance in (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 1e-9):
+            run = implicit(case, tolerance, scheme)
+            error = history_error(run.time, run.tip, reference.time, reference.tip)
+            mean = case.t_end / run.steps
+            ours_rows.append((tolerance, error, run.steps, mean, run.wall_time))
+            print(f"   {scheme + ', tolerance ' + format(tolerance, 'g'):<34} {error:10.2e} "
+                  f"{run.steps:8d} {mean:12.3e} {run.wall_time:8.2f}")
+        print(f"   {scheme}: ratios at equal accuracy (the loosest tolerance at least as "
+              f"accurate):")
+        for factor, (error, _, dt, wall) in pe_rows.items():
+            match = [r for r in ours_rows if r[1] <= error]
+            if not match:
+                print(f"   PyElastica {factor} x: no tolerance tried reaches {error:.2e} L")
+                continue
+            tolerance, our_error, our_steps, our_step, our_wall = match[0]
+            print(f"   vs PyElastica {factor} x ({error:.1e} L): tolerance {tolerance:g} "
+                  f"({our_error:.1e} L): mean step {our_step / dt:.0f} x larger, "
+                  f"wall time {wall / our_wall:.0f} x less")
+            if factor == 1:
+                summary.append((scheme, error, our_error, our_step / dt, wall / our_wall))
+    print(f"   side by side at PyElastica's step ({case.name}):")
+    print(f"   {'scheme':<18} {'PyElastica error/L':>18} {'ours error/L':>12} "
+          f"{'step ratio':>10} {'wall ratio':>10}")
+    for scheme, error, our_error, step_ratio, wall_ratio in summary:
+        print(f"   {scheme:<18} {error:18.2e} {our_error:12.2e} {step_ratio:10.0f} "
+              f"{wall_ratio:10.0f}")
 
 
 def to_rest(case: Case, gap: float = 1e-6) -> None:
@@ -244,16 +263,18 @@ def to_rest(case: Case, gap: float = 1e-6) -> None:
     pe_cost = pe_wall * pe_steps / round(case.t_end / PYELASTICA_STEP)
     print(f"5. damped to statics ({case.name}): tip within {gap:g} L of the static solver's "
           f"from t = {pe_time:.3f} s on in PyElastica ({pe_steps} steps, {pe_cost:.2f} s wall)")
-    for tolerance in (1e-4, 1e-5, 1e-6):
-        run = midpoint(case, tolerance)
-        k = settled(run.time, run.tip)
-        if k >= len(run.time):
-            print(f"   midpoint tolerance {tolerance:g}: not within {gap:g} L by {case.t_end} s")
-            continue
-        cost = run.wall_time * k / run.steps
-        print(f"   midpoint tolerance {tolerance:g}: from t = {run.time[k]:.3f} s on, {k} steps "
-              f"({pe_steps / max(k, 1):.0f} x fewer), {cost:.3f} s wall "
-              f"({pe_cost / cost:.0f} x less)")
+    for scheme in SCHEMES:
+        for tolerance in (1e-4, 1e-5, 1e-6):
+            run = implicit(case, tolerance, scheme)
+            k = settled(run.time, run.tip)
+            if k >= len(run.time):
+                print(f"   {scheme} tolerance {tolerance:g}: not within {gap:g} L by "
+                      f"{case.t_end} s")
+                continue
+            cost = run.wall_time * k / run.steps
+            print(f"   {scheme} tolerance {tolerance:g}: from t = {run.time[k]:.3f} s on, {k} "
+                  f"steps ({pe_steps / max(k, 1):.0f} x fewer), {cost:.3f} s wall "
+                  f"({pe_cost / cost:.0f} x less)")
 
 
 def acceptance() -> None:
@@ -281,12 +302,14 @@ def acceptance() -> None:
     for law in ("linear", "pyelastica"):
         robot = Rod((Module(LENGTH, ELEMENTS, SECTION),), constitutive=law)
         loads = Loads(tip_force=[0, 0, -FE], chamber_forces=([FC],), gravity=[0, 0, -9.81])
-        run = simulate(robot, LoadHistory.constant(loads), t_end=1.5,
-                       damping=Damping.ratio(1.0, OMEGA_1))
         static = solve(robot, loads, settings=SolverSettings(method="discrete"))
-        gap = np.abs(run.final.positions - static.positions).max() / LENGTH
-        print(f"   damped end state vs static solver ({law}, {ELEMENTS} elements, t = 1.5 s): "
-              f"{gap:.1e} L in {run.steps} steps, {run.wall_time:.2f} s")
+        for scheme in SCHEMES:
+            run = simulate(robot, LoadHistory.constant(loads), t_end=1.5,
+                           damping=Damping.ratio(1.0, OMEGA_1),
+                           settings=DynamicsSettings(scheme=scheme))
+            gap = np.abs(run.final.positions - static.positions).max() / LENGTH
+            print(f"   damped end state vs static solver ({law}, {scheme}, {ELEMENTS} elements, "
+                  f"t = 1.5 s): {gap:.1e} L in {run.steps} steps, {run.wall_time:.2f} s")
     rod = Rod((Module(1.0, 12, slender),), base_directors=HORIZONTAL)
     bent = solve(rod, Loads(tip_force=[0, 0, -1.0]), settings=SolverSettings(method="discrete"))
     period = 2 * np.pi / omega
@@ -304,7 +327,7 @@ def acceptance() -> None:
 
 if __name__ == "__main__":
     pyelastica_run(CASES[0], PYELASTICA_STEP * 4)  # compile PyElastica's kernels
-    midpoint(CASES[0], 1e-4)  # load softreach's compiled kernels
+    implicit(CASES[0], 1e-4)  # load softreach's compiled kernels
     for case in CASES:
         comparison(case)
     for case in CASES:

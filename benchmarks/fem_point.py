@@ -1,11 +1,11 @@
-"""Speed and mesh convergence of the femcheck point solve on the default module.
+"""Speed of the femcheck point solve on the default module (mesh convergence:
+``benchmarks/fem_mesh_convergence.py``).
 
 Usage::
 
     python benchmarks/fem_point.py                 # one point (Fe = 6 N, Fc = 10 N), default mesh
     python benchmarks/fem_point.py --five          # the five default points, warm-started
     python benchmarks/fem_point.py --solvers       # one tangent: SuperLU vs PARDISO
-    python benchmarks/fem_point.py --convergence   # three mesh sizes at Fc = 10 N, Fe = 6 N
 
 Prints DOFs, set-up, assembly and solve time per Newton iteration, iterations, load steps, wall
 time and peak memory (resident set, from ``getrusage``). Half model (the default loads act in
@@ -109,46 +109,17 @@ def solvers(h: float, geometry: ModuleGeometry) -> None:
               flush=True)
 
 
-def convergence(sizes: list[float], geometry: ModuleGeometry) -> None:
-    tips = []
-    for h in sizes:
-        problem = build(h, geometry)
-        res = solve_point(problem=problem, tip_force=(0, 0, -6.0),
-                          chamber_pressures=pressures(10.0))
-        report(f"h = {h * 1e3:.2f} mm", res)
-        tips.append(res.tip_displacement if res.converged else np.full(3, np.nan))
-        del problem, res
-    tips = np.array(tips)
-    finest = tips[-1]
-    for h, tip in zip(sizes, tips, strict=True):
-        diff = np.linalg.norm(tip - finest) / np.linalg.norm(finest)
-        print(f"h = {h * 1e3:.2f} mm: |u - u_finest| / |u_finest| = {100 * diff:.3f} %")
-    d01 = np.linalg.norm(tips[0] - tips[1])
-    d12 = np.linalg.norm(tips[1] - tips[2])
-    order = np.log(d01 / d12) / np.log(sizes[0] / sizes[1])
-    errors = [np.linalg.norm(t - finest) for t in tips[:2]]
-    slope = np.polyfit(np.log(sizes[:2]), np.log(errors), 1)[0]
-    monotone = float(np.dot(tips[0] - tips[1], tips[1] - tips[2])) > 0
-    print(f"observed order: {order:.2f} from successive differences (h ratio "
-          f"{sizes[0] / sizes[1]:.3f}); {slope:.2f} from np.polyfit of log|u_h - u_finest|; "
-          f"{'monotone' if monotone else 'NOT monotone (the order is indicative only)'}")
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--h", type=float, default=DEFAULT_MESH_SIZE, help="element size [m]")
     parser.add_argument("--five", action="store_true")
     parser.add_argument("--solvers", action="store_true")
-    parser.add_argument("--convergence", action="store_true")
-    parser.add_argument("--sizes", type=float, nargs=3, default=[0.004, 0.003, 0.00225])
     args = parser.parse_args()
     geometry = fem_geometry(CONFIG)
     if args.solvers:
         solvers(args.h, geometry)
     elif args.five:
         five_points(args.h, geometry)
-    elif args.convergence:
-        convergence(args.sizes, geometry)
     else:
         one_point(args.h, geometry)
 

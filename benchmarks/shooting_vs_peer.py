@@ -40,6 +40,8 @@ ISSUE_DISCRETE_50 = 45.8e-6
 UNITS = (Loads(tip_force=np.array([0.0, 0.0, -1.0])), Loads(chamber_forces=(np.array([1.0]),)))
 FAMILY = LoadFamily(UNITS)
 TARGETS = (1e-6, 1e-8)
+#: A Newton tolerance still well below the RK4 error at both targets.
+LOOSE_TOLERANCE = 1e-8
 
 
 def study_grid() -> np.ndarray:
@@ -59,9 +61,14 @@ def best(run, repeats: int) -> float:
     return min(times)
 
 
-def path_cost(rod: Rod, cases, steps: int | None, check: bool, repeats: int):
-    """(seconds a case, the path) of a warm path by shooting (``steps``) or discrete (None)."""
+def path_cost(
+    rod: Rod, cases, steps: int | None, check: bool, repeats: int, tolerance: float | None = None
+):
+    """(seconds a case, the path) of a warm path by shooting (``steps``) or discrete (None);
+    Newton's relative tolerance the solver's default unless given."""
     settings = SolverSettings(check_stability=check)
+    if tolerance is not None:
+        settings = SolverSettings(check_stability=check, relative_tolerance=tolerance)
     if steps is None and "method" in SolverSettings.__dataclass_fields__:
         settings = SolverSettings(check_stability=check, method="discrete")
     if steps is None:
@@ -130,7 +137,7 @@ def parse_peer(items: list[str] | None) -> dict[str, tuple[float, float]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--peer", action="append", help='"label=tip_error_m:us_a_case"')
-    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--repeats", type=int, default=15)
     args = parser.parse_args()
     peer = parse_peer(args.peer)
 
@@ -191,6 +198,13 @@ def main() -> None:
         print(
             "           single solve from Python: "
             + ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in single.items())
+        )
+        # the default Newton tolerance (1e-10 of the torque scale) sits far below the RK4 error;
+        # the peer chose its own (its 1e-8 m row: 1e-16)
+        loose, path = path_cost(rod, cases, steps, False, args.repeats, LOOSE_TOLERANCE)
+        print(
+            f"           Newton to {LOOSE_TOLERANCE:g} of the torque scale: {loose * 1e6:.1f} us a"
+            f" case ({float(np.abs(path.tip - reference).max()):.1e} m)"
         )
         for label, (peer_error, peer_cost) in peer.items():
             if peer_error <= 3 * target and peer_error >= target / 30:

@@ -1,9 +1,9 @@
 """femcheck: a 3D nonlinear FEM of the pneumatic module, to check the rod model at chosen points.
 
 Geometry and meshing (:mod:`femcheck.geometry`, :mod:`femcheck.mesh`: gmsh, in memory) and
-physics and solver (:mod:`femcheck.material`, :mod:`femcheck.pressure`, :mod:`femcheck.solver`,
-:mod:`femcheck.point`). femcheck imports nothing else of the project and reads or writes no
-file; chamber loads are pressures [Pa]. See ``docs/femcheck.md``.
+physics and solver (:mod:`femcheck.material`, :mod:`femcheck.winding`, :mod:`femcheck.pressure`,
+:mod:`femcheck.solver`, :mod:`femcheck.point`). femcheck imports nothing else of the project and
+reads or writes no file; chamber loads are pressures [Pa]. See ``docs/femcheck.md``.
 
 Examples
 --------
@@ -27,11 +27,13 @@ from femcheck.point import (
     solve_point,
 )
 from femcheck.solver import SolverSettings, Status
+from femcheck.winding import FibreWinding
 
 __all__ = [
     "ChamberMeasure",
     "ClosedTube",
     "FEMProblem",
+    "FibreWinding",
     "GeometryError",
     "HoopReinforcement",
     "Loads",

@@ -27,6 +27,7 @@ __all__ = [
     "Cylinder",
     "Discretization",
     "curve_to_cylinders",
+    "facets_on_cylinder",
     "p2_tet_shape",
     "p2_tri_shape",
 ]
@@ -133,6 +134,42 @@ def _edge_keys(a: np.ndarray, b: np.ndarray, nv: int) -> np.ndarray:
     return lo * nv + hi
 
 
+def facets_on_cylinder(mesh, cylinder: Cylinder, *, rel_tol: float = 1e-4,
+                       interior: bool = False) -> np.ndarray:
+    """Boundary facets (and with ``interior`` the interior ones too) lying on a cylinder: their
+    three vertices within ``rel_tol * radius`` of it and their normal nearly perpendicular to z
+    (planar faces whose vertices happen to sit on the rim are not on it).
+
+    Parameters
+    ----------
+    mesh : skfem.MeshTet
+        First-order mesh [m].
+    cylinder : Cylinder
+        The surface.
+    rel_tol : float
+        Relative distance tolerance [-].
+    interior : bool
+        Include interior facets (interfaces, e.g. a tube's outer wall inside a plate).
+
+    Returns
+    -------
+    numpy.ndarray
+        Facet indices into ``mesh.facets``.
+    """
+    candidates = np.arange(mesh.facets.shape[1]) if interior else mesh.boundary_facets()
+    facets = mesh.facets[:, candidates]
+    xv = mesh.p.T
+    x0, x1, x2 = xv[facets[0]], xv[facets[1]], xv[facets[2]]
+    normal = np.cross(x1 - x0, x2 - x0)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    on = np.abs(normal[:, 2]) < 0.7
+    centre = np.array([cylinder.cx, cylinder.cy])
+    for k in range(3):
+        rho = np.linalg.norm(xv[facets[k], :2] - centre, axis=1)
+        on &= np.abs(rho - cylinder.radius) < rel_tol * cylinder.radius
+    return candidates[on]
+
+
 def curve_to_cylinders(
     disc: Discretization,
     cylinders: Sequence[Cylinder],
@@ -142,11 +179,12 @@ def curve_to_cylinders(
 ) -> int:
     """Move the mid-edge nodes of boundary facets lying on a cylinder onto that cylinder.
 
-    A boundary facet lies on a cylinder when its three vertices are within ``rel_tol * radius``
-    of it and its normal is nearly perpendicular to z (so planar caps whose vertices happen to sit
-    on the rim are left flat). The nodes move radially; z is kept. Where the curved Jacobian of
-    an element (at its quadrature points and nodes) falls below ``min_jacobian_ratio`` times the
-    straight one, its moves are undone, so that every element stays valid.
+    Which boundary facets lie on it: :func:`facets_on_cylinder` (interfaces stay straight:
+    their mid-edge nodes move only where they are shared with a boundary facet). The nodes move
+    radially; z is kept.
+    Where the curved Jacobian of an element (at its quadrature points and nodes) falls below
+    ``min_jacobian_ratio`` times the straight one, its moves are undone, so that every element
+    stays valid.
 
     Parameters
     ----------
@@ -165,20 +203,10 @@ def curve_to_cylinders(
         Number of mid-edge nodes left on a cylinder.
     """
     mesh = disc.mesh
-    facets = mesh.facets[:, mesh.boundary_facets()]
-    xv = mesh.p.T
-    x0, x1, x2 = xv[facets[0]], xv[facets[1]], xv[facets[2]]
-    normal = np.cross(x1 - x0, x2 - x0)
-    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-    vertical = np.abs(normal[:, 2]) < 0.7
     straight = disc.X.copy()
     for cyl in cylinders:
         centre = np.array([cyl.cx, cyl.cy])
-        on = vertical.copy()
-        for k in range(3):
-            rho = np.linalg.norm(xv[facets[k], :2] - centre, axis=1)
-            on &= np.abs(rho - cyl.radius) < rel_tol * cyl.radius
-        sel = facets[:, on]
+        sel = mesh.facets[:, facets_on_cylinder(mesh, cyl, rel_tol=rel_tol)]
         for i, j in TRI_EDGES:
             if sel.size == 0:
                 break

@@ -158,6 +158,12 @@ class ModuleGeometry:
         Small-strain Young's modulus of the ring material [Pa].
     ring_poissons_ratio : float
         Small-strain Poisson's ratio of the ring material [-].
+    wall_through_links : bool
+        Mesh the tube walls inside the link plates as pieces of their own (the plates cut at
+        the tubes' outer radius), so that the outer-wall cylinder runs through the plates as a
+        mesh surface: needed by a winding (:class:`~femcheck.winding.FibreWinding`), which
+        continues through the plates. A meshing layout, not a physical size; off, the plates
+        are discs pierced by the bores.
     """
 
     length: float
@@ -174,6 +180,7 @@ class ModuleGeometry:
     ring_thickness: float
     ring_youngs_modulus: float
     ring_poissons_ratio: float
+    wall_through_links: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from femcheck.winding import FibreWinding
+
 __all__ = ["HoopReinforcement", "Material", "MaterialSet", "neo_hookean", "yeoh"]
 
 
@@ -166,7 +168,8 @@ def yeoh(
 
 @dataclass(frozen=True, kw_only=True)
 class HoopReinforcement:
-    """Smeared circumferential fibres in the tube walls (the rings as a continuum).
+    """Smeared circumferential fibres in the tube walls: a simplification of the reinforcement
+    (the as-built one is :class:`~femcheck.winding.FibreWinding`).
 
     Every element whose centroid lies at a distance in ``[inner_radius, outer_radius]`` from one
     of the chamber axes gets the tension-only fibre energy ``W_f = k/4 (I4 - 1)²``,
@@ -235,12 +238,16 @@ class MaterialSet:
         Subdomain name (``mesh.subdomains`` key, e.g. ``"rings"``) to material. Later entries win
         where subdomains overlap.
     reinforcement : HoopReinforcement, optional
-        Hoop fibres added on top of the elements' own law.
+        Smeared hoop fibres added on top of the elements' own law (a simplification).
+    winding : FibreWinding, optional
+        A fibre winding on the tubes' outer walls (a membrane on the facets of those cylinders,
+        interfaces under rings and inside plates included).
     """
 
     default: Material
     by_subdomain: Mapping[str, Material] = field(default_factory=dict)
     reinforcement: HoopReinforcement | None = None
+    winding: FibreWinding | None = None
 
     def element_constants(self, mesh) -> np.ndarray:
         """Per-element constants ``(C10, C20, C30, 1/K, density, k_f, a_x, a_y, a_z)``.

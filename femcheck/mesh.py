@@ -166,10 +166,18 @@ def _build_solids(geometry: Geometry) -> list[tuple[str, int]]:
     for slab in geometry.slabs():
         disc = occ.addCylinder(0, 0, slab.z_bottom, 0, 0, slab.thickness, geometry.cap_radius)
         if slab.kind == "link":
-            bores = [(3, occ.addCylinder(x, y, slab.z_bottom, 0, 0, slab.thickness,
-                                         geometry.inner_radius)) for x, y in centres]
-            result, _ = occ.cut([(3, disc)], bores)
+            # with wall_through_links the plate is cut at the tubes' outer radius and the tube
+            # walls inside it are pieces of their own (of the plate's group): the outer-wall
+            # cylinder then runs through the plate as a mesh surface, on which a winding goes on
+            cut = geometry.outer_radius if geometry.wall_through_links else geometry.inner_radius
+            holes = [(3, occ.addCylinder(x, y, slab.z_bottom, 0, 0, slab.thickness, cut))
+                     for x, y in centres]
+            result, _ = occ.cut([(3, disc)], holes)
             pieces.append(("links", result[0][1]))
+            if geometry.wall_through_links:
+                pieces.extend(("links", _annulus(x, y, slab.z_bottom, slab.thickness,
+                                                 geometry.inner_radius, geometry.outer_radius))
+                              for x, y in centres)
         else:
             pieces.append(("silicone", disc))
     for x, y in centres:

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from femcheck.assembly import Cylinder, Discretization, curve_to_cylinders
+from femcheck.assembly import Cylinder, Discretization, curve_to_cylinders, facets_on_cylinder
 from femcheck.geometry import ClosedTube, ModuleGeometry, SolidCylinder
 from femcheck.material import (
     HoopReinforcement,
@@ -33,6 +33,7 @@ from femcheck.solver import (
     make_linear_solver,
     newton_path,
 )
+from femcheck.winding import FibreWinding, WindingMembrane
 
 __all__ = ["ChamberMeasure", "FEMProblem", "Loads", "PointResult", "module_materials",
            "solve_point", "surface_cylinders"]
@@ -79,12 +80,14 @@ def surface_cylinders(geometry) -> list[Cylinder]:
 
 def module_materials(geometry, youngs_modulus: float, poisson_ratio: float, *,
                      density: float, hoop_modulus: float | None,
-                     silicone: Material | None = None) -> MaterialSet:
-    """Silicone everywhere, rings with the geometry's own modulus (Neo-Hookean).
+                     silicone: Material | None = None,
+                     winding: Mapping[str, float] | None = None) -> MaterialSet:
+    """Silicone everywhere, rings with the geometry's own modulus (Neo-Hookean), and the
+    reinforcement: a fibre winding on the tubes' outer walls and/or smeared hoop fibres.
 
-    The discrete rings of a module alone do not keep a pressurised chamber from ballooning
-    between them; the smeared hoop fibres (``hoop_modulus``) stand for their purpose along the
-    whole chamber (see ``docs/femcheck.md``).
+    A pressurised chamber needs its reinforcement (see ``docs/femcheck.md``): the winding is
+    the as-built one; the smeared hoop fibres (``hoop_modulus``) are a simplification kept for
+    comparison.
 
     Parameters
     ----------
@@ -101,6 +104,16 @@ def module_materials(geometry, youngs_modulus: float, poisson_ratio: float, *,
         chamber (through the links and caps too), see
         :class:`~femcheck.material.HoopReinforcement`; ``None`` or 0 leaves them out. Ignored
         for a geometry without chambers.
+    winding : mapping, optional
+        The designer's winding parameters, the fields of
+        :class:`~femcheck.winding.FibreWinding` but its placement (``angle`` [rad], ``pitch``
+        [m], ``fibre_diameter`` [m], ``fibre_modulus`` [Pa], ``toe_strain`` [-]); it is wound
+        on every tube's outer wall (radius ``outer_radius``). ``None`` leaves it out.
+
+    Raises
+    ------
+    ValueError
+        A winding on a module with link plates not built with ``wall_through_links``.
 
     Returns
     -------
@@ -131,7 +144,14 @@ def module_materials(geometry, youngs_modulus: float, poisson_ratio: float, *,
         fibres = HoopReinforcement(modulus=hoop_modulus, centres=centres,
                                    inner_radius=geometry.inner_radius,
                                    outer_radius=geometry.outer_radius)
-    return MaterialSet(default=base, by_subdomain=rings, reinforcement=fibres)
+    wound = None
+    if (winding is not None and isinstance(geometry, ModuleGeometry)
+            and geometry.link_position_fractions and not geometry.wall_through_links):
+        raise ValueError("a winding continues through the link plates: build the geometry "
+                         "with wall_through_links=True")
+    if winding is not None and centres:
+        wound = FibreWinding(**winding, centres=centres, radius=geometry.outer_radius)
+    return MaterialSet(default=base, by_subdomain=rings, reinforcement=fibres, winding=wound)
 
 
 @dataclass(frozen=True)
@@ -267,6 +287,11 @@ class FEMProblem:
         self.curved_nodes = curve_to_cylinders(self.disc, surface_cylinders(geometry)) if curve \
             else 0
         self.constants = self.materials.element_constants(mesh)
+        self.winding: WindingMembrane | None = None
+        if self.materials.winding is not None:
+            wound = np.concatenate([facets_on_cylinder(mesh, c, interior=True)
+                                    for c in self.materials.winding.cylinders()])
+            self.winding = WindingMembrane(self.disc, self.materials.winding, wound)
         self.chambers = {name: FacetSet(self.disc, np.asarray(f))
                          for name, f in sorted(boundaries.items()) if name.startswith("chamber_")}
         self.tip = FacetSet(self.disc, np.asarray(boundaries["tip"]))
@@ -371,6 +396,8 @@ class FEMProblem:
         self.K.data[:] = 0.0
         R = np.zeros(self.disc.n_free)
         min_j = self.disc.assemble(u, q, self.constants, self.K, R, want_tangent=want_tangent)
+        if self.winding is not None:
+            self.winding.assemble(u, self.K, R, want_tangent=want_tangent)
         ext = np.zeros(self.disc.n_free)
         for name, facets in self.chambers.items():
             facets.assemble_follower(u, loads.pressures.get(name, 0.0), self.K, ext,

@@ -139,6 +139,9 @@ class Robot(Strict):
     base_normal: Vector | None = None  # d1 at the clamp; absent: e_x projected
     constitutive: Literal["linear", "pyelastica"]
     actuation: Literal["moment", "moment+axial"]
+    # effective actuation gains (rodsim.Section): moment bending_gain Fc a, stretch axial_gain Fc
+    bending_gain: PositiveFloat
+    axial_gain: FiniteFloat
     gravity: Vector  # m/s^2
     stiffness: Stiffness | None = None
     material: Material
@@ -367,6 +370,27 @@ class FemRings(Strict):
     poisson_ratio: PoissonRatio
 
 
+class FemWinding(Strict):
+    """``[fem.winding]``: a double-helix thread winding on every tube's outer wall (the
+    as-built reinforcement of fibre-reinforced chambers, femcheck.winding.FibreWinding)."""
+
+    enabled: Bool
+    angle_deg: Annotated[Float, Field(gt=0.0, le=90.0)]  # helix angle to the tube axis, deg
+    pitch: PositiveFloat  # m, axial spacing of one family's turns along a generator
+    fibre_diameter: PositiveFloat  # m
+    fibre_modulus: PositiveFloat  # Pa
+    toe_strain: NonNegativeFloat  # Green strain of the thread's toe (stiffness ramps up), -
+
+    def femcheck_parameters(self) -> dict[str, float] | None:
+        """The winding in femcheck's SI terms (angle in rad) for ``module_materials``; None
+        when it is off."""
+        if not self.enabled:
+            return None
+        return {"angle": math.radians(self.angle_deg), "pitch": self.pitch,
+                "fibre_diameter": self.fibre_diameter, "fibre_modulus": self.fibre_modulus,
+                "toe_strain": self.toe_strain}
+
+
 class FemLinks(Strict):
     """Linking plates (discs pierced by the bores) joining the tubes."""
 
@@ -384,28 +408,70 @@ class FemCaps(Strict):
     rim_width: PositiveFloat  # m
 
 
+class FemGridPoints(Strict):
+    """``[fem] points = { stride = [i, j] }``: every i-th Fe and j-th Fc of the sweep grid (its
+    last values always included), solved along a snake path in ``chains`` warm-started pieces
+    (one task each; default ``[execution] workers`` or 1)."""
+
+    stride: tuple[Annotated[Int, Field(ge=1)], Annotated[Int, Field(ge=1)]]
+    chains: Annotated[Int, Field(ge=1, le=1024)] | None = None
+
+
+class FemBands(Strict):
+    """``[fem.bands]``: rod-vs-FEM spread over uncertain FEM inputs (pipelines.validate_bands)."""
+
+    enabled: Bool
+    # dotted config key -> [low, high]; the FEM is solved again for each variant
+    inputs: dict[str, tuple[FiniteFloat, FiniteFloat]]
+    design: Literal["one-at-a-time", "two-level"]
+    mesh_sizes: list[PositiveFloat]  # m, each one more variant (the other inputs nominal)
+
+
+class FemIdentify(Strict):
+    """``[fem.identify]``: a rod identified from small-load FEM responses (pipelines.identify)."""
+
+    enabled: Bool
+    # probe loads: this fraction of the sweep's largest Fe (axial and lateral tip force) and Fc
+    load_fraction: Annotated[Float, Field(gt=0.0, le=0.1)]
+
+
 class FemConfig(Strict):
     """``[fem]``: the 3D check of ``softreach validate`` (geometry from ``[robot]``)."""
 
     enabled: Bool  # run the validate stage inside `softreach run`
     mesh_size: PositiveFloat  # target tet size h, m
     chamber_mesh_size: PositiveFloat | None = None  # finer size on the chamber walls, m
-    points: list[tuple[FiniteFloat, FiniteFloat]] | None = None  # [Fe, Fc] pairs, N
+    # [Fe, Fc] pairs [N], "grid" (the whole sweep grid) or {stride = [i, j]}; None: corners
+    # and centre
+    points: list[tuple[FiniteFloat, FiniteFloat]] | Literal["grid"] | FemGridPoints | None = None
     half_model: Bool | Literal["auto"]  # auto: when every load lies in the x-z plane
     material_model: Literal["neo-hookean", "yeoh"]
-    # smeared tension-only hoop fibres in the tube walls (docs/femcheck.md, "Reinforcement");
-    # 0 leaves them out (rings only; the chambers then balloon before Fc = 10 N)
+    # smeared tension-only hoop fibres through the tube walls: a simplification of the
+    # reinforcement, not a measured property (docs/femcheck.md, "Reinforcement"); 0 leaves
+    # them out (rings only; the chambers then balloon before Fc = 10 N)
     hoop_modulus: NonNegativeFloat  # Pa
     yeoh_c20_over_c10: NonNegativeFloat  # Elastosil M4601 ratio (0.02 / 0.11 MPa)
     yeoh_c30_over_c10: NonNegativeFloat
     rings: FemRings
+    winding: FemWinding
     links: FemLinks
     caps: FemCaps
+    identify: FemIdentify
+    bands: FemBands
     # auto: PARDISO where MKL loads, else SuperLU (portable); superlu forces the fallback
     linear_solver: Literal["auto", "pardiso", "superlu"]
     solver_threads: Annotated[Int, Field(ge=1, le=1024)] | None = None  # MKL; 1: reproducible
     cache_dir: str | None = None  # mesh cache; None: <run dir>/.cache/meshes
     write_vtu: Bool  # DIR/fem/*.vtu deformed meshes
+
+    @model_validator(mode="before")
+    @classmethod
+    def _points_kind(cls, data: Any) -> Any:
+        points = data.get("points") if isinstance(data, dict) else None
+        if isinstance(points, str) and points != "grid" or isinstance(points, bool | int | float):
+            raise UserError("fem.points", points,
+                            '[[Fe, Fc], ...] in N, "grid" or { stride = [i, j] }')
+        return data
 
     @model_validator(mode="after")
     def _sizes(self) -> FemConfig:
@@ -432,6 +498,9 @@ class Simulate(Strict):
     # damping ratio of the robot's first mode (mass-proportional Rayleigh damping); 1: critical
     damping: NonNegativeFloat
     tolerance: Annotated[Float, Field(gt=0, lt=1e-2)]  # local error per step / robot length
+    scheme: Literal["midpoint", "generalized_alpha"]  # implicit scheme on SO(3)
+    # generalised-alpha: amplification per step of modes far above 1 / step (1: none damped)
+    spectral_radius: Annotated[Float, Field(ge=0, le=1)]
 
 
 class Config(Strict):
@@ -654,12 +723,22 @@ def check_fit_order(
 
 
 def _key(loc: tuple[Any, ...]) -> str:
-    """Dotted key of a pydantic error location, without pydantic's union-branch labels."""
-    labels = (
-        "function-", "constrained-", "literal[", "int", "float", "bool", "str", "list[", "tuple["
-    )
-    parts = [str(p) for p in loc if not (isinstance(p, str) and p.startswith(labels))]
-    return ".".join(parts) or "config"
+    """Dotted key of a pydantic error location, without pydantic's union-branch labels.
+
+    Examples
+    --------
+    >>> _key(("fem", "points", "list[tuple[float, float]]", 0, 1))
+    'fem.points.0.1'
+    >>> _key(("simulate", "integrator"))  # a key that merely begins like a type name stays
+    'simulate.integrator'
+    """
+    names = ("int", "float", "bool", "str")
+    labels = ("function-", "constrained-", "literal[", "list[", "tuple[")
+
+    def label(part: Any) -> bool:
+        return isinstance(part, str) and (part in names or part.startswith(labels))
+
+    return ".".join(str(p) for p in loc if not label(p)) or "config"
 
 
 #: What strict scalars accept, in words (pydantic's error types).
@@ -687,7 +766,7 @@ def _from_validation_error(error: ValidationError) -> UserError:
 
 #: Tables whose keys are one value each: a user's table replaces the default's whole (so does
 #: every ``[sweep]`` axis: a ``{values = [...]}`` axis must not inherit ``start/stop/step``).
-ATOMIC_TABLES = ("robot.stiffness",)  # and every axis of [sweep]
+ATOMIC_TABLES = ("robot.stiffness", "fem.bands.inputs")  # and every axis of [sweep]
 #: Module sub-tables that fall back to the robot's (per key) when a module gives them.
 MODULE_SECTIONS = ("material", "chambers", "stiffness")
 

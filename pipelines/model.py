@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -91,6 +92,10 @@ def build_rod(config: Config) -> Rod:
                 section_of(robot.stiffness, robot.material, robot.chambers),
             ),
         )
+    modules = tuple(
+        dataclasses.replace(m, section=dataclasses.replace(
+            m.section, bending_gain=robot.bending_gain, axial_gain=robot.axial_gain))
+        for m in modules)
     normal = None if robot.base_normal is None else np.asarray(robot.base_normal)
     return Rod(
         modules=modules,

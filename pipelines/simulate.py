@@ -1,7 +1,7 @@
 """``softreach simulate``: the robot's motion under loads applied at t = 0 -> ``DIR/trajectory.nc``.
 
-The rod is the config's robot on the discrete rod (``rodsim.dynamics``: implicit midpoint on
-SO(3), adaptive steps). Loading protocol:
+The rod is the config's robot on the discrete rod (``rodsim.dynamics``: implicit midpoint or
+generalised-alpha on SO(3), ``[simulate] scheme``, adaptive steps). Loading protocol:
 
 - default: the robot starts straight and at rest; at t = 0 the chamber force Fc, the tip load
   Fe, gravity and the fixed loads of ``[load]`` are all switched on;
@@ -41,6 +41,10 @@ from rodsim.dynamics import (
 )
 
 TRAJECTORY = "trajectory.nc"
+_SCHEMES = {
+    "midpoint": "implicit midpoint on SO(3), adaptive steps",
+    "generalized_alpha": "generalised-alpha on SO(3) (rho_inf = {:g}), adaptive steps",
+}
 #: Steps at least this many per run, for a smooth tip history: ``max_step = t_end / SAMPLES``.
 SAMPLES = 500
 
@@ -141,7 +145,9 @@ def run_simulation(config: Config, case: SimulationCase) -> xr.Dataset:
     history, initial, protocol = _start(config, rod, case)
     omega = float(natural_frequencies(rod, count=1)[0])
     damping = Damping.ratio(case.damping, omega)
-    settings = DynamicsSettings(tolerance=config.simulate.tolerance,
+    settings = DynamicsSettings(scheme=config.simulate.scheme,
+                                spectral_radius=config.simulate.spectral_radius,
+                                tolerance=config.simulate.tolerance,
                                 max_step=case.t_end / SAMPLES)
     started = time.perf_counter()
     try:
@@ -204,7 +210,7 @@ def trajectory_dataset(
         "first_frequency": omega,
         "from_static": int(case.from_static),
         "loading_protocol": protocol,
-        "scheme": "implicit midpoint on SO(3), adaptive steps",
+        "scheme": _SCHEMES[config.simulate.scheme].format(config.simulate.spectral_radius),
         "tolerance": config.simulate.tolerance,
         "length": float(config.robot.length if not config.robot.modules
                         else sum(m.length for m in config.robot.modules)),

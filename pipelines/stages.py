@@ -6,13 +6,18 @@ import hashlib
 import json
 import shutil
 from pathlib import Path
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from pipelines.atomic import atomic_path
-from pipelines.config import Config
 from pipelines.errors import UserError
+from pipelines.ncfile import Contents, write_netcdf
 from pipelines.version import __version__
+
+if TYPE_CHECKING:  # xarray (pandas, dask) and the config (pydantic, numba) each load in about
+    # a second: only the stages that need them import them, when they run
+    import xarray as xr
+
+    from pipelines.config import Config
 
 WORKSPACE = "workspace.nc"
 VALIDATION = "validation.nc"
@@ -20,10 +25,14 @@ FIT = "fit.json"
 REACH = "reach3d.json"
 
 
-def write_dataset(dataset: xr.Dataset, path: Path) -> Path:
-    """Write a Dataset as NetCDF so that ``path`` appears only when complete."""
+def write_dataset(dataset: xr.Dataset | Contents, path: Path) -> Path:
+    """Write a Dataset (or the same contents as plain arrays, written without xarray) as
+    NetCDF so that ``path`` appears only when complete."""
     with atomic_path(path) as tmp:
-        dataset.to_netcdf(tmp)
+        if isinstance(dataset, Contents):
+            write_netcdf(dataset, tmp)
+        else:
+            dataset.to_netcdf(tmp)
     return path
 
 
@@ -49,12 +58,15 @@ def sweep_stage(config: Config, out: Path, scheduler: str | None = None) -> Path
     Solved blocks are kept in ``out/.cache/sweep-<key>/`` as they finish, so a killed sweep
     resumes there; the folder goes once ``workspace.nc`` is written.
     """
-    from pipelines.sweep import run_sweep
+    from pipelines.sweep import sweep_contents
 
     checkpoint = out / ".cache" / f"sweep-{stage_key('sweep', config)[:16]}"
-    dataset = run_sweep(config, scheduler=scheduler, checkpoint=checkpoint)
-    reach_file(dataset, out)
-    path = write_dataset(dataset, out / WORKSPACE)
+    contents = sweep_contents(config, scheduler=scheduler, checkpoint=checkpoint)
+    if out / REACH in sweep_outputs(config, out):  # only then is xarray needed
+        reach_file(contents.to_dataset(), out)
+    else:
+        (out / REACH).unlink(missing_ok=True)  # a stale one, of another study
+    path = write_dataset(contents, out / WORKSPACE)
     shutil.rmtree(checkpoint, ignore_errors=True)
     return path
 
@@ -102,6 +114,8 @@ def fit_stage(
 
     if not workspace.is_file():
         raise UserError("WORKSPACE", str(workspace), "an existing workspace.nc file")
+    import xarray as xr
+
     with xr.open_dataset(workspace) as dataset:
         result = fit_study(
             dataset.load(), inputs=inputs, order=order, max_order=max_order,
@@ -146,6 +160,8 @@ def report_stage(run_dir: Path) -> Path:
     """Write ``run_dir/report/index.html`` from the result files in ``run_dir``: the report
     of a study over Fe and Fc, the three-chamber workspace page of a study over Fe and three
     chambers, or else the side-by-side page of a study's robots."""
+    import xarray as xr
+
     dims = ["Fe", "Fc"]  # a folder without a readable workspace: the report says what is wrong
     try:
         with xr.open_dataset(run_dir / WORKSPACE) as dataset:

@@ -7,9 +7,9 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from pipelines.atomic import atomic_path
 from pipelines.axes import axes_of, chamber_grid, robots, study_axes
@@ -17,10 +17,14 @@ from pipelines.config import Config, config_from_json
 from pipelines.errors import Interrupted
 from pipelines.executor import check_stop, executor_for, graceful_interrupts
 from pipelines.model import build_rod, chamber_pressure, load_family, solver_settings
+from pipelines.ncfile import Contents, Field
 from pipelines.progress import progress_unordered
 from pipelines.version import __version__
 from rodsim import LoadFamily, Rod, Solution, Status, snake_order, solve_path, solve_paths
 from rodsim.status import flag_attributes
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 # Below this many cases a sweep takes well under a second in one process, less than starting a
 # process pool would cost, so it runs inline unless [execution] workers says otherwise.
@@ -152,6 +156,18 @@ def run_sweep(
     there the moment it is solved and blocks already kept are not solved again: a sweep that
     was killed resumes where it stopped, with the same result.
     """
+    return sweep_contents(config, scheduler, show_progress, checkpoint=checkpoint).to_dataset()
+
+
+def sweep_contents(
+    config: Config,
+    scheduler: str | None = None,
+    show_progress: bool = True,
+    *,
+    checkpoint: Path | None = None,
+) -> Contents:
+    """:func:`run_sweep`'s workspace as plain arrays, to be written as ``workspace.nc``
+    without loading xarray (:func:`pipelines.ncfile.write_netcdf`)."""
     tip_loads = axes_of(config, "load")[0].values
     size = config.execution.chunk_paths
     start = time.perf_counter()
@@ -195,7 +211,7 @@ def run_sweep(
         raise Interrupted(kept) from None
     elapsed = time.perf_counter() - start
     solved = _study_arrays(config, parts, owners)
-    return workspace_dataset(config, solved, elapsed)
+    return workspace_contents(config, solved, elapsed)
 
 
 def _study_arrays(
@@ -272,10 +288,10 @@ PART_FIELDS = (
 )
 
 
-def workspace_dataset(
+def workspace_contents(
     config: Config, solved: dict[str, np.ndarray], elapsed: float
-) -> xr.Dataset:
-    """Assemble workspace.nc's Dataset (schema in docs/CONTRACTS.md) from the solved arrays
+) -> Contents:
+    """Assemble workspace.nc's contents (schema in docs/CONTRACTS.md) from the solved arrays
     on the study's axes (:func:`_study_arrays`)."""
     axes = study_axes(config)
     grid = tuple(a.name for a in axes)
@@ -290,7 +306,7 @@ def workspace_dataset(
     straight = _on_grid(straight, robot_dims, grid)
 
     def var(data, long_name, units, dims=grid):
-        return xr.Variable(dims, data, {"long_name": long_name, "units": units})
+        return Field(dims, data, {"long_name": long_name, "units": units})
 
     data = {
         axis: var(tip[..., k], f"tip {axis} position (clamp at the origin)", "m")
@@ -306,7 +322,7 @@ def workspace_dataset(
     data["converged"] = var(
         (status == Status.CONVERGED).astype(np.int8), "1 if the case converged", "1"
     )
-    data["status"] = xr.Variable(
+    data["status"] = Field(
         grid,
         status.astype(np.int8),
         {"long_name": "how the rod solve ended (rodsim.Status)", **flag_attributes()},
@@ -340,7 +356,7 @@ def workspace_dataset(
         "N",
         path_dims,
     )
-    data["critical_kind"] = xr.Variable(
+    data["critical_kind"] = Field(
         path_dims,
         solved["critical_kind"],
         {
@@ -350,15 +366,16 @@ def workspace_dataset(
         },
     )
     coords = {
-        a.name: (a.name, a.values, {"long_name": a.long_name, "units": a.units}) for a in axes
+        a.name: Field((a.name,), a.values, {"long_name": a.long_name, "units": a.units})
+        for a in axes
     }
     areas = np.array([r.modules[0].section.chamber_area for r in rods]).reshape(robot_shape)
     for a in chambers:
         coords.update(_converted_coordinate(a, areas, robot_dims, grid))
-    coords["node"] = (
-        "node", np.arange(centerline.shape[-2]), {"long_name": "node index from the clamp"}
+    coords["node"] = Field(
+        ("node",), np.arange(centerline.shape[-2]), {"long_name": "node index from the clamp"}
     )
-    coords["xyz"] = ("xyz", ["x", "y", "z"])
+    coords["xyz"] = Field(("xyz",), np.array(["x", "y", "z"]))
     properties = [_robot_properties(r) for r in rods]
     attrs = {
         "title": config.title,
@@ -390,7 +407,7 @@ def workspace_dataset(
     )
     if robot_dims:
         attrs["robot_axes"] = list(robot_dims)
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    return Contents(data, coords, attrs)
 
 
 def _robot_properties(rod) -> dict[str, tuple[object, str, str]]:
@@ -416,6 +433,8 @@ def _robot_properties(rod) -> dict[str, tuple[object, str, str]]:
             "m",
             "chamber axis to robot axis",
         ),
+        "bending_gain": (section.bending_gain, "1", "actuation gain on the chamber moment"),
+        "axial_gain": (section.axial_gain, "1", "actuation gain on the chamber stretch force"),
     }
 
 
@@ -430,7 +449,7 @@ def _on_grid(array: np.ndarray, dims: tuple[str, ...], grid: tuple[str, ...]) ->
     return moved.reshape((*shape, *array.shape[lead:]))
 
 
-def _converted_coordinate(axis, areas, robot_dims, grid) -> dict[str, tuple]:
+def _converted_coordinate(axis, areas, robot_dims, grid) -> dict[str, Field]:
     """The other unit of a chamber axis, p = F / A: the study's ``chamber_pressure`` for
     ``Fc``, ``pressure<k>`` for ``Fc<k>``, ``Fc<k>``... force for ``pressure<k>``."""
     number, kind = axis.chamber
@@ -444,11 +463,11 @@ def _converted_coordinate(axis, areas, robot_dims, grid) -> dict[str, tuple]:
     if len({float(a) for a in np.ravel(areas)}) <= 1:
         area = float(np.ravel(areas)[0])
         values = chamber_pressure(axis.values, area) if kind == "force" else axis.values * area
-        return {name: (axis.name, values, {"long_name": meaning, "units": units})}
+        return {name: Field((axis.name,), values, {"long_name": meaning, "units": units})}
     order = [robot_dims.index(d) for d in area_dims]
     area = np.transpose(areas, order)[..., None]
     values = chamber_pressure(axis.values, area) if kind == "force" else axis.values * area
-    return {name: ((*area_dims, axis.name), values, {"long_name": meaning, "units": units})}
+    return {name: Field((*area_dims, axis.name), values, {"long_name": meaning, "units": units})}
 
 
 def _protocol(chambers, robot_dims) -> str:

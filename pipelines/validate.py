@@ -137,6 +137,7 @@ def fem_geometry(config: Config):
         ring_thickness=fem.rings.thickness,
         ring_youngs_modulus=fem.rings.youngs_modulus,
         ring_poissons_ratio=fem.rings.poisson_ratio,
+        wall_through_links=fem.winding.enabled,
     )
     try:
         return geometry.validate()
@@ -171,12 +172,34 @@ def _check_supported(config: Config) -> None:
                             "not modelled by the FEM: [0, 0, 0] for validate")
 
 
+def grid_axes(config: Config) -> tuple[np.ndarray, np.ndarray] | None:
+    """The Fe and Fc values [N] of the FEM map when ``[fem] points`` is ``"grid"`` or a
+    stride (every i-th value from the first, the last always included), else None."""
+    spec = config.fem.points
+    if spec is None or isinstance(spec, list):
+        return None
+    stride = (1, 1) if spec == "grid" else spec.stride
+    axes = []
+    for values, step in zip((config.sweep.Fe.grid(), config.sweep.Fc.grid()), stride,
+                            strict=True):
+        picked = list(range(0, len(values), step))
+        if picked[-1] != len(values) - 1:
+            picked.append(len(values) - 1)
+        axes.append(np.asarray(values, dtype=float)[picked])
+    return axes[0], axes[1]
+
+
 def validation_points(config: Config) -> np.ndarray:
     """The (Fe, Fc) pairs to check [N], shape (n, 2).
 
-    ``[fem] points`` when given; else the four corners of the sweep grid and the grid point
-    nearest its centre (duplicates removed, so a one-value axis gives fewer points).
+    ``[fem] points`` when it lists pairs; the map of :func:`grid_axes` (Fe outer, Fc inner)
+    when it is ``"grid"`` or a stride; else the four corners of the sweep grid and the grid
+    point nearest its centre (duplicates removed, so a one-value axis gives fewer points).
     """
+    axes = grid_axes(config)
+    if axes is not None:
+        fe, fc = np.meshgrid(*axes, indexing="ij")
+        return np.column_stack([fe.ravel(), fc.ravel()])
     if config.fem.points is not None:
         return np.asarray(config.fem.points, dtype=float).reshape(-1, 2)
     fe, fc = config.sweep.Fe.grid(), config.sweep.Fc.grid()
@@ -203,6 +226,25 @@ def solve_order(points: np.ndarray) -> list[int]:
         left.remove(nearest)
         here = scaled[nearest]
     return order
+
+
+def solve_chains(config: Config, points: np.ndarray) -> list[list[int]]:
+    """The points' solving order cut into warm-started chains (each solved by one task).
+
+    A map (:func:`grid_axes`): the snake path through it (:func:`rodsim.snake_order`, each
+    point a grid neighbour of the last) cut into ``chains`` contiguous pieces (the key of
+    ``[fem] points``; default ``[execution] workers``, or 1); listed or default points: one
+    chain, :func:`solve_order`.
+    """
+    axes = grid_axes(config)
+    if axes is None:
+        return [solve_order(points)]
+    from rodsim import snake_order
+
+    order = snake_order((axes[0].size, axes[1].size))
+    spec = config.fem.points
+    chains = getattr(spec, "chains", None) or config.execution.workers or 1
+    return [piece.tolist() for piece in np.array_split(order, min(chains, order.size))]
 
 
 def chamber_forces_at(config: Config, chamber_force: float) -> list[float]:
@@ -257,7 +299,8 @@ def fem_material(config: Config, geometry):
                         name="silicone")
     materials = module_materials(geometry, material.youngs_modulus, material.poisson_ratio,
                                  density=material.density, silicone=silicone,
-                                 hoop_modulus=fem.hoop_modulus or None)
+                                 hoop_modulus=fem.hoop_modulus or None,
+                                 winding=fem.winding.femcheck_parameters())
     if fem.links.youngs_modulus is None or not geometry.link_position_fractions:
         return materials
     links = neo_hookean(fem.links.youngs_modulus, fem.links.poisson_ratio,
@@ -277,8 +320,6 @@ def _same_rod(config: Config, workspace: xr.Dataset) -> None:
 def rod_tips(config: Config, workspace: xr.Dataset, points: np.ndarray) -> list[RodTip]:
     """The rod's tip at each (Fe, Fc): read from the grid, or solved when off the grid."""
     from pipelines.model import build_rod
-    from pipelines.sweep import Chunk, solve_chunk
-    from rodsim import Status as RodStatus
 
     fe, fc = workspace["Fe"].values, workspace["Fc"].values
     straight_tip = build_rod(config).reference_positions[-1]
@@ -291,10 +332,30 @@ def rod_tips(config: Config, workspace: xr.Dataset, points: np.ndarray) -> list[
             position = np.array([float(case[a]) for a in ("x", "y", "z")])
             converged = bool(int(case["converged"]))
         else:
-            solved = solve_chunk(Chunk(config.to_json(), np.array([tip_load]),
-                                       np.array([chamber_force])))
-            position = solved["centerline"][0, 0, -1]
-            converged = int(solved["status"][0, 0]) == int(RodStatus.CONVERGED)
+            position, converged = _solved_tip(config, tip_load, chamber_force)
+        tips.append(RodTip(position, position - straight_tip, converged))
+    return tips
+
+
+def _solved_tip(config: Config, tip_load: float, chamber_force: float) -> tuple[np.ndarray, bool]:
+    """The rod's tip [m] at (Fe, Fc) by the sweep's loading protocol, and whether it converged."""
+    from pipelines.sweep import Chunk, solve_chunk
+    from rodsim import Status as RodStatus
+
+    solved = solve_chunk(Chunk(config.to_json(), np.array([tip_load]),
+                               np.array([chamber_force])))
+    return (solved["centerline"][0, 0, -1],
+            int(solved["status"][0, 0]) == int(RodStatus.CONVERGED))
+
+
+def solved_rod_tips(config: Config, points: np.ndarray) -> list[RodTip]:
+    """The tip of ``config``'s rod at each (Fe, Fc), each solved by the sweep's protocol."""
+    from pipelines.model import build_rod
+
+    straight_tip = build_rod(config).reference_positions[-1]
+    tips = []
+    for tip_load, chamber_force in points:
+        position, converged = _solved_tip(config, float(tip_load), float(chamber_force))
         tips.append(RodTip(position, position - straight_tip, converged))
     return tips
 
@@ -364,10 +425,31 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
         Path(checkpoint_dir), validation_key(config), points, out_dir)
     from femcheck.solver import mkl_threads
 
+    chains = solve_chains(config, points)
     with mkl_threads(config.fem.solver_threads), _FemProgress(len(points)) as progress:
-        solutions, solver_name = _solve_points(config, geometry, mesh, points, out_dir, records,
-                                               progress)
+        if len(chains) == 1:
+            solutions, solver_name, problem = _solve_points(config, geometry, mesh, points,
+                                                            out_dir, records, progress,
+                                                            chains[0])
+        else:
+            solutions, solver_name, problem = _solve_chains(config, geometry, mesh, points,
+                                                            out_dir, records, chains)
+        identified = None
+        if config.fem.identify.enabled and problem is not None:
+            from pipelines.validate_probes import run_identification
+
+            identified = run_identification(config, problem, points)
     dataset = _dataset(config, geometry, points, rods, solutions, half, mesh, solver_name)
+    dataset.attrs["fem_chains"] = len(chains)
+    axes = grid_axes(config)
+    if axes is not None:
+        dataset.attrs["grid_shape"] = [axes[0].size, axes[1].size]
+    if identified is not None:
+        dataset = _with_identified(dataset, identified, geometry.length, config)
+    if config.fem.bands.enabled:
+        from pipelines.validate_bands import with_bands
+
+        dataset = with_bands(dataset, config, points, rods, out_dir)
     path = out_dir / VALIDATION
     with atomic_path(path) as tmp:
         dataset.to_netcdf(tmp)
@@ -528,8 +610,12 @@ class _FemProgress:
 
 def _solve_points(config, geometry, mesh, points, out_dir: Path,
                   records: _Records | None = None,
-                  progress: _FemProgress | None = None) -> tuple[list[_Solution], str]:
-    """Solve (or reuse) every point; the solutions and the linear solver's name."""
+                  progress: _FemProgress | None = None,
+                  order: list[int] | None = None) -> tuple[list[_Solution], str, object]:
+    """Solve (or reuse) the points of ``order`` (default: all, :func:`solve_order`), each
+    warm-started from the previous converged one; the solutions (NaN for points not in
+    ``order``), the linear solver's name and the FEM problem (None when it could not be set
+    up)."""
     import femcheck.point
 
     direction = np.asarray(config.load.direction, dtype=float)
@@ -543,9 +629,9 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path,
         for solution in solutions:
             solution.reason = f"FEM set-up failed: {error}"
         print(f"validate: FEM set-up failed: {error}")
-        return solutions, config.fem.linear_solver
+        return solutions, config.fem.linear_solver, None
     start = None  # (state, loads) of the previous converged point
-    for k in solve_order(points):
+    for k in solve_order(points) if order is None else order:
         tip_load, chamber_force = points[k]
         stored = records.load(k, problem.n_dofs) if records is not None else None
         if stored is not None:
@@ -599,7 +685,112 @@ def _solve_points(config, geometry, mesh, points, out_dir: Path,
               f"{result.newton_iterations} iterations, {result.wall_time:.1f} s", flush=True)
         if progress is not None:
             progress.finish_point()
-    return solutions, problem.solver.name
+    return solutions, problem.solver.name, problem
+
+
+@dataclass(frozen=True)
+class _Chain:
+    """One chain of points for a task (picklable: the config as JSON)."""
+
+    config_json: str
+    out_dir: str
+    records: _Records | None
+    points: np.ndarray
+    order: list[int]
+    half: bool
+
+
+def _solve_chain(chain: _Chain) -> tuple[list[tuple[int, _Solution]], str]:
+    """Solve one chain in this process (or a worker): its own mesh (from the cache) and
+    problem, warm starts along the chain; the chain's ``(index, solution)`` pairs and the
+    linear solver's name."""
+    from femcheck.solver import mkl_threads
+    from pipelines.config import config_from_json
+    from pipelines.meshcache import cached_mesh, mesh_cache_dir
+
+    config = config_from_json(chain.config_json)
+    out_dir = Path(chain.out_dir)
+    geometry = fem_geometry(config)
+    mesh = cached_mesh(geometry, config.fem.mesh_size, half=chain.half,
+                       chamber_h=config.fem.chamber_mesh_size,
+                       cache_dir=mesh_cache_dir(config.fem.cache_dir, out_dir))
+    with mkl_threads(config.fem.solver_threads):
+        solutions, name, _ = _solve_points(config, geometry, mesh, chain.points, out_dir,
+                                           chain.records, None, chain.order)
+    return [(k, solutions[k]) for k in chain.order], name
+
+
+def _solve_chains(config, geometry, mesh, points, out_dir: Path, records: _Records | None,
+                  chains: list[list[int]]) -> tuple[list[_Solution], str, object]:
+    """The chains as independent tasks (a local pool or Dask, ``[execution]``); the
+    solutions, the linear solver's name and, for the identification, a problem of this
+    process (None when it cannot be set up)."""
+    import femcheck.point
+    from pipelines.executor import executor_for
+
+    nan3 = np.full(3, np.nan)
+    solutions = [_Solution(nan3, nan3) for _ in points]
+    half = "symmetry" in (mesh.boundaries or {})
+    tasks = [_Chain(config.to_json(), str(out_dir), records, points, order, half)
+             for order in chains]
+    names = []
+    execution = config.execution
+    with executor_for(len(tasks), execution.scheduler, execution.workers) as executor:
+        for _, (pairs, name) in executor.map_unordered(_solve_chain, tasks):
+            names.append(name)
+            for k, solution in pairs:
+                solutions[k] = solution
+    try:
+        problem = femcheck.point.FEMProblem(mesh, geometry, fem_material(config, geometry),
+                                            linear_solver=config.fem.linear_solver)
+    except (ValueError, RuntimeError, ArithmeticError):
+        problem = None
+    return solutions, names[0] if names else config.fem.linear_solver, problem
+
+
+def _with_identified(dataset: xr.Dataset, run, length: float, config: Config) -> xr.Dataset:
+    """``dataset`` with the FEM-identified rod (:mod:`pipelines.validate_probes`) added: its
+    tip displacements and error at every point, its values, probes and the FEM's responses."""
+    import dataclasses as dc
+
+    from pipelines.identify import geometric_parameters
+
+    n = dataset.sizes["point"]
+    nan3 = np.full((n, 3), np.nan)
+    shown = np.array([t.displacement if t.converged else np.full(3, np.nan) for t in run.tips]
+                     ) if run.tips else nan3
+    fem = np.column_stack([dataset[f"fem_u{a}"].values for a in "xyz"])
+    error = np.linalg.norm(fem - shown, axis=1)
+    out = dataset.copy()
+    for k, axis in enumerate("xyz"):
+        out[f"identified_rod_u{axis}"] = ("point", shown[:, k], {
+            "long_name": f"FEM-identified rod: tip {axis} displacement", "units": "m"})
+    out["identified_tip_error"] = ("point", error, {
+        "long_name": "norm of FEM minus FEM-identified rod tip displacement", "units": "m"})
+    out["identified_tip_error_percent_length"] = ("point", 100.0 * error / length, {
+        "long_name": "FEM-identified rod: tip error in percent of the module length",
+        "units": "%"})
+    parameters = None if run.identified is None else run.identified.parameters
+    out.attrs.update({
+        "identified_rod": json.dumps({} if parameters is None else parameters.with_units()),
+        "geometric_rod": json.dumps(geometric_parameters(config).with_units()),
+        "identification_probes": json.dumps({
+            name: {"value": value, "units": "N"} for name, value in
+            dc.asdict(run.probes).items()}),
+        "identification_responses": json.dumps({} if run.responses is None else {
+            name: {"value": value, "units": "rad" if name.endswith("rotation") else "m"}
+            for name, value in dc.asdict(run.responses).items()}),
+        "identification_newton_iterations": run.newton_iterations,
+        "identification_wall_time": run.wall_time,
+        "identification_fixed_point_iterations": 0 if run.identified is None
+        else run.identified.iterations,
+        "identification_response_mismatch": np.nan if run.identified is None
+        else run.identified.response_mismatch,
+        "identification_failure": run.failure,
+        "identified_rod_note": "a uniform rod (moment+axial actuation) whose small-load tip "
+        "responses equal the FEM's (pipelines.identify); the validation points are not used",
+    })
+    return out
 
 
 def _write_vtu(result, out_dir: Path, index: int) -> str:

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from reports import figures, findings, render3d
+from reports import calibration, figures, findings, render3d
 from reports.data import (
     STABILITY_VARS,
     TRAJECTORY,
@@ -453,6 +453,41 @@ def _fit(data: RunData) -> dict[str, Any] | None:
     }
 
 
+IDENTIFIED_ATTRS = ("identified_rod", "geometric_rod", "identification_probes",
+                    "identification_responses")
+"""validation.nc attributes (JSON) shown in tables of their own."""
+
+
+def _json_attr(val: Any, name: str) -> dict[str, Any]:
+    try:
+        return dict(json.loads(str(val.attrs.get(name, "{}"))))
+    except (ValueError, TypeError):
+        return {}
+
+
+def _identified_rows(val: Any) -> list[dict[str, Any]]:
+    """The identified rod's values beside the geometry-derived ones ([] when absent)."""
+    identified, geometric = _json_attr(val, "identified_rod"), _json_attr(val, "geometric_rod")
+    return [{"name": name, "units": entry.get("units", ""), "identified": entry.get("value"),
+             "geometric": geometric.get(name, {}).get("value")}
+            for name, entry in identified.items()]
+
+
+def _band_rows(val: Any) -> list[dict[str, Any]]:
+    """Per point, each rod's tip error [% of L] and its spread over the bands' variants."""
+    rows = []
+    for name in ("tip_error_percent_length", "identified_tip_error_percent_length"):
+        if f"{name}_low" not in val:
+            continue
+        for p in range(val.sizes["point"]):
+            rows.append({"rod": "identified" if name.startswith("identified") else "geometric",
+                         "Fe": float(val["Fe"].values[p]), "Fc": float(val["Fc"].values[p]),
+                         "value": float(val[name].values[p]),
+                         "low": float(val[f"{name}_low"].values[p]),
+                         "high": float(val[f"{name}_high"].values[p])})
+    return rows
+
+
 def _validation(data: RunData) -> dict[str, Any] | None:
     """Rod-vs-FEM rows and summary."""
     val = data.validation
@@ -490,8 +525,10 @@ def _validation(data: RunData) -> dict[str, Any] | None:
         "attrs": [
             {"name": k, "value": v}
             for k, v in val.attrs.items()
-            if k not in ("config", "vtu_files", "fem_geometry")
+            if k not in ("config", "vtu_files", "fem_geometry", *IDENTIFIED_ATTRS)
         ],
+        "identified": _identified_rows(val),
+        "bands": _band_rows(val),
         "half_model": bool(int(val.attrs.get("half_model", 0))),
         "cause": findings.fem_cause(data),
         "n": len(rows),
@@ -791,8 +828,22 @@ def _figures(
             "validation_map",
             "Rod vs FEM tip error",
             "Tip error |u_FEM − u_rod| in mm at each validation point over (Fe, Fc); "
-            "squares with a thick edge did not converge (their error is at a reduced load).",
+            "squares with a thick edge did not converge (their error is at a reduced load). "
+            "A map run ([fem] points = \"grid\" or a stride) shows it in % of L over the "
+            "whole map, for each rod; crosses did not converge.",
             figures.validation_map,
+        ),
+        (
+            data.validation is not None
+            and "identified_tip_error_percent_length" in data.validation
+            and figures.grid_shape(data.validation) is None,  # a map run has the map
+            "validation_rods",
+            "Geometry-derived and FEM-identified rod vs FEM",
+            "Tip error in % of L of the study's rod (geometry-derived section) and of the rod "
+            "identified from four small-load FEM solves (none of them a validation point), at "
+            "each point; error bars: the spread over the uncertain FEM inputs ([fem.bands]) "
+            "when validation.nc has it.",
+            figures.validation_rods,
         ),
         (
             data.validation is not None,
@@ -809,6 +860,13 @@ def _figures(
             "Tip against time (study Fig. 3)",
             "Tip coordinates of trajectory.nc against time, and its energies when recorded.",
             figures.trajectory_tip,
+        ),
+        (
+            calibration.has_residuals(data),
+            calibration.FIGURE,
+            "Calibration residuals",
+            calibration.FIGURE_CAPTION,
+            calibration.residual_figure,
         ),
     ]
     for wanted, name, title, caption, plot in plots:
@@ -848,12 +906,14 @@ def page_context(
     stability = _stability(data)
     comparison = findings.study_comparison(data)
     cause = findings.fem_cause(data)
+    calibrated = calibration.section(data)
     cards = [
         findings.surrogate_finding(data),
         findings.study_finding(data, comparison),
         findings.fem_finding(data, cause),
         findings.stability_finding(stability),
         findings.dynamics_finding(data),
+        calibration.finding(calibrated),
     ]
     environment = _environment(data)
     return {
@@ -880,6 +940,7 @@ def page_context(
         "fit": _fit(data),
         "validation": _validation(data),
         "dynamics": _dynamics(data),
+        "calibration": calibrated,
         "renders": renders,
         "render_errors": render_errors,
         "vtu_rows": vtu[0],

@@ -717,6 +717,8 @@ def validation_map(data: RunData) -> Figure:
     """
     val = data.validation
     assert val is not None
+    if grid_shape(val) is not None:
+        return _validation_grid_map(data)
     fe = val["Fe"].values.astype(float)
     fc = val["Fc"].values.astype(float)
     err = val["tip_error"].values.astype(float) * MM
@@ -767,6 +769,93 @@ def validation_map(data: RunData) -> Figure:
         _load_axes(ax)
         ax.set_title("Rod vs FEM: tip error at the validation points")
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, frameon=False)
+    return fig
+
+
+def grid_shape(val) -> tuple[int, int] | None:
+    """(nFe, nFc) when the validation points are a map over the grid (``grid_shape``
+    attribute of a ``[fem] points = "grid"`` or stride run, Fe outer), else None."""
+    shape = val.attrs.get("grid_shape")
+    if shape is None:
+        return None
+    shape = tuple(int(v) for v in np.atleast_1d(shape))
+    return shape if len(shape) == 2 and shape[0] * shape[1] == val.sizes["point"] else None
+
+
+#: Largest map whose cells are labelled with their value.
+MAP_LABELS = 80
+
+#: The rods compared with the FEM: validation.nc variable of each rod's tip error [% of L].
+ROD_ERRORS = {"geometry-derived rod": "tip_error_percent_length",
+              "FEM-identified rod": "identified_tip_error_percent_length"}
+
+
+def _validation_grid_map(data: RunData) -> Figure:
+    """The rod-vs-FEM tip error [% of L] as a map over the (Fe, Fc) grid, one panel per rod."""
+    val = data.validation
+    assert val is not None
+    shape = grid_shape(val)
+    assert shape is not None
+    fe = val["Fe"].values.astype(float).reshape(shape)
+    fc = val["Fc"].values.astype(float).reshape(shape)
+    ok = (val["converged"].values.astype(int) == 1).reshape(shape)
+    panels = {label: np.where(ok, val[name].values.astype(float).reshape(shape), np.nan)
+              for label, name in ROD_ERRORS.items() if name in val}
+    finite = np.concatenate([v[np.isfinite(v)] for v in panels.values()])
+    vmax = float(finite.max()) if finite.size else 1.0
+    with matplotlib.rc_context(FONT):
+        fig = _figure(4.2 * len(panels) + 0.8, 3.6)
+        axes = fig.subplots(1, len(panels), squeeze=False)[0]
+        for ax, (label, values) in zip(axes, panels.items(), strict=True):
+            mesh = ax.pcolormesh(fe, fc, values, shading="nearest",
+                                 cmap=COLOUR_MAPS["error"], vmin=0.0, vmax=vmax)
+            if values.size <= MAP_LABELS:
+                for a, b, e in zip(fe.ravel(), fc.ravel(), values.ravel(), strict=True):
+                    ax.annotate(f"{e:.2g}" if np.isfinite(e) else "n/a", (a, b),
+                                ha="center", va="center", fontsize=7, path_effects=HALO)
+            if not ok.all():
+                ax.plot(fe[~ok], fc[~ok], "x", color=PALETTE["vermillion"], ms=7, mew=2,
+                        label="FEM NOT converged")
+                ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), frameon=False)
+            _load_axes(ax)
+            worst = np.nanmax(values) if np.isfinite(values).any() else np.nan
+            ax.set_title(f"{label}: max {worst:.2g} % of L")
+        fig.colorbar(mesh, ax=list(axes), label="tip error |$u_{FEM} - u_{rod}$| [% of L]")
+    return fig
+
+
+def validation_rods(data: RunData) -> Figure:
+    """Tip error [% of L] of each rod against the FEM at every validation point, with the
+    spread over the uncertain inputs (``_low``/``_high`` variables) as error bars."""
+    val = data.validation
+    assert val is not None
+    n = val.sizes["point"]
+    ok = val["converged"].values.astype(int) == 1
+    labels = [f"{float(a):g}, {float(b):g}" for a, b in zip(val["Fe"].values, val["Fc"].values,
+                                                           strict=True)]
+    rods = {label: name for label, name in ROD_ERRORS.items() if name in val}
+    width = 0.8 / len(rods)
+    colours = (PALETTE["blue"], PALETTE["orange"])
+    with matplotlib.rc_context(FONT):
+        fig = _figure(max(4.8, 0.45 * n * len(rods) + 1.5), 3.6)
+        ax = fig.add_subplot()
+        for j, ((label, name), colour) in enumerate(zip(rods.items(), colours, strict=False)):
+            x = np.arange(n) + (j - (len(rods) - 1) / 2) * width
+            values = np.where(ok, val[name].values.astype(float), np.nan)
+            bars = None
+            if f"{name}_low" in val and f"{name}_high" in val:
+                low = val[f"{name}_low"].values.astype(float)
+                high = val[f"{name}_high"].values.astype(float)
+                bars = np.vstack([np.clip(values - low, 0, None), np.clip(high - values, 0, None)])
+            ax.bar(x, values, width, color=colour, label=label, yerr=bars, capsize=3,
+                   error_kw={"elinewidth": 1.0})
+        ax.axhline(1.0, color="0.4", lw=0.8, ls="--", label="1 % of L")
+        ax.set_xticks(np.arange(n), labels, rotation=45 if n > 6 else 0, ha="right"
+                      if n > 6 else "center")
+        ax.set_xlabel("($F_e$, $F_c$) [N]")
+        ax.set_ylabel("tip error [% of L]")
+        ax.set_title("Rod vs FEM at each validation point")
+        ax.legend(loc="upper left", frameon=False)
     return fig
 
 

@@ -629,7 +629,23 @@ def fem_finding(data: RunData, cause: dict[str, Any] | None) -> Finding | None:
         ident = ident[np.isfinite(ident)]
         if ident.size:
             meaning += f" A rod identified from the FEM: at most {num(ident.max(), 2)} % of L."
+    meaning += _band_sentence(val)
     return Finding("Rod vs FEM", headline, meaning, "#validation", bad=conv < n)
+
+
+def _band_sentence(val: Any) -> str:
+    """The spread of the worst point's tip error over ``[fem.bands]`` ("" without bands)."""
+    name = "tip_error_percent_length"
+    if f"{name}_low" not in val or f"{name}_high" not in val:
+        return ""
+    values = val[name].values.astype(float)
+    if not np.isfinite(values).any():
+        return ""
+    worst = int(np.nanargmax(values))
+    low = float(val[f"{name}_low"].values[worst])
+    high = float(val[f"{name}_high"].values[worst])
+    return (f" Over the uncertain FEM inputs ({val.sizes.get('variant', 0)} variants) the worst "
+            f"point's error spans {num(low, 2)}–{num(high, 2)} % of L.")
 
 
 def stability_finding(stability: dict[str, Any]) -> Finding | None:

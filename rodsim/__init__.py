@@ -16,16 +16,11 @@ simulate, LoadHistory, Damping, DynamicsSettings, RodState, Trajectory : dynamic
 natural_frequencies, rod_inertia : small vibrations, and the inertia taken from the section
 """
 
-from rodsim.dynamics import (
-    Damping,
-    DynamicsSettings,
-    LoadHistory,
-    RodState,
-    Trajectory,
-    natural_frequencies,
-    rod_inertia,
-    simulate,
-)
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
 from rodsim.loads import LoadFamily, Loads
 from rodsim.rod import Module, Rod, frame_from_direction
 from rodsim.section import (
@@ -35,17 +30,33 @@ from rodsim.section import (
     min_chamber_offset,
     tube_bundle,
 )
-from rodsim.shooting import ShootingSolver
-from rodsim.solve import (
-    Solution,
-    SolverSettings,
-    snake_order,
-    solve,
-    solve_path,
-    solve_paths,
-    tangent_stiffness,
-)
+from rodsim.settings import SolverSettings
 from rodsim.status import Status
+
+#: Names loaded on first use: importing rodsim (a configuration does, for the solver's
+#: defaults) loads no compiled code; a static sweep never loads the dynamics.
+_LAZY = {
+    "rodsim.static": (
+        "Solution",
+        "snake_order",
+        "solve",
+        "solve_path",
+        "solve_paths",
+        "tangent_stiffness",
+    ),
+    "rodsim.dynamics": (
+        "Damping",
+        "DynamicsSettings",
+        "LoadHistory",
+        "RodState",
+        "Trajectory",
+        "natural_frequencies",
+        "rod_inertia",
+        "simulate",
+    ),
+    "rodsim.shooting": ("ShootingSolver",),
+}
+_MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
 
 __all__ = [
     "Damping",
@@ -76,3 +87,16 @@ __all__ = [
     "tangent_stiffness",
     "tube_bundle",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rodsim' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

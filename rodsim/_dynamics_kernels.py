@@ -32,8 +32,17 @@ with ``pi = J om / e^p`` the body angular momentum (``p = 1`` for the ``pyelasti
 PyElastica, else 0). Stiffness-proportional (Kelvin-Voigt) damping adds ``beta K dw/dt`` and
 ``beta B dkappa/dt`` to the stresses, with the strain rates taken over the step; it enters
 :func:`torque_residual` as a shift of the rest strains. Newton runs on the 6 x 6
-block-tridiagonal Jacobian (coloured finite differences), factorised by a block Thomas sweep
-and reused across steps (moved to a new step size by its inertia part).
+block-tridiagonal Jacobian (coloured finite differences; a second lower band for the
+``pyelastica`` law), factorised by a block LU sweep and reused across steps (moved to a new
+step size by its inertia part).
+
+Generalised-alpha on SO(3)
+--------------------------
+The same unknowns ``u = h Delta q``, the equations of motion at the step's end in
+acceleration form (:func:`galpha_residual`, :func:`galpha_kinematics`): Chung and Hulbert's
+scheme in Arnold and Bruls' form on the Lie group, which damps the modes far above ``1 / h``
+by the spectral radius ``rho_inf`` per step. Both schemes share the Newton iteration, the
+tangent and its factorisation (:func:`step_residual` dispatches on ``coef[0]``).
 """
 
 from __future__ import annotations
@@ -58,11 +67,24 @@ FD_STEP = 1.0e-8
 #: Rod lengths between clamp and tip at which an explicit run counts as diverged.
 DIVERGED = 100.0
 
+#: Implicit schemes (``coef[0]``)
+MIDPOINT = 0
+GENERALIZED_ALPHA = 1
+
 # Newton outcomes of one implicit step
 STEP_OK = 0
 STEP_NO_CONVERGENCE = 1
 STEP_SINGULAR = 2
 STEP_NO_STRETCH = 3
+
+
+@njit(cache=True)
+def _copy(src, dst):
+    """``dst[:] = src`` for (m, k) arrays, as a loop: numba's broadcasting assignment would
+    compile its shape checks and error messages at every use."""
+    for i in range(src.shape[0]):
+        for a in range(src.shape[1]):
+            dst[i, a] = src[i, a]
 
 
 @njit(cache=True)
@@ -85,10 +107,12 @@ def parameters_at(times, values, t):
     p[0] = 1.0
     m = times.shape[0]
     if t >= times[m - 1]:
-        p[1:] = values[m - 1]
+        for a in range(k):
+            p[a + 1] = values[m - 1, a]
         return p
     if t < times[0]:
-        p[1:] = values[0]
+        for a in range(k):
+            p[a + 1] = values[0, a]
         return p
     j = 0
     while times[j + 1] <= t:
@@ -215,7 +239,7 @@ def _rotate(q, theta, scale, out):
     v0, v1, v2 = -scale * theta[0], -scale * theta[1], -scale * theta[2]
     angle = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     if angle < 1e-300:
-        out[:, :] = q
+        _copy(q, out)
         return
     k0, k1, k2 = v0 / angle, v1 / angle, v2 / angle
     s, c = np.sin(angle), 1.0 - np.cos(angle)
@@ -291,27 +315,37 @@ def midpoint_residual(model, loads, state, h, u, out):
     first = 0 if clamp_joint else 1
     xm = np.empty((n + 1, 3))
     qm = np.empty((n, 3, 3))
-    xm[0] = x[0]
+    rps = np.empty((n, 3, 3))
+    half = np.empty(3)
+    for a in range(3):
+        xm[0, a] = x[0, a]
     for j in range(1, n + 1):
         for a in range(3):
             xm[j, a] = x[j, a] + 0.5 * u[j - 1, 3 + a]
     for i in range(n):
         if i < first:
-            qm[i] = Q[i]
+            _copy(Q[i], qm[i])
         else:
-            _rotate(Q[i], u[i, 0:3], 0.5, qm[i])
+            for a in range(3):
+                half[a] = 0.5 * u[i, a]
+            rotation_matrix(half, rps[i])  # exp([theta/2]); its transpose is exp(-[theta/2])
+            for a in range(3):
+                for b in range(3):
+                    qm[i, a, b] = (rps[i, 0, a] * Q[i, 0, b] + rps[i, 1, a] * Q[i, 1, b]
+                                   + rps[i, 2, a] * Q[i, 2, b])
     w_new = np.empty((n, 3))
     kappa_new = np.empty((n, 3))
     if beta > 0.0:
         xn = np.empty((n + 1, 3))
         qn = np.empty((n, 3, 3))
-        xn[0] = x[0]
+        for a in range(3):
+            xn[0, a] = x[0, a]
         for j in range(1, n + 1):
             for a in range(3):
                 xn[j, a] = x[j, a] + u[j - 1, 3 + a]
         for i in range(n):
             if i < first:
-                qn[i] = Q[i]
+                _copy(Q[i], qn[i])
             else:
                 _rotate(Q[i], u[i, 0:3], 1.0, qn[i])
         strains(rod_data, xn, qn, w_new, kappa_new)
@@ -346,8 +380,6 @@ def midpoint_residual(model, loads, state, h, u, out):
             dx = u[i, 3 + a]
             inertial = mass[j] * (2.0 * (dx - h * v[j, a]) / (h * h) + alpha_m * dx / h)
             out[i, 3 + a] = inertial - force[j, a] - node_forces[j, a]
-    rp = np.empty((3, 3))
-    half = np.empty(3)
     pi_new = np.empty(3)
     pi_old = np.empty(3)
     for i in range(first):
@@ -360,16 +392,109 @@ def midpoint_residual(model, loads, state, h, u, out):
             e_old = np.sqrt(w_old[i, 0] ** 2 + w_old[i, 1] ** 2 + w_old[i, 2] ** 2)
             e_mid = np.sqrt(w[i, 0] ** 2 + w[i, 1] ** 2 + w[i, 2] ** 2)
         for a in range(3):
-            half[a] = 0.5 * u[i, a]
             pi_new[a] = inertia[i, a] * (2.0 * u[i, a] / h - om[i, a]) / e_new
             pi_old[a] = inertia[i, a] * om[i, a] / e_old
-        rotation_matrix(half, rp)  # exp([theta/2]); its transpose is exp(-[theta/2])
+        rp = rps[i]
         for a in range(3):
             fwd = rp[a, 0] * pi_new[0] + rp[a, 1] * pi_new[1] + rp[a, 2] * pi_new[2]
             back = rp[0, a] * pi_old[0] + rp[1, a] * pi_old[1] + rp[2, a] * pi_old[2]
             damp = alpha_m * inertia[i, a] * u[i, a] / (h * e_mid)
             out[i, a] = (fwd - back) / h + damp - torque[i, a]
     return True
+
+
+@njit(cache=True)
+def galpha_kinematics(model, state, h, u, coef, x_new, v_new, Q_new, om_new, aux_new,
+                      aux_rot_new, acc_new, alpha_new):
+    """The end of a generalised-alpha step with unknowns ``u`` (n, 6) = ``h Delta q``.
+
+    Arnold and Bruls' form on the Lie group (Bruls and Cardona 2010), per node and element:
+    ``q' = q exp(h Delta q)`` (``x + dx``, ``exp(-[theta])Q``), ``Delta q = v + h (1/2 - beta) a
+    + h beta a'``, ``v' = v + h (1 - gamma) a + h gamma a'`` and ``(1 - alpha_m) a' + alpha_m a
+    = (1 - alpha_f) vdot' + alpha_f vdot``, with ``a`` the scheme's auxiliary acceleration and
+    ``vdot`` the true one; velocities and accelerations are material-frame vectors for the
+    elements (the Lie algebra), added as they are. ``coef = (scheme, alpha_m, alpha_f, beta,
+    gamma)``; ``state`` as in :func:`step_residual`."""
+    x, v, Q, om, _, _, aux, aux_rot, acc, alpha = state
+    am, af, beta, gamma = coef[1], coef[2], coef[3], coef[4]
+    n = Q.shape[0]
+    first = 0 if model[0][5] else 1
+    for a in range(3):
+        x_new[0, a] = x[0, a]
+    v_new[0] = 0.0
+    aux_new[0] = 0.0
+    acc_new[0] = 0.0
+    for j in range(1, n + 1):
+        for a in range(3):
+            du = u[j - 1, 3 + a]
+            nxt = (du / h - v[j, a] - (0.5 - beta) * h * aux[j, a]) / (beta * h)
+            x_new[j, a] = x[j, a] + du
+            v_new[j, a] = v[j, a] + h * ((1.0 - gamma) * aux[j, a] + gamma * nxt)
+            aux_new[j, a] = nxt
+            acc_new[j, a] = ((1.0 - am) * nxt + am * aux[j, a] - af * acc[j, a]) / (1.0 - af)
+    for i in range(n):
+        if i < first:
+            _copy(Q[i], Q_new[i])
+            om_new[i] = 0.0
+            aux_rot_new[i] = 0.0
+            alpha_new[i] = 0.0
+            continue
+        _rotate(Q[i], u[i, 0:3], 1.0, Q_new[i])
+        for a in range(3):
+            nxt = (u[i, a] / h - om[i, a] - (0.5 - beta) * h * aux_rot[i, a]) / (beta * h)
+            om_new[i, a] = om[i, a] + h * ((1.0 - gamma) * aux_rot[i, a] + gamma * nxt)
+            aux_rot_new[i, a] = nxt
+            alpha_new[i, a] = (
+                (1.0 - am) * nxt + am * aux_rot[i, a] - af * alpha[i, a]
+            ) / (1.0 - af)
+
+
+@njit(cache=True)
+def galpha_residual(model, loads, state, h, u, coef, out):
+    """Residual of a generalised-alpha step (N per node, N m per element): the equations of
+    motion at the step's end, ``m (vdot' - A(q', v'))`` and ``J (omdot' - A_rot(q', v'))``
+    with ``A`` the accelerations of :func:`accelerations` (mass-proportional damping
+    included). False when the stretch law has no solution at the end."""
+    inertia = model[2]
+    mass = model[1]
+    n = u.shape[0]
+    first = 0 if model[0][5] else 1
+    x_new = np.empty((n + 1, 3))
+    v_new = np.empty((n + 1, 3))
+    aux_new = np.empty((n + 1, 3))
+    acc_new = np.empty((n + 1, 3))
+    Q_new = np.empty((n, 3, 3))
+    om_new = np.empty((n, 3))
+    aux_rot_new = np.empty((n, 3))
+    alpha_new = np.empty((n, 3))
+    galpha_kinematics(model, state, h, u, coef, x_new, v_new, Q_new, om_new, aux_new,
+                      aux_rot_new, acc_new, alpha_new)
+    acc_c = np.empty((n + 1, 3))
+    alpha_c = np.empty((n, 3))
+    if not accelerations(model, loads, x_new, v_new, Q_new, om_new, acc_c, alpha_c):
+        return False
+    for j in range(1, n + 1):
+        for a in range(3):
+            out[j - 1, 3 + a] = mass[j] * (acc_new[j, a] - acc_c[j, a])
+    for i in range(n):
+        for a in range(3):
+            if i < first:
+                out[i, a] = u[i, a] * inertia[i, a] / (h * h)
+            else:
+                out[i, a] = inertia[i, a] * (alpha_new[i, a] - alpha_c[i, a])
+    return True
+
+
+@njit(cache=True)
+def step_residual(model, loads, state, h, u, coef, out):
+    """Residual of one implicit step of the scheme ``coef[0]`` (:data:`MIDPOINT` or
+    :data:`GENERALIZED_ALPHA`). ``state = (x, v, Q, om, w, kappa, aux, aux_rot, acc, alpha)``
+    at the step's start: the strains, and the generalised-alpha's auxiliary and true
+    accelerations (ignored by the midpoint rule)."""
+    if coef[0] == MIDPOINT:
+        x, v, Q, om, w, kappa = state[0], state[1], state[2], state[3], state[4], state[5]
+        return midpoint_residual(model, loads, (x, v, Q, om, w, kappa), h, u, out)
+    return galpha_residual(model, loads, state, h, u, coef, out)
 
 
 @njit(cache=True)
@@ -421,74 +546,87 @@ def _lu6_solve(lu, piv, b):
 
 
 @njit(cache=True)
-def block_factor(lower, diag, upper, lu, piv, gain):
-    """Block Thomas factorisation of a block-tridiagonal matrix (blocks m x m): the pivot
-    blocks' LU in ``lu``/``piv`` and ``gain[r] = lower[r] pivot[r-1]^-1``. False if a pivot
-    block is singular."""
+def _product(a, b, out, subtract):
+    """``out = a b`` (or ``out -= a b`` with ``subtract``) for square blocks."""
+    m = a.shape[0]
+    for i in range(m):
+        for j in range(m):
+            s = 0.0
+            for k in range(m):
+                s += a[i, k] * b[k, j]
+            out[i, j] = out[i, j] - s if subtract else s
+
+
+@njit(cache=True)
+def block_factor(lower, lower2, diag, upper, inverse, piv, gain, gain2):
+    """Block LU of a matrix with block rows ``(lower2[r], lower[r], diag[r], upper[r])`` on
+    the columns ``r-2 .. r+1`` (blocks m x m; a second lower band: the ``pyelastica`` law's
+    joint couples see the node two elements back through the Voronoi dilatation).
+
+    ``inverse[r]`` the inverse of the pivot block ``P[r] = diag[r] - gain[r] upper[r-1]``
+    (from its LU with partial pivoting; ``piv`` is scratch), ``gain2[r] = lower2[r]
+    P[r-2]^-1`` and ``gain[r] = (lower[r] - gain2[r] upper[r-2]) P[r-1]^-1``, so that a solve
+    is products only. False if a pivot block is singular."""
     nb = diag.shape[0]
     m = diag.shape[1]
     col = np.empty(m)
-    lu[0] = diag[0]
-    if not _lu6(lu[0], piv[0]):
-        return False
-    for r in range(1, nb):
-        # gain = lower[r] inv(P[r-1]): solve P^T gain^T = lower^T row by row via columns
-        inv = np.empty((m, m))
+    pivot = np.empty((m, m))
+    left = np.empty((m, m))
+    for r in range(nb):
+        _copy(diag[r], pivot)
+        if r > 0:
+            _product(gain[r], upper[r - 1], pivot, True)
+        if not _lu6(pivot, piv[r]):
+            return False
         for c in range(m):
             col[:] = 0.0
             col[c] = 1.0
-            _lu6_solve(lu[r - 1], piv[r - 1], col)
-            inv[:, c] = col
-        for a in range(m):
-            for b in range(m):
-                s = 0.0
-                for k in range(m):
-                    s += lower[r, a, k] * inv[k, b]
-                gain[r, a, b] = s
-        for a in range(m):
-            for b in range(m):
-                s = 0.0
-                for k in range(m):
-                    s += gain[r, a, k] * upper[r - 1, k, b]
-                lu[r, a, b] = diag[r, a, b] - s
-        if not _lu6(lu[r], piv[r]):
-            return False
+            _lu6_solve(pivot, piv[r], col)
+            for a in range(m):
+                inverse[r, a, c] = col[a]
+        if r + 1 < nb:
+            _copy(lower[r + 1], left)
+            if r > 0:
+                _product(lower2[r + 1], inverse[r - 1], gain2[r + 1], False)
+                _product(gain2[r + 1], upper[r - 1], left, True)
+            _product(left, inverse[r], gain[r + 1], False)
     return True
 
 
 @njit(cache=True)
-def block_solve(lu, piv, gain, upper, rhs, out):
-    """Solve the factorised block-tridiagonal system for ``rhs`` (nb, m) into ``out``."""
+def block_solve(inverse, gain, gain2, upper, rhs, out):
+    """Solve the system factorised by :func:`block_factor` for ``rhs`` (nb, m) into ``out``
+    (``rhs`` is overwritten by the forward sweep)."""
     nb = rhs.shape[0]
     m = rhs.shape[1]
-    y = np.empty((nb, m))
-    y[0] = rhs[0]
     for r in range(1, nb):
         for a in range(m):
             s = rhs[r, a]
             for k in range(m):
-                s -= gain[r, a, k] * y[r - 1, k]
-            y[r, a] = s
-    tmp = np.empty(m)
-    tmp[:] = y[nb - 1]
-    _lu6_solve(lu[nb - 1], piv[nb - 1], tmp)
-    out[nb - 1] = tmp
-    for r in range(nb - 2, -1, -1):
+                s -= gain[r, a, k] * rhs[r - 1, k]
+                if r > 1:
+                    s -= gain2[r, a, k] * rhs[r - 2, k]
+            rhs[r, a] = s
+    y = np.empty(m)
+    for r in range(nb - 1, -1, -1):
+        for k in range(m):
+            y[k] = rhs[r, k]
+            if r + 1 < nb:
+                for b in range(m):
+                    y[k] -= upper[r, k, b] * out[r + 1, b]
         for a in range(m):
-            s = y[r, a]
+            s = 0.0
             for k in range(m):
-                s -= upper[r, a, k] * out[r + 1, k]
-            tmp[a] = s
-        _lu6_solve(lu[r], piv[r], tmp)
-        out[r] = tmp
+                s += inverse[r, a, k] * y[k]
+            out[r, a] = s
 
 
 @njit(cache=True)
-def midpoint_jacobian(model, loads, state, h, u, res, lower, diag, upper):
-    """Block-tridiagonal Jacobian (6 x 6 blocks) of :func:`midpoint_residual` at ``u`` by
-    coloured forward differences (3 colours; 4 for the ``pyelastica`` law, whose joint
-    couples reach two elements back through the Voronoi dilatation: that far coupling is left
-    out, which slows Newton only). False when a perturbed residual has no solution."""
+def step_jacobian(model, loads, state, h, u, coef, res, lower, lower2, diag, upper):
+    """Jacobian (6 x 6 blocks) of :func:`step_residual` at ``u`` by coloured forward
+    differences: block-tridiagonal (3 colours), and for the ``pyelastica`` law a second lower
+    band ``lower2`` (4 colours: its joint couples see the node two elements back through the
+    Voronoi dilatation). False when a perturbed residual has no solution."""
     rod_data = model[0]
     n = u.shape[0]
     colours = 4 if rod_data[6] else 3
@@ -496,15 +634,16 @@ def midpoint_jacobian(model, loads, state, h, u, res, lower, diag, upper):
     up = u.copy()
     rp = np.empty_like(res)
     lower[:] = 0.0
+    lower2[:] = 0.0
     diag[:] = 0.0
     upper[:] = 0.0
     for colour in range(colours):
         for k in range(BLOCK):
             step = FD_STEP if k < 3 else step_x
-            up[:] = u
+            _copy(u, up)
             for c in range(colour, n, colours):
                 up[c, k] += step
-            if not midpoint_residual(model, loads, state, h, up, rp):
+            if not step_residual(model, loads, state, h, up, coef, rp):
                 return False
             for c in range(colour, n, colours):
                 for a in range(BLOCK):
@@ -513,6 +652,8 @@ def midpoint_jacobian(model, loads, state, h, u, res, lower, diag, upper):
                         upper[c - 1, a, k] = (rp[c - 1, a] - res[c - 1, a]) / step
                     if c < n - 1:
                         lower[c + 1, a, k] = (rp[c + 1, a] - res[c + 1, a]) / step
+                    if colours == 4 and c < n - 2:
+                        lower2[c + 2, a, k] = (rp[c + 2, a] - res[c + 2, a]) / step
     return True
 
 
@@ -528,12 +669,17 @@ def _increment_size(delta, rest_lengths):
 
 
 @njit(cache=True)
-def _inertia_diagonal(model, h, out):
-    """The step-size part of the tangent's diagonal blocks: ``m (2/h^2 + alpha/h)`` per node
-    and ``J (2/h^2 + alpha/h)`` per element (dilatation 1), into ``out`` (n, 6)."""
+def _inertia_diagonal(model, h, coef, out):
+    """The step-size part of the tangent's diagonal blocks, into ``out`` (n, 6): per node
+    ``m (2/h^2 + alpha/h)`` (midpoint) or ``m ((1 - alpha_m) / ((1 - alpha_f) beta h^2) +
+    alpha gamma / (beta h))`` (generalised-alpha), per element the same with ``J``."""
     mass, inertia, alpha_m = model[1], model[2], model[3]
     n = out.shape[0]
-    scale = 2.0 / (h * h) + alpha_m / h
+    if coef[0] == MIDPOINT:
+        scale = 2.0 / (h * h) + alpha_m / h
+    else:
+        am, af, beta, gamma = coef[1], coef[2], coef[3], coef[4]
+        scale = (1.0 - am) / ((1.0 - af) * beta * h * h) + alpha_m * gamma / (beta * h)
     for i in range(n):
         for a in range(3):
             out[i, a] = inertia[i, a] * scale
@@ -541,37 +687,38 @@ def _inertia_diagonal(model, h, out):
 
 
 @njit(cache=True)
-def _rescale(model, factors, h_from, h_to):
+def _rescale(model, factors, h_from, h_to, coef):
     """Move the stored tangent from step ``h_from`` to ``h_to`` (its inertia part) and factor it.
 
     The rest of the tangent (stiffness, and the gyroscopic and damping terms, which change
     with the step too but little) is kept: the chord Newton iteration only needs a tangent
     close enough to contract. False if a pivot block is singular."""
-    lower, diag, upper, lu, piv, gain = factors
+    lower, lower2, diag, upper, inverse, piv, gain, gain2 = factors
     n = diag.shape[0]
     before = np.empty((n, BLOCK))
     after = np.empty((n, BLOCK))
-    _inertia_diagonal(model, h_from, before)
-    _inertia_diagonal(model, h_to, after)
+    _inertia_diagonal(model, h_from, coef, before)
+    _inertia_diagonal(model, h_to, coef, after)
     for i in range(n):
         for a in range(BLOCK):
             diag[i, a, a] += after[i, a] - before[i, a]
-    return block_factor(lower, diag, upper, lu, piv, gain)
+    return block_factor(lower, lower2, diag, upper, inverse, piv, gain, gain2)
 
 
 @njit(cache=True)
-def midpoint_newton(model, loads, state, h, u, factors, h_factors, tolerance, max_iterations):
-    """Solve one implicit midpoint step for ``u`` (updated in place, starting from the guess).
+def step_newton(model, loads, state, h, u, coef, factors, h_factors, tolerance, max_iterations):
+    """Solve one implicit step for ``u`` (updated in place, starting from the guess).
 
-    ``factors = (lower, diag, upper, lu, piv, gain)`` hold a tangent built for the step
-    ``h_factors`` (NaN: none) and its factorisation. It is reused (chord Newton) for the same
-    step, moved to a new step by its inertia part otherwise, and rebuilt by finite
-    differences at the current iterate when there is none or the iteration contracts
-    slowly. Converged when the largest change of a node position or of an element rotation
-    times its length is below ``tolerance`` (m). Returns ``(status, iterations, jacobians,
-    h_factors)``.
+    ``factors = (lower, lower2, diag, upper, inverse, piv, gain, gain2)`` hold a tangent built
+    for the step ``h_factors`` (NaN: none) and its factorisation (:func:`block_factor`). It is
+    reused (chord Newton) for the same step, moved to a new step by its inertia part
+    otherwise, and rebuilt by finite differences at the current iterate when there is none
+    or the iteration contracts slowly. Converged when the largest change of a node position
+    or of an element rotation times its length is below ``tolerance`` (m), or when the
+    observed contraction puts the iterate within a tenth of it. Returns ``(status,
+    iterations, jacobians, h_factors)``.
     """
-    lower, diag, upper, lu, piv, gain = factors
+    lower, lower2, diag, upper, inverse, piv, gain, gain2 = factors
     rest_lengths = model[0][0]
     n = u.shape[0]
     res = np.empty((n, BLOCK))
@@ -579,28 +726,40 @@ def midpoint_newton(model, loads, state, h, u, factors, h_factors, tolerance, ma
     jacobians = 0
     need = not h_factors == h_factors  # NaN: no tangent yet
     if not need and h_factors != h:
-        if not _rescale(model, factors, h_factors, h):
+        if not _rescale(model, factors, h_factors, h, coef):
             need = True
         h_factors = h
     previous = np.inf
     for it in range(max_iterations):
-        if not midpoint_residual(model, loads, state, h, u, res):
+        if not step_residual(model, loads, state, h, u, coef, res):
             return STEP_NO_STRETCH, it, jacobians, np.nan
         if not np.all(np.isfinite(res)):
             return STEP_NO_CONVERGENCE, it, jacobians, np.nan
         if need:
-            if not midpoint_jacobian(model, loads, state, h, u, res, lower, diag, upper):
+            if not step_jacobian(model, loads, state, h, u, coef, res, lower, lower2, diag,
+                                 upper):
                 return STEP_NO_STRETCH, it, jacobians, np.nan
-            if not block_factor(lower, diag, upper, lu, piv, gain):
+            if not block_factor(lower, lower2, diag, upper, inverse, piv, gain, gain2):
                 return STEP_SINGULAR, it, jacobians, np.nan
             jacobians += 1
             h_factors = h
             need = False
             previous = np.inf
-        block_solve(lu, piv, gain, upper, -res, delta)
-        u += delta
+        for i in range(n):
+            for a in range(BLOCK):
+                res[i, a] = -res[i, a]
+        block_solve(inverse, gain, gain2, upper, res, delta)
+        for i in range(n):
+            for a in range(BLOCK):
+                u[i, a] += delta[i, a]
         size = _increment_size(delta, rest_lengths)
-        if size <= tolerance:
+        # the iterate's distance from the solution: rate / (1 - rate) times the last
+        # correction for a contraction at the observed rate (Hairer and Wanner, IV.8); held
+        # to a tenth of the tolerance, as far as a last correction below it leaves the iterate
+        rate = size / previous  # 0 at the first iteration (previous: inf): not known yet
+        if size <= tolerance or (
+            0.0 < rate < 0.5 and rate * size <= 0.1 * (1.0 - rate) * tolerance
+        ):
             return STEP_OK, it + 1, jacobians, h_factors
         if size > 0.3 * previous and jacobians == 0:
             need = True  # a stale tangent contracts too slowly: rebuild it
@@ -613,10 +772,11 @@ def midpoint_newton(model, loads, state, h, u, factors, h_factors, tolerance, ma
 @njit(cache=True)
 def advance(model, state, h, u, x_new, v_new, Q_new, om_new):
     """The state at the end of a solved midpoint step."""
-    x, v, Q, om, _, _ = state
+    x, v, Q, om = state[0], state[1], state[2], state[3]
     n = Q.shape[0]
     first = 0 if model[0][5] else 1
-    x_new[0] = x[0]
+    for a in range(3):
+        x_new[0, a] = x[0, a]
     v_new[0] = 0.0
     for j in range(1, n + 1):
         for a in range(3):
@@ -624,7 +784,7 @@ def advance(model, state, h, u, x_new, v_new, Q_new, om_new):
             v_new[j, a] = 2.0 * u[j - 1, 3 + a] / h - v[j, a]
     for i in range(n):
         if i < first:
-            Q_new[i] = Q[i]
+            _copy(Q[i], Q_new[i])
             om_new[i] = 0.0
         else:
             _rotate(Q[i], u[i, 0:3], 1.0, Q_new[i])
@@ -698,7 +858,7 @@ def verlet_run(model, basis, times, values, nu, x, v, Q, om, t0, dt, steps, ever
             for a in range(3):
                 x[j, a] += 0.5 * dt * v[j, a]
         for i in range(first, n):
-            q[:, :] = Q[i]
+            _copy(Q[i], q)
             _rotate(q, om[i], 0.5 * dt, Q[i])
         loads = loads_from_parameters(basis, parameters_at(times, values, t + 0.5 * dt))
         if not accelerations(model, loads, x, v, Q, om, acc, alpha):
@@ -722,7 +882,7 @@ def verlet_run(model, basis, times, values, nu, x, v, Q, om, t0, dt, steps, ever
             for a in range(3):
                 x[j, a] += 0.5 * dt * v[j, a]
         for i in range(first, n):
-            q[:, :] = Q[i]
+            _copy(Q[i], q)
             _rotate(q, om[i], 0.5 * dt, Q[i])
         if not np.sqrt(((x[n] - x[0]) ** 2).sum()) <= reach:
             return False
@@ -730,7 +890,7 @@ def verlet_run(model, basis, times, values, nu, x, v, Q, om, t0, dt, steps, ever
             t = t0 + (s + 1) * dt
             end = loads_from_parameters(basis, parameters_at(times, values, t))
             rec_t[row] = t
-            rec_x[row] = x
+            _copy(x, rec_x[row])
             rec_k[row] = kinetic_energy(model, x, v, Q, om)
             rec_p[row] = strain_energy(rod_data, end[2], end[3], x, Q) + load_potential(
                 end[0], x
@@ -741,7 +901,7 @@ def verlet_run(model, basis, times, values, nu, x, v, Q, om, t0, dt, steps, ever
     return True
 
 
-# outcomes of midpoint_run
+# outcomes of implicit_run
 RUN_DONE = 0
 RUN_FULL = 1
 RUN_MIN_STEP_NEWTON = 2
@@ -750,40 +910,63 @@ RUN_NO_STRETCH = 4
 
 
 @njit(cache=True)
-def _record(model, basis, times, values, t, x, v, Q, om, dissipated, h, rec, row):
+def _record(model, basis, times, values, t, x, Q, kinetic, dissipated, h, rec, row):
     rec_t, rec_x, rec_k, rec_p, rec_d, rec_h = rec
     end = loads_from_parameters(basis, parameters_at(times, values, t))
     rec_t[row] = t
-    rec_x[row] = x
-    rec_k[row] = kinetic_energy(model, x, v, Q, om)
+    _copy(x, rec_x[row])
+    rec_k[row] = kinetic
     rec_p[row] = strain_energy(model[0], end[2], end[3], x, Q) + load_potential(end[0], x)
     rec_d[row] = dissipated
     rec_h[row] = h
 
 
 @njit(cache=True)
-def midpoint_run(model, basis, history, breaks, jumps, nu, x, v, Q, om, acc_prev, alpha_prev,
-                 factors, control, counts, settings, rec):
-    """The adaptive implicit midpoint run, from ``control[0]`` to ``settings[7]``, updating the
-    state ``(x, v, Q, om)`` in place.
+def _damping_power(model, v, om, w):
+    """Power of the mass-proportional damping, ``alpha (sum m v.v + sum om.J om / e^p)``, W."""
+    _, mass, inertia, alpha_m, _, dil = model
+    n = om.shape[0]
+    power = 0.0
+    for j in range(n + 1):
+        power += mass[j] * (v[j, 0] ** 2 + v[j, 1] ** 2 + v[j, 2] ** 2)
+    for i in range(n):
+        e = np.sqrt(w[i, 0] ** 2 + w[i, 1] ** 2 + w[i, 2] ** 2) if dil else 1.0
+        for a in range(3):
+            power += inertia[i, a] * om[i, a] ** 2 / e
+    return alpha_m * power
+
+
+@njit(cache=True)
+def implicit_run(model, basis, history, breaks, jumps, nu, coef, x, v, Q, om, accs, factors,
+                 control, counts, settings, rec):
+    """The adaptive implicit run (midpoint or generalised-alpha, ``coef`` as in
+    :func:`step_residual`), from ``control[0]`` to ``settings[7]``, updating the state
+    ``(x, v, Q, om)`` in place.
 
     ``history = (times, values)`` of the loads; ``breaks`` the times to land on (ascending,
     the end last) and ``jumps`` whether the loads jump there (the accelerations are then
-    re-evaluated for the error estimate); ``nu`` PyElastica's analytical damper, applied as
-    exact half-step decays around each step. ``acc_prev``/``alpha_prev`` hold the last
-    accelerations (the start's, or the last step's mean): the predictor
-    ``u = h v + h^2/2 a`` starts Newton, and the corrector's distance from it estimates the
-    step's error (Milne's device; it also sees a residual static error that a step much
-    longer than the slowest period would reflect about the equilibrium without moving).
-    ``control = [t, h, spacing, dissipated, factor_step]`` and ``counts = [steps, rejected,
-    iterations, jacobians, row, next_break]`` carry the run between calls; ``settings =
-    (tolerance m, newton tolerance m, max Newton iterations, max_step, min_step, adaptive,
-    record_every, t_end)``; ``rec`` as in :func:`_record` (time, positions, kinetic,
-    potential, dissipated, step). Returns :data:`RUN_DONE`, :data:`RUN_FULL` (the buffers are
-    full: call again with fresh ones and ``counts[4] = 0``) or a failure code.
+    re-evaluated, and the generalised-alpha restarted); ``nu`` PyElastica's analytical
+    damper, applied as exact half-step decays around each step. ``accs = (acc, alpha, aux,
+    aux_rot)``: the last accelerations (midpoint: the last step's mean; generalised-alpha:
+    the true ones at the step's start) and the generalised-alpha's auxiliary accelerations.
+    Newton starts from the predictor ``u = h v + h^2/2 a``; its distance from the converged
+    step, ``c h^3 j``, measures the scheme's error ``e h^3 j`` (Milne's device; midpoint
+    ``c = (1 + r) / 4`` with ``r h / 2`` the lag of its mean acceleration and ``e = 1/12``,
+    generalised-alpha ``c = beta + (alpha_m - alpha_f) / 2`` and ``e = c - 1/6``). It also
+    sees a residual static error that a step much longer than the slowest period would
+    reflect about the equilibrium without moving.
+    ``control = [t, h, spacing, dissipated, factor_step]`` and ``counts = [steps,
+    rejected, iterations, jacobians, row, next_break]`` carry the run between calls;
+    ``settings = (tolerance m, newton tolerance m, max Newton iterations, max_step,
+    min_step, adaptive, record_every, t_end)``; ``rec`` as in :func:`_record`. Returns
+    :data:`RUN_DONE`, :data:`RUN_FULL` (the buffers are full: call again with fresh ones and
+    ``counts[4] = 0``) or a failure code.
     """
     tol, newton_tol, max_it, max_step, min_step, adaptive, every, t_end = settings
     times, values = history
+    acc_prev, alpha_prev, aux, aux_rot = accs
+    midpoint = coef[0] == MIDPOINT
+    c_alpha = coef[3] + 0.5 * (coef[1] - coef[2])
     rod_data = model[0]
     lengths = rod_data[0]
     n = Q.shape[0]
@@ -791,6 +974,7 @@ def midpoint_run(model, basis, history, breaks, jumps, nu, x, v, Q, om, acc_prev
     w = np.empty((n, 3))
     kappa = np.empty((n, 3))
     strains(rod_data, x, Q, w, kappa)
+    kinetic = kinetic_energy(model, x, v, Q, om)
     u = np.empty((n, BLOCK))
     guess = np.empty((n, BLOCK))
     x_new, v_new = np.empty_like(x), np.empty_like(v)
@@ -798,6 +982,7 @@ def midpoint_run(model, basis, history, breaks, jumps, nu, x, v, Q, om, acc_prev
     v_half, om_half = np.empty_like(v), np.empty_like(om)
     w_new, kappa_new = np.empty_like(w), np.empty_like(kappa)
     acc, alpha = np.empty_like(x), np.empty_like(om)
+    aux_new, aux_rot_new = np.empty_like(x), np.empty_like(om)
     status = RUN_DONE
     while t < t_end:
         if counts[4] >= rec[0].shape[0]:
@@ -815,18 +1000,19 @@ def midpoint_run(model, basis, history, breaks, jumps, nu, x, v, Q, om, acc_prev
         for i in range(n):
             for a in range(3):
                 om_half[i, a] = om[i, a] * decay
-        loss = 0.0
-        if nu > 0.0:
-            loss = kinetic_energy(model, x, v, Q, om) - kinetic_energy(model, x, v_half, Q, om_half)
-        state = (x, v_half, Q, om_half, w, kappa)
+        # the damper's decay takes (1 - decay^2) of the kinetic energy, a quadratic form
+        loss = (1.0 - decay * decay) * kinetic
+        state = (x, v_half, Q, om_half, w, kappa, aux, aux_rot, acc_prev, alpha_prev)
         for i in range(n):
             for a in range(3):
                 u[i, a] = h_try * om_half[i, a] + 0.5 * h_try * h_try * alpha_prev[i, a]
                 u[i, 3 + a] = h_try * v_half[i + 1, a] + 0.5 * h_try * h_try * acc_prev[i + 1, a]
-        guess[:] = u
+        _copy(u, guess)
         loads = loads_from_parameters(basis, parameters_at(times, values, t + 0.5 * h_try))
-        code, its, built, factor_step = midpoint_newton(
-            model, loads, state, h_try, u, factors, factor_step, newton_tol, max_it
+        if not midpoint:
+            loads = loads_from_parameters(basis, parameters_at(times, values, t + h_try))
+        code, its, built, factor_step = step_newton(
+            model, loads, state, h_try, u, coef, factors, factor_step, newton_tol, max_it
         )
         counts[2] += its
         counts[3] += built
@@ -838,9 +1024,18 @@ def midpoint_run(model, basis, history, breaks, jumps, nu, x, v, Q, om, acc_prev
                 status = RUN_MIN_STEP_NEWTON
                 break
             continue
-        advance(model, state, h_try, u, x_new, v_new, Q_new, om_new)
-        # the corrector's distance from the predictor (Milne's device): with the predictor's
-        # acceleration lagging by r h / 2, it is 3 (1 + r) times the midpoint rule's error
+        if midpoint:
+            advance(model, state, h_try, u, x_new, v_new, Q_new, om_new)
+            for j in range(1, n + 1):
+                for a in range(3):
+                    acc[j, a] = (v_new[j, a] - v_half[j, a]) / h_try
+            acc[0] = 0.0
+            for i in range(n):
+                for a in range(3):
+                    alpha[i, a] = (om_new[i, a] - om_half[i, a]) / h_try
+        else:
+            galpha_kinematics(model, state, h_try, u, coef, x_new, v_new, Q_new, om_new,
+                              aux_new, aux_rot_new, acc, alpha)
         change = 0.0
         for i in range(n):
             rot = 0.0
@@ -849,15 +1044,10 @@ def midpoint_run(model, basis, history, breaks, jumps, nu, x, v, Q, om, acc_prev
                 rot += (u[i, a] - guess[i, a]) ** 2
                 dis += (u[i, 3 + a] - guess[i, 3 + a]) ** 2
             change = max(change, np.sqrt(rot) * lengths[i], np.sqrt(dis))
-        lag = 2.0 * spacing / h_try
-        error = change / (3.0 * (1.0 + lag)) / tol
-        for j in range(1, n + 1):
-            for a in range(3):
-                acc[j, a] = (v_new[j, a] - v_half[j, a]) / h_try
-        acc[0] = 0.0
-        for i in range(n):
-            for a in range(3):
-                alpha[i, a] = (om_new[i, a] - om_half[i, a]) / h_try
+        if midpoint:
+            error = change / (3.0 * (1.0 + 2.0 * spacing / h_try)) / tol
+        else:
+            error = change * (c_alpha - 1.0 / 6.0) / c_alpha / tol
         if adaptive and error > 1.0:
             counts[1] += 1
             h = h_try * max(0.2, 0.9 * error ** (-1.0 / 3.0))
@@ -866,33 +1056,44 @@ def midpoint_run(model, basis, history, breaks, jumps, nu, x, v, Q, om, acc_prev
                 break
             continue
         strains(rod_data, x_new, Q_new, w_new, kappa_new)
-        dissipated += loss + step_dissipation(model, state, h_try, u, w_new, kappa_new)
-        x[:] = x_new
-        Q[:] = Q_new
+        if midpoint:
+            dissipated += step_dissipation(model, state, h_try, u, w_new, kappa_new)
+        elif model[3] > 0.0:
+            dissipated += 0.5 * h_try * (_damping_power(model, v_half, om_half, w)
+                                         + _damping_power(model, v_new, om_new, w_new))
+        dissipated += loss
+        _copy(x_new, x)
+        for i in range(n):
+            _copy(Q_new[i], Q[i])
         for j in range(n + 1):
             for a in range(3):
                 v[j, a] = v_new[j, a] * decay
         for i in range(n):
             for a in range(3):
                 om[i, a] = om_new[i, a] * decay
-        if nu > 0.0:
-            dissipated += kinetic_energy(model, x, v_new, Q, om_new) - kinetic_energy(
-                model, x, v, Q, om
-            )
-        w[:] = w_new
-        kappa[:] = kappa_new
+        kinetic = kinetic_energy(model, x, v_new, Q, om_new)
+        dissipated += (1.0 - decay * decay) * kinetic
+        kinetic *= decay * decay
+        _copy(w_new, w)
+        _copy(kappa_new, kappa)
         landed = h_try == target - t
         t = target if landed else t + h_try
         counts[0] += 1
-        acc_prev[:] = acc
-        alpha_prev[:] = alpha
-        spacing = 0.5 * h_try
+        _copy(acc, acc_prev)
+        _copy(alpha, alpha_prev)
+        if not midpoint:
+            _copy(aux_new, aux)
+            _copy(aux_rot_new, aux_rot)
+        # the midpoint's mean acceleration lags half a step behind the next step's start
+        spacing = 0.5 * h_try if midpoint else 0.0
         if landed:
             if jumps[counts[5]]:
                 end = loads_from_parameters(basis, parameters_at(times, values, t))
                 if not accelerations(model, end, x, v, Q, om, acc_prev, alpha_prev):
                     status = RUN_NO_STRETCH
                     break
+                _copy(acc_prev, aux)
+                _copy(alpha_prev, aux_rot)
                 spacing = 0.0
             counts[5] += 1
         if adaptive:
@@ -902,7 +1103,8 @@ def midpoint_run(model, basis, history, breaks, jumps, nu, x, v, Q, om, acc_prev
             elif clipped and grow < 1.0:
                 h = min(h, h_try * max(0.2, grow))
         if counts[0] % every == 0 or t >= t_end:
-            _record(model, basis, times, values, t, x, v, Q, om, dissipated, h_try, rec, counts[4])
+            _record(model, basis, times, values, t, x, Q, kinetic, dissipated, h_try, rec,
+                    counts[4])
             counts[4] += 1
     control[0], control[1], control[2], control[3], control[4] = (
         t, h, spacing, dissipated, factor_step

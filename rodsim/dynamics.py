@@ -1,5 +1,5 @@
-"""Rod dynamics on the static solver's discrete rod: implicit midpoint on SO(3), and PyElastica's
-explicit position Verlet for comparison.
+"""Rod dynamics on the static solver's discrete rod: implicit midpoint and generalised-alpha on
+SO(3), and PyElastica's explicit position Verlet for comparison.
 
 The rod is the one of :mod:`rodsim.kernels` (same elements, joints, clamp and both constitutive
 laws, all six strain modes): its elastic torques are the static solver's torque balance, so a
@@ -14,6 +14,10 @@ PyElastica's analytical linear damper.
   unconditionally stable, no numerical damping (energy is kept to O(h^2) without drift);
   adaptive steps from a local error estimate, landing on every time where the loads jump
   or bend.
+- ``scheme="generalized_alpha"``: Chung and Hulbert's generalised-alpha on the Lie group
+  (Arnold and Bruls' form, Bruls and Cardona 2010), same unknowns, Newton and adaptive steps;
+  second order, unconditionally stable, damps the modes far above ``1 / h`` by
+  ``spectral_radius`` per step (the waves a sudden load sets off, once the steps outgrow them).
 - ``scheme="verlet"``: PyElastica 1.0's position Verlet with a fixed step (stable only below
   about ``2 / omega_max``, the element-scale axial and shear waves: PyElastica uses
   ``0.01 L / n``).
@@ -33,7 +37,7 @@ import numpy as np
 from rodsim import _dynamics_kernels as dk
 from rodsim.loads import LoadFamily, Loads
 from rodsim.rod import Rod
-from rodsim.solve import Solution
+from rodsim.static import Solution
 
 __all__ = [
     "Damping",
@@ -41,6 +45,7 @@ __all__ = [
     "LoadHistory",
     "RodState",
     "Trajectory",
+    "generalized_alpha_coefficients",
     "natural_frequencies",
     "rod_inertia",
     "simulate",
@@ -265,8 +270,14 @@ class DynamicsSettings:
 
     Parameters
     ----------
-    scheme : {"midpoint", "verlet"}
-        Implicit midpoint on SO(3), or PyElastica's explicit position Verlet.
+    scheme : {"midpoint", "generalized_alpha", "verlet"}
+        Implicit midpoint on SO(3) (conserves energy), generalised-alpha on SO(3) (damps the
+        unresolved high frequencies, :func:`generalized_alpha_coefficients`), or PyElastica's
+        explicit position Verlet.
+    spectral_radius : float
+        Generalised-alpha: ``rho_inf`` in [0, 1], the amplification of a mode far above
+        ``1 / h`` per step (1: no numerical damping, the trapezoidal rule; 0: such a mode is
+        gone after one step).
     time_step : float, optional
         s. Verlet: its fixed step (required). Midpoint: the first step (default: from the
         initial acceleration and the tolerance), and every step when not ``adaptive``.
@@ -275,24 +286,27 @@ class DynamicsSettings:
     tolerance : float
         Largest local error of one step, as a fraction of the rod length (node positions;
         element rotations times their length), estimated from the distance between Newton's
-        converged step and its predictor ``h v + h^2/2 a`` (Milne's device: a third of it
-        when the acceleration is the step's start value, a sixth when it lags by a step).
-        A mode left at rest with an error below the tolerance is not damped by the rule
-        (steps far beyond its period reflect it about the equilibrium): the end of a damped
-        run is on the static solution to about this tolerance.
+        converged step and its predictor ``h v + h^2/2 a`` (Milne's device; midpoint: a third
+        of it when the acceleration is the step's start value, a sixth when it lags by a
+        step; generalised-alpha: ``(c - 1/6) / c`` of it, ``c = beta + (alpha_m - alpha_f) /
+        2``). A mode left at rest with an error below the tolerance is not damped by the
+        midpoint rule (steps far beyond its period reflect it about the equilibrium): the end
+        of a damped run is on the static solution to about this tolerance.
     max_step, min_step : float
         Bounds of the adaptive step, s (``max_step`` None: unbounded). A step that needs
         less than ``min_step`` stops the run (``RuntimeError``).
     newton_tolerance : float
         Newton stops when its last correction moved no node (and no element rotation times
-        its length) by more than this fraction of the step tolerance.
+        its length) by more than this fraction of the step tolerance, or when its observed
+        contraction puts the iterate within a tenth of that.
     max_newton_iterations : int
         Per attempt of a step; a step that fails is retried at half the size.
     record_every : int
         Keep every this many steps in the :class:`Trajectory` (the last step always).
     """
 
-    scheme: Literal["midpoint", "verlet"] = "midpoint"
+    scheme: Literal["midpoint", "generalized_alpha", "verlet"] = "midpoint"
+    spectral_radius: float = 0.5
     time_step: float | None = None
     adaptive: bool = True
     tolerance: float = 1e-6
@@ -303,8 +317,10 @@ class DynamicsSettings:
     record_every: int = 1
 
     def __post_init__(self) -> None:
-        if self.scheme not in ("midpoint", "verlet"):
+        if self.scheme not in ("midpoint", "generalized_alpha", "verlet"):
             raise ValueError(f"unknown scheme {self.scheme!r}")
+        if not 0.0 <= self.spectral_radius <= 1.0:
+            raise ValueError(f"spectral_radius must be in [0, 1], got {self.spectral_radius}")
         if self.scheme == "verlet" and self.time_step is None:
             raise ValueError("position Verlet needs a fixed time_step")
         if self.time_step is not None and not self.time_step > 0:
@@ -329,7 +345,8 @@ class Trajectory:
         J. Potential: elastic energy plus the potential ``-F . x`` of the dead node forces
         (tip load, weight, distributed force) at that instant's loads (a dead tip moment has
         none). Dissipated: the work of the damping since the start. While the loads are
-        constant, kinetic + potential + dissipated stays constant up to the integration error.
+        constant, kinetic + potential + dissipated stays constant up to the integration error
+        (generalised-alpha: less its own numerical dissipation, which is not counted).
     step_sizes : ndarray (m,)
         Length of the step that ended at each instant, s (NaN at the start).
     final : RodState
@@ -362,6 +379,26 @@ class Trajectory:
     def total_energy(self) -> np.ndarray:
         """Kinetic + potential + dissipated energy (m,), J."""
         return self.kinetic_energy + self.potential_energy + self.dissipated_energy
+
+
+def generalized_alpha_coefficients(spectral_radius: float) -> tuple[float, float, float, float]:
+    """``(alpha_m, alpha_f, beta, gamma)`` of Chung and Hulbert's generalised-alpha method.
+
+    Second order and unconditionally stable with the amplification ``spectral_radius``
+    (``rho_inf``) of the modes far above ``1 / h`` and minimal damping of the resolved ones:
+    ``alpha_m = (2 rho - 1) / (rho + 1)``, ``alpha_f = rho / (rho + 1)``, ``gamma = 1/2 +
+    alpha_f - alpha_m``, ``beta = (gamma + 1/2)^2 / 4``.
+
+    Examples
+    --------
+    >>> generalized_alpha_coefficients(1.0)   # the trapezoidal rule
+    (0.5, 0.5, 0.25, 0.5)
+    """
+    rho = float(spectral_radius)
+    alpha_m = (2.0 * rho - 1.0) / (rho + 1.0)
+    alpha_f = rho / (rho + 1.0)
+    gamma = 0.5 + alpha_f - alpha_m
+    return alpha_m, alpha_f, 0.25 * (gamma + 0.5) ** 2, gamma
 
 
 def _model(rod: Rod, damping: Damping) -> tuple:
@@ -461,7 +498,9 @@ def simulate(
             raise ValueError("stiffness-proportional damping needs the implicit scheme")
         return _run_verlet(rod, model, basis, history, damping, settings, t_start, t_end,
                            x, v, Q, om, started)
-    return _run_midpoint(rod, model, basis, history, damping, settings, t_start, t_end,
+    if settings.scheme == "generalized_alpha" and damping.stiffness > 0.0:
+        raise ValueError("stiffness-proportional damping needs the midpoint scheme")
+    return _run_implicit(rod, model, basis, history, damping, settings, t_start, t_end,
                          x, v, Q, om, started)
 
 
@@ -526,24 +565,25 @@ _FAILURES = {
 }
 
 
-def _run_midpoint(rod, model, basis, history, damping, settings, t0, t_end, x, v, Q, om, started):
+def _run_implicit(rod, model, basis, history, damping, settings, t0, t_end, x, v, Q, om, started):
     n = rod.elements
+    coefficients = np.zeros(5)
+    if settings.scheme == "generalized_alpha":
+        coefficients[0] = dk.GENERALIZED_ALPHA
+        coefficients[1:] = generalized_alpha_coefficients(settings.spectral_radius)
     lengths = rod.rest_lengths
     tolerance = settings.tolerance * rod.length
     max_step = np.inf if settings.max_step is None else float(settings.max_step)
     breaks = np.append(history.breakpoints(t0, t_end), t_end)
     jumps = np.array([history.jumps_at(b) for b in breaks])
-    factors = (
-        np.zeros((n, 6, 6)),
-        np.zeros((n, 6, 6)),
-        np.zeros((n, 6, 6)),
-        np.zeros((n, 6, 6)),
-        np.zeros((n, 6), dtype=np.int64),
-        np.zeros((n, 6, 6)),
-    )
+    blocks = [np.zeros((n, 6, 6)) for _ in range(7)]
+    # (lower, lower2, diag, upper, inverse, piv, gain, gain2), see dk.block_factor
+    factors = (*blocks[:5], np.zeros((n, 6), dtype=np.int64), *blocks[5:])
     acc, alpha = np.zeros_like(x), np.zeros_like(om)
     if not dk.accelerations(model, _loads(basis, history, t0), x, v, Q, om, acc, alpha):
         raise RuntimeError(f"the stretch law has no solution at t = {t0:g} s")
+    # the last accelerations, and the generalised-alpha's auxiliary ones (a_0 = vdot_0)
+    accs = (acc, alpha, acc.copy(), alpha.copy())
     if settings.time_step is not None:
         h = float(settings.time_step)
     else:
@@ -572,10 +612,10 @@ def _run_midpoint(rod, model, basis, history, damping, settings, t0, t_end, x, v
     while True:
         rec = _buffers(_CHUNK, n)
         counts[4] = 0
-        status = dk.midpoint_run(
+        status = dk.implicit_run(
             model, basis, (history.times, history.values), breaks, jumps,
-            float(damping.analytical), x, v, Q, om, acc, alpha, factors, control, counts,
-            controls, rec,
+            float(damping.analytical), coefficients, x, v, Q, om, accs, factors, control,
+            counts, controls, rec,
         )
         chunks.append(tuple(part[: counts[4]] for part in rec))
         if status == dk.RUN_DONE:

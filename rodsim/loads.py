@@ -69,11 +69,9 @@ class Loads:
                 raise ValueError(
                     f"module {k} has {section.chamber_count} chambers, got {forces.size} forces"
                 )
-            r = section.chamber_positions[: forces.size]
-            # F (r x e3) with r = (r1, r2, 0): (F r2, -F r1, 0), material frame
-            active = np.array([forces @ r[:, 1], -(forces @ r[:, 0]), 0.0])
+            active, axial = section.actuation(forces)
             moment[rod.element_module == k] = active
-            stretch[rod.element_module == k] = forces.sum()
+            stretch[rod.element_module == k] = axial
         kappa0 = rod.rest_curvature(moment)
         sigma0 = np.zeros((n, 3))
         if rod.actuation == "moment+axial":

@@ -26,6 +26,10 @@ class Section:
         actuation, a stretching force ``F``.
     chamber_area : float
         Bore area of one chamber, m^2 (turns chamber force into pressure).
+    bending_gain, axial_gain : float
+        Actuation gains, dimensionless: the chamber moment is ``bending_gain F (r x d3)`` and,
+        with axial actuation, the stretching force ``axial_gain F``. 1 (the default) is the
+        ideal chamber; other values are effective gains, e.g. identified from a 3D model.
 
     Examples
     --------
@@ -40,6 +44,8 @@ class Section:
     linear_density: float
     chamber_positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     chamber_area: float = 0.0
+    bending_gain: float = 1.0
+    axial_gain: float = 1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "bend_twist", np.asarray(self.bend_twist, dtype=float))
@@ -50,6 +56,8 @@ class Section:
             raise ValueError("bend_twist and shear_stretch must each have three entries")
         if np.any(self.bend_twist <= 0) or np.any(self.shear_stretch <= 0):
             raise ValueError("all stiffnesses must be positive")
+        if not (np.isfinite(self.bending_gain) and np.isfinite(self.axial_gain)):
+            raise ValueError("the actuation gains must be finite")
 
     @classmethod
     def isotropic(
@@ -62,6 +70,8 @@ class Section:
         linear_density: float,
         chamber_positions: np.ndarray | None = None,
         chamber_area: float = 0.0,
+        bending_gain: float = 1.0,
+        axial_gain: float = 1.0,
     ) -> Section:
         """Section with equal stiffness about both bending axes (EI, GJ in N m^2; EA, kGA in N)."""
         return cls(
@@ -70,12 +80,34 @@ class Section:
             linear_density=linear_density,
             chamber_positions=np.zeros((0, 2)) if chamber_positions is None else chamber_positions,
             chamber_area=chamber_area,
+            bending_gain=bending_gain,
+            axial_gain=axial_gain,
         )
 
     @property
     def chamber_count(self) -> int:
         """Number of chambers in the section."""
         return self.chamber_positions.shape[0]
+
+    def actuation(self, forces: np.ndarray) -> tuple[np.ndarray, float]:
+        """Active moment (3,) N m in the material frame and axial force N of chamber forces
+        ``forces`` (the first ``forces.size`` chambers), N.
+
+        The moment is ``bending_gain sum F_i (r_i x d3)`` with ``r_i = (r1, r2, 0)``, i.e.
+        ``(F r2, -F r1, 0)``; the axial force ``axial_gain sum F_i`` (used by axial actuation).
+
+        Examples
+        --------
+        >>> s = Section.isotropic(bending=1.0, torsion=1.0, axial=1.0, shear=1.0,
+        ...                       linear_density=0.0, chamber_positions=[[-0.01, 0.0]],
+        ...                       bending_gain=0.5, axial_gain=2.0)
+        >>> moment, axial = s.actuation(np.array([2.0]))
+        >>> np.round(moment, 6).tolist(), axial
+        ([0.0, 0.01, 0.0], 4.0)
+        """
+        r = self.chamber_positions[: forces.size]
+        moment = self.bending_gain * np.array([forces @ r[:, 1], -(forces @ r[:, 0]), 0.0])
+        return moment, self.axial_gain * float(forces.sum())
 
 
 def chamber_layout(count: int, offset: float) -> np.ndarray:

@@ -62,7 +62,9 @@ from rodsim.kernels import (
 from rodsim.loads import LoadFamily, Loads
 from rodsim.path import _secant_ratio
 from rodsim.rod import Rod
+from rodsim.settings import SolverSettings
 from rodsim.stability import stability
+from rodsim.static import Solution, solve_path
 from rodsim.status import Status
 
 #: RK4 steps over the whole rod by default: 7.5e-9 m max tip error on the study's grid
@@ -84,6 +86,8 @@ FULL_TRIAL_RESIDUAL = 1e4
 #: A chord step (with a Jacobian from an earlier state) is kept when it shrinks the residual
 #: at least by this factor; else the Jacobian is recomputed.
 CHORD_CONTRACTION = 0.25
+#: ``critical_kind`` of a single solve (no critical point is located there).
+NO_CRITICAL_KIND = np.int8(0)
 
 
 # ----------------------------------------------------------------------------------------
@@ -1152,8 +1156,6 @@ class ShootingSolver:
     """
 
     def __init__(self, rod: Rod, family: LoadFamily, settings=None, steps: int | None = None):
-        from rodsim.solve import SolverSettings
-
         if rod.constitutive != "linear":
             raise ValueError("shooting solves the linear law only; use the discrete solver")
         self.rod = rod
@@ -1204,6 +1206,7 @@ class ShootingSolver:
         self.positions = np.empty((rod.elements + 1, 3))
         self.directors = np.empty((rod.elements, 3, 3))
         self._params = np.zeros(family.parameters + 1)
+        self._no_critical = np.full(family.parameters, np.nan)
         self._discrete = None
         self._basis = None
 
@@ -1270,31 +1273,29 @@ class ShootingSolver:
         return self._solution(params, st, it, res, steps)
 
     def _solution(self, params, st, it, res, steps):
-        from rodsim.solve import Solution
-
+        # a single solve is meant to be cheap from Python: no allocation it can avoid here
         converged = st == STATUS_OK
-        unstable, margin = 0, np.nan
+        unstable, margin = (-1, np.nan) if converged else (0, np.nan)
         if converged and self.settings.check_stability:
             unstable, margin = self.stability(params)
-        elif converged:
-            unstable = -1
         if converged:
             positions, directors = self.positions.copy(), self.directors.copy()
         else:
             positions = np.full_like(self.positions, np.nan)
             directors = np.full_like(self.directors, np.nan)
+        counts = np.array((it, steps, unstable), dtype=np.int32)
         return Solution(
             values=params[1:].copy(),
             positions=positions,
             directors=directors,
             status=np.int8(st),
-            iterations=np.int32(it),
-            load_steps=np.int32(steps),
+            iterations=counts[0],
+            load_steps=counts[1],
             residual=np.float64(res),
-            unstable_modes=np.int32(unstable),
+            unstable_modes=counts[2],
             stability_margin=np.float64(margin),
-            critical_values=np.full(self.family.parameters, np.nan),
-            critical_kind=np.int8(0),
+            critical_values=self._no_critical.copy(),
+            critical_kind=NO_CRITICAL_KIND,
         )
 
     def stability(self, params: np.ndarray) -> tuple[int, float]:
@@ -1324,6 +1325,24 @@ class ShootingSolver:
             scale,
         )
         return int(negative), float(value / scale)
+
+
+def _empty_path(values: np.ndarray, elements: int) -> dict[str, np.ndarray]:
+    """The fields of a :class:`rodsim.Solution` of ``len(values)`` cases, none solved yet."""
+    m = len(values)
+    return dict(
+        values=values,
+        positions=np.full((m, elements + 1, 3), np.nan),
+        directors=np.full((m, elements, 3, 3), np.nan),
+        status=np.zeros(m, dtype=np.int8),
+        iterations=np.zeros(m, dtype=np.int32),
+        load_steps=np.zeros(m, dtype=np.int32),
+        residual=np.full(m, np.inf),
+        unstable_modes=np.zeros(m, dtype=np.int32),
+        stability_margin=np.full(m, np.nan),
+        critical_values=np.full(values.shape, np.nan),
+        critical_kind=np.zeros(m, dtype=np.int8),
+    )
 
 
 def solve_path_shooting(
@@ -1359,8 +1378,6 @@ def solve_path_shooting(
     >>> result.converged.tolist(), np.round(result.tip[:, 2], 6).tolist()
     ([True, True], [-1.000001, -1.000002])
     """
-    from rodsim.solve import Solution, solve_path
-
     solver = solver or ShootingSolver(rod, family, settings, steps)
     settings = solver.settings
     values = np.atleast_2d(np.asarray(values, dtype=float))
@@ -1374,19 +1391,7 @@ def solve_path_shooting(
     basis, weights = solver.discrete_basis()
     m = len(values)
     n = rod.elements
-    result = dict(
-        values=values,
-        positions=np.full((m, n + 1, 3), np.nan),
-        directors=np.full((m, n, 3, 3), np.nan),
-        status=np.zeros(m, dtype=np.int8),
-        iterations=np.zeros(m, dtype=np.int32),
-        load_steps=np.zeros(m, dtype=np.int32),
-        residual=np.full(m, np.inf),
-        unstable_modes=np.zeros(m, dtype=np.int32),
-        stability_margin=np.full(m, np.nan),
-        critical_values=np.full(values.shape, np.nan),
-        critical_kind=np.zeros(m, dtype=np.int8),
-    )
+    result = None  # allocated when a case leaves shooting (else the kernel's arrays serve)
     fields = (
         "positions",
         "directors",
@@ -1433,6 +1438,25 @@ def solve_path_shooting(
             rod.bending_scale,
         )
         stopped = int(out[-1])
+        if result is None and stopped == m:  # the whole path by shooting: the kernel's arrays
+            positions, directors, status, iterations, residual, steps_used, unstable, lowest = (
+                out[:8]
+            )
+            return Solution(
+                values=values,
+                positions=positions,
+                directors=directors,
+                status=status.astype(np.int8),
+                iterations=iterations,
+                load_steps=steps_used,
+                residual=residual,
+                unstable_modes=unstable,
+                stability_margin=lowest / rod.bending_scale,
+                critical_values=np.full(values.shape, np.nan),
+                critical_kind=np.zeros(m, dtype=np.int8),
+            )
+        if result is None:
+            result = _empty_path(values, n)
         done = slice(first, first + stopped)
         for name, array in zip(fields, out[:8], strict=True):
             result[name][done] = array[:stopped]
@@ -1450,7 +1474,7 @@ def solve_path_shooting(
         if other.converged[0]:
             begin = other[0]
         first = c + 1
-    return Solution(**result)
+    return Solution(**(result or _empty_path(values, n)))
 
 
 def shooting_solve(rod: Rod, loads: Loads, *, settings=None, steps: int | None = None):

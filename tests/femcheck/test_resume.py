@@ -69,6 +69,7 @@ mesh_size = 0.005
 points = [[0.2, 0.0], [0.2, 0.3], [0.0, 0.3]]
 links = {positions = [0.5]}
 rings = {per_gap = 1}
+identify = {enabled = false}  # its probes are solves too, not checkpointed: counted apart
 """
 if os.environ.get("SOFTREACH_FEM_SOLVER") == "superlu":  # see conftest.py: the subprocess too
     CONFIG += 'linear_solver = "superlu"\n'

@@ -24,9 +24,11 @@ from pipelines.meshcache import mesh_cache_dir, user_cache_dir
 from pipelines.model import build_rod
 from pipelines.sweep import run_sweep
 from pipelines.validate import (
+    grid_axes,
     half_model_applies,
     rod_tips,
     run_validation,
+    solve_chains,
     solve_order,
     validation_key,
     validation_points,
@@ -142,7 +144,8 @@ def test_the_portable_solver_forced_by_the_config_gives_the_same_validation(
     # SuperLU and PARDISO solve the same Newton systems: the converged states differ only by
     # the Newton tolerance (1e-8 of the load), far below 1e-9 m on these 0.05 m tips
     # (and equilibria do not depend on the path that reached them)
-    config = small_config(linear_solver="superlu", points=[[0.2, 0.3]], write_vtu=False)
+    config = small_config(linear_solver="superlu", points=[[0.2, 0.3]], write_vtu=False,
+                          identify={"enabled": False, "load_fraction": 0.01})
     path = run_validation(config, run_dir / "workspace.nc", tmp_path)
     same = validation.where((validation.Fe == 0.2) & (validation.Fc == 0.3), drop=True)
     with xr.open_dataset(path) as forced:
@@ -166,7 +169,8 @@ def test_fc_has_one_meaning_and_the_chamber_s_real_push_is_reported(validation):
 
 def test_a_failing_point_is_recorded_with_its_reason_and_the_others_finish(
         run_dir, tmp_path, monkeypatch):
-    config = small_config(points=[[0.2, 0.0], [0.2, 0.3], [0.0, 0.3]])
+    config = small_config(points=[[0.2, 0.0], [0.2, 0.3], [0.0, 0.3]],
+                          identify={"enabled": False, "load_fraction": 0.01})
     solve = femcheck.point.solve_point
 
     def failing_at_full_pressure(*, chamber_pressures, tip_force, **kwargs):
@@ -291,6 +295,7 @@ def test_the_mesh_cache_lives_in_the_run_folder_unless_configured(run_dir, tmp_p
     data["fem"]["cache_dir"] = None
     data["fem"]["points"] = [[0.0, 0.0]]
     data["fem"]["write_vtu"] = False
+    data["fem"]["identify"]["enabled"] = False
     run_validation(parse_config(data), run_dir / "workspace.nc", tmp_path)
     assert [p.suffix for p in (tmp_path / ".cache" / "meshes").iterdir()] == [".npz"]
 
@@ -341,3 +346,96 @@ def test_the_validation_key_changes_with_what_decides_the_points_only():
     heavier = parse_config({**data, "load": {**data["load"], "direction": [0.0, 0.0, 1.0]}})
     assert validation_key(same) == validation_key(config)
     assert len({validation_key(c) for c in (config, finer, heavier)}) == 3
+
+
+def test_the_identified_rod_is_written_with_its_values_units_and_probes(validation):
+    identified = json.loads(validation.attrs["identified_rod"])
+    assert {name: value["units"] for name, value in identified.items()} == {
+        "axial": "N", "bending": "N m^2", "shear": "N", "bending_gain": "1", "axial_gain": "1"}
+    assert validation.attrs["identification_failure"] == ""
+    assert validation["identified_tip_error_percent_length"].attrs["units"] == "%"
+    probes = json.loads(validation.attrs["identification_probes"])
+    # 1 % of the sweep's largest Fe (0.2 N) and Fc (0.3 N): none is a validation point
+    assert probes["lateral"]["value"] == pytest.approx(0.002)
+    assert probes["chamber"]["value"] == pytest.approx(0.003)
+
+
+def test_the_identified_rod_reproduces_the_fem_s_small_load_responses(validation):
+    assert validation.attrs["identification_response_mismatch"] < 1e-8
+
+
+def test_the_identified_rod_stretches_as_the_fem_under_a_pure_tip_load(validation):
+    # the axial probe is the same load 100 x smaller; the response is linear to the strain
+    # (Fe / EA ~ 1e-3 here), so the identified rod must hold the FEM's stretch to 1 %
+    at = validation.sel(point=int(np.flatnonzero((validation.Fe.values > 0)
+                                                 & (validation.Fc.values == 0))[0]))
+    assert float(at.identified_rod_uz) == pytest.approx(float(at.fem_uz), rel=0.01)
+    assert float(at.identified_tip_error) < 0.01 * abs(float(at.fem_uz))
+
+
+def test_a_grid_stride_takes_every_ith_value_and_always_the_last():
+    config = parse_config({"fem": {"points": {"stride": [4, 5]}}})  # Fe 0..6 / 0.5, Fc 0..10
+    fe, fc = grid_axes(config)
+    np.testing.assert_allclose(fe, [0.0, 2.0, 4.0, 6.0])
+    np.testing.assert_allclose(fc, [0.0, 2.5, 5.0, 7.5, 10.0])
+    fe, _ = grid_axes(parse_config({"fem": {"points": {"stride": [5, 1]}}}))
+    np.testing.assert_allclose(fe, [0.0, 2.5, 5.0, 6.0])
+    assert validation_points(parse_config({"fem": {"points": "grid"}})).shape == (13 * 21, 2)
+
+
+def test_a_map_is_solved_along_a_snake_cut_into_contiguous_chains():
+    config = parse_config({"fem": {"points": {"stride": [4, 5], "chains": 3}}})
+    points = validation_points(config)
+    chains = solve_chains(config, points)
+    assert len(chains) == 3
+    assert sorted(k for chain in chains for k in chain) == list(range(len(points)))
+    steps = np.array([4 * 0.5, 5 * 0.5])
+    for chain in chains:
+        for a, b in zip(chain, chain[1:], strict=False):
+            # each point is one grid step from the previous one along one axis
+            moved = np.abs(points[b] - points[a]) / steps
+            assert sorted(moved.round(9).tolist()) == [0.0, 1.0]
+
+
+@pytest.mark.slow
+def test_chains_solved_as_separate_tasks_give_the_tips_of_one_path(validation, run_dir,
+                                                                    tmp_path):
+    # equilibria do not depend on the path that reached them: two chains, each from zero
+    # load, end where the one warm-started path did, to the Newton tolerance (1e-8 of the load)
+    config = small_config(points={"stride": [1, 1], "chains": 2}, write_vtu=False,
+                          identify={"enabled": False, "load_fraction": 0.01})
+    path = run_validation(config, run_dir / "workspace.nc", tmp_path)
+    with xr.open_dataset(path) as mapped:
+        assert mapped.attrs["fem_chains"] == 2
+        assert mapped.attrs["grid_shape"].tolist() == [2, 2]
+        for fe, fc, ux, uz in zip(mapped.Fe.values, mapped.Fc.values, mapped.fem_ux.values,
+                                  mapped.fem_uz.values, strict=True):
+            same = validation.where((validation.Fe == fe) & (validation.Fc == fc), drop=True)
+            np.testing.assert_allclose([ux, uz], [same.fem_ux.values[0], same.fem_uz.values[0]],
+                                       rtol=0, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_bands_spread_the_tip_error_over_the_uncertain_inputs(validation, run_dir, tmp_path):
+    config = small_config(points=[[0.2, 0.3]], write_vtu=False,
+                          identify={"enabled": False, "load_fraction": 0.01},
+                          bands={"enabled": True, "design": "one-at-a-time",
+                                 "inputs": {"fem.hoop_modulus": [1e7, 5e7]}, "mesh_sizes": []})
+    path = run_validation(config, run_dir / "workspace.nc", tmp_path)
+    with xr.open_dataset(path) as banded:
+        assert banded.variant.values.tolist() == ["fem.hoop_modulus=1e+07",
+                                                  "fem.hoop_modulus=5e+07"]
+        assert banded.band_converged.values.all()
+        nominal = banded.tip_error_percent_length.values
+        band = banded.band_tip_error_percent_length.values
+        np.testing.assert_allclose(banded.tip_error_percent_length_low, band.min(axis=0).clip(
+            max=nominal))
+        np.testing.assert_allclose(banded.tip_error_percent_length_high, band.max(axis=0).clip(
+            min=nominal))
+        # the hoop fibres change the FEM: each variant's tip differs from the nominal one
+        assert np.all(np.abs(banded.band_fem_ux.values - banded.fem_ux.values) > 1e-9)
+
+
+def test_a_points_value_of_another_kind_is_refused_in_one_line():
+    with pytest.raises(UserError, match=r"fem.points = 'gird': .*\"grid\" or \{ stride"):
+        parse_config({"fem": {"points": "gird"}})

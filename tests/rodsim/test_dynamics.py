@@ -6,11 +6,14 @@ from scipy.linalg import expm
 from scipy.optimize import brentq, curve_fit
 
 from rodsim import LoadFamily, Loads, Module, Rod, Section, solve, tube_bundle
+from rodsim import _dynamics_kernels as dk
+from rodsim import dynamics as dy
 from rodsim.dynamics import (
     Damping,
     DynamicsSettings,
     LoadHistory,
     RodState,
+    generalized_alpha_coefficients,
     simulate,
 )
 
@@ -85,13 +88,16 @@ def first_mode_omega(time: np.ndarray, signal: np.ndarray, guess: float) -> tupl
     return abs(fit[2]), fit[4]
 
 
-def test_first_bending_period_of_a_slender_cantilever_is_euler_bernoulli():
+@pytest.mark.parametrize("scheme", ["midpoint", "generalized_alpha"])
+def test_first_bending_period_of_a_slender_cantilever_is_euler_bernoulli(scheme):
     # gravity switched on at t = 0 below a straight horizontal cantilever: it swings about its
-    # sag (g / 8 of L: small amplitude) with the period 2 pi / (1.8751^2 sqrt(EI / rho A L^4))
+    # sag (g / 8 of L: small amplitude) with the period 2 pi / (1.8751^2 sqrt(EI / rho A L^4));
+    # at the steps that resolve it, generalised-alpha's numerical damping leaves it alone
     rod = slender_rod()
     history = LoadHistory.constant(Loads(gravity=[0.0, 0.0, -0.08]))
     expected = euler_bernoulli_omega(1.0, 1.0, 1.0)
-    run = simulate(rod, history, t_end=3 * 2 * np.pi / expected)
+    run = simulate(rod, history, t_end=3 * 2 * np.pi / expected,
+                   settings=DynamicsSettings(scheme=scheme))
     omega, _ = first_mode_omega(run.time, run.tip[:, 2], expected)
     assert 2 * np.pi / omega == pytest.approx(2 * np.pi / expected, rel=0.01)
 
@@ -111,8 +117,9 @@ def test_first_period_of_the_robot_is_timoshenkos_with_shear_and_rotary_inertia(
     assert euler_bernoulli_omega(bending, density, 0.108) / omega - 1 > 0.08
 
 
+@pytest.mark.parametrize("scheme", ["midpoint", "generalized_alpha"])
 @pytest.mark.parametrize("constitutive", ["linear", "pyelastica"])
-def test_damped_motion_comes_to_rest_on_the_static_solution(constitutive):
+def test_damped_motion_comes_to_rest_on_the_static_solution(constitutive, scheme):
     # the study's Fig. 3B and its use of PyElastica: all loads switched on at t = 0 (gravity,
     # a 3 N tip load, 5 N in chamber 1) on the hanging robot, the first mode damped critically;
     # the rest state is the discrete static solver's equilibrium
@@ -120,7 +127,8 @@ def test_damped_motion_comes_to_rest_on_the_static_solution(constitutive):
     loads = Loads(tip_force=[0, 0, -3.0], chamber_forces=([5.0],), gravity=[0, 0, -9.81])
     section = rod.modules[0].section
     omega = euler_bernoulli_omega(section.bend_twist[1], section.linear_density, 0.108)
-    run = simulate(rod, LoadHistory.constant(loads), t_end=1.5, damping=Damping.ratio(1.0, omega))
+    run = simulate(rod, LoadHistory.constant(loads), t_end=1.5, damping=Damping.ratio(1.0, omega),
+                   settings=DynamicsSettings(scheme=scheme))
     static = solve(rod, loads, settings=DISCRETE)
     assert np.abs(run.final.positions - static.positions).max() <= 1e-6 * 0.108
 
@@ -212,3 +220,102 @@ def test_a_payload_dropped_at_t1_leaves_the_rod_at_rest_until_then_and_its_strai
     strain = run.potential_energy[0] - 0.1 * run.tip[0, 2]  # less the payload's -F.x
     after = run.kinetic_energy[~before] + run.potential_energy[~before]
     assert np.abs(after - strain).max() <= 1e-4 * strain
+
+
+def generalized_alpha_amplification(omega_h: float, spectral_radius: float) -> np.ndarray:
+    """One step of the generalised-alpha scheme on ``q'' = -omega^2 q`` as a matrix on
+    ``(q, h v, h^2 a, h^2 vdot)``: ``q' = q + h v + h^2 ((1/2 - beta) a + beta a')``,
+    ``v' = v + h ((1 - gamma) a + gamma a')``, ``(1 - alpha_m) a' + alpha_m a = (1 - alpha_f)
+    vdot' + alpha_f vdot`` and ``vdot' = -omega^2 q'``, solved for the new state."""
+    alpha_m, alpha_f, beta, gamma = generalized_alpha_coefficients(spectral_radius)
+    w2 = omega_h**2
+    # unknowns (q', hv', h^2 a', h^2 vdot') = lhs^-1 rhs (q, hv, h^2 a, h^2 vdot)
+    lhs = np.array([[1.0, 0, -beta, 0], [0, 1.0, -gamma, 0],
+                    [0, 0, 1 - alpha_m, -(1 - alpha_f)], [w2, 0, 0, 1.0]])
+    rhs = np.array([[1.0, 1.0, 0.5 - beta, 0], [0, 1.0, 1 - gamma, 0],
+                    [0, 0, -alpha_m, alpha_f], [0, 0, 0, 0]])
+    return np.linalg.solve(lhs, rhs)
+
+
+@pytest.mark.parametrize("spectral_radius", [0.0, 0.5, 0.9, 1.0])
+def test_generalized_alpha_damps_a_mode_far_beyond_the_step_by_rho_inf_per_step(spectral_radius):
+    # Chung and Hulbert's design: a mode with omega h >> 1 (a sudden load's axial and shear
+    # waves at steps far beyond their period) is multiplied by rho_inf per step, while a
+    # resolved one (omega h = 0.05) keeps its amplitude to O((omega h)^3) per step. The limit
+    # is a repeated eigenvalue (a triple 0 for rho_inf = 0): approached as (omega h)^(-1/3)
+    def radius(omega_h: float) -> float:
+        step = generalized_alpha_amplification(omega_h, spectral_radius)
+        return np.abs(np.linalg.eigvals(step)).max()
+
+    assert radius(1e6) == pytest.approx(spectral_radius, abs=1e6 ** (-1 / 3))
+    assert 1 - radius(0.05) <= 0.05**3
+
+
+def test_stiffness_proportional_damping_needs_the_midpoint_rule():
+    rod = slender_rod(4)
+    with pytest.raises(ValueError, match="midpoint"):
+        simulate(rod, LoadHistory.constant(Loads()), t_end=0.1, damping=Damping(stiffness=1e-3),
+                 settings=DynamicsSettings(scheme="generalized_alpha"))
+
+
+def _dense(lower, lower2, diag, upper) -> np.ndarray:
+    """The banded tangent of ``step_jacobian`` as a dense matrix."""
+    n, m = diag.shape[0], diag.shape[1]
+    dense = np.zeros((n * m, n * m))
+    for r in range(n):
+        for c, block in ((r - 2, lower2), (r - 1, lower), (r, diag), (r + 1, upper)):
+            if 0 <= c < n:
+                dense[r * m:(r + 1) * m, c * m:(c + 1) * m] = block[r]
+    return dense
+
+
+@pytest.mark.parametrize("scheme", [dk.MIDPOINT, dk.GENERALIZED_ALPHA])
+@pytest.mark.parametrize("constitutive", ["linear", "pyelastica"])
+def test_the_banded_tangent_is_the_whole_derivative_of_the_step_residual(constitutive, scheme):
+    # Newton's tangent keeps the blocks r-2 .. r+1 of each block row (the second lower band:
+    # the pyelastica law's Voronoi dilatation); every other entry of the residual's derivative
+    # vanishes, and the kept ones equal central differences, on a curved rod in motion. The
+    # tangent's forward differences (step sqrt(eps)) are good to ~sqrt(eps) of the residual's
+    # scale, which mixes N and N m rows: ~1e-5 of a column's largest entry
+    rod = robot(6, base_directors=np.diag([1.0, -1.0, -1.0]), constitutive=constitutive)
+    loads = Loads(tip_force=[0.5, 0, -2.0], chamber_forces=([4.0],))
+    bent = solve(rod, loads, settings=DISCRETE)
+    n = rod.elements
+    rng = np.random.default_rng(1)
+    x, Q = bent.positions, bent.directors
+    v = 0.05 * rng.standard_normal((n + 1, 3))
+    om = 2.0 * rng.standard_normal((n, 3))
+    v[0] = 0.0
+    w, kappa = np.empty((n, 3)), np.empty((n, 3))
+    model = dy._model(rod, Damping(mass=5.0))
+    dk.strains(model[0], x, Q, w, kappa)
+    acc = 0.3 * rng.standard_normal((n + 1, 3))
+    alpha = 20.0 * rng.standard_normal((n, 3))
+    acc[0] = 0.0
+    state = (x, v, Q, om, w, kappa, acc, alpha, acc.copy(), alpha.copy())
+    arrays = tuple(np.ascontiguousarray(a) for a in loads.arrays(rod))
+    coef = np.array([scheme, *generalized_alpha_coefficients(0.5)], dtype=float)
+    h = 2e-3
+    u = np.concatenate([h * om, h * v[1:]], axis=1)
+    res = np.empty((n, 6))
+    assert dk.step_residual(model, arrays, state, h, u, coef, res)
+    bands = [np.zeros((n, 6, 6)) for _ in range(4)]
+    assert dk.step_jacobian(model, arrays, state, h, u, coef, res, *bands)
+    tangent = _dense(*bands)
+    central = np.empty_like(tangent)
+    for column in range(6 * n):
+        i, k = divmod(column, 6)
+        step = 1e-6 if k < 3 else 1e-6 * rod.rest_lengths.min()
+        sides = []
+        for sign in (1.0, -1.0):
+            up = u.copy()
+            up[i, k] += sign * step
+            out = np.empty((n, 6))
+            assert dk.step_residual(model, arrays, state, h, up, coef, out)
+            sides.append(out.ravel())
+        central[:, column] = (sides[0] - sides[1]) / (2 * step)
+    scale = np.abs(central).max(axis=0)
+    outside = _dense(*(np.ones((n, 6, 6)) for _ in range(4))) == 0
+    bound = np.broadcast_to(1e-12 * scale, central.shape)
+    assert np.all(np.abs(central[outside]) <= bound[outside])
+    assert np.all(np.abs(tangent - central) <= 1e-5 * scale)

@@ -165,6 +165,31 @@ def test_rest_curvature_gives_the_circular_arc_at_every_node():
     assert np.allclose(np.einsum("nij,nkj->nik", eq.directors, eq.directors), np.eye(3))
 
 
+@pytest.mark.parametrize("settings", [NO_CHECK, DISCRETE], ids=["shooting", "discrete"])
+def test_actuation_gains_scale_the_arc_of_a_pressurised_module(settings):
+    # unloaded, a chamber force F gives the rest curvature g_b F a / EI and the stretch
+    # g_a F / EA: a circular arc of angle kappa0 s and radius (1 + sigma0) / kappa0
+    gains = {"bending_gain": 0.6, "axial_gain": 2.5}
+    section = tube_bundle(**DEFAULT_MODULE)
+    section = Section.isotropic(
+        bending=section.bend_twist[0], torsion=section.bend_twist[2],
+        axial=section.shear_stretch[2], shear=section.shear_stretch[0], linear_density=0.0,
+        chamber_positions=section.chamber_positions, chamber_area=section.chamber_area, **gains,
+    )
+    rod = Rod((Module(0.108, 50, section),), actuation="moment+axial")
+    force = 10.0
+    eq = solve(rod, Loads(chamber_forces=(np.array([force]),)), settings=settings)
+    kappa = gains["bending_gain"] * force * 0.0113 / section.bend_twist[1]
+    sigma = gains["axial_gain"] * force / section.shear_stretch[2]
+    theta = kappa * 0.108
+    radius = (1.0 + sigma) / kappa
+    exact = radius * np.array([1.0 - np.cos(theta), 0.0, -np.sin(theta)])
+    # shooting: RK4 at 20 steps, a few 1e-9 m; discrete: its polygon's nodes lie on a circle
+    # (kappa0 l)^2 / 24 larger in radius (l = L / 50)
+    bound = 1e-8 if settings is NO_CHECK else 2.0 * radius * (kappa * 0.108 / 50) ** 2 / 24
+    assert np.abs(eq.tip - exact).max() < bound
+
+
 def test_two_modules_of_different_sections_match_the_two_segment_elastica():
     bending, lengths, offset, force, load = (1.0, 0.3), (0.5, 0.5), 0.01, 50.0, 1.0
     expected = two_segment_elastica_tip(bending, (force * offset / bending[0], 0.0), lengths, load)

@@ -1,0 +1,115 @@
+"""Mesh convergence of the femcheck tip at one load point: observed order and Richardson limit.
+
+Usage::
+
+    python benchmarks/fem_mesh_convergence.py                      # (6, 10) N, h = 5, 4, 3, 2.25 mm
+    python benchmarks/fem_mesh_convergence.py --point 3 5 --sizes 0.004 0.003 0.00225
+    python benchmarks/fem_mesh_convergence.py --config variant.toml   # another model
+
+The default module of ``pipelines/default.toml`` (or of ``--config``: its reinforcement, half
+model), each size
+solved from zero load with MKL on one thread. For every size it prints unknowns, Newton
+iterations, wall time, peak memory and the tip displacement; then, from the three finest sizes
+(which must have a constant ratio r), the observed order of the tip's magnitude,
+``p = ln((u1 - u2) / (u2 - u3)) / ln r``, the Richardson limit ``u3 + (u3 - u2) / (r^p - 1)``
+and each size's distance from that limit in per cent. A non-monotone sequence (successive
+differences of opposite sign) has no meaningful order: it is flagged and the spread of the
+finest three is printed instead. ``--jitter N`` solves each size N more times on meshes of
+the geometry with its chamber centres moved by k nm (k = 1..N, a change of the tip far below
+1e-6 relative): gmsh then triangulates differently, and the spread of those tips is the
+noise of the unstructured mesh at that size.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import resource
+import time
+
+import numpy as np
+
+from femcheck import FEMProblem, build_mesh, solve_point
+from femcheck.solver import mkl_threads
+from pipelines.config import Config, default_config, load_config
+from pipelines.validate import chamber_pressures_at, fem_geometry, fem_material
+
+
+def peak_memory_gb() -> float:
+    """Peak resident memory of this process [GB]."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2
+
+
+def tip_at(config: Config, h: float, point: tuple[float, float],
+           shift: float = 0.0) -> np.ndarray:
+    """Tip displacement (3,) [m] at mesh size h [m], chamber centres moved by ``shift`` [m]
+    along x; prints the solve's counts and times."""
+    geometry = fem_geometry(config)
+    if shift:
+        geometry = dataclasses.replace(geometry, chamber_centres=tuple(
+            (x + shift, y) for x, y in geometry.chamber_centres))
+    t0 = time.perf_counter()
+    mesh = build_mesh(geometry, h, half=True)
+    problem = FEMProblem(mesh, geometry, fem_material(config, geometry))
+    fe, fc = point
+    with mkl_threads(1):
+        res = solve_point(problem=problem, tip_force=(0, 0, -fe),
+                          chamber_pressures=chamber_pressures_at(config, fc))
+    u = res.tip_displacement
+    print(f"h = {h * 1e3:.3f} mm{f' (centres + {shift * 1e9:g} nm)' if shift else ''}: "
+          f"{problem.n_dofs} unknowns, converged {res.converged}, "
+          f"{res.newton_iterations} iterations, {res.load_steps} load steps, solve "
+          f"{res.wall_time:.1f} s (total {time.perf_counter() - t0:.1f} s), peak "
+          f"{peak_memory_gb():.2f} GB, tip u = ({u[0] * 1e3:.4f}, {u[2] * 1e3:.4f}) mm",
+          flush=True)
+    return u if res.converged else np.full(3, np.nan)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--point", type=float, nargs=2, default=[6.0, 10.0],
+                        metavar=("FE", "FC"), help="tip force and chamber force [N]")
+    parser.add_argument("--sizes", type=float, nargs="+",
+                        default=[0.005, 0.004, 0.003, 0.00225], help="element sizes [m]")
+    parser.add_argument("--config", help="a study TOML (default: the embedded default)")
+    parser.add_argument("--jitter", type=int, default=0,
+                        help="extra meshes per size with the chamber centres moved by k nm")
+    args = parser.parse_args()
+    sizes = sorted(args.sizes, reverse=True)
+    config = load_config(args.config) if args.config else default_config()
+    tips = np.array([tip_at(config, h, tuple(args.point)) for h in sizes])
+    for h, tip in zip(sizes, tips, strict=True):
+        if args.jitter:
+            moved = [np.linalg.norm(tip_at(config, h, tuple(args.point), 1e-9 * k))
+                     for k in range(1, args.jitter + 1)]
+            spread = np.ptp([np.linalg.norm(tip), *moved])
+            print(f"h = {h * 1e3:.3f} mm: mesh noise {spread * 1e3:.4f} mm "
+                  f"({100.0 * spread / np.linalg.norm(tip):.3f} % of |u|) over "
+                  f"{args.jitter + 1} triangulations", flush=True)
+    magnitude = np.linalg.norm(tips, axis=1)
+    if len(sizes) < 3:
+        return
+    h1, h2, h3 = sizes[-3:]
+    u1, u2, u3 = magnitude[-3:]
+    ratio = h1 / h2
+    if not math.isclose(ratio, h2 / h3, rel_tol=1e-6):
+        print(f"the three finest sizes need a constant ratio (got {h1 / h2:.4f}, {h2 / h3:.4f})")
+        return
+    d12, d23 = u1 - u2, u2 - u3
+    if d12 * d23 <= 0.0:
+        spread = 100.0 * (magnitude[-3:].max() - magnitude[-3:].min()) / u3
+        print(f"NOT monotone (differences {d12 * 1e3:.4f}, {d23 * 1e3:.4f} mm): no order; "
+              f"the finest three spread over {spread:.3f} % of |u|")
+        return
+    order = math.log(d12 / d23) / math.log(ratio)
+    limit = u3 + (u3 - u2) / (ratio**order - 1.0)
+    print(f"|u_tip| observed order {order:.2f} (h ratio {ratio:.4f}); Richardson limit "
+          f"{limit * 1e3:.4f} mm")
+    for h, value in zip(sizes, magnitude, strict=True):
+        print(f"  h = {h * 1e3:.3f} mm: |u| = {value * 1e3:.4f} mm, "
+              f"{100.0 * (value - limit) / limit:+.3f} % from the limit")
+
+
+if __name__ == "__main__":
+    main()

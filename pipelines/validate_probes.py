@@ -1,0 +1,145 @@
+"""The FEM side of the identified rod: four small-load FEM solves and their tip responses.
+
+``run_identification(config, problem, points)`` solves the probes of :mod:`pipelines.identify`
+on the validation's FEM problem (same mesh, materials and linear solver), identifies the rod
+and solves it at the validation points, none of which is used for the identification. The
+probes start from the gravity-only state (zero when there is no gravity). Not checkpointed: a
+resumed validation solves them again (each a few Newton iterations).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipelines.config import Config
+from pipelines.errors import UserError
+from pipelines.identify import (
+    IdentificationError,
+    Identified,
+    Probes,
+    Responses,
+    identify,
+    rod_config,
+)
+
+#: Lab directions of the rod's d1 and d3 at the clamp in the validated orientation
+#: (hanging along -z, chamber 1 on -x; pipelines.validate refuses any other).
+D1 = np.array([1.0, 0.0, 0.0])
+D3 = np.array([0.0, 0.0, -1.0])
+
+
+def probe_loads(config: Config) -> Probes:
+    """The probe loads [N]: ``[fem.identify] load_fraction`` of the sweep's largest |Fe| (axial
+    and lateral tip force) and |Fc| (chamber 1); of 1 N for an axis that stays at zero."""
+    fraction = config.fem.identify.load_fraction
+    fe = float(np.abs(config.sweep.Fe.grid()).max()) or 1.0
+    fc = float(np.abs(config.sweep.Fc.grid()).max()) or 1.0
+    return Probes(axial=fraction * fe, lateral=fraction * fe, chamber=fraction * fc)
+
+
+def tip_rotation(problem, state: np.ndarray) -> float:
+    """Rotation of the FEM tip face toward +x [rad]: ``arcsin`` of the slope ``d u_z / d x`` of
+    the plane fitted to its displaced nodes by least squares with the face's area weights
+    (a rigid rotation by theta about y moves a face point at x by ``u_z = x sin theta``)."""
+    u, _ = problem.disc.split(state)
+    weights = np.asarray(problem.tip_weights, dtype=float)
+    on = weights > 0.0
+    X = problem.disc.X[on]
+    root = np.sqrt(weights[on])[:, None]
+    design = np.column_stack([np.ones(X.shape[0]), X[:, 0], X[:, 1]]) * root
+    coefficients = np.linalg.lstsq(design, u[on, 2] * root[:, 0], rcond=None)[0]
+    return float(np.arcsin(np.clip(coefficients[1], -1.0, 1.0)))
+
+
+def fem_responses(config: Config, problem, probes: Probes) -> tuple[Responses, int, float]:
+    """The FEM's :class:`Responses` to ``probes``, its Newton iterations and wall time [s].
+
+    Raises
+    ------
+    IdentificationError
+        A probe did not converge.
+    """
+    import femcheck.point
+    from pipelines.validate import chamber_pressures_at
+
+    begin = time.perf_counter()
+    gravity = config.robot.gravity
+
+    def named(pressures: list[float]) -> dict[str, float]:
+        return {f"chamber_{i + 1}": p for i, p in enumerate(pressures) if p}
+
+    # the state the probes start from: gravity and the [load] fixed chamber forces
+    fixed = named(chamber_pressures_at(config, 0.0))
+    base = None
+    if any(gravity) or fixed:
+        base = femcheck.point.solve_point(problem=problem, gravity=gravity,
+                                          chamber_pressures=fixed)
+        if not base.converged:
+            raise IdentificationError(f"the FEM state without probes: {base.reason}")
+    base_tip = np.zeros(3) if base is None else base.tip_displacement
+    base_angle = 0.0 if base is None else tip_rotation(problem, base.state)
+    cases = {
+        "axial": (probes.axial * D3, fixed),
+        "lateral": (probes.lateral * D1, fixed),
+        "chamber": (np.zeros(3), named(chamber_pressures_at(config, probes.chamber))),
+    }
+    moved, angle, iterations = {}, {}, 0 if base is None else base.newton_iterations
+    for name, (force, pressures) in cases.items():
+        result = femcheck.point.solve_point(problem=problem, tip_force=force, gravity=gravity,
+                                            chamber_pressures=pressures, previous=base)
+        iterations += result.newton_iterations
+        if not result.converged:
+            raise IdentificationError(f"the FEM {name} probe: {result.reason}")
+        moved[name] = result.tip_displacement - base_tip
+        angle[name] = tip_rotation(problem, result.state) - base_angle
+    responses = Responses(
+        axial_stretch=float(moved["axial"] @ D3),
+        lateral_deflection=float(moved["lateral"] @ D1),
+        lateral_rotation=angle["lateral"],
+        chamber_deflection=float(moved["chamber"] @ D1),
+        chamber_stretch=float(moved["chamber"] @ D3),
+        chamber_rotation=angle["chamber"],
+    )
+    return responses, iterations, time.perf_counter() - begin
+
+
+@dataclass
+class IdentifiedRun:
+    """What the identification gives validate: the probes, the FEM's responses, the identified
+    rod and its tips at the points (``tips`` empty and ``failure`` set when it failed)."""
+
+    probes: Probes
+    responses: Responses | None = None
+    identified: Identified | None = None
+    tips: list = field(default_factory=list)
+    newton_iterations: int = 0
+    wall_time: float = 0.0
+    failure: str = ""
+
+
+def run_identification(config: Config, problem, points: np.ndarray) -> IdentifiedRun:
+    """Probe the FEM, identify the rod, solve it at ``points`` (N, shape (n, 2)).
+
+    A probe that fails or responses that admit no rod are recorded in ``failure``, not raised.
+    """
+    from pipelines.validate import solved_rod_tips
+
+    run = IdentifiedRun(probe_loads(config))
+    try:
+        run.responses, run.newton_iterations, run.wall_time = fem_responses(config, problem,
+                                                                             run.probes)
+        run.identified = identify(config, run.responses, run.probes)
+        run.tips = solved_rod_tips(rod_config(config, run.identified.parameters), points)
+    except (IdentificationError, UserError, ValueError, RuntimeError, ArithmeticError) as error:
+        run.failure = f"{type(error).__name__}: {error}"
+        print(f"validate: rod identification failed: {run.failure}")
+        return run
+    values = run.identified.parameters
+    print(f"validate: identified rod EA {values.axial:.4g} N, EI {values.bending:.4g} N m^2, "
+          f"kGA {values.shear:.4g} N, gains {values.bending_gain:.4g} (bending) "
+          f"{values.axial_gain:.4g} (axial); {run.newton_iterations} FEM iterations, "
+          f"{run.wall_time:.1f} s", flush=True)
+    return run

@@ -1,0 +1,43 @@
+"""The static solver's controls: a module of its own, free of compiled code, so that a
+configuration can take its defaults from here without loading numba."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Newton and continuation controls.
+
+    Parameters
+    ----------
+    relative_tolerance : float
+        Converged when the max-norm of the torque balance is below this times the torque scale
+        of the problem (bending stiffness / length + load moments), dimensionless.
+    max_iterations : int
+        Newton iterations per load step before the step is halved.
+    max_rotation_step : float
+        Largest rotation of one element in one Newton step, rad.
+    min_load_step : float
+        Smallest fraction of a load increment before a case is declared failed.
+    check_stability : bool
+        Examine every state's stability and follow stable branches (see :mod:`rodsim.path`).
+        Off only to measure what the check costs: the states are then not vouched for.
+    method : {"shooting", "discrete"}
+        ``shooting``: the continuum equations by RK4 shooting, fourth order in the step
+        (:mod:`rodsim.shooting`; the ``linear`` law only, unstable cases and folds handed to
+        the discrete solver). ``discrete``: the second-order discrete rod of
+        :mod:`rodsim.kernels` (always for the ``pyelastica`` law).
+    shooting_steps : int
+        RK4 steps over the rod for ``shooting`` (tip error ~1e-8 m at 20 on the study's robot).
+    """
+
+    relative_tolerance: float = 1e-10
+    max_iterations: int = 30
+    max_rotation_step: float = 0.5
+    min_load_step: float = 1.0 / 4096.0
+    check_stability: bool = True
+    method: Literal["shooting", "discrete"] = "shooting"
+    shooting_steps: int = 20
