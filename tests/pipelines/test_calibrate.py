@@ -132,6 +132,7 @@ def test_tips_at_one_load_cannot_separate_bending_from_the_actuation_gain(tips):
     assert "do not depend on shear" in text
 
 
+@pytest.mark.slow  # three laws fitted, one of them the pyelastica law's cold compile (~50 s)
 def test_comparing_the_laws_finds_the_one_that_made_the_data():
     grid = {"Fe": {"values": [0.0, 3.0, 6.0]}, "Fc": {"values": [0.0, 5.0, 10.0]}}
     made = parse_config({"sweep": grid, "robot": {"constitutive": "pyelastica",
