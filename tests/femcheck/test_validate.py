@@ -72,10 +72,22 @@ def run_dir(tmp_path_factory):
     return folder
 
 
+NO_IDENTIFICATION = {"enabled": False, "load_fraction": 0.01}
+
+
 @pytest.fixture(scope="module")
 def validation(run_dir):
-    config = small_config()
+    config = small_config(identify=NO_IDENTIFICATION)
     path = run_validation(config, run_dir / "workspace.nc", run_dir)
+    with xr.open_dataset(path) as dataset:
+        return dataset.load()
+
+
+@pytest.fixture(scope="module")
+def identified_validation(run_dir, tmp_path_factory):
+    """The same validation with the FEM-identified rod (four more FEM solves)."""
+    out = tmp_path_factory.mktemp("identified")
+    path = run_validation(small_config(), run_dir / "workspace.nc", out)
     with xr.open_dataset(path) as dataset:
         return dataset.load()
 
@@ -145,7 +157,7 @@ def test_the_portable_solver_forced_by_the_config_gives_the_same_validation(
     # the Newton tolerance (1e-8 of the load), far below 1e-9 m on these 0.05 m tips
     # (and equilibria do not depend on the path that reached them)
     config = small_config(linear_solver="superlu", points=[[0.2, 0.3]], write_vtu=False,
-                          identify={"enabled": False, "load_fraction": 0.01})
+                          identify=NO_IDENTIFICATION)
     path = run_validation(config, run_dir / "workspace.nc", tmp_path)
     same = validation.where((validation.Fe == 0.2) & (validation.Fc == 0.3), drop=True)
     with xr.open_dataset(path) as forced:
@@ -170,7 +182,7 @@ def test_fc_has_one_meaning_and_the_chamber_s_real_push_is_reported(validation):
 def test_a_failing_point_is_recorded_with_its_reason_and_the_others_finish(
         run_dir, tmp_path, monkeypatch):
     config = small_config(points=[[0.2, 0.0], [0.2, 0.3], [0.0, 0.3]],
-                          identify={"enabled": False, "load_fraction": 0.01})
+                          identify=NO_IDENTIFICATION)
     solve = femcheck.point.solve_point
 
     def failing_at_full_pressure(*, chamber_pressures, tip_force, **kwargs):
@@ -348,7 +360,9 @@ def test_the_validation_key_changes_with_what_decides_the_points_only():
     assert len({validation_key(c) for c in (config, finer, heavier)}) == 3
 
 
-def test_the_identified_rod_is_written_with_its_values_units_and_probes(validation):
+@pytest.mark.slow
+def test_the_identified_rod_is_written_with_its_values_units_and_probes(identified_validation):
+    validation = identified_validation
     identified = json.loads(validation.attrs["identified_rod"])
     assert {name: value["units"] for name, value in identified.items()} == {
         "axial": "N", "bending": "N m^2", "shear": "N", "bending_gain": "1", "axial_gain": "1"}
@@ -360,11 +374,14 @@ def test_the_identified_rod_is_written_with_its_values_units_and_probes(validati
     assert probes["chamber"]["value"] == pytest.approx(0.003)
 
 
-def test_the_identified_rod_reproduces_the_fem_s_small_load_responses(validation):
-    assert validation.attrs["identification_response_mismatch"] < 1e-8
+@pytest.mark.slow
+def test_the_identified_rod_reproduces_the_fem_s_small_load_responses(identified_validation):
+    assert identified_validation.attrs["identification_response_mismatch"] < 1e-8
 
 
-def test_the_identified_rod_stretches_as_the_fem_under_a_pure_tip_load(validation):
+@pytest.mark.slow
+def test_the_identified_rod_stretches_as_the_fem_under_a_pure_tip_load(identified_validation):
+    validation = identified_validation
     # the axial probe is the same load 100 x smaller; the response is linear to the strain
     # (Fe / EA ~ 1e-3 here), so the identified rod must hold the FEM's stretch to 1 %
     at = validation.sel(point=int(np.flatnonzero((validation.Fe.values > 0)
@@ -403,7 +420,7 @@ def test_chains_solved_as_separate_tasks_give_the_tips_of_one_path(validation, r
     # equilibria do not depend on the path that reached them: two chains, each from zero
     # load, end where the one warm-started path did, to the Newton tolerance (1e-8 of the load)
     config = small_config(points={"stride": [1, 1], "chains": 2}, write_vtu=False,
-                          identify={"enabled": False, "load_fraction": 0.01})
+                          identify=NO_IDENTIFICATION)
     path = run_validation(config, run_dir / "workspace.nc", tmp_path)
     with xr.open_dataset(path) as mapped:
         assert mapped.attrs["fem_chains"] == 2
