@@ -12,9 +12,10 @@ PyElastica's AnalyticalLinearDamper with ``uniform_damping_constant = 2 omega_1`
 2. the reference motion (adaptive midpoint at tolerance 1e-10, cross-checked by Richardson
    extrapolation of the explicit scheme, which the damper's splitting makes first order);
 3. PyElastica at 1, 2 and 4 times its step (2/omega_max is 4.8 times it), the midpoint rule
-   and generalised-alpha (rho_inf 0.5) at tolerances 1e-4 ... 1e-9: tip-history error against
-   the reference (at each run's own output instants), steps, mean step and wall time; then the
-   step-size and wall-time ratios at equal accuracy, and side by side per scheme;
+   and generalised-alpha (rho_inf 0.5) at tolerances 1e-4 ... 1e-9, five a decade: tip-history
+   error against the reference (at each run's own output instants), steps, mean step and wall
+   time; then the step-size and wall-time ratios at equal accuracy, and side by side per
+   scheme;
 4. the acceptance numbers of the dynamics: first period against Euler-Bernoulli (a slender
    cantilever) and Timoshenko (the robot), the damped end state against the static solver,
    and the energy of the undamped midpoint rule over 100 periods.
@@ -162,6 +163,10 @@ def our_history(case: Case) -> LoadHistory:
 
 #: The implicit schemes compared (generalised-alpha at DynamicsSettings' rho_inf).
 SCHEMES = ("midpoint", "generalized_alpha")
+#: The tolerances tried, five a decade: "equal accuracy" is the loosest one at least as accurate
+#: as PyElastica, so the ladder's spacing bounds how far the match can miss (10^0.2 = 1.6x in
+#: tolerance, about 1.2x in step for a second-order scheme).
+TOLERANCES = tuple(float(f"{t:.3g}") for t in np.logspace(-4, -9, 26))
 
 
 def implicit(case: Case, tolerance: float, scheme: str = "midpoint"):
@@ -218,7 +223,7 @@ def comparison(case: Case) -> None:
     summary = []
     for scheme in SCHEMES:
         ours_rows = []
-        for tolerance in (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 1e-9):
+        for tolerance in TOLERANCES:
             run = implicit(case, tolerance, scheme)
             error = history_error(run.time, run.tip, reference.time, reference.tip)
             mean = case.t_end / run.steps

@@ -54,6 +54,14 @@ STATUS_NO_STRETCH = int(Status.NO_STRETCH)  # pyelastica law: no dilatation bala
 STATUS_NOT_FINITE = int(Status.NOT_FINITE)
 
 
+@njit(cache=True, inline="always")
+def plain(flag: bool) -> bool:
+    """``flag`` as an ordinary bool. Compiled code types a constant argument as a literal, and
+    numba compiles the called kernel once more for each literal value (seconds for the large
+    kernels); a comparison's result is never a literal."""
+    return flag != False  # noqa: E712
+
+
 @njit(cache=True)
 def rotation_matrix(v: np.ndarray, out: np.ndarray) -> None:
     """Rodrigues: ``out = exp([v]x)`` for the rotation vector ``v`` (rad)."""

@@ -23,6 +23,7 @@ from rodsim.kernels import (
     loads_at,
     newton,
     node_positions,
+    plain,
     relative_rotation_vector,
     rotation_matrix,
     stretch_vectors,
@@ -88,7 +89,7 @@ def _flow(rod_data, load_data, Q, weights, scale, settings):
         return False, residual
     probe = np.ones((nb, 3))
     negative, _ = stability(
-        rod_data, load_data, Q, weights, probe, False, jacobian_store(nb), scale
+        rod_data, load_data, Q, weights, probe, plain(False), jacobian_store(nb), scale
     )
     return negative == 0, residual
 
@@ -151,7 +152,7 @@ def _settle_stable(rod_data, load_data, Q, mode, lowest, weights, scale, setting
             trial,
             weights,
             probe,
-            True,
+            plain(True),
             jacobian_store(weights.shape[0]),
             scale,
         )
@@ -233,11 +234,13 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
         if st == STATUS_OK and not check:
             negative = -1
         elif st == STATUS_OK:
-            negative, value = stability(rod_data, load_data, Q, weights, mode, True, keep, scale)
+            negative, value = stability(
+                rod_data, load_data, Q, weights, mode, plain(True), keep, scale
+            )
             if negative > 0 and keep[3][0] == 1:
                 # the reused tangent was one Newton step off: confirm with the exact one
                 negative, value = stability(
-                    rod_data, load_data, Q, weights, mode, True, fresh, scale
+                    rod_data, load_data, Q, weights, mode, plain(True), fresh, scale
                 )
             if negative > 0 and here_stable:
                 # Newton may have jumped to an unstable branch: the flow from the last stable
@@ -247,7 +250,7 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
                 if stable:
                     Q[:] = trial
                     negative, value = stability(
-                        rod_data, load_data, Q, weights, mode, True, fresh, scale
+                        rod_data, load_data, Q, weights, mode, plain(True), fresh, scale
                     )
                     res = settled
             if negative > 0:
@@ -268,7 +271,7 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
             p_reached = p_here + reached * (params[c] - p_here)
             probe = mode.copy()
             _, near = stability(
-                rod_data, loads_at(p_reached, basis), Q, weights, probe, True, fresh, scale
+                rod_data, loads_at(p_reached, basis), Q, weights, probe, plain(True), fresh, scale
             )
             if near < FOLD_MARGIN * scale:
                 critical[c] = p_reached
@@ -290,7 +293,7 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
             it += used
             if st2 == STATUS_OK:
                 negative, value = stability(
-                    rod_data, load_data, trial, weights, probe, True, fresh, scale
+                    rod_data, load_data, trial, weights, probe, plain(True), fresh, scale
                 )
                 if negative == 0:
                     Q[:] = trial

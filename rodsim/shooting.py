@@ -58,6 +58,7 @@ from rodsim.kernels import (
     loads_at,
     next_load_step,
     next_target,
+    plain,
 )
 from rodsim.loads import LoadFamily, Loads
 from rodsim.path import _secant_ratio
@@ -465,7 +466,7 @@ def newton(
     iterations, residual)``; on success ``Y`` holds the trajectory of ``x``."""
     vectors, J = work[6], work[7]
     r, rt, dx, xt = vectors[0], vectors[1], vectors[2], vectors[3]
-    if not shoot(x, False, grid, rod_c, loads, work, Y, r, J):
+    if not shoot(x, plain(False), grid, rod_c, loads, work, Y, r, J):
         return STATUS_NOT_FINITE, 0, np.inf
     norm = _norm_inf(r)
     iterations = 0
@@ -477,7 +478,7 @@ def newton(
         if iterations >= max_iterations:
             break
         if have_jacobian[0] == 0:
-            if not shoot(x, True, grid, rod_c, loads, work, Y, r, J):
+            if not shoot(x, plain(True), grid, rod_c, loads, work, Y, r, J):
                 return STATUS_NOT_FINITE, iterations, np.inf
             if _inverse3(J, Jinv) == 0.0:
                 return STATUS_SINGULAR, iterations, norm
@@ -904,7 +905,7 @@ def solve_cases(
             _refresh_mode(mode)
             load_data = loads_at(params[c], basis)
             negative, value = stability(
-                rod_data, load_data, directors[c], weights, mode, True, fresh, scale
+                rod_data, load_data, directors[c], weights, mode, plain(True), fresh, scale
             )
             unstable[c] = negative
             lowest[c] = value
