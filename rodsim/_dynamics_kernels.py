@@ -529,32 +529,51 @@ def _lu6(a, piv):
 
 
 @njit(cache=True)
-def _lu6_solve(lu, piv, b):
-    """Solve in place with a factor of :func:`_lu6`; ``b`` (m,) is overwritten."""
+def _lu6_inverse(lu, piv, out):
+    """The inverse of the block factorised by :func:`_lu6`, into ``out``: the substitutions for
+    all columns of the identity at once, each column's operations in the order of a solve."""
     m = lu.shape[0]
+    out[:] = 0.0
+    for c in range(m):
+        out[c, c] = 1.0
     for k in range(m):
         p = piv[k]
         if p != k:
-            b[k], b[p] = b[p], b[k]
+            for c in range(m):
+                out[k, c], out[p, c] = out[p, c], out[k, c]
     for i in range(1, m):
         for k in range(i):
-            b[i] -= lu[i, k] * b[k]
+            f = lu[i, k]
+            for c in range(m):
+                out[i, c] -= f * out[k, c]
     for i in range(m - 1, -1, -1):
         for k in range(i + 1, m):
-            b[i] -= lu[i, k] * b[k]
-        b[i] /= lu[i, i]
+            f = lu[i, k]
+            for c in range(m):
+                out[i, c] -= f * out[k, c]
+        d = lu[i, i]
+        for c in range(m):
+            out[i, c] /= d
 
 
 @njit(cache=True)
 def _product(a, b, out, subtract):
-    """``out = a b`` (or ``out -= a b`` with ``subtract``) for square blocks."""
-    m = a.shape[0]
-    for i in range(m):
-        for j in range(m):
-            s = 0.0
-            for k in range(m):
-                s += a[i, k] * b[k, j]
-            out[i, j] = out[i, j] - s if subtract else s
+    """``out = a b`` (or ``out -= a b`` with ``subtract``) for :data:`BLOCK` square blocks."""
+    for i in range(BLOCK):
+        # the row's six sums side by side in registers, each over k in order: the result of
+        # six dot products to the bit, without their chains of dependent additions
+        s0 = s1 = s2 = s3 = s4 = s5 = 0.0
+        for k in range(BLOCK):
+            f = a[i, k]
+            s0 += f * b[k, 0]
+            s1 += f * b[k, 1]
+            s2 += f * b[k, 2]
+            s3 += f * b[k, 3]
+            s4 += f * b[k, 4]
+            s5 += f * b[k, 5]
+        row = (s0, s1, s2, s3, s4, s5)
+        for j in range(BLOCK):
+            out[i, j] = out[i, j] - row[j] if subtract else row[j]
 
 
 @njit(cache=True)
@@ -569,7 +588,6 @@ def block_factor(lower, lower2, diag, upper, inverse, piv, gain, gain2):
     is products only. False if a pivot block is singular."""
     nb = diag.shape[0]
     m = diag.shape[1]
-    col = np.empty(m)
     pivot = np.empty((m, m))
     left = np.empty((m, m))
     for r in range(nb):
@@ -578,12 +596,7 @@ def block_factor(lower, lower2, diag, upper, inverse, piv, gain, gain2):
             _product(gain[r], upper[r - 1], pivot, True)
         if not _lu6(pivot, piv[r]):
             return False
-        for c in range(m):
-            col[:] = 0.0
-            col[c] = 1.0
-            _lu6_solve(pivot, piv[r], col)
-            for a in range(m):
-                inverse[r, a, c] = col[a]
+        _lu6_inverse(pivot, piv[r], inverse[r])
         if r + 1 < nb:
             _copy(lower[r + 1], left)
             if r > 0:
@@ -593,32 +606,43 @@ def block_factor(lower, lower2, diag, upper, inverse, piv, gain, gain2):
     return True
 
 
+@njit(cache=True, inline="always")
+def _minus_product(s, block, vector):
+    """``s - block @ vector`` for a 6-tuple ``s``, a 6 x 6 ``block`` and a 6-vector: six
+    independent sums in registers (a row-by-row dot product would be one chain of dependent
+    additions, several times slower)."""
+    s0, s1, s2, s3, s4, s5 = s
+    for k in range(BLOCK):
+        b = vector[k]
+        s0 -= block[0, k] * b
+        s1 -= block[1, k] * b
+        s2 -= block[2, k] * b
+        s3 -= block[3, k] * b
+        s4 -= block[4, k] * b
+        s5 -= block[5, k] * b
+    return s0, s1, s2, s3, s4, s5
+
+
 @njit(cache=True)
 def block_solve(inverse, gain, gain2, upper, rhs, out):
-    """Solve the system factorised by :func:`block_factor` for ``rhs`` (nb, m) into ``out``
-    (``rhs`` is overwritten by the forward sweep)."""
+    """Solve the system factorised by :func:`block_factor` (blocks of :data:`BLOCK`) for
+    ``rhs`` (nb, 6) into ``out`` (``rhs`` is overwritten by the forward sweep)."""
     nb = rhs.shape[0]
-    m = rhs.shape[1]
+    zero = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for r in range(1, nb):
-        for a in range(m):
-            s = rhs[r, a]
-            for k in range(m):
-                s -= gain[r, a, k] * rhs[r - 1, k]
-                if r > 1:
-                    s -= gain2[r, a, k] * rhs[r - 2, k]
-            rhs[r, a] = s
-    y = np.empty(m)
+        s = (rhs[r, 0], rhs[r, 1], rhs[r, 2], rhs[r, 3], rhs[r, 4], rhs[r, 5])
+        s = _minus_product(s, gain[r], rhs[r - 1])
+        if r > 1:
+            s = _minus_product(s, gain2[r], rhs[r - 2])
+        for a in range(BLOCK):
+            rhs[r, a] = s[a]
     for r in range(nb - 1, -1, -1):
-        for k in range(m):
-            y[k] = rhs[r, k]
-            if r + 1 < nb:
-                for b in range(m):
-                    y[k] -= upper[r, k, b] * out[r + 1, b]
-        for a in range(m):
-            s = 0.0
-            for k in range(m):
-                s += inverse[r, a, k] * y[k]
-            out[r, a] = s
+        y = (rhs[r, 0], rhs[r, 1], rhs[r, 2], rhs[r, 3], rhs[r, 4], rhs[r, 5])
+        if r + 1 < nb:
+            y = _minus_product(y, upper[r], out[r + 1])
+        s = _minus_product(zero, inverse[r], y)
+        for a in range(BLOCK):
+            out[r, a] = -s[a]
 
 
 @njit(cache=True)
@@ -1008,9 +1032,9 @@ def implicit_run(model, basis, history, breaks, jumps, nu, coef, x, v, Q, om, ac
                 u[i, a] = h_try * om_half[i, a] + 0.5 * h_try * h_try * alpha_prev[i, a]
                 u[i, 3 + a] = h_try * v_half[i + 1, a] + 0.5 * h_try * h_try * acc_prev[i + 1, a]
         _copy(u, guess)
-        loads = loads_from_parameters(basis, parameters_at(times, values, t + 0.5 * h_try))
-        if not midpoint:
-            loads = loads_from_parameters(basis, parameters_at(times, values, t + h_try))
+        # the midpoint rule takes the loads at the step's middle, generalised-alpha at its end
+        t_loads = t + 0.5 * h_try if midpoint else t + h_try
+        loads = loads_from_parameters(basis, parameters_at(times, values, t_loads))
         code, its, built, factor_step = step_newton(
             model, loads, state, h_try, u, coef, factors, factor_step, newton_tol, max_it
         )

@@ -298,7 +298,9 @@ class DynamicsSettings:
     newton_tolerance : float
         Newton stops when its last correction moved no node (and no element rotation times
         its length) by more than this fraction of the step tolerance, or when its observed
-        contraction puts the iterate within a tenth of that.
+        contraction puts the iterate within a tenth of that. The default is RADAU5's
+        ``fnewt`` (Hairer and Wanner, IV.8), which stops at the estimated distance itself:
+        Newton's error then stays a few per cent of the local error it is measured against.
     max_newton_iterations : int
         Per attempt of a step; a step that fails is retried at half the size.
     record_every : int
@@ -312,7 +314,7 @@ class DynamicsSettings:
     tolerance: float = 1e-6
     max_step: float | None = None
     min_step: float = 1e-10
-    newton_tolerance: float = 1e-3
+    newton_tolerance: float = 0.03
     max_newton_iterations: int = 12
     record_every: int = 1
 

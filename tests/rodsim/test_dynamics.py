@@ -319,3 +319,35 @@ def test_the_banded_tangent_is_the_whole_derivative_of_the_step_residual(constit
     bound = np.broadcast_to(1e-12 * scale, central.shape)
     assert np.all(np.abs(central[outside]) <= bound[outside])
     assert np.all(np.abs(tangent - central) <= 1e-5 * scale)
+
+
+@pytest.mark.parametrize("second_band", [False, True])
+def test_the_block_factorisation_solves_the_banded_system_as_a_dense_solver_does(second_band):
+    """block_factor + block_solve against numpy's dense LU on a random, well-conditioned
+    matrix of 6 x 6 blocks (a second lower band as the ``pyelastica`` law has): the same
+    solution to round-off (condition number x machine epsilon)."""
+    rng = np.random.default_rng(7)
+    nb, m = 9, dk.BLOCK
+    lower, lower2, upper = (rng.standard_normal((nb, m, m)) for _ in range(3))
+    diag = rng.standard_normal((nb, m, m)) + 8.0 * np.eye(m)
+    if not second_band:
+        lower2[:] = 0.0
+    dense = np.zeros((nb * m, nb * m))
+    for r in range(nb):
+        rows = slice(r * m, (r + 1) * m)
+        dense[rows, rows] = diag[r]
+        if r > 0:
+            dense[rows, (r - 1) * m : r * m] = lower[r]
+        if r > 1:
+            dense[rows, (r - 2) * m : (r - 1) * m] = lower2[r]
+        if r + 1 < nb:
+            dense[rows, (r + 1) * m : (r + 2) * m] = upper[r]
+    inverse, gain, gain2 = (np.zeros((nb, m, m)) for _ in range(3))
+    piv = np.zeros((nb, m), dtype=np.int64)
+    assert dk.block_factor(lower, lower2, diag.copy(), upper, inverse, piv, gain, gain2)
+    rhs = rng.standard_normal((nb, m))
+    expected = np.linalg.solve(dense, rhs.ravel())
+    out = np.empty((nb, m))
+    dk.block_solve(inverse, gain, gain2, upper, rhs.copy(), out)
+    bound = 100 * np.linalg.cond(dense) * np.finfo(float).eps
+    assert np.abs(out.ravel() - expected).max() <= bound * np.abs(expected).max()
