@@ -22,6 +22,8 @@ PyElastica's AnalyticalLinearDamper with ``uniform_damping_constant = 2 omega_1`
 5. the damped run as a way to statics: when the tip is within 1e-6 L of the static solution
    for good, in PyElastica and in both implicit schemes (steps and wall time to get there).
 
+Wall times are the fastest of :data:`REPEATS` runs (PyElastica's of :data:`REPEATS_PYELASTICA`).
+
 Run: ``.venv/bin/python benchmarks/dynamics_vs_pyelastica.py`` (needs the ``bench`` extra).
 """
 
@@ -169,10 +171,26 @@ SCHEMES = ("midpoint", "generalized_alpha")
 TOLERANCES = tuple(float(f"{t:.3g}") for t in np.logspace(-4, -9, 26))
 
 
-def implicit(case: Case, tolerance: float, scheme: str = "midpoint"):
+#: Runs timed per measurement, the fastest kept: an implicit run takes milliseconds, and on a
+#: shared machine one context switch is a large share of that (PyElastica's seconds-long runs
+#: are timed REPEATS_PYELASTICA times).
+REPEATS = 5
+REPEATS_PYELASTICA = 3
+
+
+def implicit(case: Case, tolerance: float, scheme: str = "midpoint", repeats: int = 1):
+    """softreach's implicit run of ``case``; with ``repeats`` > 1 the same run (the results are
+    identical, run to run) that many times, returned with the fastest wall time."""
     settings = DynamicsSettings(scheme=scheme, tolerance=tolerance)
-    return simulate(our_rod(), our_history(case), t_end=case.t_end,
-                    damping=Damping(analytical=NU), settings=settings)
+    runs = [simulate(our_rod(), our_history(case), t_end=case.t_end,
+                     damping=Damping(analytical=NU), settings=settings) for _ in range(repeats)]
+    return min(runs, key=lambda run: run.wall_time)
+
+
+def fastest_pyelastica(case: Case, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """:func:`pyelastica_run`, its wall time the fastest of :data:`REPEATS_PYELASTICA`."""
+    runs = [pyelastica_run(case, dt) for _ in range(REPEATS_PYELASTICA)]
+    return runs[0][0], runs[0][1], min(run[2] for run in runs)
 
 
 def verlet(case: Case, dt: float, every: int):
@@ -191,7 +209,7 @@ def comparison(case: Case) -> None:
     print(f"case: {case.name}; Fe = {FE} N, Fc = {FC} N, {ELEMENTS} elements, damper "
           f"nu = 2 omega_1 = {NU:.1f} 1/s, t = 0 .. {case.t_end} s")
     every = int(round(SAMPLE / PYELASTICA_STEP))
-    pe_t, pe_tip, pe_wall = pyelastica_run(case, PYELASTICA_STEP)
+    pe_t, pe_tip, pe_wall = fastest_pyelastica(case, PYELASTICA_STEP)
     ours = verlet(case, PYELASTICA_STEP, every)
     same = np.linalg.norm(ours.tip[: len(pe_tip)] - pe_tip, axis=1).max() / LENGTH
     print(f"1. softreach's position Verlet vs PyElastica 1.0 at dt = {PYELASTICA_STEP:.3g} s: "
@@ -211,7 +229,7 @@ def comparison(case: Case) -> None:
         dt = factor * PYELASTICA_STEP
         t, tip, wall = pe_t, pe_tip, pe_wall
         if factor > 1:
-            t, tip, wall = pyelastica_run(case, dt)
+            t, tip, wall = fastest_pyelastica(case, dt)
         steps = int(round(case.t_end / dt))
         if np.isnan(wall):
             print(f"   PyElastica dt = {factor} x 0.01 L/n        diverged")
@@ -224,7 +242,7 @@ def comparison(case: Case) -> None:
     for scheme in SCHEMES:
         ours_rows = []
         for tolerance in TOLERANCES:
-            run = implicit(case, tolerance, scheme)
+            run = implicit(case, tolerance, scheme, REPEATS)
             error = history_error(run.time, run.tip, reference.time, reference.tip)
             mean = case.t_end / run.steps
             ours_rows.append((tolerance, error, run.steps, mean, run.wall_time))
@@ -261,7 +279,7 @@ def to_rest(case: Case, gap: float = 1e-6) -> None:
         far = np.flatnonzero(np.linalg.norm(tips - static.tip, axis=1) > gap * LENGTH)
         return int(far[-1]) + 1 if far.size else 0
 
-    pe_t, pe_tip, pe_wall = pyelastica_run(case, PYELASTICA_STEP)
+    pe_t, pe_tip, pe_wall = fastest_pyelastica(case, PYELASTICA_STEP)
     k = settled(pe_t, pe_tip)
     pe_time = pe_t[k]
     pe_steps = int(round(pe_time / PYELASTICA_STEP))
@@ -270,7 +288,7 @@ def to_rest(case: Case, gap: float = 1e-6) -> None:
           f"from t = {pe_time:.3f} s on in PyElastica ({pe_steps} steps, {pe_cost:.2f} s wall)")
     for scheme in SCHEMES:
         for tolerance in (1e-4, 1e-5, 1e-6):
-            run = implicit(case, tolerance, scheme)
+            run = implicit(case, tolerance, scheme, REPEATS)
             k = settled(run.time, run.tip)
             if k >= len(run.time):
                 print(f"   {scheme} tolerance {tolerance:g}: not within {gap:g} L by "

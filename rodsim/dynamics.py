@@ -295,12 +295,14 @@ class DynamicsSettings:
     max_step, min_step : float
         Bounds of the adaptive step, s (``max_step`` None: unbounded). A step that needs
         less than ``min_step`` stops the run (``RuntimeError``).
-    newton_tolerance : float
+    newton_tolerance : float, optional
         Newton stops when its last correction moved no node (and no element rotation times
         its length) by more than this fraction of the step tolerance, or when its observed
-        contraction puts the iterate within a tenth of that. The default is RADAU5's
-        ``fnewt`` (Hairer and Wanner, IV.8), which stops at the estimated distance itself:
-        Newton's error then stays a few per cent of the local error it is measured against.
+        contraction puts the iterate within a tenth of that. Default (None): 0.03 in a
+        damped run, RADAU5's ``fnewt`` (Hairer and Wanner, IV.8; Newton's error a few per
+        cent of the local error it is measured against), and 0.001 in an undamped one, where
+        Newton's small errors, not the steps', make the energy drift (over 400 periods of a
+        swinging cantilever 1.3e-3 of it at 0.03, 8.7e-5 at 0.001).
     max_newton_iterations : int
         Per attempt of a step; a step that fails is retried at half the size.
     record_every : int
@@ -314,7 +316,7 @@ class DynamicsSettings:
     tolerance: float = 1e-6
     max_step: float | None = None
     min_step: float = 1e-10
-    newton_tolerance: float = 0.03
+    newton_tolerance: float | None = None
     max_newton_iterations: int = 12
     record_every: int = 1
 
@@ -327,7 +329,8 @@ class DynamicsSettings:
             raise ValueError("position Verlet needs a fixed time_step")
         if self.time_step is not None and not self.time_step > 0:
             raise ValueError("time_step must be positive")
-        if not self.tolerance > 0 or not self.newton_tolerance > 0:
+        newton_ok = self.newton_tolerance is None or self.newton_tolerance > 0
+        if not self.tolerance > 0 or not newton_ok:
             raise ValueError("tolerances must be positive")
         if self.record_every < 1:
             raise ValueError("record_every must be at least 1")
@@ -596,7 +599,7 @@ def _run_implicit(rod, model, basis, history, damping, settings, t0, t_end, x, v
     counts = np.zeros(6, dtype=np.int64)
     controls = (
         tolerance,
-        settings.newton_tolerance * tolerance,
+        _newton_tolerance(settings, damping) * tolerance,
         settings.max_newton_iterations,
         max_step,
         float(settings.min_step),
@@ -642,6 +645,19 @@ def _run_implicit(rod, model, basis, history, damping, settings, t0, t_end, x, v
         jacobians=int(counts[3]),
         wall_time=clock.perf_counter() - started,
     )
+
+
+#: Newton's tolerance (a fraction of the step tolerance) in damped and in undamped runs, see
+#: DynamicsSettings.newton_tolerance.
+NEWTON_TOLERANCE_DAMPED = 0.03
+NEWTON_TOLERANCE_UNDAMPED = 0.001
+
+
+def _newton_tolerance(settings: DynamicsSettings, damping: Damping) -> float:
+    if settings.newton_tolerance is not None:
+        return settings.newton_tolerance
+    damped = damping.mass > 0.0 or damping.stiffness > 0.0 or damping.analytical > 0.0
+    return NEWTON_TOLERANCE_DAMPED if damped else NEWTON_TOLERANCE_UNDAMPED
 
 
 def _buffers(rows: int, elements: int) -> tuple[np.ndarray, ...]:
