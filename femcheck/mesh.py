@@ -54,6 +54,10 @@ def build_mesh(
         Mesh only the half y <= 0 of the symmetry plane y = 0 and add the boundary ``symmetry``.
     chamber_h : float, optional
         Smaller element size on the chamber walls [m], growing to ``h`` one wall thickness away.
+        Sizes near the bore radius need it: curving a chord onto the bore (P2) moves its
+        mid-edge node by the sagitta and changes det J by about 4 sagitta / element height, so
+        at h = 4 mm on a 4 mm bore some elements would invert, keep straight chords, and the
+        chamber's end face loses a few per cent of its area (and of the pressure's push).
 
     Returns
     -------

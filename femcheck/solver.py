@@ -106,25 +106,47 @@ def _mkl_library() -> str | None:
 
 
 class _PardisoFixedPattern:
-    """One PARDISO instance whose analysis (ordering) runs once per sparsity pattern."""
+    """One PARDISO instance whose analysis (ordering) runs once per sparsity pattern.
+
+    For a symmetric matrix type (``mtype`` 2 or -2) PARDISO reads the upper triangle only: the
+    entries of the pattern on and above the diagonal are picked out once per pattern, and each
+    solve copies their values into a matrix of that triangle."""
 
     def __init__(self, mtype: int) -> None:
         import pypardiso
 
         _mkl_library()
         self._solver = pypardiso.PyPardisoSolver(mtype=mtype)
+        self._symmetric = mtype in (2, -2)
         self._indptr: np.ndarray | None = None
         self._nnz = -1
+        self._upper: np.ndarray | None = None  # where the triangle's values sit in A.data
+        self._triangle: sp.csr_matrix | None = None
+
+    def _matrix(self, A: sp.csr_matrix) -> sp.csr_matrix:
+        if not self._symmetric:
+            return A
+        if self._upper is None:
+            rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+            self._upper = np.flatnonzero(A.indices >= rows)
+            counts = np.bincount(rows[self._upper], minlength=A.shape[0])
+            indptr = np.concatenate(([0], np.cumsum(counts)))
+            self._triangle = sp.csr_matrix(
+                (A.data[self._upper], A.indices[self._upper], indptr), shape=A.shape)
+        self._triangle.data[:] = A.data[self._upper]
+        return self._triangle
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         if self._indptr is None or A.nnz != self._nnz or not np.array_equal(self._indptr,
                                                                              A.indptr):
             self._solver.free_memory(everything=True)
+            self._upper = None
             self._solver.set_phase(11)
-            self._solver._call_pardiso(A, np.zeros((A.shape[0], 1)))
+            self._solver._call_pardiso(self._matrix(A), np.zeros((A.shape[0], 1)))
             self._indptr, self._nnz = A.indptr.copy(), A.nnz
         self._solver.set_phase(23)
-        return self._solver._call_pardiso(A, np.asfortranarray(b.reshape(-1, 1)))[:, 0]
+        return self._solver._call_pardiso(self._matrix(A),
+                                          np.asfortranarray(b.reshape(-1, 1)))[:, 0]
 
     def __del__(self) -> None:
         try:
@@ -161,12 +183,17 @@ def mkl_threads(count: int | None) -> Iterator[None]:
 class PardisoSolver:
     """MKL PARDISO (through pypardiso) with the ordering computed once per pattern.
 
-    The femcheck pattern is structurally symmetric (every coupling lies inside one element), so
-    the fast structurally-symmetric mode (``mtype = 1``, diagonal pivoting with perturbation and
-    iterative refinement) is tried first; when its relative residual exceeds ``check`` the system
-    is solved again in the general non-symmetric mode (``mtype = 11``, with matching and scaling).
-    The symbolic analysis runs on the first matrix of a pattern; later matrices of the same pattern
-    (the femcheck assembly guarantees one) only pay numerical factorisation + solve (phase 23).
+    The femcheck tangent is symmetric: a hyperelastic body, fibres and a winding with an
+    energy, and follower pressure on closed chambers (the half model's symmetry plane closes
+    the cut ones), whose load stiffness is symmetric when summed over the closed surface. It
+    is a saddle-point matrix (the mixed pressure block), so the symmetric indefinite mode
+    (``mtype = -2``: Bunch–Kaufman pivoting with perturbation and iterative refinement, on the
+    upper triangle) is tried first; it factorises ~1.5x faster than the structurally symmetric
+    mode used before. When its relative residual on the whole matrix exceeds ``check`` (a
+    tangent that is not symmetric after all) the system is solved again in the general
+    non-symmetric mode (``mtype = 11``, with matching and scaling). The symbolic analysis runs
+    on the first matrix of a pattern; later matrices of the same pattern (the femcheck
+    assembly guarantees one) only pay numerical factorisation + solve (phase 23).
 
     Parameters
     ----------
@@ -178,7 +205,7 @@ class PardisoSolver:
 
     def __init__(self, check: float = 1e-8) -> None:
         self.check = check
-        self._fast = _PardisoFixedPattern(mtype=1)
+        self._fast = _PardisoFixedPattern(mtype=-2)
         self._general: _PardisoFixedPattern | None = None
         self.fallbacks = 0
 

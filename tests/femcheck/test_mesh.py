@@ -30,6 +30,7 @@ from .study import bar, module, short_module, tube
 
 H = 0.004  # coarse on purpose: the defects scale with (h / r)^2 and are bounded exactly
 MAX_EDGE_OVER_H = 1.5
+CHAMBER_H = H / 2  # the chamber-wall size of the convergence study (chamber_h = h / 2)
 GEOMETRY = module()
 
 
@@ -72,6 +73,12 @@ def module_mesh():
 @pytest.fixture(scope="module")
 def half_mesh():
     return build_mesh(GEOMETRY, H, half=True)
+
+
+@pytest.fixture(scope="module")
+def refined_half_mesh():
+    """The half module with its chamber walls meshed at ``CHAMBER_H``."""
+    return build_mesh(GEOMETRY, H, half=True, chamber_h=CHAMBER_H)
 
 
 @pytest.fixture(scope="module")
@@ -170,12 +177,30 @@ def test_rings_are_bonded_to_the_tube_walls_over_their_whole_bore(module_mesh):
     assert abs(bore - contact) <= bore * lateral_area_fraction(ro)
 
 
-def test_chamber_refinement_meshes_the_chamber_walls_at_the_finer_size():
-    chamber_h = H / 2
-    mesh = build_mesh(GEOMETRY, H, half=True, chamber_h=chamber_h)
-    edges = np.unique(mesh.f2e[:, mesh.boundaries["chamber_1"]])
-    x = mesh.p[:, mesh.edges[:, edges]]
-    assert np.linalg.norm(x[:, 0] - x[:, 1], axis=0).max() <= MAX_EDGE_OVER_H * chamber_h
+def test_chamber_refinement_meshes_the_chamber_walls_at_the_finer_size(refined_half_mesh):
+    edges = np.unique(refined_half_mesh.f2e[:, refined_half_mesh.boundaries["chamber_1"]])
+    x = refined_half_mesh.p[:, refined_half_mesh.edges[:, edges]]
+    assert np.linalg.norm(x[:, 0] - x[:, 1], axis=0).max() <= MAX_EDGE_OVER_H * CHAMBER_H
+
+
+def test_refined_chamber_walls_curve_so_the_pressure_pushes_the_end_face_with_p_pi_ri2(
+        refined_half_mesh):
+    # Curving a chord moves its mid-edge node by the sagitta s and changes det J at the chord's
+    # ends by about 4 s / (element height): at h = 4 mm some elements by the 4 mm bore would be
+    # inverted, their curving is undone, the end face stays a polygon there and the half
+    # model's loaded chamber pushes 2.5 % short. Chamber walls at h / 2 keep every element
+    # valid, so the push is p pi ri^2 up to the P2 interpolation of the arc.
+    mesh = refined_half_mesh
+    disc = Discretization(mesh, {"clamp": (0, 1, 2), "symmetry": (1,)}, 1.0)
+    curve_to_cylinders(disc, surface_cylinders(GEOMETRY))
+    bore = GEOMETRY.chamber_bores()[0]  # chamber 1, cut in half by the plane y = 0
+    facets = np.asarray(mesh.boundaries[bore.name])
+    heights = mesh.p[2, mesh.facets[:, facets]]
+    end = facets[np.all(np.isclose(heights, bore.z_bottom), axis=0)]
+    half_area = FacetSet(disc, end).area_vectors().sum(axis=(0, 1))[2]
+    theta = chord_angle(bore.radius, chord=MAX_EDGE_OVER_H * CHAMBER_H)
+    bound = 2 * math.pi * bore.radius**2 * theta**3 / (72 * math.sqrt(3))
+    assert abs(2 * half_area - math.pi * bore.radius**2) <= bound
 
 
 def test_a_vertex_sits_at_the_tip_face_centre(module_mesh, half_mesh):

@@ -86,3 +86,20 @@ def test_chamber_volume_and_end_push_scale_exactly_under_a_uniform_dilation(half
     push = stretch**2 * p * math.pi * TUBE.inner_radius**2
     np.testing.assert_allclose(measure.end_force, [0.0, 0.0, -push], rtol=5e-3,
                                atol=1e-12 * push)
+
+
+@pytest.mark.parametrize("half", [False, True])
+def test_the_tangent_of_a_pressurised_closed_chamber_is_symmetric(half):
+    # follower pressure on a closed surface is conservative (its work is p times the change
+    # of the enclosed volume), so its load stiffness is the volume's second derivative and
+    # the whole tangent symmetric, at any deformed state; the half model's symmetry plane
+    # closes the cut chamber (u_y = 0 there). PARDISO's symmetric mode relies on it.
+    problem = FEMProblem(build_mesh(TUBE, 0.004, half=half), TUBE, MATERIAL)
+    rng = np.random.default_rng(3)
+    free = np.flatnonzero(~problem.disc.fixed)
+    x = 2e-4 * rng.standard_normal(free.size)  # m: a rough state, far from any equilibrium
+    loads = problem.make_loads(chamber_pressures=(3.0e4,))
+    K = problem.evaluate(x, loads)[1].copy()  # (the problem refills one matrix)
+    unloaded = problem.evaluate(x, problem.make_loads(chamber_pressures=(0.0,)))[1]
+    assert abs(K - unloaded).max() > 1e-6 * abs(K).max()  # the load stiffness is in K
+    assert abs(K - K.T).max() < 1e-12 * abs(K).max()

@@ -176,3 +176,14 @@ def test_pardiso_solves_a_zero_diagonal_and_its_general_mode_fallback_works():
     forced = PardisoSolver(check=-1.0)  # reject every fast solve
     np.testing.assert_allclose(A @ forced.solve(A, b), b, rtol=1e-12)
     assert forced.fallbacks == 1
+
+
+@needs_mkl
+def test_pardiso_solves_an_unsymmetric_matrix_through_its_general_mode():
+    # the symmetric mode reads the upper triangle only, so it solves [[2, 1], [1, 3]] here:
+    # the residual check on the whole matrix rejects that and the general mode solves A
+    A = sp.csr_matrix(np.array([[2.0, 1.0], [0.5, 3.0]]))
+    b = np.array([1.0, 2.0])
+    solver = PardisoSolver()
+    np.testing.assert_allclose(A @ solver.solve(A, b), b, rtol=1e-12)
+    assert solver.fallbacks == 1
