@@ -6,6 +6,7 @@ Usage::
     python benchmarks/fem_mesh_convergence.py --point 3 5 --sizes 0.004 0.003 0.00225
     python benchmarks/fem_mesh_convergence.py --config variant.toml   # another model
     python benchmarks/fem_mesh_convergence.py --chamber-ratio 0.5     # chamber walls at h / 2
+    python benchmarks/fem_mesh_convergence.py --chamber-ratio 0.5 --corner-ratio 0.25
 
 The default module of ``pipelines/default.toml`` (or of ``--config``: its reinforcement, half
 model), each size solved from zero load with MKL on one thread. For every size it prints
@@ -19,8 +20,9 @@ shrink (p <= 0: the sizes are not yet in the asymptotic range). ``--jitter N`` s
 size N more times on meshes of the geometry with its chamber centres moved by k nm (k = 1..N,
 a change of the tip far below 1e-6 relative): gmsh then triangulates differently, and the
 spread of those tips is the noise of the unstructured mesh at that size. ``--chamber-ratio R``
-meshes the chamber walls at ``chamber_h = R h`` (``femcheck.build_mesh``), so that the family
-stays similar as h shrinks.
+meshes the chamber walls at ``chamber_h = R h`` and ``--corner-ratio C`` the re-entrant edges
+(bore rims at the caps, tube walls at the plate faces) at ``corner_h = C h``
+(``femcheck.build_mesh``), so that the family stays similar as h shrinks.
 
 Every size also prints the axial force the pressure applies at rest on each loaded chamber's
 end face, as a fraction of ``p pi ri^2`` (the rod's Fc): 100 % up to the P2 interpolation of the
@@ -59,17 +61,19 @@ def rest_chamber_forces(problem: FEMProblem, geometry, pressures: list[float]) -
         for name, m in sorted(measures.items()) if loads.pressures.get(name, 0.0) != 0.0)
 
 
-def tip_at(config: Config, h: float, point: tuple[float, float],
-           shift: float = 0.0, chamber_ratio: float | None = None) -> np.ndarray:
-    """Tip displacement (3,) [m] at mesh size h [m] (chamber walls at ``chamber_ratio * h``),
-    chamber centres moved by ``shift`` [m] along x; prints the solve's counts and times."""
+def tip_at(config: Config, h: float, point: tuple[float, float], shift: float = 0.0,
+           chamber_ratio: float | None = None, corner_ratio: float | None = None) -> np.ndarray:
+    """Tip displacement (3,) [m] at mesh size h [m] (chamber walls at ``chamber_ratio * h``,
+    re-entrant edges at ``corner_ratio * h``), chamber centres moved by ``shift`` [m] along x;
+    prints the solve's counts and times."""
     geometry = fem_geometry(config)
     if shift:
         geometry = dataclasses.replace(geometry, chamber_centres=tuple(
             (x + shift, y) for x, y in geometry.chamber_centres))
     t0 = time.perf_counter()
     chamber_h = None if chamber_ratio is None else chamber_ratio * h
-    mesh = build_mesh(geometry, h, half=True, chamber_h=chamber_h)
+    corner_h = None if corner_ratio is None else corner_ratio * h
+    mesh = build_mesh(geometry, h, half=True, chamber_h=chamber_h, corner_h=corner_h)
     problem = FEMProblem(mesh, geometry, fem_material(config, geometry))
     fe, fc = point
     pressures = chamber_pressures_at(config, fc)
@@ -77,6 +81,7 @@ def tip_at(config: Config, h: float, point: tuple[float, float],
         res = solve_point(problem=problem, tip_force=(0, 0, -fe), chamber_pressures=pressures)
     u = res.tip_displacement
     walls = f", chamber walls {chamber_h * 1e3:.3f} mm" if chamber_h else ""
+    walls += f", corners {corner_h * 1e3:.3f} mm" if corner_h else ""
     forces = rest_chamber_forces(problem, geometry, pressures)
     print(f"h = {h * 1e3:.3f} mm{walls}{f' (centres + {shift * 1e9:g} nm)' if shift else ''}: "
           f"{problem.n_dofs} unknowns, converged {res.converged}, "
@@ -98,14 +103,16 @@ def main() -> None:
                         help="extra meshes per size with the chamber centres moved by k nm")
     parser.add_argument("--chamber-ratio", type=float, default=None,
                         help="mesh the chamber walls at this fraction of each size (chamber_h)")
+    parser.add_argument("--corner-ratio", type=float, default=None,
+                        help="mesh the re-entrant edges at this fraction of each size (corner_h)")
     args = parser.parse_args()
     sizes = sorted(args.sizes, reverse=True)
     config = load_config(args.config) if args.config else default_config()
-    walls = args.chamber_ratio
-    tips = np.array([tip_at(config, h, tuple(args.point), chamber_ratio=walls) for h in sizes])
+    refine = {"chamber_ratio": args.chamber_ratio, "corner_ratio": args.corner_ratio}
+    tips = np.array([tip_at(config, h, tuple(args.point), **refine) for h in sizes])
     for h, tip in zip(sizes, tips, strict=True):
         if args.jitter:
-            moved = [np.linalg.norm(tip_at(config, h, tuple(args.point), 1e-9 * k, walls))
+            moved = [np.linalg.norm(tip_at(config, h, tuple(args.point), 1e-9 * k, **refine))
                      for k in range(1, args.jitter + 1)]
             spread = np.ptp([np.linalg.norm(tip), *moved])
             print(f"h = {h * 1e3:.3f} mm: mesh noise {spread * 1e3:.4f} mm "

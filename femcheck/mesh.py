@@ -40,7 +40,8 @@ _GMSH_TET, _GMSH_TRIANGLE = 4, 2
 
 
 def build_mesh(
-    geometry: Geometry, h: float, *, half: bool = False, chamber_h: float | None = None
+    geometry: Geometry, h: float, *, half: bool = False, chamber_h: float | None = None,
+    corner_h: float | None = None,
 ) -> skfem.MeshTet:
     """Mesh a geometry with first-order tetrahedra, in memory (gmsh, no file).
 
@@ -58,6 +59,12 @@ def build_mesh(
         mid-edge node by the sagitta and changes det J by about 4 sagitta / element height, so
         at h = 4 mm on a 4 mm bore some elements would invert, keep straight chords, and the
         chamber's end face loses a few per cent of its area (and of the pressure's push).
+    corner_h : float, optional
+        Smaller element size along the re-entrant edges of a module [m], growing linearly to
+        ``h`` at the distance ``h - corner_h``: the circles where a bore meets a cap's inner
+        face or a tube's outer wall meets the face of a cap or a link plate. At such a
+        270-degree edge the stress is singular, so uniform refinement converges only at a low
+        order there; ignored for other geometries.
 
     Returns
     -------
@@ -82,7 +89,9 @@ def build_mesh(
         raise GeometryError("h", h, "the mesh size must be a finite number > 0 (m)")
     if chamber_h is not None and not (np.isfinite(chamber_h) and 0 < chamber_h <= h):
         raise GeometryError("chamber_h", chamber_h, f"must be > 0 and <= h = {h} m")
-    mesh = from_meshio(_generate(geometry, h, half, chamber_h))
+    if corner_h is not None and not (np.isfinite(corner_h) and 0 < corner_h <= h):
+        raise GeometryError("corner_h", corner_h, f"must be > 0 and <= h = {h} m")
+    mesh = from_meshio(_generate(geometry, h, half, chamber_h, corner_h))
     subdomains = {k: v for k, v in (mesh.subdomains or {}).items() if not k.startswith("gmsh:")}
     boundaries = {k: v for k, v in (mesh.boundaries or {}).items() if not k.startswith("gmsh:")}
     return skfem.MeshTet(mesh.p, mesh.t, _boundaries=boundaries, _subdomains=subdomains)
@@ -117,7 +126,8 @@ def tip_centre_node(mesh: skfem.MeshTet, geometry: Geometry) -> int:
 
 
 # -- gmsh -------------------------------------------------------------------------------------
-def _generate(geometry: Geometry, h: float, half: bool, chamber_h: float | None) -> meshio.Mesh:
+def _generate(geometry: Geometry, h: float, half: bool, chamber_h: float | None,
+              corner_h: float | None) -> meshio.Mesh:
     gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
@@ -132,7 +142,10 @@ def _generate(geometry: Geometry, h: float, half: bool, chamber_h: float | None)
         named = _add_physical_groups(geometry, volumes, half)
         chamber_surfaces = [t for name, tags in named.items() if name.startswith("chamber_")
                             for t in tags]
-        _set_sizes(geometry, h, chamber_h, chamber_surfaces)
+        wall = getattr(geometry, "outer_radius", h) - getattr(geometry, "inner_radius", 0.0)
+        # the chamber walls grade to h over one wall thickness; the corners at a slope of 1
+        _set_sizes(h, [(chamber_h, wall, "SurfacesList", chamber_surfaces),
+                       (corner_h, h - (corner_h or 0.0), "CurvesList", _corner_curves(geometry))])
         gmsh.model.mesh.generate(3)
         return _to_meshio()
     except Exception as error:  # gmsh raises bare Exceptions
@@ -265,25 +278,58 @@ def _add_physical_groups(
     return named
 
 
-def _set_sizes(geometry: Geometry, h: float, chamber_h: float | None,
-               chamber_surfaces: list[int]) -> None:
+def _corner_curves(geometry: Geometry) -> list[int]:
+    """Re-entrant edges of a module: circles (or arcs) about a chamber axis where a bore meets
+    a cap's inner face (radius inner_radius) or a tube's outer wall meets the face of a cap or a
+    link plate (radius outer_radius). The bore runs straight through the link plates."""
+    if not isinstance(geometry, ModuleGeometry):
+        return []
+    plates = {z for slab in geometry.slabs() for z in (slab.z_top, slab.z_bottom)}
+    plates -= {0.0, -geometry.length}  # clamp and tip faces: no tube ends there
+    bore = geometry.chamber_bores()[0]
+    edges = [(geometry.inner_radius, {bore.z_top, bore.z_bottom}),
+             (geometry.outer_radius, plates)]
+    tol = 1.0e-7
+    out = []
+    for _, tag in gmsh.model.getEntities(1):
+        lo, hi = gmsh.model.getParametrizationBounds(1, tag)
+        x = np.reshape(gmsh.model.getValue(1, tag, np.linspace(lo[0], hi[0], 5)), (-1, 3))
+        if np.ptp(x[:, 2]) > tol:
+            continue
+        rho = np.array([np.hypot(x[:, 0] - cx, x[:, 1] - cy) for cx, cy in
+                        geometry.chamber_centres])
+        if any(np.any(np.all(np.abs(rho - r) < tol, axis=1))
+               and any(abs(x[0, 2] - z) < tol for z in heights) for r, heights in edges):
+            out.append(tag)
+    return out
+
+
+def _set_sizes(h: float, refinements: list[tuple[float | None, float, str, list[int]]]) -> None:
+    """Size h everywhere, and each ``(size, distance, entity kind, tags)`` of ``refinements`` on
+    those entities, growing linearly to h at that distance [m]."""
     gmsh.option.setNumber("Mesh.MeshSizeMax", h)
     gmsh.option.setNumber("Mesh.MeshSizeMin", 0.0)
     gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
     gmsh.option.setNumber("Mesh.ElementOrder", 1)
-    if chamber_h is None or chamber_h >= h or not chamber_surfaces:
-        return
-    wall_thickness = geometry.outer_radius - geometry.inner_radius
     field = gmsh.model.mesh.field
-    distance = field.add("Distance")
-    field.setNumbers(distance, "SurfacesList", chamber_surfaces)
-    threshold = field.add("Threshold")
-    field.setNumber(threshold, "InField", distance)
-    field.setNumber(threshold, "SizeMin", chamber_h)
-    field.setNumber(threshold, "SizeMax", h)
-    field.setNumber(threshold, "DistMin", 0.0)
-    field.setNumber(threshold, "DistMax", wall_thickness)
-    field.setAsBackgroundMesh(threshold)
+    thresholds = []
+    for size, dist_max, kind, tags in refinements:
+        if size is None or size >= h or not tags:
+            continue
+        distance = field.add("Distance")
+        field.setNumbers(distance, kind, tags)
+        threshold = field.add("Threshold")
+        field.setNumber(threshold, "InField", distance)
+        field.setNumber(threshold, "SizeMin", size)
+        field.setNumber(threshold, "SizeMax", h)
+        field.setNumber(threshold, "DistMin", 0.0)
+        field.setNumber(threshold, "DistMax", dist_max)
+        thresholds.append(threshold)
+    if not thresholds:
+        return
+    smallest = field.add("Min")
+    field.setNumbers(smallest, "FieldsList", thresholds)
+    field.setAsBackgroundMesh(smallest)
 
 
 def _to_meshio() -> meshio.Mesh:

@@ -203,6 +203,22 @@ def test_refined_chamber_walls_curve_so_the_pressure_pushes_the_end_face_with_p_
     assert abs(2 * half_area - math.pi * bore.radius**2) <= bound
 
 
+def test_corner_refinement_meshes_the_re_entrant_edges_at_the_finer_size():
+    # the bore's rims at the caps and the tube walls' junctions with the plates
+    corner_h = H / 4
+    mesh = build_mesh(GEOMETRY, H, half=True, corner_h=corner_h)
+    bore = GEOMETRY.chamber_bores()[0]
+    link = GEOMETRY.slabs()[1]
+    a, b = mesh.p[:, mesh.edges[0]], mesh.p[:, mesh.edges[1]]
+    for radius, z in ((bore.radius, bore.z_top), (bore.radius, bore.z_bottom),
+                      (GEOMETRY.outer_radius, link.z_top), (GEOMETRY.outer_radius, link.z_bottom)):
+        on = np.ones(a.shape[1], dtype=bool)
+        for x in (a, b):
+            on &= np.isclose(x[2], z) & np.isclose(bore.radial_distance(x), radius)
+        assert on.any()
+        assert np.linalg.norm(a[:, on] - b[:, on], axis=0).max() <= MAX_EDGE_OVER_H * corner_h
+
+
 def test_a_vertex_sits_at_the_tip_face_centre(module_mesh, half_mesh):
     for mesh in (module_mesh, half_mesh):
         node = tip_centre_node(mesh, GEOMETRY)
@@ -331,3 +347,13 @@ def test_bad_input_is_rejected_before_gmsh_runs(geometry, h, field, tmp_path, mo
     with pytest.raises(GeometryError, match=f"^{field} = "):
         cached_mesh(geometry, h, half=False, chamber_h=None, cache_dir=tmp_path)
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("field", ["chamber_h", "corner_h"])
+def test_a_refinement_coarser_than_h_is_rejected_before_gmsh_runs(field, monkeypatch):
+    def no_gmsh(*args, **kwargs):
+        raise AssertionError("gmsh called before validation")
+
+    monkeypatch.setattr(femcheck.mesh.gmsh, "initialize", no_gmsh)
+    with pytest.raises(GeometryError, match=f"^{field} = "):
+        build_mesh(GEOMETRY, H, **{field: 2 * H})
