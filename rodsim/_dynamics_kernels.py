@@ -579,8 +579,9 @@ def _product(a, b, out, subtract):
 @njit(cache=True)
 def block_factor(lower, lower2, diag, upper, inverse, piv, gain, gain2):
     """Block LU of a matrix with block rows ``(lower2[r], lower[r], diag[r], upper[r])`` on
-    the columns ``r-2 .. r+1`` (blocks m x m; a second lower band: the ``pyelastica`` law's
-    joint couples see the node two elements back through the Voronoi dilatation).
+    the columns ``r-2 .. r+1`` (blocks :data:`BLOCK` x :data:`BLOCK`; a second lower band:
+    the ``pyelastica`` law's joint couples see the node two elements back through the
+    Voronoi dilatation).
 
     ``inverse[r]`` the inverse of the pivot block ``P[r] = diag[r] - gain[r] upper[r-1]``
     (from its LU with partial pivoting; ``piv`` is scratch), ``gain2[r] = lower2[r]
