@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.linalg import splu
 
 __all__ = [
     "TET_EDGES",
@@ -183,8 +184,12 @@ def curve_to_cylinders(
     their mid-edge nodes move only where they are shared with a boundary facet). The nodes move
     radially; z is kept.
     Where the curved Jacobian of an element (at its quadrature points and nodes) falls below
-    ``min_jacobian_ratio`` times the straight one, its moves are undone, so that every element
-    stays valid.
+    ``min_jacobian_ratio`` times the straight one (a flat element under a chord whose sagitta
+    bulges into it), the interior mid-edge nodes around it follow the boundary: their
+    displacements from the straight positions are the discrete harmonic extension of the
+    curved nodes' over that patch (vertices and the nodes of every boundary or material
+    interface fixed). Only an element still below the ratio after that has its moves undone,
+    so that every element stays valid.
 
     Parameters
     ----------
@@ -204,6 +209,7 @@ def curve_to_cylinders(
     """
     mesh = disc.mesh
     straight = disc.X.copy()
+    on_cylinder = np.zeros(disc.n_nodes, dtype=bool)
     for cyl in cylinders:
         centre = np.array([cyl.cx, cyl.cy])
         sel = mesh.facets[:, facets_on_cylinder(mesh, cyl, rel_tol=rel_tol)]
@@ -214,20 +220,62 @@ def curve_to_cylinders(
             xy = disc.X[nodes, :2] - centre
             disc.X[nodes, :2] = centre + cyl.radius * xy / np.linalg.norm(xy, axis=1,
                                                                           keepdims=True)
+            on_cylinder[nodes] = True
     ref = np.vstack([TET_QP, [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
                      [[0.5, 0, 0], [0.5, 0.5, 0], [0, 0.5, 0], [0, 0, 0.5], [0.5, 0, 0.5],
                       [0, 0.5, 0.5]]])
     _, dN, _ = p2_tet_shape(ref)
     det_straight = np.linalg.det(np.einsum("eai,qaj->eqij", straight[disc.element_nodes], dN))
-    for _ in range(10):
+
+    def too_flat() -> np.ndarray:
         det = np.linalg.det(np.einsum("eai,qaj->eqij", disc.X[disc.element_nodes], dN))
-        bad = np.any(det / det_straight < min_jacobian_ratio, axis=1)
+        return np.any(det / det_straight < min_jacobian_ratio, axis=1)
+
+    bad = too_flat()
+    if bad.any():
+        _follow_boundary(disc, straight, bad)
+        bad = too_flat()
+    for _ in range(10):
         if not bad.any():
             break
         nodes = disc.element_nodes[bad, 4:].ravel()
         disc.X[nodes] = straight[nodes]
+        bad = too_flat()
     disc.update_geometry()
-    return int(np.count_nonzero(np.any(disc.X != straight, axis=1)))
+    return int(np.count_nonzero(on_cylinder & np.any(disc.X != straight, axis=1)))
+
+
+def _follow_boundary(disc: Discretization, straight: np.ndarray, bad: np.ndarray) -> None:
+    """Move the interior mid-edge nodes of the elements around ``bad`` (those sharing a vertex
+    with one) by the discrete harmonic extension of the displacement ``disc.X - straight``.
+
+    Fixed: vertices, and the mid-edge nodes of every boundary facet and of every facet between
+    two material groups (a face stays the surface it was meshed as). Graph Laplacian: every pair
+    of nodes of a patch element is joined, with weight one per element holding both.
+    """
+    mesh = disc.mesh
+    group = np.zeros(mesh.t.shape[1], dtype=np.int64)
+    for k, elements in enumerate((mesh.subdomains or {}).values()):
+        group[np.asarray(elements)] = k + 1
+    f2t = mesh.f2t
+    surface = (f2t[1] < 0) | (group[f2t[0]] != group[np.maximum(f2t[1], 0)])
+    fixed = np.zeros(disc.n_nodes, dtype=bool)
+    fixed[: disc.n_vertices] = True
+    fixed[disc.facet_nodes(np.nonzero(surface)[0]).ravel()] = True
+    near = np.isin(mesh.t, np.unique(mesh.t[:, bad])).any(axis=0)
+    patch = disc.element_nodes[near]
+    inside = np.unique(patch)
+    free, known = inside[~fixed[inside]], inside[fixed[inside]]
+    if free.size == 0:
+        return
+    rows = np.repeat(patch, 10, axis=1).ravel()
+    cols = np.tile(patch, (1, 10)).ravel()
+    offdiag = rows != cols
+    adjacency = sp.csr_matrix((np.ones(offdiag.sum()), (rows[offdiag], cols[offdiag])),
+                              shape=(disc.n_nodes, disc.n_nodes))
+    laplacian = (sp.diags(np.asarray(adjacency.sum(axis=1)).ravel()) - adjacency).tocsr()
+    rhs = -(laplacian[free][:, known] @ (disc.X[known] - straight[known]))
+    disc.X[free] = straight[free] + splu(laplacian[free][:, free].tocsc()).solve(rhs)
 
 
 class Discretization:

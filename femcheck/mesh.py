@@ -62,7 +62,7 @@ def build_mesh(
     corner_h : float, optional
         Smaller element size along the re-entrant edges of a module [m], growing linearly to
         ``h`` at the distance ``h - corner_h``: the circles where a bore meets a cap's inner
-        face or a tube's outer wall meets the face of a cap or a link plate. At such a
+        face or a tube's outer wall meets the face of a cap, a link plate or a ring. At such a
         270-degree edge the stress is singular, so uniform refinement converges only at a low
         order there; ignored for other geometries.
 
@@ -280,15 +280,17 @@ def _add_physical_groups(
 
 def _corner_curves(geometry: Geometry) -> list[int]:
     """Re-entrant edges of a module: circles (or arcs) about a chamber axis where a bore meets
-    a cap's inner face (radius inner_radius) or a tube's outer wall meets the face of a cap or a
-    link plate (radius outer_radius). The bore runs straight through the link plates."""
+    a cap's inner face (radius inner_radius) or a tube's outer wall meets the face of a cap, of
+    a link plate or of a ring bonded to it (radius outer_radius). The bore runs straight
+    through the link plates."""
     if not isinstance(geometry, ModuleGeometry):
         return []
-    plates = {z for slab in geometry.slabs() for z in (slab.z_top, slab.z_bottom)}
-    plates -= {0.0, -geometry.length}  # clamp and tip faces: no tube ends there
+    faces = {z for slab in geometry.slabs() for z in (slab.z_top, slab.z_bottom)}
+    faces -= {0.0, -geometry.length}  # clamp and tip faces: no tube ends there
+    faces |= {z for span in geometry.ring_spans() for z in span}
     bore = geometry.chamber_bores()[0]
     edges = [(geometry.inner_radius, {bore.z_top, bore.z_bottom}),
-             (geometry.outer_radius, plates)]
+             (geometry.outer_radius, faces)]
     tol = 1.0e-7
     out = []
     for _, tag in gmsh.model.getEntities(1):

@@ -441,6 +441,9 @@ class FemConfig(Strict):
     enabled: Bool  # run the validate stage inside `softreach run`
     mesh_size: PositiveFloat  # target tet size h, m
     chamber_mesh_size: PositiveFloat | None = None  # finer size on the chamber walls, m
+    # finer size along the re-entrant edges (bore rims at the caps, tube walls at the plates),
+    # where the stress is singular, m
+    corner_mesh_size: PositiveFloat | None = None
     # [Fe, Fc] pairs [N], "grid" (the whole sweep grid) or {stride = [i, j]}; None: corners
     # and centre
     points: list[tuple[FiniteFloat, FiniteFloat]] | Literal["grid"] | FemGridPoints | None = None
@@ -475,9 +478,10 @@ class FemConfig(Strict):
 
     @model_validator(mode="after")
     def _sizes(self) -> FemConfig:
-        if self.chamber_mesh_size is not None and self.chamber_mesh_size > self.mesh_size:
-            raise UserError("fem.chamber_mesh_size", self.chamber_mesh_size,
-                            f"at most mesh_size = {self.mesh_size} m")
+        for key in ("chamber_mesh_size", "corner_mesh_size"):
+            size = getattr(self, key)
+            if size is not None and size > self.mesh_size:
+                raise UserError(f"fem.{key}", size, f"at most mesh_size = {self.mesh_size} m")
         if self.points is not None and not self.points:
             raise UserError("fem.points", self.points, "at least one [Fe, Fc] pair, or omit it")
         if sorted(set(self.links.positions)) != self.links.positions:
@@ -488,7 +492,7 @@ class FemConfig(Strict):
     def quick(self) -> FemConfig:
         """A coarse variant for ``softreach run --quick``: mesh size at least 5 mm."""
         return self.model_copy(update={"mesh_size": max(self.mesh_size, 0.005),
-                                       "chamber_mesh_size": None})
+                                       "chamber_mesh_size": None, "corner_mesh_size": None})
 
 
 class Simulate(Strict):

@@ -75,8 +75,10 @@ def mesh_cache_dir(cache_dir: str | os.PathLike[str] | None, run_dir: str | os.P
     return path
 
 
-def mesh_cache_key(geometry, h: float, *, half: bool, chamber_h: float | None) -> str:
-    """SHA-256 (hex) identifying a mesh of ``geometry`` at sizes ``h``, ``chamber_h`` [m].
+def mesh_cache_key(geometry, h: float, *, half: bool, chamber_h: float | None,
+                   corner_h: float | None = None) -> str:
+    """SHA-256 (hex) identifying a mesh of ``geometry`` at sizes ``h``, ``chamber_h``,
+    ``corner_h`` [m].
 
     Material constants stored on the geometry (ring modulus and Poisson's ratio) do not change
     the mesh and are left out; the gmsh and scikit-fem versions are in.
@@ -91,6 +93,7 @@ def mesh_cache_key(geometry, h: float, *, half: bool, chamber_h: float | None) -
         "geometry": fields,
         "h": float(h),
         "chamber_h": None if chamber_h is None else float(chamber_h),
+        "corner_h": None if corner_h is None else float(corner_h),
         "half": bool(half),
         "gmsh": gmsh.__version__,
         "skfem": skfem.__version__,
@@ -123,15 +126,16 @@ def read_mesh(path: str | os.PathLike[str]):
 
 
 def cached_mesh(geometry, h: float, *, half: bool, chamber_h: float | None,
-                cache_dir: str | os.PathLike[str]):
+                cache_dir: str | os.PathLike[str], corner_h: float | None = None):
     """The mesh of :func:`femcheck.build_mesh` for these inputs, from the cache when present.
 
     Parameters
     ----------
     geometry : femcheck.ModuleGeometry or femcheck.SolidCylinder or femcheck.ClosedTube
         What to mesh.
-    h, chamber_h : float
-        Mesh sizes [m] (``chamber_h`` optional), as for :func:`femcheck.build_mesh`.
+    h, chamber_h, corner_h : float
+        Mesh sizes [m] (``chamber_h`` and ``corner_h`` optional), as for
+        :func:`femcheck.build_mesh`.
     half : bool
         Half model (y <= 0).
     cache_dir : path-like
@@ -145,9 +149,30 @@ def cached_mesh(geometry, h: float, *, half: bool, chamber_h: float | None,
     from femcheck import build_mesh
 
     geometry.validate()
-    path = Path(cache_dir) / f"{mesh_cache_key(geometry, h, half=half, chamber_h=chamber_h)}.npz"
+    key = mesh_cache_key(geometry, h, half=half, chamber_h=chamber_h, corner_h=corner_h)
+    path = Path(cache_dir) / f"{key}.npz"
     if path.exists():
         return read_mesh(path)
-    mesh = build_mesh(geometry, h, half=half, chamber_h=chamber_h)
+    mesh = build_mesh(geometry, h, half=half, chamber_h=chamber_h, corner_h=corner_h)
     write_mesh(mesh, path)
     return mesh
+
+
+def study_mesh(fem, geometry, *, half: bool, out_dir: str | os.PathLike[str]):
+    """The mesh a study's ``[fem]`` asks for (``mesh_size``, ``chamber_mesh_size``,
+    ``corner_mesh_size``, ``cache_dir``), through :func:`cached_mesh`.
+
+    Parameters
+    ----------
+    fem : pipelines.config.FemConfig
+        The study's ``[fem]``.
+    geometry : femcheck.ModuleGeometry
+        What to mesh.
+    half : bool
+        Half model (y <= 0).
+    out_dir : path-like
+        The run folder (the default cache lies inside it).
+    """
+    return cached_mesh(geometry, fem.mesh_size, half=half, chamber_h=fem.chamber_mesh_size,
+                       corner_h=fem.corner_mesh_size,
+                       cache_dir=mesh_cache_dir(fem.cache_dir, out_dir))

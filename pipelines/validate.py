@@ -68,6 +68,7 @@ GEOMETRY_KEYS = {
     "ring_poissons_ratio": "fem.rings.poisson_ratio",
     "h": "fem.mesh_size",
     "chamber_h": "fem.chamber_mesh_size",
+    "corner_h": "fem.corner_mesh_size",
 }
 
 
@@ -403,11 +404,11 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
         with another robot or a ``[fem] cache_dir`` outside the run folder and the user cache.
     """
     from femcheck import GeometryError
-    from pipelines.meshcache import cached_mesh, mesh_cache_dir
+    from pipelines.meshcache import mesh_cache_dir, study_mesh
 
     out_dir = Path(out_dir)
     _check_supported(config)
-    cache_dir = mesh_cache_dir(config.fem.cache_dir, out_dir)
+    mesh_cache_dir(config.fem.cache_dir, out_dir)  # refuse a bad cache_dir before any work
     geometry = fem_geometry(config)
     points = validation_points(config)
     half = half_model_applies(config, points)
@@ -417,8 +418,7 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
     rods = rod_tips(config, workspace, points)
     fem = config.fem
     try:
-        mesh = cached_mesh(geometry, fem.mesh_size, half=half, chamber_h=fem.chamber_mesh_size,
-                           cache_dir=cache_dir)
+        mesh = study_mesh(fem, geometry, half=half, out_dir=out_dir)
     except GeometryError as error:
         raise _user_error(error) from None
     records = None if checkpoint_dir is None else _Records(
@@ -706,14 +706,12 @@ def _solve_chain(chain: _Chain) -> tuple[list[tuple[int, _Solution]], str]:
     linear solver's name."""
     from femcheck.solver import mkl_threads
     from pipelines.config import config_from_json
-    from pipelines.meshcache import cached_mesh, mesh_cache_dir
+    from pipelines.meshcache import study_mesh
 
     config = config_from_json(chain.config_json)
     out_dir = Path(chain.out_dir)
     geometry = fem_geometry(config)
-    mesh = cached_mesh(geometry, config.fem.mesh_size, half=chain.half,
-                       chamber_h=config.fem.chamber_mesh_size,
-                       cache_dir=mesh_cache_dir(config.fem.cache_dir, out_dir))
+    mesh = study_mesh(config.fem, geometry, half=chain.half, out_dir=out_dir)
     with mkl_threads(config.fem.solver_threads):
         solutions, name, _ = _solve_points(config, geometry, mesh, chain.points, out_dir,
                                            chain.records, None, chain.order)
@@ -863,6 +861,9 @@ def _dataset(config, geometry, points, rods, solutions, half, mesh,
         "config": config.to_json(),
         "softreach_version": __version__,
         "mesh_size": config.fem.mesh_size,
+        # the sizes used on the chamber walls and at the re-entrant edges (mesh_size if unset)
+        "chamber_mesh_size": config.fem.chamber_mesh_size or config.fem.mesh_size,
+        "corner_mesh_size": config.fem.corner_mesh_size or config.fem.mesh_size,
         "mesh_tetrahedra": int(mesh.t.shape[1]),
         "mesh_vertices": int(mesh.p.shape[1]),
         "half_model": int(half),

@@ -91,7 +91,7 @@ def variants(config: Config) -> list[Variant]:
 
 def _run_variant(config: Config, points: np.ndarray, rods, out_dir: Path) -> dict[str, np.ndarray]:
     """The FEM of one variant at ``points``: its tips and both rods' errors [% of L]."""
-    from pipelines.meshcache import cached_mesh, mesh_cache_dir
+    from pipelines.meshcache import study_mesh
     from pipelines.validate import (
         _solve_points,
         fem_geometry,
@@ -101,9 +101,7 @@ def _run_variant(config: Config, points: np.ndarray, rods, out_dir: Path) -> dic
 
     geometry = fem_geometry(config)
     half = half_model_applies(config, points)
-    mesh = cached_mesh(geometry, config.fem.mesh_size, half=half,
-                       chamber_h=config.fem.chamber_mesh_size,
-                       cache_dir=mesh_cache_dir(config.fem.cache_dir, out_dir))
+    mesh = study_mesh(config.fem, geometry, half=half, out_dir=out_dir)
     order = [k for chain in solve_chains(config, points) for k in chain]
     solutions, _, problem = _solve_points(config, geometry, mesh, points, out_dir, None, None,
                                           order)

@@ -24,9 +24,10 @@ from femcheck.errors import GeometryError
 from femcheck.mesh import build_mesh, tip_centre_node
 from femcheck.point import surface_cylinders
 from femcheck.pressure import FacetSet
-from pipelines.meshcache import cached_mesh, mesh_cache_key
+from pipelines.config import parse_config
+from pipelines.meshcache import cached_mesh, mesh_cache_key, study_mesh
 
-from .study import bar, module, short_module, tube
+from .study import OFFSET, bar, module, short_module, tube
 
 H = 0.004  # coarse on purpose: the defects scale with (h / r)^2 and are bounded exactly
 MAX_EDGE_OVER_H = 1.5
@@ -183,35 +184,51 @@ def test_chamber_refinement_meshes_the_chamber_walls_at_the_finer_size(refined_h
     assert np.linalg.norm(x[:, 0] - x[:, 1], axis=0).max() <= MAX_EDGE_OVER_H * CHAMBER_H
 
 
-def test_refined_chamber_walls_curve_so_the_pressure_pushes_the_end_face_with_p_pi_ri2(
-        refined_half_mesh):
+# The same module with its chambers placed counterclockwise from chamber 1: in the last bits
+# another layout, and gmsh's 4 mm triangulation of it has flat elements by chamber 1's bore
+FLAT_BY_THE_BORE = module(chamber_centres=tuple(
+    (OFFSET * math.cos(angle), OFFSET * math.sin(angle))
+    for angle in (math.pi + k * 2 * math.pi / 3 for k in range(3))))
+
+
+@pytest.mark.parametrize(("geometry", "chamber_h"),
+                         [(GEOMETRY, CHAMBER_H), (FLAT_BY_THE_BORE, None)])
+def test_curved_chamber_walls_let_the_pressure_push_the_end_face_with_p_pi_ri2(geometry,
+                                                                              chamber_h):
     # Curving a chord moves its mid-edge node by the sagitta s and changes det J at the chord's
     # ends by about 4 s / (element height): at h = 4 mm some elements by the 4 mm bore would be
-    # inverted, their curving is undone, the end face stays a polygon there and the half
-    # model's loaded chamber pushes 2.5 % short. Chamber walls at h / 2 keep every element
-    # valid, so the push is p pi ri^2 up to the P2 interpolation of the arc.
-    mesh = refined_half_mesh
+    # inverted. Their interior mid-edge nodes follow the curved wall instead (had their curving
+    # been undone, the end face would stay a polygon there and the half model's loaded chamber
+    # would push 2.5 % short, as it did before), so with or without finer walls the push is
+    # p pi ri^2 up to the P2 interpolation of the arc.
+    mesh = build_mesh(geometry, H, half=True, chamber_h=chamber_h)
     disc = Discretization(mesh, {"clamp": (0, 1, 2), "symmetry": (1,)}, 1.0)
-    curve_to_cylinders(disc, surface_cylinders(GEOMETRY))
-    bore = GEOMETRY.chamber_bores()[0]  # chamber 1, cut in half by the plane y = 0
+    curve_to_cylinders(disc, surface_cylinders(geometry))
+    bore = geometry.chamber_bores()[0]  # chamber 1, cut in half by the plane y = 0
     facets = np.asarray(mesh.boundaries[bore.name])
     heights = mesh.p[2, mesh.facets[:, facets]]
     end = facets[np.all(np.isclose(heights, bore.z_bottom), axis=0)]
     half_area = FacetSet(disc, end).area_vectors().sum(axis=(0, 1))[2]
-    theta = chord_angle(bore.radius, chord=MAX_EDGE_OVER_H * CHAMBER_H)
+    x = mesh.p[:, mesh.facets[:, end]]
+    on_rim = np.isclose(bore.radial_distance(x.reshape(3, -1)), bore.radius).reshape(3, -1)
+    chords = [np.linalg.norm(x[:, i, both] - x[:, j, both], axis=0)
+              for i, j in ((0, 1), (1, 2), (0, 2)) for both in [on_rim[i] & on_rim[j]]]
+    theta = chord_angle(bore.radius, chord=np.concatenate(chords).max())
     bound = 2 * math.pi * bore.radius**2 * theta**3 / (72 * math.sqrt(3))
     assert abs(2 * half_area - math.pi * bore.radius**2) <= bound
 
 
 def test_corner_refinement_meshes_the_re_entrant_edges_at_the_finer_size():
-    # the bore's rims at the caps and the tube walls' junctions with the plates
+    # the bore's rims at the caps and the tube walls' junctions with the plates and the rings
     corner_h = H / 4
     mesh = build_mesh(GEOMETRY, H, half=True, corner_h=corner_h)
     bore = GEOMETRY.chamber_bores()[0]
     link = GEOMETRY.slabs()[1]
+    ring_top, ring_bottom = GEOMETRY.ring_spans()[0]
     a, b = mesh.p[:, mesh.edges[0]], mesh.p[:, mesh.edges[1]]
     for radius, z in ((bore.radius, bore.z_top), (bore.radius, bore.z_bottom),
-                      (GEOMETRY.outer_radius, link.z_top), (GEOMETRY.outer_radius, link.z_bottom)):
+                      (GEOMETRY.outer_radius, link.z_top), (GEOMETRY.outer_radius, link.z_bottom),
+                      (GEOMETRY.outer_radius, ring_top), (GEOMETRY.outer_radius, ring_bottom)):
         on = np.ones(a.shape[1], dtype=bool)
         for x in (a, b):
             on &= np.isclose(x[2], z) & np.isclose(bore.radial_distance(x), radius)
@@ -268,15 +285,22 @@ def test_curved_bores_restore_the_cap_area_that_sets_the_chamber_force(module_me
     assert abs(area - math.pi * bore.radius**2) <= bound < math.pi * bore.radius**2 - straight
 
 
-def test_curved_mid_edge_nodes_lie_on_a_cylinder_and_every_element_keeps_its_volume(curved):
-    disc, straight, _ = curved
+def test_moved_mid_edge_nodes_lie_on_a_cylinder_or_inside_and_every_element_keeps_its_volume(
+        module_mesh, curved):
+    disc, straight, on_cylinder = curved
     moved = np.any(disc.X != straight, axis=1)
     on_any = np.zeros(moved.sum(), dtype=bool)
     for cyl in surface_cylinders(GEOMETRY):
         rho = np.hypot(disc.X[moved, 0] - cyl.cx, disc.X[moved, 1] - cyl.cy)
         on_any |= np.abs(rho - cyl.radius) < 1e-12
-    assert on_any.all()
-    np.testing.assert_array_equal(disc.X[moved, 2], straight[moved, 2])  # z is kept
+    assert on_any.sum() == on_cylinder
+    on_boundary = np.zeros(disc.n_nodes, dtype=bool)
+    on_boundary[disc.facet_nodes(module_mesh.boundary_facets()).ravel()] = True
+    followers = np.nonzero(moved)[0][~on_any]
+    assert followers.size > 0  # the coarse mesh has flat elements by the bores
+    assert not on_boundary[followers].any()  # those that followed the wall are interior
+    np.testing.assert_array_equal(disc.X[moved & on_boundary, 2],
+                                  straight[moved & on_boundary, 2])  # z is kept on the wall
     assert disc.volumes().min() > 0
 
 
@@ -321,14 +345,25 @@ def test_a_cache_hit_returns_the_same_mesh_without_calling_gmsh(cache_dir, monke
         np.testing.assert_array_equal(elements, second.subdomains[name])
 
 
-def test_cache_key_follows_shape_size_and_half_flag_but_not_ring_material():
-    def key(geometry=GEOMETRY, h=H, half=False):
-        return mesh_cache_key(geometry, h, half=half, chamber_h=None)
+def test_cache_key_follows_shape_sizes_and_half_flag_but_not_ring_material():
+    def key(geometry=GEOMETRY, h=H, half=False, chamber_h=None, corner_h=None):
+        return mesh_cache_key(geometry, h, half=half, chamber_h=chamber_h, corner_h=corner_h)
 
     assert key() != key(h=H / 2)
     assert key() != key(half=True)
+    assert len({key(), key(chamber_h=H / 2), key(corner_h=H / 2)}) == 3
     assert key() != key(module(ring_width=0.0015))
     assert key() == key(module(ring_youngs_modulus=5e6))
+
+
+def test_a_study_meshes_with_its_fem_sizes(tmp_path):
+    geometry = short_module()
+    fem = parse_config({"fem": {"mesh_size": 0.005, "chamber_mesh_size": 0.004,
+                                "corner_mesh_size": 0.0025}}).fem
+    mesh = study_mesh(fem, geometry, half=True, out_dir=tmp_path)
+    direct = build_mesh(geometry, 0.005, half=True, chamber_h=0.004, corner_h=0.0025)
+    np.testing.assert_array_equal(mesh.p, direct.p)
+    np.testing.assert_array_equal(mesh.t, direct.t)
 
 
 @pytest.mark.parametrize(

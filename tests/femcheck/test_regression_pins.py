@@ -11,6 +11,12 @@ not depend on the path (both orders agree to 1e-12 m). They are not a statement 
 (5 mm is far from converged in h), only of "nothing changed"; re-record them, with a reason,
 when the model is meant to change (mesh, material, loads or solver). They assume the gmsh
 version of the venv.
+
+Re-recorded on 2026-12-17: where curving a chord onto a bore or wall would make an element too
+flat, the interior mid-edge nodes around it now follow the wall (``curve_to_cylinders``)
+instead of the element staying straight; at 5 mm that keeps 13 more wall nodes on their
+cylinders and moves the pressure points' tips by 1.1-1.2 % (the old values: ux 10.109 / 15.563
+/ 42.028 mm at (3, 5) / (6, 10) / (0, 10) N).
 """
 
 from __future__ import annotations
@@ -28,14 +34,14 @@ pytestmark = pytest.mark.slow
 MESH_SIZE = 0.005  # m
 ORDER = [(0.0, 0.0), (6.0, 0.0), (3.0, 5.0), (6.0, 10.0), (0.0, 10.0)]  # (Fe, Fc) [N]
 
-#: (Fe, Fc) [N] -> FEM tip-face centre displacement (ux, uy, uz) [m], recorded before the
-#: refactor.
+#: (Fe, Fc) [N] -> FEM tip-face centre displacement (ux, uy, uz) [m], recorded with the
+#: wall-following curving (see the module docstring).
 PINS = {
     (0.0, 0.0): (0.0, 0.0, 0.0),
-    (3.0, 5.0): (0.010109089335296013, 0.0, -0.0029237857709286893),
-    (6.0, 0.0): (-5.643758283299348e-05, 0.0, -0.0022831557578792305),
-    (6.0, 10.0): (0.015562606160264749, 0.0, -0.006190886364842389),
-    (0.0, 10.0): (0.042027646900979286, 0.0, 0.005411179882736107),
+    (3.0, 5.0): (0.010223148269312088, 0.0, -0.00293728904074392),
+    (6.0, 0.0): (-5.326573889582373e-05, 0.0, -0.0022873526184744473),
+    (6.0, 10.0): (0.0157359464798358, 0.0, -0.006221731564104705),
+    (0.0, 10.0): (0.04254223018635819, 0.0, 0.005612578916077194),
 }
 
 #: Tolerance from the Newton tolerance. Newton stops when ||R|| <= relative_tolerance ||f_ext||

@@ -98,6 +98,8 @@ def test_validation_file_carries_the_contract_variables_with_units(validation):
         assert {"units", "long_name"} <= set(validation[name].attrs)
     assert {"config", "softreach_version", "mesh_size", "vtu_files", "linear_solver",
             "chamber_force_definition"} <= set(validation.attrs)
+    # unset refinements record the size used there: the mesh size
+    assert validation.attrs["chamber_mesh_size"] == validation.attrs["corner_mesh_size"] == 0.005
 
 
 def test_default_points_are_the_grid_corners_and_every_one_reaches_full_load(validation):

@@ -266,6 +266,9 @@ CONFIG_CASES = {
     "chamber mesh coarser than the mesh": config_case(
         "[fem]\nchamber_mesh_size = 0.01\n", "fem.chamber_mesh_size"
     ),
+    "corner mesh coarser than the mesh": config_case(
+        "[fem]\ncorner_mesh_size = 0.01\n", "fem.corner_mesh_size"
+    ),
     "fem points empty": config_case("[fem]\npoints = []\n", "fem.points"),
     "fem point of one value": config_case("[fem]\npoints = [[1.0]]\n", "fem.points"),
     "half_model literal": config_case('[fem]\nhalf_model = "maybe"\n', "fem.half_model"),
