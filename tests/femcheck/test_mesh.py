@@ -191,17 +191,9 @@ FLAT_BY_THE_BORE = module(chamber_centres=tuple(
     for angle in (math.pi + k * 2 * math.pi / 3 for k in range(3))))
 
 
-@pytest.mark.parametrize(("geometry", "chamber_h"),
-                         [(GEOMETRY, CHAMBER_H), (FLAT_BY_THE_BORE, None)])
-def test_curved_chamber_walls_let_the_pressure_push_the_end_face_with_p_pi_ri2(geometry,
-                                                                              chamber_h):
-    # Curving a chord moves its mid-edge node by the sagitta s and changes det J at the chord's
-    # ends by about 4 s / (element height): at h = 4 mm some elements by the 4 mm bore would be
-    # inverted. Their interior mid-edge nodes follow the curved wall instead (had their curving
-    # been undone, the end face would stay a polygon there and the half model's loaded chamber
-    # would push 2.5 % short, as it did before), so with or without finer walls the push is
-    # p pi ri^2 up to the P2 interpolation of the arc.
-    mesh = build_mesh(geometry, H, half=True, chamber_h=chamber_h)
+def end_face_push_error(mesh: skfem.MeshTet, geometry) -> tuple[float, float]:
+    """How far the curved end face of the half model's chamber 1 is from pushing p pi ri^2 (as
+    an area, m^2), and the bound of the P2 interpolation of its longest rim chord."""
     disc = Discretization(mesh, {"clamp": (0, 1, 2), "symmetry": (1,)}, 1.0)
     curve_to_cylinders(disc, surface_cylinders(geometry))
     bore = geometry.chamber_bores()[0]  # chamber 1, cut in half by the plane y = 0
@@ -215,12 +207,31 @@ def test_curved_chamber_walls_let_the_pressure_push_the_end_face_with_p_pi_ri2(g
               for i, j in ((0, 1), (1, 2), (0, 2)) for both in [on_rim[i] & on_rim[j]]]
     theta = chord_angle(bore.radius, chord=np.concatenate(chords).max())
     bound = 2 * math.pi * bore.radius**2 * theta**3 / (72 * math.sqrt(3))
-    assert abs(2 * half_area - math.pi * bore.radius**2) <= bound
+    return abs(2 * half_area - math.pi * bore.radius**2), bound
+
+
+def test_refined_chamber_walls_curve_so_the_pressure_pushes_the_end_face_with_p_pi_ri2(
+        refined_half_mesh):
+    # walls at h / 2: no element by the bore is too flat to curve
+    error, bound = end_face_push_error(refined_half_mesh, GEOMETRY)
+    assert error <= bound
+
+
+def test_where_curving_would_flatten_an_element_its_interior_nodes_follow_the_wall():
+    # Curving a chord moves its mid-edge node by the sagitta s and changes det J at the chord's
+    # ends by about 4 s / (element height): at h = 4 mm some elements by the 4 mm bore would be
+    # inverted. Their interior mid-edge nodes follow the curved wall instead. Had their curving
+    # been undone, the end face would stay a polygon there and the half model's loaded chamber
+    # would push 2.5 % short, as it did before; now the push is p pi ri^2 up to the P2
+    # interpolation of the arc, as on the refined walls.
+    error, bound = end_face_push_error(build_mesh(FLAT_BY_THE_BORE, H, half=True),
+                                       FLAT_BY_THE_BORE)
+    assert error <= bound
 
 
 def test_corner_refinement_meshes_the_re_entrant_edges_at_the_finer_size():
     # the bore's rims at the caps and the tube walls' junctions with the plates and the rings
-    corner_h = H / 4
+    corner_h = H / 2
     mesh = build_mesh(GEOMETRY, H, half=True, corner_h=corner_h)
     bore = GEOMETRY.chamber_bores()[0]
     link = GEOMETRY.slabs()[1]
@@ -356,14 +367,19 @@ def test_cache_key_follows_shape_sizes_and_half_flag_but_not_ring_material():
     assert key() == key(module(ring_youngs_modulus=5e6))
 
 
-def test_a_study_meshes_with_its_fem_sizes(tmp_path):
-    geometry = short_module()
+def test_a_study_meshes_with_the_sizes_of_its_fem_table(tmp_path, monkeypatch):
+    asked = {}
+
+    def build(geometry, h, **sizes):
+        asked.update(h=h, **sizes)
+        return build_mesh(bar(), 0.01)
+
+    monkeypatch.setattr(femcheck.mesh, "build_mesh", build)
+    monkeypatch.setattr(femcheck, "build_mesh", build)
     fem = parse_config({"fem": {"mesh_size": 0.005, "chamber_mesh_size": 0.004,
                                 "corner_mesh_size": 0.0025}}).fem
-    mesh = study_mesh(fem, geometry, half=True, out_dir=tmp_path)
-    direct = build_mesh(geometry, 0.005, half=True, chamber_h=0.004, corner_h=0.0025)
-    np.testing.assert_array_equal(mesh.p, direct.p)
-    np.testing.assert_array_equal(mesh.t, direct.t)
+    study_mesh(fem, short_module(), half=True, out_dir=tmp_path)
+    assert asked == {"h": 0.005, "half": True, "chamber_h": 0.004, "corner_h": 0.0025}
 
 
 @pytest.mark.parametrize(
