@@ -537,6 +537,9 @@ def _validation(data: RunData) -> dict[str, Any] | None:
         "mean_error": float(err[good].mean()) if good.any() else None,
         "max_percent": float(np.nanmax(pct[good])) if good.any() else None,
         "mesh_size": val.attrs.get("mesh_size"),
+        # files from before these attrs: the refinements were the mesh size there
+        "chamber_mesh_size": val.attrs.get("chamber_mesh_size", val.attrs.get("mesh_size")),
+        "corner_mesh_size": val.attrs.get("corner_mesh_size", val.attrs.get("mesh_size")),
         "missing_vtu": data.missing_vtu,
     }
 
