@@ -7,6 +7,8 @@ Usage::
     python benchmarks/fem_mesh_convergence.py --config variant.toml   # another model
     python benchmarks/fem_mesh_convergence.py --chamber-ratio 0.5     # chamber walls at h / 2
     python benchmarks/fem_mesh_convergence.py --chamber-ratio 0.5 --corner-ratio 0.25
+    python benchmarks/fem_mesh_convergence.py --sizes 0.003 --walls 0.003 0.0015 0.00075 \
+        --corners 0.0015 0.00075 0.000375             # a family at fixed h (docs/femcheck.md)
 
 The default module of ``pipelines/default.toml`` (or of ``--config``: its reinforcement, half
 model), each size solved from zero load with MKL on one thread. For every size it prints
@@ -22,7 +24,10 @@ a change of the tip far below 1e-6 relative): gmsh then triangulates differently
 spread of those tips is the noise of the unstructured mesh at that size. ``--chamber-ratio R``
 meshes the chamber walls at ``chamber_h = R h`` and ``--corner-ratio C`` the re-entrant edges
 (bore rims at the caps, tube walls at the plate faces) at ``corner_h = C h``
-(``femcheck.build_mesh``), so that the family stays similar as h shrinks.
+(``femcheck.build_mesh``), so that the family stays similar as h shrinks. ``--walls`` and
+``--corners`` instead give those sizes themselves [m], one per run at the one h of ``--sizes``
+(a size equal to h: not refined); the order and limit are then over the walls' sizes (or the
+corners', without ``--walls``), which must shrink at a constant ratio.
 
 Every size also prints the axial force the pressure applies at rest on each loaded chamber's
 end face, as a fraction of ``p pi ri^2`` (the rod's Fc): 100 % up to the P2 interpolation of the
@@ -105,9 +110,16 @@ def main() -> None:
                         help="mesh the chamber walls at this fraction of each size (chamber_h)")
     parser.add_argument("--corner-ratio", type=float, default=None,
                         help="mesh the re-entrant edges at this fraction of each size (corner_h)")
+    parser.add_argument("--walls", type=float, nargs="+",
+                        help="chamber-wall sizes [m], one run each at the one h of --sizes")
+    parser.add_argument("--corners", type=float, nargs="+",
+                        help="re-entrant-edge sizes [m], one run each (with or without --walls)")
     args = parser.parse_args()
-    sizes = sorted(args.sizes, reverse=True)
     config = load_config(args.config) if args.config else default_config()
+    if args.walls or args.corners:
+        family(config, args)
+        return
+    sizes = sorted(args.sizes, reverse=True)
     refine = {"chamber_ratio": args.chamber_ratio, "corner_ratio": args.corner_ratio}
     tips = np.array([tip_at(config, h, tuple(args.point), **refine) for h in sizes])
     for h, tip in zip(sizes, tips, strict=True):
@@ -129,6 +141,28 @@ def main() -> None:
         richardson(label, sizes, values)
 
 
+def family(config: Config, args: argparse.Namespace) -> None:
+    """Solve the runs (h, walls[i], corners[i]) at one h; order and limit over the refined
+    sizes."""
+    if len(args.sizes) != 1:
+        raise SystemExit("--walls / --corners need exactly one h in --sizes")
+    (h,) = args.sizes
+    count = len(args.walls or args.corners)
+    walls, corners = args.walls or [h] * count, args.corners or [h] * count
+    if len(walls) != len(corners):
+        raise SystemExit("--walls and --corners need as many sizes each")
+    tips = np.array([tip_at(config, h, tuple(args.point), chamber_ratio=w / h,
+                            corner_ratio=c / h) for w, c in zip(walls, corners, strict=True)])
+    scale = list(args.walls or args.corners)
+    if len(scale) < 3 or not math.isclose(scale[-3] / scale[-2], scale[-2] / scale[-1],
+                                          rel_tol=1e-6):
+        print("order and limit need three sizes at a constant ratio")
+        return
+    for label, values in (("|u|", np.linalg.norm(tips, axis=1)), ("u_x", tips[:, 0]),
+                          ("u_z", tips[:, 2])):
+        richardson(label, scale, values)
+
+
 def richardson(label: str, sizes: list[float], values: np.ndarray) -> None:
     """Print the observed order and Richardson limit of one tip quantity [m] from the three
     finest sizes (constant ratio), or why there is none."""
@@ -147,10 +181,10 @@ def richardson(label: str, sizes: list[float], values: np.ndarray) -> None:
         return
     order = math.log(d12 / d23) / math.log(ratio)
     limit = u3 + (u3 - u2) / (ratio**order - 1.0)
-    print(f"{label} observed order {order:.2f} (h ratio {ratio:.4f}); Richardson limit "
+    print(f"{label} observed order {order:.2f} (size ratio {ratio:.4f}); Richardson limit "
           f"{limit * 1e3:.4f} mm")
     for h, value in zip(sizes, values, strict=True):
-        print(f"  h = {h * 1e3:.3f} mm: {label} = {value * 1e3:.4f} mm, "
+        print(f"  size {h * 1e3:.3f} mm: {label} = {value * 1e3:.4f} mm, "
               f"{100.0 * (value - limit) / abs(limit):+.3f} % from the limit")
 
 
