@@ -349,21 +349,24 @@ def test_measured_data_with_only_fe_fc_ux_uz_is_reported(run_factory: Callable[.
         assert (index.parent / src).stat().st_size > 1000
 
 
-@pytest.mark.parametrize(("sizes", "said"), [
-    ({"chamber_mesh_size": 0.001, "corner_mesh_size": 0.0005},
-     "chamber walls 1 mm, re-entrant edges 0.5 mm"),
-    ({}, "chamber walls 2 mm, re-entrant edges 2 mm"),  # a file from before these attrs
-])
 def test_the_validation_names_its_mesh_sizes_and_that_they_are_not_converged(
-        run_factory: Callable[..., Path], sizes: dict, said: str) -> None:
+        run_factory: Callable[..., Path]) -> None:
     import xarray as xr
 
     run = run_factory(fit=False)
     path = run / "validation.nc"
     with xr.open_dataset(path) as stored:
         validation = stored.load()
-    validation.attrs.update(sizes)
+    validation.attrs.update(chamber_mesh_size=0.001, corner_mesh_size=0.0005)
     validation.to_netcdf(path)
     html = " ".join(quick_report(run).read_text(encoding="utf-8").split())
-    assert f"Mesh size 2 mm ({said})" in html
+    assert "Mesh size 2 mm (chamber walls 1 mm, re-entrant edges 0.5 mm)" in html
     assert "converges only at first order" in html
+
+
+def test_a_validation_file_from_before_the_refinement_attrs_names_the_mesh_size_for_them(
+        run_factory: Callable[..., Path]) -> None:
+    import reports.build
+
+    shown = reports.build._validation(reports.data.load_run(run_factory(fit=False)))
+    assert shown["chamber_mesh_size"] == shown["corner_mesh_size"] == shown["mesh_size"] == 0.002
