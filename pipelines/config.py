@@ -441,8 +441,8 @@ class FemConfig(Strict):
     enabled: Bool  # run the validate stage inside `softreach run`
     mesh_size: PositiveFloat  # target tet size h, m
     chamber_mesh_size: PositiveFloat | None = None  # finer size on the chamber walls, m
-    # finer size along the re-entrant edges (bore rims at the caps, tube walls at the plates),
-    # where the stress is singular, m
+    # finer size along the re-entrant edges (bore rims at the caps, tube walls at the plates
+    # and at the rings), where the stress is singular, m
     corner_mesh_size: PositiveFloat | None = None
     # [Fe, Fc] pairs [N], "grid" (the whole sweep grid) or {stride = [i, j]}; None: corners
     # and centre
