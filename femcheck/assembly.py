@@ -351,6 +351,9 @@ class Discretization:
         dofs[:, 30:] = 3 * self.n_nodes + t.T
         self.element_dofs = self.free_index[dofs]
         self.indptr, self.indices = _csr_pattern(self.element_dofs, self.n_free)
+        # where each element matrix entry lands in the CSR data, found once: the volume
+        # assembly's binary searches took ~40 % of a tangent assembly
+        self._positions = _entry_positions(self.element_dofs, self.indptr, self.indices)
         self._q = _qp_tables()
         self.update_geometry()
 
@@ -492,8 +495,8 @@ class Discretization:
             Smallest det F over the quadrature points.
         """
         return _volume_kernel(u, q, self.element_nodes, self.dNdX, self.wdet, self._q["L"],
-                              constants, self.pressure_scale, self.element_dofs, self.indptr,
-                              self.indices, K.data, R, want_tangent)
+                              constants, self.pressure_scale, self.element_dofs,
+                              self._positions, K.data, R, want_tangent)
 
     def element_fields(self, u: np.ndarray, q: np.ndarray, constants: np.ndarray) -> dict:
         """Per-element post-processing averaged over the quadrature points.
@@ -586,6 +589,24 @@ def _find(indices, lo, hi, col):
         else:
             hi = mid
     return lo
+
+
+@nb.njit(cache=True)
+def _entry_positions(edofs, indptr, indices):
+    """Index into the CSR data of every element matrix entry, shape (elements, n, n) int32;
+    -1 where the row or the column is constrained."""
+    ne, n = edofs.shape
+    out = np.full((ne, n, n), -1, dtype=np.int32)
+    for e in range(ne):
+        for r in range(n):
+            fr = edofs[e, r]
+            if fr < 0:
+                continue
+            for c in range(n):
+                fc = edofs[e, c]
+                if fc >= 0:
+                    out[e, r, c] = _find(indices, indptr[fr], indptr[fr + 1], fc)
+    return out
 
 
 @nb.njit(cache=True, inline="always")
@@ -684,8 +705,7 @@ def _add_fibre(F, kf, a, want, P, A):
 
 
 @nb.njit(cache=True, fastmath=True, error_model="numpy")
-def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, indptr, indices, data, res,
-                   want):
+def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, positions, data, res, want):
     ne = enodes.shape[0]
     nq = wdet.shape[1]
     minJ = np.inf
@@ -766,7 +786,16 @@ def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, indptr, indices,
             for r in range(30):
                 for c in range(3 * (r // 3 + 1), 30):
                     Ke[c, r] = Ke[r, c]
-        scatter(edofs[e], Re, Ke, want, res, data, indptr, indices)
+        for r in range(34):
+            fr = edofs[e, r]
+            if fr < 0:
+                continue
+            res[fr] += Re[r]
+            if want:
+                for c in range(34):
+                    at = positions[e, r, c]
+                    if at >= 0:
+                        data[at] += Ke[r, c]
     return minJ
 
 
