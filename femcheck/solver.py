@@ -72,7 +72,7 @@ _MESSAGES = {
     Status.MAX_LOAD_STEPS: "too many load steps without reaching full load",
     Status.MAX_ITERATIONS: "no convergence within the maximum Newton iterations",
     Status.INVERTED_ELEMENT: "an element inverted (det F <= 0) in the predicted state",
-    Status.LINE_SEARCH_FAILED: "line search failed (no trial step with det F > 0 passed its test)",
+    Status.LINE_SEARCH_FAILED: "line search failed (det F <= 0 or no residual decrease)",
     Status.LINEAR_SOLVE_FAILED: "linear solve failed (singular tangent)",
 }
 
@@ -429,10 +429,8 @@ class SolverSettings:
         Factor on the increment after an easy step and after a failed one [-].
     easy_iterations : int
         A step converging in at most this many iterations lets the next one grow.
-    line_search_trials : int
-        Trial steps of the line search before the iteration is declared failed.
-    line_search_tolerance : float
-        The line search accepts a step once ``|dx . R|`` has fallen to this fraction [-].
+    line_search_halvings : int
+        Backtracking halvings before the iteration is declared failed.
     max_load_steps : int
         Attempted load steps (accepted + rejected) before giving up.
 
@@ -451,8 +449,7 @@ class SolverSettings:
     load_step_growth: float = 1.5
     load_step_cut: float = 0.5
     easy_iterations: int = 6
-    line_search_trials: int = 8
-    line_search_tolerance: float = 0.5
+    line_search_halvings: int = 6
     max_load_steps: int = 200
 
 
@@ -567,58 +564,25 @@ def _newton_step(ts: _Timed, x0: np.ndarray, lam: float, opts: SolverSettings):
         dx = ts.solve(K, -R)
         if not np.all(np.isfinite(dx)):
             return x, it, rnorm, Status.LINEAR_SOLVE_FAILED
-        step = _line_search(ts, x, dx, R, rnorm, lam, opts)
-        if step is None:
+        alpha = 1.0
+        slope = abs(float(dx @ R))
+        for halving in range(opts.line_search_halvings + 1):
+            xt = x + alpha * dx
+            # the full step comes with its tangent (usually accepted); shorter trials are
+            # residual-only, the tangent assembled once one is accepted
+            Rt, Kt, min_j, ref_t = ts.evaluate(xt, lam, want_tangent=halving == 0)
+            rt = float(np.linalg.norm(Rt))
+            if min_j > 0.0 and np.isfinite(rt) and (
+                rt <= (1.0 - 1e-4 * alpha) * rnorm or abs(float(dx @ Rt)) <= 0.5 * slope
+            ):
+                break
+            alpha *= 0.5
+        else:
             return x, it + 1, rnorm, Status.LINE_SEARCH_FAILED
-        xt, Rt, Kt, ref_t, rt = step
+        if halving:
+            Rt, Kt, min_j, ref_t = ts.evaluate(xt, lam)
         x, R, K, ref, rnorm = xt, Rt, Kt, ref_t, rt
     return x, opts.max_iterations, rnorm, Status.MAX_ITERATIONS
-
-
-def _line_search(ts: _Timed, x: np.ndarray, dx: np.ndarray, R: np.ndarray, rnorm: float,
-                 lam: float, opts: SolverSettings):
-    """A step length along the Newton update ``dx``: the state, its residual, tangent, reference
-    norm and residual norm, or ``None`` when no trial is acceptable.
-
-    The step seeks a root of ``s(a) = dx . R(x + a dx)``: the residual is the gradient of the
-    mixed potential (hyperelastic energy, fibres, the pressure's work on the closed chambers, the
-    dead loads), so ``s`` is that potential's derivative along ``dx`` and changes sign where it
-    is stationary along the line. The full step is taken when it lowers the residual norm, when
-    ``|s(1)| <= line_search_tolerance |s(0)|`` (Matthies and Strang's test) or when ``s(1)``
-    still has the sign of ``s(0)`` (the stationary point lies beyond the full step; no
-    extrapolation). Otherwise the root is bracketed in (0, 1) and found by safeguarded regula
-    falsi to that tolerance; a trial that inverts an element (det F <= 0) halves the bracket.
-    Trials are residual-only (a residual costs about 1/7 of a tangent); the accepted state comes
-    with its tangent. Halving from the full step instead (the rule before 2026-12-17) steps away
-    from the root when ``s(1)`` has the sign of ``s(0)``: it needed 29 instead of 16 Newton
-    iterations at the default module's hardest point from zero load.
-    """
-    s0 = float(dx @ R)
-    lo, s_lo = 0.0, s0
-    hi, s_hi = 1.0, None
-    alpha = 1.0
-    for trial in range(opts.line_search_trials):
-        xt = x + alpha * dx
-        Rt, Kt, min_j, ref_t = ts.evaluate(xt, lam, want_tangent=trial == 0)
-        rt = float(np.linalg.norm(Rt))
-        if not (min_j > 0.0 and np.isfinite(rt)):
-            hi, s_hi = alpha, None
-            alpha = 0.5 * (lo + hi)
-            continue
-        st = float(dx @ Rt)
-        if (rt <= (1.0 - 1e-4 * alpha) * rnorm or abs(st) <= opts.line_search_tolerance * abs(s0)
-                or st * s0 > 0.0 and s_hi is None):
-            if trial:
-                Rt, Kt, min_j, ref_t = ts.evaluate(xt, lam)
-            return xt, Rt, Kt, ref_t, rt
-        if st * s0 > 0.0:
-            lo, s_lo = alpha, st
-        else:
-            hi, s_hi = alpha, st
-        width = hi - lo
-        guess = lo + width * s_lo / (s_lo - s_hi)
-        alpha = min(max(guess, lo + 0.1 * width), lo + 0.9 * width)
-    return None
 
 
 def newton_path(system, x0: np.ndarray, solver: LinearSolver, *,
@@ -627,12 +591,12 @@ def newton_path(system, x0: np.ndarray, solver: LinearSolver, *,
     """Follow the load fraction from 0 to 1 with adaptive steps.
 
     Each step starts from a secant predictor (or the last state if that inverts an element).
-    Each Newton update gets its length from a line search on the potential's derivative along
-    it (``_line_search``: the full step when it lowers the residual or leaves
-    ``|dx · R(x + a dx)| <= |dx · R(x)| / 2``, a Matthies–Strang test that admits the residual
-    growth of large rotations; else regula falsi for that derivative's root; every det F > 0).
-    A step whose iterations fail (no convergence, J <= 0, line search exhausted) is rejected and
-    retried with a smaller increment; easy steps let the increment grow.
+    Each Newton update is backtracked (halving) until it keeps every det F > 0 and either
+    decreases the residual norm or halves the residual's projection on the update
+    (``|dx · R(x + a dx)| <= |dx · R(x)| / 2``, a Matthies–Strang type test that admits the
+    residual growth of large rotations). A step whose iterations fail (no convergence, J <= 0,
+    line search exhausted) is rejected and retried with a smaller increment; easy steps let the
+    increment grow.
 
     Parameters
     ----------

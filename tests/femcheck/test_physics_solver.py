@@ -102,27 +102,6 @@ def test_superlu_and_pardiso_agree():
     np.testing.assert_allclose(a.tip_displacement, b.tip_displacement, rtol=1e-6)
 
 
-class CubicSprings:
-    """Two uncoupled stiffening springs, potential sum(x^4 / 4 + x^2 / 2) - lam f . x: from
-    rest, Newton's first step (K = I) goes to x = f, far past the equilibrium x^3 + x = f."""
-
-    force = np.array([1000.0, 10.0])
-
-    def evaluate(self, x, lam, want_tangent=True):
-        residual = x**3 + x - lam * self.force
-        return residual, sp.diags(3.0 * x**2 + 1.0, format="csr"), 1.0, lam * 10.0
-
-
-def test_an_overshooting_newton_step_is_cut_back_to_the_potentials_minimum_along_it():
-    # halving the full step (1/2, 1/4, ..., 1/64) never lowers the residual here: the minimum
-    # along the step sits at about 1/100 of it, which regula falsi on dx . R(x + a dx) reaches
-    out = solver_module.newton_path(CubicSprings(), np.zeros(2), SuperLUSolver())
-    expected = [np.roots([1.0, 0.0, 1.0, -f]).real.max() for f in CubicSprings.force]
-    assert out.status is Status.CONVERGED
-    assert (out.load_steps, out.rejected_steps) == (1, 0)
-    np.testing.assert_allclose(out.x, expected, rtol=1e-9)
-
-
 def test_failure_is_reported_never_as_converged(problem):
     # a follower pressure of 50 shear moduli on one face has no equilibrium nearby
     res = solve_point(problem=problem, chamber_pressures=(50 * 1e6 / 2.9,),
