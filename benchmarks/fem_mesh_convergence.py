@@ -23,7 +23,7 @@ size N more times on meshes of the geometry with its chamber centres moved by k 
 a change of the tip far below 1e-6 relative): gmsh then triangulates differently, and the
 spread of those tips is the noise of the unstructured mesh at that size. ``--chamber-ratio R``
 meshes the chamber walls at ``chamber_h = R h`` and ``--corner-ratio C`` the re-entrant edges
-(bore rims at the caps, tube walls at the plate faces) at ``corner_h = C h``
+(bore rims at the caps, tube walls at the plate and ring faces) at ``corner_h = C h``
 (``femcheck.build_mesh``), so that the family stays similar as h shrinks. ``--walls`` and
 ``--corners`` instead give those sizes themselves [m], one per run at the one h of ``--sizes``
 (a size equal to h: not refined); the order and limit are then over the walls' sizes (or the

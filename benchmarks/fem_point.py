@@ -6,6 +6,7 @@ Usage::
     python benchmarks/fem_point.py                 # one point (Fe = 6 N, Fc = 10 N), default mesh
     python benchmarks/fem_point.py --five          # the five default points, warm-started
     python benchmarks/fem_point.py --solvers       # one tangent: SuperLU vs PARDISO
+    python benchmarks/fem_point.py --five --walls 0.0021213 --corners 0.0010607   # refined
 
 Prints DOFs, set-up, assembly and solve time per Newton iteration, iterations, load steps, wall
 time and peak memory (resident set, from ``getrusage``). Half model (the default loads act in
@@ -39,12 +40,17 @@ def peak_memory_gb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2
 
 
-def build(h: float, geometry: ModuleGeometry) -> FEMProblem:
+def build(h: float, geometry: ModuleGeometry, walls: float | None = None,
+          corners: float | None = None) -> FEMProblem:
+    """The default module's half-model problem at size h, chamber walls and re-entrant edges
+    at ``walls`` and ``corners`` [m] (None: h)."""
     t0 = time.perf_counter()
-    mesh = build_mesh(geometry, h, half=True)
+    mesh = build_mesh(geometry, h, half=True, chamber_h=walls, corner_h=corners)
     t_mesh = time.perf_counter() - t0
     problem = FEMProblem(mesh, geometry, fem_material(CONFIG, geometry))
-    print(f"h = {h * 1e3:.2f} mm: {mesh.t.shape[1]} tets, {problem.n_dofs} DOFs, "
+    sizes = f" (walls {walls * 1e3:.3f} mm)" if walls else ""
+    sizes += f" (edges {corners * 1e3:.3f} mm)" if corners else ""
+    print(f"h = {h * 1e3:.2f} mm{sizes}: {mesh.t.shape[1]} tets, {problem.n_dofs} DOFs, "
           f"mesh {t_mesh:.1f} s, set-up {problem.setup_time:.1f} s, nnz {problem.K.nnz}")
     return problem
 
@@ -65,9 +71,10 @@ def report(label: str, res) -> None:
           + (f", reason: {res.reason}" if res.reason else ""))
 
 
-def one_point(h: float, geometry: ModuleGeometry, Fe: float = 6.0, Fc: float = 10.0):
+def one_point(h: float, geometry: ModuleGeometry, walls: float | None = None,
+              corners: float | None = None, Fe: float = 6.0, Fc: float = 10.0):
     t0 = time.perf_counter()
-    problem = build(h, geometry)
+    problem = build(h, geometry, walls, corners)
     res = solve_point(problem=problem, tip_force=(0, 0, -Fe), chamber_pressures=pressures(Fc))
     report(f"Fe = {Fe} N, Fc = {Fc} N", res)
     print(f"total wall (mesh + set-up + solve) {time.perf_counter() - t0:.1f} s, "
@@ -76,9 +83,10 @@ def one_point(h: float, geometry: ModuleGeometry, Fe: float = 6.0, Fc: float = 1
     return res
 
 
-def five_points(h: float, geometry: ModuleGeometry) -> None:
+def five_points(h: float, geometry: ModuleGeometry, walls: float | None = None,
+                corners: float | None = None) -> None:
     t0 = time.perf_counter()
-    problem = build(h, geometry)
+    problem = build(h, geometry, walls, corners)
     previous = None
     for Fe, Fc in FIVE_POINTS:
         res = solve_point(problem=problem, previous=previous, tip_force=(0, 0, -Fe),
@@ -114,14 +122,16 @@ def main() -> None:
     parser.add_argument("--h", type=float, default=DEFAULT_MESH_SIZE, help="element size [m]")
     parser.add_argument("--five", action="store_true")
     parser.add_argument("--solvers", action="store_true")
+    parser.add_argument("--walls", type=float, help="chamber-wall element size [m]")
+    parser.add_argument("--corners", type=float, help="re-entrant-edge element size [m]")
     args = parser.parse_args()
     geometry = fem_geometry(CONFIG)
     if args.solvers:
         solvers(args.h, geometry)
     elif args.five:
-        five_points(args.h, geometry)
+        five_points(args.h, geometry, args.walls, args.corners)
     else:
-        one_point(args.h, geometry)
+        one_point(args.h, geometry, args.walls, args.corners)
 
 
 if __name__ == "__main__":
