@@ -352,7 +352,7 @@ class Discretization:
         self.element_dofs = self.free_index[dofs]
         self.indptr, self.indices = _csr_pattern(self.element_dofs, self.n_free)
         # where each element matrix entry lands in the CSR data, found once: the volume
-        # assembly's binary searches took ~40 % of a tangent assembly
+        # assembly's binary searches took two thirds of a tangent assembly
         self._positions = _entry_positions(self.element_dofs, self.indptr, self.indices)
         self._q = _qp_tables()
         self.update_geometry()
