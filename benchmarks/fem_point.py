@@ -48,8 +48,9 @@ def build(h: float, geometry: ModuleGeometry, walls: float | None = None,
     mesh = build_mesh(geometry, h, half=True, chamber_h=walls, corner_h=corners)
     t_mesh = time.perf_counter() - t0
     problem = FEMProblem(mesh, geometry, fem_material(CONFIG, geometry))
-    sizes = f" (walls {walls * 1e3:.3f} mm)" if walls else ""
-    sizes += f" (edges {corners * 1e3:.3f} mm)" if corners else ""
+    refined = [f"{name} {size * 1e3:.3f} mm" for name, size in (("walls", walls),
+                                                                  ("edges", corners)) if size]
+    sizes = f" ({', '.join(refined)})" if refined else ""
     print(f"h = {h * 1e3:.2f} mm{sizes}: {mesh.t.shape[1]} tets, {problem.n_dofs} DOFs, "
           f"mesh {t_mesh:.1f} s, set-up {problem.setup_time:.1f} s, nnz {problem.K.nnz}")
     return problem

@@ -628,6 +628,23 @@ def scatter(dofs, Re, Ke, want, res, data, indptr, indices):
                     data[_find(indices, lo, hi, fc)] += Ke[r, c]
 
 
+@nb.njit(cache=True, inline="always")
+def scatter_at(dofs, positions, Re, Ke, want, res, data):
+    """:func:`scatter` with the entries' places in the CSR data given (``positions``, one
+    element's slice of :func:`_entry_positions`)."""
+    n = dofs.shape[0]
+    for r in range(n):
+        fr = dofs[r]
+        if fr < 0:
+            continue
+        res[fr] += Re[r]
+        if want:
+            for c in range(n):
+                at = positions[r, c]
+                if at >= 0:
+                    data[at] += Ke[r, c]
+
+
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def _stress_tangent(F, pg, c10, c20, c30, want, P, A):
     """First Piola stress P and dP/dF (A[i,J,k,L]) of the mixed Yeoh form; returns (J, FinvT)."""
@@ -786,16 +803,7 @@ def _volume_kernel(u, q, enodes, dNdX, wdet, Lq, mat, s, edofs, positions, data,
             for r in range(30):
                 for c in range(3 * (r // 3 + 1), 30):
                     Ke[c, r] = Ke[r, c]
-        for r in range(34):
-            fr = edofs[e, r]
-            if fr < 0:
-                continue
-            res[fr] += Re[r]
-            if want:
-                for c in range(34):
-                    at = positions[e, r, c]
-                    if at >= 0:
-                        data[at] += Ke[r, c]
+        scatter_at(edofs[e], positions[e], Re, Ke, want, res, data)
     return minJ
 
 
