@@ -5,7 +5,8 @@ Usage::
 
     python benchmarks/fem_point.py                 # one point (Fe = 6 N, Fc = 10 N), default mesh
     python benchmarks/fem_point.py --five          # the five default points, warm-started
-    python benchmarks/fem_point.py --solvers       # one tangent: SuperLU vs PARDISO
+    python benchmarks/fem_point.py --solvers       # one tangent: PARDISO vs SuperLU
+    python benchmarks/fem_point.py --solvers pardiso --walls 0.0015 --corners 0.00075
     python benchmarks/fem_point.py --five --walls 0.0021213 --corners 0.0010607   # refined
 
 Prints DOFs, set-up, assembly and solve time per Newton iteration, iterations, load steps, wall
@@ -99,14 +100,18 @@ def five_points(h: float, geometry: ModuleGeometry, walls: float | None = None,
           f"PARDISO general-mode fallbacks {getattr(problem.solver, 'fallbacks', 0)}")
 
 
-def solvers(h: float, geometry: ModuleGeometry) -> None:
-    problem = build(h, geometry)
+def solvers(h: float, geometry: ModuleGeometry, names: list[str], walls: float | None = None,
+            corners: float | None = None) -> None:
+    problem = build(h, geometry, walls, corners)
     loads = problem.make_loads((0, 0, -6.0), chamber_pressures=pressures(10.0))
     R, K, _, _ = problem.evaluate(np.zeros(problem.n_dofs), loads)
     t0 = time.perf_counter()
     problem.evaluate(np.zeros(problem.n_dofs), loads)
-    print(f"assembly (residual + tangent) {time.perf_counter() - t0:.3f} s")
-    for solver, repeats in ((PardisoSolver(), 2), (SuperLUSolver(), 1)):
+    print(f"assembly (residual + tangent) {time.perf_counter() - t0:.3f} s, "
+          f"peak memory so far {peak_memory_gb():.2f} GB")
+    chosen = {"pardiso": (PardisoSolver, 2), "superlu": (SuperLUSolver, 1)}
+    for make, repeats in (chosen[name] for name in names):
+        solver = make()
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
@@ -114,21 +119,23 @@ def solvers(h: float, geometry: ModuleGeometry) -> None:
             times.append(time.perf_counter() - t0)
         rel = np.linalg.norm(K @ x + R) / np.linalg.norm(R)
         again = f", repeat (ordering reused) {times[1]:.2f} s" if repeats > 1 else ""
-        print(f"{solver.name}: first solve {times[0]:.2f} s{again}, relative residual {rel:.1e}",
-              flush=True)
+        print(f"{solver.name}: first solve {times[0]:.2f} s{again}, relative residual {rel:.1e}, "
+              f"peak memory so far {peak_memory_gb():.2f} GB", flush=True)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--h", type=float, default=DEFAULT_MESH_SIZE, help="element size [m]")
     parser.add_argument("--five", action="store_true")
-    parser.add_argument("--solvers", action="store_true")
+    parser.add_argument("--solvers", nargs="*", choices=("pardiso", "superlu"),
+                        help="time one tangent's solve (default: both solvers)")
     parser.add_argument("--walls", type=float, help="chamber-wall element size [m]")
     parser.add_argument("--corners", type=float, help="re-entrant-edge element size [m]")
     args = parser.parse_args()
     geometry = fem_geometry(CONFIG)
-    if args.solvers:
-        solvers(args.h, geometry)
+    if args.solvers is not None:
+        solvers(args.h, geometry, args.solvers or ["pardiso", "superlu"], args.walls,
+                args.corners)
     elif args.five:
         five_points(args.h, geometry, args.walls, args.corners)
     else:
