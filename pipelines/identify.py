@@ -20,6 +20,13 @@ beam(rod(g))`` for the gains), so that the identified rod reproduces the measure
 responses to the solver's tolerance, and a rod's own responses give its parameters back.
 The chamber rotation is measured but not fitted (a uniform rod has ``theta = 2 d / L``): it is
 a check of the uniform-curvature picture.
+
+A chamber that balloons pushes harder per unit Fc than at small load (a wider bore, a longer
+moment arm), so constant gains cannot follow it. A :class:`GainLaw` gives the gains as a
+function of Fc instead: at each of its nodes, the gains with which the identified rod reaches
+the measured tip under that chamber force alone (:func:`fit_gains`), linear in Fc between
+nodes and the small-load gains at Fc = 0. Points with a tip load are then a check of the rod's
+kinematics under combined load that no node has seen.
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ import json
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import root
 
 from pipelines.config import Config, config_from_json
 
@@ -295,3 +303,80 @@ def _identified(config: Config, parameters: RodParameters, iterations: int,
     mismatch = max(abs(getattr(final, n) - getattr(measured, n))
                    / max(abs(getattr(measured, n)), 1e-300) for n in fitted)
     return Identified(parameters, iterations, float(mismatch))
+
+
+@dataclass(frozen=True)
+class GainLaw:
+    """Actuation gains [-] as a function of the chamber force [N]: linear between the nodes,
+    held at the first and last node's values outside them.
+
+    Examples
+    --------
+    >>> law = GainLaw(chamber_force=(0.0, 10.0), bending_gain=(1.2, 1.6), axial_gain=(1.0, 1.5))
+    >>> [round(g, 12) for g in law.at(5.0)], [round(g, 12) for g in law.at(12.0)]
+    ([1.4, 1.25], [1.6, 1.5])
+    """
+
+    chamber_force: tuple[float, ...]  # N, increasing
+    bending_gain: tuple[float, ...]
+    axial_gain: tuple[float, ...]
+
+    def at(self, chamber_force: float) -> tuple[float, float]:
+        """``(bending_gain, axial_gain)`` at ``chamber_force`` [N]."""
+        return (float(np.interp(chamber_force, self.chamber_force, self.bending_gain)),
+                float(np.interp(chamber_force, self.chamber_force, self.axial_gain)))
+
+    def with_units(self) -> dict[str, dict[str, list[float] | str]]:
+        """``{name: {"value": [...], "units": u}}`` (the validation.nc attribute)."""
+        return {"chamber_force": {"value": list(self.chamber_force), "units": "N"},
+                "bending_gain": {"value": list(self.bending_gain), "units": "1"},
+                "axial_gain": {"value": list(self.axial_gain), "units": "1"}}
+
+
+#: Tip mismatch [m] per metre of rod length below which :func:`fit_gains` has the gains: far
+#: below any rod-vs-FEM difference, above the rod solvers' own convergence (~1e-12 L).
+GAIN_FIT_TOLERANCE = 1e-9
+
+
+def fit_gains(displacement, target: np.ndarray, start: tuple[float, float],
+              length: float) -> tuple[float, float]:
+    """The gains ``g = (bending, axial)`` with ``displacement(g) == target``.
+
+    Parameters
+    ----------
+    displacement : callable
+        ``(bending_gain, axial_gain) -> (2,)``: the rod's tip displacement along d1 and d3 [m]
+        under the chamber force, with these gains.
+    target : numpy.ndarray
+        The measured displacement along d1 and d3 [m].
+    start : tuple of float
+        Gains to start from (e.g. the small-load ones, or a neighbouring node's).
+    length : float
+        Rod length L [m]; the match is asked to ``GAIN_FIT_TOLERANCE * L``.
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    IdentificationError
+        No gains reach the target (the rod solve fails or the root is not found).
+
+    Examples
+    --------
+    >>> g = fit_gains(lambda b, a: np.array([0.01 * b, 0.002 * a]), np.array([0.013, 0.001]),
+    ...               (1.0, 1.0), 0.1)
+    >>> [round(v, 9) for v in g]
+    [1.3, 0.5]
+    """
+    def mismatch(gains: np.ndarray) -> np.ndarray:
+        return (np.asarray(displacement(*gains)) - target) / length
+
+    # judged by the mismatch itself: near the root, hybr may stop for lack of progress on a
+    # rod solve's last digits although the tip already matches
+    found = root(mismatch, np.asarray(start, dtype=float), method="hybr",
+                 options={"xtol": 1e-12})
+    if not np.all(np.abs(mismatch(found.x)) <= GAIN_FIT_TOLERANCE):
+        raise IdentificationError(f"no gains reach the tip {target} m: {found.message}")
+    return float(found.x[0]), float(found.x[1])

@@ -438,7 +438,9 @@ def run_validation(config: Config, workspace_path: str | Path, out_dir: str | Pa
         if config.fem.identify.enabled and problem is not None:
             from pipelines.validate_probes import run_identification
 
-            identified = run_identification(config, problem, points)
+            identified = run_identification(
+                config, problem, points, np.array([s.tip_displacement for s in solutions]),
+                np.array([s.converged for s in solutions]))
     dataset = _dataset(config, geometry, points, rods, solutions, half, mesh, solver_name)
     dataset.attrs["fem_chains"] = len(chains)
     axes = grid_axes(config)
@@ -746,28 +748,48 @@ def _solve_chains(config, geometry, mesh, points, out_dir: Path, records: _Recor
     return solutions, names[0] if names else config.fem.linear_solver, problem
 
 
+def _rod_tip_variables(out: xr.Dataset, prefix: str, label: str, tips: list,
+                       length: float) -> None:
+    """Add ``{prefix}_rod_u[xyz]``, ``{prefix}_tip_error`` [m] and
+    ``{prefix}_tip_error_percent_length`` [%] of a rod's ``tips`` (NaN: none, or not
+    converged) against the FEM of ``out``."""
+    n = out.sizes["point"]
+    shown = np.array([t.displacement if t.converged else np.full(3, np.nan) for t in tips]
+                     ) if tips else np.full((n, 3), np.nan)
+    fem = np.column_stack([out[f"fem_u{a}"].values for a in "xyz"])
+    error = np.linalg.norm(fem - shown, axis=1)
+    for k, axis in enumerate("xyz"):
+        out[f"{prefix}_rod_u{axis}"] = ("point", shown[:, k], {
+            "long_name": f"{label}: tip {axis} displacement", "units": "m"})
+    out[f"{prefix}_tip_error"] = ("point", error, {
+        "long_name": f"norm of FEM minus {label} tip displacement", "units": "m"})
+    out[f"{prefix}_tip_error_percent_length"] = ("point", 100.0 * error / length, {
+        "long_name": f"{label}: tip error in percent of the module length", "units": "%"})
+
+
 def _with_identified(dataset: xr.Dataset, run, length: float, config: Config) -> xr.Dataset:
     """``dataset`` with the FEM-identified rod (:mod:`pipelines.validate_probes`) added: its
-    tip displacements and error at every point, its values, probes and the FEM's responses."""
+    tip displacements and error at every point, its values, probes and the FEM's responses;
+    then the same for that rod with the FEM's gain law, with the law and its nodes."""
     import dataclasses as dc
 
     from pipelines.identify import geometric_parameters
 
-    n = dataset.sizes["point"]
-    nan3 = np.full((n, 3), np.nan)
-    shown = np.array([t.displacement if t.converged else np.full(3, np.nan) for t in run.tips]
-                     ) if run.tips else nan3
-    fem = np.column_stack([dataset[f"fem_u{a}"].values for a in "xyz"])
-    error = np.linalg.norm(fem - shown, axis=1)
     out = dataset.copy()
-    for k, axis in enumerate("xyz"):
-        out[f"identified_rod_u{axis}"] = ("point", shown[:, k], {
-            "long_name": f"FEM-identified rod: tip {axis} displacement", "units": "m"})
-    out["identified_tip_error"] = ("point", error, {
-        "long_name": "norm of FEM minus FEM-identified rod tip displacement", "units": "m"})
-    out["identified_tip_error_percent_length"] = ("point", 100.0 * error / length, {
-        "long_name": "FEM-identified rod: tip error in percent of the module length",
-        "units": "%"})
+    _rod_tip_variables(out, "identified", "FEM-identified rod", run.tips, length)
+    _rod_tip_variables(out, "gain_law", "FEM-identified rod with the FEM's gain law",
+                       run.law_tips, length)
+    nodes = np.zeros(out.sizes["point"], dtype=np.int8) if run.law_nodes is None \
+        else run.law_nodes.astype(np.int8)
+    out["gain_law_node"] = ("point", nodes, {
+        "long_name": "1 where this point (Fe = 0, Fc > 0) set a node of the gain law: the rod "
+                     "matches the FEM there by construction", "units": "1"})
+    gains = np.array([run.law.at(float(fc)) for fc in out["Fc"].values]) \
+        if run.law is not None else np.full((out.sizes["point"], 2), np.nan)
+    for k, name in enumerate(("bending_gain", "axial_gain")):
+        out[f"gain_law_{name}"] = ("point", gains[:, k], {
+            "long_name": f"the gain law's {name.replace('_', ' ')} at this point's Fc",
+            "units": "1"})
     parameters = None if run.identified is None else run.identified.parameters
     out.attrs.update({
         "identified_rod": json.dumps({} if parameters is None else parameters.with_units()),
@@ -787,6 +809,12 @@ def _with_identified(dataset: xr.Dataset, run, length: float, config: Config) ->
         "identification_failure": run.failure,
         "identified_rod_note": "a uniform rod (moment+axial actuation) whose small-load tip "
         "responses equal the FEM's (pipelines.identify); the validation points are not used",
+        "gain_law": json.dumps({} if run.law is None else run.law.with_units()),
+        "gain_law_failure": run.failure or run.law_failure,
+        "gain_law_note": "the identified rod with gains that vary with Fc: at each node the "
+        "gains with which it reaches the FEM tip under that chamber force alone (Fe = 0), the "
+        "small-load gains at Fc = 0, linear in between, held beyond the last node "
+        "(pipelines.identify.GainLaw); gain_law_node marks the points that set a node",
     })
     return out
 

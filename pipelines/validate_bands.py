@@ -90,7 +90,7 @@ def variants(config: Config) -> list[Variant]:
 
 
 def _run_variant(config: Config, points: np.ndarray, rods, out_dir: Path) -> dict[str, np.ndarray]:
-    """The FEM of one variant at ``points``: its tips and both rods' errors [% of L]."""
+    """The FEM of one variant at ``points``: its tips and each rod's error [% of L]."""
     from pipelines.meshcache import study_mesh
     from pipelines.validate import (
         _solve_points,
@@ -110,16 +110,17 @@ def _run_variant(config: Config, points: np.ndarray, rods, out_dir: Path) -> dic
     converged = np.array([s.converged for s in solutions])
     out = {"fem_u": fem, "converged": converged,
            "error": 100.0 * np.linalg.norm(fem - rod, axis=1) / geometry.length,
-           "identified_error": np.full(len(points), np.nan)}
+           "identified_error": np.full(len(points), np.nan),
+           "gain_law_error": np.full(len(points), np.nan)}
     if config.fem.identify.enabled and problem is not None:
         from pipelines.validate_probes import run_identification
 
-        run = run_identification(config, problem, points)
-        if run.tips:
-            shown = np.array([t.displacement if t.converged else np.full(3, np.nan)
-                              for t in run.tips])
-            out["identified_error"] = 100.0 * np.linalg.norm(fem - shown, axis=1) / \
-                geometry.length
+        run = run_identification(config, problem, points, fem, converged)
+        for key, tips in (("identified_error", run.tips), ("gain_law_error", run.law_tips)):
+            if tips:
+                shown = np.array([t.displacement if t.converged else np.full(3, np.nan)
+                                  for t in tips])
+                out[key] = 100.0 * np.linalg.norm(fem - shown, axis=1) / geometry.length
     return out
 
 
@@ -141,7 +142,9 @@ def with_bands(dataset: xr.Dataset, config: Config, points: np.ndarray, rods,
     ok = np.array([r["converged"] for r in runs])
     for name, key, long_name in (
             ("tip_error_percent_length", "error", "geometry-derived rod"),
-            ("identified_tip_error_percent_length", "identified_error", "FEM-identified rod")):
+            ("identified_tip_error_percent_length", "identified_error", "FEM-identified rod"),
+            ("gain_law_tip_error_percent_length", "gain_law_error",
+             "FEM-identified rod with the FEM's gain law")):
         if name not in out:
             continue
         values = np.where(ok, np.array([r[key] for r in runs]), np.nan)

@@ -1,14 +1,21 @@
 """The FEM side of the identified rod: four small-load FEM solves and their tip responses.
 
-``run_identification(config, problem, points)`` solves the probes of :mod:`pipelines.identify`
-on the validation's FEM problem (same mesh, materials and linear solver), identifies the rod
-and solves it at the validation points, none of which is used for the identification. The
-probes start from the gravity-only state (zero when there is no gravity). Not checkpointed: a
-resumed validation solves them again (each a few Newton iterations).
+``run_identification(config, problem, points, fem_tips, converged)`` solves the probes of
+:mod:`pipelines.identify` on the validation's FEM problem (same mesh, materials and linear
+solver), identifies the rod and solves it at the validation points, none of which is used for
+the identification. The probes start from the gravity-only state (zero when there is no
+gravity). Not checkpointed: a resumed validation solves them again (each a few Newton
+iterations).
+
+It then gives the identified rod a :class:`~pipelines.identify.GainLaw`: a node at every
+converged validation point with a chamber force and no tip load (Fe = 0, Fc > 0), whose FEM
+tip the rod reaches with the node's gains; the small-load gains at Fc = 0. The rod with those
+gains is solved at every point; at the points with a tip load it is a check that no node saw.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -17,10 +24,13 @@ import numpy as np
 from pipelines.config import Config
 from pipelines.errors import UserError
 from pipelines.identify import (
+    GainLaw,
     IdentificationError,
     Identified,
     Probes,
     Responses,
+    RodParameters,
+    fit_gains,
     identify,
     rod_config,
 )
@@ -109,7 +119,9 @@ def fem_responses(config: Config, problem, probes: Probes) -> tuple[Responses, i
 @dataclass
 class IdentifiedRun:
     """What the identification gives validate: the probes, the FEM's responses, the identified
-    rod and its tips at the points (``tips`` empty and ``failure`` set when it failed)."""
+    rod and its tips at the points (``tips`` empty and ``failure`` set when it failed), and the
+    same rod with the FEM's :class:`GainLaw` (``law_tips``; ``law_nodes`` marks the points that
+    set a node; ``law_failure`` says why there is none)."""
 
     probes: Probes
     responses: Responses | None = None
@@ -118,12 +130,86 @@ class IdentifiedRun:
     newton_iterations: int = 0
     wall_time: float = 0.0
     failure: str = ""
+    law: GainLaw | None = None
+    law_tips: list = field(default_factory=list)
+    law_nodes: np.ndarray | None = None
+    law_failure: str = ""
 
 
-def run_identification(config: Config, problem, points: np.ndarray) -> IdentifiedRun:
-    """Probe the FEM, identify the rod, solve it at ``points`` (N, shape (n, 2)).
+def with_gains(parameters: RodParameters, gains: tuple[float, float]) -> RodParameters:
+    """``parameters`` with ``(bending_gain, axial_gain)`` replaced."""
+    return dataclasses.replace(parameters, bending_gain=gains[0], axial_gain=gains[1])
 
-    A probe that fails or responses that admit no rod are recorded in ``failure``, not raised.
+
+def gain_law(config: Config, parameters: RodParameters, points: np.ndarray,
+             fem_tips: np.ndarray, converged: np.ndarray) -> tuple[GainLaw, np.ndarray]:
+    """The FEM's gain law for the rod ``parameters`` (module docstring) and the node mask.
+
+    Parameters
+    ----------
+    config : Config
+        The study (the rod's solver, length, loads).
+    parameters : RodParameters
+        The identified rod; its gains are the law's at Fc = 0.
+    points : numpy.ndarray
+        (n, 2) validation points (Fe, Fc) [N].
+    fem_tips : numpy.ndarray
+        (n, 3) FEM tip displacements [m].
+    converged : numpy.ndarray
+        (n,) whether each FEM point reached full load.
+
+    Returns
+    -------
+    tuple
+        ``(GainLaw, nodes)``: ``nodes[k]`` is True where point k set a node.
+
+    Raises
+    ------
+    IdentificationError
+        The rod cannot reach a node's FEM tip.
+    """
+    from pipelines.validate import solved_rod_tips
+
+    nodes = (points[:, 0] == 0.0) & (points[:, 1] > 0.0) & np.asarray(converged, dtype=bool)
+    forces, bending, axial = [0.0], [parameters.bending_gain], [parameters.axial_gain]
+    used = np.zeros(len(points), dtype=bool)
+    for k in sorted(np.flatnonzero(nodes), key=lambda k: points[k, 1]):
+        force = float(points[k, 1])
+        if force == forces[-1]:
+            continue  # the same load twice: the first one sets the node
+
+        def displacement(bending_gain: float, axial_gain: float, force: float = force):
+            rod = rod_config(config, with_gains(parameters, (bending_gain, axial_gain)))
+            tip = solved_rod_tips(rod, np.array([[0.0, force]]))[0]
+            if not tip.converged:
+                raise IdentificationError(f"the rod at Fc = {force:g} N did not converge")
+            return np.array([tip.displacement @ D1, tip.displacement @ D3])
+
+        gains = fit_gains(displacement, np.array([fem_tips[k] @ D1, fem_tips[k] @ D3]),
+                          (bending[-1], axial[-1]), config.robot.length)
+        forces.append(force)
+        bending.append(gains[0])
+        axial.append(gains[1])
+        used[k] = True
+    return GainLaw(tuple(forces), tuple(bending), tuple(axial)), used
+
+
+def law_tips(config: Config, parameters: RodParameters, law: GainLaw,
+             points: np.ndarray) -> list:
+    """The rod ``parameters`` at each point, with the law's gains at that point's Fc."""
+    from pipelines.validate import solved_rod_tips
+
+    return [solved_rod_tips(rod_config(config, with_gains(parameters, law.at(float(fc)))),
+                            np.array([[fe, fc]]))[0] for fe, fc in points]
+
+
+def run_identification(config: Config, problem, points: np.ndarray, fem_tips: np.ndarray,
+                       converged: np.ndarray) -> IdentifiedRun:
+    """Probe the FEM, identify the rod, solve it at ``points`` (N, shape (n, 2)); then fit the
+    gain law to the FEM tips ``fem_tips`` (n, 3) [m] where ``converged`` and solve that rod.
+
+    A probe that fails or responses that admit no rod are recorded in ``failure``, a law that
+    cannot be fitted in ``law_failure``; neither is raised.
     """
     from pipelines.validate import solved_rod_tips
 
@@ -142,4 +228,16 @@ def run_identification(config: Config, problem, points: np.ndarray) -> Identifie
           f"kGA {values.shear:.4g} N, gains {values.bending_gain:.4g} (bending) "
           f"{values.axial_gain:.4g} (axial); {run.newton_iterations} FEM iterations, "
           f"{run.wall_time:.1f} s", flush=True)
+    try:
+        run.law, run.law_nodes = gain_law(config, values, points, fem_tips, converged)
+        run.law_tips = law_tips(config, values, run.law, points)
+    except (IdentificationError, UserError, ValueError, RuntimeError, ArithmeticError) as error:
+        run.law, run.law_failure = None, f"{type(error).__name__}: {error}"
+        print(f"validate: the gain law failed: {run.law_failure}")
+        return run
+    law = run.law
+    print("validate: gain law " + ", ".join(
+        f"Fc {f:g} N: {b:.4g} / {a:.4g}" for f, b, a in
+        zip(law.chamber_force, law.bending_gain, law.axial_gain, strict=True))
+        + " (bending / axial)", flush=True)
     return run

@@ -454,7 +454,7 @@ def _fit(data: RunData) -> dict[str, Any] | None:
 
 
 IDENTIFIED_ATTRS = ("identified_rod", "geometric_rod", "identification_probes",
-                    "identification_responses")
+                    "identification_responses", "gain_law")
 """validation.nc attributes (JSON) shown in tables of their own."""
 
 
@@ -473,14 +473,24 @@ def _identified_rows(val: Any) -> list[dict[str, Any]]:
             for name, entry in identified.items()]
 
 
+def _gain_law_rows(val: Any) -> list[dict[str, Any]]:
+    """The gain law's nodes: chamber force [N] and the two gains ([] when absent)."""
+    law = _json_attr(val, "gain_law")
+    if not law:
+        return []
+    return [{"Fc": fc, "bending": b, "axial": a} for fc, b, a in zip(
+        law["chamber_force"]["value"], law["bending_gain"]["value"], law["axial_gain"]["value"],
+        strict=True)]
+
+
 def _band_rows(val: Any) -> list[dict[str, Any]]:
     """Per point, each rod's tip error [% of L] and its spread over the bands' variants."""
     rows = []
-    for name in ("tip_error_percent_length", "identified_tip_error_percent_length"):
+    for rod, name in figures.ROD_ERRORS.items():
         if f"{name}_low" not in val:
             continue
         for p in range(val.sizes["point"]):
-            rows.append({"rod": "identified" if name.startswith("identified") else "geometric",
+            rows.append({"rod": rod,
                          "Fe": float(val["Fe"].values[p]), "Fc": float(val["Fc"].values[p]),
                          "value": float(val[name].values[p]),
                          "low": float(val[f"{name}_low"].values[p]),
@@ -528,6 +538,7 @@ def _validation(data: RunData) -> dict[str, Any] | None:
             if k not in ("config", "vtu_files", "fem_geometry", *IDENTIFIED_ATTRS)
         ],
         "identified": _identified_rows(val),
+        "gain_law": _gain_law_rows(val),
         "bands": _band_rows(val),
         "half_model": bool(int(val.attrs.get("half_model", 0))),
         "cause": findings.fem_cause(data),
@@ -842,10 +853,11 @@ def _figures(
             and figures.grid_shape(data.validation) is None,  # a map run has the map
             "validation_rods",
             "Geometry-derived and FEM-identified rod vs FEM",
-            "Tip error in % of L of the study's rod (geometry-derived section) and of the rod "
-            "identified from four small-load FEM solves (none of them a validation point), at "
-            "each point; error bars: the spread over the uncertain FEM inputs ([fem.bands]) "
-            "when validation.nc has it.",
+            "Tip error in % of L of the study's rod (geometry-derived section), of the rod "
+            "identified from four small-load FEM solves (none of them a validation point) and "
+            "of that rod with the FEM's gain law (gains that grow with Fc, set at the points "
+            "with Fe = 0: zero error there by construction), at each point; error bars: the "
+            "spread over the uncertain FEM inputs ([fem.bands]) when validation.nc has it.",
             figures.validation_rods,
         ),
         (

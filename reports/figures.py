@@ -787,7 +787,8 @@ MAP_LABELS = 80
 
 #: The rods compared with the FEM: validation.nc variable of each rod's tip error [% of L].
 ROD_ERRORS = {"geometry-derived rod": "tip_error_percent_length",
-              "FEM-identified rod": "identified_tip_error_percent_length"}
+              "FEM-identified rod": "identified_tip_error_percent_length",
+              "identified rod, FEM gain law": "gain_law_tip_error_percent_length"}
 
 
 def _validation_grid_map(data: RunData) -> Figure:
@@ -835,7 +836,7 @@ def validation_rods(data: RunData) -> Figure:
                                                            strict=True)]
     rods = {label: name for label, name in ROD_ERRORS.items() if name in val}
     width = 0.8 / len(rods)
-    colours = (PALETTE["blue"], PALETTE["orange"])
+    colours = (PALETTE["blue"], PALETTE["orange"], PALETTE["green"])
     with matplotlib.rc_context(FONT):
         fig = _figure(max(4.8, 0.45 * n * len(rods) + 1.5), 3.6)
         ax = fig.add_subplot()
@@ -849,6 +850,11 @@ def validation_rods(data: RunData) -> Figure:
                 bars = np.vstack([np.clip(values - low, 0, None), np.clip(high - values, 0, None)])
             ax.bar(x, values, width, color=colour, label=label, yerr=bars, capsize=3,
                    error_kw={"elinewidth": 1.0})
+            if name == "gain_law_tip_error_percent_length" and "gain_law_node" in val:
+                for k in np.flatnonzero(val["gain_law_node"].values == 1):
+                    ax.annotate("node", (x[k], 0.0), xytext=(0, 3), textcoords="offset points",
+                                ha="center", va="bottom", fontsize=7, color=colour,
+                                rotation=90)
         ax.axhline(1.0, color="0.4", lw=0.8, ls="--", label="1 % of L")
         ax.set_xticks(np.arange(n), labels, rotation=45 if n > 6 else 0, ha="right"
                       if n > 6 else "center")

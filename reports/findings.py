@@ -629,6 +629,12 @@ def fem_finding(data: RunData, cause: dict[str, Any] | None) -> Finding | None:
         ident = ident[np.isfinite(ident)]
         if ident.size:
             meaning += f" A rod identified from the FEM: at most {num(ident.max(), 2)} % of L."
+    if "gain_law_tip_error_percent_length" in val and "gain_law_node" in val:
+        law = val["gain_law_tip_error_percent_length"].values.astype(float)
+        law = law[(val["gain_law_node"].values == 0) & np.isfinite(law)]
+        if law.size:
+            meaning += (f" That rod with the FEM's gain law: at most {num(law.max(), 2)} % of L "
+                        "at the points that set none of its gains.")
     meaning += _band_sentence(val)
     return Finding("Rod vs FEM", headline, meaning, "#validation", bad=conv < n)
 

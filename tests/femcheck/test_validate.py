@@ -392,6 +392,26 @@ def test_the_identified_rod_stretches_as_the_fem_under_a_pure_tip_load(identifie
     assert float(at.identified_tip_error) < 0.01 * abs(float(at.fem_uz))
 
 
+@pytest.mark.slow
+def test_the_gain_law_rod_meets_the_fem_at_its_node_and_is_the_identified_rod_at_fc_0(
+        identified_validation):
+    validation = identified_validation
+    assert validation.attrs["gain_law_failure"] == ""
+    law = json.loads(validation.attrs["gain_law"])
+    fe, fc = validation.Fe.values, validation.Fc.values
+    node = (fe == 0) & (fc > 0)  # (0, 0.3) N: the one point with a chamber force alone
+    assert validation.gain_law_node.values.astype(bool).tolist() == node.tolist()
+    assert law["chamber_force"]["value"] == [0.0, 0.3]
+    # the node's gains put the rod's tip on the FEM's, to the fit's 1e-9 L per component
+    assert float(validation.gain_law_tip_error_percent_length[node][0]) < 2e-7
+    # at Fc = 0 the law's gains are the small-load ones: the identified rod itself
+    unloaded = fc == 0
+    np.testing.assert_array_equal(validation.gain_law_tip_error.values[unloaded],
+                                  validation.identified_tip_error.values[unloaded])
+    assert validation.gain_law_bending_gain.values[unloaded][0] == pytest.approx(
+        json.loads(validation.attrs["identified_rod"])["bending_gain"]["value"], rel=1e-15)
+
+
 def test_a_grid_stride_takes_every_ith_value_and_always_the_last():
     config = parse_config({"fem": {"points": {"stride": [4, 5]}}})  # Fe 0..6 / 0.5, Fc 0..10
     fe, fc = grid_axes(config)
@@ -453,6 +473,22 @@ def test_bands_spread_the_tip_error_over_the_uncertain_inputs(validation, run_di
             min=nominal))
         # the hoop fibres change the FEM: each variant's tip differs from the nominal one
         assert np.all(np.abs(banded.band_fem_ux.values - banded.fem_ux.values) > 1e-9)
+
+
+@pytest.mark.slow
+def test_each_band_variant_fits_its_own_gain_law(run_dir, tmp_path):
+    config = small_config(points=[[0.0, 0.3], [0.2, 0.3]], write_vtu=False,
+                          bands={"enabled": True, "design": "one-at-a-time",
+                                 "inputs": {"fem.hoop_modulus": [1e7, 5e7]}, "mesh_sizes": []})
+    path = run_validation(config, run_dir / "workspace.nc", tmp_path)
+    with xr.open_dataset(path) as banded:
+        band = banded.band_gain_law_tip_error_percent_length.values  # (variant, point)
+        # (0, 0.3) N is every variant's node: matched to the fit's 1e-9 L by its own law
+        assert band.shape == (2, 2) and np.all(band[:, 0] < 2e-7)
+        assert np.all(np.isfinite(band[:, 1])) and np.all(band[:, 1] > 1e-6)
+        nominal = float(banded.gain_law_tip_error_percent_length.values[1])
+        assert banded.gain_law_tip_error_percent_length_high.values[1] == max(
+            nominal, band[:, 1].max())
 
 
 def test_a_points_value_of_another_kind_is_refused_in_one_line():

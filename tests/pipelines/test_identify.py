@@ -13,17 +13,21 @@ import pytest
 
 from pipelines.config import default_config, parse_config
 from pipelines.identify import (
+    GainLaw,
     IdentificationError,
     Probes,
     Responses,
     RodParameters,
     beam_parameters,
+    fit_gains,
     geometric_parameters,
     identify,
     rod_config,
     rod_responses,
 )
 from pipelines.model import build_rod
+from pipelines.validate import solved_rod_tips
+from pipelines.validate_probes import D1, D3, gain_law, law_tips, with_gains
 from rodsim import Loads, solve
 from rodsim.static import SolverSettings
 
@@ -107,3 +111,55 @@ def test_both_rod_solvers_apply_the_gains():
     np.testing.assert_allclose(shooting, solve(rod, loads, settings=DISCRETE).tip, atol=1e-6)
     ideal = build_rod(parse_config({"robot": {"actuation": "moment+axial"}}))
     assert np.linalg.norm(shooting - solve(ideal, loads).tip) > 1e-3
+
+
+#: An identified rod (values of the default module's, rounded) and a gain law that grows with Fc.
+ROD = RodParameters(axial=285.0, bending=0.025, shear=16.0, bending_gain=1.2, axial_gain=1.0)
+LAW = GainLaw(chamber_force=(0.0, 10.0), bending_gain=(1.2, 1.6), axial_gain=(1.0, 1.5))
+
+
+def test_a_gain_law_interpolates_linearly_and_holds_its_end_values():
+    assert LAW.at(0.0) == (1.2, 1.0) and LAW.at(10.0) == (1.6, 1.5)
+    assert LAW.at(2.5) == pytest.approx((1.3, 1.125), rel=1e-15)
+    assert LAW.at(-1.0) == (1.2, 1.0) and LAW.at(12.0) == (1.6, 1.5)
+
+
+def test_a_rod_s_own_tip_under_a_chamber_force_gives_its_gains_back():
+    config = default_config()
+    truth = (1.3, 1.1)
+    tip = solved_rod_tips(rod_config(config, with_gains(ROD, truth)), np.array([[0.0, 5.0]]))[0]
+
+    def displacement(bending_gain, axial_gain):
+        rod = rod_config(config, with_gains(ROD, (bending_gain, axial_gain)))
+        moved = solved_rod_tips(rod, np.array([[0.0, 5.0]]))[0].displacement
+        return np.array([moved @ D1, moved @ D3])
+
+    found = fit_gains(displacement, np.array([tip.displacement @ D1, tip.displacement @ D3]),
+                      (1.0, 1.0), config.robot.length)
+    # the tip is matched to 1e-9 L; d tip / d gain ~ 0.02-0.04 m: the gains to ~1e-8
+    assert found == pytest.approx(truth, rel=1e-6)
+
+
+def test_a_rod_that_follows_a_linear_gain_law_is_reproduced_from_its_pure_pressure_tip():
+    # "FEM" tips made by the rod itself with LAW's gains at each point's Fc: the law fitted at
+    # the one pure-pressure point (0, 10) N and the small-load gains at 0 is LAW again, so
+    # the held-out points with a tip load, (6, 10) and (3, 5) N, come back to the fit's 1e-9 L
+    config = default_config()
+    points = np.array([[0.0, 0.0], [6.0, 0.0], [0.0, 10.0], [6.0, 10.0], [3.0, 5.0]])
+    made = law_tips(config, ROD, LAW, points)
+    fem = np.array([t.displacement for t in made])
+    law, nodes = gain_law(config, ROD, points, fem, np.ones(len(points), dtype=bool))
+    assert nodes.tolist() == [False, False, True, False, False]
+    assert law.chamber_force == (0.0, 10.0)
+    np.testing.assert_allclose(law.bending_gain, LAW.bending_gain, rtol=1e-6)
+    np.testing.assert_allclose(law.axial_gain, LAW.axial_gain, rtol=1e-6)
+    again = np.array([t.displacement for t in law_tips(config, ROD, law, points)])
+    assert np.abs(again - fem).max() < 1e-8 * config.robot.length
+
+
+def test_a_point_that_did_not_converge_sets_no_node():
+    config = default_config()
+    points = np.array([[0.0, 0.0], [0.0, 10.0]])
+    law, nodes = gain_law(config, ROD, points, np.zeros((2, 3)), np.array([True, False]))
+    assert law == GainLaw((0.0,), (ROD.bending_gain,), (ROD.axial_gain,))
+    assert not nodes.any()

@@ -74,3 +74,33 @@ def test_the_page_has_the_identified_rod_the_bands_and_their_spread(mapped_run: 
     assert "<td>1.5</td>" in text  # identified EI over the geometry-derived one
     assert "spread over the uncertain FEM inputs" in text
     assert "error spans 1.5–4.5 % of L" in text  # the worst point's (3 %) band
+
+
+@pytest.fixture(scope="module")
+def gain_law_run(mapped_run: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The mapped run with the rod of the FEM's gain law: its node at (Fe, Fc) = (0, max) has
+    the largest error (a node is matched by construction in a real run; here it tells the
+    finding's held-out maximum from the map's)."""
+    run = make_run(tmp_path_factory.mktemp("gain_law") / "run")
+    with xr.open_dataset(mapped_run / "validation.nc") as ds:
+        val = ds.load()
+    val["gain_law_tip_error_percent_length"] = ("point", np.array([0.0, 0.9, 0.5, 0.25]),
+                                                {"units": "%"})
+    val["gain_law_node"] = ("point", np.array([0, 1, 0, 0], dtype=np.int8), {"units": "1"})
+    fc = float(val["Fc"].values.max())
+    val.attrs["gain_law"] = json.dumps({"chamber_force": {"value": [0.0, fc], "units": "N"},
+                                        "bending_gain": {"value": [1.25, 1.625], "units": "1"},
+                                        "axial_gain": {"value": [1.125, 1.5], "units": "1"}})
+    val.to_netcdf(run / "validation.nc")
+    return run
+
+
+def test_a_gain_law_run_maps_the_third_rod_and_lists_the_law_s_nodes(gain_law_run: Path) -> None:
+    fig = validation_map(load_run(gain_law_run))
+    maps = [ax for ax in fig.axes if ax.collections and ax.get_label() != "<colorbar>"]
+    assert maps[-1].get_title() == "identified rod, FEM gain law: max 0.9 % of L"
+    text = _text(quick_report(gain_law_run))
+    assert "The FEM's gain law" in text
+    assert "<td>1.625</td><td>1.5</td>" in text  # the node at the largest Fc
+    # the finding names the worst held-out point (0.5 %), not the node (0.9 %)
+    assert "gain law: at most 0.5 % of L at the points that set none of its gains" in text
