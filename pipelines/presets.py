@@ -4,7 +4,8 @@ A preset is a TOML file ``pipelines/presets/NAME.toml`` in the config schema tha
 what differs from ``pipelines/default.toml``. ``--preset NAME`` on a command lays it over the
 default and the user's config file (if any) over it, key by key, exactly as a config file is
 laid over the default (:func:`pipelines.config.resolve`). ``paper`` holds the rod calibrated to
-the study's Tables 1-2 (``softreach calibrate``; the command is in its header and the README).
+the study's Tables 1-2 (``softreach calibrate``; the command is in its header and the README);
+``fine-mesh`` the FEM on the coarsest mesh within 1 % of converged (its cost in its header).
 
 Public API (stable)
 -------------------
@@ -48,7 +49,7 @@ def preset_names() -> list[str]:
     Examples
     --------
     >>> preset_names()
-    ['paper']
+    ['fine-mesh', 'paper']
     """
     folder = resources.files("pipelines").joinpath(PRESET_FOLDER)
     return sorted(
@@ -71,7 +72,7 @@ def preset_toml(name: str) -> str:
     >>> preset_toml("nope")
     Traceback (most recent call last):
     ...
-    pipelines.errors.UserError: --preset = 'nope': one of ['paper']
+    pipelines.errors.UserError: --preset = 'nope': one of ['fine-mesh', 'paper']
     """
     names = preset_names()
     if name not in names:

@@ -783,7 +783,7 @@ def _with_identified(dataset: xr.Dataset, run, length: float, config: Config) ->
         else run.law_nodes.astype(np.int8)
     out["gain_law_node"] = ("point", nodes, {
         "long_name": "1 where this point (Fe = 0, Fc > 0) set a node of the gain law: the rod "
-                     "matches the FEM there by construction", "units": "1"})
+                     "matches the FEM's x and z there by construction", "units": "1"})
     gains = np.array([run.law.at(float(fc)) for fc in out["Fc"].values]) \
         if run.law is not None else np.full((out.sizes["point"], 2), np.nan)
     for k, name in enumerate(("bending_gain", "axial_gain")):

@@ -41,7 +41,7 @@ def test_a_config_file_overrides_the_preset_key_by_key(tmp_path):
 
 
 def test_every_shipped_preset_is_a_valid_config_and_is_package_data():
-    assert preset_names() == ["paper"]
+    assert preset_names() == ["fine-mesh", "paper"]
     for name in preset_names():
         parse_config(preset_data(name))
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())
@@ -73,3 +73,15 @@ def test_sweep_with_a_preset_stores_the_presets_robot(tmp_path, capsys):
     with xr.open_dataset(tmp_path / "run" / "workspace.nc") as workspace:
         bending = workspace.attrs["bending_stiffness"]
     assert bending == preset_data("paper")["robot"]["stiffness"]["bending"]
+
+
+def test_the_fine_mesh_preset_is_the_mesh_study_s_walls_h_2_and_edges_h_4():
+    # its header quotes the mesh study's (walls, edges) = (1.5, 0.75) mm row at h = 3 mm: the
+    # preset keeps h and the default's reinforcement, so only these two sizes may differ
+    config = load_config(None, preset="fine-mesh")
+    default = default_config()
+    assert config.fem.mesh_size == default.fem.mesh_size == 0.003
+    assert config.fem.chamber_mesh_size == default.fem.mesh_size / 2
+    assert config.fem.corner_mesh_size == default.fem.mesh_size / 4
+    assert config.fem.model_copy(update={"chamber_mesh_size": None,
+                                         "corner_mesh_size": None}) == default.fem
