@@ -748,16 +748,20 @@ def _solve_chains(config, geometry, mesh, points, out_dir: Path, records: _Recor
     return solutions, names[0] if names else config.fem.linear_solver, problem
 
 
+def rod_tip_errors(tips: list, fem: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A rod's tip displacements (n, 3) [m] (NaN where it did not converge, all NaN without
+    ``tips``) and their distances [m] from the FEM's ``fem`` (n, 3)."""
+    shown = np.array([t.displacement if t.converged else np.full(3, np.nan) for t in tips]
+                     ) if tips else np.full(fem.shape, np.nan)
+    return shown, np.linalg.norm(fem - shown, axis=1)
+
+
 def _rod_tip_variables(out: xr.Dataset, prefix: str, label: str, tips: list,
                        length: float) -> None:
     """Add ``{prefix}_rod_u[xyz]``, ``{prefix}_tip_error`` [m] and
-    ``{prefix}_tip_error_percent_length`` [%] of a rod's ``tips`` (NaN: none, or not
-    converged) against the FEM of ``out``."""
-    n = out.sizes["point"]
-    shown = np.array([t.displacement if t.converged else np.full(3, np.nan) for t in tips]
-                     ) if tips else np.full((n, 3), np.nan)
-    fem = np.column_stack([out[f"fem_u{a}"].values for a in "xyz"])
-    error = np.linalg.norm(fem - shown, axis=1)
+    ``{prefix}_tip_error_percent_length`` [%] of a rod's ``tips`` against the FEM of ``out``."""
+    shown, error = rod_tip_errors(
+        tips, np.column_stack([out[f"fem_u{a}"].values for a in "xyz"]))
     for k, axis in enumerate("xyz"):
         out[f"{prefix}_rod_u{axis}"] = ("point", shown[:, k], {
             "long_name": f"{label}: tip {axis} displacement", "units": "m"})

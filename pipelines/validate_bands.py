@@ -96,6 +96,7 @@ def _run_variant(config: Config, points: np.ndarray, rods, out_dir: Path) -> dic
         _solve_points,
         fem_geometry,
         half_model_applies,
+        rod_tip_errors,
         solve_chains,
     )
 
@@ -117,10 +118,7 @@ def _run_variant(config: Config, points: np.ndarray, rods, out_dir: Path) -> dic
 
         run = run_identification(config, problem, points, fem, converged)
         for key, tips in (("identified_error", run.tips), ("gain_law_error", run.law_tips)):
-            if tips:
-                shown = np.array([t.displacement if t.converged else np.full(3, np.nan)
-                                  for t in tips])
-                out[key] = 100.0 * np.linalg.norm(fem - shown, axis=1) / geometry.length
+            out[key] = 100.0 * rod_tip_errors(tips, fem)[1] / geometry.length
     return out
 
 
