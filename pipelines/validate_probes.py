@@ -40,6 +40,14 @@ from pipelines.identify import (
 D1 = np.array([1.0, 0.0, 0.0])
 D3 = np.array([0.0, 0.0, -1.0])
 
+#: Failures of the identification or of the gain law that validate records instead of raising.
+RECORDED = (IdentificationError, UserError, ValueError, RuntimeError, ArithmeticError)
+
+
+def in_plane(displacement: np.ndarray) -> np.ndarray:
+    """A tip displacement's components along d1 and d3 [m], shape (2,)."""
+    return np.array([displacement @ D1, displacement @ D3])
+
 
 def probe_loads(config: Config) -> Probes:
     """The probe loads [N]: ``[fem.identify] load_fraction`` of the sweep's largest |Fe| (axial
@@ -183,10 +191,10 @@ def gain_law(config: Config, parameters: RodParameters, points: np.ndarray,
             tip = solved_rod_tips(rod, np.array([[0.0, force]]))[0]
             if not tip.converged:
                 raise IdentificationError(f"the rod at Fc = {force:g} N did not converge")
-            return np.array([tip.displacement @ D1, tip.displacement @ D3])
+            return in_plane(tip.displacement)
 
-        gains = fit_gains(displacement, np.array([fem_tips[k] @ D1, fem_tips[k] @ D3]),
-                          (bending[-1], axial[-1]), config.robot.length)
+        gains = fit_gains(displacement, in_plane(fem_tips[k]), (bending[-1], axial[-1]),
+                          config.robot.length)
         forces.append(force)
         bending.append(gains[0])
         axial.append(gains[1])
@@ -219,7 +227,7 @@ def run_identification(config: Config, problem, points: np.ndarray, fem_tips: np
                                                                              run.probes)
         run.identified = identify(config, run.responses, run.probes)
         run.tips = solved_rod_tips(rod_config(config, run.identified.parameters), points)
-    except (IdentificationError, UserError, ValueError, RuntimeError, ArithmeticError) as error:
+    except RECORDED as error:
         run.failure = f"{type(error).__name__}: {error}"
         print(f"validate: rod identification failed: {run.failure}")
         return run
@@ -231,7 +239,7 @@ def run_identification(config: Config, problem, points: np.ndarray, fem_tips: np
     try:
         run.law, run.law_nodes = gain_law(config, values, points, fem_tips, converged)
         run.law_tips = law_tips(config, values, run.law, points)
-    except (IdentificationError, UserError, ValueError, RuntimeError, ArithmeticError) as error:
+    except RECORDED as error:
         run.law, run.law_failure = None, f"{type(error).__name__}: {error}"
         print(f"validate: the gain law failed: {run.law_failure}")
         return run

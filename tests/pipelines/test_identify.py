@@ -27,7 +27,7 @@ from pipelines.identify import (
 )
 from pipelines.model import build_rod
 from pipelines.validate import solved_rod_tips
-from pipelines.validate_probes import D1, D3, gain_law, law_tips, with_gains
+from pipelines.validate_probes import gain_law, in_plane, law_tips, with_gains
 from rodsim import Loads, solve
 from rodsim.static import SolverSettings
 
@@ -131,11 +131,9 @@ def test_a_rod_s_own_tip_under_a_chamber_force_gives_its_gains_back():
 
     def displacement(bending_gain, axial_gain):
         rod = rod_config(config, with_gains(ROD, (bending_gain, axial_gain)))
-        moved = solved_rod_tips(rod, np.array([[0.0, 5.0]]))[0].displacement
-        return np.array([moved @ D1, moved @ D3])
+        return in_plane(solved_rod_tips(rod, np.array([[0.0, 5.0]]))[0].displacement)
 
-    found = fit_gains(displacement, np.array([tip.displacement @ D1, tip.displacement @ D3]),
-                      (1.0, 1.0), config.robot.length)
+    found = fit_gains(displacement, in_plane(tip.displacement), (1.0, 1.0), config.robot.length)
     # the tip is matched to 1e-9 L; d tip / d gain ~ 0.02-0.04 m: the gains to ~1e-8
     assert found == pytest.approx(truth, rel=1e-6)
 
