@@ -23,10 +23,10 @@ import time
 
 import numpy as np
 
-from pipelines.calibrate import calibrate, rms, start_values
-from pipelines.calibration_data import TipData, read_tip_data
+from pipelines.calibrate.data import TipData, read_tip_data
+from pipelines.calibrate.fit import calibrate, rms, start_values
 from pipelines.config import parse_config
-from pipelines.sweep import run_sweep
+from pipelines.sweep.solve import run_sweep
 
 NOISE = 1e-4  # m
 PAPER = ("bending", "axial", "actuation_gain")

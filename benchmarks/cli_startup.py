@@ -56,7 +56,7 @@ MODULES = (
     "distributed",
     "rodsim",
     "pipelines.config",
-    "pipelines.sweep",
+    "pipelines.sweep.solve",
     "pipelines.stages",
 )
 """Imports timed one by one (each in its own interpreter)."""
@@ -75,7 +75,7 @@ def timed(self):
     t = time.perf_counter(); _refresh(self); refresh[0] += time.perf_counter() - t
 base.BaseContext.refresh = timed
 t_numba = time.perf_counter()
-import pipelines.cli, pipelines.config, pipelines.stages, pipelines.sweep, rodsim
+import pipelines.cli, pipelines.config, pipelines.stages, pipelines.sweep.solve, rodsim
 t_imports = time.perf_counter()
 from pipelines import stages, sweep
 from pipelines.config import default_config

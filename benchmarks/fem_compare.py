@@ -35,7 +35,7 @@ import numpy as np
 from femcheck import FEMProblem, build_mesh, solve_point
 from femcheck.solver import mkl_threads
 from pipelines.config import default_config
-from pipelines.validate import chamber_pressures_at, fem_geometry, fem_material
+from pipelines.validate.stage import chamber_pressures_at, fem_geometry, fem_material
 
 h, solver, points = float(sys.argv[1]), sys.argv[2], json.loads(sys.argv[3])
 config = default_config()

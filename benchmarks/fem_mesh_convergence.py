@@ -48,7 +48,8 @@ import numpy as np
 from femcheck import FEMProblem, build_mesh, solve_point
 from femcheck.solver import mkl_threads
 from pipelines.config import Config, default_config, load_config
-from pipelines.validate import chamber_pressures_at, fem_geometry, fem_material
+from pipelines.validate.module import fem_geometry, fem_material
+from pipelines.validate.points import chamber_pressures_at
 
 
 def peak_memory_gb() -> float:

@@ -12,7 +12,7 @@ Usage::
 Prints DOFs, set-up, assembly and solve time per Newton iteration, iterations, load steps, wall
 time and peak memory (resident set, from ``getrusage``). Half model (the default loads act in
 the x-z plane); geometry, silicone, rings, hoop fibres and the Fc -> pressure conversion all come
-from the embedded default config (``pipelines/default.toml``) through ``pipelines.validate``.
+from the embedded default config (``pipelines/default.toml``) through ``pipelines.validate.stage``.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ import numpy as np
 from femcheck import FEMProblem, ModuleGeometry, build_mesh, solve_point
 from femcheck.solver import PardisoSolver, SuperLUSolver
 from pipelines.config import default_config
-from pipelines.validate import chamber_pressures_at, fem_geometry, fem_material
+from pipelines.validate.module import fem_geometry, fem_material
+from pipelines.validate.points import chamber_pressures_at
 
 CONFIG = default_config()
 DEFAULT_MESH_SIZE = CONFIG.fem.mesh_size

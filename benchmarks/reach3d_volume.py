@@ -4,7 +4,7 @@ For the default robot with ``actuation = "moment+axial"`` and chamber forces in 
 
 1. speed: one warm-started snake path through a 21 x 21 x 21 chamber grid (9261 cases) with
    ``rodsim.solve_path``, with and without the stability check (medians of ``--repeats``);
-2. the volume enclosed by the image of the box's faces (:mod:`pipelines.reach3d`) on grids of
+2. the volume enclosed by the image of the box's faces (:mod:`pipelines.sweep.reach3d`) on grids of
    n = 5, 9, 17, 33 points per chamber: the sequence, the observed order, the Richardson limit
    and the boundary check (sign of det J on every Kuhn tetrahedron, self-intersections);
 3. independent estimates: the Gauss-Legendre integral of ``|det J|`` over the force box with
@@ -28,7 +28,7 @@ from scipy.spatial import ConvexHull
 
 from pipelines.config import parse_config
 from pipelines.model import build_rod, load_family, solver_settings
-from pipelines.reach3d import (
+from pipelines.sweep.reach3d import (
     CM3,
     check_boundary,
     monte_carlo_volume,

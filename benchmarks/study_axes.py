@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 
 from pipelines.config import parse_config
-from pipelines.sweep import run_sweep
+from pipelines.sweep.solve import run_sweep
 
 AXIS = {"start": 0.0, "stop": 10.0, "step": 0.5}
 LENGTHS = [0.05 + 0.15 * k / 9 for k in range(10)]

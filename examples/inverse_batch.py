@@ -6,10 +6,10 @@ Run: ``.venv/bin/python examples/inverse_batch.py``
 import numpy as np
 
 from pipelines.config import default_config
-from pipelines.fit import fit_workspace
-from pipelines.inverse import invert_tip_x_batch
+from pipelines.fit.workspace import fit_workspace
+from pipelines.inverse.tip_x import invert_tip_x_batch
 from pipelines.model import rod_forward
-from pipelines.sweep import run_sweep
+from pipelines.sweep.solve import run_sweep
 
 config = default_config()
 workspace = run_sweep(config, show_progress=False)

@@ -9,7 +9,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from pipelines.config import load_config
-from pipelines.sweep import run_sweep
+from pipelines.sweep.solve import run_sweep
 
 config = load_config(Path(__file__).with_name("standing.toml"))
 workspace = run_sweep(config, show_progress=False)

@@ -1,8 +1,17 @@
-"""From a validated config to rodsim objects: the robot, its loads, its solver; p <-> Fc."""
+"""From a validated config to rodsim objects, and the loading protocol, once.
+
+The robot (:func:`build_rod`), its loads as a linear family (:func:`load_family`), the solver's
+settings, the one conversion between chamber force and pressure (:func:`chamber_pressure`),
+and the study's loading protocol: the state at a load case is the one reached quasi-statically
+from the unloaded, straight rod, pressurised first at Fe = 0 (:func:`pressurise`), then loaded
+in Fe at that chamber state (:func:`load_paths`). The sweep, the calibration, the validation's
+rods and the inverse all solve through these two functions.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -19,7 +28,9 @@ from rodsim import (
     SolverSettings,
     chamber_layout,
     frame_from_direction,
+    snake_order,
     solve_path,
+    solve_paths,
     tube_bundle,
 )
 
@@ -176,6 +187,125 @@ def solver_settings(config: Config) -> SolverSettings:
     return SolverSettings(**config.solver.model_dump())
 
 
+def pressurise(
+    rod: Rod,
+    family: LoadFamily,
+    chamber_values: np.ndarray,
+    *,
+    settings: SolverSettings,
+    grid_shape: tuple[int, ...] | None = None,
+) -> Solution:
+    """The first half of the loading protocol: the unloaded robot pressurised quasi-statically
+    from the straight rod through the chamber states ``chamber_values`` at Fe = 0.
+
+    Parameters
+    ----------
+    rod : Rod
+    family : LoadFamily
+        Parameters ``(Fe, chamber values...)``: Fe in N, then one column per chamber axis
+        (force in N or pressure in Pa, :func:`load_family`).
+    chamber_values : ndarray (m, k)
+        The chamber states, one row each.
+    settings : SolverSettings
+    grid_shape : tuple of int, optional
+        When the rows are a whole grid of the chamber axes (C order), its shape: they are
+        solved along a snake path through it (each state a neighbour of the last). Otherwise
+        in the order given.
+
+    Returns
+    -------
+    Solution
+        One case per row, in the order of the rows.
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> config = default_config()
+    >>> rod = build_rod(config)
+    >>> states = pressurise(rod, load_family(config, rod), np.array([[0.0], [5.0]]),
+    ...                     settings=solver_settings(config))
+    >>> states.converged.tolist(), np.round(states.tip[:, 0] * 1e3, 2).tolist()   # x, mm
+    ([True, True], [0.0, 22.01])
+    """
+    rows = np.asarray(chamber_values, dtype=float)
+    whole = grid_shape is not None and len(rows) == math.prod(grid_shape)
+    order = snake_order(grid_shape) if whole else np.arange(len(rows))
+    values = np.column_stack([np.zeros(len(rows)), rows[order]])
+    path = solve_path(rod, family, values, settings=settings)
+    return path[np.argsort(order)]
+
+
+def load_paths(
+    rod: Rod,
+    family: LoadFamily,
+    chamber_values: np.ndarray,
+    tip_loads: np.ndarray | Sequence[np.ndarray],
+    starts: Solution,
+    *,
+    settings: SolverSettings,
+) -> list[Solution]:
+    """The second half of the loading protocol: at each chamber state, the tip load raised
+    from 0 through its Fe values, starting from that state pressurised (:func:`pressurise`).
+
+    Parameters
+    ----------
+    rod, family
+        As for :func:`pressurise`.
+    chamber_values : ndarray (m, k)
+        The chamber states.
+    tip_loads : ndarray or sequence of ndarray
+        The Fe values [N] of every path (one array shared by all), or one array per path;
+        each in the order they are raised.
+    starts : Solution
+        The pressurised states, one per chamber state. A state that is not stable (not
+        converged, when stability is not checked) is no start: that path begins at the
+        unloaded rod.
+    settings : SolverSettings
+
+    Returns
+    -------
+    list of Solution
+        One path per chamber state, one case per Fe value. When every path has the single
+        tip load 0 and every start is usable, each path is its pressurised state itself.
+    """
+    rows = np.asarray(chamber_values, dtype=float)
+    shared = isinstance(tip_loads, np.ndarray)
+    loads = [np.asarray(tip_loads if shared else tip_loads[j], dtype=float)
+             for j in range(len(rows))]
+    usable = np.atleast_1d(starts.stable if settings.check_stability else starts.converged)
+    if all(f.tolist() == [0.0] for f in loads) and bool(np.all(usable)):
+        return [starts[j : j + 1] for j in range(len(starts))]
+    return solve_paths(
+        rod,
+        family,
+        [np.column_stack([f, np.tile(row, (len(f), 1))]) for f, row in zip(loads, rows,
+                                                                         strict=True)],
+        settings=settings,
+        starts=[starts[j] if usable[j] else None for j in range(len(starts))],
+    )
+
+
+def protocol_tip(config: Config, tip_load: float, chamber_force: float) -> Solution:
+    """The robot of ``config`` at tip load ``tip_load`` and chamber-1 force ``chamber_force``
+    [N], reached by the loading protocol on its own (pressurised to ``chamber_force``, then
+    loaded to ``tip_load``): a path of one case.
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> case = protocol_tip(default_config(), 3.0, 5.0)
+    >>> bool(case.converged[0]), np.round(case.tip[0] * 1e3, 2).tolist()   # mm
+    (True, [10.74, 0.0, -109.03])
+    """
+    rod = build_rod(config)
+    family = load_family(config, rod)
+    settings = solver_settings(config)
+    rows = np.array([[float(chamber_force)]])
+    starts = pressurise(rod, family, rows, settings=settings)
+    return load_paths(rod, family, rows, np.array([float(tip_load)]), starts,
+                      settings=settings)[0]
+
+
 Forward = Callable[[float, float], float]
 
 
@@ -194,29 +324,6 @@ def rod_forward(config: Config) -> Forward:
     """
     rod = build_rod(config)
     return solver_forward(rod, load_family(config, rod), settings=solver_settings(config))
-
-
-def rod_tip(config: Config, tip_load: float, chamber_force: float) -> np.ndarray:
-    """The rod's tip (x, y, z) [m] at tip load ``tip_load`` and chamber-1 force
-    ``chamber_force`` [N], reached from the unloaded rod as :func:`rod_forward` does.
-
-    Examples
-    --------
-    >>> from pipelines.config import default_config
-    >>> np.round(rod_tip(default_config(), 3.0, 5.0) * 1e3, 2).tolist()   # mm
-    [10.74, 0.0, -109.03]
-    """
-    rod = build_rod(config)
-    case = solve_path(
-        rod,
-        load_family(config, rod),
-        np.array([[0.0, chamber_force], [tip_load, chamber_force]]),
-        settings=solver_settings(config),
-    )[-1]
-    if not case.converged:
-        raise RuntimeError(f"rod solver did not converge at Fe = {tip_load:g} N, "
-                           f"Fc = {chamber_force:g} N ({case.message})")
-    return np.asarray(case.tip, dtype=float)
 
 
 def rest_tip_x(config: Config) -> float:

@@ -1,28 +1,51 @@
-"""Each stage of the study as one call: config or files in, result files out (atomically)."""
+"""Each stage as one call: its inputs read, its key, its work, its outputs written and recorded.
+
+A stage's work lives in its package (:mod:`pipelines.sweep`, :mod:`pipelines.validate`,
+:mod:`pipelines.fit`, :mod:`pipelines.calibrate`, :mod:`pipelines.simulate`) and takes data and
+returns data. Here each stage is keyed (:mod:`pipelines.files.keys`: its config sections and
+the digests of the files it reads), skipped when its key matches and its outputs are the files
+it wrote (:class:`pipelines.files.stagerecord.StageCache`, ``DIR/.cache/stages.json``), and its
+results are written, each file atomically: this module is the only place a stage's results
+are written. Every function here expects the run folder to be held
+(:func:`pipelines.files.runfolder.claim`); the CLI and :func:`pipelines.run.run_all` hold it.
+
+Each stage package is imported when its stage runs, not with this module: a command loads only
+what its own stage needs (the FEM's gmsh and scikit-fem, xarray and scipy cost seconds), so
+``softreach sweep`` starts in a fraction of a second.
+"""
 
 from __future__ import annotations
 
-import hashlib
-import json
-import shutil
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-from pipelines.atomic import atomic_path
 from pipelines.errors import UserError
-from pipelines.ncfile import Contents, write_netcdf
-from pipelines.version import __version__
+from pipelines.files.atomic import atomic_path, write_text
+from pipelines.files.keys import digest_key, stage_key
+from pipelines.files.meshcache import user_cache_dir
+from pipelines.files.names import (
+    CACHE_DIR,
+    COEFFICIENTS,
+    FIT,
+    REACH,
+    REPORT_DIR,
+    REPORT_INDEX,
+    TRAJECTORY,
+    VALIDATION,
+    WORKSPACE,
+)
+from pipelines.files.netcdf import Contents, write_netcdf
+from pipelines.files.records import RecordFolder
+from pipelines.files.runfolder import claim, digest
+from pipelines.files.stagerecord import StageCache
 
 if TYPE_CHECKING:  # xarray (pandas, dask) and the config (pydantic, numba) each load in about
     # a second: only the stages that need them import them, when they run
     import xarray as xr
 
+    from pipelines.calibrate.data import TipData
     from pipelines.config import Config
-
-WORKSPACE = "workspace.nc"
-VALIDATION = "validation.nc"
-FIT = "fit.json"
-REACH = "reach3d.json"
+    from pipelines.simulate.trajectory import SimulationCase
 
 
 def write_dataset(dataset: xr.Dataset | Contents, path: Path) -> Path:
@@ -36,39 +59,10 @@ def write_dataset(dataset: xr.Dataset | Contents, path: Path) -> Path:
     return path
 
 
-#: The config sections each stage's results depend on (the execution section is not among
-#: them: results do not depend on where or how the work was cut).
-STAGE_SECTIONS = {
-    "sweep": ("robot", "load", "sweep", "solver"),
-    "validate": ("robot", "load", "sweep", "solver", "fem"),
-}
-
-
-def stage_key(stage: str, config: Config) -> str:
-    """Hash of what a stage's results depend on: the softreach version and its config
-    sections (:data:`STAGE_SECTIONS`)."""
-    data = config.model_dump(mode="json")
-    parts = [__version__, stage, *(data[name] for name in STAGE_SECTIONS[stage])]
-    return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
-
-
-def sweep_stage(config: Config, out: Path, scheduler: str | None = None) -> Path:
-    """Solve the sweep grid and write ``out/workspace.nc``.
-
-    Solved blocks are kept in ``out/.cache/sweep-<key>/`` as they finish, so a killed sweep
-    resumes there; the folder goes once ``workspace.nc`` is written.
-    """
-    from pipelines.sweep import sweep_contents
-
-    checkpoint = out / ".cache" / f"sweep-{stage_key('sweep', config)[:16]}"
-    contents = sweep_contents(config, scheduler=scheduler, checkpoint=checkpoint)
-    if out / REACH in sweep_outputs(config, out):  # only then is xarray needed
-        reach_file(contents.to_dataset(), out)
-    else:
-        (out / REACH).unlink(missing_ok=True)  # a stale one, of another study
-    path = write_dataset(contents, out / WORKSPACE)
-    shutil.rmtree(checkpoint, ignore_errors=True)
-    return path
+def file_digests(*paths: Path) -> dict[str, Any]:
+    """The content digests of the files a stage reads, by name (absent files are left out):
+    they enter its key, so that a changed input reruns it."""
+    return {path.name: digest(path) for path in paths if path.is_file()}
 
 
 def sweep_outputs(config: Config, out: Path) -> list[Path]:
@@ -82,50 +76,37 @@ def sweep_outputs(config: Config, out: Path) -> list[Path]:
     return [out / WORKSPACE, *([out / REACH] if three else [])]
 
 
-def reach_file(dataset: xr.Dataset, out: Path) -> Path | None:
-    """For a study over Fe and three chambers, write ``out/reach3d.json``: the reachable
-    volume per tip load and its checks (:func:`pipelines.reach3d.reach_from_workspace`);
-    remove a stale one otherwise. Returns the file, or None."""
-    from pipelines.reach3d import reach_from_workspace
-
-    path = out / REACH
-    summary = reach_from_workspace(dataset)
-    if summary is None:
-        path.unlink(missing_ok=True)
-        return None
-    with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
-    return path
-
-
-def fit_stage(
-    workspace: Path,
-    out: Path,
-    *,
-    order: int | str,
-    max_order: int,
-    inputs: tuple[str, str] = ("Fe", "Fc"),
+def sweep_stage(
+    config: Config, out: Path, *, scheduler: str | None = None, cache: StageCache | None = None
 ) -> Path:
-    """Fit the surrogates of ``workspace`` over ``inputs`` (at every value of its other axes)
-    and write ``out/fit.json`` and ``coefficients.csv``."""
-    from pipelines.fit_files import write_fit
-    from pipelines.fit_groups import fit_study
-    from pipelines.study import study_block
+    """Solve the sweep grid and write ``out/workspace.nc`` (and ``reach3d.json`` for a study
+    over Fe and the three chambers), unless they are up to date.
 
-    if not workspace.is_file():
-        raise UserError("WORKSPACE", str(workspace), "an existing workspace.nc file")
-    import xarray as xr
+    Solved blocks are kept in ``out/.cache/sweep-<key>/`` as they finish, so a killed sweep
+    resumes there; the folder goes once ``workspace.nc`` is written.
+    """
+    key = stage_key("sweep", config)
 
-    with xr.open_dataset(workspace) as dataset:
-        result = fit_study(
-            dataset.load(), inputs=inputs, order=order, max_order=max_order,
-            source=str(workspace),
-        )
-        if "outputs" in result and result["inputs"] == ["Fe", "Fc"]:
-            # the study's Tables 1-2 are polynomials in (Fe, Fc) of one robot
-            result["study"] = study_block(dataset)
-    fit_json, _ = write_fit(result, out)
-    return fit_json
+    def work() -> None:
+        import json
+
+        from pipelines.sweep.reach3d import reach_from_workspace
+        from pipelines.sweep.solve import sweep_contents
+
+        records = RecordFolder(out / CACHE_DIR / f"sweep-{key[:16]}", "paths_", digits=5)
+        contents = sweep_contents(config, scheduler=scheduler, records=records)
+        summary = None
+        if out / REACH in sweep_outputs(config, out):  # only then is xarray needed
+            summary = reach_from_workspace(contents.to_dataset())
+        if summary is None:
+            (out / REACH).unlink(missing_ok=True)  # a stale one, of another study
+        else:
+            write_text(out / REACH, json.dumps(summary, indent=1, allow_nan=False) + "\n")
+        write_dataset(contents, out / WORKSPACE)
+        records.remove()
+
+    (cache or StageCache(out)).run("sweep", key, sweep_outputs(config, out), work)
+    return out / WORKSPACE
 
 
 def fem_checkable(config: Config) -> bool:
@@ -134,15 +115,21 @@ def fem_checkable(config: Config) -> bool:
     return list(config.sweep.axes()) == ["Fe", "Fc"]
 
 
-def validate_stage(config: Config, out: Path) -> Path:
-    """FEM check of the configured points against ``out/workspace.nc``; writes validation.nc.
+def validate_stage(
+    config: Config,
+    out: Path,
+    *,
+    workspace: Path | None = None,
+    cache: StageCache | None = None,
+) -> Path:
+    """FEM check of the configured points against the workspace (default
+    ``out/workspace.nc``); writes ``out/validation.nc`` (and ``out/fem/point_XX.vtu``), unless
+    it is up to date.
 
     Finished points are kept in ``out/.cache/validate-<key>/`` until the stage ends, so a rerun
     after a kill solves only the rest.
     """
-    from pipelines.validate import run_validation, validation_key
-
-    workspace = out / WORKSPACE
+    workspace = out / WORKSPACE if workspace is None else workspace
     if not workspace.is_file():
         raise UserError(
             "--out", str(out), f"a run folder with {WORKSPACE} (run `softreach sweep` first)"
@@ -152,14 +139,85 @@ def validate_stage(config: Config, out: Path) -> Path:
             "sweep", list(config.sweep.axes()), "the axes Fe and Fc only: the FEM check "
             "compares one robot's tip at points of (Fe, Fc)"
         )
-    checkpoint = out / ".cache" / f"validate-{validation_key(config)}"
-    return run_validation(config, workspace, out, checkpoint_dir=checkpoint)
+    key = stage_key("validate", config)
+
+    def work() -> None:
+        import xarray as xr
+
+        from pipelines.validate.stage import run_validation
+
+        records = RecordFolder(out / CACHE_DIR / f"validate-{key}", "point_", digits=2)
+        with xr.open_dataset(workspace) as stored:
+            swept = stored.load()
+        dataset = run_validation(config, swept, out, records_folder=records.folder)
+        write_dataset(dataset, out / VALIDATION)
+        records.remove()
+
+    (cache or StageCache(out)).run(
+        "validate", digest_key("validate", key, file_digests(workspace)), [out / VALIDATION], work
+    )
+    return out / VALIDATION
 
 
-def report_stage(run_dir: Path) -> Path:
-    """Write ``run_dir/report/index.html`` from the result files in ``run_dir``: the report
-    of a study over Fe and Fc, the three-chamber workspace page of a study over Fe and three
-    chambers, or else the side-by-side page of a study's robots."""
+def fit_stage(
+    workspace: Path,
+    out: Path,
+    *,
+    order: int | str,
+    max_order: int,
+    inputs: tuple[str, str] = ("Fe", "Fc"),
+    cache: StageCache | None = None,
+) -> Path:
+    """Fit the surrogates of ``workspace`` over ``inputs`` (at every value of its other axes)
+    and write ``out/fit.json`` and ``coefficients.csv``, unless they are up to date."""
+    if not workspace.is_file():
+        raise UserError("WORKSPACE", str(workspace), "an existing workspace.nc file")
+    options = {"order": order, "max_order": max_order, "inputs": list(inputs)}
+
+    def work() -> None:
+        import xarray as xr
+
+        from pipelines.fit.files import coefficients_csv_text, fit_json_text
+        from pipelines.fit.groups import fit_study
+        from pipelines.fit.tables import study_block
+
+        with xr.open_dataset(workspace) as dataset:
+            result = fit_study(
+                dataset.load(), inputs=inputs, order=order, max_order=max_order,
+                source=str(workspace),
+            )
+            if "outputs" in result and result["inputs"] == ["Fe", "Fc"]:
+                # the study's Tables 1-2 are polynomials in (Fe, Fc) of one robot
+                result["study"] = study_block(dataset)
+        write_text(out / FIT, fit_json_text(result))
+        write_text(out / COEFFICIENTS, coefficients_csv_text(result))
+
+    (cache or StageCache(out)).run(
+        "fit", digest_key("fit", options, file_digests(workspace)), [out / FIT], work
+    )
+    return out / FIT
+
+
+#: The files of a run folder the report reads (their digests are the report's key).
+REPORT_INPUTS = (WORKSPACE, REACH, VALIDATION, FIT, COEFFICIENTS, TRAJECTORY)
+
+
+def report_stage(run_dir: Path, *, cache: StageCache | None = None) -> Path:
+    """Write ``run_dir/report/index.html`` from the result files in ``run_dir`` (unless it is
+    up to date): the report of a study over Fe and Fc, the three-chamber workspace page of a
+    study over Fe and three chambers, or else the side-by-side page of a study's robots."""
+    index = run_dir / REPORT_DIR / REPORT_INDEX
+
+    def work() -> None:
+        _build_report(run_dir)
+
+    inputs = file_digests(*(run_dir / name for name in REPORT_INPUTS))
+    (cache or StageCache(run_dir)).run("report", digest_key("report", inputs), [index], work)
+    return index
+
+
+def _build_report(run_dir: Path) -> Path:
+    """The page for what ``run_dir`` holds (see :func:`report_stage`)."""
     import xarray as xr
 
     dims = ["Fe", "Fc"]  # a folder without a readable workspace: the report says what is wrong
@@ -171,38 +229,82 @@ def report_stage(run_dir: Path) -> Path:
     if (run_dir / REACH).is_file():
         from reports.workspace3d import build_workspace3d_page
 
-        return build_workspace3d_page(run_dir, run_dir / "report")
+        return build_workspace3d_page(run_dir, run_dir / REPORT_DIR)
     if dims == ["Fe", "Fc"]:
         from reports import build_report
 
         return build_report(run_dir)
     from reports.compare import build_comparison
 
-    return build_comparison([run_dir], run_dir / "report")
+    return build_comparison([run_dir], run_dir / REPORT_DIR)
 
 
-def inverse_for_config(
-    config: Config, tip_load: float, target_x: float, *, order: int | str
-):
-    """Chamber force putting the tip at ``target_x`` (m) under ``tip_load`` (N) for ``config``.
+def simulate_stage(
+    config: Config, out: Path, case: SimulationCase, *, cache: StageCache | None = None
+) -> list[Path]:
+    """Run ``case`` and write ``out/trajectory.nc`` and the tip-against-time figure beside it,
+    unless they are up to date; returns the stage's files."""
+    import dataclasses
 
-    Sweeps the configured grid in memory, fits the surrogate of ``ux`` for the first guess
-    and refines it with the rod solver; raises ``pipelines.inverse.Unreachable`` outside the
-    workspace. For a finished run folder use ``pipelines.inverse_run.inverse_for_run``, which
-    reuses its ``fit.json`` instead.
-    """
-    from pipelines.fit import fit_workspace
-    from pipelines.inverse import invert_tip_x
-    from pipelines.model import rest_tip_x, rod_forward
-    from pipelines.sweep import run_sweep
+    record = cache or StageCache(out)
+    written: list[Path] = []
 
-    dataset = run_sweep(config, show_progress=False)
-    fit = fit_workspace(dataset, order=order, max_order=config.fit.max_order)
-    return invert_tip_x(
-        tip_load,
-        target_x,
-        fit,
-        forward=rod_forward(config),
-        x_rest=rest_tip_x(config),
-        chamber_area=float(dataset.attrs["chamber_area"]),
-    )
+    def work() -> None:
+        from pipelines.simulate.trajectory import run_simulation
+        from reports.trajectory import plot_tip_history
+
+        path = write_dataset(run_simulation(config, case), out / TRAJECTORY)
+        written.extend([path, *plot_tip_history(path, out)])
+
+    key = digest_key("simulate", stage_key("simulate", config), dataclasses.asdict(case))
+    record.run("simulate", key, lambda: written, work)
+    return [out / name for name in record.output_digests("simulate")]
+
+
+def calibrate_stage(
+    data: TipData,
+    config: Config,
+    names: tuple[str, ...],
+    out: Path,
+    *,
+    laws: tuple[tuple[str, str], ...] | None,
+    config_data: dict[str, Any],
+    command: str,
+    cache: StageCache | None = None,
+) -> tuple[list[Path], Any]:
+    """Fit the rod's ``names`` to ``data`` and write ``calibration.json``, ``residuals.csv``,
+    ``calibrated.toml`` (and ``coefficients_comparison.csv`` for a polynomial source), unless
+    they are up to date; returns the stage's files and the calibration (None when it was up
+    to date: ``calibration.json`` holds it)."""
+    record = cache or StageCache(out)
+    result: list[Any] = [None]
+    written: list[Path] = []
+
+    def work() -> None:
+        from pipelines.calibrate.files import COMPARISON_FILE, calibration_texts
+        from pipelines.calibrate.fit import calibrate
+
+        result[0] = calibrate(data, config, names, laws=laws)
+        texts = calibration_texts(result[0], config_data=config_data, command=command)
+        if COMPARISON_FILE not in texts:  # one of an earlier calibration to a polynomial
+            (out / COMPARISON_FILE).unlink(missing_ok=True)
+        written.extend(write_text(out / name, text) for name, text in texts.items())
+
+    inputs = {"data": [data.source, data.kind, data.fingerprint()], "names": list(names),
+              "laws": laws, "config": config_data}
+    key = digest_key("calibrate", stage_key("calibrate", config), inputs)
+    record.run("calibrate", key, lambda: written, work)
+    return [out / name for name in record.output_digests("calibrate")], result[0]
+
+
+def inverse_run_folder(config: Config, *, order: int | str) -> Path:
+    """A run folder holding ``config``'s sweep and its fit of ``order`` (what the inverse reads):
+    ``<user cache>/runs/<sweep key>``, its sweep and fit stages run there when they are not up
+    to date, quietly (so the second inverse on the same robot solves no sweep)."""
+    folder = user_cache_dir() / "runs" / stage_key("sweep", config)[:16]
+    with claim(folder):
+        cache = StageCache(folder, quiet=True)
+        sweep_stage(config, folder, cache=cache)
+        fit_stage(folder / WORKSPACE, folder, order=order, max_order=config.fit.max_order,
+                  inputs=config.fit_inputs(), cache=cache)
+    return folder

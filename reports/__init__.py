@@ -1,7 +1,7 @@
 """Reports: turn the result files of a run folder into figures and one offline HTML page.
 
 The package never runs a solver. Its entry point is :func:`build_report`; a run folder it
-cannot use raises :class:`ReportError`. Of ``pipelines`` it uses only ``pipelines.surrogate``
+cannot use raises :class:`ReportError`. Of ``pipelines`` it uses only ``pipelines.fit.surrogate``
 (the polynomial of ``fit.json``); it imports no solver.
 """
 

@@ -815,7 +815,7 @@ def _figures(
             data.fit is not None,
             "surfaces",
             "Fitted surfaces and rod data (study Fig. 5)",
-            "Surfaces: the polynomials of fit.json (pipelines.surrogate.PolynomialSurrogate); "
+            "Surfaces: the polynomials of fit.json (pipelines.fit.surrogate.PolynomialSurrogate); "
             "blue points: rod data of workspace.nc"
             + ("; black wireframe: the study's Tables 1–2." if data.study else "."),
             figures.surfaces,

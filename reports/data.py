@@ -2,8 +2,8 @@
 
 Nothing here solves anything: it only reads ``workspace.nc``, ``fit.json`` and
 ``validation.nc`` (schemas in ``docs/CONTRACTS.md``) and checks that they are usable. The
-polynomials of ``fit.json`` are evaluated by :class:`pipelines.surrogate.PolynomialSurrogate`
-(the project's one evaluator), rebuilt with :func:`pipelines.surrogate.surrogate_from_fit`.
+polynomials of ``fit.json`` are evaluated by :class:`pipelines.fit.surrogate.PolynomialSurrogate`
+(the project's one evaluator), rebuilt with :func:`pipelines.fit.surrogate.surrogate_from_fit`.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from pipelines.surrogate import (
+from pipelines.fit.surrogate import (
     PolynomialSurrogate,
     n_terms,
     surrogate_from_fit,

@@ -2,7 +2,7 @@
 
 The boundary drawn is the image of the six faces of the chamber-force box (the tips on the
 outer layers of the ``(Fc1, Fc2, Fc3)`` grid, as a structured grid's surface), the boundary
-that ``pipelines.reach3d`` checks and measures; this module only draws it (no volume, no
+that ``pipelines.sweep.reach3d`` checks and measures; this module only draws it (no volume, no
 check: those come from the run's files). Geometry is scaled to millimetres for display.
 """
 

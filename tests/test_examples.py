@@ -24,7 +24,7 @@ def test_example_config_is_valid_and_builds_a_robot(path):
 
 
 def test_two_module_example_sweeps_and_converges():
-    from pipelines.sweep import run_sweep
+    from pipelines.sweep.solve import run_sweep
 
     dataset = run_sweep(load_config(EXAMPLES / "two_modules.toml"), show_progress=False)
     assert int(dataset.converged.sum()) == dataset.converged.size

@@ -1,5 +1,6 @@
 """The layers of the design card hold, and the contracts that enforce them can fail."""
 
+import ast
 import shutil
 import subprocess
 import sys
@@ -9,8 +10,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("rodsim", "femcheck", "pipelines", "reports")
 LINT = Path(sys.executable).parent / "lint-imports"
-#: The only pipelines modules reports may use: pure functions on result-file content.
-REPORTS_MAY_USE = {"pipelines", "pipelines.surrogate"}
+#: The stage packages of pipelines: they compute, pipelines.stages writes their results.
+STAGE_PACKAGES = ("sweep", "validate", "fit", "inverse", "calibrate", "simulate")
 
 
 def _lint(root: Path) -> subprocess.CompletedProcess:
@@ -44,14 +45,81 @@ def test_a_solver_importing_the_pipelines_breaks_a_contract(tmp_path):
     assert "rodsim is pure numerics" in result.stdout and "BROKEN" in result.stdout
 
 
-def test_reports_is_forbidden_every_pipelines_module_but_the_polynomial():
+def test_reports_is_forbidden_all_of_the_other_packages():
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
-    (contract,) = [c for c in config["contracts"] if c["source_modules"] == ["reports"]]
-    modules = {
-        "pipelines." + p.stem for p in (ROOT / "pipelines").glob("*.py") if p.stem != "__init__"
-    }
-    assert set(contract["forbidden_modules"]) >= modules - REPORTS_MAY_USE
-    assert {"rodsim", "femcheck"} <= set(contract["forbidden_modules"])
+    (contract,) = [c for c in config["contracts"] if c.get("source_modules") == ["reports"]]
+    assert set(contract["forbidden_modules"]) == {"rodsim", "femcheck", "pipelines"}
+
+
+def test_a_stage_importing_the_command_line_breaks_the_layers(tmp_path):
+    tree = _copy_tree(tmp_path)
+    checks = tree / "pipelines" / "fit" / "checks.py"
+    checks.write_text(checks.read_text() + "\n\ndef _late():\n    import pipelines.cli  # noqa\n")
+    result = _lint(tree)
+    assert result.returncode != 0
+    assert "pipelines in layers" in result.stdout and "BROKEN" in result.stdout
+
+
+def _module_imports() -> dict[str, set[str]]:
+    """Every module of the four packages and the modules of the four packages it imports, at
+    any level (module, function, ``TYPE_CHECKING``), a package's own parents left out."""
+    modules = {}
+    for package in PACKAGES:
+        for path in (ROOT / package).rglob("*.py"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            modules[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    graph = {}
+    for name, path in modules.items():
+        here = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                wanted = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    base = ".".join(here[: len(here) - node.level + 1] + [base] * bool(base))
+                wanted = [f"{base}.{alias.name}" for alias in node.names] + [base]
+            else:
+                continue
+            for target in wanted:
+                while target and target not in modules:
+                    target = target.rpartition(".")[0]
+                if target and target != name and not name.startswith(target + "."):
+                    targets.add(target)
+        graph[name] = targets
+    return graph
+
+
+def test_no_module_imports_one_that_imports_it_back():
+    graph = _module_imports()
+    cycles = []
+
+    def reaches(start: str, goal: str) -> bool:
+        seen, stack = set(), [start]
+        while stack:
+            node = stack.pop()
+            if node == goal:
+                return True
+            if node not in seen:
+                seen.add(node)
+                stack.extend(graph[node])
+        return False
+
+    for name, targets in graph.items():
+        cycles += [(name, t) for t in targets if reaches(t, name)]
+    assert not cycles, cycles
+
+
+def test_the_stages_compute_and_only_pipelines_stages_writes_results():
+    # a result is written by pipelines.stages (through pipelines.files): no stage package
+    # writes a file itself
+    calls = ("to_netcdf(", ".write_text(", ".write_bytes(", "np.save", "meshio.write(",
+             'open("w"', "atomic_path(")
+    for package in STAGE_PACKAGES:
+        for path in (ROOT / "pipelines" / package).rglob("*.py"):
+            found = [c for c in calls if c in path.read_text()]
+            assert not found, f"{path.relative_to(ROOT)} calls {found}"
 
 
 def test_the_solvers_do_no_file_io():

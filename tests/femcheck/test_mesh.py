@@ -25,7 +25,7 @@ from femcheck.mesh import build_mesh, tip_centre_node
 from femcheck.point import surface_cylinders
 from femcheck.pressure import FacetSet
 from pipelines.config import parse_config
-from pipelines.meshcache import cached_mesh, mesh_cache_key, study_mesh
+from pipelines.files.meshcache import cached_mesh, mesh_cache_key, study_mesh
 
 from .study import OFFSET, bar, module, short_module, tube
 

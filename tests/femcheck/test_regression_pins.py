@@ -25,8 +25,9 @@ import numpy as np
 import pytest
 
 import femcheck
-import pipelines.validate as validate
 from pipelines.config import parse_config
+from pipelines.validate.module import fem_geometry, fem_material
+from pipelines.validate.points import chamber_pressures_at, half_model_applies, validation_points
 
 #: The FEM at the default points (40 s): the slow tier (`make test-slow`).
 pytestmark = pytest.mark.slow
@@ -61,16 +62,16 @@ SAFETY = 3.0
 @pytest.fixture(scope="module")
 def solved():
     config = parse_config({"fem": {"mesh_size": MESH_SIZE}})
-    geometry = validate.fem_geometry(config)
-    points = validate.validation_points(config)
+    geometry = fem_geometry(config)
+    points = validation_points(config)
     assert {tuple(p) for p in points.tolist()} == set(PINS) == set(ORDER)
     mesh = femcheck.build_mesh(geometry, MESH_SIZE,
-                               half=validate.half_model_applies(config, points))
-    problem = femcheck.FEMProblem(mesh, geometry, validate.fem_material(config, geometry))
+                               half=half_model_applies(config, points))
+    problem = femcheck.FEMProblem(mesh, geometry, fem_material(config, geometry))
     direction = np.asarray(config.load.direction) / np.linalg.norm(config.load.direction)
     results, previous = {}, None
     for fe, fc in ORDER:
-        pressures = validate.chamber_pressures_at(config, fc)
+        pressures = chamber_pressures_at(config, fc)
         result = femcheck.solve_point(
             problem=problem, previous=previous, tip_force=fe * direction,
             chamber_pressures={f"chamber_{i + 1}": p for i, p in enumerate(pressures) if p},

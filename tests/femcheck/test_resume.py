@@ -30,15 +30,11 @@ import xarray as xr
 import femcheck.point
 from femcheck.solver import mkl_threads
 from pipelines.config import load_config
+from pipelines.files.keys import stage_key
 from pipelines.stages import validate_stage
-from pipelines.sweep import run_sweep
-from pipelines.validate import (
-    _Records,
-    _Solution,
-    run_validation,
-    solve_order,
-    validation_key,
-)
+from pipelines.sweep.solve import run_sweep
+from pipelines.validate.fem import PointRecords, PointSolution
+from pipelines.validate.points import solve_order
 
 #: A killed FEM validation resumed (20 s): the slow tier (`make test-slow`).
 pytestmark = pytest.mark.slow
@@ -131,7 +127,7 @@ def test_a_validation_killed_after_two_points_resumes_with_only_the_third(
     assert not any((reference_dir / ".cache").glob("validate-*"))
 
     out = _run_folder(setup, "killed")
-    checkpoint = out / ".cache" / f"validate-{validation_key(setup.config)}"
+    checkpoint = out / ".cache" / f"validate-{stage_key('validate', setup.config)}"
     log = (out / "log.txt").open("w")
     process = subprocess.Popen(
         [sys.executable, "-m", "pipelines.cli", "validate", str(setup.path), "--out", str(out)],
@@ -177,9 +173,10 @@ def test_a_validation_killed_after_two_points_resumes_with_only_the_third(
         assert (out / entry).read_bytes() == (reference_dir / entry).read_bytes(), entry
 
 
-def _record_folder(setup, tmp_path) -> _Records:
+def _record_folder(setup, tmp_path) -> PointRecords:
     points = np.asarray(setup.config.fem.points, dtype=float)
-    return _Records(tmp_path / "records", validation_key(setup.config), points, tmp_path)
+    return PointRecords(tmp_path / "records", stage_key("validate", setup.config), points,
+                        tmp_path)
 
 
 def _converged(n: int = 5):
@@ -187,7 +184,7 @@ def _converged(n: int = 5):
                                  np.array([0.0, 0.0, -9.81]))
     result = SimpleNamespace(converged=True, state=np.random.default_rng(1).normal(size=n),
                              loads=loads)
-    solution = _Solution(np.array([0.1, 0.0, -0.05]), np.array([0.1, 0.0, 0.0]), n, 7, 2, 1.5,
+    solution = PointSolution(np.array([0.1, 0.0, -0.05]), np.array([0.1, 0.0, 0.0]), n, 7, 2, 1.5,
                          True, 1.0, "", "", 1.01)
     return result, solution
 
@@ -227,7 +224,7 @@ def test_a_damaged_or_foreign_record_is_not_taken(setup, tmp_path, damage):
         path.write_text("garbage")
     n_dofs = 6 if damage == "wrong size" else 5
     if damage == "other key":
-        records = _Records(records.folder, "0" * 64, records.points, tmp_path)
+        records = PointRecords(records.folder, "0" * 64, records.points, tmp_path)
     if damage == "other point":
         records.points = records.points + 0.1
     assert records.load(1, n_dofs=n_dofs) is None
@@ -238,11 +235,11 @@ def test_a_damaged_record_is_solved_again_and_the_folder_removed(setup, tmp_path
     data["fem"]["points"] = [[0.0, 0.0]]
     config = type(setup.config).model_validate(data)
     out = _run_folder(setup, "damaged")
-    checkpoint = out / ".cache" / "validate-test"
+    checkpoint = out / ".cache" / f"validate-{stage_key('validate', config)}"
     checkpoint.mkdir(parents=True)
     (checkpoint / "point_00.npz").write_bytes(b"PK\x03\x04 cut short")
     calls = _count_solves(monkeypatch)
-    path = run_validation(config, out / "workspace.nc", out, checkpoint_dir=checkpoint)
+    path = validate_stage(config, out)
     assert len(calls) == 1
     assert int(_load(path).converged[0]) == 1
     assert not checkpoint.exists()

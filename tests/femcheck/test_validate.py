@@ -1,4 +1,4 @@
-"""Specification of the validate stage (pipelines.validate) on a short, coarse module.
+"""Specification of the validate stage (pipelines.validate.stage) on a short, coarse module.
 
 The module is 50 mm long with one link and one ring per span, meshed at 5 mm, under small loads
 (Fe <= 0.2 N, Fc <= 0.3 N) so that every point converges in a few Newton iterations.
@@ -17,22 +17,23 @@ import xarray as xr
 
 import femcheck.mesh
 import femcheck.point
-import pipelines.validate
 from pipelines.config import default_config, parse_config
 from pipelines.errors import UserError
-from pipelines.meshcache import mesh_cache_dir, user_cache_dir
+from pipelines.files.keys import stage_key
+from pipelines.files.meshcache import mesh_cache_dir, user_cache_dir
 from pipelines.model import build_rod
-from pipelines.sweep import run_sweep
-from pipelines.validate import (
+from pipelines.stages import validate_stage
+from pipelines.sweep.solve import run_sweep
+from pipelines.validate.module import fem_geometry, fem_material
+from pipelines.validate.points import (
+    chamber_pressures_at,
     grid_axes,
     half_model_applies,
-    rod_tips,
-    run_validation,
     solve_chains,
     solve_order,
-    validation_key,
     validation_points,
 )
+from pipelines.validate.rods import rod_tips
 
 CONTRACT_VARS = [
     "Fe", "Fc", "pressure", "fem_x", "fem_y", "fem_z", "fem_ux", "fem_uy", "fem_uz", "rod_x",
@@ -78,7 +79,7 @@ NO_IDENTIFICATION = {"enabled": False, "load_fraction": 0.01}
 @pytest.fixture(scope="module")
 def validation(run_dir):
     config = small_config(identify=NO_IDENTIFICATION)
-    path = run_validation(config, run_dir / "workspace.nc", run_dir)
+    path = validate_stage(config, run_dir, workspace=run_dir / "workspace.nc")
     with xr.open_dataset(path) as dataset:
         return dataset.load()
 
@@ -87,7 +88,7 @@ def validation(run_dir):
 def identified_validation(run_dir, tmp_path_factory):
     """The same validation with the FEM-identified rod (four more FEM solves)."""
     out = tmp_path_factory.mktemp("identified")
-    path = run_validation(small_config(), run_dir / "workspace.nc", out)
+    path = validate_stage(small_config(), out, workspace=run_dir / "workspace.nc")
     with xr.open_dataset(path) as dataset:
         return dataset.load()
 
@@ -160,7 +161,7 @@ def test_the_portable_solver_forced_by_the_config_gives_the_same_validation(
     # (and equilibria do not depend on the path that reached them)
     config = small_config(linear_solver="superlu", points=[[0.2, 0.3]], write_vtu=False,
                           identify=NO_IDENTIFICATION)
-    path = run_validation(config, run_dir / "workspace.nc", tmp_path)
+    path = validate_stage(config, tmp_path, workspace=run_dir / "workspace.nc")
     same = validation.where((validation.Fe == 0.2) & (validation.Fc == 0.3), drop=True)
     with xr.open_dataset(path) as forced:
         assert forced.attrs["linear_solver"] == "superlu"
@@ -193,7 +194,7 @@ def test_a_failing_point_is_recorded_with_its_reason_and_the_others_finish(
         return solve(chamber_pressures=chamber_pressures, tip_force=tip_force, **kwargs)
 
     monkeypatch.setattr(femcheck.point, "solve_point", failing_at_full_pressure)
-    path = run_validation(config, run_dir / "workspace.nc", tmp_path)
+    path = validate_stage(config, tmp_path, workspace=run_dir / "workspace.nc")
     with xr.open_dataset(path) as result:
         np.testing.assert_array_equal(result.converged.values, [1, 0, 1])
         assert "Newton diverged (test)" in str(result.reason.values[1])
@@ -207,7 +208,7 @@ def test_a_ring_wider_than_its_gap_is_rejected_before_meshing(run_dir, tmp_path,
     monkeypatch.setattr(femcheck.mesh.gmsh, "initialize", no_gmsh)
     config = small_config(rings={"per_gap": 1, "width": 0.03})
     with pytest.raises(UserError, match=r"^fem\.rings\.width = 0\.03: .*gap between links"):
-        run_validation(config, run_dir / "workspace.nc", tmp_path)
+        validate_stage(config, tmp_path, workspace=run_dir / "workspace.nc")
     assert not (tmp_path / "validation.nc").exists()
 
 
@@ -215,14 +216,14 @@ def test_a_workspace_of_another_robot_is_refused(run_dir, tmp_path):
     config = parse_config({**json.loads(small_config().to_json()),
                            "robot": {"length": 0.06, "elements": 10}})
     with pytest.raises(UserError, match="^workspace.nc"):
-        run_validation(config, run_dir / "workspace.nc", tmp_path)
+        validate_stage(config, tmp_path, workspace=run_dir / "workspace.nc")
 
 
 def test_loads_the_fem_does_not_model_are_refused(run_dir, tmp_path):
     data = json.loads(small_config().to_json())
     data["load"]["tip_moment"] = [0.0, 0.01, 0.0]
     with pytest.raises(UserError, match=r"^load\.tip_moment"):
-        run_validation(parse_config(data), run_dir / "workspace.nc", tmp_path)
+        validate_stage(parse_config(data), tmp_path, workspace=run_dir / "workspace.nc")
 
 
 def test_off_grid_points_take_the_rod_solution_at_that_load(run_dir):
@@ -257,7 +258,7 @@ def test_half_model_is_chosen_when_every_load_lies_in_the_x_z_plane():
 
 def test_yeoh_silicone_keeps_the_small_strain_shear_modulus_of_the_config():
     config = parse_config({"fem": {"material_model": "yeoh"}})
-    silicone = pipelines.validate.fem_material(config, pipelines.validate.fem_geometry(config))
+    silicone = fem_material(config, fem_geometry(config))
     youngs, poisson = config.robot.material.youngs_modulus, config.robot.material.poisson_ratio
     assert 2 * silicone.default.C10 == pytest.approx(youngs / (2 * (1 + poisson)))
     assert silicone.default.C20 == pytest.approx(0.18 * silicone.default.C10)
@@ -267,20 +268,20 @@ def test_links_get_their_own_law_only_when_given_a_modulus():
     default = parse_config({})
     stiff = parse_config({"fem": {"links": {"youngs_modulus": 2.0e9}}})
     for config, has_links in ((default, False), (stiff, True)):
-        materials = pipelines.validate.fem_material(config, pipelines.validate.fem_geometry(config))
+        materials = fem_material(config, fem_geometry(config))
         assert ("links" in materials.by_subdomain) == has_links
-    links = pipelines.validate.fem_material(
-        stiff, pipelines.validate.fem_geometry(stiff)).by_subdomain["links"]
+    links = fem_material(
+        stiff, fem_geometry(stiff)).by_subdomain["links"]
     assert 2 * links.C10 == pytest.approx(2.0e9 / (2 * 1.35))
 
 
 def test_hoop_fibres_come_from_the_config_and_zero_switches_them_off():
     default = default_config()
-    materials = pipelines.validate.fem_material(default, pipelines.validate.fem_geometry(default))
+    materials = fem_material(default, fem_geometry(default))
     assert materials.reinforcement.modulus == default.fem.hoop_modulus == 2.0e7
     rings_only = parse_config({"fem": {"hoop_modulus": 0.0}})
-    materials = pipelines.validate.fem_material(rings_only,
-                                                pipelines.validate.fem_geometry(rings_only))
+    materials = fem_material(rings_only,
+                                                fem_geometry(rings_only))
     assert materials.reinforcement is None
 
 
@@ -293,13 +294,13 @@ def test_chamber_1_sits_on_minus_x_and_the_chambers_follow_the_rod_s_d2():
     np.testing.assert_allclose(d2, [0, -1, 0], atol=1e-15)
     a = config.robot.chambers.offset
     expected = [[-a, 0.0], [a / 2, a * math.sqrt(3) / 2], [a / 2, -a * math.sqrt(3) / 2]]
-    geometry = pipelines.validate.fem_geometry(config)
+    geometry = fem_geometry(config)
     np.testing.assert_allclose(geometry.chamber_centres, expected, atol=1e-15)
 
 
 def test_chamber_pressures_are_the_rod_s_chamber_force_over_the_bore_area():
     config = default_config()
-    pressures = pipelines.validate.chamber_pressures_at(config, 10.0)
+    pressures = chamber_pressures_at(config, 10.0)
     np.testing.assert_allclose(pressures, [10.0 / (math.pi * 0.004**2), 0.0, 0.0], rtol=1e-14)
 
 
@@ -310,7 +311,7 @@ def test_the_mesh_cache_lives_in_the_run_folder_unless_configured(run_dir, tmp_p
     data["fem"]["points"] = [[0.0, 0.0]]
     data["fem"]["write_vtu"] = False
     data["fem"]["identify"]["enabled"] = False
-    run_validation(parse_config(data), run_dir / "workspace.nc", tmp_path)
+    validate_stage(parse_config(data), tmp_path, workspace=run_dir / "workspace.nc")
     assert [p.suffix for p in (tmp_path / ".cache" / "meshes").iterdir()] == [".npz"]
 
 
@@ -332,7 +333,7 @@ def test_a_mesh_cache_outside_the_run_folder_and_the_user_cache_is_refused(
              "absolute": Path("/var/tmp/softreach-meshes")}[where]
     config = small_config(cache)
     with pytest.raises(UserError, match=r"^fem\.cache_dir = .*inside the run folder"):
-        run_validation(config, run_dir / "workspace.nc", out)
+        validate_stage(config, out, workspace=run_dir / "workspace.nc")
     assert not cache.exists() and not (out / "validation.nc").exists()
 
 
@@ -358,8 +359,8 @@ def test_the_validation_key_changes_with_what_decides_the_points_only():
     same = parse_config({**data, "title": "other", "execution": {"workers": 2}})
     finer = parse_config({**data, "fem": {**data["fem"], "mesh_size": 0.004}})
     heavier = parse_config({**data, "load": {**data["load"], "direction": [0.0, 0.0, 1.0]}})
-    assert validation_key(same) == validation_key(config)
-    assert len({validation_key(c) for c in (config, finer, heavier)}) == 3
+    assert stage_key("validate", same) == stage_key("validate", config)
+    assert len({stage_key("validate", c) for c in (config, finer, heavier)}) == 3
 
 
 @pytest.mark.slow
@@ -443,7 +444,7 @@ def test_chains_solved_as_separate_tasks_give_the_tips_of_one_path(validation, r
     # load, end where the one warm-started path did, to the Newton tolerance (1e-8 of the load)
     config = small_config(points={"stride": [1, 1], "chains": 2}, write_vtu=False,
                           identify=NO_IDENTIFICATION)
-    path = run_validation(config, run_dir / "workspace.nc", tmp_path)
+    path = validate_stage(config, tmp_path, workspace=run_dir / "workspace.nc")
     with xr.open_dataset(path) as mapped:
         assert mapped.attrs["fem_chains"] == 2
         assert mapped.attrs["grid_shape"].tolist() == [2, 2]
@@ -460,7 +461,7 @@ def test_bands_spread_the_tip_error_over_the_uncertain_inputs(validation, run_di
                           identify={"enabled": False, "load_fraction": 0.01},
                           bands={"enabled": True, "design": "one-at-a-time",
                                  "inputs": {"fem.hoop_modulus": [1e7, 5e7]}, "mesh_sizes": []})
-    path = run_validation(config, run_dir / "workspace.nc", tmp_path)
+    path = validate_stage(config, tmp_path, workspace=run_dir / "workspace.nc")
     with xr.open_dataset(path) as banded:
         assert banded.variant.values.tolist() == ["fem.hoop_modulus=1e+07",
                                                   "fem.hoop_modulus=5e+07"]
@@ -480,7 +481,7 @@ def test_each_band_variant_fits_its_own_gain_law(run_dir, tmp_path):
     config = small_config(points=[[0.0, 0.3], [0.2, 0.3]], write_vtu=False,
                           bands={"enabled": True, "design": "one-at-a-time",
                                  "inputs": {"fem.hoop_modulus": [1e7, 5e7]}, "mesh_sizes": []})
-    path = run_validation(config, run_dir / "workspace.nc", tmp_path)
+    path = validate_stage(config, tmp_path, workspace=run_dir / "workspace.nc")
     with xr.open_dataset(path) as banded:
         band = banded.band_gain_law_tip_error_percent_length.values  # (variant, point)
         # (0, 0.3) N is every variant's node: matched to the fit's 1e-9 L by its own law

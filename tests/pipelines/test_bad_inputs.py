@@ -497,7 +497,7 @@ def test_an_out_folder_that_cannot_be_written_is_refused_and_left_as_it_was(
     def refuse(*args, **kwargs):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr("pipelines.outdir.tempfile.mkstemp", refuse)
+    monkeypatch.setattr("pipelines.files.outdir.tempfile.mkstemp", refuse)
     out = tmp_path / "new" / "run"
     assert main(["sweep", "--out", str(out)]) == 2
     message = capsys.readouterr().err.strip()

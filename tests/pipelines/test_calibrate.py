@@ -16,12 +16,13 @@ import pytest
 import xarray as xr
 from scipy import stats
 
-from pipelines.calibrate import LAWS, PARAMETERS, calibrate, start_values
-from pipelines.calibration_data import TipData, read_tip_data
-from pipelines.calibration_files import toml_text, write_calibration
+from pipelines.calibrate.data import TipData, read_tip_data
+from pipelines.calibrate.files import calibration_texts, toml_text
+from pipelines.calibrate.fit import LAWS, PARAMETERS, calibrate, start_values
 from pipelines.cli import main
 from pipelines.config import load_config, parse_config
-from pipelines.sweep import run_sweep
+from pipelines.files.atomic import write_text
+from pipelines.sweep.solve import run_sweep
 
 #: A grid that loads the rod in bending, stretch and shear (42 cases, 84 tip values).
 GRID = {"Fe": {"start": 0.0, "stop": 6.0, "step": 1.0}, "Fc": {"start": 0.0, "stop": 10.0,
@@ -149,8 +150,10 @@ def test_comparing_the_laws_finds_the_one_that_made_the_data():
 
 def test_the_calibrated_config_sweeps_to_the_calibrated_tips(tips, tmp_path):
     result = calibrate(_data(tips, seed=7), START, NAMES)
-    paths = write_calibration(result, tmp_path, config_data={"sweep": GRID}, command="test")
-    assert {p.name for p in paths} == {"calibration.json", "residuals.csv", "calibrated.toml"}
+    texts = calibration_texts(result, config_data={"sweep": GRID}, command="test")
+    assert set(texts) == {"calibration.json", "residuals.csv", "calibrated.toml"}
+    for name, text in texts.items():
+        write_text(tmp_path / name, text)
     again = run_sweep(load_config(tmp_path / "calibrated.toml"), show_progress=False)
     swept = again.stack(case=("Fe", "Fc"))
     model = np.concatenate([swept.ux.values, swept.uz.values])

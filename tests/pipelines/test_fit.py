@@ -1,4 +1,5 @@
-"""Specification of the fit stage (pipelines.fit) on synthetic workspaces in the contract schema."""
+"""Specification of the fit (pipelines.fit.workspace) on synthetic workspaces in the contract
+schema."""
 
 from __future__ import annotations
 
@@ -10,12 +11,13 @@ import pytest
 import xarray as xr
 
 from pipelines.errors import UserError
-from pipelines.fit import fit_workspace
-from pipelines.fit_checks import check_masks, extrapolation_mask, interpolation_mask
-from pipelines.fit_files import read_fit, write_fit
-from pipelines.study import STUDY_COEFFICIENTS, compare_with_study
-from pipelines.surrogate import surrogate_from_fit, term_names
-from pipelines.workspace_points import workspace_points
+from pipelines.files.atomic import write_text
+from pipelines.files.workspace import workspace_points
+from pipelines.fit.checks import check_masks, extrapolation_mask, interpolation_mask
+from pipelines.fit.files import coefficients_csv_text, fit_json_text, read_fit
+from pipelines.fit.surrogate import surrogate_from_fit, term_names
+from pipelines.fit.tables import STUDY_COEFFICIENTS, compare_with_study
+from pipelines.fit.workspace import fit_workspace
 
 FE = np.arange(0.0, 6.25, 0.5)  # the study's grid, N
 FC = np.arange(0.0, 10.25, 0.5)
@@ -211,9 +213,10 @@ def test_measured_data_with_only_the_required_variables(tmp_path):
         fit_workspace(tmp_path / "missing.nc")
 
 
-def test_write_fit_round_trips_and_lays_out_tables(tmp_path):
+def test_the_fit_files_round_trip_and_lay_out_tables(tmp_path):
     result = fit_workspace(make_workspace(cubic_x, cubic_z), order="auto", max_order=4)
-    json_path, csv_path = write_fit(result, tmp_path / "run")
+    json_path = write_text(tmp_path / "run" / "fit.json", fit_json_text(result))
+    csv_path = write_text(tmp_path / "run" / "coefficients.csv", coefficients_csv_text(result))
     assert json.loads(json_path.read_text()) == result
     assert read_fit(json_path) == result
     rows = list(csv.reader(csv_path.open()))

@@ -1,4 +1,4 @@
-"""Specification of the identified rod (pipelines.identify) and of the actuation gains.
+"""Specification of the identified rod (pipelines.validate.identify) and of the actuation gains.
 
 The identification inverts beam theory of a uniform clamped-free rod and then corrects for
 what the rod's own small-load response adds (discretisation, the probes' second-order effects,
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from pipelines.config import default_config, parse_config
-from pipelines.identify import (
+from pipelines.model import build_rod
+from pipelines.validate.identify import (
     GainLaw,
     IdentificationError,
     Probes,
@@ -25,9 +26,8 @@ from pipelines.identify import (
     rod_config,
     rod_responses,
 )
-from pipelines.model import build_rod
-from pipelines.validate import solved_rod_tips
-from pipelines.validate_probes import gain_law, in_plane, law_tips, with_gains
+from pipelines.validate.probes import gain_law, in_plane, law_tips, with_gains
+from pipelines.validate.rods import solved_rod_tips
 from rodsim import Loads, solve
 from rodsim.static import SolverSettings
 

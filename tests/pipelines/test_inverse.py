@@ -1,4 +1,5 @@
-"""Specification of the inverse problem (pipelines.inverse): chamber force for a tip x at a load."""
+"""Specification of the inverse problem (pipelines.inverse.tip_x): chamber force for a tip x at
+a load."""
 
 from __future__ import annotations
 
@@ -11,16 +12,16 @@ import xarray as xr
 
 from pipelines.config import default_toml, parse_config
 from pipelines.errors import UserError
-from pipelines.fit import fit_workspace
-from pipelines.inverse import (
+from pipelines.fit.surrogate import PolynomialSurrogate, Scaling, fit_polynomial
+from pipelines.fit.workspace import fit_workspace
+from pipelines.inverse.tip_x import (
     Unreachable,
     invert_tip_x,
     invert_tip_x_batch,
     reachable_x_range,
 )
 from pipelines.model import chamber_pressure, rest_tip_x, rod_forward
-from pipelines.surrogate import PolynomialSurrogate, Scaling, fit_polynomial
-from pipelines.sweep import run_sweep
+from pipelines.sweep.solve import run_sweep
 
 FE = np.arange(0.0, 6.25, 0.5)  # N
 FC = np.arange(0.0, 10.25, 0.5)  # N
@@ -197,17 +198,17 @@ def small_run(tmp_path_factory):
 
 
 def test_inverse_from_a_run_folder_uses_its_fit_and_does_not_sweep(small_run, monkeypatch, capsys):
-    import pipelines.sweep
+    import pipelines.sweep.solve
     from pipelines.cli import main
-    from pipelines.inverse_run import inverse_for_run
+    from pipelines.inverse.run_files import inverse_for_run
 
     config, run = small_run
 
     def no_sweep(*args, **kwargs):
         raise AssertionError("inverse --run must not sweep")
 
-    monkeypatch.setattr(pipelines.sweep, "run_sweep", no_sweep)
-    monkeypatch.setattr("pipelines.fit.fit_workspace", no_sweep)
+    monkeypatch.setattr(pipelines.sweep.solve, "run_sweep", no_sweep)
+    monkeypatch.setattr("pipelines.fit.workspace.fit_workspace", no_sweep)
     forward = rod_forward(config)
     target = forward(2.5, 6.3)
     solved = inverse_for_run(run, 2.5, target)

@@ -1,4 +1,5 @@
-"""Specification of the 3D inverse (pipelines.inverse3d): three chamber forces for a tip X, Y, Z."""
+"""Specification of the 3D inverse (pipelines.inverse.tip_3d): three chamber forces for a tip
+X, Y, Z."""
 
 from __future__ import annotations
 
@@ -10,9 +11,9 @@ import pytest
 
 from pipelines.config import parse_config
 from pipelines.errors import UserError
-from pipelines.inverse3d import ChamberForward, chamber_box, invert_tip_3d
+from pipelines.inverse.tip_3d import ChamberForward, chamber_box, invert_tip_3d
 from pipelines.model import build_rod, load_family, solver_settings
-from pipelines.reach3d import solve_chamber_grid
+from pipelines.sweep.reach3d import solve_chamber_grid
 from rodsim import solve_path
 
 FMAX = 10.0  # N

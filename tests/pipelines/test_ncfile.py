@@ -1,6 +1,6 @@
 """workspace.nc written without xarray is the file xarray writes: the same bytes.
 
-``softreach sweep`` writes its workspace with netCDF4 directly (pipelines.ncfile), to start in
+``softreach sweep`` writes its workspace with netCDF4 directly (pipelines.files.netcdf), to start in
 a fraction of the time; every reader (the report, fit, validate, other tools) must see exactly
 the file ``xarray.Dataset.to_netcdf`` wrote before.
 """
@@ -10,9 +10,9 @@ import pytest
 import xarray as xr
 
 from pipelines.config import parse_config
-from pipelines.ncfile import Contents, Field, write_netcdf
+from pipelines.files.netcdf import Contents, Field, write_netcdf
 from pipelines.stages import WORKSPACE, sweep_stage
-from pipelines.sweep import sweep_contents
+from pipelines.sweep.solve import sweep_contents
 
 GRID = {"Fe": {"values": [0.0, 2.0, 4.0]}, "Fc": {"values": [0.0, 5.0, 10.0]}}
 

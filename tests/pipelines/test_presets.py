@@ -8,9 +8,9 @@ import xarray as xr
 
 from pipelines.cli import main
 from pipelines.config import default_config, load_config, parse_config
-from pipelines.presets import preset_data, preset_names
-from pipelines.study import study_surrogate
-from pipelines.sweep import run_sweep
+from pipelines.config.presets import preset_data, preset_names
+from pipelines.fit.tables import study_surrogate
+from pipelines.sweep.solve import run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -45,7 +45,7 @@ def test_every_shipped_preset_is_a_valid_config_and_is_package_data():
     for name in preset_names():
         parse_config(preset_data(name))
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())
-    assert "presets/*.toml" in project["tool"]["setuptools"]["package-data"]["pipelines"]
+    assert "presets/*.toml" in project["tool"]["setuptools"]["package-data"]["pipelines.config"]
 
 
 def test_config_show_prints_the_preset_and_config_check_accepts_it(tmp_path, capsys):

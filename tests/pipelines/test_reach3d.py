@@ -1,4 +1,5 @@
-"""Specification of the three-chamber 3D workspace (pipelines.reach3d): boundary and volume."""
+"""Specification of the three-chamber 3D workspace (pipelines.sweep.reach3d): boundary and
+volume."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import pytest
 
 from pipelines.config import parse_config
 from pipelines.model import build_rod, load_family, solver_settings
-from pipelines.reach3d import (
+from pipelines.sweep.reach3d import (
     boundary_triangles,
     check_boundary,
     kuhn_tetrahedra,

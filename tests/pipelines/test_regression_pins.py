@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 
 from pipelines.config import default_config
-from pipelines.fit import fit_workspace
-from pipelines.sweep import run_sweep
-from pipelines.workspace_points import workspace_points
+from pipelines.files.workspace import workspace_points
+from pipelines.fit.workspace import fit_workspace
+from pipelines.sweep.solve import run_sweep
 
 PINNED = {
     "ux": [

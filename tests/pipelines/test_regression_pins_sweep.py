@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from pipelines.config import default_config
-from pipelines.sweep import run_sweep
+from pipelines.sweep.solve import run_sweep
 
 LENGTH = 0.108  # m, the default robot
 TOLERANCE = 3e-7 * LENGTH  # m

@@ -15,7 +15,7 @@ import pytest
 import xarray as xr
 
 from pipelines.cli import main
-from pipelines.runfolder import claim
+from pipelines.files.runfolder import claim
 
 #: Whole runs in subprocesses, killed and resumed (minutes): the slow tier (`make test-slow`).
 pytestmark = pytest.mark.slow

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from pipelines.config import parse_config
-from pipelines.fit import fit_workspace
-from pipelines.fit_groups import fit_study, group_fits
-from pipelines.sweep import run_sweep
+from pipelines.fit.groups import fit_study, group_fits
+from pipelines.fit.workspace import fit_workspace
+from pipelines.sweep.solve import run_sweep
 
 GRID = {"Fe": {"values": [0.0, 1.0, 2.0, 3.0]}, "Fc": {"values": [0.0, 2.5, 5.0, 7.5, 10.0]}}
 ROBOT = {"elements": 12}

@@ -1,4 +1,4 @@
-"""Specification of pipelines.surrogate: basis, exact monomial form, least squares, LOO."""
+"""Specification of pipelines.fit.surrogate: basis, exact monomial form, least squares, LOO."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipelines.errors import UserError
-from pipelines.surrogate import (
+from pipelines.fit.surrogate import (
     PolynomialSurrogate,
     Scaling,
     brute_force_loo_residuals,

@@ -6,7 +6,7 @@ import xarray as xr
 
 from pipelines.cli import main
 from pipelines.config import default_config, parse_config
-from pipelines.sweep import run_sweep
+from pipelines.sweep.solve import run_sweep
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Specification of the bands' design of experiments (pipelines.validate_bands)."""
+"""Specification of the bands' design of experiments (pipelines.validate.bands)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 
 from pipelines.config import parse_config
 from pipelines.errors import UserError
-from pipelines.validate_bands import Variant, variant_config, variants
+from pipelines.validate.bands import Variant, variant_config, variants
 
 TWO = {"fem.hoop_modulus": [1e7, 5e7], "robot.material.poisson_ratio": [0.45, 0.499]}
 

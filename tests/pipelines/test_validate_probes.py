@@ -1,4 +1,4 @@
-"""The FEM probes of the identified rod (pipelines.validate_probes) on a plain bar.
+"""The FEM probes of the identified rod (pipelines.validate.probes) on a plain bar.
 
 On a slender solid cylinder beam theory holds to the FEM's mesh error: the stretch under an
 axial tip load P is P L / (E pi R^2), the tip-face rotation under a lateral tip load Q is
@@ -18,7 +18,7 @@ from femcheck.geometry import SolidCylinder
 from femcheck.material import neo_hookean
 from femcheck.mesh import build_mesh
 from femcheck.point import FEMProblem, solve_point
-from pipelines.validate_probes import tip_rotation
+from pipelines.validate.probes import tip_rotation
 
 pytestmark = pytest.mark.slow  # a 3 mm bar mesh and two FEM solves (~15 s)
 

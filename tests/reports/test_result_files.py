@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipelines.atomic import atomic_path
+from pipelines.files.atomic import atomic_path
 from reports.data import load_run
 from reports.render3d import vtu_configuration, write_reference_vtu
 

@@ -1,4 +1,5 @@
-"""The study side by side: fit.json's ``study`` block (pipelines.study) and its place on the page.
+"""The study side by side: fit.json's ``study`` block (pipelines.fit.tables) and its place on
+the page.
 
 Expectations come from the study's Tables 1-2 written out as monomials here, never from the
 evaluator under test.
@@ -15,7 +16,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from pipelines.study import study_block
+from pipelines.fit.tables import study_block
 from reports.data import load_run, study_difference
 from reports.html import sci
 

@@ -1,0 +1,83 @@
+"""``softreach calibrate``: the rod's parameters fitted to tip data, with their uncertainty."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from pipelines.cli.options import add_config_argument
+from pipelines.files.outdir import check_out_dir
+from pipelines.files.runfolder import claim
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Register ``calibrate``."""
+    p = sub.add_parser(
+        "calibrate", help="fit rod parameters to tip data (intervals, identifiability)"
+    )
+    p.add_argument(
+        "data",
+        help="tip data: 'study' (Tables 1-2 on the [sweep] grid), a CSV (Fe, Fc, ux, uz[, uy]; "
+        "or a coefficient table), a fit.json, a workspace.nc or a validation.nc",
+    )
+    add_config_argument(p)
+    p.add_argument(
+        "--params",
+        help="comma-separated, from bending, axial, shear, torsion, length, actuation_gain "
+        "(default: bending,axial,shear,actuation_gain)",
+    )
+    p.add_argument(
+        "--select",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="use the data at this value of a further swept quantity (repeatable)",
+    )
+    p.add_argument(
+        "--compare-laws",
+        action="store_true",
+        help="fit every constitutive/actuation law and keep the best",
+    )
+    p.add_argument("--out", required=True, help="folder for calibration.json and calibrated.toml")
+    p.set_defaults(handler=calibrate)
+
+
+def calibrate(args: argparse.Namespace) -> int:
+    """Check the data and the parameters, then run the calibrate stage."""
+    from pipelines.calibrate.data import parse_select, read_tip_data
+    from pipelines.calibrate.files import summary_lines
+    from pipelines.calibrate.fit import (
+        DEFAULT_PARAMETERS,
+        LAWS,
+        check_calibration,
+        parse_parameters,
+    )
+    from pipelines.config import load_config, user_mapping
+    from pipelines.stages import calibrate_stage
+
+    config = load_config(args.config, preset=args.preset)
+    names = parse_parameters(args.params or ",".join(DEFAULT_PARAMETERS))
+    select = parse_select(args.select)
+    data = read_tip_data(args.data, config, select=select)
+    check_calibration(config, data, names)
+    command = " ".join(
+        ["softreach", "calibrate", args.data, *([args.config] if args.config else [])]
+        + (["--preset", args.preset] if args.preset else [])
+        + ["--params", ",".join(names)]
+        + [f"--select {item}" for item in args.select]
+        + (["--compare-laws"] if args.compare_laws else [])
+        + ["--out", args.out]
+    )
+    out = check_out_dir(args.out)
+    with claim(out):
+        paths, result = calibrate_stage(
+            data, config, names, out, laws=LAWS if args.compare_laws else None,
+            config_data=user_mapping(args.config, args.preset), command=command,
+        )
+    if result is not None:
+        for line in summary_lines(result):
+            print(line)
+        for warning in result.warnings:
+            print(f"softreach calibrate: warning: {warning}", file=sys.stderr)
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0

@@ -1,0 +1,64 @@
+"""Options that several commands share: ``--preset``, ``--order``, ``--scheduler``."""
+
+from __future__ import annotations
+
+import argparse
+
+from pipelines.errors import UserError
+from pipelines.execution.executor import check_scheduler
+
+
+def add_preset_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--preset NAME`` to a command that takes a config; pass ``args.preset`` to
+    :func:`pipelines.config.load_config` (``load_config(path, preset=args.preset)``), which
+    refuses an unknown name with a one-line :class:`UserError`.
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_preset_argument(parser)
+    >>> parser.parse_args(["--preset", "paper"]).preset
+    'paper'
+    """
+    parser.add_argument(
+        "--preset",
+        metavar="NAME",
+        help="a shipped preset laid over the default before CONFIG "
+        "(`softreach config show --preset NAME` prints it; 'paper': the study's rod)",
+    )
+
+
+def add_config_argument(parser: argparse.ArgumentParser) -> None:
+    """The optional CONFIG of a command, and ``--preset``."""
+    parser.add_argument("config", nargs="?", help="TOML config (default: the embedded study)")
+    add_preset_argument(parser)
+
+
+def parse_order(text: str, key: str = "--order") -> int | str:
+    """``"auto"`` (for ``--order`` only) or a whole number >= 1 (``--order 0`` would fit a
+    constant).
+
+    Examples
+    --------
+    >>> parse_order("3"), parse_order(" auto ")
+    (3, 'auto')
+    >>> parse_order("auto", "--max-order")
+    Traceback (most recent call last):
+    ...
+    pipelines.errors.UserError: --max-order = 'auto': a whole number >= 1
+    """
+    if text.strip() == "auto" and key == "--order":
+        return "auto"
+    try:
+        order = int(text)
+    except ValueError:
+        order = 0
+    if order < 1:
+        allowed = "a whole number >= 1 or 'auto'" if key == "--order" else "a whole number >= 1"
+        raise UserError(key, text, allowed)
+    return order
+
+
+def parse_scheduler(address: str | None) -> str | None:
+    """``--scheduler``: a Dask scheduler address, or None."""
+    return None if address is None else check_scheduler("--scheduler", address)

@@ -1,0 +1,379 @@
+"""The study configuration's schema: one strict pydantic model per section, and the whole.
+
+Every value of a :class:`Config` comes from the user's TOML laid over the embedded default
+(``pipelines/config/default.toml``, the one place that holds the default robot and study;
+:mod:`pipelines.config.loading`). SI units throughout. A bad value is a
+:class:`pipelines.errors.UserError` naming the dotted key, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import Field, ValidationError, model_validator
+
+from pipelines.config.base import (
+    FiniteFloat,
+    Float,
+    Int,
+    NonNegativeFloat,
+    PoissonRatio,
+    PositiveFloat,
+    Strict,
+    Vector,
+    check_unit,
+)
+from pipelines.config.budget import check_results_size
+from pipelines.config.fem import FemConfig
+from pipelines.config.sweep import AXIS_NAMES, LOAD_ANGLE, Sweep, axis_key, chamber_axis
+from pipelines.errors import UserError
+from pipelines.execution.executor import check_scheduler
+from rodsim import SolverSettings, min_chamber_offset
+
+#: The rod solver's own defaults, the one source of the ``[solver]`` defaults.
+ROD_SOLVER = SolverSettings()
+
+
+class Stiffness(Strict):
+    """Effective section values; when given they replace the ones derived from geometry."""
+
+    bending: PositiveFloat  # EI, N m^2
+    axial: PositiveFloat  # EA, N
+    shear: PositiveFloat  # shear stiffness including the shear factor, N
+    torsion: PositiveFloat  # GJ, N m^2
+    linear_density: NonNegativeFloat = 0.0  # kg/m
+
+
+class Material(Strict):
+    """``[robot.material]``: the silicone (E in Pa, density in kg/m^3)."""
+
+    youngs_modulus: PositiveFloat  # Pa
+    poisson_ratio: PoissonRatio
+    density: NonNegativeFloat  # kg/m^3
+
+
+class Chambers(Strict):
+    """``[robot.chambers]``: equally spaced tubes (radii and offset in m)."""
+
+    count: Annotated[Int, Field(ge=2, le=12)]
+    inner_radius: PositiveFloat  # m
+    outer_radius: PositiveFloat  # m
+    offset: PositiveFloat  # chamber axis to robot axis, m
+
+    @model_validator(mode="after")
+    def _geometry(self) -> Chambers:
+        if self.inner_radius >= self.outer_radius:
+            raise UserError(
+                "robot.chambers.inner_radius",
+                self.inner_radius,
+                f"must be smaller than outer_radius = {self.outer_radius}",
+            )
+        least = min_chamber_offset(self.count, self.outer_radius)
+        if self.offset <= least:
+            raise UserError(
+                "robot.chambers.offset",
+                self.offset,
+                f"tubes of outer radius {self.outer_radius} m overlap: {self.count} chambers "
+                f"need offset > {least:.6g} m",
+            )
+        return self
+
+
+class ModuleSpec(Strict):
+    """One module of a multi-module robot; unset sections fall back to the robot's."""
+
+    length: PositiveFloat
+    elements: Annotated[Int, Field(ge=2, le=100_000)]
+    stiffness: Stiffness | None = None
+    material: Material | None = None
+    chambers: Chambers | None = None
+
+
+class Robot(Strict):
+    """``[robot]``: the rod, its clamp, its laws and its section (SI units)."""
+
+    length: PositiveFloat  # m
+    elements: Annotated[Int, Field(ge=2, le=100_000)]
+    base_direction: Vector
+    base_normal: Vector | None = None  # d1 at the clamp; absent: e_x projected
+    constitutive: Literal["linear", "pyelastica"]
+    actuation: Literal["moment", "moment+axial"]
+    # effective actuation gains (rodsim.Section): moment bending_gain Fc a, stretch axial_gain Fc
+    bending_gain: PositiveFloat
+    axial_gain: FiniteFloat
+    gravity: Vector  # m/s^2
+    stiffness: Stiffness | None = None
+    material: Material
+    chambers: Chambers
+    modules: list[ModuleSpec] | None = None  # when given, [robot] length/elements are unused
+
+    @model_validator(mode="after")
+    def _directions(self) -> Robot:
+        check_unit("robot.base_direction", self.base_direction)
+        if self.base_normal is not None:
+            d = np.asarray(self.base_direction) / math.hypot(*self.base_direction)
+            size = math.hypot(*self.base_normal)
+            normal = np.asarray(self.base_normal) / (size if 0 < size < math.inf else 1.0)
+            if size == 0 or not math.isfinite(size) or np.linalg.norm(
+                normal - (normal @ d) * d
+            ) < 1e-9:
+                raise UserError(
+                    "robot.base_normal",
+                    list(self.base_normal),
+                    "a vector not parallel to base_direction",
+                )
+        return self
+
+
+class Load(Strict):
+    """``[load]``: the direction of the tip load Fe and the loads fixed in every case."""
+
+    direction: Vector  # unit direction of the tip load Fe
+    tip_moment: Vector  # fixed tip moment in every case, N m
+    distributed_force: Vector  # fixed, N/m
+    chamber_forces: list[list[NonNegativeFloat]] | None = None  # fixed, per module, N
+
+    @model_validator(mode="after")
+    def _direction(self) -> Load:
+        check_unit("load.direction", self.direction)
+        return self
+
+
+class Solver(Strict):
+    """``[solver]``: omitted keys take the rod solver's own defaults (rodsim.SolverSettings)."""
+
+    relative_tolerance: Annotated[Float, Field(gt=0, lt=1e-3)] = ROD_SOLVER.relative_tolerance
+    max_iterations: Annotated[Int, Field(ge=1, le=1000)] = ROD_SOLVER.max_iterations
+    max_rotation_step: Annotated[Float, Field(gt=0, le=3.0)] = ROD_SOLVER.max_rotation_step
+    min_load_step: Annotated[Float, Field(gt=0, lt=1)] = ROD_SOLVER.min_load_step
+    method: Literal["shooting", "discrete"] = ROD_SOLVER.method  # shooting: 4th order (linear law)
+    shooting_steps: Annotated[Int, Field(ge=2, le=100_000)] = ROD_SOLVER.shooting_steps
+
+
+
+class Execution(Strict):
+    """``[execution]``: where the work runs; results do not depend on it."""
+
+    scheduler: str | None = None  # "tcp://host:port" sends work to a Dask cluster
+    workers: Annotated[Int, Field(ge=1, le=256)] | None = None  # local processes; absent: cores
+    chunk_paths: Annotated[Int, Field(ge=1)]  # load paths (one per Fc value) per sweep task
+    # largest size of the sweep's results, bytes; absent: a quarter of the machine's RAM
+    memory_budget: PositiveFloat | None = None
+
+    @model_validator(mode="after")
+    def _scheduler(self) -> Execution:
+        if self.scheduler is not None:
+            check_scheduler("execution.scheduler", self.scheduler)
+        return self
+
+
+class Fit(Strict):
+    """``[fit]``: the surrogates' total order, or ``auto`` (cross-validated)."""
+
+    order: Annotated[Int, Field(ge=1, le=12)] | Literal["auto"]
+    max_order: Annotated[Int, Field(ge=1, le=12)]
+    # the two sweep axes the polynomials are fitted over, at every value of the other axes
+    inputs: tuple[str, str]
+
+
+
+class Simulate(Strict):
+    """``[simulate]``: ``softreach simulate``, the robot's motion under loads applied at t = 0."""
+
+    t_end: Annotated[Float, Field(gt=0, allow_inf_nan=False)]  # simulated time, s
+    # damping ratio of the robot's first mode (mass-proportional Rayleigh damping); 1: critical
+    damping: NonNegativeFloat
+    tolerance: Annotated[Float, Field(gt=0, lt=1e-2)]  # local error per step / robot length
+    scheme: Literal["midpoint", "generalized_alpha"]  # implicit scheme on SO(3)
+    # generalised-alpha: amplification per step of modes far above 1 / step (1: none damped)
+    spectral_radius: Annotated[Float, Field(ge=0, le=1)]
+
+
+class Config(Strict):
+    """A whole study. Every value comes from the user's TOML laid over the embedded default
+    (``pipelines/config/default.toml``, the one place that holds the default robot and study)."""
+
+    title: str
+    robot: Robot
+    load: Load
+    sweep: Sweep
+    solver: Solver
+    execution: Execution
+    fit: Fit
+    fem: FemConfig
+    simulate: Simulate
+
+    @model_validator(mode="after")
+    def _across_sections(self) -> Config:
+        modules = self.robot.modules or [self.robot]
+        fixed = self.load.chamber_forces
+        if fixed is not None:
+            if len(fixed) != len(modules):
+                raise UserError(
+                    "load.chamber_forces", fixed, f"one list per module ({len(modules)})"
+                )
+            for k, (forces, module) in enumerate(zip(fixed, modules, strict=True)):
+                chambers = (module.chambers or self.robot.chambers).count
+                if len(forces) > chambers:
+                    raise UserError(
+                        f"load.chamber_forces[{k}]",
+                        forces,
+                        f"at most {chambers} forces (chambers of module {k + 1})",
+                    )
+        actuated = self.sweep.actuated_modules
+        if actuated is not None and (not actuated or max(actuated) > len(modules)):
+            raise UserError("sweep.actuated_modules", actuated, f"module numbers 1..{len(modules)}")
+        self._check_swept_keys(modules)
+        axes = list(self.sweep.axes())
+        inputs = self.fit_inputs()
+        if len(set(inputs)) != 2 or any(n not in axes for n in inputs):
+            raise UserError("fit.inputs", list(self.fit.inputs), f"two sweep axes of {axes}")
+        check_results_size([a.count() for a in self.sweep.axes().values()], self.elements(),
+                           self.execution.memory_budget)
+        return self
+
+    def fit_inputs(self) -> tuple[str, str]:
+        """``[fit] inputs`` as sweep axis names: ``Fc`` is chamber 1's axis under whichever
+        name it is swept (``Fc1``, ``pressure1``)."""
+        axes = self.sweep.axes()
+        first = next((n for n in axes if chamber_axis(n) is not None and chamber_axis(n)[0] == 1),
+                     "Fc")
+        a, b = (first if n == "Fc" and "Fc" not in axes else n for n in self.fit.inputs)
+        return a, b
+
+    def _check_swept_keys(self, modules: list[Any]) -> None:
+        """Chamber axes name chambers the actuated modules have; config axes name numeric
+        keys, and every value they take gives a valid config."""
+        actuated = self.sweep.actuated_modules or range(1, len(modules) + 1)
+        fewest = min((modules[k - 1].chambers or self.robot.chambers).count for k in actuated)
+        data = self.model_dump()
+        for name, axis in self.sweep.axes().items():
+            chamber = chamber_axis(name)
+            if chamber is not None:
+                if chamber[0] > fewest:
+                    raise UserError(
+                        axis_key(name), axis.model_dump(exclude_none=True),
+                        f"a chamber the actuated modules have (1..{fewest})",
+                    )
+                continue
+            if name == "Fe":
+                continue
+            if name != LOAD_ANGLE:
+                current = _dotted(data, name)
+                if isinstance(current, bool) or not isinstance(current, int | float):
+                    raise UserError(
+                        axis_key(name), axis.model_dump(exclude_none=True),
+                        f"{AXIS_NAMES} ({name} is "
+                        f"{'not a key' if current is None else 'not a number'} of this config)",
+                    )
+            for value in axis.grid():
+                try:
+                    with_value(self, {name: float(value)})
+                except UserError as error:
+                    raise UserError(
+                        axis_key(name), float(value), f"a value that gives a valid config: {error}"
+                    ) from None
+
+    def elements(self) -> int:
+        """Elements of the whole rod (all modules)."""
+        return sum(m.elements for m in self.robot.modules or [self.robot])
+
+    def to_json(self) -> str:
+        """The resolved configuration as JSON (stored in every result file)."""
+        return self.model_dump_json()
+
+
+def _dotted(data: dict[str, Any], name: str) -> Any:
+    """The value at a dotted key of a config mapping, or None."""
+    node: Any = data
+    for part in name.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def with_value(config: Config, values: dict[str, float]) -> Config:
+    """``config`` with the swept config keys in ``values`` set, and those axes removed from
+    ``[sweep]``: one robot of a study over robot axes.
+
+    A key whose default is a whole number takes whole values only; :data:`LOAD_ANGLE` [deg]
+    sets ``[load] direction`` to ``(sin a, 0, -cos a)``.
+
+    Examples
+    --------
+    >>> from pipelines.config import parse_config
+    >>> study = parse_config({"sweep": {"robot.length": {"values": [0.06, 0.15]}}})
+    >>> list(study.sweep.axes())
+    ['Fe', 'Fc', 'robot.length']
+    >>> robot = with_value(study, {"robot.length": 0.15})
+    >>> robot.robot.length, list(robot.sweep.axes())
+    (0.15, ['Fe', 'Fc'])
+    """
+    data = json.loads(config.to_json())
+    for name, value in values.items():
+        data["sweep"].pop(name, None)
+        if name == LOAD_ANGLE:
+            angle = math.radians(value)
+            data["load"]["direction"] = [math.sin(angle), 0.0, -math.cos(angle)]
+            continue
+        *path, leaf = name.split(".")
+        node = data
+        for part in path:
+            node = node[part]
+        node[leaf] = int(value) if isinstance(node[leaf], int) and value == int(value) else value
+    return validated(data)
+
+
+def _key(loc: tuple[Any, ...]) -> str:
+    """Dotted key of a pydantic error location, without pydantic's union-branch labels.
+
+    Examples
+    --------
+    >>> _key(("fem", "points", "list[tuple[float, float]]", 0, 1))
+    'fem.points.0.1'
+    >>> _key(("simulate", "integrator"))  # a key that merely begins like a type name stays
+    'simulate.integrator'
+    """
+    names = ("int", "float", "bool", "str")
+    labels = ("function-", "constrained-", "literal[", "list[", "tuple[")
+
+    def label(part: Any) -> bool:
+        return isinstance(part, str) and (part in names or part.startswith(labels))
+
+    return ".".join(str(p) for p in loc if not label(p)) or "config"
+
+
+#: What strict scalars accept, in words (pydantic's error types).
+TYPE_WORDS = {
+    "float_type": "a number (not a string or a boolean; no quotes)",
+    "int_type": "a whole number (not a string, a boolean or a decimal; no quotes)",
+    "bool_type": "true or false (a TOML boolean, no quotes)",
+}
+
+
+def validated(data: dict[str, Any]) -> Config:
+    """A resolved config mapping (every key present, as :meth:`Config.to_json` gives it)
+    validated into a :class:`Config`; raises UserError naming the first bad key."""
+    try:
+        return Config.model_validate(data)
+    except ValidationError as error:
+        raise _from_validation_error(error) from None
+
+
+def _from_validation_error(error: ValidationError) -> UserError:
+    first = error.errors()[0]
+    inner = first.get("ctx", {}).get("error")
+    if isinstance(inner, UserError):
+        return inner
+    key = _key(first["loc"])
+    if first["type"] == "extra_forbidden":
+        return UserError(
+            key, first["input"], "unknown key (check its spelling; see `softreach config show`)"
+        )
+    if first["type"] in TYPE_WORDS:
+        return UserError(key, first.get("input"), TYPE_WORDS[first["type"]])
+    return UserError(key, first.get("input"), first["msg"].replace("Value error, ", ""))

@@ -1,0 +1,148 @@
+"""``[sweep]``: the axes of a study and what each key may name.
+
+An axis is ``{start, stop, step}`` (stop included) or ``{values = [...]}``. Its key is ``Fe``
+(the tip load), ``Fc`` (chamber 1's force, the study's axis), a chamber axis ``Fc<k>`` [N] or
+``pressure<k>`` [Pa], ``load.angle`` [deg], or any numeric key of ``[robot]``, ``[load]`` or
+``[solver]`` by its dotted name (:data:`AXIS_NAMES`).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated
+
+import numpy as np
+from pydantic import ConfigDict, Field, model_validator
+
+from pipelines.config.base import FiniteFloat, Int, Strict
+from pipelines.errors import UserError
+
+
+class Axis(Strict):
+    """A swept quantity: ``{start, stop, step}`` (stop included) or ``{values = [...]}``."""
+
+    start: FiniteFloat | None = None
+    stop: FiniteFloat | None = None
+    step: FiniteFloat | None = None
+    values: list[FiniteFloat] | None = None
+
+    def count(self) -> int:
+        """Number of points of the axis, without building it."""
+        if self.values is not None:
+            return len(self.values)
+        return int(math.floor((self.stop - self.start) / self.step + 1e-9)) + 1
+
+    def grid(self) -> np.ndarray:
+        """The axis values, ascending, in the axis' unit."""
+        if self.values is not None:
+            return np.asarray(self.values, dtype=float)
+        return self.start + self.step * np.arange(self.count())
+
+
+def axis_key(name: str) -> str:
+    """The dotted key of a ``[sweep]`` axis as a user writes it (quoted when dotted).
+
+    Examples
+    --------
+    >>> axis_key("Fe"), axis_key("robot.length")
+    ('sweep.Fe', 'sweep."robot.length"')
+    """
+    return f'sweep."{name}"' if "." in name else f"sweep.{name}"
+
+
+def _check_axis(name: str, axis: Axis) -> None:
+    key = axis_key(name)
+    if axis.values is not None:
+        if any(v is not None for v in (axis.start, axis.stop, axis.step)):
+            raise UserError(
+                key, axis.model_dump(exclude_none=True), "either values or start/stop/step"
+            )
+        if not axis.values:
+            raise UserError(f"{key}.values", axis.values, "at least one value")
+        if len(set(axis.values)) != len(axis.values) or sorted(axis.values) != axis.values:
+            raise UserError(f"{key}.values", axis.values, "strictly increasing values")
+        return
+    for part in ("start", "stop", "step"):
+        if getattr(axis, part) is None:
+            raise UserError(f"{key}.{part}", None, "start, stop and step are all required")
+    if axis.step <= 0:
+        raise UserError(f"{key}.step", axis.step, "a step > 0")
+    if axis.stop < axis.start:
+        raise UserError(f"{key}.stop", axis.stop, f"stop >= start = {axis.start}")
+    if (axis.stop - axis.start) / axis.step > 1e6:
+        raise UserError(f"{key}.step", axis.step, "at most a million points per axis")
+
+
+#: ``[sweep]`` keys that name a chamber: ``Fc<k>`` its force [N], ``pressure<k>`` its pressure
+#: [Pa] (the force is ``p * A`` with the bore area); ``Fc`` is ``Fc1``, the study's axis.
+CHAMBER_AXIS = re.compile(r"(Fc|pressure)([1-9][0-9]*)")
+#: Config sections whose numeric keys may be swept by their dotted names.
+SWEEPABLE_SECTIONS = ("robot", "load", "solver")
+#: A swept quantity that is no config key: the tip load's angle from -z towards +x in the
+#: x-z plane, degrees (it replaces ``[load] direction`` by ``(sin a, 0, -cos a)``).
+LOAD_ANGLE = "load.angle"
+#: What a ``[sweep]`` key may be, in words.
+AXIS_NAMES = (
+    "Fe, Fc, Fc1..FcN, pressure1..pressureN, load.angle, or a numeric config key of "
+    "[robot], [load] or [solver] by its dotted name in quotes, e.g. \"robot.length\""
+)
+
+
+def chamber_axis(name: str) -> tuple[int, str] | None:
+    """``(chamber number, "force" | "pressure")`` of a chamber axis name, else None.
+
+    Examples
+    --------
+    >>> chamber_axis("Fc"), chamber_axis("Fc3"), chamber_axis("pressure2"), chamber_axis("Fe")
+    ((1, 'force'), (3, 'force'), (2, 'pressure'), None)
+    """
+    if name == "Fc":
+        return 1, "force"
+    match = CHAMBER_AXIS.fullmatch(name)
+    if match is None:
+        return None
+    return int(match.group(2)), "force" if match.group(1) == "Fc" else "pressure"
+
+
+class Sweep(Strict):
+    """``[sweep]``: the axes of the study, each ``{start, stop, step}`` or ``{values}``.
+
+    ``Fe`` (tip load, N) and the study's ``Fc`` (force of chamber 1, N) come first; more axes
+    follow in the order written (:data:`AXIS_NAMES`); ``Fc1`` or ``pressure1`` replaces ``Fc``.
+    """
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+    __pydantic_extra__: dict[str, Axis] = Field(init=False)
+
+    Fe: Axis  # tip load magnitude, N
+    Fc: Axis | None = None  # force of chamber 1, N (absent when Fc1 or pressure1 is swept)
+    actuated_modules: list[Annotated[Int, Field(ge=1)]] | None = None  # 1-based; default all
+
+    @model_validator(mode="after")
+    def _axes(self) -> Sweep:
+        chambers: dict[int, str] = {}
+        for name, axis in self.axes().items():
+            _check_axis(name, axis)
+            chamber = chamber_axis(name)
+            if chamber is not None:
+                if chamber[0] in chambers:
+                    raise UserError(
+                        f"sweep.{name}",
+                        axis.model_dump(exclude_none=True),
+                        f"one axis per chamber (chamber {chamber[0]} is already swept as "
+                        f"{chambers[chamber[0]]})",
+                    )
+                chambers[chamber[0]] = name
+            elif name != "Fe" and name.split(".")[0] not in SWEEPABLE_SECTIONS:
+                raise UserError(axis_key(name), axis.model_dump(exclude_none=True), AXIS_NAMES)
+        return self
+
+    def axes(self) -> dict[str, Axis]:
+        """Every swept axis by its config name, in the declared order (Fe first)."""
+        first = {"Fe": self.Fe} | ({"Fc": self.Fc} if self.Fc is not None else {})
+        return first | dict(self.__pydantic_extra__ or {})
+
+    def cases(self) -> int:
+        """Number of cases of the grid, without building it."""
+        return math.prod(axis.count() for axis in self.axes().values())

@@ -1,0 +1,31 @@
+"""The names of the files and folders of a run folder (their schemas: docs/CONTRACTS.md).
+
+The report reads the same names (the contract is the file, not the code: ``reports`` imports
+nothing of the pipelines); ``tests/test_layers.py`` checks that the two packages agree.
+"""
+
+#: The sweep's result: the workspace over the study's axes.
+WORKSPACE = "workspace.nc"
+#: The sweep's second result for a study over Fe and three chambers: the reachable volume.
+REACH = "reach3d.json"
+#: The validate stage's result: the FEM against the rod at the validation points.
+VALIDATION = "validation.nc"
+#: Folder of the validation's deformed meshes, ``point_XX.vtu``.
+FEM_DIR = "fem"
+#: The fit stage's results: the surrogates, their coefficients as a table.
+FIT = "fit.json"
+COEFFICIENTS = "coefficients.csv"
+#: The report's folder (``index.html`` and its figures).
+REPORT_DIR = "report"
+REPORT_INDEX = "index.html"
+#: ``softreach simulate``: the trajectory.
+TRAJECTORY = "trajectory.nc"
+#: ``softreach calibrate``: the calibration, its residual map, the calibrated config and, for
+#: a polynomial source, the calibrated rod's coefficients beside the source's.
+CALIBRATION = "calibration.json"
+RESIDUALS = "residuals.csv"
+CALIBRATED = "calibrated.toml"
+COEFFICIENTS_COMPARISON = "coefficients_comparison.csv"
+#: A run folder's own bookkeeping: the lock, the stage records, checkpoints, the mesh cache.
+CACHE_DIR = ".cache"
+STAGE_RECORD = "stages.json"

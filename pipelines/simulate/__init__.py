@@ -1,0 +1,1 @@
+"""The simulate stage: the robot's motion under loads applied at t = 0 (rodsim dynamics)."""

@@ -1,0 +1,220 @@
+"""The robot's motion under loads applied at t = 0: ``trajectory.nc``'s content.
+
+The rod is the config's robot on the discrete rod (``rodsim.dynamics``: implicit midpoint or
+generalised-alpha on SO(3), ``[simulate] scheme``, adaptive steps). Loading protocol:
+
+- default: the robot starts straight and at rest; at t = 0 the chamber force Fc, the tip load
+  Fe, gravity and the fixed loads of ``[load]`` are all switched on;
+- ``from_static``: the robot starts at rest in its static equilibrium under Fc, gravity and
+  the fixed loads (the discrete solver); at t = 0 the payload Fe is added (the study's order:
+  shape first, then load).
+
+Damping is the ratio ``zeta`` of the robot's first mode: mass-proportional Rayleigh damping
+``alpha = 2 zeta omega_1``, with ``omega_1`` the lowest natural frequency of the straight,
+unloaded robot (all six strain modes and rotary inertia).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+import xarray as xr
+
+from pipelines.config import Config
+from pipelines.errors import UserError
+from pipelines.model import build_rod, load_family, solver_settings
+from pipelines.version import __version__
+from rodsim import Rod, solve
+from rodsim.dynamics import (
+    Damping,
+    DynamicsSettings,
+    LoadHistory,
+    RodState,
+    Trajectory,
+    natural_frequencies,
+    simulate,
+)
+
+_SCHEMES = {
+    "midpoint": "implicit midpoint on SO(3), adaptive steps",
+    "generalized_alpha": "generalised-alpha on SO(3) (rho_inf = {:g}), adaptive steps",
+}
+#: Steps at least this many per run, for a smooth tip history: ``max_step = t_end / SAMPLES``.
+SAMPLES = 500
+
+
+@dataclasses.dataclass(frozen=True)
+class SimulationCase:
+    """One ``softreach simulate`` run, resolved and checked.
+
+    Attributes
+    ----------
+    tip_load, chamber_force : float
+        Fe and Fc, N.
+    t_end : float
+        Simulated time, s.
+    damping : float
+        Damping ratio of the first mode, dimensionless.
+    from_static : bool
+        Start in the static equilibrium under Fc (Fe added at t = 0) instead of straight.
+    """
+
+    tip_load: float
+    chamber_force: float
+    t_end: float
+    damping: float
+    from_static: bool
+
+
+def check_case(
+    config: Config,
+    *,
+    tip_load: float,
+    chamber_force: float,
+    t_end: float | None = None,
+    damping: float | None = None,
+    from_static: bool = False,
+) -> SimulationCase:
+    """The run's inputs, with ``t_end`` and ``damping`` from ``[simulate]`` where not given.
+
+    Raises
+    ------
+    UserError
+        Under ``--Fe``, ``--Fc``, ``--t-end`` or ``--damping`` for a value out of range.
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> check_case(default_config(), tip_load=3.0, chamber_force=5.0).t_end
+    1.0
+    >>> check_case(default_config(), tip_load=3.0, chamber_force=5.0, t_end=0.0)
+    Traceback (most recent call last):
+    ...
+    pipelines.errors.UserError: --t-end = 0.0: a finite time > 0 in s
+    """
+    for key, value, what in (("--Fe", tip_load, "tip load in N"),
+                             ("--Fc", chamber_force, "chamber force in N")):
+        if not math.isfinite(value):
+            raise UserError(key, value, f"a finite {what}")
+    t_end = config.simulate.t_end if t_end is None else t_end
+    damping = config.simulate.damping if damping is None else damping
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise UserError("--t-end", t_end, "a finite time > 0 in s")
+    if not (math.isfinite(damping) and damping >= 0):
+        raise UserError("--damping", damping, "a finite damping ratio >= 0 (1: critical)")
+    return SimulationCase(
+        float(tip_load), float(chamber_force), float(t_end), float(damping), bool(from_static)
+    )
+
+
+def _start(config: Config, rod: Rod, case: SimulationCase) -> tuple[LoadHistory, RodState, str]:
+    """The load history, the initial state and the protocol in words."""
+    family = load_family(config, rod)
+    full = (case.tip_load, case.chamber_force)
+    if not case.from_static:
+        protocol = (
+            "The robot starts straight and at rest; at t = 0 the chamber force Fc, the tip "
+            "load Fe, gravity and the fixed loads are switched on together."
+        )
+        return LoadHistory(family, [0.0], [full]), RodState.at_rest(rod), protocol
+    settings = dataclasses.replace(solver_settings(config), method="discrete")
+    shaped = solve(rod, family.at((0.0, case.chamber_force)), settings=settings)
+    if not shaped.converged:
+        raise UserError(
+            "--Fc", case.chamber_force,
+            f"a chamber force with a static equilibrium to start from ({shaped.message})",
+        )
+    protocol = (
+        "The robot starts at rest in its static equilibrium under the chamber force Fc, "
+        "gravity and the fixed loads (discrete rod solver); at t = 0 the tip load Fe is added."
+    )
+    history = LoadHistory(family, [0.0, 0.0], [(0.0, case.chamber_force), full])
+    return history, RodState.at_rest(rod, shaped), protocol
+
+
+def run_simulation(config: Config, case: SimulationCase) -> xr.Dataset:
+    """Simulate ``case`` on the robot of ``config``; the trajectory as a Dataset
+    (schema: ``docs/CONTRACTS.md``, trajectory.nc)."""
+    rod = build_rod(config)
+    history, initial, protocol = _start(config, rod, case)
+    omega = float(natural_frequencies(rod, count=1)[0])
+    damping = Damping.ratio(case.damping, omega)
+    settings = DynamicsSettings(scheme=config.simulate.scheme,
+                                spectral_radius=config.simulate.spectral_radius,
+                                tolerance=config.simulate.tolerance,
+                                max_step=case.t_end / SAMPLES)
+    started = time.perf_counter()
+    try:
+        run = simulate(rod, history, t_end=case.t_end, initial=initial, damping=damping,
+                       settings=settings)
+    except RuntimeError as error:
+        raise UserError(
+            "--Fe", case.tip_load, f"loads under which the rod's motion can be followed ({error})"
+        ) from None
+    return trajectory_dataset(config, case, run, length=rod.length, omega=omega, damping=damping,
+                              protocol=protocol, wall_time=time.perf_counter() - started)
+
+
+def trajectory_dataset(
+    config: Config,
+    case: SimulationCase,
+    run: Trajectory,
+    *,
+    length: float,
+    omega: float,
+    damping: Damping,
+    protocol: str,
+    wall_time: float,
+) -> xr.Dataset:
+    """A :class:`rodsim.dynamics.Trajectory` in the trajectory.nc layout."""
+    tip = run.tip
+    nodes = run.positions.shape[1]
+
+    def var(dims, values, units: str, long_name: str) -> tuple:
+        return dims, np.asarray(values), {"units": units, "long_name": long_name}
+
+    data = {
+        "x": var(("time",), tip[:, 0], "m", "tip x"),
+        "y": var(("time",), tip[:, 1], "m", "tip y"),
+        "z": var(("time",), tip[:, 2], "m", "tip z"),
+        "centerline": var(("time", "node", "xyz"), run.positions, "m", "node positions"),
+        "kinetic_energy": var(("time",), run.kinetic_energy, "J", "kinetic energy"),
+        "potential_energy": var(
+            ("time",), run.potential_energy, "J",
+            "elastic energy plus the potential -F.x of the dead forces at that time's loads",
+        ),
+        "dissipated_energy": var(
+            ("time",), run.dissipated_energy, "J", "energy taken out by damping since t = 0"
+        ),
+        "step_size": var(("time",), run.step_sizes, "s", "length of the step ending here"),
+    }
+    coords = {
+        "time": ("time", run.time, {"units": "s", "long_name": "time"}),
+        "node": ("node", np.arange(nodes), {"units": "1", "long_name": "node (0 = clamp)"}),
+        "xyz": ("xyz", ["x", "y", "z"], {"long_name": "lab axis"}),
+    }
+    attrs = {
+        "title": "Motion of the robot under loads applied at t = 0",
+        "config": config.to_json(),
+        "softreach_version": __version__,
+        "Fe": case.tip_load,
+        "Fc": case.chamber_force,
+        "t_end": case.t_end,
+        "damping_ratio": case.damping,
+        "mass_damping": damping.mass,
+        "first_frequency": omega,
+        "from_static": int(case.from_static),
+        "loading_protocol": protocol,
+        "scheme": _SCHEMES[config.simulate.scheme].format(config.simulate.spectral_radius),
+        "tolerance": config.simulate.tolerance,
+        "length": length,
+        "elements": config.elements(),
+        "steps": run.steps,
+        "rejected_steps": run.rejected,
+        "newton_iterations": run.newton_iterations,
+        "wall_time": wall_time,
+    }
+    return xr.Dataset(data, coords=coords, attrs=attrs)
