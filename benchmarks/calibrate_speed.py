@@ -24,7 +24,9 @@ import time
 import numpy as np
 
 from pipelines.calibrate.data import TipData, read_tip_data
-from pipelines.calibrate.fit import calibrate, rms, start_values
+from pipelines.calibrate.fit import calibrate
+from pipelines.calibrate.parameters import start_values
+from pipelines.calibrate.result import rms
 from pipelines.config import parse_config
 from pipelines.sweep.solve import run_sweep
 

@@ -594,6 +594,22 @@ class _Loading:
         return self.problem.evaluate(x, self.start.blend(self.target, lam), want_tangent)
 
 
+def _path_start(problem: FEMProblem, previous: PointResult | None,
+                start_state: np.ndarray | None, start_loads: Loads | None
+                ) -> tuple[Loads, np.ndarray]:
+    """The loads and the state a point's path starts from: the given ones, the previous
+    result's on the same problem, else zero."""
+    if start_state is not None and start_loads is not None:
+        x0 = np.asarray(start_state, dtype=float)
+        if x0.shape != (problem.n_dofs,):
+            raise ValueError(f"start_state has shape {x0.shape}, the problem {problem.n_dofs} "
+                             "free unknowns")
+        return start_loads, x0
+    if previous is not None and previous.problem is problem:
+        return previous.loads, previous.state
+    return Loads.zero(list(problem.chambers)), np.zeros(problem.n_dofs)
+
+
 def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | None = None, *,
                 tip_force=(0.0, 0.0, 0.0), chamber_pressures=None,
                 gravity=None, previous: PointResult | None = None,
@@ -659,16 +675,7 @@ def solve_point(mesh=None, geometry=None, material: Material | MaterialSet | Non
         problem = FEMProblem(mesh, geometry, material, linear_solver=linear_solver)
         setup = problem.setup_time
     target = problem.make_loads(tip_force, chamber_pressures, gravity)
-    if start_state is not None and start_loads is not None:
-        x0 = np.asarray(start_state, dtype=float)
-        if x0.shape != (problem.n_dofs,):
-            raise ValueError(f"start_state has shape {x0.shape}, the problem {problem.n_dofs} "
-                             "free unknowns")
-        start = start_loads
-    elif previous is not None and previous.problem is problem:
-        start, x0 = previous.loads, previous.state
-    else:
-        start, x0 = Loads.zero(list(problem.chambers)), np.zeros(problem.n_dofs)
+    start, x0 = _path_start(problem, previous, start_state, start_loads)
     path = newton_path(_Loading(problem, start, target), x0, problem.solver, settings=settings,
                        progress=progress)
     reached = start.blend(target, path.load_fraction)

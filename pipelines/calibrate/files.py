@@ -22,18 +22,11 @@ from typing import Any
 import numpy as np
 
 from pipelines.calibrate.data import tip_data_json
-from pipelines.calibrate.fit import (
-    CORRELATED,
-    ENTANGLED,
-    FD_STEP,
-    LEVEL,
-    PARAMETERS,
-    RANK_RTOL,
-    UNSEEN_RTOL,
-    WEAK_FACTOR,
-    Calibration,
-    rms,
-)
+from pipelines.calibrate.identifiability import ENTANGLED
+from pipelines.calibrate.least_squares import RANK_RTOL, UNSEEN_RTOL
+from pipelines.calibrate.model import FD_STEP
+from pipelines.calibrate.parameters import PARAMETERS
+from pipelines.calibrate.result import CORRELATED, LEVEL, WEAK_FACTOR, Calibration, rms
 from pipelines.config import overlay, parse_config
 from pipelines.files.names import (
     CALIBRATED,

@@ -46,7 +46,7 @@ def calibrate(args: argparse.Namespace) -> int:
     """Check the data and the parameters, then run the calibrate stage."""
     from pipelines.calibrate.data import parse_select, read_tip_data
     from pipelines.calibrate.files import summary_lines
-    from pipelines.calibrate.fit import (
+    from pipelines.calibrate.parameters import (
         DEFAULT_PARAMETERS,
         LAWS,
         check_calibration,

@@ -21,6 +21,7 @@ import numpy as np
 
 from pipelines.errors import UserError
 from pipelines.files.atomic import atomic_path
+from pipelines.files.names import CACHE_DIR
 
 MESH_FORMAT_VERSION = 2
 """Bumped whenever what is stored for the same inputs changes (2: npz written by pipelines)."""
@@ -65,7 +66,7 @@ def mesh_cache_dir(cache_dir: str | os.PathLike[str] | None, run_dir: str | os.P
     pipelines.errors.UserError: fem.cache_dir = '/etc/m': a folder inside the run folder ...
     """
     if cache_dir is None:
-        return Path(run_dir) / ".cache" / "meshes"
+        return Path(run_dir) / CACHE_DIR / "meshes"
     path = Path(cache_dir).expanduser().resolve()
     allowed = (Path(run_dir).resolve(), user_cache_dir().expanduser().resolve())
     if not any(path.is_relative_to(base) for base in allowed):

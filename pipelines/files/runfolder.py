@@ -17,8 +17,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from pipelines.errors import UserError
+from pipelines.files.names import CACHE_DIR
 
-CACHE_DIR = ".cache"
+#: The lock file in the run folder's cache folder.
 LOCK = "lock"
 
 

@@ -32,7 +32,6 @@ Examples
 
 from __future__ import annotations
 
-import importlib.metadata
 import math
 import os
 from typing import Any
@@ -50,6 +49,7 @@ from pipelines.fit.checks import (
     interpolation_mask,
 )
 from pipelines.fit.surrogate import Scaling, fit_polynomial, n_terms, term_names
+from pipelines.version import __version__
 
 __all__ = ["CV_ROUNDOFF_FLOOR", "fit_workspace"]
 
@@ -75,6 +75,25 @@ def _parse_order(order: int | str) -> int | None:
     if isinstance(order, bool) or not isinstance(order, int | np.integer) or order < 0:
         raise UserError("--order", order, "a non-negative integer or 'auto'")
     return int(order)
+
+
+def _checked_order(order: int | str, max_order: int) -> int | None:
+    """The requested order (None for ``"auto"``), once it and ``max_order`` are valid."""
+    requested = _parse_order(order)
+    if isinstance(max_order, bool) or not isinstance(max_order, int) or max_order < 1:
+        raise UserError("--max-order", max_order, "an integer >= 1")
+    return requested
+
+
+def _check_terms(requested: int | None, used: int) -> None:
+    """UserError when the ``used`` cases cannot determine an order ``requested``."""
+    if requested is not None and n_terms(requested) > used:
+        raise UserError(
+            "--order",
+            requested,
+            f"an order with at most {used} terms ({used} usable cases); "
+            f"order {requested} has {n_terms(requested)}",
+        )
 
 
 def _select_order(orders: list[int], cv_rmse: list[float], scale: float) -> int:
@@ -208,42 +227,25 @@ def fit_workspace(
     >>> [round(c, 15) for c in fit_workspace(ds, order=1)["outputs"]["ux"]["coefficients"]]
     [0.0, 0.0, 0.001]
     """
-    requested = _parse_order(order)
-    if isinstance(max_order, bool) or not isinstance(max_order, int) or max_order < 1:
-        raise UserError("--max-order", max_order, "an integer >= 1")
+    requested = _checked_order(order, max_order)
     ds = open_workspace(dataset)
     points = workspace_points(ds)
     used = points.Fe.size
-    if requested is not None and n_terms(requested) > used:
-        raise UserError(
-            "--order",
-            requested,
-            f"an order with at most {used} terms ({used} usable cases); "
-            f"order {requested} has {n_terms(requested)}",
-        )
+    _check_terms(requested, used)
     held_out = interpolation_mask(points.Fe, points.Fc, fraction=holdout_fraction, seed=seed)
     inner = extrapolation_mask(points.Fe, points.Fc, extrapolation_margin)
     outputs = {
-        name: _fit_output(
-            points.Fe,
-            points.Fc,
-            values,
-            units=points.units[name],
-            order=requested,
-            max_order=max_order,
-            held_out=held_out,
-            inner=inner,
-            inputs=inputs,
-        )
+        name: _fit_output(points.Fe, points.Fc, values, units=points.units[name],
+                          order=requested, max_order=max_order, held_out=held_out, inner=inner,
+                          inputs=inputs)
         for name, values in points.outputs.items()
     }
-    scalings = {
-        inputs[0]: Scaling.from_values(points.Fe),
-        inputs[1]: Scaling.from_values(points.Fc),
+    scaling = {
+        name: {"center": s.center, "half_range": s.half_range}
+        for name, s in zip(inputs, map(Scaling.from_values, (points.Fe, points.Fc)), strict=True)
     }
-    scaling = {k: {"center": s.center, "half_range": s.half_range} for k, s in scalings.items()}
     return {
-        "softreach_version": importlib.metadata.version("softreach"),
+        "softreach_version": __version__,
         "source": source or str(ds.encoding.get("source", "")),
         "inputs": list(inputs),
         "scaling": scaling,

@@ -25,6 +25,7 @@ import xarray as xr
 
 from pipelines.config import Config, config_from_json
 from pipelines.errors import UserError
+from pipelines.files.names import FIT, WORKSPACE
 from pipelines.fit.files import read_fit
 from pipelines.fit.surrogate import surrogate_from_fit
 from pipelines.inverse.tip_x import InverseResult, invert_tip_x
@@ -100,8 +101,8 @@ def load_run_inputs(run_dir: str | os.PathLike[str]) -> RunInputs:
     pipelines.errors.UserError: fit.json = 'no/such/run/fit.json': an existing fit.json ...
     """
     run = Path(run_dir)
-    fit = read_fit(run / "fit.json")
-    ws_path = run / "workspace.nc"
+    fit = read_fit(run / FIT)
+    ws_path = run / WORKSPACE
     if not ws_path.is_file():
         raise UserError("--run", str(run), "a run folder with workspace.nc and fit.json")
     try:
@@ -185,7 +186,7 @@ def inverse_3d_for_run(run_dir: str | os.PathLike[str], tip_load: float, target)
     from pipelines.inverse.tip_3d import inverse_3d_for_config
     from pipelines.sweep.reach3d import chamber_grids
 
-    path = Path(run_dir) / "workspace.nc"
+    path = Path(run_dir) / WORKSPACE
     if not path.is_file():
         raise UserError("--run", str(run_dir), "a run folder with workspace.nc")
     with xr.open_dataset(path) as dataset:

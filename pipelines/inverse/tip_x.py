@@ -291,6 +291,55 @@ def _refine(
     return residual.best()
 
 
+def _on_the_rod(
+    rod: _RodResidual,
+    ux: PolynomialSurrogate,
+    Fe: float,
+    start: float | None,
+    ends: list[float],
+    bounds: tuple[float, float],
+    x_range: tuple[float, float],
+    tolerance: float,
+    max_calls: int,
+) -> tuple[float, float, tuple[float, float]]:
+    """The chamber force where the rod's tip x is the target, refined from the surrogate's
+    answer ``start`` [N] (None: it found none); when that is off the rod's range, the rod's own
+    range is searched piece by piece. Returns ``(Fc, residual, x_range)`` [N, m, m].
+
+    Raises
+    ------
+    Unreachable
+        The target is outside the rod's range at ``Fe``.
+    """
+    # brentq stops once its Fc bracket maps to well under the tolerance in x.
+    grid = np.linspace(*bounds, SAMPLES_PER_ORDER * max(ux.order, 1) + 1)
+    max_slope = float(np.max(np.abs(ux.derivative_Fc(Fe, grid))))
+    xtol = 0.1 * tolerance / max(max_slope, np.finfo(float).tiny)
+    found = None
+    if start is not None:
+        slope = float(ux.derivative_Fc(Fe, start))
+        found = _refine(rod, start, slope, bounds, tolerance, xtol, max_calls)
+    if found is None:  # the surrogate's answer is off the rod's range: ask the rod
+        x = rod.x
+        rod_values = [x + rod(f) for f in ends]
+        x_range = (min(rod_values), max(rod_values))
+        k = _first_piece(ends, rod_values, x)
+        if k is None:
+            raise Unreachable(Fe, x, x_range, bounds)
+        root = _root_on_piece(
+            rod,
+            ends[k],
+            ends[k + 1],
+            rod_values[k] - x,
+            rod_values[k + 1] - x,
+            xtol=xtol,
+            maxiter=max(max_calls - rod.calls, 1),
+            disp=False,
+        )
+        found = root, rod(root)
+    return found[0], found[1], x_range
+
+
 def invert_tip_x(
     Fe: float,
     x: float,
@@ -371,32 +420,10 @@ def invert_tip_x(
         Fc, residual, calls = Fc_s, x_rest + float(ux(Fe, Fc_s)) - x, 0
     else:
         rod = _RodResidual(forward, Fe, x)
-        # brentq stops once its Fc bracket maps to well under the tolerance in x.
-        grid = np.linspace(*bounds, SAMPLES_PER_ORDER * max(ux.order, 1) + 1)
-        max_slope = float(np.max(np.abs(ux.derivative_Fc(Fe, grid))))
-        xtol = 0.1 * tolerance / max(max_slope, np.finfo(float).tiny)
-        found = None
-        if piece is not None:
-            slope = float(ux.derivative_Fc(Fe, Fc_s))
-            found = _refine(rod, Fc_s, slope, bounds, tolerance, xtol, max_forward_calls)
-        if found is None:  # the surrogate's answer is off the rod's range: ask the rod
-            rod_values = [x + rod(f) for f in ends]
-            x_range = (min(rod_values), max(rod_values))
-            k = _first_piece(ends, rod_values, x)
-            if k is None:
-                raise Unreachable(Fe, x, x_range, bounds)
-            root = _root_on_piece(
-                rod,
-                ends[k],
-                ends[k + 1],
-                rod_values[k] - x,
-                rod_values[k + 1] - x,
-                xtol=xtol,
-                maxiter=max(max_forward_calls - rod.calls, 1),
-                disp=False,
-            )
-            found = root, rod(root)
-        (Fc, residual), calls = found, rod.calls
+        start = None if piece is None else Fc_s
+        Fc, residual, x_range = _on_the_rod(rod, ux, Fe, start, ends, bounds, x_range,
+                                            tolerance, max_forward_calls)
+        calls = rod.calls
     ok = forward is None or abs(residual) <= tolerance
     return InverseResult(
         Fe=Fe,

@@ -3,139 +3,186 @@ on the study's axes with their units, the robots' properties and the loading pro
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from pipelines.config import Config, robots, study_axes
 from pipelines.files.netcdf import Contents, Field
 from pipelines.model import build_rod, chamber_pressure
 from pipelines.version import __version__
-from rodsim import Status
+from rodsim import Rod, Status
 from rodsim.status import flag_attributes
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """The dims of workspace.nc's variables: the grid (every study axis, declared order), the
+    paths (all but Fe) and the robots (the robot axes, with their shape)."""
+
+    grid: tuple[str, ...]
+    paths: tuple[str, ...]
+    robots: tuple[str, ...]
+    robot_shape: tuple[int, ...]
+
+    def field(self, data, long_name: str, units: str, dims=None) -> Field:
+        """A variable on ``dims`` (default the grid) with its long name and units."""
+        return Field(self.grid if dims is None else dims, data,
+                     {"long_name": long_name, "units": units})
 
 
 def workspace_contents(
     config: Config, solved: dict[str, np.ndarray], elapsed: float
 ) -> Contents:
     """Assemble workspace.nc's contents (schema in docs/CONTRACTS.md) from the solved arrays
-    on the study's axes (:func:`_study_arrays`)."""
+    on the study's axes (:func:`pipelines.sweep.solve.sweep_contents`)."""
     axes = study_axes(config)
-    grid = tuple(a.name for a in axes)
-    path_dims = tuple(a.name for a in axes if a.role != "load")
-    robot_dims = tuple(a.name for a in axes if a.role == "robot")
-    robot_shape = tuple(len(a.values) for a in axes if a.role == "robot")
+    layout = _Layout(
+        grid=tuple(a.name for a in axes),
+        paths=tuple(a.name for a in axes if a.role != "load"),
+        robots=tuple(a.name for a in axes if a.role == "robot"),
+        robot_shape=tuple(len(a.values) for a in axes if a.role == "robot"),
+    )
     rods = [build_rod(robot) for _, robot in robots(config)]
-    centerline = solved["centerline"]
-    tip = centerline[..., -1, :]
-    # the straight tip of each robot, broadcast over the grid (robot axes may sit anywhere)
-    straight = np.array([r.reference_positions[-1] for r in rods]).reshape((*robot_shape, 3))
-    straight = _on_grid(straight, robot_dims, grid)
-
-    def var(data, long_name, units, dims=grid):
-        return Field(dims, data, {"long_name": long_name, "units": units})
-
-    data = {
-        axis: var(tip[..., k], f"tip {axis} position (clamp at the origin)", "m")
-        for k, axis in enumerate("xyz")
-    }
-    for k, axis in enumerate("xyz"):
-        data[f"u{axis}"] = var(
-            tip[..., k] - straight[..., k],
-            f"tip {axis} displacement from the unloaded, unactuated tip",
-            "m",
-        )
-    status = solved["status"]
-    data["converged"] = var(
-        (status == Status.CONVERGED).astype(np.int8), "1 if the case converged", "1"
-    )
-    data["status"] = Field(
-        grid,
-        status.astype(np.int8),
-        {"long_name": "how the rod solve ended (rodsim.Status)", **flag_attributes()},
-    )
-    data["iterations"] = var(solved["iterations"].astype(np.int32), "Newton iterations", "1")
-    data["residual"] = var(solved["residual"], "max-norm of the torque balance", "N m")
-    data["centerline"] = var(centerline, "rod centreline nodes", "m", (*grid, "node", "xyz"))
-    converged = status == Status.CONVERGED
-    unstable = solved["unstable_modes"]
-    data["stable"] = var(
-        (converged & (unstable == 0)).astype(np.int8),
-        "1 if the case converged to a stable equilibrium",
-        "1",
-    )
-    data["unstable_modes"] = var(
-        np.where(converged, unstable, -1).astype(np.int8),
-        "negative eigenvalues of the tangent stiffness (-1 where not converged)",
-        "1",
-    )
-    data["stability_margin"] = var(
-        np.where(converged, solved["stability_margin"], np.nan),
-        "lowest eigenvalue of the tangent stiffness per unit rotation and length, in units "
-        "of EI/L^2 (pi^2/4 for an unloaded cantilever's bending; < 0 unstable)",
-        "1",
-    )
     chambers = [a for a in axes if a.role == "chamber"]
-    where = "this Fc" if [a.name for a in chambers] == ["Fc"] else "this chamber state"
-    data["critical_Fe"] = var(
-        solved["critical_Fe"],
-        f"first tip load along the path at {where} where stability is lost (NaN: none)",
-        "N",
-        path_dims,
-    )
-    data["critical_kind"] = Field(
-        path_dims,
-        solved["critical_kind"],
-        {
-            "long_name": "kind of that critical point",
-            "flag_values": [0, 1, 2],
-            "flag_meanings": "none bifurcation limit_point",
-        },
-    )
+    data = {
+        **_tip_fields(layout, solved["centerline"], rods),
+        **_solve_fields(layout, solved),
+        **_critical_fields(layout, solved, chambers),
+    }
     coords = {
         a.name: Field((a.name,), a.values, {"long_name": a.long_name, "units": a.units})
         for a in axes
     }
-    areas = np.array([r.modules[0].section.chamber_area for r in rods]).reshape(robot_shape)
+    areas = np.array([r.modules[0].section.chamber_area for r in rods]).reshape(
+        layout.robot_shape)
     for a in chambers:
-        coords.update(_converted_coordinate(a, areas, robot_dims, grid))
-    coords["node"] = Field(
-        ("node",), np.arange(centerline.shape[-2]), {"long_name": "node index from the clamp"}
-    )
+        coords.update(_converted_coordinate(a, areas, layout.robots, layout.grid))
+    coords["node"] = Field(("node",), np.arange(solved["centerline"].shape[-2]),
+                           {"long_name": "node index from the clamp"})
     coords["xyz"] = Field(("xyz",), np.array(["x", "y", "z"]))
-    properties = [_robot_properties(r) for r in rods]
     attrs = {
         "title": config.title,
         "softreach_version": __version__,
         "config": config.to_json(),
     }
-    for name, (value, units, long_name) in properties[0].items():
-        if any(p[name][0] != value for p in properties):  # varies with a robot axis
-            values = np.array([p[name][0] for p in properties]).reshape(robot_shape)
-            data[name] = var(values, long_name, units, robot_dims)
-        else:
-            attrs[name] = value
-    layouts = np.array([r.modules[0].section.chamber_positions.ravel() for r in rods])
-    if np.any(layouts != layouts[0]):  # e.g. a study over robot.chambers.offset
-        data["chamber_positions"] = var(
-            layouts.reshape((*robot_shape, -1)), "chamber centres (d1, d2) in the section "
-            "frame, chamber 1 first, flattened", "m", (*robot_dims, "chamber_coordinate")
-        )
-    else:
-        attrs["chamber_positions"] = layouts[0].tolist()
+    _add_robot_properties(layout, rods, data, attrs)
     attrs.update(
         {
             "chamber_positions_note": "chamber centres (d1, d2) in the section frame, m, "
             "chamber 1 first, flattened",
             "solve_time": elapsed,
             "units_note": "SI units: m, N, Pa, kg, s",
-            "loading_protocol": _protocol(chambers, robot_dims),
+            "loading_protocol": _protocol(chambers, layout.robots),
         }
     )
-    if robot_dims:
-        attrs["robot_axes"] = list(robot_dims)
+    if layout.robots:
+        attrs["robot_axes"] = list(layout.robots)
     return Contents(data, coords, attrs)
 
 
-def _robot_properties(rod) -> dict[str, tuple[object, str, str]]:
+def _tip_fields(layout: _Layout, centerline: np.ndarray, rods: list[Rod]) -> dict[str, Field]:
+    """The tip's position ``x y z`` and its displacement ``ux uy uz`` from the straight tip of
+    each robot [m]."""
+    tip = centerline[..., -1, :]
+    # the straight tip of each robot, broadcast over the grid (robot axes may sit anywhere)
+    straight = np.array([r.reference_positions[-1] for r in rods]).reshape(
+        (*layout.robot_shape, 3))
+    straight = _on_grid(straight, layout.robots, layout.grid)
+    data = {
+        axis: layout.field(tip[..., k], f"tip {axis} position (clamp at the origin)", "m")
+        for k, axis in enumerate("xyz")
+    }
+    for k, axis in enumerate("xyz"):
+        data[f"u{axis}"] = layout.field(
+            tip[..., k] - straight[..., k],
+            f"tip {axis} displacement from the unloaded, unactuated tip",
+            "m",
+        )
+    return data
+
+
+def _solve_fields(layout: _Layout, solved: dict[str, np.ndarray]) -> dict[str, Field]:
+    """How each case's solve ended, its centreline, and its stability."""
+    status = solved["status"]
+    converged = status == Status.CONVERGED
+    unstable = solved["unstable_modes"]
+    return {
+        "converged": layout.field(converged.astype(np.int8), "1 if the case converged", "1"),
+        "status": Field(
+            layout.grid,
+            status.astype(np.int8),
+            {"long_name": "how the rod solve ended (rodsim.Status)", **flag_attributes()},
+        ),
+        "iterations": layout.field(solved["iterations"].astype(np.int32), "Newton iterations",
+                                   "1"),
+        "residual": layout.field(solved["residual"], "max-norm of the torque balance", "N m"),
+        "centerline": layout.field(solved["centerline"], "rod centreline nodes", "m",
+                                   (*layout.grid, "node", "xyz")),
+        "stable": layout.field(
+            (converged & (unstable == 0)).astype(np.int8),
+            "1 if the case converged to a stable equilibrium",
+            "1",
+        ),
+        "unstable_modes": layout.field(
+            np.where(converged, unstable, -1).astype(np.int8),
+            "negative eigenvalues of the tangent stiffness (-1 where not converged)",
+            "1",
+        ),
+        "stability_margin": layout.field(
+            np.where(converged, solved["stability_margin"], np.nan),
+            "lowest eigenvalue of the tangent stiffness per unit rotation and length, in units "
+            "of EI/L^2 (pi^2/4 for an unloaded cantilever's bending; < 0 unstable)",
+            "1",
+        ),
+    }
+
+
+def _critical_fields(layout: _Layout, solved: dict[str, np.ndarray],
+                     chambers: list) -> dict[str, Field]:
+    """Per path, the first tip load where stability is lost and the kind of that point."""
+    where = "this Fc" if [a.name for a in chambers] == ["Fc"] else "this chamber state"
+    return {
+        "critical_Fe": layout.field(
+            solved["critical_Fe"],
+            f"first tip load along the path at {where} where stability is lost (NaN: none)",
+            "N",
+            layout.paths,
+        ),
+        "critical_kind": Field(
+            layout.paths,
+            solved["critical_kind"],
+            {
+                "long_name": "kind of that critical point",
+                "flag_values": [0, 1, 2],
+                "flag_meanings": "none bifurcation limit_point",
+            },
+        ),
+    }
+
+
+def _add_robot_properties(layout: _Layout, rods: list[Rod], data: dict[str, Field],
+                          attrs: dict[str, object]) -> None:
+    """Each robot property (:func:`_robot_properties`) as a global attribute when every robot
+    has the same value, else as a variable on the robot axes; so the chamber layout."""
+    properties = [_robot_properties(r) for r in rods]
+    for name, (value, units, long_name) in properties[0].items():
+        if any(p[name][0] != value for p in properties):  # varies with a robot axis
+            values = np.array([p[name][0] for p in properties]).reshape(layout.robot_shape)
+            data[name] = layout.field(values, long_name, units, layout.robots)
+        else:
+            attrs[name] = value
+    layouts = np.array([r.modules[0].section.chamber_positions.ravel() for r in rods])
+    if np.any(layouts != layouts[0]):  # e.g. a study over robot.chambers.offset
+        data["chamber_positions"] = layout.field(
+            layouts.reshape((*layout.robot_shape, -1)), "chamber centres (d1, d2) in the "
+            "section frame, chamber 1 first, flattened", "m",
+            (*layout.robots, "chamber_coordinate"))
+    else:
+        attrs["chamber_positions"] = layouts[0].tolist()
+
+
+def _robot_properties(rod: Rod) -> dict[str, tuple[object, str, str]]:
     """The properties of one robot recorded in workspace.nc: name -> (value, units, long_name).
 
     A global attribute when every robot of the study has the same value; else a data variable

@@ -18,7 +18,8 @@ from scipy import stats
 
 from pipelines.calibrate.data import TipData, read_tip_data
 from pipelines.calibrate.files import calibration_texts, toml_text
-from pipelines.calibrate.fit import LAWS, PARAMETERS, calibrate, start_values
+from pipelines.calibrate.fit import calibrate
+from pipelines.calibrate.parameters import LAWS, PARAMETERS, start_values
 from pipelines.cli import main
 from pipelines.config import load_config, parse_config
 from pipelines.files.atomic import write_text
