@@ -30,6 +30,7 @@ from pipelines.files.names import (
     REACH,
     REPORT_DIR,
     REPORT_INDEX,
+    SURROGATES,
     TRAJECTORY,
     VALIDATION,
     WORKSPACE,
@@ -169,37 +170,45 @@ def fit_stage(
     cache: StageCache | None = None,
 ) -> Path:
     """Fit the surrogates of ``workspace`` over ``inputs`` (at every value of its other axes)
-    and write ``out/fit.json`` and ``coefficients.csv``, unless they are up to date."""
+    and write ``out/fit.json``, ``coefficients.csv`` and, for a fit of one robot, the
+    polynomials evaluated where the report draws them (``surrogates.nc``), unless they are up
+    to date."""
     if not workspace.is_file():
         raise UserError("WORKSPACE", str(workspace), "an existing workspace.nc file")
     options = {"order": order, "max_order": max_order, "inputs": list(inputs)}
+    written: list[Path] = []
 
     def work() -> None:
         import xarray as xr
 
         from pipelines.fit.files import coefficients_csv_text, fit_json_text
         from pipelines.fit.groups import fit_study
+        from pipelines.fit.surfaces import surrogate_surfaces
         from pipelines.fit.tables import study_block
 
-        with xr.open_dataset(workspace) as dataset:
-            result = fit_study(
-                dataset.load(), inputs=inputs, order=order, max_order=max_order,
-                source=str(workspace),
-            )
-            if "outputs" in result and result["inputs"] == ["Fe", "Fc"]:
-                # the study's Tables 1-2 are polynomials in (Fe, Fc) of one robot
-                result["study"] = study_block(dataset)
-        write_text(out / FIT, fit_json_text(result))
+        with xr.open_dataset(workspace) as stored:
+            dataset = stored.load()
+        result = fit_study(dataset, inputs=inputs, order=order, max_order=max_order,
+                           source=str(workspace))
+        if "outputs" in result and result["inputs"] == ["Fe", "Fc"]:
+            # the study's Tables 1-2 are polynomials in (Fe, Fc) of one robot
+            result["study"] = study_block(dataset)
+        written.append(write_text(out / FIT, fit_json_text(result)))
         write_text(out / COEFFICIENTS, coefficients_csv_text(result))
+        surfaces = surrogate_surfaces(result, dataset)
+        if surfaces is None:
+            (out / SURROGATES).unlink(missing_ok=True)  # a stale one, of a fit of one robot
+        else:
+            written.append(write_dataset(surfaces, out / SURROGATES))
 
     (cache or StageCache(out)).run(
-        "fit", digest_key("fit", options, file_digests(workspace)), [out / FIT], work
+        "fit", digest_key("fit", options, file_digests(workspace)), lambda: written, work
     )
     return out / FIT
 
 
 #: The files of a run folder the report reads (their digests are the report's key).
-REPORT_INPUTS = (WORKSPACE, REACH, VALIDATION, FIT, COEFFICIENTS, TRAJECTORY)
+REPORT_INPUTS = (WORKSPACE, REACH, VALIDATION, FIT, COEFFICIENTS, SURROGATES, TRAJECTORY)
 
 
 def report_stage(run_dir: Path, *, cache: StageCache | None = None) -> Path:

@@ -15,6 +15,8 @@ FEM_DIR = "fem"
 #: The fit stage's results: the surrogates, their coefficients as a table.
 FIT = "fit.json"
 COEFFICIENTS = "coefficients.csv"
+#: The fit's polynomials evaluated where the report draws them (a fit of one robot).
+SURROGATES = "surrogates.nc"
 #: The report's folder (``index.html`` and its figures).
 REPORT_DIR = "report"
 REPORT_INDEX = "index.html"
