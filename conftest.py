@@ -1,5 +1,9 @@
 """Doctests that run a dynamics simulation belong to the slow tier (see pyproject's markers):
-the first call compiles the dynamics kernels, which takes minutes from a fresh clone."""
+the first call compiles the dynamics kernels, which takes minutes from a fresh clone.
+
+Every test runs with a user cache of the session's own (``$XDG_CACHE_HOME``): commands that
+keep files there (``softreach inverse CONFIG``'s run folder, a mesh cache) never touch the
+user's."""
 
 import pytest
 
@@ -10,3 +14,10 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if item.nodeid.startswith(SLOW_DOCTESTS) and "simulate" in item.name:
             item.add_marker(pytest.mark.slow)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _session_user_cache(tmp_path_factory):
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg-cache")))
+        yield

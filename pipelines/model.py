@@ -80,7 +80,30 @@ def section_of(stiffness: Stiffness | None, material: Material, chambers: Chambe
 
 
 def build_rod(config: Config) -> Rod:
-    """The robot of ``config`` as a :class:`rodsim.Rod` (modules in series from the clamp)."""
+    """The robot of ``config`` as a :class:`rodsim.Rod`.
+
+    Modules in series from the clamp at the origin (``[[robot.modules]]``, else one module of
+    ``[robot] length`` [m] and ``elements``), each with its section: the given
+    ``[robot.stiffness]`` [N m^2, N] or the one derived from the material [Pa] and the tubes
+    [m] (:func:`rodsim.tube_bundle`), with the robot's actuation gains; the clamp's directors
+    from ``[robot] base_direction`` (and ``base_normal``), the laws of ``[robot]``.
+
+    Parameters
+    ----------
+    config : Config
+        A validated study.
+
+    Returns
+    -------
+    rodsim.Rod
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> rod = build_rod(default_config())
+    >>> rod.length, rod.elements, round(float(rod.modules[0].section.bend_twist[0]), 6)
+    (0.108, 50, 0.014759)
+    """
     robot = config.robot
     if robot.modules:
         modules = tuple(

@@ -85,6 +85,27 @@ def sweep_stage(
 
     Solved blocks are kept in ``out/.cache/sweep-<key>/`` as they finish, so a killed sweep
     resumes there; the folder goes once ``workspace.nc`` is written.
+
+    Parameters
+    ----------
+    config : Config
+        The study (:func:`pipelines.sweep.solve.run_sweep` says what decides the results).
+    out : Path
+        The run folder, held by the caller.
+    scheduler : str, optional
+        A Dask scheduler address (``tcp://host:8786``).
+    cache : StageCache, optional
+        The run folder's stage record (a caller running several stages shares one).
+
+    Returns
+    -------
+    Path
+        ``out/workspace.nc``.
+
+    Raises
+    ------
+    pipelines.errors.Interrupted
+        Ctrl-C or SIGTERM: the blocks kept are said, the same call resumes from them.
     """
     key = stage_key("sweep", config)
 
@@ -129,6 +150,28 @@ def validate_stage(
 
     Finished points are kept in ``out/.cache/validate-<key>/`` until the stage ends, so a rerun
     after a kill solves only the rest.
+
+    Parameters
+    ----------
+    config : Config
+        The study; ``[robot]`` and ``[fem]`` define the 3D model, ``[fem] points`` the points.
+    out : Path
+        The run folder, held by the caller.
+    workspace : Path, optional
+        The rod's sweep of the same config (default ``out/workspace.nc``).
+    cache : StageCache, optional
+        The run folder's stage record.
+
+    Returns
+    -------
+    Path
+        ``out/validation.nc`` (schema in docs/CONTRACTS.md).
+
+    Raises
+    ------
+    UserError
+        No workspace, a study over other axes than Fe and Fc, a robot or loads the FEM does
+        not model, an invalid geometry, a workspace of another rod.
     """
     workspace = out / WORKSPACE if workspace is None else workspace
     if not workspace.is_file():
@@ -172,7 +215,34 @@ def fit_stage(
     """Fit the surrogates of ``workspace`` over ``inputs`` (at every value of its other axes)
     and write ``out/fit.json``, ``coefficients.csv`` and, for a fit of one robot, the
     polynomials evaluated where the report draws them (``surrogates.nc``), unless they are up
-    to date."""
+    to date.
+
+    Parameters
+    ----------
+    workspace : Path
+        A ``workspace.nc`` (or any file in its schema, e.g. measured tips).
+    out : Path
+        The folder the files go to, held by the caller.
+    order : int or "auto"
+        The polynomials' total order, or chosen per output by leave-one-out cross-validation.
+    max_order : int
+        The largest order ``auto`` tries (and the cross-validation table's).
+    inputs : (str, str)
+        The two axes fitted over; each combination of the other axes gets its own fit.
+    cache : StageCache, optional
+        The folder's stage record.
+
+    Returns
+    -------
+    Path
+        ``out/fit.json`` (schema in docs/CONTRACTS.md).
+
+    Raises
+    ------
+    UserError
+        No such workspace, inputs that are not two of its axes, an order its cases do not
+        determine.
+    """
     if not workspace.is_file():
         raise UserError("WORKSPACE", str(workspace), "an existing workspace.nc file")
     options = {"order": order, "max_order": max_order, "inputs": list(inputs)}
@@ -214,7 +284,25 @@ REPORT_INPUTS = (WORKSPACE, REACH, VALIDATION, FIT, COEFFICIENTS, SURROGATES, TR
 def report_stage(run_dir: Path, *, cache: StageCache | None = None) -> Path:
     """Write ``run_dir/report/index.html`` from the result files in ``run_dir`` (unless it is
     up to date): the report of a study over Fe and Fc, the three-chamber workspace page of a
-    study over Fe and three chambers, or else the side-by-side page of a study's robots."""
+    study over Fe and three chambers, or else the side-by-side page of a study's robots.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run folder (its files are :data:`REPORT_INPUTS`), held by the caller.
+    cache : StageCache, optional
+        The folder's stage record.
+
+    Returns
+    -------
+    Path
+        ``run_dir/report/index.html``.
+
+    Raises
+    ------
+    reports.ReportError
+        A result file the report cannot use (one line naming it).
+    """
     index = run_dir / REPORT_DIR / REPORT_INDEX
 
     def work() -> None:
@@ -252,7 +340,30 @@ def simulate_stage(
     config: Config, out: Path, case: SimulationCase, *, cache: StageCache | None = None
 ) -> list[Path]:
     """Run ``case`` and write ``out/trajectory.nc`` and the tip-against-time figure beside it,
-    unless they are up to date; returns the stage's files."""
+    unless they are up to date.
+
+    Parameters
+    ----------
+    config : Config
+        The robot and ``[simulate]``'s scheme and tolerance.
+    out : Path
+        The folder, held by the caller.
+    case : SimulationCase
+        The loads Fe, Fc [N], the time [s], the damping ratio and the start
+        (:func:`pipelines.simulate.trajectory.check_case`).
+    cache : StageCache, optional
+        The folder's stage record.
+
+    Returns
+    -------
+    list of Path
+        The trajectory (schema in docs/CONTRACTS.md) and its figures.
+
+    Raises
+    ------
+    UserError
+        Loads under which the rod's motion cannot be followed.
+    """
     import dataclasses
 
     record = cache or StageCache(out)
@@ -283,8 +394,39 @@ def calibrate_stage(
 ) -> tuple[list[Path], Any]:
     """Fit the rod's ``names`` to ``data`` and write ``calibration.json``, ``residuals.csv``,
     ``calibrated.toml`` (and ``coefficients_comparison.csv`` for a polynomial source), unless
-    they are up to date; returns the stage's files and the calibration (None when it was up
-    to date: ``calibration.json`` holds it)."""
+    they are up to date.
+
+    Parameters
+    ----------
+    data : TipData
+        The observed tips [m] at their loads [N] (:func:`pipelines.calibrate.data.read_tip_data`).
+    config : Config
+        The rod to start from.
+    names : tuple of str
+        The parameters fitted (:data:`pipelines.calibrate.parameters.PARAMETERS`).
+    out : Path
+        The folder, held by the caller.
+    laws : tuple of (str, str), optional
+        Fit each (constitutive, actuation) law and keep the best; None: the config's.
+    config_data : dict
+        The user's config mapping as written (:func:`pipelines.config.user_mapping`): the
+        calibrated config is written over it.
+    command : str
+        The command line, recorded in the files.
+    cache : StageCache, optional
+        The folder's stage record.
+
+    Returns
+    -------
+    (list of Path, Calibration or None)
+        The stage's files, and the calibration (None when it was up to date:
+        ``calibration.json`` holds it).
+
+    Raises
+    ------
+    UserError
+        A rod the solver cannot solve at the data with the start parameters.
+    """
     record = cache or StageCache(out)
     result: list[Any] = [None]
     written: list[Path] = []

@@ -193,8 +193,47 @@ class Simulate(Strict):
 
 
 class Config(Strict):
-    """A whole study. Every value comes from the user's TOML laid over the embedded default
-    (``pipelines/config/default.toml``, the one place that holds the default robot and study)."""
+    """A whole study, validated and frozen: every value comes from the user's TOML laid over
+    the embedded default (``pipelines/config/default.toml``, the one place that holds the
+    default robot and study; :func:`pipelines.config.load_config`). SI units throughout.
+
+    Attributes
+    ----------
+    title : str
+        Written into every result file.
+    robot : Robot
+        ``[robot]``: the rod (length [m], elements, clamp direction, constitutive and actuation
+        laws, gains, gravity [m/s^2]), its material [Pa, kg/m^3], its chambers [m] or
+        effective ``[robot.stiffness]`` [N m^2, N], or ``[[robot.modules]]`` in series.
+    load : Load
+        ``[load]``: the direction of the tip load Fe and the loads fixed in every case
+        (tip moment [N m], distributed force [N/m], chamber forces [N]).
+    sweep : Sweep
+        ``[sweep]``: the study's axes (``Fe`` [N], ``Fc`` [N], further chambers, config keys).
+    solver : Solver
+        ``[solver]``: the rod solver's method and tolerances (:class:`rodsim.SolverSettings`).
+    execution : Execution
+        ``[execution]``: where the work runs (workers, a Dask scheduler, task size, memory
+        budget [bytes]); results never depend on it.
+    fit : Fit
+        ``[fit]``: the surrogates' order and inputs.
+    fem : FemConfig
+        ``[fem]``: the 3D check (mesh sizes [m], materials [Pa], reinforcement, points).
+    simulate : Simulate
+        ``[simulate]``: ``softreach simulate``'s time [s], damping ratio and scheme.
+
+    Examples
+    --------
+    >>> from pipelines.config import parse_config
+    >>> config = parse_config({"robot": {"length": 0.15}})
+    >>> config.robot.length, config.robot.chambers.offset, config.elements()
+    (0.15, 0.0113, 50)
+    >>> config.robot.length = 0.2  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pydantic_core._pydantic_core.ValidationError: 1 validation error for Robot
+    ...
+    """
 
     title: str
     robot: Robot
