@@ -29,7 +29,7 @@ from typing import Any
 #: solvers, xarray and scipy first (the public names are all listed here all the same).
 _PUBLIC = {
     "pipelines.calibrate.data": ("TipData", "read_tip_data"),
-    "pipelines.calibrate.fit": ("Calibration",),
+    "pipelines.calibrate.result": ("Calibration",),
     "pipelines.config.axes": ("StudyAxis", "study_axes"),
     "pipelines.config.loading": ("default_config", "load_config", "parse_config"),
     "pipelines.config.schema": ("Config",),

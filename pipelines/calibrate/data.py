@@ -45,7 +45,14 @@ from numpy.typing import NDArray
 from pipelines.config import Config
 from pipelines.errors import UserError
 from pipelines.files.workspace import check_workspace_file, open_workspace, workspace_points
+from pipelines.fit.files import read_fit
 from pipelines.fit.surrogate import PolynomialSurrogate, Scaling, surrogate_from_fit, term_names
+from pipelines.fit.tables import (
+    STUDY_COEFFICIENTS,
+    STUDY_SCALING_FC,
+    STUDY_SCALING_FE,
+    study_surrogate,
+)
 
 __all__ = [
     "QUANTITIES",
@@ -260,13 +267,6 @@ def _polynomial_data(
 
 
 def _study(config: Config) -> TipData:
-    from pipelines.fit.tables import (
-        STUDY_COEFFICIENTS,
-        STUDY_SCALING_FC,
-        STUDY_SCALING_FE,
-        study_surrogate,
-    )
-
     box = {"Fe": list(STUDY_SCALING_FE.bounds), "Fc": list(STUDY_SCALING_FC.bounds)}
     polynomials = {
         quantity: (study_surrogate(table), list(STUDY_COEFFICIENTS[table]))
@@ -276,8 +276,6 @@ def _study(config: Config) -> TipData:
 
 
 def _fit_json(path: Path, config: Config) -> TipData:
-    from pipelines.fit.files import read_fit
-
     fit = read_fit(path)
     names = [q for q in ("ux", "uy", "uz") if q in fit["outputs"]]
     if "uz" not in names:

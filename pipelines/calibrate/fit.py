@@ -193,6 +193,7 @@ def calibrate(
     Examples
     --------
     >>> from pipelines.calibrate.data import TipData
+    >>> from pipelines.calibrate.parameters import start_values
     >>> from pipelines.config import parse_config
     >>> from pipelines.sweep.solve import run_sweep
     >>> grid = {"Fe": {"values": [0.0, 2.0, 4.0]}, "Fc": {"values": [0.0, 5.0]}}

@@ -12,6 +12,7 @@ import ctypes
 import os
 import signal
 import sys
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Protocol
@@ -52,8 +53,6 @@ def graceful_interrupts() -> Iterator[None]:
     """Ctrl-C and SIGTERM only set a flag in this block; the executors and the tasks look at it
     between pieces of work and raise ``KeyboardInterrupt`` there. (A signal arriving inside
     compiled numba code would otherwise surface as a SystemError.)"""
-    import threading
-
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -140,7 +139,7 @@ class DaskExecutor:
     """Tasks on a Dask distributed cluster (``tcp://host:port``)."""
 
     def __init__(self, address: str) -> None:
-        from distributed import Client
+        from distributed import Client  # Dask loads in a second: only when a cluster is used
 
         try:
             self._client = Client(address, timeout="10s")

@@ -84,6 +84,7 @@ def mesh_cache_key(geometry, h: float, *, half: bool, chamber_h: float | None,
     Material constants stored on the geometry (ring modulus and Poisson's ratio) do not change
     the mesh and are left out; the gmsh and scikit-fem versions are in.
     """
+    # gmsh, scikit-fem and femcheck load only when a mesh is asked for (a second together)
     import gmsh
     import skfem
 

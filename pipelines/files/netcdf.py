@@ -118,7 +118,7 @@ def write_netcdf(contents: Contents, path: str | os.PathLike[str]) -> None:
     path : path
         The file; an existing one is replaced.
     """
-    import netCDF4
+    import netCDF4  # only a command that writes a NetCDF file pays for it
 
     encoded, global_attrs = _encoded_attrs(contents)
     variables = contents.variables()

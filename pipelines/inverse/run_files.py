@@ -28,7 +28,10 @@ from pipelines.errors import UserError
 from pipelines.files.names import FIT, WORKSPACE
 from pipelines.fit.files import read_fit
 from pipelines.fit.surrogate import surrogate_from_fit
+from pipelines.inverse.tip_3d import inverse_3d_for_config
 from pipelines.inverse.tip_x import InverseResult, invert_tip_x
+from pipelines.model import rest_tip_x, rod_forward
+from pipelines.sweep.reach3d import chamber_grids
 
 __all__ = [
     "InverseRunResult",
@@ -162,8 +165,6 @@ def inverse_for_run(
     UserError
         If the run folder's files are missing or invalid, or the target is not finite.
     """
-    from pipelines.model import rest_tip_x, rod_forward
-
     inputs = inputs or load_run_inputs(run_dir)
     result = invert_tip_x(
         tip_load,
@@ -183,9 +184,6 @@ def inverse_3d_for_run(run_dir: str | os.PathLike[str], tip_load: float, target)
     """The three chamber forces putting the tip at ``target`` (x, y, z) [m] under
     ``tip_load`` [N], on the rod of a run's config, started from the run's own tips at that
     load when its workspace has them (:func:`pipelines.inverse.tip_3d.inverse_3d_for_config`)."""
-    from pipelines.inverse.tip_3d import inverse_3d_for_config
-    from pipelines.sweep.reach3d import chamber_grids
-
     path = Path(run_dir) / WORKSPACE
     if not path.is_file():
         raise UserError("--run", str(run_dir), "a run folder with workspace.nc")

@@ -27,7 +27,8 @@ from pipelines.files.meshcache import study_mesh
 from pipelines.validate.fem import solve_points
 from pipelines.validate.module import fem_geometry
 from pipelines.validate.points import half_model_applies, solve_chains
-from pipelines.validate.rods import rod_tip_errors
+from pipelines.validate.probes import run_identification
+from pipelines.validate.rods import percent_of_length, rod_tip_errors
 
 
 @dataclass(frozen=True)
@@ -104,18 +105,15 @@ def _run_variant(config: Config, points: np.ndarray, rods, out_dir: Path) -> dic
     solutions, _, problem = solve_points(config, geometry, mesh, points, out_dir, None, None,
                                           order)
     fem = np.array([s.tip_displacement for s in solutions])
-    rod = np.array([r.displacement for r in rods])
     converged = np.array([s.converged for s in solutions])
     out = {"fem_u": fem, "converged": converged,
-           "error": 100.0 * np.linalg.norm(fem - rod, axis=1) / geometry.length,
+           "error": percent_of_length(rod_tip_errors(rods, fem)[1], geometry.length),
            "identified_error": np.full(len(points), np.nan),
            "gain_law_error": np.full(len(points), np.nan)}
     if config.fem.identify.enabled and problem is not None:
-        from pipelines.validate.probes import run_identification
-
         run = run_identification(config, problem, points, fem, converged)
         for key, tips in (("identified_error", run.tips), ("gain_law_error", run.law_tips)):
-            out[key] = 100.0 * rod_tip_errors(tips, fem)[1] / geometry.length
+            out[key] = percent_of_length(rod_tip_errors(tips, fem)[1], geometry.length)
     return out
 
 

@@ -13,7 +13,7 @@ from femcheck import geometry_fields
 from pipelines.config import Config
 from pipelines.validate.identify import geometric_parameters
 from pipelines.validate.points import chamber_pressures_at
-from pipelines.validate.rods import rod_tip_errors
+from pipelines.validate.rods import percent_of_length, rod_tip_errors
 from pipelines.version import __version__
 
 #: The one meaning of Fc in the rod and in the FEM (validation.nc attribute).
@@ -37,7 +37,7 @@ def validation_dataset(config, geometry, points, rods, solutions, half, mesh,
     rod_position = np.array([r.position for r in rods])
     rod_displacement = np.array([r.displacement for r in rods])
     chamber_pressure = [chamber_pressures_at(config, fc)[0] for _, fc in points]
-    error = np.linalg.norm(fem_displacement - rod_displacement, axis=1)
+    error = rod_tip_errors(rods, fem_displacement)[1]
     reasons = ["; ".join(text for text in (s.reason, "" if r.converged else
                                            "rod case did not converge") if text)
                for s, r in zip(solutions, rods, strict=True)]
@@ -56,7 +56,7 @@ def validation_dataset(config, geometry, points, rods, solutions, half, mesh,
         data[f"diff_{axis}"] = var(fem_position[:, k] - rod_position[:, k],
                                    f"FEM minus rod tip {axis}", "m")
     data["tip_error"] = var(error, "norm of FEM minus rod tip displacement", "m")
-    data["tip_error_percent_length"] = var(100.0 * error / geometry.length,
+    data["tip_error_percent_length"] = var(percent_of_length(error, geometry.length),
                                            "tip error in percent of the module length", "%")
     data["dofs"] = var([s.dofs for s in solutions], "FEM free unknowns", "1", np.int64)
     data["newton_iterations"] = var([s.newton_iterations for s in solutions],
@@ -116,7 +116,7 @@ def _rod_tip_variables(out: xr.Dataset, prefix: str, label: str, tips: list,
             "long_name": f"{label}: tip {axis} displacement", "units": "m"})
     out[f"{prefix}_tip_error"] = ("point", error, {
         "long_name": f"norm of FEM minus {label} tip displacement", "units": "m"})
-    out[f"{prefix}_tip_error_percent_length"] = ("point", 100.0 * error / length, {
+    out[f"{prefix}_tip_error_percent_length"] = ("point", percent_of_length(error, length), {
         "long_name": f"{label}: tip error in percent of the module length", "units": "%"})
 
 

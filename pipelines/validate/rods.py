@@ -80,3 +80,14 @@ def rod_tip_errors(tips: list[RodTip], fem: np.ndarray) -> tuple[np.ndarray, np.
     shown = np.array([t.displacement if t.converged else np.full(3, np.nan) for t in tips]
                      ) if tips else np.full(fem.shape, np.nan)
     return shown, np.linalg.norm(fem - shown, axis=1)
+
+
+def percent_of_length(error: np.ndarray, length: float) -> np.ndarray:
+    """A tip error [m] in percent of the module's length [m].
+
+    Examples
+    --------
+    >>> percent_of_length(np.array([0.0054]), 0.108).tolist()
+    [5.0]
+    """
+    return 100.0 * error / length
