@@ -26,20 +26,17 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from reports import calibration, figures, findings, render3d
-from reports.data import (
+from reports.data import TRAJECTORY, RunData, finite_or_none, load_run
+from reports.environment import current_environment, file_dates
+from reports.grids import (
     STABILITY_VARS,
-    TRAJECTORY,
-    RunData,
     converged_grid,
-    finite_or_none,
     flag_names,
-    load_run,
     output_on_grid,
     stability_grids,
     surrogate_on_grid,
     tip_xz,
 )
-from reports.environment import current_environment, file_dates
 from reports.html import render_page, term_label
 
 MAX_FEM_RENDERS = 3

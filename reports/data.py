@@ -1,9 +1,9 @@
-"""Read the result files of a run folder into one object, and evaluate fitted surrogates.
+"""Read the result files of a run folder into one object, :class:`RunData`.
 
-Nothing here solves anything: it only reads ``workspace.nc``, ``fit.json`` and
-``validation.nc`` (schemas in ``docs/CONTRACTS.md``) and checks that they are usable. The
-polynomials of ``fit.json`` are evaluated by :class:`pipelines.surrogate.PolynomialSurrogate`
-(the project's one evaluator), rebuilt with :func:`pipelines.surrogate.surrogate_from_fit`.
+Nothing here solves anything: it only reads ``workspace.nc``, ``fit.json``, ``validation.nc``
+and ``trajectory.nc`` (schemas in ``docs/CONTRACTS.md``) and checks that they are usable. The
+polynomials of ``fit.json`` are rebuilt by :mod:`reports.surrogates`; the workspace's values
+on its (Fe, Fc) grid are read by :mod:`reports.grids`.
 """
 
 from __future__ import annotations
@@ -15,16 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import xarray as xr
 
-from pipelines.surrogate import (
-    PolynomialSurrogate,
-    n_terms,
-    surrogate_from_fit,
-    term_names,
-)
 from reports.errors import ReportError
+from reports.surrogates import PolynomialSurrogate, fit_surrogates, study_surrogates
 
 WORKSPACE_VARS = ("ux", "uz")
 """Variables of ``workspace.nc`` that the report cannot do without (a user's measured data may
@@ -42,9 +36,6 @@ VALIDATION_VARS = (
     "converged",
 )
 """Variables of ``validation.nc`` that the report cannot do without."""
-
-STUDY_OUTPUTS = {"x": 1, "z": 2}
-"""The study's polynomials in the ``study`` block of ``fit.json``, with their table number."""
 
 TRAJECTORY = "trajectory.nc"
 """Optional result of ``softreach simulate`` (damped dynamics over the dimension ``time``)."""
@@ -145,169 +136,111 @@ def _decode_config(raw: object, key: str) -> dict[str, Any]:
     return value
 
 
-def _finite(value: object) -> bool:
-    return not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
+def _open_netcdf(path: Path) -> xr.Dataset:
+    """The netCDF file at ``path``, loaded into memory; ReportError when it cannot be read."""
+    try:
+        with xr.open_dataset(path) as ds:
+            return ds.load()
+    except (OSError, ValueError) as exc:
+        raise ReportError(str(path), "unreadable", f"a netCDF file ({exc})") from exc
 
 
-def fit_surrogates(fit: dict[str, Any]) -> dict[str, PolynomialSurrogate]:
-    """Check the polynomials of a ``fit.json`` dict and rebuild them.
-
-    Parameters
-    ----------
-    fit : dict
-        ``fit.json`` content with an ``outputs`` object.
-
-    Returns
-    -------
-    dict of str to PolynomialSurrogate
-        One per output; each evaluates in the output's units at ``Fe, Fc`` in newtons.
-
-    Raises
-    ------
-    ReportError
-        If the scaling is not finite centres with positive half ranges [N], or an output's
-        ``terms`` are not ``term_names(order)`` or its ``coefficients`` not one finite number
-        per term.
-
-    Examples
-    --------
-    >>> fit = {"scaling": {"Fe": {"center": 3.0, "half_range": 3.0},
-    ...                    "Fc": {"center": 5.0, "half_range": 5.0}},
-    ...        "outputs": {"ux": {"order": 1, "terms": ["1", "Fe", "Fc"],
-    ...                           "coefficients": [1e-3, 0.0, 2e-3]}}}
-    >>> round(float(fit_surrogates(fit)["ux"](0.0, 2.0)), 12)   # 1e-3 m + 2e-3 m/N * 2 N
-    0.005
-    >>> fit["outputs"]["ux"]["terms"] = ["1", "Fe", "P"]
-    >>> fit_surrogates(fit)  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    reports.errors.ReportError: fit.json outputs.ux.terms = ['1', 'Fe', 'P']: the terms of ...
-    """
-    scaling = fit.get("scaling")
-    for name in ("Fe", "Fc"):
-        entry = scaling.get(name) if isinstance(scaling, dict) else None
-        ok = (
-            isinstance(entry, dict)
-            and _finite(entry.get("center"))
-            and _finite(entry.get("half_range"))
-            and entry["half_range"] > 0
+def _read_workspace(run_dir: Path) -> tuple[xr.Dataset, dict[str, object]]:
+    """``workspace.nc`` checked for what the report needs, with each swept dimension beyond Fe
+    and Fc reduced to its first value; returns the workspace and those values by name."""
+    ws_path = run_dir / "workspace.nc"
+    if not ws_path.is_file():
+        raise ReportError(
+            "run_dir",
+            str(run_dir),
+            "a run folder containing workspace.nc (run `softreach sweep` first)",
         )
-        if not ok:
-            raise ReportError(
-                f"fit.json scaling.{name}", entry, "finite center and positive half_range in N"
-            )
-    surrogates = {}
-    for name, out in fit["outputs"].items():
-        key = f"fit.json outputs.{name}"
-        order = out.get("order") if isinstance(out, dict) else None
-        if isinstance(order, bool) or not isinstance(order, int) or order < 0:
-            raise ReportError(f"{key}.order", order, "a non-negative integer")
-        if out.get("terms") != term_names(order):
-            raise ReportError(
-                f"{key}.terms",
-                out.get("terms"),
-                f"the terms of order {order} in Eq. (14) order: {term_names(order)}",
-            )
-        coefs = out.get("coefficients")
-        if not (
-            isinstance(coefs, list)
-            and len(coefs) == n_terms(order)
-            and all(_finite(c) for c in coefs)
-        ):
-            raise ReportError(
-                f"{key}.coefficients", coefs, f"{n_terms(order)} finite numbers (one per term)"
-            )
-        surrogates[name] = surrogate_from_fit(fit, name)
-    return surrogates
-
-
-def _interval_scaling(block: dict[str, Any]) -> dict[str, Any]:
-    """The ``scaling`` entry of a fit.json dict equivalent to the block's ``interval``."""
-    interval = block.get("interval")
-    scaling: dict[str, Any] = {}
-    for name in ("Fe", "Fc"):
-        bounds = interval.get(name) if isinstance(interval, dict) else None
-        ok = (
-            isinstance(bounds, list)
-            and len(bounds) == 2
-            and all(_finite(b) for b in bounds)
-            and bounds[1] > bounds[0]
+    workspace = _open_netcdf(ws_path)
+    missing = [v for v in WORKSPACE_VARS if v not in workspace.variables]
+    missing += [d for d in ("Fe", "Fc") if d not in workspace.dims]
+    if missing:
+        raise ReportError(
+            f"{ws_path.name} variables",
+            missing,
+            "workspace.nc must hold " + ", ".join(WORKSPACE_VARS) + " over dims Fe, Fc",
         )
-        if not ok:
-            raise ReportError(f"fit.json study.interval.{name}", bounds, "[low, high] in N")
-        scaling[name] = {
-            "center": 0.5 * (bounds[0] + bounds[1]),
-            "half_range": 0.5 * (bounds[1] - bounds[0]),
-        }
-    return scaling
+    if "centerline" in workspace and not {"node", "xyz"} <= set(workspace["centerline"].dims):
+        raise ReportError(
+            f"{ws_path.name} centerline dims", workspace["centerline"].dims, "(Fe, Fc, node, xyz)"
+        )
+    sliced: dict[str, object] = {}
+    for dim in [d for d in workspace.dims if d not in ("Fe", "Fc", "node", "xyz")]:
+        first = workspace[dim].values[0] if dim in workspace.coords else 0
+        sliced[str(dim)] = first.item() if hasattr(first, "item") else first
+        workspace = workspace.isel({dim: 0})
+    return workspace, sliced
 
 
-def study_surrogates(
-    fit: dict[str, Any],
-) -> tuple[dict[str, PolynomialSurrogate], dict[str, PolynomialSurrogate]]:
-    """Rebuild the polynomials of the ``study`` block of a ``fit.json`` dict.
+def _read_fit(fit_path: Path) -> dict[str, Any] | None:
+    """``fit.json`` with its ``outputs`` object, None when the file is absent."""
+    if not fit_path.is_file():
+        return None
+    try:
+        fit = json.loads(fit_path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ReportError(str(fit_path), "unreadable", f"a JSON file ({exc})") from exc
+    if not isinstance(fit, dict) or not isinstance(fit.get("outputs"), dict):
+        raise ReportError(str(fit_path), "no 'outputs' object", "fit.json as in CONTRACTS.md")
+    return fit
 
-    Parameters
-    ----------
-    fit : dict
-        ``fit.json`` content; without a ``study`` block nothing is rebuilt.
 
-    Returns
-    -------
-    study, ours : dict of str to PolynomialSurrogate
-        The study's Tables 1-2 (``"x"``, ``"z"``) and our own cubic of the same cases (an
-        output is left out of ``ours`` when the block has none); both evaluate in metres at
-        ``Fe, Fc`` in newtons.
+def _read_trajectory(trajectory_path: Path) -> xr.Dataset | None:
+    """``trajectory.nc`` with its dimension ``time``, None when the file is absent."""
+    if not trajectory_path.is_file():
+        return None
+    trajectory = _open_netcdf(trajectory_path)
+    if "time" not in trajectory.dims:
+        raise ReportError(f"{TRAJECTORY} dims", tuple(trajectory.dims), "a dimension 'time' (s)")
+    return trajectory
 
-    Raises
-    ------
-    ReportError
-        If the block's ``interval`` is not two increasing finite bounds per force, or an
-        output's coefficients are not 10 finite numbers (a cubic in Eq. (14) order).
 
-    Examples
-    --------
-    >>> table_1 = [0.00053, -0.001239, 0.00431, 0.0005059, -0.0008825,
-    ...            -1.349e-5, -5.366e-5, 6.66e-5, 4.519e-6, -5.082e-7]
-    >>> block = {"interval": {"Fe": [0.0, 6.0], "Fc": [0.0, 10.0]},
-    ...          "outputs": {"x": {"coefficients": table_1, "ours": None},
-    ...                      "z": {"coefficients": [0.0] * 10, "ours": None}}}
-    >>> study, ours = study_surrogates({"study": block})
-    >>> round(float(study["x"](0.0, 1.0)), 10), sorted(ours)   # c0 + c2 + c5 + c9 [m]
-    (0.0048260018, [])
-    """
-    block = fit.get("study")
-    if block is None:
-        return {}, {}
-    if not isinstance(block, dict) or not isinstance(block.get("outputs"), dict):
-        raise ReportError("fit.json study", str(block)[:60], "the study block of CONTRACTS.md")
-    scaling = _interval_scaling(block)
-    study: dict[str, PolynomialSurrogate] = {}
-    ours: dict[str, PolynomialSurrogate] = {}
-    for name in STUDY_OUTPUTS:
-        out = block["outputs"].get(name)
-        if not isinstance(out, dict):
-            raise ReportError(f"fit.json study.outputs.{name}", out, "an object (CONTRACTS.md)")
-        own = out.get("ours")
-        for target, key, coefs in (
-            (study, f"study.outputs.{name}.coefficients", out.get("coefficients")),
-            (
-                ours,
-                f"study.outputs.{name}.ours.coefficients",
-                own.get("coefficients") if isinstance(own, dict) else None,
-            ),
-        ):
-            if coefs is None and target is ours:
-                continue
-            if not (
-                isinstance(coefs, list)
-                and len(coefs) == n_terms(3)
-                and all(_finite(c) for c in coefs)
-            ):
-                raise ReportError(f"fit.json {key}", coefs, "10 finite numbers (a cubic)")
-            fake = {"scaling": scaling, "outputs": {name: {"order": 3, "coefficients": coefs}}}
-            target[name] = surrogate_from_fit(fake, name)
-    return study, ours
+def _read_validation(val_path: Path) -> xr.Dataset | None:
+    """``validation.nc`` with the variables the report needs, None when the file is absent."""
+    if not val_path.is_file():
+        return None
+    validation = _open_netcdf(val_path)
+    lacking = [v for v in VALIDATION_VARS if v not in validation.variables]
+    if lacking:
+        raise ReportError(
+            f"{val_path.name} variables",
+            lacking,
+            "validation.nc must hold " + ", ".join(VALIDATION_VARS),
+        )
+    return validation
+
+
+def _list_vtu(data: RunData) -> None:
+    """Sort the entries of ``validation.nc`` ``vtu_files`` into ``data.vtu_files`` (with their
+    ``vtu_points``), ``missing_vtu`` and ``refused_vtu`` (outside the run folder: warned of,
+    never opened)."""
+    assert data.validation is not None
+    raw = data.validation.attrs.get("vtu_files", "[]")
+    try:
+        listed = json.loads(str(raw))
+    except json.JSONDecodeError as exc:
+        raise ReportError("validation.nc vtu_files", str(raw)[:60], "a JSON list") from exc
+    listed = listed if isinstance(listed, list) else []
+    per_point = len(listed) == data.validation.sizes.get("point", -1)
+    for index, rel in enumerate(listed):
+        path = inside_run(data.run_dir, rel)
+        if path is None:
+            warnings.warn(
+                f"validation.nc vtu_files entry {str(rel)!r} lies outside the run "
+                f"folder {data.run_dir}: not opened",
+                stacklevel=3,  # at the caller of load_run
+            )
+            data.refused_vtu.append(str(rel))
+            data.missing_vtu.append(f"{rel} (outside the run folder, not opened)")
+        elif path.is_file():
+            data.vtu_files.append(path)
+            data.vtu_points.append(index if per_point else None)
+        else:
+            data.missing_vtu.append(str(rel))
 
 
 def load_run(run_dir: Path) -> RunData:
@@ -331,221 +264,22 @@ def load_run(run_dir: Path) -> RunData:
         ``fit.json``, ``validation.nc`` or ``trajectory.nc`` exist but cannot be read.
     """
     run_dir = Path(run_dir)
-    ws_path = run_dir / "workspace.nc"
-    if not ws_path.is_file():
-        raise ReportError(
-            "run_dir",
-            str(run_dir),
-            "a run folder containing workspace.nc (run `softreach sweep` first)",
-        )
-    try:
-        with xr.open_dataset(ws_path) as ds:
-            workspace = ds.load()
-    except (OSError, ValueError) as exc:
-        raise ReportError(str(ws_path), "unreadable", f"a netCDF file ({exc})") from exc
-    missing = [v for v in WORKSPACE_VARS if v not in workspace.variables]
-    missing += [d for d in ("Fe", "Fc") if d not in workspace.dims]
-    if missing:
-        raise ReportError(
-            f"{ws_path.name} variables",
-            missing,
-            "workspace.nc must hold " + ", ".join(WORKSPACE_VARS) + " over dims Fe, Fc",
-        )
-    if "centerline" in workspace and not {"node", "xyz"} <= set(workspace["centerline"].dims):
-        raise ReportError(
-            f"{ws_path.name} centerline dims", workspace["centerline"].dims, "(Fe, Fc, node, xyz)"
-        )
-    sliced: dict[str, object] = {}
-    for dim in [d for d in workspace.dims if d not in ("Fe", "Fc", "node", "xyz")]:
-        first = workspace[dim].values[0] if dim in workspace.coords else 0
-        sliced[str(dim)] = first.item() if hasattr(first, "item") else first
-        workspace = workspace.isel({dim: 0})
+    workspace, sliced = _read_workspace(run_dir)
     data = RunData(
         run_dir=run_dir,
         workspace=workspace,
         sliced=sliced,
         config=_decode_config(workspace.attrs.get("config"), "workspace.nc config"),
     )
-
-    fit_path = run_dir / "fit.json"
-    if fit_path.is_file():
-        try:
-            data.fit = json.loads(fit_path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ReportError(str(fit_path), "unreadable", f"a JSON file ({exc})") from exc
-        if not isinstance(data.fit, dict) or not isinstance(data.fit.get("outputs"), dict):
-            raise ReportError(str(fit_path), "no 'outputs' object", "fit.json as in CONTRACTS.md")
+    data.fit = _read_fit(run_dir / "fit.json")
+    if data.fit is not None:
         data.surrogates = fit_surrogates(data.fit)
         data.study, data.study_ours = study_surrogates(data.fit)
-
-    trajectory_path = run_dir / TRAJECTORY
-    if trajectory_path.is_file():
-        try:
-            with xr.open_dataset(trajectory_path) as ds:
-                data.trajectory = ds.load()
-        except (OSError, ValueError) as exc:
-            raise ReportError(str(trajectory_path), "unreadable", f"a netCDF file ({exc})") from exc
-        if "time" not in data.trajectory.dims:
-            raise ReportError(
-                f"{TRAJECTORY} dims", tuple(data.trajectory.dims), "a dimension 'time' (s)"
-            )
-
-    val_path = run_dir / "validation.nc"
-    if val_path.is_file():
-        try:
-            with xr.open_dataset(val_path) as ds:
-                data.validation = ds.load()
-        except (OSError, ValueError) as exc:
-            raise ReportError(str(val_path), "unreadable", f"a netCDF file ({exc})") from exc
-        lacking = [v for v in VALIDATION_VARS if v not in data.validation.variables]
-        if lacking:
-            raise ReportError(
-                f"{val_path.name} variables",
-                lacking,
-                "validation.nc must hold " + ", ".join(VALIDATION_VARS),
-            )
-        raw = data.validation.attrs.get("vtu_files", "[]")
-        try:
-            listed = json.loads(str(raw))
-        except json.JSONDecodeError as exc:
-            raise ReportError("validation.nc vtu_files", str(raw)[:60], "a JSON list") from exc
-        listed = listed if isinstance(listed, list) else []
-        per_point = len(listed) == data.validation.sizes.get("point", -1)
-        for index, rel in enumerate(listed):
-            path = inside_run(run_dir, rel)
-            if path is None:
-                warnings.warn(
-                    f"validation.nc vtu_files entry {str(rel)!r} lies outside the run "
-                    f"folder {run_dir}: not opened",
-                    stacklevel=2,
-                )
-                data.refused_vtu.append(str(rel))
-                data.missing_vtu.append(f"{rel} (outside the run folder, not opened)")
-            elif path.is_file():
-                data.vtu_files.append(path)
-                data.vtu_points.append(index if per_point else None)
-            else:
-                data.missing_vtu.append(str(rel))
+    data.trajectory = _read_trajectory(run_dir / TRAJECTORY)
+    data.validation = _read_validation(run_dir / "validation.nc")
+    if data.validation is not None:
+        _list_vtu(data)
     return data
-
-
-def grid_values(data: RunData) -> dict[str, np.ndarray]:
-    """Return the (Fe, Fc) grid of the workspace as two broadcast 2-D arrays.
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run; its ``Fe`` and ``Fc`` coordinates give the grid.
-
-    Returns
-    -------
-    dict
-        ``{"Fe": array (nFe, 1), "Fc": array (1, nFc)}`` in newtons.
-    """
-    fe = data.workspace["Fe"].values.astype(float)
-    fc = data.workspace["Fc"].values.astype(float)
-    return {"Fe": fe[:, None], "Fc": fc[None, :]}
-
-
-def surrogate_on_grid(data: RunData, name: str) -> np.ndarray:
-    """Evaluate the surrogate of output ``name`` on the workspace grid (Fe, Fc).
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run; ``name`` must be one of ``data.surrogates``.
-    name : str
-        An output of ``fit.json`` (e.g. ``"ux"``).
-
-    Returns
-    -------
-    numpy.ndarray
-        Array of shape (nFe, nFc) in the output's units.
-    """
-    grid = grid_values(data)
-    return data.surrogates[name](grid["Fe"], grid["Fc"])
-
-
-def output_on_grid(data: RunData, name: str) -> np.ndarray:
-    """Return workspace variable ``name`` as an (Fe, Fc) array.
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run.
-    name : str
-        A data variable over (Fe, Fc), e.g. ``"ux"``.
-
-    Returns
-    -------
-    numpy.ndarray
-        Array of shape (nFe, nFc).
-    """
-    return data.workspace[name].transpose("Fe", "Fc").values.astype(float)
-
-
-def converged_grid(data: RunData) -> np.ndarray:
-    """Return a boolean (Fe, Fc) array, True where the rod solve converged.
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run; without a ``converged`` variable every case counts as converged.
-
-    Returns
-    -------
-    numpy.ndarray
-        Boolean array of shape (nFe, nFc).
-    """
-    ws = data.workspace
-    if "converged" not in ws:
-        return np.ones((ws.sizes["Fe"], ws.sizes["Fc"]), dtype=bool)
-    return ws["converged"].transpose("Fe", "Fc").values.astype(int) == 1
-
-
-def centerlines_at(data: RunData, fe_index: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Chamber forces, centrelines and convergence of the cases at one tip load.
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run; its workspace must hold ``centerline``.
-    fe_index : int
-        Index of the tip load into the ``Fe`` coordinate.
-
-    Returns
-    -------
-    fc : numpy.ndarray
-        The ``Fc`` coordinate [N], shape (nFc,).
-    lines : numpy.ndarray
-        Centreline node positions [m], shape (nFc, nnode, 3).
-    ok : numpy.ndarray
-        Boolean array of shape (nFc,), True where the rod solve converged.
-    """
-    ws = data.workspace
-    fc = ws["Fc"].values.astype(float)
-    lines = ws["centerline"].isel(Fe=fe_index).transpose("Fc", "node", "xyz").values
-    return fc, lines, converged_grid(data)[fe_index]
-
-
-def tip_xz(data: RunData) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Tip x and z over (Fe, Fc): positions when the workspace has them, else displacements.
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run; its workspace may lack ``x`` and ``z``.
-
-    Returns
-    -------
-    x, z : numpy.ndarray
-        Arrays of shape (nFe, nFc) [m].
-    positions : bool
-        True for tip positions ``x, z``, False for displacements ``ux, uz``.
-    """
-    if "x" in data.workspace and "z" in data.workspace:
-        return output_on_grid(data, "x"), output_on_grid(data, "z"), True
-    return output_on_grid(data, "ux"), output_on_grid(data, "uz"), False
 
 
 def finite_or_none(value: object) -> float | None:
@@ -573,161 +307,3 @@ def finite_or_none(value: object) -> float | None:
     except (TypeError, ValueError):
         return None
     return number if math.isfinite(number) else None
-
-
-STABILITY_VARS = ("stability_margin", "stable")
-"""Variables of ``workspace.nc`` over (Fe, Fc) without which the report shows no stability."""
-
-
-def flag_names(attrs: dict[str, Any]) -> dict[int, str]:
-    """Names of the codes of a CF flag variable, from its ``flag_values`` and ``flag_meanings``.
-
-    Parameters
-    ----------
-    attrs : dict
-        The variable's attributes.
-
-    Returns
-    -------
-    dict of int to str
-        Code to meaning with underscores shown as spaces; empty when the attributes are
-        absent or do not pair up.
-
-    Examples
-    --------
-    >>> flag_names({"flag_values": [0, 1, 2], "flag_meanings": "none bifurcation limit_point"})
-    {0: 'none', 1: 'bifurcation', 2: 'limit point'}
-    >>> flag_names({})
-    {}
-    """
-    values = np.atleast_1d(np.asarray(attrs.get("flag_values", []))).ravel()
-    meanings = str(attrs.get("flag_meanings", "")).split()
-    if values.size != len(meanings):
-        return {}
-    try:
-        codes = [int(v) for v in values]
-    except (TypeError, ValueError):
-        return {}
-    return {c: m.replace("_", " ") for c, m in zip(codes, meanings, strict=True)}
-
-
-@dataclass
-class StabilityGrids:
-    """The stability variables of ``workspace.nc`` on the (Fe, Fc) grid, as the file states them.
-
-    Attributes
-    ----------
-    margin : numpy.ndarray
-        ``stability_margin`` [EI/L²], shape (nFe, nFc); NaN where the file has none.
-    stable : numpy.ndarray
-        Boolean (nFe, nFc): converged and ``stable == 1``.
-    unstable : numpy.ndarray
-        Boolean (nFe, nFc): converged but ``stable == 0``.
-    failed : numpy.ndarray
-        Boolean (nFe, nFc): not converged (``status != 0``, else ``converged == 0``); the
-        three masks do not overlap and together cover the grid.
-    critical : list of dict
-        One entry per Fc with a finite ``critical_Fe``: ``Fc``, ``Fe`` [N], ``kind`` (the code
-        of ``critical_kind``, or None) and ``kind_name``.
-    """
-
-    margin: np.ndarray
-    stable: np.ndarray
-    unstable: np.ndarray
-    failed: np.ndarray
-    critical: list[dict[str, Any]]
-
-
-def stability_grids(data: RunData) -> StabilityGrids | None:
-    """Read the stability variables of the workspace; None when it has none (older files).
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run; it needs ``stability_margin`` and ``stable`` over (Fe, Fc), and may
-        have ``status``, ``critical_Fe`` and ``critical_kind`` (over Fc).
-
-    Returns
-    -------
-    StabilityGrids or None
-        The file's values, or None when ``stability_margin`` or ``stable`` is absent.
-    """
-    ws = data.workspace
-    if any(v not in ws for v in STABILITY_VARS):
-        return None
-    margin = output_on_grid(data, "stability_margin")
-    stable = output_on_grid(data, "stable") == 1
-    if "status" in ws:
-        converged = output_on_grid(data, "status") == 0
-    else:
-        converged = converged_grid(data)
-    critical: list[dict[str, Any]] = []
-    if "critical_Fe" in ws and ws["critical_Fe"].dims == ("Fc",):
-        fc = ws["Fc"].values.astype(float)
-        crit = ws["critical_Fe"].values.astype(float)
-        has_kind = "critical_kind" in ws and ws["critical_kind"].dims == ("Fc",)
-        kinds = ws["critical_kind"].values if has_kind else None
-        names = flag_names(dict(ws["critical_kind"].attrs)) if has_kind else {}
-        for j in np.flatnonzero(np.isfinite(crit)):
-            kind = int(kinds[j]) if kinds is not None else None
-            critical.append(
-                {
-                    "Fc": float(fc[j]),
-                    "Fe": float(crit[j]),
-                    "kind": kind,
-                    "kind_name": "—" if kind is None else names.get(kind, f"code {kind}"),
-                }
-            )
-    return StabilityGrids(
-        margin=margin,
-        stable=converged & stable,
-        unstable=converged & ~stable,
-        failed=~converged,
-        critical=critical,
-    )
-
-
-def study_target(data: RunData, name: str) -> tuple[np.ndarray, str]:
-    """The workspace quantity a study polynomial is compared with, on the (Fe, Fc) grid.
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run.
-    name : str
-        ``"x"`` (Table 1: the tip's horizontal coordinate, ``ux`` when the file has no ``x``)
-        or ``"z"`` (Table 2: the tip's vertical displacement ``uz``).
-
-    Returns
-    -------
-    values : numpy.ndarray
-        Shape (nFe, nFc) [m].
-    variable : str
-        The workspace variable used.
-    """
-    if name == "x":
-        variable = "x" if "x" in data.workspace else "ux"
-    else:
-        variable = "uz"
-    return output_on_grid(data, variable), variable
-
-
-def study_difference(data: RunData, name: str) -> np.ndarray:
-    """The study's polynomial minus our rod on the workspace grid, NaN where not converged.
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run; ``data.study`` must hold ``name``.
-    name : str
-        ``"x"`` or ``"z"``.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (nFe, nFc) [m].
-    """
-    grid = grid_values(data)
-    values, _ = study_target(data, name)
-    diff = data.study[name](grid["Fe"], grid["Fc"]) - values
-    return np.where(converged_grid(data), diff, np.nan)

@@ -30,8 +30,8 @@ from matplotlib.patches import PathPatch, Rectangle  # noqa: E402
 from matplotlib.path import Path as MplPath  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from reports.data import (  # noqa: E402
-    RunData,
+from reports.data import RunData  # noqa: E402
+from reports.grids import (  # noqa: E402
     centerlines_at,
     converged_grid,
     output_on_grid,
@@ -1082,7 +1082,7 @@ def stability_map(data: RunData) -> Figure:
     ----------
     data : RunData
         The loaded run; its workspace must hold ``stability_margin`` and ``stable``
-        (:func:`reports.data.stability_grids` is not None).
+        (:func:`reports.grids.stability_grids` is not None).
 
     Returns
     -------

@@ -14,15 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from reports.data import (
-    STUDY_OUTPUTS,
-    RunData,
-    converged_grid,
-    grid_values,
-    study_target,
-)
+from reports.data import RunData
+from reports.grids import converged_grid, grid_values, study_target
 from reports.html import _finite as _number
 from reports.html import mm, num
+from reports.surrogates import STUDY_OUTPUTS
 
 CUBIC_RESOLUTION = 2.0
 """Two cubics count as agreeing on an edge of the grid when they differ there by at most this

@@ -14,8 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from reports.data import RunData, centerlines_at, inside_run
+from reports.data import RunData, inside_run
 from reports.figures import COLOUR_MAPS, raster_formats
+from reports.grids import centerlines_at
 
 MM = 1e3
 WINDOW = (900, 1100)

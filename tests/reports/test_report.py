@@ -16,8 +16,10 @@ from matplotlib.image import imread
 
 import reports.data
 import reports.errors
+import reports.grids
 import reports.html
 import reports.render3d
+import reports.surrogates
 from reports import ReportError, build_report
 from reports.html import sci
 
@@ -241,7 +243,7 @@ def test_surrogate_on_grid_is_the_cubic_written_out(run_factory: Callable[..., P
         c[0] + c[1] * fe + c[2] * fc + c[3] * fe**2 + c[4] * fe * fc + c[5] * fc**2
         + c[6] * fe**3 + c[7] * fe**2 * fc + c[8] * fe * fc**2 + c[9] * fc**3
     )  # fmt: skip
-    got = reports.data.surrogate_on_grid(data, "ux")
+    got = reports.grids.surrogate_on_grid(data, "ux")
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-15)
 
 
@@ -251,9 +253,9 @@ def test_report_recomputes_the_stored_rmse_from_the_coefficients(full_report: Pa
     run = full_report.parent.parent
     data = reports.data.load_run(run)
     fit = json.loads((run / "fit.json").read_text())
-    ok = reports.data.converged_grid(data)
+    ok = reports.grids.converged_grid(data)
     for name, out in fit["outputs"].items():
-        err = reports.data.surrogate_on_grid(data, name) - reports.data.output_on_grid(data, name)
+        err = reports.grids.surrogate_on_grid(data, name) - reports.grids.output_on_grid(data, name)
         rmse = float(np.sqrt(np.mean(err[ok] ** 2)))
         assert rmse == pytest.approx(out["rmse"], rel=1e-6)
 
@@ -289,7 +291,17 @@ def test_chamber_layout_is_drawn_only_from_the_file(run_factory: Callable[..., P
     assert (index.parent / "robot.png").stat().st_size > 1000
 
 
-@pytest.mark.parametrize("module", [reports.data, reports.errors, reports.html, reports.render3d])
+@pytest.mark.parametrize(
+    "module",
+    [
+        reports.data,
+        reports.errors,
+        reports.grids,
+        reports.html,
+        reports.render3d,
+        reports.surrogates,
+    ],
+)
 def test_docstring_examples(module: object) -> None:
     assert doctest.testmod(module).failed == 0  # type: ignore[arg-type]
 

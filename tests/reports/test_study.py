@@ -16,7 +16,8 @@ import pytest
 import xarray as xr
 
 from pipelines.study import study_block
-from reports.data import load_run, study_difference
+from reports.data import load_run
+from reports.grids import study_difference
 from reports.html import sci
 
 from .conftest import TABLE_1, TABLE_2, quick_report

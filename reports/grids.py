@@ -1,0 +1,292 @@
+"""The workspace on its (Fe, Fc) grid: outputs, convergence, tips, stability, study differences.
+
+Every array here is read from ``workspace.nc`` as loaded in :class:`reports.data.RunData`
+(or evaluated from ``fit.json``'s polynomials on the same grid), shaped (nFe, nFc). A flag
+variable's codes are named by its own CF attributes (``flag_values``, ``flag_meanings``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from reports.data import RunData
+
+
+def grid_values(data: RunData) -> dict[str, np.ndarray]:
+    """Return the (Fe, Fc) grid of the workspace as two broadcast 2-D arrays.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; its ``Fe`` and ``Fc`` coordinates give the grid.
+
+    Returns
+    -------
+    dict
+        ``{"Fe": array (nFe, 1), "Fc": array (1, nFc)}`` in newtons.
+    """
+    fe = data.workspace["Fe"].values.astype(float)
+    fc = data.workspace["Fc"].values.astype(float)
+    return {"Fe": fe[:, None], "Fc": fc[None, :]}
+
+
+def surrogate_on_grid(data: RunData, name: str) -> np.ndarray:
+    """Evaluate the surrogate of output ``name`` on the workspace grid (Fe, Fc).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; ``name`` must be one of ``data.surrogates``.
+    name : str
+        An output of ``fit.json`` (e.g. ``"ux"``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Array of shape (nFe, nFc) in the output's units.
+    """
+    grid = grid_values(data)
+    return data.surrogates[name](grid["Fe"], grid["Fc"])
+
+
+def output_on_grid(data: RunData, name: str) -> np.ndarray:
+    """Return workspace variable ``name`` as an (Fe, Fc) array.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+    name : str
+        A data variable over (Fe, Fc), e.g. ``"ux"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Array of shape (nFe, nFc).
+    """
+    return data.workspace[name].transpose("Fe", "Fc").values.astype(float)
+
+
+def converged_grid(data: RunData) -> np.ndarray:
+    """Return a boolean (Fe, Fc) array, True where the rod solve converged.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; without a ``converged`` variable every case counts as converged.
+
+    Returns
+    -------
+    numpy.ndarray
+        Boolean array of shape (nFe, nFc).
+    """
+    ws = data.workspace
+    if "converged" not in ws:
+        return np.ones((ws.sizes["Fe"], ws.sizes["Fc"]), dtype=bool)
+    return ws["converged"].transpose("Fe", "Fc").values.astype(int) == 1
+
+
+def centerlines_at(data: RunData, fe_index: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Chamber forces, centrelines and convergence of the cases at one tip load.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; its workspace must hold ``centerline``.
+    fe_index : int
+        Index of the tip load into the ``Fe`` coordinate.
+
+    Returns
+    -------
+    fc : numpy.ndarray
+        The ``Fc`` coordinate [N], shape (nFc,).
+    lines : numpy.ndarray
+        Centreline node positions [m], shape (nFc, nnode, 3).
+    ok : numpy.ndarray
+        Boolean array of shape (nFc,), True where the rod solve converged.
+    """
+    ws = data.workspace
+    fc = ws["Fc"].values.astype(float)
+    lines = ws["centerline"].isel(Fe=fe_index).transpose("Fc", "node", "xyz").values
+    return fc, lines, converged_grid(data)[fe_index]
+
+
+def tip_xz(data: RunData) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Tip x and z over (Fe, Fc): positions when the workspace has them, else displacements.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; its workspace may lack ``x`` and ``z``.
+
+    Returns
+    -------
+    x, z : numpy.ndarray
+        Arrays of shape (nFe, nFc) [m].
+    positions : bool
+        True for tip positions ``x, z``, False for displacements ``ux, uz``.
+    """
+    if "x" in data.workspace and "z" in data.workspace:
+        return output_on_grid(data, "x"), output_on_grid(data, "z"), True
+    return output_on_grid(data, "ux"), output_on_grid(data, "uz"), False
+
+
+STABILITY_VARS = ("stability_margin", "stable")
+"""Variables of ``workspace.nc`` over (Fe, Fc) without which the report shows no stability."""
+
+
+def flag_names(attrs: dict[str, Any]) -> dict[int, str]:
+    """Names of the codes of a CF flag variable, from its ``flag_values`` and ``flag_meanings``.
+
+    Parameters
+    ----------
+    attrs : dict
+        The variable's attributes.
+
+    Returns
+    -------
+    dict of int to str
+        Code to meaning with underscores shown as spaces; empty when the attributes are
+        absent or do not pair up.
+
+    Examples
+    --------
+    >>> flag_names({"flag_values": [0, 1, 2], "flag_meanings": "none bifurcation limit_point"})
+    {0: 'none', 1: 'bifurcation', 2: 'limit point'}
+    >>> flag_names({})
+    {}
+    """
+    values = np.atleast_1d(np.asarray(attrs.get("flag_values", []))).ravel()
+    meanings = str(attrs.get("flag_meanings", "")).split()
+    if values.size != len(meanings):
+        return {}
+    try:
+        codes = [int(v) for v in values]
+    except (TypeError, ValueError):
+        return {}
+    return {c: m.replace("_", " ") for c, m in zip(codes, meanings, strict=True)}
+
+
+@dataclass
+class StabilityGrids:
+    """The stability variables of ``workspace.nc`` on the (Fe, Fc) grid, as the file states them.
+
+    Attributes
+    ----------
+    margin : numpy.ndarray
+        ``stability_margin`` [EI/L²], shape (nFe, nFc); NaN where the file has none.
+    stable : numpy.ndarray
+        Boolean (nFe, nFc): converged and ``stable == 1``.
+    unstable : numpy.ndarray
+        Boolean (nFe, nFc): converged but ``stable == 0``.
+    failed : numpy.ndarray
+        Boolean (nFe, nFc): not converged (``status != 0``, else ``converged == 0``); the
+        three masks do not overlap and together cover the grid.
+    critical : list of dict
+        One entry per Fc with a finite ``critical_Fe``: ``Fc``, ``Fe`` [N], ``kind`` (the code
+        of ``critical_kind``, or None) and ``kind_name``.
+    """
+
+    margin: np.ndarray
+    stable: np.ndarray
+    unstable: np.ndarray
+    failed: np.ndarray
+    critical: list[dict[str, Any]]
+
+
+def stability_grids(data: RunData) -> StabilityGrids | None:
+    """Read the stability variables of the workspace; None when it has none (older files).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; it needs ``stability_margin`` and ``stable`` over (Fe, Fc), and may
+        have ``status``, ``critical_Fe`` and ``critical_kind`` (over Fc).
+
+    Returns
+    -------
+    StabilityGrids or None
+        The file's values, or None when ``stability_margin`` or ``stable`` is absent.
+    """
+    ws = data.workspace
+    if any(v not in ws for v in STABILITY_VARS):
+        return None
+    margin = output_on_grid(data, "stability_margin")
+    stable = output_on_grid(data, "stable") == 1
+    if "status" in ws:
+        converged = output_on_grid(data, "status") == 0
+    else:
+        converged = converged_grid(data)
+    critical: list[dict[str, Any]] = []
+    if "critical_Fe" in ws and ws["critical_Fe"].dims == ("Fc",):
+        fc = ws["Fc"].values.astype(float)
+        crit = ws["critical_Fe"].values.astype(float)
+        has_kind = "critical_kind" in ws and ws["critical_kind"].dims == ("Fc",)
+        kinds = ws["critical_kind"].values if has_kind else None
+        names = flag_names(dict(ws["critical_kind"].attrs)) if has_kind else {}
+        for j in np.flatnonzero(np.isfinite(crit)):
+            kind = int(kinds[j]) if kinds is not None else None
+            critical.append(
+                {
+                    "Fc": float(fc[j]),
+                    "Fe": float(crit[j]),
+                    "kind": kind,
+                    "kind_name": "—" if kind is None else names.get(kind, f"code {kind}"),
+                }
+            )
+    return StabilityGrids(
+        margin=margin,
+        stable=converged & stable,
+        unstable=converged & ~stable,
+        failed=~converged,
+        critical=critical,
+    )
+
+
+def study_target(data: RunData, name: str) -> tuple[np.ndarray, str]:
+    """The workspace quantity a study polynomial is compared with, on the (Fe, Fc) grid.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+    name : str
+        ``"x"`` (Table 1: the tip's horizontal coordinate, ``ux`` when the file has no ``x``)
+        or ``"z"`` (Table 2: the tip's vertical displacement ``uz``).
+
+    Returns
+    -------
+    values : numpy.ndarray
+        Shape (nFe, nFc) [m].
+    variable : str
+        The workspace variable used.
+    """
+    if name == "x":
+        variable = "x" if "x" in data.workspace else "ux"
+    else:
+        variable = "uz"
+    return output_on_grid(data, variable), variable
+
+
+def study_difference(data: RunData, name: str) -> np.ndarray:
+    """The study's polynomial minus our rod on the workspace grid, NaN where not converged.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; ``data.study`` must hold ``name``.
+    name : str
+        ``"x"`` or ``"z"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (nFe, nFc) [m].
+    """
+    grid = grid_values(data)
+    values, _ = study_target(data, name)
+    diff = data.study[name](grid["Fe"], grid["Fc"]) - values
+    return np.where(converged_grid(data), diff, np.nan)
