@@ -1068,8 +1068,9 @@ def robot_sketch(geometry: dict[str, Any]) -> Figure:
     return fig
 
 
-CRITICAL_MARKERS = {1: "D", 2: "^"}
-"""Marker of a critical load by ``critical_kind`` code (1 bifurcation, 2 limit point)."""
+CRITICAL_MARKERS = {"bifurcation": "D", "limit_point": "^"}
+"""Marker of a critical load by its kind: the meaning of its ``critical_kind`` code in the
+file's ``flag_meanings``. A kind not listed here, or not named by the file, gets a square."""
 
 
 def stability_map(data: RunData) -> Figure:
@@ -1134,11 +1135,11 @@ def stability_map(data: RunData) -> Figure:
             crit = ws["critical_Fe"].values.astype(float)
             if np.isfinite(crit).any():
                 ax.plot(fc, crit, color="k", lw=1.6, path_effects=HALO)
-                kinds = sorted({c["kind"] for c in grids.critical}, key=lambda k: (k is None, k))
-                for kind in kinds:
-                    rows = [c for c in grids.critical if c["kind"] == kind]
-                    marker = CRITICAL_MARKERS.get(kind, "s") if kind is not None else "s"
-                    label = rows[0]["kind_name"] if kind is not None else "kind not recorded"
+                codes = sorted({c["code"] for c in grids.critical}, key=lambda k: (k is None, k))
+                for code in codes:
+                    rows = [c for c in grids.critical if c["code"] == code]
+                    marker = CRITICAL_MARKERS.get(rows[0]["kind"], "s")
+                    label = rows[0]["kind_name"] if code is not None else "kind not recorded"
                     ax.plot(
                         [c["Fc"] for c in rows],
                         [c["Fe"] for c in rows],

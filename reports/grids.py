@@ -138,8 +138,9 @@ STABILITY_VARS = ("stability_margin", "stable")
 """Variables of ``workspace.nc`` over (Fe, Fc) without which the report shows no stability."""
 
 
-def flag_names(attrs: dict[str, Any]) -> dict[int, str]:
-    """Names of the codes of a CF flag variable, from its ``flag_values`` and ``flag_meanings``.
+def flag_meanings(attrs: dict[str, Any]) -> dict[int, str]:
+    """The meaning of each code of a CF flag variable, from its ``flag_values`` and
+    ``flag_meanings`` attributes.
 
     Parameters
     ----------
@@ -149,14 +150,14 @@ def flag_names(attrs: dict[str, Any]) -> dict[int, str]:
     Returns
     -------
     dict of int to str
-        Code to meaning with underscores shown as spaces; empty when the attributes are
+        Code to meaning as the file spells it (``limit_point``); empty when the attributes are
         absent or do not pair up.
 
     Examples
     --------
-    >>> flag_names({"flag_values": [0, 1, 2], "flag_meanings": "none bifurcation limit_point"})
-    {0: 'none', 1: 'bifurcation', 2: 'limit point'}
-    >>> flag_names({})
+    >>> flag_meanings({"flag_values": [0, 1, 2], "flag_meanings": "none bifurcation limit_point"})
+    {0: 'none', 1: 'bifurcation', 2: 'limit_point'}
+    >>> flag_meanings({"flag_values": [0, 1], "flag_meanings": "none"})
     {}
     """
     values = np.atleast_1d(np.asarray(attrs.get("flag_values", []))).ravel()
@@ -167,7 +168,31 @@ def flag_names(attrs: dict[str, Any]) -> dict[int, str]:
         codes = [int(v) for v in values]
     except (TypeError, ValueError):
         return {}
-    return {c: m.replace("_", " ") for c, m in zip(codes, meanings, strict=True)}
+    return dict(zip(codes, meanings, strict=True))
+
+
+def flag_names(attrs: dict[str, Any]) -> dict[int, str]:
+    """Names of the codes of a CF flag variable: :func:`flag_meanings` with underscores shown
+    as spaces.
+
+    Parameters
+    ----------
+    attrs : dict
+        The variable's attributes.
+
+    Returns
+    -------
+    dict of int to str
+        Code to name; empty when the attributes are absent or do not pair up.
+
+    Examples
+    --------
+    >>> flag_names({"flag_values": [0, 1, 2], "flag_meanings": "none bifurcation limit_point"})
+    {0: 'none', 1: 'bifurcation', 2: 'limit point'}
+    >>> flag_names({})
+    {}
+    """
+    return {c: m.replace("_", " ") for c, m in flag_meanings(attrs).items()}
 
 
 @dataclass
@@ -186,8 +211,10 @@ class StabilityGrids:
         Boolean (nFe, nFc): not converged (``status != 0``, else ``converged == 0``); the
         three masks do not overlap and together cover the grid.
     critical : list of dict
-        One entry per Fc with a finite ``critical_Fe``: ``Fc``, ``Fe`` [N], ``kind`` (the code
-        of ``critical_kind``, or None) and ``kind_name``.
+        One entry per Fc with a finite ``critical_Fe``: ``Fc``, ``Fe`` [N], ``code`` (the
+        value of ``critical_kind``, or None without that variable), ``kind`` (the code's
+        meaning in the variable's ``flag_meanings``, e.g. ``"limit_point"``; None when the
+        file names no meaning for it) and ``kind_name`` (as the page shows it).
     """
 
     margin: np.ndarray
@@ -225,17 +252,20 @@ def stability_grids(data: RunData) -> StabilityGrids | None:
         fc = ws["Fc"].values.astype(float)
         crit = ws["critical_Fe"].values.astype(float)
         has_kind = "critical_kind" in ws and ws["critical_kind"].dims == ("Fc",)
-        kinds = ws["critical_kind"].values if has_kind else None
-        names = flag_names(dict(ws["critical_kind"].attrs)) if has_kind else {}
+        codes = ws["critical_kind"].values if has_kind else None
+        meanings = flag_meanings(dict(ws["critical_kind"].attrs)) if has_kind else {}
         for j in np.flatnonzero(np.isfinite(crit)):
-            kind = int(kinds[j]) if kinds is not None else None
+            code = int(codes[j]) if codes is not None else None
+            kind = meanings.get(code) if code is not None else None
+            if code is None:
+                name = "—"
+            elif kind is None:
+                name = f"code {code}"
+            else:
+                name = kind.replace("_", " ")
             critical.append(
-                {
-                    "Fc": float(fc[j]),
-                    "Fe": float(crit[j]),
-                    "kind": kind,
-                    "kind_name": "—" if kind is None else names.get(kind, f"code {kind}"),
-                }
+                {"Fc": float(fc[j]), "Fe": float(crit[j]), "code": code, "kind": kind,
+                 "kind_name": name}
             )
     return StabilityGrids(
         margin=margin,

@@ -10,7 +10,10 @@ import numpy as np
 import pytest
 import xarray as xr
 from matplotlib.image import imread
+from matplotlib.lines import Line2D
 
+from reports import figures
+from reports.data import load_run
 from reports.html import num
 
 from .conftest import PROTOCOL, add_stability, make_run, quick_report
@@ -107,3 +110,59 @@ def test_old_workspace_without_stability_still_renders(run_factory: Callable[...
     assert "stability_margin" in section
     assert "<img" not in section
     assert not (index.parent / "stability.png").exists()
+
+
+def _critical_marks(run: Path) -> dict[str, tuple[list[float], list[float], str]]:
+    """Marker of each critical kind on the stability map: its (Fc, Fe) points and its label."""
+    ax = figures.stability_map(load_run(run)).axes[0]
+    labels = {h.get_marker(): h.get_label() for h in _line_handles(ax)}
+    return {
+        mark: (list(line.get_xdata()), list(line.get_ydata()), labels[mark])
+        for line in ax.get_lines()
+        if (mark := line.get_marker()) in ("D", "^", "s")
+    }
+
+
+def _line_handles(ax: object) -> list[Line2D]:
+    """The legend's line entries (the grey patch of missing margins left out)."""
+    return [h for h in ax.get_legend().legend_handles if isinstance(h, Line2D)]
+
+
+@pytest.mark.parametrize(
+    "attrs, marks",
+    [
+        # the solver's numbering: 1 bifurcation, 2 limit point
+        ({}, {"D": (-2, "bifurcation"), "^": (-1, "limit point")}),
+        # the same codes named the other way round: the markers follow the names
+        (
+            {"flag_values": [0, 1, 2], "flag_meanings": "none limit_point bifurcation"},
+            {"^": (-2, "limit point"), "D": (-1, "bifurcation")},
+        ),
+    ],
+)
+def test_critical_markers_follow_the_files_flag_meanings(
+    run_factory: Callable[..., Path], attrs: dict, marks: dict
+) -> None:
+    run = run_factory(fit=False, validation=False)
+    ws = add_stability(run)
+    ws["critical_kind"].attrs.update(attrs)
+    ws.to_netcdf(run / "workspace.nc")
+    fc, crit = ws["Fc"].values, ws["critical_Fe"].values
+    expected = {
+        mark: ([fc[j]], [crit[j]], f"critical $F_e$: {name}") for mark, (j, name) in marks.items()
+    }
+    assert _critical_marks(run) == expected
+
+
+def test_critical_kinds_the_file_does_not_name_get_squares(
+    run_factory: Callable[..., Path],
+) -> None:
+    run = run_factory(fit=False, validation=False)
+    ws = add_stability(run)
+    del ws["critical_kind"].attrs["flag_values"], ws["critical_kind"].attrs["flag_meanings"]
+    ws.to_netcdf(run / "workspace.nc")
+    ax = figures.stability_map(load_run(run)).axes[0]
+    squares = [line for line in ax.get_lines() if line.get_marker() == "s"]
+    assert len(squares) == 2  # codes 1 and 2, each its own entry
+    labels = [h.get_label() for h in _line_handles(ax) if h.get_marker() == "s"]
+    assert labels == ["critical $F_e$: code 1", "critical $F_e$: code 2"]
