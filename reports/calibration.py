@@ -20,9 +20,10 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from reports import figures
 from reports.data import RunData
 from reports.errors import ReportError
+from reports.figures.axes import load_axes, signed_map
+from reports.figures.style import COLOUR_MAPS, FONT, MM, new_figure
 from reports.findings import Finding
 from reports.html import mm, num
 
@@ -371,25 +372,25 @@ def residual_figure(data: RunData) -> Figure:
         raise ReportError(str(data.run_dir), "no calibration residuals", RESIDUAL_FILE)
     table = read_residuals(path)
     quantities = list(dict.fromkeys(table.quantity.tolist()))
-    with matplotlib.rc_context(figures.FONT):
-        fig = figures._figure(3.9 * len(quantities), 3.5)
+    with matplotlib.rc_context(FONT):
+        fig = new_figure(3.9 * len(quantities), 3.5)
         for n, quantity in enumerate(quantities):
             ax = fig.add_subplot(1, len(quantities), n + 1)
             mine = table.quantity == quantity
             fe, fc = table.Fe[mine], table.Fc[mine]
-            residual = table.residual[mine] * figures.MM
+            residual = table.residual[mine] * MM
             label = f"model − data, ${SYMBOLS.get(quantity, quantity)}$ [mm]"
             grid = _on_grid(fe, fc, residual)
             if grid is not None:
-                figures._signed_map(fig, ax, *grid, label)
+                signed_map(fig, ax, *grid, label)
             else:
                 points = ax.scatter(
-                    fe, fc, c=residual, cmap=figures.COLOUR_MAPS["signed"], s=40,
+                    fe, fc, c=residual, cmap=COLOUR_MAPS["signed"], s=40,
                     edgecolors="k", linewidths=0.4,
                 )
                 fig.colorbar(points, ax=ax, label=label)
             ax.plot(fe, fc, ".", color="k", ms=2.5)  # where the data are
-            figures._load_axes(ax)
+            load_axes(ax)
             ax.set_title(
                 f"{quantity}: RMS {_rms(residual):.3g} mm, max {np.abs(residual).max():.3g} mm"
             )

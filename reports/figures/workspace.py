@@ -1,0 +1,212 @@
+"""The workspace figures: centrelines at one tip load (the study's Fig. 4A) and the tip
+workspace read by lines of constant Fe and of constant Fc (the study's Fig. 4B)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import matplotlib
+import numpy as np
+from matplotlib import cm, colors
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
+
+from reports.data import RunData
+from reports.figures.axes import x_z_axes, x_z_height
+from reports.figures.style import FAILED, FONT, HALO, MM, colour_map, new_figure
+from reports.grids import centerlines_at, converged_grid, output_on_grid, tip_xz
+
+
+def pick_fe_index(data: RunData) -> int:
+    """Index of the tip load shown in the centreline figure (the grid value nearest mid-range).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; the choice is made on its ``Fe`` coordinate.
+
+    Returns
+    -------
+    int
+        Index into the ``Fe`` coordinate.
+    """
+    fe = data.workspace["Fe"].values.astype(float)
+    return int(np.argmin(np.abs(fe - 0.5 * (fe.min() + fe.max()))))
+
+
+def centerlines(data: RunData, fe_index: int) -> Figure:
+    """Deformed centrelines at one tip load for every chamber force (the study's Fig. 4A).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run with a ``centerline`` variable.
+    fe_index : int
+        Index of the tip load into the ``Fe`` coordinate.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure; :func:`reports.figures.save` writes it.
+    """
+    fc, lines, ok = centerlines_at(data, fe_index)
+    norm = colors.Normalize(fc.min(), fc.max())
+    cmap = colour_map("fc")
+    x_all, z_all = lines[:, :, 0] * MM, lines[:, :, 2] * MM
+    with matplotlib.rc_context(FONT):
+        fig = new_figure(4.6, min(x_z_height(x_all, z_all, 3.3, extra=0.9), 6.4))
+        ax = fig.add_subplot()
+        for j in range(len(fc)):
+            x, z = x_all[j], z_all[j]
+            if ok[j]:
+                ax.plot(x, z, color=cmap(norm(fc[j])), lw=1.3)
+                ax.plot(x[-1], z[-1], "o", mfc="none", mec="k", ms=4.5, mew=0.9)
+            else:
+                ax.plot(x, z, color="0.5", lw=1.0, ls="--")
+                ax.plot(x[-1], z[-1], ls="none", **FAILED)
+        ax.plot(0, 0, "k^", ms=6)
+        x_z_axes(ax, np.append(x_all, 0.0), np.append(z_all, 0.0))
+        fe = float(data.workspace["Fe"].values[fe_index])
+        ax.set_title(f"Centrelines at $F_e$ = {fe:.3g} N for every $F_c$")
+        fig.colorbar(cm.ScalarMappable(norm, cmap), ax=ax, label="$F_c$ [N]", shrink=0.85)
+        handles = [
+            Line2D([], [], marker="o", mfc="none", mec="k", ls="none", label="tip"),
+            Line2D([], [], marker="^", color="k", ls="none", label="clamp"),
+        ]
+        if not ok.all():
+            handles.append(Line2D([], [], ls="--", color="0.5", label="not converged", **FAILED))
+        ax.legend(handles=handles, loc="lower left")
+    return fig
+
+
+def _label_line(ax: Any, x: float, y: float, text: str) -> None:
+    """A small label at (x, y) with a white halo."""
+    ax.annotate(
+        text,
+        (x, y),
+        textcoords="offset points",
+        xytext=(2, -9),
+        fontsize=7,
+        color="0.25",
+        path_effects=HALO,
+    )
+
+
+def _fc_labels(fc: np.ndarray, count: int = 6) -> set[int]:
+    """Indices of about ``count`` round chamber forces to label (always the first and last)."""
+    locator = MaxNLocator(nbins=count - 1, steps=[1, 2, 2.5, 5, 10])
+    ticks = locator.tick_values(float(fc.min()), float(fc.max()))
+    picked = {int(np.argmin(np.abs(fc - t))) for t in ticks if fc.min() <= t <= fc.max()}
+    return picked | {0, len(fc) - 1}
+
+
+def workspace_lines(data: RunData) -> Figure:
+    """Tip positions over the grid, read by Fe and by Fc (the study's Fig. 4B).
+
+    Solid coloured lines join the tips at one tip load Fe (Fc increasing to the right, as in
+    the study); thin grey lines join the tips at one chamber force Fc, labelled in N. With the
+    study's polynomials in the run (``fit.json`` ``study``), the study's own lines of constant
+    Fe are drawn dashed over ours.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure; :func:`reports.figures.save` writes it.
+    """
+    ws = data.workspace
+    fe = ws["Fe"].values.astype(float)
+    fc = ws["Fc"].values.astype(float)
+    x, z, positions = tip_xz(data)
+    ok = converged_grid(data)
+    shown_x, shown_z = np.where(ok, x, np.nan) * MM, np.where(ok, z, np.nan) * MM
+    study = _study_tips(data, positions)
+    limits_x = np.concatenate([x.ravel() * MM, study[0].ravel() if study else []])
+    limits_z = np.concatenate([z.ravel() * MM, study[1].ravel() if study else []])
+    norm = colors.Normalize(fe.min(), fe.max())
+    cmap = colour_map("fe")
+    with matplotlib.rc_context(FONT):
+        fig = new_figure(6.6, x_z_height(limits_x, limits_z, 5.0, extra=1.5))
+        ax = fig.add_subplot()
+        labelled = _fc_labels(fc)
+        for j in range(len(fc)):
+            ax.plot(shown_x[:, j], shown_z[:, j], color="0.3", lw=0.5, zorder=3)
+            finite = np.flatnonzero(np.isfinite(shown_x[:, j]) & np.isfinite(shown_z[:, j]))
+            if j in labelled and finite.size:  # at the largest tip load it reached
+                _label_line(ax, shown_x[finite[-1], j], shown_z[finite[-1], j], f"{fc[j]:g}")
+        for i in range(len(fe)):
+            colour = cmap(norm(fe[i]))
+            ax.plot(shown_x[i], shown_z[i], "o-", color=colour, lw=1.1, ms=2.6, zorder=2)
+        handles: list[Any] = [
+            Line2D([], [], color=cmap(0.5), marker="o", ms=3, lw=1.1, label="constant $F_e$"),
+            Line2D([], [], color="0.3", lw=0.5, label="constant $F_c$ (labels: $F_c$ in N)"),
+        ]
+        if study:
+            sx, sz, study_fe = study
+            for i in range(sx.shape[0]):
+                ax.plot(sx[i], sz[i], color="k", lw=1.0, ls=(0, (4, 2)), zorder=4)
+                ax.annotate(
+                    f"$F_e$ = {study_fe[i]:g}",
+                    (sx[i, -1], sz[i, -1]),
+                    textcoords="offset points",
+                    xytext=(3, -3),
+                    fontsize=7,
+                    path_effects=HALO,
+                )
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    color="k",
+                    lw=1.0,
+                    ls=(0, (4, 2)),
+                    label="study, Tables 1–2 (at the labelled $F_e$)",
+                )
+            )
+        if not ok.all():
+            ax.plot(x[~ok] * MM, z[~ok] * MM, ls="none", zorder=4, **FAILED)
+            handles.append(Line2D([], [], ls="none", label="not converged", **FAILED))
+        x_z_axes(ax, limits_x, limits_z)
+        if not positions:
+            ax.set_xlabel("$u_x$ [mm] (tip displacement: the file has no tip position)")
+            ax.set_ylabel("$u_z$ [mm]")
+        ax.set_title("Tip workspace: lines of constant $F_e$ (colour) and of constant $F_c$")
+        fig.colorbar(cm.ScalarMappable(norm, cmap), ax=ax, label="$F_e$ [N]", shrink=0.9)
+        ax.legend(
+            handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2, frameon=False
+        )
+    return fig
+
+
+def _study_tips(data: RunData, positions: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The study's polynomial tips [mm] on about four lines of constant Fe (fine in Fc), with
+    those tip loads [N]; None without the study's polynomials.
+
+    Table 1 gives the tip x, Table 2 the vertical displacement; it is drawn at the rest
+    height of our tip (``z - uz``) when the plot shows positions.
+    """
+    if not data.study:
+        return None
+    ws = data.workspace
+    fe = ws["Fe"].values.astype(float)
+    fc = ws["Fc"].values.astype(float)
+    interval = (data.study_block or {}).get("interval") or {}
+    fe_lo, fe_hi = interval.get("Fe", (fe.min(), fe.max()))
+    fc_lo, fc_hi = interval.get("Fc", (fc.min(), fc.max()))
+    fe_in = fe[(fe >= fe_lo - 1e-9) & (fe <= fe_hi + 1e-9)]
+    if fe_in.size == 0:
+        return None
+    fe_in = fe_in[sorted(_fc_labels(fe_in, count=4))]
+    fine = np.linspace(max(fc_lo, fc.min()), min(fc_hi, fc.max()), 60)
+    grid_fe, grid_fc = np.meshgrid(fe_in, fine, indexing="ij")
+    sx = data.study["x"](grid_fe, grid_fc)
+    sz = data.study["z"](grid_fe, grid_fc)
+    if positions:
+        rest = float(np.nanmedian(output_on_grid(data, "z") - output_on_grid(data, "uz")))
+        sz = sz + rest
+    return sx * MM, sz * MM, fe_in
