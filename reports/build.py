@@ -28,6 +28,7 @@ from matplotlib.figure import Figure
 from reports import calibration, figures, findings, render3d
 from reports.data import TRAJECTORY, RunData, finite_or_none, load_run
 from reports.environment import current_environment, file_dates
+from reports.fem_meshes import write_reference_vtu
 from reports.grids import (
     STABILITY_VARS,
     converged_grid,
@@ -614,7 +615,7 @@ def _vtu_exports(data: RunData, out: Path) -> tuple[list[dict[str, Any]], list[s
     for vtu, point in zip(data.vtu_files, data.vtu_points, strict=True):
         name = f"fem_{vtu.stem}.vtu"
         try:
-            info = render3d.write_reference_vtu(data, vtu, out / name)
+            info = write_reference_vtu(data, vtu, out / name)
         except (RuntimeError, OSError, ImportError, ValueError) as exc:
             errors.append(f"{vtu.name} not copied: {exc}")
             continue

@@ -1,60 +1,73 @@
 """Off-screen PyVista renders: the family of deformed rods, and the deformed FEM module.
 
-Rendering needs no X server: without ``DISPLAY`` VTK is told to create an EGL render window
-(``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``, Mesa llvmpipe on a machine without a GPU),
-and PyVista is put in off-screen mode. PyVista is imported only when a render is asked for, so
-importing :mod:`reports` stays cheap. Geometry is scaled to millimetres for display only.
+PyVista comes from :mod:`reports.offscreen` (no X server needed); the FEM meshes are read
+and told apart (reference or deformed points, half model) by :mod:`reports.fem_meshes`.
+Geometry is scaled to millimetres for display only.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from reports import offscreen
 from reports.data import RunData, inside_run
+from reports.fem_meshes import (
+    displacement_field,
+    is_half_model,
+    mirrored,
+    read_mesh,
+    reference_and_deformed,
+)
 from reports.figures import COLOUR_MAPS, raster_formats
 from reports.grids import centerlines_at
 
 MM = 1e3
+"""Metres to millimetres, for display."""
+
 WINDOW = (900, 1100)
-DISPLACEMENT_NAMES = ("displacement", "Displacement", "u", "U", "disp")
-"""Point-data names searched, in order, for the FEM displacement field."""
+"""Size of a render [pixels]."""
 
 
-def pyvista_offscreen() -> Any:
-    """Import PyVista set up for off-screen rendering and return the module.
+def new_plotter(pv: Any) -> Any:
+    """A white off-screen plotter with anti-aliasing and the project's lighting.
+
+    Parameters
+    ----------
+    pv : module
+        PyVista (:func:`reports.offscreen.pyvista_offscreen`).
 
     Returns
     -------
-    module
-        ``pyvista`` with ``OFF_SCREEN = True``.
+    pyvista.Plotter
+        Of :data:`WINDOW` pixels.
     """
-    if not os.environ.get("DISPLAY"):
-        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
-    import pyvista
-
-    pyvista.OFF_SCREEN = True
-    return pyvista
-
-
-def _plotter(pv: Any) -> Any:
-    """A white off-screen plotter with anti-aliasing and the project's lighting."""
     plotter = pv.Plotter(off_screen=True, window_size=WINDOW)
     plotter.set_background("white")
     plotter.enable_anti_aliasing("ssaa")
     return plotter
 
 
-def _finish(
+def finish(
     plotter: Any, path: Path, title: str, view: tuple[float, float, float] = (0.3, -1.0, 0.25)
 ) -> None:
     """Add axes in millimetres and a title, look at the x–z plane, and write the PNG.
 
     The camera looks from ``view`` (mostly −y: x to the right, z up, turned a little to show
     depth) with a parallel projection fitted to the scene.
+
+    Parameters
+    ----------
+    plotter : pyvista.Plotter
+        The scene, in millimetres.
+    path : Path
+        PNG to write.
+    title : str
+        Text at the top of the picture.
+    view : tuple of float, optional
+        Direction the camera looks from.
     """
     xmin, xmax, ymin, ymax, zmin, zmax = plotter.bounds
     axes = [
@@ -156,13 +169,13 @@ def rod_family(
     formats : tuple of str, optional
         Companion formats of the PNG (:func:`reports.figures.raster_formats`).
     """
-    pv = pyvista_offscreen()
+    pv = offscreen.pyvista_offscreen()
     ws = data.workspace
     fc, lines, ok = centerlines_at(data, fe_index)
     lines = lines * MM
     length = float(np.nanmax(np.linalg.norm(np.diff(lines, axis=1), axis=2).sum(axis=1)))
     radius = max(length / 220.0, 1e-6)
-    plotter = _plotter(pv)
+    plotter = new_plotter(pv)
     try:
         tubes = []
         for j in range(len(fc)):
@@ -201,7 +214,7 @@ def rod_family(
         )
         plotter.add_mesh(clamp, color="#404040")
         fe = float(ws["Fe"].values[fe_index])
-        _finish(
+        finish(
             plotter,
             path,
             f"Deformed rods at Fe = {fe:.3g} N (grey: tips of all cases)",
@@ -210,184 +223,6 @@ def rod_family(
     finally:
         plotter.close()
     raster_formats(path, formats)
-
-
-def _displacement(mesh: Any) -> str | None:
-    """Name of the 3-component point array holding the displacement, if any."""
-    for name in DISPLACEMENT_NAMES:
-        if name in mesh.point_data and np.asarray(mesh.point_data[name]).shape[-1:] == (3,):
-            return name
-    return None
-
-
-def _straightness(points: np.ndarray) -> float:
-    """Horizontal offset between the centroids of the top and bottom slabs of a point cloud.
-
-    The undeformed module is straight along z, so this is about zero for its reference
-    configuration and about the tip displacement for a deformed one.
-    """
-    z = points[:, 2]
-    band = 0.03 * max(float(np.ptp(z)), 1e-12)
-    top = points[z >= z.max() - band, :2].mean(axis=0)
-    bottom = points[z <= z.min() + band, :2].mean(axis=0)
-    return float(np.linalg.norm(top - bottom))
-
-
-def reference_and_deformed(
-    points: np.ndarray, displacement: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Tell whether mesh points are the reference or the deformed configuration.
-
-    The contract does not fix it (femcheck writes deformed points plus ``displacement``), so
-    the straighter of ``points`` and ``points − displacement`` is taken as the reference.
-
-    Parameters
-    ----------
-    points : numpy.ndarray
-        Mesh points, shape (n, 3).
-    displacement : numpy.ndarray
-        Displacement at the points, shape (n, 3), same units.
-
-    Returns
-    -------
-    reference, deformed : numpy.ndarray
-        Points of the undeformed and the deformed configuration.
-    stored_deformed : bool
-        True when the file stores the deformed configuration.
-
-    Examples
-    --------
-    >>> ref = np.array([[0, 0, 0], [1, 0, 0], [0, 0, -10], [1, 0, -10]], float)
-    >>> u = np.array([[0, 0, 0], [0, 0, 0], [3, 0, 0], [3, 0, 0]], float)
-    >>> reference_and_deformed(ref + u, u)[2], reference_and_deformed(ref, u)[2]
-    (True, False)
-    """
-    if _straightness(points - displacement) < _straightness(points):
-        return points - displacement, points, True
-    return points, points + displacement, False
-
-
-MIRROR_Y = np.array([1.0, -1.0, 1.0])
-"""Reflection across the plane y = 0 (the symmetry plane of a half model)."""
-
-
-def is_half_model(data: RunData, points: np.ndarray) -> bool:
-    """Whether a FEM mesh is the half model cut along y = 0.
-
-    ``validation.nc`` says so in its ``half_model`` attribute; without it, a mesh lying on
-    one side of y = 0 (to 1e-6 of its length) is taken as a half model.
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run.
-    points : numpy.ndarray
-        Mesh points [m], shape (n, 3).
-
-    Returns
-    -------
-    bool
-    """
-    if data.validation is not None and "half_model" in data.validation.attrs:
-        return bool(int(data.validation.attrs["half_model"]))
-    tol = 1e-6 * float(np.ptp(points[:, 2]))
-    return bool(points[:, 1].max() <= tol or points[:, 1].min() >= -tol)
-
-
-def mirrored(pv: Any, mesh: Any, vectors: tuple[str, ...]) -> Any:
-    """``mesh`` merged with its reflection across y = 0: the full module of a half model.
-
-    Parameters
-    ----------
-    pv : module
-        PyVista.
-    mesh : pyvista.DataSet
-        A surface or volume mesh on one side of y = 0.
-    vectors : tuple of str
-        Point arrays that are vectors: their y component changes sign in the reflection.
-
-    Returns
-    -------
-    pyvista.DataSet
-        Both halves, point data carried over.
-    """
-    other = mesh.copy()
-    other.points = np.asarray(mesh.points) * MIRROR_Y
-    for name in vectors:
-        if name in other.point_data:
-            other.point_data[name] = np.asarray(mesh.point_data[name]) * MIRROR_Y
-    return pv.merge([mesh, other])
-
-
-def vtu_configuration(vtu: Path) -> dict[str, Any]:
-    """What a FEM ``.vtu`` file stores: its displacement field and which configuration its
-    points are in.
-
-    Parameters
-    ----------
-    vtu : Path
-        A FEM result mesh.
-
-    Returns
-    -------
-    dict
-        ``field`` (name of the displacement point array, or None) and ``stored`` (``"deformed"``,
-        ``"reference"`` or ``"unknown"`` without a displacement field).
-    """
-    pv = pyvista_offscreen()
-    mesh = pv.read(str(vtu))
-    if isinstance(mesh, pv.MultiBlock):
-        mesh = mesh.combine()
-    name = _displacement(mesh)
-    if name is None:
-        return {"field": None, "stored": "unknown"}
-    points = np.asarray(mesh.points, dtype=float)
-    _, _, deformed = reference_and_deformed(points, np.asarray(mesh.point_data[name], float))
-    return {"field": name, "stored": "deformed" if deformed else "reference"}
-
-
-def write_reference_vtu(data: RunData, vtu: Path, target: Path) -> dict[str, Any]:
-    """Write ``vtu`` with its points in the reference (undeformed) configuration.
-
-    ParaView's *Warp By Vector* adds the displacement to the points: on this file it gives
-    the deformed module once (on a file that already stores deformed points it would deform
-    twice). Every point and cell array of the source is kept.
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run (``vtu`` must lie inside its folder).
-    vtu : Path
-        Source mesh with a displacement point field.
-    target : Path
-        File to write (VTK XML unstructured grid, binary).
-
-    Returns
-    -------
-    dict
-        ``field`` (displacement array name) and ``stored`` (what the source held:
-        ``"deformed"`` or ``"reference"``).
-
-    Raises
-    ------
-    ValueError
-        If ``vtu`` lies outside the run folder or has no displacement field.
-    """
-    if inside_run(data.run_dir, Path(vtu).resolve()) is None:
-        raise ValueError(f"{vtu} lies outside the run folder {data.run_dir}: not opened")
-    pv = pyvista_offscreen()
-    mesh = pv.read(str(vtu))
-    if isinstance(mesh, pv.MultiBlock):
-        mesh = mesh.combine()
-    name = _displacement(mesh)
-    if name is None:
-        raise ValueError(f"{vtu.name} has no displacement point field")
-    points = np.asarray(mesh.points, dtype=float)
-    u = np.asarray(mesh.point_data[name], dtype=float)
-    reference, _, deformed = reference_and_deformed(points, u)
-    mesh.points = reference
-    mesh.save(str(target), binary=True)
-    return {"field": name, "stored": "deformed" if deformed else "reference"}
 
 
 def fem_module(
@@ -409,8 +244,8 @@ def fem_module(
         The loaded run.
     vtu : Path
         FEM result mesh with a displacement point field (its points may be the reference or
-        the deformed configuration, see :func:`reference_and_deformed`), or a mesh already in
-        the deformed configuration when it has no displacement field.
+        the deformed configuration, see :func:`reports.fem_meshes.reference_and_deformed`),
+        or a mesh already in the deformed configuration when it has no displacement field.
     path : Path
         PNG to write (SVG and PDF companions beside it, see
         :func:`reports.figures.raster_formats`).
@@ -431,74 +266,92 @@ def fem_module(
     """
     if inside_run(data.run_dir, Path(vtu).resolve()) is None:
         raise ValueError(f"{vtu} lies outside the run folder {data.run_dir}: not opened")
-    pv = pyvista_offscreen()
-    mesh = pv.read(str(vtu))
-    if isinstance(mesh, pv.MultiBlock):
-        mesh = mesh.combine()
-    name = _displacement(mesh)
+    pv = offscreen.pyvista_offscreen()
+    mesh = read_mesh(vtu)
+    name = displacement_field(mesh)
     surface = mesh.extract_surface(algorithm=None)
-    points = np.asarray(surface.points, dtype=float)
     half = is_half_model(data, np.asarray(mesh.points, dtype=float))
-    plotter = _plotter(pv)
+    plotter = new_plotter(pv)
     try:
-        if name is not None:
-            u = np.asarray(surface.point_data[name], dtype=float)
-            ref_points, def_points, _ = reference_and_deformed(points, u)
-            reference = surface.copy()
-            reference.points = ref_points * MM
-            surface.points = def_points * MM
-            surface.point_data["|u| [mm]"] = np.linalg.norm(u, axis=1) * MM
-            if half:
-                reference = mirrored(pv, reference, ())
-                surface = mirrored(pv, surface, (name,))
-            plotter.add_mesh(reference, style="wireframe", color="#999999", opacity=0.12)
-            plotter.add_mesh(
-                surface,
-                scalars="|u| [mm]",
-                cmap=COLOUR_MAPS["displacement"],
-                smooth_shading=False,
-                opacity=0.55,
-                scalar_bar_args={
-                    "title": "displacement [mm]",
-                    "color": "black",
-                    "vertical": True,
-                    "position_x": 0.8,
-                    "position_y": 0.2,
-                    "height": 0.6,
-                },
-            )
-            caption = f"deformed FEM mesh coloured by |u| (field '{name}'), undeformed wireframe"
-        else:
-            surface.points = points * MM
-            if half:
-                surface = mirrored(pv, surface, ())
-            plotter.add_mesh(surface, color="lightsteelblue", opacity=0.55)
-            caption = "FEM mesh as stored (it has no displacement field)"
-        if half:
-            caption += (
-                "; the FEM solved the half model y ≤ 0 (symmetry plane y = 0), mirrored here "
-                "to the full module"
-            )
-        label = ""
-        if point is not None and data.validation is not None:
-            val = data.validation
-            fe = float(val["Fe"].values[point])
-            fc = float(val["Fc"].values[point])
-            rod, interpolated = _rod_at(data, fe, fc)
-            label = f"Fe = {fe:.3g} N, Fc = {fc:.3g} N"
-            if rod is not None:
-                radius = max(float(np.ptp(surface.points[:, 2])) / 90.0, 1e-6)
-                plotter.add_mesh(_tube(pv, rod * MM, radius), color="black")
-                caption += "; black: rod centreline at the same loads"
-                if interpolated:
-                    caption += " (interpolated linearly between the sweep's grid cases)"
-            else:
-                caption += "; no rod centreline drawn (loads outside the sweep or not finite)"
-        _finish(plotter, path, f"FEM: {vtu.name}  {label}")
+        surface, caption = _module(pv, plotter, surface, name, half)
+        label, overlay = _rod_overlay(pv, plotter, data, point, surface)
+        finish(plotter, path, f"FEM: {vtu.name}  {label}")
     finally:
         plotter.close()
     raster_formats(path, formats)
-    return caption
+    return caption + overlay
+
+
+def _module(
+    pv: Any, plotter: Any, surface: Any, name: str | None, half: bool
+) -> tuple[Any, str]:
+    """Add the FEM module's surface to the scene: deformed and coloured by |u| over its
+    undeformed wireframe (displacement field ``name``), or as stored without one; mirrored to
+    the full module when it is the ``half`` model. Returns the surface drawn [mm] and the
+    caption."""
+    points = np.asarray(surface.points, dtype=float)
+    if name is not None:
+        u = np.asarray(surface.point_data[name], dtype=float)
+        ref_points, def_points, _ = reference_and_deformed(points, u)
+        reference = surface.copy()
+        reference.points = ref_points * MM
+        surface.points = def_points * MM
+        surface.point_data["|u| [mm]"] = np.linalg.norm(u, axis=1) * MM
+        if half:
+            reference = mirrored(pv, reference, ())
+            surface = mirrored(pv, surface, (name,))
+        plotter.add_mesh(reference, style="wireframe", color="#999999", opacity=0.12)
+        plotter.add_mesh(
+            surface,
+            scalars="|u| [mm]",
+            cmap=COLOUR_MAPS["displacement"],
+            smooth_shading=False,
+            opacity=0.55,
+            scalar_bar_args={
+                "title": "displacement [mm]",
+                "color": "black",
+                "vertical": True,
+                "position_x": 0.8,
+                "position_y": 0.2,
+                "height": 0.6,
+            },
+        )
+        caption = f"deformed FEM mesh coloured by |u| (field '{name}'), undeformed wireframe"
+    else:
+        surface.points = points * MM
+        if half:
+            surface = mirrored(pv, surface, ())
+        plotter.add_mesh(surface, color="lightsteelblue", opacity=0.55)
+        caption = "FEM mesh as stored (it has no displacement field)"
+    if half:
+        caption += (
+            "; the FEM solved the half model y ≤ 0 (symmetry plane y = 0), mirrored here "
+            "to the full module"
+        )
+    return surface, caption
+
+
+def _rod_overlay(
+    pv: Any, plotter: Any, data: RunData, point: int | None, surface: Any
+) -> tuple[str, str]:
+    """Add the rod centreline at the loads of validation point ``point`` inside the module
+    ``surface`` [mm]; returns the loads' label and the caption's addition ("" without a
+    point)."""
+    if point is None or data.validation is None:
+        return "", ""
+    val = data.validation
+    fe = float(val["Fe"].values[point])
+    fc = float(val["Fc"].values[point])
+    rod, interpolated = _rod_at(data, fe, fc)
+    label = f"Fe = {fe:.3g} N, Fc = {fc:.3g} N"
+    if rod is None:
+        return label, "; no rod centreline drawn (loads outside the sweep or not finite)"
+    radius = max(float(np.ptp(surface.points[:, 2])) / 90.0, 1e-6)
+    plotter.add_mesh(_tube(pv, rod * MM, radius), color="black")
+    caption = "; black: rod centreline at the same loads"
+    if interpolated:
+        caption += " (interpolated linearly between the sweep's grid cases)"
+    return label, caption
 
 
 def _rod_at(data: RunData, fe: float, fc: float) -> tuple[np.ndarray | None, bool]:

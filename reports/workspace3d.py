@@ -21,7 +21,8 @@ from reports.compare import staged
 from reports.errors import ReportError
 from reports.figures import FORMATS, save
 from reports.html import num as number
-from reports.render3d import MM, WINDOW, _finish, _plotter, pyvista_offscreen
+from reports.offscreen import pyvista_offscreen
+from reports.render3d import MM, WINDOW, finish, new_plotter
 
 CHAMBER_DIMS = ("Fc1", "Fc2", "Fc3")
 """Dimensions of ``workspace.nc`` that hold the three chamber forces (N)."""
@@ -87,7 +88,7 @@ def render_workspace3d(
         A caption saying what is shown.
     """
     pv = pyvista_offscreen()
-    plotter = _plotter(pv)
+    plotter = new_plotter(pv)
     drawn_surfaces = 0
     try:
         legend = []
@@ -114,7 +115,7 @@ def render_workspace3d(
                 font_size=11,
                 color=colour,
             )
-        _finish(plotter, path, title, view=(0.6, -1.0, 0.3))
+        finish(plotter, path, title, view=(0.6, -1.0, 0.3))
     finally:
         plotter.close()
     return (

@@ -109,7 +109,7 @@ def test_x_z_figures_hug_the_data_with_round_ticks(run_factory: Callable[..., Pa
 def test_the_fem_half_model_is_mirrored_to_the_full_module() -> None:
     import pyvista as pv
 
-    from reports.render3d import mirrored
+    from reports.fem_meshes import mirrored
 
     half = pv.Box(bounds=(-1.0, 1.0, -1.0, 0.0, -5.0, 0.0)).triangulate()
     half.point_data["displacement"] = np.column_stack(

@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
+import reports.offscreen
 import reports.render3d
 from reports import build_report
 from reports.data import inside_run, load_run
@@ -75,7 +76,7 @@ def test_the_renderer_refuses_a_mesh_outside_the_run_folder_without_opening_it(
     run = run_factory(validation=False)
     data = load_run(run)
     monkeypatch.setattr(
-        reports.render3d,
+        reports.offscreen,
         "pyvista_offscreen",
         lambda: pytest.fail("PyVista asked to open a file outside the run"),
     )

@@ -16,6 +16,7 @@ from matplotlib.image import imread
 
 import reports.data
 import reports.errors
+import reports.fem_meshes
 import reports.grids
 import reports.html
 import reports.render3d
@@ -296,6 +297,7 @@ def test_chamber_layout_is_drawn_only_from_the_file(run_factory: Callable[..., P
     [
         reports.data,
         reports.errors,
+        reports.fem_meshes,
         reports.grids,
         reports.html,
         reports.render3d,

@@ -14,7 +14,7 @@ import pytest
 
 from pipelines.atomic import atomic_path
 from reports.data import load_run
-from reports.render3d import vtu_configuration, write_reference_vtu
+from reports.fem_meshes import vtu_configuration, write_reference_vtu
 
 
 @pytest.fixture
