@@ -24,8 +24,8 @@ from reports.data import RunData
 from reports.errors import ReportError
 from reports.figures.axes import load_axes, signed_map
 from reports.figures.style import COLOUR_MAPS, FONT, MM, new_figure
-from reports.findings import Finding
 from reports.html import mm, num
+from reports.page.findings import Finding
 
 RESULT_FILE = "calibration.json"
 """The calibration's result file in the run folder (written by ``softreach calibrate``)."""

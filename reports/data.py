@@ -136,6 +136,22 @@ def _decode_config(raw: object, key: str) -> dict[str, Any]:
     return value
 
 
+def config_section(config: dict[str, Any], *keys: str) -> dict[str, Any]:
+    """``config[k1][k2]...`` when every level is a dict, else ``{}``.
+
+    Examples
+    --------
+    >>> config_section({"robot": {"chambers": {"count": 3}}}, "robot", "chambers")
+    {'count': 3}
+    >>> config_section({"robot": {"length": 0.1}}, "robot", "length")
+    {}
+    """
+    node: Any = config
+    for key in keys:
+        node = node.get(key) if isinstance(node, dict) else None
+    return node if isinstance(node, dict) else {}
+
+
 def _open_netcdf(path: Path) -> xr.Dataset:
     """The netCDF file at ``path``, loaded into memory; ReportError when it cannot be read."""
     try:

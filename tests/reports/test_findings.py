@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from reports import findings
 from reports.data import load_run
 from reports.environment import current_environment, git_commit
+from reports.page import fit, validation
 
 from .conftest import AXIAL_STIFFNESS, LENGTH
 
@@ -90,7 +90,7 @@ def test_fem_cause_splits_the_worst_difference_along_and_across_the_tip_tangent(
         val[f"diff_{axis}"].values[worst] = diff[k]
     val["tip_error"].values[worst] = np.linalg.norm(diff)
     data.workspace.attrs["actuation"] = "moment"
-    cause = findings.fem_cause(data)
+    cause = validation.fem_cause(data)
     assert cause is not None
     assert (cause["Fe"], cause["Fc"]) == (fe, fc)
     assert cause["along"] == pytest.approx(3e-3, rel=1e-9)
@@ -107,13 +107,13 @@ def test_the_order_is_explained_by_the_config_and_the_cv_table(
     cv = data.fit["outputs"]["ux"]["cv"]
     best = cv["orders"][int(np.argmin(cv["rmse"]))]
     data.config["fit"] = {"order": 3}
-    reason = findings.order_reason(data, "ux")
+    reason = fit.order_reason(data, "ux")
     assert reason.startswith("fixed by [fit] order = 3 (the study's order)")
     assert f"leave-one-out RMSE {cv['rmse'][2] * 1e3:.3g} mm" in reason
     if best != 3 and min(cv["rmse"]) < 0.5 * cv["rmse"][2]:
         assert f"order {best} would give" in reason
     data.config["fit"] = {"order": "auto"}
-    assert findings.order_reason(data, "ux").startswith("chosen by leave-one-out")
+    assert fit.order_reason(data, "ux").startswith("chosen by leave-one-out")
 
 
 def test_a_trajectory_gets_its_section_and_figure(variant_report: Path) -> None:

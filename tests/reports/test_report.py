@@ -380,7 +380,7 @@ def test_the_validation_names_its_mesh_sizes_and_that_they_are_not_converged(
 
 def test_a_validation_file_from_before_the_refinement_attrs_names_the_mesh_size_for_them(
         run_factory: Callable[..., Path]) -> None:
-    import reports.build
+    import reports.page.validation
 
-    shown = reports.build._validation(reports.data.load_run(run_factory(fit=False)))
+    shown = reports.page.validation.section(reports.data.load_run(run_factory(fit=False)))
     assert shown["chamber_mesh_size"] == shown["corner_mesh_size"] == shown["mesh_size"] == 0.002

@@ -1,0 +1,250 @@
+"""The FEM validation section: the rod-vs-FEM table of every point with the summary, the
+identified rod, the gain law and the bands' spreads, and the cause of the largest difference
+(:func:`fem_cause`, which the card at the top of the page states too)."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+
+from reports.data import RunData
+from reports.figures import ROD_ERRORS
+from reports.html import _finite as _number
+from reports.html import mm, num
+
+VALIDATION_COLUMNS = frozenset(
+    {
+        "Fe",
+        "Fc",
+        "pressure",
+        "tip_error",
+        "tip_error_percent_length",
+        "dofs",
+        "newton_iterations",
+        "load_steps",
+        "wall_time",
+        "converged",
+        "load_fraction",
+        "reason",
+        "vtu_file",
+        "max_principal_stretch",
+    }
+    | {f"{side}_{q}" for side in ("fem", "rod") for q in ("x", "y", "z", "ux", "uy", "uz")}
+    | {f"diff_{a}" for a in "xyz"}
+)
+"""Per-point variables of ``validation.nc`` with a place of their own on the page; any other
+per-point variable is shown in an extra table (files written by later versions)."""
+
+IDENTIFIED_ATTRS = ("identified_rod", "geometric_rod", "identification_probes",
+                    "identification_responses", "gain_law")
+"""validation.nc attributes (JSON) shown in tables of their own."""
+
+
+def _json_attr(val: Any, name: str) -> dict[str, Any]:
+    try:
+        return dict(json.loads(str(val.attrs.get(name, "{}"))))
+    except (ValueError, TypeError):
+        return {}
+
+
+def _identified_rows(val: Any) -> list[dict[str, Any]]:
+    """The identified rod's values beside the geometry-derived ones ([] when absent)."""
+    identified, geometric = _json_attr(val, "identified_rod"), _json_attr(val, "geometric_rod")
+    return [{"name": name, "units": entry.get("units", ""), "identified": entry.get("value"),
+             "geometric": geometric.get(name, {}).get("value")}
+            for name, entry in identified.items()]
+
+
+def _gain_law_rows(val: Any) -> list[dict[str, Any]]:
+    """The gain law's nodes: chamber force [N] and the two gains ([] when absent)."""
+    law = _json_attr(val, "gain_law")
+    if not law:
+        return []
+    return [{"Fc": fc, "bending": b, "axial": a} for fc, b, a in zip(
+        law["chamber_force"]["value"], law["bending_gain"]["value"], law["axial_gain"]["value"],
+        strict=True)]
+
+
+def _band_rows(val: Any) -> list[dict[str, Any]]:
+    """Per point, each rod's tip error [% of L] and its spread over the bands' variants."""
+    rows = []
+    for rod, name in ROD_ERRORS.items():
+        if f"{name}_low" not in val:
+            continue
+        for p in range(val.sizes["point"]):
+            rows.append({"rod": rod,
+                         "Fe": float(val["Fe"].values[p]), "Fc": float(val["Fc"].values[p]),
+                         "value": float(val[name].values[p]),
+                         "low": float(val[f"{name}_low"].values[p]),
+                         "high": float(val[f"{name}_high"].values[p])})
+    return rows
+
+
+def section(data: RunData) -> dict[str, Any] | None:
+    """Rod-vs-FEM rows and summary.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    dict or None
+        ``rows`` (every per-point variable of each point), ``extra`` (per-point variables
+        without a column of their own), ``attrs``, ``identified``, ``gain_law``, ``bands``,
+        ``half_model``, ``cause`` (:func:`fem_cause`), the counts ``n`` and ``converged``,
+        ``max_error`` and ``mean_error`` [m], ``max_percent`` [% of L], the mesh sizes [m]
+        and ``missing_vtu``; None without ``validation.nc``.
+    """
+    val = data.validation
+    if val is None:
+        return None
+    keys = [str(k) for k in val.variables if val[k].dims == ("point",)]
+    rows = []
+    for p in range(val.sizes["point"]):
+        row = {k: val[k].values[p] for k in keys}
+        row["converged"] = int(row["converged"]) == 1
+        row["reason"] = str(row.get("reason", ""))
+        rows.append(row)
+    ok = np.array([r["converged"] for r in rows], dtype=bool)
+    err = val["tip_error"].values.astype(float)
+    pct = (
+        val["tip_error_percent_length"].values.astype(float)
+        if ("tip_error_percent_length" in val)
+        else np.full(err.shape, np.nan)
+    )
+    good = ok & np.isfinite(err)
+    extra = [
+        {
+            "name": k,
+            "units": str(val[k].attrs.get("units", "")),
+            "long_name": str(val[k].attrs.get("long_name", "")),
+        }
+        for k in keys
+        if k not in VALIDATION_COLUMNS
+        and k in val.data_vars
+        and np.issubdtype(val[k].dtype, np.number)
+    ]
+    return {
+        "rows": rows,
+        "extra": extra,
+        "attrs": [
+            {"name": k, "value": v}
+            for k, v in val.attrs.items()
+            if k not in ("config", "vtu_files", "fem_geometry", *IDENTIFIED_ATTRS)
+        ],
+        "identified": _identified_rows(val),
+        "gain_law": _gain_law_rows(val),
+        "bands": _band_rows(val),
+        "half_model": bool(int(val.attrs.get("half_model", 0))),
+        "cause": fem_cause(data),
+        "n": len(rows),
+        "converged": int(ok.sum()),
+        "max_error": float(err[good].max()) if good.any() else None,
+        "mean_error": float(err[good].mean()) if good.any() else None,
+        "max_percent": float(np.nanmax(pct[good])) if good.any() else None,
+        "mesh_size": val.attrs.get("mesh_size"),
+        # files from before these attrs: the refinements were the mesh size there
+        "chamber_mesh_size": val.attrs.get("chamber_mesh_size", val.attrs.get("mesh_size")),
+        "corner_mesh_size": val.attrs.get("corner_mesh_size", val.attrs.get("mesh_size")),
+        "missing_vtu": data.missing_vtu,
+    }
+
+
+def fem_cause(data: RunData) -> dict[str, Any] | None:
+    """The largest rod-vs-FEM tip difference and the share of it along the rod's tip tangent.
+
+    The FEM's end caps carry the chamber pressure p over the bore area π r_i², i.e. the force
+    Fc per chamber, which pulls the module longer by about Fc·L/EA; a rod with actuation
+    ``"moment"`` (the study's pure moment) leaves that pull out. The difference is split into
+    its component along the rod's tip tangent (a change of length) and across it (bending).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    dict or None
+        ``Fe``, ``Fc`` [N], ``error``, ``along``, ``across``, ``pull`` [m], ``percent`` [%
+        of L], ``actuation`` and ``sentence``; None without a converged FEM point.
+    """
+    val = data.validation
+    if val is None:
+        return None
+    ok = (val["converged"].values.astype(int) == 1) & np.isfinite(val["tip_error"].values)
+    if not ok.any():
+        return None
+    errors = np.where(ok, val["tip_error"].values.astype(float), -1.0)
+    p = int(np.argmax(errors))
+    fe, fc = float(val["Fe"].values[p]), float(val["Fc"].values[p])
+    diff = np.array(
+        [float(val[f"diff_{a}"].values[p]) if f"diff_{a}" in val else 0.0 for a in "xyz"]
+    )
+    attrs = data.workspace.attrs
+    percent = (
+        float(val["tip_error_percent_length"].values[p])
+        if "tip_error_percent_length" in val
+        else None
+    )
+    result: dict[str, Any] = {
+        "Fe": fe,
+        "Fc": fc,
+        "error": float(errors[p]),
+        "percent": percent,
+        "along": None,
+        "across": None,
+        "pull": None,
+        "actuation": str(attrs.get("actuation", "")),
+    }
+    tangent = _tip_tangent(data, fe, fc)
+    length, ea = _number(attrs.get("length")), _number(attrs.get("axial_stiffness"))
+    if length and ea:
+        result["pull"] = fc * length / ea
+    where = f"at Fe = {num(fe)} N, Fc = {num(fc)} N"
+    text = f"The largest difference, {mm(errors[p], 3)} mm {where}"
+    if percent is not None:
+        text += f" ({num(percent, 2)} % of L)"
+    if tangent is None:
+        result["sentence"] = text + "."
+        return result
+    along = float(diff @ tangent)
+    across = float(np.linalg.norm(diff - along * tangent))
+    result.update(along=along, across=across)
+    text += (
+        f", is {mm(abs(along), 2)} mm along the rod's tip tangent (the FEM module is "
+        f"{'longer' if along > 0 else 'shorter'}) and {mm(across, 2)} mm across it."
+    )
+    if result["pull"] is not None and result["actuation"] == "moment":
+        text += (
+            f" The chamber pressure on the end cap pulls the 3D module with p·π r_i² = Fc and "
+            f"lengthens it by about Fc·L/EA = {mm(result['pull'], 2)} mm, which the rod with "
+            f'actuation = "moment" (the study\'s pure moment M = Fc·a) leaves out; the part '
+            f"across the tangent is bending, decided in the FEM by the reinforcement."
+        )
+    elif result["pull"] is not None:
+        text += (
+            f" The rod includes the end caps' axial pull (actuation = "
+            f'"{result["actuation"]}", Fc·L/EA = {mm(result["pull"], 2)} mm here), so what '
+            f"remains is the FEM's own stiffness: reinforcement, caps and linking plates."
+        )
+    result["sentence"] = text
+    return result
+
+
+def _tip_tangent(data: RunData, fe: float, fc: float) -> np.ndarray | None:
+    """Unit tangent of the rod at its tip at loads (fe, fc), from the workspace centreline."""
+    ws = data.workspace
+    if "centerline" not in ws:
+        return None
+    fes, fcs = ws["Fe"].values.astype(float), ws["Fc"].values.astype(float)
+    if not (fes.min() <= fe <= fes.max() and fcs.min() <= fc <= fcs.max()):
+        return None
+    line = ws["centerline"].interp(Fe=fe, Fc=fc).transpose("node", "xyz").values.astype(float)
+    step = line[-1] - line[-2]
+    norm = float(np.linalg.norm(step))
+    return step / norm if np.isfinite(norm) and norm > 0 else None
