@@ -219,28 +219,8 @@ def section(data: RunData) -> dict[str, Any] | None:
     source = content["data"]
     path = _residual_path(data.run_dir, content)
     table = read_residuals(path) if path is not None else None
-    per_quantity = []
-    for quantity, stats in (res.get("per_quantity") or {}).items():
-        row = {"quantity": quantity, "rms": stats.get("rms"), "max_abs": stats.get("max_abs")}
-        if table is not None:
-            mine = table.residual[table.quantity == quantity]
-            row["recomputed_rms"] = _rms(mine)
-            row["recomputed_max_abs"] = float(np.abs(mine).max()) if mine.size else math.nan
-            row["agrees"] = _agrees(row["recomputed_rms"], row["rms"]) and _agrees(
-                row["recomputed_max_abs"], row["max_abs"]
-            )
-        per_quantity.append(row)
-    recomputed = None
-    if table is not None:
-        rms = _rms(table.residual)
-        peak = float(np.abs(table.residual).max()) if table.residual.size else math.nan
-        recomputed = {
-            "file": path.name,
-            "rows": int(table.residual.size),
-            "rms": rms,
-            "max_abs": peak,
-            "agrees": _agrees(rms, res.get("rms")) and _agrees(peak, res.get("max_abs")),
-        }
+    per_quantity = _per_quantity(res, table)
+    recomputed = None if path is None or table is None else _recomputed(res, path, table)
     ident = content.get("identifiability") or {}
     comparison = content.get("polynomial_comparison")
     model = content["model"]
@@ -289,6 +269,37 @@ def section(data: RunData) -> dict[str, Any] | None:
         },
         "fit": content.get("fit") or {},
         "figure": FIGURE if has_residuals(data) else None,
+    }
+
+
+def _per_quantity(res: dict[str, Any], table: Residuals | None) -> list[dict[str, Any]]:
+    """The residual RMS and maximum of each tip quantity as calibration.json states them
+    (``res``), with the same recomputed from the residual ``table`` when there is one."""
+    rows = []
+    for quantity, stats in (res.get("per_quantity") or {}).items():
+        row = {"quantity": quantity, "rms": stats.get("rms"), "max_abs": stats.get("max_abs")}
+        if table is not None:
+            mine = table.residual[table.quantity == quantity]
+            row["recomputed_rms"] = _rms(mine)
+            row["recomputed_max_abs"] = float(np.abs(mine).max()) if mine.size else math.nan
+            row["agrees"] = _agrees(row["recomputed_rms"], row["rms"]) and _agrees(
+                row["recomputed_max_abs"], row["max_abs"]
+            )
+        rows.append(row)
+    return rows
+
+
+def _recomputed(res: dict[str, Any], path: Path, table: Residuals) -> dict[str, Any]:
+    """The residual RMS and maximum of every row of ``table`` (read from ``path``), and whether
+    they agree with calibration.json's (``res``)."""
+    rms = _rms(table.residual)
+    peak = float(np.abs(table.residual).max()) if table.residual.size else math.nan
+    return {
+        "file": path.name,
+        "rows": int(table.residual.size),
+        "rms": rms,
+        "max_abs": peak,
+        "agrees": _agrees(rms, res.get("rms")) and _agrees(peak, res.get("max_abs")),
     }
 
 
