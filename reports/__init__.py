@@ -1,11 +1,39 @@
-"""Reports: turn the result files of a run folder into figures and one offline HTML page.
+"""Reports: turn the result files of a run folder into figures and offline HTML pages.
 
-The package never runs a solver. Its entry point is :func:`build_report`; a run folder it
-cannot use raises :class:`ReportError`. Of ``pipelines`` it uses only ``pipelines.surrogate``
-(the polynomial of ``fit.json``); it imports no solver.
+The package never runs a solver. Of ``pipelines`` it uses only ``pipelines.surrogate`` (the
+polynomial of ``fit.json``, through :mod:`reports.surrogates`); it imports no solver.
+
+Public API
+----------
+build_report : ``DIR/report/index.html`` of a run over Fe and Fc, with its figures
+build_comparison, load_members : several runs (or the robots of one study) side by side
+build_workspace3d_page : the three-chamber workspace page of a study over Fe and 3 chambers
+plot_tip_history : the tip of a ``trajectory.nc`` against time, as PNG and SVG
+ReportError : a run folder the report cannot use
+
+Layout
+------
+Reading: :mod:`~reports.data` (the run folder's files), :mod:`~reports.surrogates` (fit.json's
+polynomials), :mod:`~reports.grids` (the workspace on its (Fe, Fc) grid). Drawing:
+:mod:`reports.figures` (matplotlib, one module per kind of figure), :mod:`~reports.render3d`
+(PyVista, with :mod:`~reports.fem_meshes` and :mod:`~reports.offscreen`). The page:
+:mod:`reports.page` (one module per section), :mod:`~reports.calibration` (the calibration's
+section), :mod:`~reports.html` (templates and number filters), :mod:`~reports.environment`
+(versions, commit, machine), :mod:`~reports.build` (the page put together and in place).
+Other pages: :mod:`~reports.compare`, :mod:`~reports.workspace3d`, :mod:`~reports.trajectory`.
 """
 
 from reports.build import build_report
+from reports.compare import build_comparison, load_members
 from reports.errors import ReportError
+from reports.trajectory import plot_tip_history
+from reports.workspace3d import build_workspace3d_page
 
-__all__ = ["ReportError", "build_report"]
+__all__ = [
+    "ReportError",
+    "build_comparison",
+    "build_report",
+    "build_workspace3d_page",
+    "load_members",
+    "plot_tip_history",
+]

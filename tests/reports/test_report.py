@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
+import reports
 import reports.data
 import reports.errors
 import reports.fem_meshes
@@ -290,6 +291,21 @@ def test_chamber_layout_is_drawn_only_from_the_file(run_factory: Callable[..., P
     index = quick_report(run)
     assert "robot.png" in _parse(index).images
     assert (index.parent / "robot.png").stat().st_size > 1000
+
+
+def test_the_public_names_of_reports_are_those_the_pipelines_import() -> None:
+    # each name once in __all__, defined where the pipelines import it from
+    defined_in = {
+        "ReportError": "reports.errors",
+        "build_comparison": "reports.compare",
+        "build_report": "reports.build",
+        "build_workspace3d_page": "reports.workspace3d",
+        "load_members": "reports.compare",
+        "plot_tip_history": "reports.trajectory",
+    }
+    assert reports.__all__ == sorted(defined_in)
+    for name, module in defined_in.items():
+        assert getattr(reports, name) is getattr(importlib.import_module(module), name)
 
 
 @pytest.mark.parametrize(
