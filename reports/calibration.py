@@ -20,11 +20,12 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from reports import figures
 from reports.data import RunData
 from reports.errors import ReportError
-from reports.findings import Finding
+from reports.figures.axes import load_axes, signed_map
+from reports.figures.style import COLOUR_MAPS, FONT, MM, new_figure
 from reports.html import mm, num
+from reports.page.findings import Finding
 
 RESULT_FILE = "calibration.json"
 """The calibration's result file in the run folder (written by ``softreach calibrate``)."""
@@ -218,28 +219,8 @@ def section(data: RunData) -> dict[str, Any] | None:
     source = content["data"]
     path = _residual_path(data.run_dir, content)
     table = read_residuals(path) if path is not None else None
-    per_quantity = []
-    for quantity, stats in (res.get("per_quantity") or {}).items():
-        row = {"quantity": quantity, "rms": stats.get("rms"), "max_abs": stats.get("max_abs")}
-        if table is not None:
-            mine = table.residual[table.quantity == quantity]
-            row["recomputed_rms"] = _rms(mine)
-            row["recomputed_max_abs"] = float(np.abs(mine).max()) if mine.size else math.nan
-            row["agrees"] = _agrees(row["recomputed_rms"], row["rms"]) and _agrees(
-                row["recomputed_max_abs"], row["max_abs"]
-            )
-        per_quantity.append(row)
-    recomputed = None
-    if table is not None:
-        rms = _rms(table.residual)
-        peak = float(np.abs(table.residual).max()) if table.residual.size else math.nan
-        recomputed = {
-            "file": path.name,
-            "rows": int(table.residual.size),
-            "rms": rms,
-            "max_abs": peak,
-            "agrees": _agrees(rms, res.get("rms")) and _agrees(peak, res.get("max_abs")),
-        }
+    per_quantity = _per_quantity(res, table)
+    recomputed = None if path is None or table is None else _recomputed(res, path, table)
     ident = content.get("identifiability") or {}
     comparison = content.get("polynomial_comparison")
     model = content["model"]
@@ -288,6 +269,37 @@ def section(data: RunData) -> dict[str, Any] | None:
         },
         "fit": content.get("fit") or {},
         "figure": FIGURE if has_residuals(data) else None,
+    }
+
+
+def _per_quantity(res: dict[str, Any], table: Residuals | None) -> list[dict[str, Any]]:
+    """The residual RMS and maximum of each tip quantity as calibration.json states them
+    (``res``), with the same recomputed from the residual ``table`` when there is one."""
+    rows = []
+    for quantity, stats in (res.get("per_quantity") or {}).items():
+        row = {"quantity": quantity, "rms": stats.get("rms"), "max_abs": stats.get("max_abs")}
+        if table is not None:
+            mine = table.residual[table.quantity == quantity]
+            row["recomputed_rms"] = _rms(mine)
+            row["recomputed_max_abs"] = float(np.abs(mine).max()) if mine.size else math.nan
+            row["agrees"] = _agrees(row["recomputed_rms"], row["rms"]) and _agrees(
+                row["recomputed_max_abs"], row["max_abs"]
+            )
+        rows.append(row)
+    return rows
+
+
+def _recomputed(res: dict[str, Any], path: Path, table: Residuals) -> dict[str, Any]:
+    """The residual RMS and maximum of every row of ``table`` (read from ``path``), and whether
+    they agree with calibration.json's (``res``)."""
+    rms = _rms(table.residual)
+    peak = float(np.abs(table.residual).max()) if table.residual.size else math.nan
+    return {
+        "file": path.name,
+        "rows": int(table.residual.size),
+        "rms": rms,
+        "max_abs": peak,
+        "agrees": _agrees(rms, res.get("rms")) and _agrees(peak, res.get("max_abs")),
     }
 
 
@@ -371,25 +383,25 @@ def residual_figure(data: RunData) -> Figure:
         raise ReportError(str(data.run_dir), "no calibration residuals", RESIDUAL_FILE)
     table = read_residuals(path)
     quantities = list(dict.fromkeys(table.quantity.tolist()))
-    with matplotlib.rc_context(figures.FONT):
-        fig = figures._figure(3.9 * len(quantities), 3.5)
+    with matplotlib.rc_context(FONT):
+        fig = new_figure(3.9 * len(quantities), 3.5)
         for n, quantity in enumerate(quantities):
             ax = fig.add_subplot(1, len(quantities), n + 1)
             mine = table.quantity == quantity
             fe, fc = table.Fe[mine], table.Fc[mine]
-            residual = table.residual[mine] * figures.MM
+            residual = table.residual[mine] * MM
             label = f"model − data, ${SYMBOLS.get(quantity, quantity)}$ [mm]"
             grid = _on_grid(fe, fc, residual)
             if grid is not None:
-                figures._signed_map(fig, ax, *grid, label)
+                signed_map(fig, ax, *grid, label)
             else:
                 points = ax.scatter(
-                    fe, fc, c=residual, cmap=figures.COLOUR_MAPS["signed"], s=40,
+                    fe, fc, c=residual, cmap=COLOUR_MAPS["signed"], s=40,
                     edgecolors="k", linewidths=0.4,
                 )
                 fig.colorbar(points, ax=ax, label=label)
             ax.plot(fe, fc, ".", color="k", ms=2.5)  # where the data are
-            figures._load_axes(ax)
+            load_axes(ax)
             ax.set_title(
                 f"{quantity}: RMS {_rms(residual):.3g} mm, max {np.abs(residual).max():.3g} mm"
             )

@@ -14,10 +14,14 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
+import reports
 import reports.data
 import reports.errors
+import reports.fem_meshes
+import reports.grids
 import reports.html
 import reports.render3d
+import reports.surrogates
 from reports import ReportError, build_report
 from reports.html import sci
 
@@ -241,7 +245,7 @@ def test_surrogate_on_grid_is_the_cubic_written_out(run_factory: Callable[..., P
         c[0] + c[1] * fe + c[2] * fc + c[3] * fe**2 + c[4] * fe * fc + c[5] * fc**2
         + c[6] * fe**3 + c[7] * fe**2 * fc + c[8] * fe * fc**2 + c[9] * fc**3
     )  # fmt: skip
-    got = reports.data.surrogate_on_grid(data, "ux")
+    got = reports.grids.surrogate_on_grid(data, "ux")
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-15)
 
 
@@ -251,9 +255,9 @@ def test_report_recomputes_the_stored_rmse_from_the_coefficients(full_report: Pa
     run = full_report.parent.parent
     data = reports.data.load_run(run)
     fit = json.loads((run / "fit.json").read_text())
-    ok = reports.data.converged_grid(data)
+    ok = reports.grids.converged_grid(data)
     for name, out in fit["outputs"].items():
-        err = reports.data.surrogate_on_grid(data, name) - reports.data.output_on_grid(data, name)
+        err = reports.grids.surrogate_on_grid(data, name) - reports.grids.output_on_grid(data, name)
         rmse = float(np.sqrt(np.mean(err[ok] ** 2)))
         assert rmse == pytest.approx(out["rmse"], rel=1e-6)
 
@@ -289,7 +293,33 @@ def test_chamber_layout_is_drawn_only_from_the_file(run_factory: Callable[..., P
     assert (index.parent / "robot.png").stat().st_size > 1000
 
 
-@pytest.mark.parametrize("module", [reports.data, reports.errors, reports.html, reports.render3d])
+def test_the_public_names_of_reports_are_those_the_pipelines_import() -> None:
+    # each name once in __all__, defined where the pipelines import it from
+    defined_in = {
+        "ReportError": "reports.errors",
+        "build_comparison": "reports.compare",
+        "build_report": "reports.build",
+        "build_workspace3d_page": "reports.workspace3d",
+        "load_members": "reports.compare",
+        "plot_tip_history": "reports.trajectory",
+    }
+    assert reports.__all__ == sorted(defined_in)
+    for name, module in defined_in.items():
+        assert getattr(reports, name) is getattr(importlib.import_module(module), name)
+
+
+@pytest.mark.parametrize(
+    "module",
+    [
+        reports.data,
+        reports.errors,
+        reports.fem_meshes,
+        reports.grids,
+        reports.html,
+        reports.render3d,
+        reports.surrogates,
+    ],
+)
 def test_docstring_examples(module: object) -> None:
     assert doctest.testmod(module).failed == 0  # type: ignore[arg-type]
 
@@ -366,7 +396,7 @@ def test_the_validation_names_its_mesh_sizes_and_that_they_are_not_converged(
 
 def test_a_validation_file_from_before_the_refinement_attrs_names_the_mesh_size_for_them(
         run_factory: Callable[..., Path]) -> None:
-    import reports.build
+    import reports.page.validation
 
-    shown = reports.build._validation(reports.data.load_run(run_factory(fit=False)))
+    shown = reports.page.validation.section(reports.data.load_run(run_factory(fit=False)))
     assert shown["chamber_mesh_size"] == shown["corner_mesh_size"] == shown["mesh_size"] == 0.002
