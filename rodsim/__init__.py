@@ -9,7 +9,8 @@ Module, Rod, frame_from_direction : the rod
 Loads, LoadFamily : one load case, and a family of cases linear in k parameters
 solve, solve_path, solve_paths, snake_order, SolverSettings : static solves (shooting or discrete)
 ShootingSolver : a fast, reusable single solve (fourth order, ``linear`` law)
-Solution, Status : the one result type and its status vocabulary
+Solution, Status, CriticalKind : the one result type, how a case ended, which critical point
+    was crossed on the way to it
 tangent_stiffness : the tangent of the torque balance (stability)
 simulate, LoadHistory, Damping, DynamicsSettings, RodState, Trajectory : dynamics (implicit
     midpoint on SO(3), or PyElastica's position Verlet) on the same discrete rod
@@ -31,7 +32,7 @@ from rodsim.section import (
     tube_bundle,
 )
 from rodsim.settings import SolverSettings
-from rodsim.status import Status
+from rodsim.status import CriticalKind, Status
 
 #: Names loaded on first use: importing rodsim (a configuration does, for the solver's
 #: defaults) loads no compiled code; a static sweep never loads the dynamics.
@@ -59,6 +60,7 @@ _LAZY = {
 _MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
 
 __all__ = [
+    "CriticalKind",
     "Damping",
     "DynamicsSettings",
     "LoadFamily",

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from rodsim.kernels import (
+    STATUS_MAX_ITER,
     STATUS_OK,
     _mm,
     continuation,
@@ -29,11 +30,14 @@ from rodsim.kernels import (
     stretch_vectors,
 )
 from rodsim.stability import push_direction, settle, stability
+from rodsim.status import CriticalKind
 
 #: Relative precision of a located critical load (bisection on the loss of stability).
 CRITICAL_RTOL = 1e-6
-#: ``critical_kind`` codes.
-NO_CRITICAL, BIFURCATION, LIMIT_POINT = 0, 1, 2
+# numba reads module globals as compile-time constants: plain ints named after CriticalKind
+NO_CRITICAL = int(CriticalKind.NONE)
+BIFURCATION = int(CriticalKind.BIFURCATION)
+LIMIT_POINT = int(CriticalKind.LIMIT_POINT)
 #: A failed continuation is a limit point when the margin of the last state reached is below
 #: this (in units of EI / L^2): the tangent was about to become singular there.
 FOLD_MARGIN = 0.05
@@ -189,7 +193,7 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
     unstable = np.zeros(m, dtype=np.int32)
     lowest = np.full(m, np.nan)
     critical = np.full(params.shape, np.nan)
-    kind = np.zeros(m, dtype=np.int8)
+    kind = np.full(m, NO_CRITICAL, dtype=np.int8)
     mode = np.empty((nb, 3))
     for r in range(nb):
         for a in range(3):
@@ -207,7 +211,7 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
     for c in range(m):
         good[:] = Q
         load_data = loads_at(params[c], basis)
-        st = 1
+        st = STATUS_MAX_ITER
         it = 0
         res = np.inf
         t = _secant_ratio(p_prev, p_here, params[c]) if have_prev else 0.0

@@ -66,7 +66,7 @@ from rodsim.rod import Rod
 from rodsim.settings import SolverSettings
 from rodsim.stability import stability
 from rodsim.static import Solution, solve_path
-from rodsim.status import Status
+from rodsim.status import CriticalKind, Status
 
 #: RK4 steps over the whole rod by default: 7.5e-9 m max tip error on the study's grid
 #: (benchmarks/shooting_vs_peer.py; 6 steps reach 1e-6 m). The error goes as (kappa h)^4:
@@ -88,7 +88,7 @@ FULL_TRIAL_RESIDUAL = 1e4
 #: at least by this factor; else the Jacobian is recomputed.
 CHORD_CONTRACTION = 0.25
 #: ``critical_kind`` of a single solve (no critical point is located there).
-NO_CRITICAL_KIND = np.int8(0)
+NO_CRITICAL_KIND = np.int8(CriticalKind.NONE)
 
 
 # ----------------------------------------------------------------------------------------
@@ -1342,7 +1342,7 @@ def _empty_path(values: np.ndarray, elements: int) -> dict[str, np.ndarray]:
         unstable_modes=np.zeros(m, dtype=np.int32),
         stability_margin=np.full(m, np.nan),
         critical_values=np.full(values.shape, np.nan),
-        critical_kind=np.zeros(m, dtype=np.int8),
+        critical_kind=np.full(m, CriticalKind.NONE, dtype=np.int8),
     )
 
 
@@ -1454,7 +1454,7 @@ def solve_path_shooting(
                 unstable_modes=unstable,
                 stability_margin=lowest / rod.bending_scale,
                 critical_values=np.full(values.shape, np.nan),
-                critical_kind=np.zeros(m, dtype=np.int8),
+                critical_kind=np.full(m, CriticalKind.NONE, dtype=np.int8),
             )
         if result is None:
             result = _empty_path(values, n)

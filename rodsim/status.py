@@ -1,4 +1,5 @@
-"""The one status vocabulary of the rod solver: how a load case ended."""
+"""The rod solver's two vocabularies of stored integers: how a load case ended (:class:`Status`)
+and which critical point was crossed on the way to it (:class:`CriticalKind`)."""
 
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ class Status(enum.IntEnum):
     @property
     def message(self) -> str:
         """What the status means, in words."""
-        return _MESSAGES[self]
+        return _STATUS_MESSAGES[self]
 
     @property
     def converged(self) -> bool:
@@ -34,7 +35,28 @@ class Status(enum.IntEnum):
         return self is Status.CONVERGED
 
 
-_MESSAGES = {
+class CriticalKind(enum.IntEnum):
+    """The critical point crossed on the way from one case of a path to the next; the integer
+    is what result files store.
+
+    Examples
+    --------
+    >>> CriticalKind(2).name, CriticalKind(2).message
+    ('LIMIT_POINT', 'limit point (the branch folds back; the rod snaps)')
+    """
+
+    NONE = 0
+    BIFURCATION = 1
+    LIMIT_POINT = 2
+
+    @property
+    def message(self) -> str:
+        """What the kind means, in words."""
+        return _KIND_MESSAGES[self]
+
+
+# one table per enum: members of two IntEnums with equal values are equal dict keys
+_STATUS_MESSAGES = {
     Status.CONVERGED: "converged",
     Status.MAX_ITERATIONS: "Newton reached its iteration limit at the smallest load step",
     Status.LINE_SEARCH: "line search found no decrease at the smallest load step",
@@ -42,11 +64,38 @@ _MESSAGES = {
     Status.NO_STRETCH: "tension beyond what the stretch law can balance",
     Status.NOT_FINITE: "non-finite residual",
 }
+_KIND_MESSAGES = {
+    CriticalKind.NONE: "no critical point",
+    CriticalKind.BIFURCATION: "bifurcation (stability lost on a branch that goes on)",
+    CriticalKind.LIMIT_POINT: "limit point (the branch folds back; the rod snaps)",
+}
+
+
+def _flags(codes: type[enum.IntEnum]) -> dict[str, object]:
+    return {
+        "flag_values": [int(code) for code in codes],
+        "flag_meanings": " ".join(code.name.lower() for code in codes),
+    }
 
 
 def flag_attributes() -> dict[str, object]:
-    """CF-convention ``flag_values`` / ``flag_meanings`` for a stored status variable."""
-    return {
-        "flag_values": [int(s) for s in Status],
-        "flag_meanings": " ".join(s.name.lower() for s in Status),
-    }
+    """CF-convention ``flag_values`` / ``flag_meanings`` for a stored :class:`Status` variable.
+
+    Examples
+    --------
+    >>> flag_attributes()["flag_values"]
+    [0, 1, 2, 3, 4, 5]
+    """
+    return _flags(Status)
+
+
+def critical_flag_attributes() -> dict[str, object]:
+    """CF-convention ``flag_values`` / ``flag_meanings`` for a stored :class:`CriticalKind`
+    variable.
+
+    Examples
+    --------
+    >>> critical_flag_attributes()
+    {'flag_values': [0, 1, 2], 'flag_meanings': 'none bifurcation limit_point'}
+    """
+    return _flags(CriticalKind)
