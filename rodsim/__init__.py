@@ -6,8 +6,10 @@ Public API
 ----------
 Section, tube_bundle, chamber_layout, cowper_shear_factor, min_chamber_offset : sections
 Module, Rod, frame_from_direction : the rod
+Constitutive, Actuation : the rod's constitutive laws and what chamber forces do (Literal types)
 Loads, LoadFamily : one load case, and a family of cases linear in k parameters
 solve, solve_path, solve_paths, snake_order, SolverSettings : static solves (shooting or discrete)
+SolverMethod : the static solvers (a Literal type)
 ShootingSolver : a fast, reusable single solve (fourth order, ``linear`` law)
 Solution, Status, CriticalKind : the one result type, how a case ended, which critical point
     was crossed on the way to it
@@ -23,7 +25,7 @@ import importlib
 from typing import Any
 
 from rodsim.loads import LoadFamily, Loads
-from rodsim.rod import Module, Rod, frame_from_direction
+from rodsim.rod import Actuation, Constitutive, Module, Rod, frame_from_direction
 from rodsim.section import (
     Section,
     chamber_layout,
@@ -31,7 +33,7 @@ from rodsim.section import (
     min_chamber_offset,
     tube_bundle,
 )
-from rodsim.settings import SolverSettings
+from rodsim.settings import SolverMethod, SolverSettings
 from rodsim.status import CriticalKind, Status
 
 #: Names loaded on first use: importing rodsim (a configuration does, for the solver's
@@ -60,6 +62,8 @@ _LAZY = {
 _MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
 
 __all__ = [
+    "Actuation",
+    "Constitutive",
     "CriticalKind",
     "Damping",
     "DynamicsSettings",
@@ -72,6 +76,7 @@ __all__ = [
     "Section",
     "ShootingSolver",
     "Solution",
+    "SolverMethod",
     "SolverSettings",
     "Status",
     "Trajectory",

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
 from rodsim.section import Section
 
+#: The constitutive law (:attr:`Rod.constitutive`).
 Constitutive = Literal["linear", "pyelastica"]
+#: What a chamber force does (:attr:`Rod.actuation`).
 Actuation = Literal["moment", "moment+axial"]
 
 
@@ -98,9 +100,9 @@ class Rod:
         object.__setattr__(self, "base_directors", np.asarray(self.base_directors, dtype=float))
         if not self.modules:
             raise ValueError("a rod needs at least one module")
-        if self.constitutive not in ("linear", "pyelastica"):
+        if self.constitutive not in get_args(Constitutive):
             raise ValueError(f"unknown constitutive law {self.constitutive!r}")
-        if self.actuation not in ("moment", "moment+axial"):
+        if self.actuation not in get_args(Actuation):
             raise ValueError(f"unknown actuation {self.actuation!r}")
         q = self.base_directors
         if q.shape != (3, 3) or not np.allclose(q @ q.T, np.eye(3), atol=1e-10):
@@ -226,6 +228,20 @@ class Rod:
         """Node positions of the straight, unloaded rod, m, (n+1, 3)."""
         s = np.concatenate([[0.0], np.cumsum(self.rest_lengths)])
         return self.base_position + s[:, None] * self.base_directors[2]
+
+    @property
+    def rest_tip(self) -> np.ndarray:
+        """Tip position of the straight, unloaded rod, m, (3,).
+
+        Examples
+        --------
+        >>> from rodsim import Section
+        >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1.0, shear=1.0,
+        ...                             linear_density=1.0)
+        >>> Rod((Module(0.108, 4, section),), base_position=[0.0, 0.0, 0.5]).rest_tip.tolist()
+        [0.0, 0.0, 0.392]
+        """
+        return self.reference_positions[-1]
 
     def initial_directors(self) -> np.ndarray:
         """Directors of the straight rod, (n, 3, 3)."""

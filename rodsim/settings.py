@@ -1,10 +1,13 @@
 """The static solver's controls: a module of its own, free of compiled code, so that a
-configuration can take its defaults from here without loading numba."""
+configuration can take its defaults and the solver's choices from here without loading numba."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, get_args
+
+#: The static solver (:attr:`SolverSettings.method`).
+SolverMethod = Literal["shooting", "discrete"]
 
 
 @dataclass(frozen=True)
@@ -25,13 +28,15 @@ class SolverSettings:
     check_stability : bool
         Examine every state's stability and follow stable branches (see :mod:`rodsim.path`).
         Off only to measure what the check costs: the states are then not vouched for.
-    method : {"shooting", "discrete"}
+    method : SolverMethod
         ``shooting``: the continuum equations by RK4 shooting, fourth order in the step
         (:mod:`rodsim.shooting`; the ``linear`` law only, unstable cases and folds handed to
         the discrete solver). ``discrete``: the second-order discrete rod of
         :mod:`rodsim.kernels` (always for the ``pyelastica`` law).
     shooting_steps : int
-        RK4 steps over the rod for ``shooting`` (tip error ~1e-8 m at 20 on the study's robot).
+        RK4 steps over the rod for ``shooting``. At 20: 7.5e-9 m max tip error on the study's
+        grid (benchmarks/shooting_vs_peer.py; 6 steps reach 1e-6 m). The error goes as
+        (kappa h)^4: a rod curled far past the study's range (kappa L ~ 5) needs ~64 for 1e-8 m.
     """
 
     relative_tolerance: float = 1e-10
@@ -39,5 +44,9 @@ class SolverSettings:
     max_rotation_step: float = 0.5
     min_load_step: float = 1.0 / 4096.0
     check_stability: bool = True
-    method: Literal["shooting", "discrete"] = "shooting"
+    method: SolverMethod = "shooting"
     shooting_steps: int = 20
+
+    def __post_init__(self) -> None:
+        if self.method not in get_args(SolverMethod):
+            raise ValueError(f"unknown solver method {self.method!r}")
