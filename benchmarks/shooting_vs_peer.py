@@ -89,7 +89,7 @@ def path_cost(
 def single_costs(rod: Rod, cases, steps: int, repeats: int) -> dict[str, float]:
     """Seconds a single solve from Python: cold (from the straight rod) and warm (from the
     previous case of the grid), mean over the grid; and the compiled work alone."""
-    from rodsim.shooting import solve_one
+    from rodsim._shooting_kernels import solve_one
 
     solver = ShootingSolver(rod, FAMILY, SolverSettings(check_stability=False), steps=steps)
 

@@ -34,19 +34,14 @@ from rodsim.section import (
     tube_bundle,
 )
 from rodsim.settings import SolverMethod, SolverSettings
+from rodsim.solution import Solution
 from rodsim.status import CriticalKind, Status
 
 #: Names loaded on first use: importing rodsim (a configuration does, for the solver's
 #: defaults) loads no compiled code; a static sweep never loads the dynamics.
 _LAZY = {
-    "rodsim.static": (
-        "Solution",
-        "snake_order",
-        "solve",
-        "solve_path",
-        "solve_paths",
-        "tangent_stiffness",
-    ),
+    "rodsim.static": ("snake_order", "solve", "solve_path", "solve_paths"),
+    "rodsim.discrete": ("tangent_stiffness",),
     "rodsim.dynamics": (
         "Damping",
         "DynamicsSettings",

@@ -37,7 +37,7 @@ import numpy as np
 from rodsim import _dynamics_kernels as dk
 from rodsim.loads import LoadFamily, Loads
 from rodsim.rod import Rod
-from rodsim.static import Solution
+from rodsim.solution import Solution
 
 __all__ = [
     "Damping",

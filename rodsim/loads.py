@@ -113,6 +113,19 @@ class LoadFamily:
         """Number of parameters ``k``."""
         return len(self.units)
 
+    def path_values(self, values: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+        """The parameter values of a path of cases as a float array (m, k), checked.
+
+        Examples
+        --------
+        >>> LoadFamily((Loads(),)).path_values([2.0]).tolist()
+        [[2.0]]
+        """
+        values = np.atleast_2d(np.asarray(values, dtype=float))
+        if values.shape[1] != self.parameters:
+            raise ValueError(f"values has {values.shape[1]} columns for {self.parameters} loads")
+        return values
+
     def at(self, values: Sequence[float] | np.ndarray) -> Loads:
         """The load case at parameter ``values`` (k,)."""
         values = np.asarray(values, dtype=float).reshape(-1)

@@ -58,7 +58,7 @@ def extrapolate_directors(Q_prev: np.ndarray, Q: np.ndarray, t: float, out: np.n
 
 
 @njit(cache=True)
-def _secant_ratio(p_prev, p_here, p_next) -> float:
+def secant_ratio(p_prev, p_here, p_next) -> float:
     """``t`` with ``p_next - p_here = t (p_here - p_prev)``, or 0 when the three are not on a
     line (then a secant prediction would point the wrong way)."""
     d1 = p_here - p_prev
@@ -214,7 +214,7 @@ def solve_cases(rod_data, basis, Q, p_start, params, base, settings, weights, sc
         st = STATUS_MAX_ITER
         it = 0
         res = np.inf
-        t = _secant_ratio(p_prev, p_here, params[c]) if have_prev else 0.0
+        t = secant_ratio(p_prev, p_here, params[c]) if have_prev else 0.0
         steps = 0
         if t > 0.0:
             extrapolate_directors(prev, Q, t, trial)

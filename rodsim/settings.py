@@ -32,7 +32,7 @@ class SolverSettings:
         ``shooting``: the continuum equations by RK4 shooting, fourth order in the step
         (:mod:`rodsim.shooting`; the ``linear`` law only, unstable cases and folds handed to
         the discrete solver). ``discrete``: the second-order discrete rod of
-        :mod:`rodsim.kernels` (always for the ``pyelastica`` law).
+        :mod:`rodsim.discrete` (always for the ``pyelastica`` law).
     shooting_steps : int
         RK4 steps over the rod for ``shooting``. At 20: 7.5e-9 m max tip error on the study's
         grid (benchmarks/shooting_vs_peer.py; 6 steps reach 1e-6 m). The error goes as

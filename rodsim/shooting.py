@@ -1,30 +1,11 @@
 """A fourth-order static solver for the ``linear`` law: shooting with RK4 on the continuum rod.
 
-The continuum equations (the study's Eqs. 7-8) with dead loads::
-
-    p' = R v,   R' = R [u]x,   n' = -f,   m' = n x p' (- l, zero here)
-    v = e3 + sigma0 + K^-1 R^T n,   u = kappa0 + B^-1 R^T m
-
-``R`` has the directors as columns (``R = Q^T`` of :mod:`rodsim.kernels`), ``n, m`` are lab
-vectors, the clamp fixes ``p(0), R(0)`` and the free tip has ``n(L)`` = tip force, ``m(L)`` =
-tip moment. As in the discrete solver the force balance is solved in closed form: with dead
-loads ``n(s) = F_tip + int_s^L f`` is known (piecewise linear, one slope per module), so the
-boundary value problem has three unknowns, the clamp moment ``m(0)``, and three residuals,
-``m(L) - M_tip``. Each residual evaluation is one RK4 pass over a grid of ``steps`` steps that
-has a node on every module boundary (the stiffness and rest strains jump there), so the
-scheme is fourth order in the step. The Jacobian ``dm(L)/dm(0)`` comes from the variational
-equations integrated alongside (exact for the discrete map up to round-off)::
-
-    dtheta' = du - u x dtheta,  du = B^-1 ((R^T m) x dtheta + R^T dm)
-    dm'     = R ((R^T n) x (dtheta x v + K^-1 ((R^T n) x dtheta)))
-
-(``dR = R [dtheta]x``, rotation in the material frame), and is reused along a path as long as
-it contracts the residual (a chord Newton step costs one plain RK4 pass, a fresh Jacobian
-four).
-
-Output at the rod's nodes and element midpoints: cubic Hermite interpolation of the RK4
-states and their derivatives between the step nodes (fourth order, like the integration);
-the interpolated frames are made orthonormal by a polar (Newton-Schulz) iteration.
+The continuum equations with dead loads reduce to three unknowns, the clamp moment, and three
+residuals, the tip moment's misfit; each residual is one RK4 pass over the rod, its Jacobian
+comes from the variational equations (the method and its compiled kernels:
+:mod:`rodsim._shooting_kernels`). This module sets a solve up (:class:`ShootingSolver`: the
+continuum rod and its loads as arrays, fast single solves) and drives a path of cases
+(:func:`solve_path_shooting`).
 
 Stability: the discrete tangent of :mod:`rodsim.stability` evaluated at the discrete state
 reconstructed from the continuum solution (directors = the frame at the element midpoints).
@@ -35,60 +16,38 @@ watched as well: it changes where the tangent of the continuum problem is singul
 conjugate point at the tip, the Jacobi test; it gives the parity of the unstable modes, not
 their number). A case that is unstable, where that sign changes, or where Newton does not
 converge from the prediction (a fold may lie in between, which shooting could jump over
-unnoticed) is handed to the discrete path solver (:func:`rodsim.solve_path`, started from
-the previous case), which locates the critical point and follows a stable branch; shooting
-resumes from its result. Those cases carry the discrete solver's second-order accuracy.
+unnoticed) is handed to the discrete path solver (:func:`rodsim.discrete.solve_path_discrete`,
+started from the previous case), which locates the critical point and follows a stable branch;
+shooting resumes from its result. Those cases carry the discrete solver's second-order
+accuracy.
 """
 
 from __future__ import annotations
 
-import dataclasses
+from dataclasses import fields
 
 import numpy as np
-from numba import njit
 
-from rodsim.kernels import (
-    STATUS_LINE_SEARCH,
-    STATUS_MAX_ITER,
-    STATUS_NOT_FINITE,
-    STATUS_OK,
-    STATUS_SINGULAR,
-    _inverse3,
-    jacobian_store,
-    loads_at,
-    next_load_step,
-    next_target,
-    plain,
+from rodsim._shooting_kernels import (
+    combine_loads,
+    moment_from_positions,
+    pack,
+    refresh_mode,
+    solve_cases,
+    solve_one,
 )
+from rodsim.discrete import solve_path_discrete
+from rodsim.kernels import STATUS_OK, jacobian_store, loads_at
 from rodsim.loads import LoadFamily, Loads
-from rodsim.path import _secant_ratio
 from rodsim.rod import Rod
 from rodsim.settings import SolverSettings
+from rodsim.solution import Solution, empty_path, from_kernel, start_weights, store
 from rodsim.stability import stability
-from rodsim.static import Solution, solve_path
-from rodsim.status import CriticalKind, Status
+from rodsim.status import Status
 
-#: RK4 steps over the whole rod by default: 7.5e-9 m max tip error on the study's grid
-#: (benchmarks/shooting_vs_peer.py; 6 steps reach 1e-6 m). The error goes as (kappa h)^4:
-#: a rod curled far past the study's range (kappa L ~ 5) needs ~64 for 1e-8 m.
-DEFAULT_STEPS = 20
-#: The state: p (3), R row-major (9), m (3); then per Jacobian column dtheta (3), dm (3).
-BASE = 15
-FULL = BASE + 18
 #: Newton steps in the clamp moment are capped at this many times ``max_rotation_step``
 #: (rad) of rotation over the rod, ``|dm| L / EI_min``: a step cannot wind the rod round.
 MAX_STEP_TURNS = 16.0
-#: Halvings of a Newton step before it counts as failed (then the load is continued in
-#: smaller steps: far from the solution the shooting map may fold, where backtracking stalls).
-LINE_SEARCH_HALVINGS = 8
-#: Newton trials integrate the variational equations too while the residual is above this
-#: many tolerances (the next iteration will need the Jacobian there).
-FULL_TRIAL_RESIDUAL = 1e4
-#: A chord step (with a Jacobian from an earlier state) is kept when it shrinks the residual
-#: at least by this factor; else the Jacobian is recomputed.
-CHORD_CONTRACTION = 0.25
-#: ``critical_kind`` of a single solve (no critical point is located there).
-NO_CRITICAL_KIND = np.int8(CriticalKind.NONE)
 
 
 # ----------------------------------------------------------------------------------------
@@ -147,970 +106,6 @@ def continuum_basis(rod: Rod, family: LoadFamily) -> tuple:
     return tuple(np.ascontiguousarray(a) for a in (tip_force, tip_moment, force, kappa0, sigma0))
 
 
-# ----------------------------------------------------------------------------------------
-# compiled kernels
-
-
-@njit(cache=True)
-def _combine_loads(cbasis, p, lengths, out):
-    """Loads at parameters ``p`` into ``out = (tip_force, tip_moment, f (M,3), kappa0 (M,3),
-    sigma0 (M,3), n_end (M,3))``; ``n_end[k]`` is the internal force at module k's far end."""
-    tip_force, tip_moment, force, kappa0, sigma0 = cbasis
-    F, M, f, k0, s0, n_end = out
-    F[:] = 0.0
-    M[:] = 0.0
-    f[:] = 0.0
-    k0[:] = 0.0
-    s0[:] = 0.0
-    for q in range(p.shape[0]):
-        w = p[q]
-        if w == 0.0:
-            continue
-        for a in range(3):
-            F[a] += w * tip_force[q, a]
-            M[a] += w * tip_moment[q, a]
-        for k in range(f.shape[0]):
-            for a in range(3):
-                f[k, a] += w * force[q, k, a]
-                k0[k, a] += w * kappa0[q, k, a]
-                s0[k, a] += w * sigma0[q, k, a]
-    nm = f.shape[0]
-    for a in range(3):
-        n_end[nm - 1, a] = F[a]
-    for k in range(nm - 2, -1, -1):
-        for a in range(3):
-            n_end[k, a] = n_end[k + 1, a] + f[k + 1, a] * lengths[k + 1]
-
-
-@njit(cache=True, inline="always")
-def _module_constants(loads, binv, kinv, k):
-    """Module ``k``'s ``(kappa0, sigma0, 1/B, 1/K)`` as one 12-tuple of scalars."""
-    k0 = loads[3]
-    s0 = loads[4]
-    return (
-        k0[k, 0], k0[k, 1], k0[k, 2], s0[k, 0], s0[k, 1], s0[k, 2],
-        binv[k, 0], binv[k, 1], binv[k, 2], kinv[k, 0], kinv[k, 1], kinv[k, 2],
-    )  # fmt: skip
-
-
-@njit(cache=True, inline="always")
-def _strains(y, n, c):
-    """Material moment and force ``R^T m``, ``R^T n`` and the strains ``u``, ``v`` of the state
-    ``y`` (the 15 values p, R row-major, m) where the internal force is ``n`` (3-tuple);
-    ``c`` from :func:`_module_constants`. Returns the four 3-tuples."""
-    nx, ny, nz = n
-    r00, r01, r02 = y[3], y[4], y[5]
-    r10, r11, r12 = y[6], y[7], y[8]
-    r20, r21, r22 = y[9], y[10], y[11]
-    mx, my, mz = y[12], y[13], y[14]
-    mm = (
-        r00 * mx + r10 * my + r20 * mz,
-        r01 * mx + r11 * my + r21 * mz,
-        r02 * mx + r12 * my + r22 * mz,
-    )
-    nn = (
-        r00 * nx + r10 * ny + r20 * nz,
-        r01 * nx + r11 * ny + r21 * nz,
-        r02 * nx + r12 * ny + r22 * nz,
-    )
-    u = (c[0] + c[6] * mm[0], c[1] + c[7] * mm[1], c[2] + c[8] * mm[2])
-    v = (c[3] + c[9] * nn[0], c[4] + c[10] * nn[1], 1.0 + c[5] + c[11] * nn[2])
-    return mm, nn, u, v
-
-
-@njit(cache=True, inline="always")
-def _derivative(y, n, u, v):
-    """The state's derivative (15-tuple) from its strains: ``p' = R v``, ``R' = R [u]x`` (column
-    j of R' is R (u x e_j)), ``m' = n x p'``."""
-    nx, ny, nz = n
-    r00, r01, r02 = y[3], y[4], y[5]
-    r10, r11, r12 = y[6], y[7], y[8]
-    r20, r21, r22 = y[9], y[10], y[11]
-    u0, u1, u2 = u
-    v0, v1, v2 = v
-    px = r00 * v0 + r01 * v1 + r02 * v2
-    py = r10 * v0 + r11 * v1 + r12 * v2
-    pz = r20 * v0 + r21 * v1 + r22 * v2
-    return (
-        px, py, pz,
-        r01 * u2 - r02 * u1, r02 * u0 - r00 * u2, r00 * u1 - r01 * u0,
-        r11 * u2 - r12 * u1, r12 * u0 - r10 * u2, r10 * u1 - r11 * u0,
-        r21 * u2 - r22 * u1, r22 * u0 - r20 * u2, r20 * u1 - r21 * u0,
-        ny * pz - nz * py, nz * px - nx * pz, nx * py - ny * px,
-    )  # fmt: skip
-
-
-@njit(cache=True, inline="always")
-def _rhs15(y, n, c):
-    """The derivative of the state 15-tuple ``y`` where the internal force is ``n``."""
-    _, _, u, v = _strains(y, n, c)
-    return _derivative(y, n, u, v)
-
-
-@njit(cache=True, inline="always")
-def _axpy15(y, h, k):
-    """``y + h k`` for state 15-tuples (kept in registers: a pass stays off the heap)."""
-    return (
-        y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2], y[3] + h * k[3], y[4] + h * k[4],
-        y[5] + h * k[5], y[6] + h * k[6], y[7] + h * k[7], y[8] + h * k[8], y[9] + h * k[9],
-        y[10] + h * k[10], y[11] + h * k[11], y[12] + h * k[12], y[13] + h * k[13],
-        y[14] + h * k[14],
-    )  # fmt: skip
-
-
-@njit(cache=True, inline="always")
-def _rk4_part(y, s, k1, k2, k3, k4, a):
-    return y[a] + s * (k1[a] + 2.0 * (k2[a] + k3[a]) + k4[a])
-
-
-@njit(cache=True, inline="always")
-def _rk4_15(y, h, k1, k2, k3, k4):
-    """The RK4 update ``y + h/6 (k1 + 2 (k2 + k3) + k4)`` of a state 15-tuple."""
-    s = h / 6.0
-    return (
-        _rk4_part(y, s, k1, k2, k3, k4, 0), _rk4_part(y, s, k1, k2, k3, k4, 1),
-        _rk4_part(y, s, k1, k2, k3, k4, 2), _rk4_part(y, s, k1, k2, k3, k4, 3),
-        _rk4_part(y, s, k1, k2, k3, k4, 4), _rk4_part(y, s, k1, k2, k3, k4, 5),
-        _rk4_part(y, s, k1, k2, k3, k4, 6), _rk4_part(y, s, k1, k2, k3, k4, 7),
-        _rk4_part(y, s, k1, k2, k3, k4, 8), _rk4_part(y, s, k1, k2, k3, k4, 9),
-        _rk4_part(y, s, k1, k2, k3, k4, 10), _rk4_part(y, s, k1, k2, k3, k4, 11),
-        _rk4_part(y, s, k1, k2, k3, k4, 12), _rk4_part(y, s, k1, k2, k3, k4, 13),
-        _rk4_part(y, s, k1, k2, k3, k4, 14),
-    )  # fmt: skip
-
-
-@njit(cache=True, inline="always")
-def _row(Y, j):
-    """Row ``j`` of the step states ``Y`` as a 15-tuple."""
-    return (
-        Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4], Y[j, 5], Y[j, 6], Y[j, 7], Y[j, 8],
-        Y[j, 9], Y[j, 10], Y[j, 11], Y[j, 12], Y[j, 13], Y[j, 14],
-    )  # fmt: skip
-
-
-@njit(cache=True)
-def _rhs_variational(y, n, c, dy):
-    """Derivative of the state array ``y`` with its three Jacobian columns (33 values) where
-    the internal force is ``n``, into ``dy``; ``c`` from :func:`_module_constants`."""
-    base = (
-        y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12],
-        y[13], y[14],
-    )  # fmt: skip
-    mm, nn, u, v = _strains(base, n, c)
-    d = _derivative(base, n, u, v)
-    for a in range(BASE):
-        dy[a] = d[a]
-    r00, r01, r02 = y[3], y[4], y[5]
-    r10, r11, r12 = y[6], y[7], y[8]
-    r20, r21, r22 = y[9], y[10], y[11]
-    mm0, mm1, mm2 = mm
-    nn0, nn1, nn2 = nn
-    u0, u1, u2 = u
-    v0, v1, v2 = v
-    b0, b1, b2, q0, q1, q2 = c[6], c[7], c[8], c[9], c[10], c[11]
-    for col in range(3):
-        o = BASE + 6 * col
-        t0, t1, t2 = y[o], y[o + 1], y[o + 2]
-        dmx, dmy, dmz = y[o + 3], y[o + 4], y[o + 5]
-        # du = B^-1 ((R^T m) x dtheta + R^T dm)
-        du0 = b0 * (mm1 * t2 - mm2 * t1 + r00 * dmx + r10 * dmy + r20 * dmz)
-        du1 = b1 * (mm2 * t0 - mm0 * t2 + r01 * dmx + r11 * dmy + r21 * dmz)
-        du2 = b2 * (mm0 * t1 - mm1 * t0 + r02 * dmx + r12 * dmy + r22 * dmz)
-        dy[o] = du0 - (u1 * t2 - u2 * t1)
-        dy[o + 1] = du1 - (u2 * t0 - u0 * t2)
-        dy[o + 2] = du2 - (u0 * t1 - u1 * t0)
-        # w = dtheta x v + K^-1 ((R^T n) x dtheta); dm' = R ((R^T n) x w)
-        w0 = t1 * v2 - t2 * v1 + q0 * (nn1 * t2 - nn2 * t1)
-        w1 = t2 * v0 - t0 * v2 + q1 * (nn2 * t0 - nn0 * t2)
-        w2 = t0 * v1 - t1 * v0 + q2 * (nn0 * t1 - nn1 * t0)
-        z0 = nn1 * w2 - nn2 * w1
-        z1 = nn2 * w0 - nn0 * w2
-        z2 = nn0 * w1 - nn1 * w0
-        dy[o + 3] = r00 * z0 + r01 * z1 + r02 * z2
-        dy[o + 4] = r10 * z0 + r11 * z1 + r12 * z2
-        dy[o + 5] = r20 * z0 + r21 * z1 + r22 * z2
-
-
-@njit(cache=True, inline="always")
-def _force(s, k, loads, module_end):
-    """The internal force ``n(s)`` in module ``k``: with dead loads it is known in closed
-    form, ``n_end[k] + f[k] (s_end - s)``."""
-    f = loads[2]
-    n_end = loads[5]
-    d = module_end[k] - s
-    return n_end[k, 0] + f[k, 0] * d, n_end[k, 1] + f[k, 1] * d, n_end[k, 2] + f[k, 2] * d
-
-
-@njit(cache=True, inline="always")
-def _step(j, grid, rod_c, loads):
-    """RK4 step ``j``: its size, its module's constants and the internal force at its start,
-    middle and end."""
-    starts, sizes, module, module_end = grid
-    k = module[j]
-    h = sizes[j]
-    s = starts[j]
-    c = _module_constants(loads, rod_c[2], rod_c[3], k)
-    n0 = _force(s, k, loads, module_end)
-    return h, c, n0, _force(s + 0.5 * h, k, loads, module_end), _force(s + h, k, loads, module_end)
-
-
-@njit(cache=True)
-def _shoot_base(x, grid, rod_c, loads, Y):
-    """The RK4 pass of :func:`shoot` without the variational equations, its state held in
-    scalars (twice as fast as through arrays); returns the tip state (15-tuple)."""
-    p0, R0 = rod_c[0], rod_c[1]
-    y = (
-        p0[0], p0[1], p0[2], R0[0, 0], R0[0, 1], R0[0, 2], R0[1, 0], R0[1, 1], R0[1, 2],
-        R0[2, 0], R0[2, 1], R0[2, 2], x[0], x[1], x[2],
-    )  # fmt: skip
-    for a in range(BASE):
-        Y[0, a] = y[a]
-    for j in range(grid[0].shape[0]):
-        h, c, n0, nh, n1 = _step(j, grid, rod_c, loads)
-        k1 = _rhs15(y, n0, c)
-        k2 = _rhs15(_axpy15(y, 0.5 * h, k1), nh, c)
-        k3 = _rhs15(_axpy15(y, 0.5 * h, k2), nh, c)
-        k4 = _rhs15(_axpy15(y, h, k3), n1, c)
-        y = _rk4_15(y, h, k1, k2, k3, k4)
-        for a in range(BASE):
-            Y[j + 1, a] = y[a]
-    return y
-
-
-@njit(cache=True)
-def shoot(x, var, grid, rod_c, loads, work, Y, residual, J):
-    """One RK4 pass from the clamp with clamp moment ``x`` (lab, N m): the tip moment residual
-    ``m(L) - M_tip`` into ``residual`` and, with ``var``, its Jacobian into ``J``. ``Y`` (S+1,
-    15) gets the states at the step nodes. Returns False when the state is not finite."""
-    M = loads[1]
-    if not var:
-        tip = _shoot_base(x, grid, rod_c, loads, Y)
-        for a in range(3):
-            residual[a] = tip[12 + a] - M[a]
-        return np.isfinite(residual[0] + residual[1] + residual[2])
-    base_position, R0 = rod_c[0], rod_c[1]
-    y, yt, k1, k2, k3, k4 = work[:6]
-    y[:] = 0.0
-    for a in range(3):
-        y[a] = base_position[a]
-        y[12 + a] = x[a]
-        for b in range(3):
-            y[3 + 3 * a + b] = R0[a, b]
-    for col in range(3):
-        y[BASE + 6 * col + 3 + col] = 1.0
-    for a in range(BASE):
-        Y[0, a] = y[a]
-    for j in range(grid[0].shape[0]):
-        h, c, n0, nh, n1 = _step(j, grid, rod_c, loads)
-        _rhs_variational(y, n0, c, k1)
-        for a in range(FULL):
-            yt[a] = y[a] + 0.5 * h * k1[a]
-        _rhs_variational(yt, nh, c, k2)
-        for a in range(FULL):
-            yt[a] = y[a] + 0.5 * h * k2[a]
-        _rhs_variational(yt, nh, c, k3)
-        for a in range(FULL):
-            yt[a] = y[a] + h * k3[a]
-        _rhs_variational(yt, n1, c, k4)
-        sixth = h / 6.0
-        for a in range(FULL):
-            y[a] += sixth * (k1[a] + 2.0 * (k2[a] + k3[a]) + k4[a])
-        for a in range(BASE):
-            Y[j + 1, a] = y[a]
-    for a in range(3):
-        residual[a] = y[12 + a] - M[a]
-    for col in range(3):
-        for a in range(3):
-            J[a, col] = y[BASE + 6 * col + 3 + a]
-    return np.isfinite(residual[0] + residual[1] + residual[2])
-
-
-@njit(cache=True)
-def _norm_inf(r):
-    return max(abs(r[0]), abs(r[1]), abs(r[2]))
-
-
-@njit(cache=True)
-def _broyden(Jinv, alpha, dx, r, rt):
-    """Good Broyden update of the inverse Jacobian after the step ``alpha dx`` that took the
-    residual from ``r`` to ``rt`` (Sherman-Morrison): the chord steps along a path then
-    converge superlinearly."""
-    d0, d1, d2 = rt[0] - r[0], rt[1] - r[1], rt[2] - r[2]
-    h0 = Jinv[0, 0] * d0 + Jinv[0, 1] * d1 + Jinv[0, 2] * d2
-    h1 = Jinv[1, 0] * d0 + Jinv[1, 1] * d1 + Jinv[1, 2] * d2
-    h2 = Jinv[2, 0] * d0 + Jinv[2, 1] * d1 + Jinv[2, 2] * d2
-    s0, s1, s2 = alpha * dx[0], alpha * dx[1], alpha * dx[2]
-    denom = s0 * h0 + s1 * h1 + s2 * h2
-    if denom == 0.0 or not np.isfinite(denom):
-        return
-    # (s - H dr) (s^T H) / (s^T H dr)
-    row0 = s0 * Jinv[0, 0] + s1 * Jinv[1, 0] + s2 * Jinv[2, 0]
-    row1 = s0 * Jinv[0, 1] + s1 * Jinv[1, 1] + s2 * Jinv[2, 1]
-    row2 = s0 * Jinv[0, 2] + s1 * Jinv[1, 2] + s2 * Jinv[2, 2]
-    for a, diff in enumerate(((s0 - h0) / denom, (s1 - h1) / denom, (s2 - h2) / denom)):
-        Jinv[a, 0] += diff * row0
-        Jinv[a, 1] += diff * row1
-        Jinv[a, 2] += diff * row2
-
-
-@njit(cache=True)
-def newton(
-    x, grid, rod_c, loads, work, Y, Jinv, have_jacobian, tolerance, max_iterations, max_step
-):
-    """Newton on the tip moment residual in the clamp moment ``x`` (updated in place).
-
-    ``Jinv`` holds the inverse Jacobian of an earlier state when ``have_jacobian[0]`` is 1: a
-    chord step with it is tried first and kept while it contracts the residual by
-    :data:`CHORD_CONTRACTION`; else the Jacobian is recomputed here. Steps are capped at
-    ``max_step`` (N m) and backtracked until the residual decreases. Returns ``(status,
-    iterations, residual)``; on success ``Y`` holds the trajectory of ``x``."""
-    vectors, J = work[6], work[7]
-    r, rt, dx, xt = vectors[0], vectors[1], vectors[2], vectors[3]
-    if not shoot(x, plain(False), grid, rod_c, loads, work, Y, r, J):
-        return STATUS_NOT_FINITE, 0, np.inf
-    norm = _norm_inf(r)
-    iterations = 0
-    slow = 0
-    exact = False  # whether Jinv is the exact inverse Jacobian at x
-    for _ in range(3 * max_iterations):
-        if norm <= tolerance:
-            return STATUS_OK, iterations, norm
-        if iterations >= max_iterations:
-            break
-        if have_jacobian[0] == 0:
-            if not shoot(x, plain(True), grid, rod_c, loads, work, Y, r, J):
-                return STATUS_NOT_FINITE, iterations, np.inf
-            if _inverse3(J, Jinv) == 0.0:
-                return STATUS_SINGULAR, iterations, norm
-            have_jacobian[0] = 1
-            exact = True
-        fresh = exact
-        # far from convergence the next iteration will need the Jacobian at the trial point:
-        # integrate the variational equations along with the trial (one pass instead of two)
-        var_trial = fresh and norm > FULL_TRIAL_RESIDUAL * tolerance
-        for a in range(3):
-            dx[a] = -(Jinv[a, 0] * r[0] + Jinv[a, 1] * r[1] + Jinv[a, 2] * r[2])
-        big = np.sqrt(dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2)
-        alpha = 1.0 if big <= max_step else max_step / big
-        iterations += 1
-        accepted = False
-        phi = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
-        for _ in range(1 if not fresh else LINE_SEARCH_HALVINGS + 1):
-            for a in range(3):
-                xt[a] = x[a] + alpha * dx[a]
-            ok = shoot(xt, var_trial, grid, rod_c, loads, work, Y, rt, J)
-            trial = _norm_inf(rt) if ok else np.inf
-            if fresh:
-                good = ok and rt[0] ** 2 + rt[1] ** 2 + rt[2] ** 2 <= (1.0 - 1e-4 * alpha) * phi
-            else:
-                good = trial <= CHORD_CONTRACTION * norm
-            if good or trial <= tolerance:
-                accepted = True
-                break
-            alpha *= 0.5
-        if accepted and fresh and trial > 0.9 * norm:
-            slow += 1
-            if slow >= 3:  # creeping along a fold of the shooting map: continue the load
-                return STATUS_LINE_SEARCH, iterations, norm
-        if accepted:
-            if var_trial and _inverse3(J, Jinv) != 0.0:
-                exact = True  # J was integrated at the new point
-            else:
-                _broyden(Jinv, alpha, dx, r, rt)
-                exact = False
-                if fresh and alpha < 1.0:
-                    have_jacobian[0] = 0  # far from the solution: no chord steps yet
-            x[:] = xt
-            r[:] = rt
-            norm = trial
-        elif fresh:
-            # no descent along the Newton direction: the shooting map folds between here and
-            # the solution; load continuation gets there in smaller steps
-            return STATUS_LINE_SEARCH, iterations, norm
-        else:
-            have_jacobian[0] = 0  # the chord did not contract: a fresh Jacobian at x
-            exact = False
-            iterations -= 1  # (one plain pass, not counted as a Newton iteration)
-    if norm <= tolerance:
-        return STATUS_OK, iterations, norm
-    return STATUS_MAX_ITER, iterations, norm
-
-
-@njit(cache=True)
-def continuation(
-    x, cbasis, p_from, p_to, grid, rod_c, loads, work, Y, Jinv, have_jacobian, controls, lengths
-):
-    """Follow the clamp moment ``x`` (in equilibrium at ``p_from``) to ``p_to`` in halved load
-    steps on failure. Returns ``(status, iterations, residual, load_steps)``."""
-    tolerance, max_iterations, max_step, min_load_step = controls
-    lam = 0.0
-    dlam = 1.0
-    total = 0
-    steps = 0
-    saved = x.copy()
-    residual = np.inf
-    status = STATUS_OK
-    p = p_from.copy()
-    while lam < 1.0:
-        target = next_target(lam, dlam)
-        for q in range(p.shape[0]):
-            p[q] = p_from[q] + target * (p_to[q] - p_from[q])
-        _combine_loads(cbasis, p, lengths, loads)
-        saved[:] = x
-        status, used, residual = newton(
-            x,
-            grid,
-            rod_c,
-            loads,
-            work,
-            Y,
-            Jinv,
-            have_jacobian,
-            tolerance,
-            max_iterations,
-            max_step,
-        )
-        total += used
-        ok = status == STATUS_OK
-        lam, dlam, steps = next_load_step(ok, used, max_iterations, lam, target, dlam, steps)
-        if not ok:
-            x[:] = saved
-            have_jacobian[0] = 0
-            if dlam < min_load_step:
-                return status, total, residual, steps
-    return STATUS_OK, total, residual, steps
-
-
-@njit(cache=True, inline="always")
-def _hermite_weights(t, h):
-    """Cubic Hermite weights of ``y0, f0, y1, f1`` at the fraction ``t`` of a step ``h``."""
-    t2 = t * t
-    t3 = t2 * t
-    return 2.0 * t3 - 3.0 * t2 + 1.0, (t3 - 2.0 * t2 + t) * h, -2.0 * t3 + 3.0 * t2, (t3 - t2) * h
-
-
-@njit(cache=True, inline="always")
-def _hermite(w, y0, y1, f0, f1, a):
-    """Cubic Hermite interpolant of component ``a`` with the weights ``w``."""
-    return w[0] * y0[a] + w[1] * f0[a] + w[2] * y1[a] + w[3] * f1[a]
-
-
-@njit(cache=True)
-def dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions, directors):
-    """Positions at the node arclengths ``node_s`` and directors (rows, ``Q = R^T``) at the
-    element midpoints ``mid_s`` from the step states ``Y``, by cubic Hermite interpolation
-    (derivatives from the ODE at both ends of each step, in that step's module)."""
-    starts, sizes, module, module_end = grid
-    _, _, binv, kinv = rod_c
-    S = starts.shape[0]
-    inode = 0
-    imid = 0
-    nn = node_s.shape[0]
-    nmid = mid_s.shape[0]
-    f1 = _row(Y, 0)
-    for j in range(S):
-        k = module[j]
-        s = starts[j]
-        h = sizes[j]
-        end = s + h if j < S - 1 else np.inf
-        c = _module_constants(loads, binv, kinv, k)
-        y0 = _row(Y, j)
-        y1 = _row(Y, j + 1)
-        if j == 0 or module[j - 1] != k:
-            f0 = _rhs15(y0, _force(s, k, loads, module_end), c)
-        else:
-            f0 = f1  # the same state and module: the derivative at the step's start
-        f1 = _rhs15(y1, _force(s + h, k, loads, module_end), c)
-        while inode < nn and node_s[inode] <= end:
-            w = _hermite_weights(min(max((node_s[inode] - s) / h, 0.0), 1.0), h)
-            for a in range(3):
-                positions[inode, a] = _hermite(w, y0, y1, f0, f1, a)
-            inode += 1
-        while imid < nmid and mid_s[imid] <= end:
-            w = _hermite_weights(min(max((mid_s[imid] - s) / h, 0.0), 1.0), h)
-            a00, a01, a02 = (
-                _hermite(w, y0, y1, f0, f1, 3),
-                _hermite(w, y0, y1, f0, f1, 4),
-                _hermite(w, y0, y1, f0, f1, 5),
-            )
-            a10, a11, a12 = (
-                _hermite(w, y0, y1, f0, f1, 6),
-                _hermite(w, y0, y1, f0, f1, 7),
-                _hermite(w, y0, y1, f0, f1, 8),
-            )
-            a20, a21, a22 = (
-                _hermite(w, y0, y1, f0, f1, 9),
-                _hermite(w, y0, y1, f0, f1, 10),
-                _hermite(w, y0, y1, f0, f1, 11),
-            )
-            # one polar (Newton-Schulz) step onto SO(3), R <- R C with C = (3 I - R^T R) / 2:
-            # the interpolant is orthogonal to O(h^4), so one step leaves O(h^8)
-            c00 = 1.5 - 0.5 * (a00 * a00 + a10 * a10 + a20 * a20)
-            c11 = 1.5 - 0.5 * (a01 * a01 + a11 * a11 + a21 * a21)
-            c22 = 1.5 - 0.5 * (a02 * a02 + a12 * a12 + a22 * a22)
-            c01 = -0.5 * (a00 * a01 + a10 * a11 + a20 * a21)
-            c02 = -0.5 * (a00 * a02 + a10 * a12 + a20 * a22)
-            c12 = -0.5 * (a01 * a02 + a11 * a12 + a21 * a22)
-            # directors are the rows of Q = (R C)^T
-            D = directors[imid]
-            D[0, 0] = a00 * c00 + a01 * c01 + a02 * c02
-            D[1, 0] = a00 * c01 + a01 * c11 + a02 * c12
-            D[2, 0] = a00 * c02 + a01 * c12 + a02 * c22
-            D[0, 1] = a10 * c00 + a11 * c01 + a12 * c02
-            D[1, 1] = a10 * c01 + a11 * c11 + a12 * c12
-            D[2, 1] = a10 * c02 + a11 * c12 + a12 * c22
-            D[0, 2] = a20 * c00 + a21 * c01 + a22 * c02
-            D[1, 2] = a20 * c01 + a21 * c11 + a22 * c12
-            D[2, 2] = a20 * c02 + a21 * c12 + a22 * c22
-            imid += 1
-
-
-@njit(cache=True)
-def initial_moment(rod_c, grid, loads, x):
-    """Clamp moment of the loads on the straight rod (moment balance of the whole rod with
-    the reference shape): ``M + (p(L) - p0) x F + int (p(s) - p0) x f ds``; a cold start for
-    Newton (rest curvature needs no clamp moment: an unloaded actuated rod has m = 0)."""
-    starts, sizes, module, module_end = grid
-    base_position, R0, binv, kinv = rod_c
-    F, M, f = loads[0], loads[1], loads[2]
-    L = module_end[module_end.shape[0] - 1]
-    d3 = R0[:, 2]
-    for a in range(3):
-        x[a] = M[a]
-    cross = np.empty(3)
-    cross[0] = d3[1] * F[2] - d3[2] * F[1]
-    cross[1] = d3[2] * F[0] - d3[0] * F[2]
-    cross[2] = d3[0] * F[1] - d3[1] * F[0]
-    x += L * cross
-    s = 0.0
-    for k in range(module_end.shape[0]):
-        length = module_end[k] - s
-        arm = 0.5 * (module_end[k] + s) * length  # int s ds over the module
-        cross[0] = d3[1] * f[k, 2] - d3[2] * f[k, 1]
-        cross[1] = d3[2] * f[k, 0] - d3[0] * f[k, 2]
-        cross[2] = d3[0] * f[k, 1] - d3[1] * f[k, 0]
-        x += arm * cross
-        s = module_end[k]
-
-
-@njit(cache=True)
-def _det3(a) -> float:
-    return (
-        a[0, 0] * (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1])
-        - a[0, 1] * (a[1, 0] * a[2, 2] - a[1, 2] * a[2, 0])
-        + a[0, 2] * (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0])
-    )
-
-
-@njit(cache=True)
-def _refresh_mode(mode):
-    """The last lowest mode plus a tenth of a fixed mixture of all modes: the warm start of
-    inverse iteration. Without the mixture a mode kept orthogonal to the new lowest one by a
-    symmetry (torsion of a straight column, when compression makes bending the lowest) stays
-    in its own subspace and inverse iteration stops at the wrong eigenvalue."""
-    size = np.sqrt((mode * mode).sum())
-    if not np.isfinite(size) or size == 0.0:
-        size = 1.0
-        mode[:] = 0.0
-    nb = mode.shape[0]
-    mix = 0.0
-    for r in range(nb):
-        for a in range(3):
-            mix += (1.0 + 0.1 * np.sin(3.0 * r + a)) ** 2
-    mix = np.sqrt(mix)
-    for r in range(nb):
-        for a in range(3):
-            mode[r, a] += 0.1 * size / mix * (1.0 + 0.1 * np.sin(3.0 * r + a))
-
-
-@njit(cache=True)
-def _buffers(modules: int, steps: int):
-    """Work arrays of one shooting solve: the loads at a case (as :func:`_combine_loads` fills
-    them), the RK4 stages of a pass with the variational equations and the states at the
-    step nodes."""
-    loads = (
-        np.zeros(3),
-        np.zeros(3),
-        np.zeros((modules, 3)),
-        np.zeros((modules, 3)),
-        np.zeros((modules, 3)),
-        np.zeros((modules, 3)),
-    )
-    work = (
-        np.zeros(FULL),
-        np.zeros(FULL),
-        np.zeros(FULL),
-        np.zeros(FULL),
-        np.zeros(FULL),
-        np.zeros(FULL),
-        np.zeros((4, 3)),  # Newton's residual, trial residual, step and trial point
-        np.zeros((3, 3)),  # the Jacobian of a pass with the variational equations
-    )
-    return loads, work, np.zeros((steps + 1, BASE))
-
-
-@njit(cache=True)
-def solve_cases(
-    cbasis,
-    grid,
-    rod_c,
-    lengths,
-    x_start,
-    p_start,
-    shape_start,
-    params,
-    controls,
-    node_s,
-    mid_s,
-    check,
-    rod_data,
-    basis,
-    weights,
-    scale,
-):
-    """The compiled path walk: each case warm-started from the last (quadratic or secant
-    prediction of the clamp moment when the cases lie on a line, else the last clamp moment
-    plus the moment of the load change on the last shape, ``shape_start`` at ``p_start``),
-    load continuation where Newton fails.
-
-    Returns per case positions, directors, status, iterations, residual, load steps, unstable
-    modes and the lowest eigenvalue (discrete tangent at the reconstructed state; -1 / NaN
-    without ``check``), and the clamp moments ``x`` (m, 3). Stops (``stopped`` is its index,
-    else m) at the first case that is unstable, failed, needed load continuation (Newton did
-    not converge from the prediction; the first case may continue the load from ``p_start``)
-    or where the sign of the shooting Jacobian's determinant changed (a singular point was
-    crossed): the caller has the discrete solver take that case and resumes from it.
-    """
-    tolerance, max_iterations, max_step, min_load_step = controls
-    m = params.shape[0]
-    n = mid_s.shape[0]
-    nb = weights.shape[0]
-    S = grid[0].shape[0]
-    nm = lengths.shape[0]
-    positions = np.full((m, n + 1, 3), np.nan)
-    directors = np.full((m, n, 3, 3), np.nan)
-    status = np.zeros(m, dtype=np.int32)
-    iterations = np.zeros(m, dtype=np.int32)
-    residual = np.full(m, np.inf)
-    load_steps = np.zeros(m, dtype=np.int32)
-    unstable = np.zeros(m, dtype=np.int32)
-    lowest = np.full(m, np.nan)
-    clamp = np.full((m, 3), np.nan)
-    loads, work, Y = _buffers(nm, S)
-    Jinv = np.zeros((3, 3))
-    have_jacobian = np.zeros(1, dtype=np.int64)
-    mode = np.empty((nb, 3))
-    for r in range(nb):
-        for a in range(3):
-            mode[r, a] = 1.0 + 0.1 * np.sin(3.0 * r + a)
-    fresh = jacobian_store(nb)
-    x = x_start.copy()
-    shape = shape_start.copy()
-    x_prev = x_start.copy()
-    x_pp = x_start.copy()
-    p_pp = p_start.copy()
-    have_pp = False
-    trial = np.empty(3)
-    p_here = p_start.copy()
-    p_prev = p_start.copy()
-    have_prev = False
-    stopped = m
-    last_sign = 0
-    for c in range(m):
-        _combine_loads(cbasis, params[c], lengths, loads)
-        st = STATUS_MAX_ITER
-        it = 0
-        res = np.inf
-        steps = 0
-        t = _secant_ratio(p_prev, p_here, params[c]) if have_prev else 0.0
-        t0 = _secant_ratio(p_pp, p_prev, p_here) if have_pp and t > 0.0 else 0.0
-        if t0 > 0.0:
-            # quadratic through the last three cases on the line (coordinates -1 - 1/t0, -1, 0)
-            tp = -1.0 - 1.0 / t0
-            w_here = (t + 1.0) * (t - tp) / (1.0 * (0.0 - tp))
-            w_prev = t * (t - tp) / ((-1.0) * (-1.0 - tp))
-            w_pp = t * (t + 1.0) / (tp * (tp + 1.0))
-            for a in range(3):
-                trial[a] = w_here * x[a] + w_prev * x_prev[a] + w_pp * x_pp[a]
-        elif t > 0.0:
-            for a in range(3):
-                trial[a] = x[a] + t * (x[a] - x_prev[a])
-        else:
-            _predict(x, shape, node_s, loads, cbasis, p_here, lengths, trial)
-        st, it, res = newton(
-            trial,
-            grid,
-            rod_c,
-            loads,
-            work,
-            Y,
-            Jinv,
-            have_jacobian,
-            tolerance,
-            max_iterations,
-            max_step,
-        )
-        steps = 1
-        if st != STATUS_OK and c > 0:
-            # Newton did not converge from the prediction: a fold or another branch may lie in
-            # between, where shooting could jump unnoticed; the discrete solver takes the case
-            stopped = c
-            break
-        if st != STATUS_OK:
-            trial[:] = x
-            have_jacobian[0] = 0
-            st, it2, res, steps = continuation(
-                trial,
-                cbasis,
-                p_here,
-                params[c],
-                grid,
-                rod_c,
-                loads,
-                work,
-                Y,
-                Jinv,
-                have_jacobian,
-                controls,
-                lengths,
-            )
-            it += it2
-        status[c], iterations[c], residual[c], load_steps[c] = st, it, res, steps
-        if st != STATUS_OK:
-            stopped = c
-            break
-        # the sign of det dm(L)/dm(0) changes where the tangent is singular (the continuum
-        # Jacobi test: a conjugate point at the tip): a critical point was crossed
-        # (Jinv: Newton's last inverse Jacobian, Broyden-updated; 0 when none was needed yet)
-        sign = 0
-        if have_jacobian[0] == 1:
-            sign = 1 if _det3(Jinv) > 0.0 else -1
-        if sign * last_sign < 0:
-            stopped = c
-            break
-        if sign != 0:
-            last_sign = sign
-        x_pp[:] = x_prev
-        p_pp[:] = p_prev
-        have_pp = have_prev
-        x_prev[:] = x
-        x[:] = trial
-        p_prev[:] = p_here
-        p_here[:] = params[c]
-        have_prev = True
-        clamp[c] = x
-        dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions[c], directors[c])
-        shape[:] = positions[c]
-        if check:
-            _refresh_mode(mode)
-            load_data = loads_at(params[c], basis)
-            negative, value = stability(
-                rod_data, load_data, directors[c], weights, mode, plain(True), fresh, scale
-            )
-            unstable[c] = negative
-            lowest[c] = value
-            if negative > 0:
-                stopped = c
-                break
-        else:
-            unstable[c] = -1
-    return (
-        positions,
-        directors,
-        status,
-        iterations,
-        residual,
-        load_steps,
-        unstable,
-        lowest,
-        clamp,
-        stopped,
-    )
-
-
-@njit(cache=True)
-def moment_from_positions(positions, node_s, loads, lengths, x):
-    """Clamp moment of a known shape (node positions at ``node_s``) by the moment balance of
-    the whole rod: ``M + (p(L) - p0) x F + int (p - p0) x f ds`` (trapezoidal in ``s``)."""
-    F, M, f = loads[0], loads[1], loads[2]
-    nn = positions.shape[0]
-    for a in range(3):
-        x[a] = M[a]
-    arm = np.empty(3)
-    for a in range(3):
-        arm[a] = positions[nn - 1, a] - positions[0, a]
-    x[0] += arm[1] * F[2] - arm[2] * F[1]
-    x[1] += arm[2] * F[0] - arm[0] * F[2]
-    x[2] += arm[0] * F[1] - arm[1] * F[0]
-    k = 0
-    end = lengths[0]
-    for i in range(nn - 1):
-        mid = 0.5 * (node_s[i] + node_s[i + 1])
-        while mid > end and k < lengths.shape[0] - 1:
-            k += 1
-            end += lengths[k]
-        ds = node_s[i + 1] - node_s[i]
-        for a in range(3):
-            arm[a] = 0.5 * (positions[i, a] + positions[i + 1, a]) - positions[0, a]
-        x[0] += ds * (arm[1] * f[k, 2] - arm[2] * f[k, 1])
-        x[1] += ds * (arm[2] * f[k, 0] - arm[0] * f[k, 2])
-        x[2] += ds * (arm[0] * f[k, 1] - arm[1] * f[k, 0])
-
-
-def pack(cbasis, grid, rod_c, lengths, node_s, mid_s, tolerance_data, max_iterations):
-    """The static data of :func:`solve_one` as one float and one int array (a compiled call
-    then unboxes two arrays instead of some twenty)."""
-    floats = np.concatenate(
-        [
-            np.ravel(a)
-            for a in (
-                *cbasis,
-                grid[0],
-                grid[1],
-                grid[3],
-                *rod_c,
-                lengths,
-                node_s,
-                mid_s,
-                tolerance_data,
-            )
-        ]
-    )
-    P, nm = cbasis[2].shape[:2]
-    ints = np.concatenate(
-        [[P, nm, grid[0].shape[0], mid_s.shape[0], max_iterations], grid[2]]
-    ).astype(np.int64)
-    return np.ascontiguousarray(floats), ints
-
-
-@njit(cache=True)
-def _take(F, at, size):
-    return F[at : at + size], at + size
-
-
-@njit(cache=True)
-def unpack(F, ints):
-    """The tuples of :func:`pack` back, as views."""
-    P, nm, S, n, max_iterations = ints[0], ints[1], ints[2], ints[3], ints[4]
-    module = ints[5 : 5 + S]
-    at = 0
-    tip_force, at = _take(F, at, 3 * P)
-    tip_moment, at = _take(F, at, 3 * P)
-    force, at = _take(F, at, 3 * P * nm)
-    kappa0, at = _take(F, at, 3 * P * nm)
-    sigma0, at = _take(F, at, 3 * P * nm)
-    starts, at = _take(F, at, S)
-    sizes, at = _take(F, at, S)
-    module_end, at = _take(F, at, nm)
-    base_position, at = _take(F, at, 3)
-    R0, at = _take(F, at, 9)
-    binv, at = _take(F, at, 3 * nm)
-    kinv, at = _take(F, at, 3 * nm)
-    lengths, at = _take(F, at, nm)
-    node_s, at = _take(F, at, n + 1)
-    mid_s, at = _take(F, at, n)
-    tol, at = _take(F, at, 4 + P)
-    cbasis = (
-        tip_force.reshape((P, 3)),
-        tip_moment.reshape((P, 3)),
-        force.reshape((P, nm, 3)),
-        kappa0.reshape((P, nm, 3)),
-        sigma0.reshape((P, nm, 3)),
-    )
-    grid = (starts, sizes, module, module_end)
-    rod_c = (base_position, R0.reshape((3, 3)), binv.reshape((nm, 3)), kinv.reshape((nm, 3)))
-    return cbasis, grid, rod_c, lengths, node_s, mid_s, tol, max_iterations
-
-
-@njit(cache=True)
-def _predict(x, positions, node_s, loads, cbasis, p_old, lengths, out):
-    """``x`` plus the change of the loads' moment about the clamp from ``p_old`` to the
-    loads in ``loads``, both on the shape ``positions``: a predictor that is exact while the
-    shape does not change."""
-    nm = lengths.shape[0]
-    old = (
-        np.empty(3),
-        np.empty(3),
-        np.empty((nm, 3)),
-        np.empty((nm, 3)),
-        np.empty((nm, 3)),
-        np.empty((nm, 3)),
-    )
-    _combine_loads(cbasis, p_old, lengths, old)
-    new_moment = np.empty(3)
-    old_moment = np.empty(3)
-    moment_from_positions(positions, node_s, loads, lengths, new_moment)
-    moment_from_positions(positions, node_s, old, lengths, old_moment)
-    for a in range(3):
-        out[a] = x[a] + new_moment[a] - old_moment[a]
-
-
-@njit(cache=True)
-def solve_one(F, ints, params, state, have_jacobian, positions, directors):
-    """One case at ``params`` into the preallocated ``positions``, ``directors``.
-
-    ``F, ints`` from :func:`pack`; ``state = (x (3), Jinv (9), warm, last params (P))``: when
-    ``warm``, Newton starts from the clamp moment ``x`` of the last case (whose shape
-    ``positions`` still holds) plus the moment of the load change on that shape; else from the
-    moment balance of the straight rod; load continuation from the unloaded rod where that
-    fails. ``state`` is updated on success. Returns ``(status, iterations, residual,
-    load_steps)``."""
-    cbasis, grid, rod_c, lengths, node_s, mid_s, tol, max_iterations = unpack(F, ints)
-    P = params.shape[0]
-    # tol = (relative tolerance, torque base, max_step, min_load_step, per-part scales (P))
-    scale = tol[1]
-    for q in range(P):
-        scale += abs(params[q]) * tol[4 + q]
-    tolerance = tol[0] * scale
-    controls = (tolerance, max_iterations, tol[2], tol[3])
-    nm = lengths.shape[0]
-    S = grid[0].shape[0]
-    loads, work, Y = _buffers(nm, S)
-    Jinv = state[3:12].reshape((3, 3))
-    _combine_loads(cbasis, params, lengths, loads)
-    trial = np.empty(3)
-    if state[12] != 0.0:
-        # the last clamp moment, corrected by the moment of the load change on the last shape
-        _predict(state[:3], positions, node_s, loads, cbasis, state[13:], lengths, trial)
-    else:
-        have_jacobian[0] = 0
-        initial_moment(rod_c, grid, loads, trial)
-    st, it, res = newton(
-        trial, grid, rod_c, loads, work, Y, Jinv, have_jacobian, tolerance, max_iterations, tol[2]
-    )
-    steps = 1
-    if st != STATUS_OK:
-        # from the straight, unloaded rod (clamp moment zero, no base load either)
-        trial[:] = 0.0
-        have_jacobian[0] = 0
-        st, it2, res, steps = continuation(
-            trial,
-            cbasis,
-            np.zeros_like(params),
-            params,
-            grid,
-            rod_c,
-            loads,
-            work,
-            Y,
-            Jinv,
-            have_jacobian,
-            controls,
-            lengths,
-        )
-        it += it2
-    if st == STATUS_OK:
-        state[:3] = trial
-        state[12] = 1.0
-        state[13:] = params
-        dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions, directors)
-    return st, it, res, steps
-
-
-# ----------------------------------------------------------------------------------------
-# Python entries
-
-
 def _load_scales(rod: Rod, cbasis: tuple) -> tuple[float, np.ndarray]:
     """Torque scale of the problem ``base + sum_q |p_q| c_q`` (as the discrete solver's:
     stiffness / length plus the moments of the loads), for the Newton tolerance."""
@@ -1124,6 +119,10 @@ def _load_scales(rod: Rod, cbasis: tuple) -> tuple[float, np.ndarray]:
         + np.abs(kappa0 * bend[None]).max(axis=(1, 2))
     )
     return float(bend.max() / rod.length), per_part
+
+
+# ----------------------------------------------------------------------------------------
+# the solver and the path driver
 
 
 class ShootingSolver:
@@ -1141,8 +140,7 @@ class ShootingSolver:
     family : LoadFamily
     settings : SolverSettings, optional
     steps : int, optional
-        RK4 steps over the rod (default :data:`DEFAULT_STEPS`; ``settings.shooting_steps``
-        if the settings have it).
+        RK4 steps over the rod (default ``settings.shooting_steps``).
 
     Examples
     --------
@@ -1156,14 +154,20 @@ class ShootingSolver:
     (True, [0.63662, 0.0, -0.63662])
     """
 
-    def __init__(self, rod: Rod, family: LoadFamily, settings=None, steps: int | None = None):
+    def __init__(
+        self,
+        rod: Rod,
+        family: LoadFamily,
+        settings: SolverSettings | None = None,
+        steps: int | None = None,
+    ):
         if rod.constitutive != "linear":
             raise ValueError("shooting solves the linear law only; use the discrete solver")
         self.rod = rod
         self.family = family
         self.settings = settings or SolverSettings()
-        steps = steps or getattr(self.settings, "shooting_steps", None) or DEFAULT_STEPS
-        self.steps = int(steps)
+        self.steps = int(steps or self.settings.shooting_steps)
+
         lengths, binv, kinv, _ = continuum_data(rod)
         self.lengths = lengths
         starts, sizes, module = step_grid(rod, self.steps)
@@ -1208,8 +212,8 @@ class ShootingSolver:
         self.directors = np.empty((rod.elements, 3, 3))
         self._params = np.zeros(family.parameters + 1)
         self._no_critical = np.full(family.parameters, np.nan)
-        self._discrete = None
         self._basis = None
+        self._stability_work = None
 
     def discrete_basis(self) -> tuple[np.ndarray, np.ndarray]:
         """The family's loads on the discrete rod and the free elements' lengths (for the
@@ -1245,14 +249,14 @@ class ShootingSolver:
         params = np.concatenate([[1.0], np.asarray(values, dtype=float).reshape(-1)])
         nm = len(self.lengths)
         loads = (np.zeros(3), np.zeros(3), *(np.zeros((nm, 3)) for _ in range(4)))
-        _combine_loads(self.cbasis, params, self.lengths, loads)
+        combine_loads(self.cbasis, params, self.lengths, loads)
         x = np.zeros(3)
         moment_from_positions(
             np.ascontiguousarray(solution.positions), self.node_s, loads, self.lengths, x
         )
         return x
 
-    def solve(self, values, start=None, *, cold: bool = False):
+    def solve(self, values, start: Solution | None = None, *, cold: bool = False) -> Solution:
         """The single case at ``values`` (k,), a single-case Solution; warm from ``start`` (a
         converged single-case Solution) or the last case solved, unless ``cold``."""
         params = self._params
@@ -1271,50 +275,36 @@ class ShootingSolver:
         st, it, res, steps = solve_one(
             *self.packed, params, state, self.have_jacobian, self.positions, self.directors
         )
-        return self._solution(params, st, it, res, steps)
-
-    def _solution(self, params, st, it, res, steps):
         # a single solve is meant to be cheap from Python: no allocation it can avoid here
         converged = st == STATUS_OK
-        unstable, margin = (-1, np.nan) if converged else (0, np.nan)
+        unstable, lowest = (-1, np.nan) if converged else (0, np.nan)
         if converged and self.settings.check_stability:
-            unstable, margin = self.stability(params)
+            unstable, lowest = self._lowest(params)
         if converged:
             positions, directors = self.positions.copy(), self.directors.copy()
         else:
             positions = np.full_like(self.positions, np.nan)
             directors = np.full_like(self.directors, np.nan)
-        counts = np.array((it, steps, unstable), dtype=np.int32)
-        return Solution(
-            values=params[1:].copy(),
-            positions=positions,
-            directors=directors,
-            status=np.int8(st),
-            iterations=counts[0],
-            load_steps=counts[1],
-            residual=np.float64(res),
-            unstable_modes=counts[2],
-            stability_margin=np.float64(margin),
-            critical_values=self._no_critical.copy(),
-            critical_kind=NO_CRITICAL_KIND,
+        cases = (positions, directors, st, it, res, steps, unstable, lowest)
+        return from_kernel(
+            params[1:].copy(), cases, self.rod.bending_scale, self._no_critical.copy()
         )
 
     def stability(self, params: np.ndarray) -> tuple[int, float]:
         """``(unstable_modes, margin)`` of the last solved state: the discrete tangent at the
-        reconstructed discrete state (see the module notes)."""
-        if self._discrete is None:
-            rod = self.rod
-            nb = rod.free_elements
+        reconstructed discrete state (see the module notes); the margin in units of EI / L^2."""
+        negative, lowest = self._lowest(params)
+        return negative, lowest / self.rod.bending_scale
+
+    def _lowest(self, params: np.ndarray) -> tuple[int, float]:
+        """``(unstable_modes, lowest eigenvalue in N)`` of the last solved state."""
+        if self._stability_work is None:
+            nb = self.rod.free_elements
             mode = np.ones((nb, 3)) + 0.1 * np.sin(3.0 * np.arange(nb)[:, None] + np.arange(3))
-            self._discrete = (
-                self.family.basis(rod),
-                rod.rest_lengths[rod.elements - nb :].copy(),
-                rod.bending_scale,
-                mode,
-                jacobian_store(nb),
-            )
-        basis, weights, scale, mode, store = self._discrete
-        _refresh_mode(mode)
+            self._stability_work = (mode, jacobian_store(nb))
+        basis, weights = self.discrete_basis()
+        mode, store = self._stability_work
+        refresh_mode(mode)
         negative, value = stability(
             self.rod.kernel_data,
             loads_at(params, basis),
@@ -1323,27 +313,41 @@ class ShootingSolver:
             mode,
             True,
             store,
-            scale,
+            self.rod.bending_scale,
         )
-        return int(negative), float(value / scale)
+        return int(negative), float(value)
 
-
-def _empty_path(values: np.ndarray, elements: int) -> dict[str, np.ndarray]:
-    """The fields of a :class:`rodsim.Solution` of ``len(values)`` cases, none solved yet."""
-    m = len(values)
-    return dict(
-        values=values,
-        positions=np.full((m, elements + 1, 3), np.nan),
-        directors=np.full((m, elements, 3, 3), np.nan),
-        status=np.zeros(m, dtype=np.int8),
-        iterations=np.zeros(m, dtype=np.int32),
-        load_steps=np.zeros(m, dtype=np.int32),
-        residual=np.full(m, np.inf),
-        unstable_modes=np.zeros(m, dtype=np.int32),
-        stability_margin=np.full(m, np.nan),
-        critical_values=np.full(values.shape, np.nan),
-        critical_kind=np.full(m, CriticalKind.NONE, dtype=np.int8),
-    )
+    def walk(self, begin: Solution | None, params: np.ndarray, controls: tuple) -> tuple:
+        """The compiled path walk (:func:`rodsim._shooting_kernels.solve_cases`) over the
+        weights ``params`` (m, P) from ``begin`` (a converged single case; None: the straight,
+        unloaded rod). Returns the kernel's output: per case fields, clamp moments and the
+        index of the case it stopped at (m when it went through)."""
+        rod = self.rod
+        if begin is None:
+            x_start = np.zeros(3)
+            shape_start = rod.reference_positions.copy()
+        else:
+            x_start = self.clamp_moment(begin, begin.values)
+            shape_start = np.ascontiguousarray(begin.positions, dtype=float).copy()
+        basis, weights = self.discrete_basis()
+        return solve_cases(
+            self.cbasis,
+            self.grid,
+            self.rod_c,
+            self.lengths,
+            x_start,
+            start_weights(begin, self.family.parameters),
+            shape_start,
+            params,
+            controls,
+            self.node_s,
+            self.mid_s,
+            bool(self.settings.check_stability),
+            rod.kernel_data,
+            basis,
+            weights,
+            rod.bending_scale,
+        )
 
 
 def solve_path_shooting(
@@ -1351,22 +355,22 @@ def solve_path_shooting(
     family: LoadFamily,
     values: np.ndarray,
     *,
-    settings=None,
-    start=None,
+    settings: SolverSettings | None = None,
+    start: Solution | None = None,
     steps: int | None = None,
     solver: ShootingSolver | None = None,
-):
+) -> Solution:
     """:func:`rodsim.solve_path` by shooting (RK4, fourth order) for the ``linear`` law.
 
     Same arguments and the same :class:`rodsim.Solution`: positions at the rod's nodes,
     directors at its element midpoints (the continuum solution there), stability from the
     discrete tangent at that state. A case that is unstable, where Newton does not converge
     from the prediction, or where the sign of the shooting Jacobian changes (a critical point
-    in between) is handed to the discrete path solver (:func:`rodsim.solve_path`, from the
-    previous case: it locates critical points and follows a stable branch), and shooting
-    resumes from its result; those cases have the discrete solver's (second-order) accuracy.
-    ``solver``, a :class:`ShootingSolver` of this rod and family, saves its set-up when many
-    paths are solved (:func:`rodsim.solve_paths`).
+    in between) is handed to the discrete path solver (:func:`rodsim.discrete.
+    solve_path_discrete`, from the previous case: it locates critical points and follows a
+    stable branch), and shooting resumes from its result; those cases have the discrete
+    solver's (second-order) accuracy. ``solver``, a :class:`ShootingSolver` of this rod and
+    family, saves its set-up when many paths are solved (:func:`rodsim.solve_paths`).
 
     Examples
     --------
@@ -1380,105 +384,48 @@ def solve_path_shooting(
     ([True, True], [-1.000001, -1.000002])
     """
     solver = solver or ShootingSolver(rod, family, settings, steps)
-    settings = solver.settings
-    values = np.atleast_2d(np.asarray(values, dtype=float))
-    if values.shape[1] != family.parameters:
-        raise ValueError(f"values has {values.shape[1]} columns for {family.parameters} loads")
-    if start is not None and not start.converged:
-        raise ValueError("a path can only start from a converged case")
+    values = family.path_values(values)
+    k = family.parameters
     params = np.column_stack([np.ones(len(values)), values])
-    p_all = params if start is None else np.vstack([params, np.r_[1.0, start.values]])
-    controls = solver.controls(p_all)
-    basis, weights = solver.discrete_basis()
+    reach = params if start is None else np.vstack([params, start_weights(start, k)])
+    controls = solver.controls(reach)
     m = len(values)
-    n = rod.elements
     result = None  # allocated when a case leaves shooting (else the kernel's arrays serve)
-    fields = (
-        "positions",
-        "directors",
-        "status",
-        "iterations",
-        "residual",
-        "load_steps",
-        "unstable_modes",
-        "stability_margin",
-    )
-    # the fallback must not dispatch back here once SolverSettings has a ``method``
-    discrete = (
-        dataclasses.replace(settings, method="discrete")
-        if hasattr(settings, "method")
-        else settings
-    )
     begin = start  # the state the next stretch of shooting starts from (None: unloaded)
     first = 0
     while first < m:
-        if begin is None:
-            p_start = np.zeros(params.shape[1])
-            x_start = np.zeros(3)
-            shape_start = rod.reference_positions.copy()
-        else:
-            p_start = np.concatenate([[1.0], np.asarray(begin.values, dtype=float)])
-            x_start = solver.clamp_moment(begin, begin.values)
-            shape_start = np.ascontiguousarray(begin.positions, dtype=float).copy()
-        out = solve_cases(
-            solver.cbasis,
-            solver.grid,
-            solver.rod_c,
-            solver.lengths,
-            x_start,
-            p_start,
-            shape_start,
-            params[first:],
-            controls,
-            solver.node_s,
-            solver.mid_s,
-            bool(settings.check_stability),
-            rod.kernel_data,
-            basis,
-            weights,
-            rod.bending_scale,
-        )
+        out = solver.walk(begin, params[first:], controls)
         stopped = int(out[-1])
-        if result is None and stopped == m:  # the whole path by shooting: the kernel's arrays
-            positions, directors, status, iterations, residual, steps_used, unstable, lowest = (
-                out[:8]
-            )
-            return Solution(
-                values=values,
-                positions=positions,
-                directors=directors,
-                status=status.astype(np.int8),
-                iterations=iterations,
-                load_steps=steps_used,
-                residual=residual,
-                unstable_modes=unstable,
-                stability_margin=lowest / rod.bending_scale,
-                critical_values=np.full(values.shape, np.nan),
-                critical_kind=np.full(m, CriticalKind.NONE, dtype=np.int8),
-            )
+        if result is None and stopped == m:  # the whole path by shooting
+            return from_kernel(values, out[:8], rod.bending_scale)
         if result is None:
-            result = _empty_path(values, n)
-        done = slice(first, first + stopped)
-        for name, array in zip(fields, out[:8], strict=True):
-            result[name][done] = array[:stopped]
-        result["stability_margin"][done] /= rod.bending_scale
+            result = empty_path(values, rod.elements)
+        store(result, out[:8], first, stopped, rod.bending_scale)
         if first + stopped >= m:
             break
-        # the discrete path solver takes case c from the last case solved
-        c = first + stopped
-        if c > 0 and result["status"][c - 1] == Status.CONVERGED:
-            begin = Solution(**{k: v[c - 1] for k, v in result.items()})
-        other = solve_path(rod, family, values[c : c + 1], settings=discrete, start=begin)
-        for name in result:
-            if name != "values":
-                result[name][c] = getattr(other, name)[0]
-        if other.converged[0]:
-            begin = other[0]
-        first = c + 1
-    return Solution(**(result or _empty_path(values, n)))
+        begin = _hand_over(solver, result, first + stopped, begin)
+        first += stopped + 1
+    return result if result is not None else empty_path(values, rod.elements)
 
 
-def shooting_solve(rod: Rod, loads: Loads, *, settings=None, steps: int | None = None):
+def _hand_over(solver: ShootingSolver, path: Solution, c: int, begin: Solution | None):
+    """Case ``c`` of ``path`` by the discrete path solver, from the last case solved (case
+    ``c - 1`` if it converged, else ``begin``), written into ``path``. Returns the state the
+    next stretch of shooting starts from."""
+    if c > 0 and path.status[c - 1] == Status.CONVERGED:
+        begin = path[c - 1]
+    other = solve_path_discrete(
+        solver.rod, solver.family, path.values[c : c + 1], settings=solver.settings, start=begin
+    )
+    for field in fields(Solution):
+        if field.name != "values":
+            getattr(path, field.name)[c] = getattr(other, field.name)[0]
+    return other[0] if other.converged[0] else begin
+
+
+def shooting_solve(
+    rod: Rod, loads: Loads, *, settings: SolverSettings | None = None, steps: int | None = None
+) -> Solution:
     """:func:`rodsim.solve` by shooting: a single-case Solution (cold start)."""
     return solve_path_shooting(
         rod, LoadFamily((loads,)), np.ones((1, 1)), settings=settings, steps=steps
@@ -1486,7 +433,6 @@ def shooting_solve(rod: Rod, loads: Loads, *, settings=None, steps: int | None =
 
 
 __all__ = [
-    "DEFAULT_STEPS",
     "ShootingSolver",
     "shooting_solve",
     "solve_path_shooting",

@@ -28,8 +28,7 @@ from pipelines.identify import (
 from pipelines.model import build_rod
 from pipelines.validate import solved_rod_tips
 from pipelines.validate_probes import gain_law, in_plane, law_tips, with_gains
-from rodsim import Loads, solve
-from rodsim.static import SolverSettings
+from rodsim import Loads, SolverSettings, solve
 
 PROBES = Probes(axial=0.06, lateral=0.06, chamber=0.1)
 DISCRETE = SolverSettings(method="discrete")

@@ -11,7 +11,7 @@ from rodsim import Module, Rod, Section, SolverSettings
 
 LIGHT = (
     "import sys\n"
-    "from rodsim import Actuation, Constitutive, CriticalKind, SolverMethod, Status\n"
+    "from rodsim import Actuation, Constitutive, CriticalKind, Solution, SolverMethod, Status\n"
     "from rodsim.status import critical_flag_attributes, flag_attributes\n"
     "loaded = sorted(m for m in sys.modules if m.split('.')[0] == 'numba')\n"
     "assert not loaded, loaded\n"

@@ -19,7 +19,7 @@ from rodsim import (
 )
 from rodsim.shooting import ShootingSolver, shooting_solve, solve_path_shooting
 
-from .conftest import DEFAULT_MODULE, HORIZONTAL
+from .conftest import DEFAULT_MODULE, DISCRETE, HORIZONTAL
 from .elastica import cantilever_tip
 from .test_paths import two_segment_elastica_tip
 from .test_stability import TIP_DOWN, shear_stretch_critical_load, standing
@@ -27,10 +27,6 @@ from .test_stability import TIP_DOWN, shear_stretch_critical_load, standing
 SECTION = tube_bundle(**DEFAULT_MODULE)
 UNITS = (Loads(tip_force=np.array([0.0, 0.0, -1.0])), Loads(chamber_forces=(np.array([1.0]),)))
 NO_CHECK = SolverSettings(check_stability=False)
-#: The discrete solver, whatever the default method (once SolverSettings has ``method``).
-DISCRETE = SolverSettings(
-    **({"method": "discrete"} if "method" in SolverSettings.__dataclass_fields__ else {})
-)
 
 
 def default_rod(elements: int = 50, actuation: str = "moment") -> Rod:
