@@ -6,10 +6,13 @@ Public API
 ----------
 Section, tube_bundle, chamber_layout, cowper_shear_factor, min_chamber_offset : sections
 Module, Rod, frame_from_direction : the rod
+Constitutive, Actuation : the rod's constitutive laws and what chamber forces do (Literal types)
 Loads, LoadFamily : one load case, and a family of cases linear in k parameters
 solve, solve_path, solve_paths, snake_order, SolverSettings : static solves (shooting or discrete)
+SolverMethod : the static solvers (a Literal type)
 ShootingSolver : a fast, reusable single solve (fourth order, ``linear`` law)
-Solution, Status : the one result type and its status vocabulary
+Solution, Status, CriticalKind : the one result type, how a case ended, which critical point
+    was crossed on the way to it
 tangent_stiffness : the tangent of the torque balance (stability)
 simulate, LoadHistory, Damping, DynamicsSettings, RodState, Trajectory : dynamics (implicit
     midpoint on SO(3), or PyElastica's position Verlet) on the same discrete rod
@@ -22,7 +25,7 @@ import importlib
 from typing import Any
 
 from rodsim.loads import LoadFamily, Loads
-from rodsim.rod import Module, Rod, frame_from_direction
+from rodsim.rod import Actuation, Constitutive, Module, Rod, frame_from_direction
 from rodsim.section import (
     Section,
     chamber_layout,
@@ -30,20 +33,15 @@ from rodsim.section import (
     min_chamber_offset,
     tube_bundle,
 )
-from rodsim.settings import SolverSettings
-from rodsim.status import Status
+from rodsim.settings import SolverMethod, SolverSettings
+from rodsim.solution import Solution
+from rodsim.status import CriticalKind, Status
 
 #: Names loaded on first use: importing rodsim (a configuration does, for the solver's
 #: defaults) loads no compiled code; a static sweep never loads the dynamics.
 _LAZY = {
-    "rodsim.static": (
-        "Solution",
-        "snake_order",
-        "solve",
-        "solve_path",
-        "solve_paths",
-        "tangent_stiffness",
-    ),
+    "rodsim.static": ("snake_order", "solve", "solve_path", "solve_paths"),
+    "rodsim.discrete": ("tangent_stiffness",),
     "rodsim.dynamics": (
         "Damping",
         "DynamicsSettings",
@@ -59,6 +57,9 @@ _LAZY = {
 _MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
 
 __all__ = [
+    "Actuation",
+    "Constitutive",
+    "CriticalKind",
     "Damping",
     "DynamicsSettings",
     "LoadFamily",
@@ -70,6 +71,7 @@ __all__ = [
     "Section",
     "ShootingSolver",
     "Solution",
+    "SolverMethod",
     "SolverSettings",
     "Status",
     "Trajectory",

@@ -28,8 +28,7 @@ from pipelines.validate.identify import (
 )
 from pipelines.validate.probes import gain_law, in_plane, law_tips, with_gains
 from pipelines.validate.rods import solved_rod_tips
-from rodsim import Loads, solve
-from rodsim.static import SolverSettings
+from rodsim import Loads, SolverSettings, solve
 
 PROBES = Probes(axial=0.06, lateral=0.06, chamber=0.1)
 DISCRETE = SolverSettings(method="discrete")
