@@ -358,7 +358,7 @@ def rest_tip_x(config: Config) -> float:
     >>> rest_tip_x(default_config())
     0.0
     """
-    return float(build_rod(config).reference_positions[-1, 0])
+    return float(build_rod(config).rest_tip[0])
 
 
 def solver_forward(

@@ -16,6 +16,7 @@ from pipelines.calibrate.parameters import calibrated_overlay, start_values
 from pipelines.config import Config, overlay
 from pipelines.errors import UserError
 from pipelines.model import build_rod, load_family, load_paths, pressurise, solver_settings
+from rodsim import CriticalKind
 
 #: Central-difference step in the log-parameters (truncation ~1e-7, solver noise ~1e-7).
 FD_STEP = 1e-3
@@ -80,8 +81,9 @@ class TipModel:
                 bad = int(np.flatnonzero(~path.converged)[0])
                 raise NotSolved(f"Fe = {fe[bad]:g} N, Fc = {fc:g} N")
             tips[index] = path.tip[inverse]
-            clean &= bool(np.all(path.stable)) and not np.any(path.critical_kind > 0)
-        rest = rod.reference_positions[-1]
+            clean &= bool(np.all(path.stable)) and not np.any(
+                path.critical_kind != CriticalKind.NONE)
+        rest = rod.rest_tip
         columns = []
         for quantity in self.quantities:
             axis = "xyz".index(quantity[-1])

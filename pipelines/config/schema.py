@@ -31,7 +31,7 @@ from pipelines.config.fem import FemConfig
 from pipelines.config.sweep import AXIS_NAMES, LOAD_ANGLE, Sweep, axis_key, chamber_axis
 from pipelines.errors import UserError
 from pipelines.execution.executor import check_scheduler
-from rodsim import SolverSettings, min_chamber_offset
+from rodsim import Actuation, Constitutive, SolverMethod, SolverSettings, min_chamber_offset
 
 #: The rod solver's own defaults, the one source of the ``[solver]`` defaults.
 ROD_SOLVER = SolverSettings()
@@ -99,8 +99,8 @@ class Robot(Strict):
     elements: Annotated[Int, Field(ge=2, le=100_000)]
     base_direction: Vector
     base_normal: Vector | None = None  # d1 at the clamp; absent: e_x projected
-    constitutive: Literal["linear", "pyelastica"]
-    actuation: Literal["moment", "moment+axial"]
+    constitutive: Constitutive
+    actuation: Actuation
     # effective actuation gains (rodsim.Section): moment bending_gain Fc a, stretch axial_gain Fc
     bending_gain: PositiveFloat
     axial_gain: FiniteFloat
@@ -149,7 +149,7 @@ class Solver(Strict):
     max_iterations: Annotated[Int, Field(ge=1, le=1000)] = ROD_SOLVER.max_iterations
     max_rotation_step: Annotated[Float, Field(gt=0, le=3.0)] = ROD_SOLVER.max_rotation_step
     min_load_step: Annotated[Float, Field(gt=0, lt=1)] = ROD_SOLVER.min_load_step
-    method: Literal["shooting", "discrete"] = ROD_SOLVER.method  # shooting: 4th order (linear law)
+    method: SolverMethod = ROD_SOLVER.method  # shooting: 4th order (linear law)
     shooting_steps: Annotated[Int, Field(ge=2, le=100_000)] = ROD_SOLVER.shooting_steps
 
 

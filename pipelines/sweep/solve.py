@@ -19,7 +19,7 @@ from pipelines.files.netcdf import Contents
 from pipelines.files.records import RecordFolder
 from pipelines.model import build_rod, load_family, load_paths, pressurise, solver_settings
 from pipelines.sweep.workspace import workspace_contents
-from rodsim import LoadFamily, Rod, Solution
+from rodsim import CriticalKind, LoadFamily, Rod, Solution
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -101,10 +101,11 @@ def solve_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
 
 
 def _first_critical(path: Solution) -> tuple[float, int]:
-    """Tip load [N] and kind of the first critical point along a path in Fe (NaN, 0 if none)."""
-    crossed = np.flatnonzero(path.critical_kind > 0)
+    """Tip load [N] and kind (:class:`rodsim.CriticalKind`) of the first critical point along a
+    path in Fe (NaN and ``NONE`` if there is none)."""
+    crossed = np.flatnonzero(path.critical_kind != CriticalKind.NONE)
     if not crossed.size:
-        return math.nan, 0
+        return math.nan, int(CriticalKind.NONE)
     k = crossed[0]
     return float(path.critical_values[k, 0]), int(path.critical_kind[k])
 

@@ -12,7 +12,7 @@ from pipelines.files.netcdf import Contents, Field
 from pipelines.model import build_rod, chamber_pressure
 from pipelines.version import __version__
 from rodsim import Rod, Status
-from rodsim.status import flag_attributes
+from rodsim.status import critical_flag_attributes, flag_attributes
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,7 @@ def _tip_fields(layout: _Layout, centerline: np.ndarray, rods: list[Rod]) -> dic
     each robot [m]."""
     tip = centerline[..., -1, :]
     # the straight tip of each robot, broadcast over the grid (robot axes may sit anywhere)
-    straight = np.array([r.reference_positions[-1] for r in rods]).reshape(
+    straight = np.array([r.rest_tip for r in rods]).reshape(
         (*layout.robot_shape, 3))
     straight = _on_grid(straight, layout.robots, layout.grid)
     data = {
@@ -152,11 +152,8 @@ def _critical_fields(layout: _Layout, solved: dict[str, np.ndarray],
         "critical_kind": Field(
             layout.paths,
             solved["critical_kind"],
-            {
-                "long_name": "kind of that critical point",
-                "flag_values": [0, 1, 2],
-                "flag_meanings": "none bifurcation limit_point",
-            },
+            {"long_name": "kind of that critical point (rodsim.CriticalKind)",
+             **critical_flag_attributes()},
         ),
     }
 

@@ -49,7 +49,7 @@ def _solved(config: Config, tip_load: float, chamber_force: float) -> tuple[np.n
 def rod_tips(config: Config, workspace: xr.Dataset, points: np.ndarray) -> list[RodTip]:
     """The rod's tip at each (Fe, Fc) [N]: read from the grid, or solved when off the grid."""
     fe, fc = workspace["Fe"].values, workspace["Fc"].values
-    straight_tip = build_rod(config).reference_positions[-1]
+    straight_tip = build_rod(config).rest_tip
     tips = []
     for tip_load, chamber_force in points:
         i = np.nonzero(np.isclose(fe, tip_load, rtol=0, atol=1e-9 * max(1.0, np.ptp(fe))))[0]
@@ -66,7 +66,7 @@ def rod_tips(config: Config, workspace: xr.Dataset, points: np.ndarray) -> list[
 
 def solved_rod_tips(config: Config, points: np.ndarray) -> list[RodTip]:
     """The tip of ``config``'s rod at each (Fe, Fc) [N], each solved by the loading protocol."""
-    straight_tip = build_rod(config).reference_positions[-1]
+    straight_tip = build_rod(config).rest_tip
     tips = []
     for tip_load, chamber_force in points:
         position, converged = _solved(config, float(tip_load), float(chamber_force))
