@@ -12,6 +12,9 @@ PACKAGES = ("rodsim", "femcheck", "pipelines", "reports")
 LINT = Path(sys.executable).parent / "lint-imports"
 #: The stage packages of pipelines: they compute, pipelines.stages writes their results.
 STAGE_PACKAGES = ("sweep", "validate", "fit", "inverse", "calibrate", "simulate")
+#: A module a newcomer reads in one sitting, and a function read at a glance (compiled
+#: kernels excepted: a numba kernel is one loop that cannot call Python helpers cheaply).
+MODULE_LINES, FUNCTION_LINES = 900, 100
 
 
 def _lint(root: Path) -> subprocess.CompletedProcess:
@@ -150,3 +153,26 @@ def test_the_public_names_of_pipelines_are_listed_once_and_all_load():
     assert pipelines.__all__ == sorted(pipelines._MODULE_OF)
     for name in pipelines.__all__:
         assert getattr(pipelines, name).__module__ == pipelines._MODULE_OF[name]
+
+
+def _is_kernel(node: ast.FunctionDef) -> bool:
+    return any("jit" in ast.unparse(decorator) for decorator in node.decorator_list)
+
+
+def test_no_module_and_no_function_outgrows_a_reading():
+    long_modules, long_functions = [], []
+    for package in PACKAGES:
+        for path in (ROOT / package).rglob("*.py"):
+            tree = ast.parse(path.read_text())
+            functions = [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)]
+            kernels = sum(_is_kernel(f) for f in functions)
+            lines = len(path.read_text().splitlines())
+            if lines > MODULE_LINES and kernels * 2 < len(functions):  # not a kernel file
+                long_modules.append((str(path.relative_to(ROOT)), lines))
+            long_functions += [
+                (f"{path.relative_to(ROOT)}:{f.name}", f.end_lineno - f.lineno + 1)
+                for f in functions
+                if not _is_kernel(f) and f.end_lineno - f.lineno + 1 > FUNCTION_LINES
+            ]
+    assert not long_modules, long_modules
+    assert not long_functions, long_functions
