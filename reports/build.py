@@ -23,6 +23,7 @@ from typing import Any
 
 from reports import calibration, figures
 from reports.data import RunData, load_run
+from reports.files import COEFFICIENTS, REPORT_DIR, REPORT_INDEX
 from reports.html import render_page
 from reports.page import (
     assumptions,
@@ -119,7 +120,7 @@ def _replace_dir(new: Path, target: Path) -> None:
     old = None
     if target.exists():
         old = Path(tempfile.mkdtemp(prefix=".report-old-", dir=target.parent))
-        os.replace(target, old / "report")
+        os.replace(target, old / REPORT_DIR)
     os.replace(new, target)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
@@ -162,18 +163,18 @@ def build_report(
     try:
         fe_index = figures.pick_fe_index(data)
         figs = write_figures(data, tmp, fe_index, formats)
-        if (run_dir / "coefficients.csv").is_file():
-            shutil.copyfile(run_dir / "coefficients.csv", tmp / "coefficients.csv")
+        if (run_dir / COEFFICIENTS).is_file():
+            shutil.copyfile(run_dir / COEFFICIENTS, tmp / COEFFICIENTS)
         if data.config:
             (tmp / "config.json").write_text(json.dumps(data.config, indent=2) + "\n")
         shots, errors = write_renders(data, tmp, fe_index, formats) if render_3d else ([], [])
         vtu = copy_meshes(data, tmp) if render_3d else ([], [])
         html = render_page(page_context(data, figs, shots, errors, vtu))
-        (tmp / "index.html").write_text(html, encoding="utf-8")
-        _replace_dir(tmp, run_dir / "report")
+        (tmp / REPORT_INDEX).write_text(html, encoding="utf-8")
+        _replace_dir(tmp, run_dir / REPORT_DIR)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    return run_dir / "report" / "index.html"
+    return run_dir / REPORT_DIR / REPORT_INDEX
 
 
 def _new_folder(parent: Path, prefix: str) -> Path:

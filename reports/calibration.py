@@ -24,14 +24,9 @@ from reports.data import RunData
 from reports.errors import ReportError
 from reports.figures.axes import load_axes, signed_map
 from reports.figures.style import COLOUR_MAPS, FONT, MM, new_figure
+from reports.files import CALIBRATION, RESIDUALS
 from reports.html import mm, num
 from reports.page.findings import Finding
-
-RESULT_FILE = "calibration.json"
-"""The calibration's result file in the run folder (written by ``softreach calibrate``)."""
-
-RESIDUAL_FILE = "residuals.csv"
-"""Its residual map, one row per tip value, unless ``calibration.json`` names another file."""
 
 FIGURE = "calibration_residuals"
 """Name (and file stem) of the residual figure."""
@@ -62,7 +57,7 @@ class Residuals:
 
 def _json(run_dir: Path) -> dict[str, Any] | None:
     """``calibration.json`` of ``run_dir``, None when absent; ReportError when unreadable."""
-    path = Path(run_dir) / RESULT_FILE
+    path = Path(run_dir) / CALIBRATION
     if not path.is_file():
         return None
     try:
@@ -71,7 +66,7 @@ def _json(run_dir: Path) -> dict[str, Any] | None:
         raise ReportError(str(path), "unreadable", f"a JSON file ({exc})") from exc
     missing = [k for k in ("data", "model", "parameters", "residuals") if k not in content]
     if missing:
-        raise ReportError(f"{path.name} keys", missing, "the calibration.json schema")
+        raise ReportError(f"{path.name} keys", missing, f"the {CALIBRATION} schema")
     return content
 
 
@@ -115,8 +110,9 @@ def read_residuals(path: Path) -> Residuals:
 
 
 def _residual_path(run_dir: Path, content: dict[str, Any]) -> Path | None:
-    """The residual file named in ``calibration.json`` (inside the run folder), if it exists."""
-    name = str(content["residuals"].get("file") or RESIDUAL_FILE)
+    """The residual file named in ``calibration.json`` (inside the run folder; ``residuals.csv``
+    when it names none), if it exists."""
+    name = str(content["residuals"].get("file") or RESIDUALS)
     path = Path(run_dir) / Path(name).name  # a bare file name: never outside the folder
     return path if path.is_file() else None
 
@@ -347,7 +343,7 @@ def finding(calibration: dict[str, Any] | None) -> Finding | None:
         trouble.append("the fit did not converge")
     recomputed = calibration["recomputed"]
     if recomputed is not None and not recomputed["agrees"]:
-        trouble.append(f"{recomputed['file']} disagrees with calibration.json")
+        trouble.append(f"{recomputed['file']} disagrees with {CALIBRATION}")
     if trouble:
         meaning += " Caution: " + "; ".join(trouble) + "."
     return Finding("Calibration", headline, meaning, "#calibration", bad=bool(trouble))
@@ -380,7 +376,7 @@ def residual_figure(data: RunData) -> Figure:
     content = _json(data.run_dir)
     path = None if content is None else _residual_path(data.run_dir, content)
     if path is None:
-        raise ReportError(str(data.run_dir), "no calibration residuals", RESIDUAL_FILE)
+        raise ReportError(str(data.run_dir), "no calibration residuals", RESIDUALS)
     table = read_residuals(path)
     quantities = list(dict.fromkeys(table.quantity.tolist()))
     with matplotlib.rc_context(FONT):

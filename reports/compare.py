@@ -32,6 +32,7 @@ from matplotlib.figure import Figure
 
 from reports.errors import ReportError
 from reports.figures import FORMATS, MM, PALETTE, save
+from reports.files import FIT, REPORT_INDEX, WORKSPACE
 from reports.html import mm, num
 
 #: Dims of a workspace that are no study axes.
@@ -77,9 +78,9 @@ def load_members(runs: list[Path]) -> list[Member]:
     """The members of the runs, in the order given (a run's robots in C order of its axes)."""
     members = []
     for run in runs:
-        workspace_path = run / "workspace.nc"
+        workspace_path = run / WORKSPACE
         if not workspace_path.is_file():
-            raise ReportError("RUN", str(run), "a run folder with workspace.nc")
+            raise ReportError("RUN", str(run), f"a run folder with {WORKSPACE}")
         try:
             dataset = xr.load_dataset(workspace_path)
         except (OSError, ValueError) as error:
@@ -87,13 +88,11 @@ def load_members(runs: list[Path]) -> list[Member]:
                 "RUN", str(workspace_path), f"a readable netCDF file ({error})"
             ) from None
         fit = None
-        if (run / "fit.json").is_file():
+        if (run / FIT).is_file():
             try:
-                fit = json.loads((run / "fit.json").read_text())
+                fit = json.loads((run / FIT).read_text())
             except (OSError, json.JSONDecodeError) as error:
-                raise ReportError(
-                    "RUN", str(run / "fit.json"), f"readable JSON ({error})"
-                ) from None
+                raise ReportError("RUN", str(run / FIT), f"readable JSON ({error})") from None
         inputs = _inputs(dataset, fit)
         others = [d for d in dataset["ux"].dims if d not in (*NOT_AXES, *inputs)]
         for index in itertools.product(*(range(dataset.sizes[d]) for d in others)):
@@ -411,6 +410,6 @@ def _build(members: list[Member], runs: list[Path], out: Path) -> Path:
         sci=num,
         share=num,
     )
-    index = out / "index.html"
+    index = out / REPORT_INDEX
     index.write_text(page)
     return index

@@ -18,6 +18,7 @@ from typing import Any
 import xarray as xr
 
 from reports.errors import ReportError
+from reports.files import FIT, TRAJECTORY, VALIDATION, WORKSPACE
 from reports.surrogates import PolynomialSurrogate, fit_surrogates, study_surrogates
 
 WORKSPACE_VARS = ("ux", "uz")
@@ -36,9 +37,6 @@ VALIDATION_VARS = (
     "converged",
 )
 """Variables of ``validation.nc`` that the report cannot do without."""
-
-TRAJECTORY = "trajectory.nc"
-"""Optional result of ``softreach simulate`` (damped dynamics over the dimension ``time``)."""
 
 
 @dataclass
@@ -164,12 +162,12 @@ def _open_netcdf(path: Path) -> xr.Dataset:
 def _read_workspace(run_dir: Path) -> tuple[xr.Dataset, dict[str, object]]:
     """``workspace.nc`` checked for what the report needs, with each swept dimension beyond Fe
     and Fc reduced to its first value; returns the workspace and those values by name."""
-    ws_path = run_dir / "workspace.nc"
+    ws_path = run_dir / WORKSPACE
     if not ws_path.is_file():
         raise ReportError(
             "run_dir",
             str(run_dir),
-            "a run folder containing workspace.nc (run `softreach sweep` first)",
+            f"a run folder containing {WORKSPACE} (run `softreach sweep` first)",
         )
     workspace = _open_netcdf(ws_path)
     missing = [v for v in WORKSPACE_VARS if v not in workspace.variables]
@@ -178,7 +176,7 @@ def _read_workspace(run_dir: Path) -> tuple[xr.Dataset, dict[str, object]]:
         raise ReportError(
             f"{ws_path.name} variables",
             missing,
-            "workspace.nc must hold " + ", ".join(WORKSPACE_VARS) + " over dims Fe, Fc",
+            f"{WORKSPACE} must hold " + ", ".join(WORKSPACE_VARS) + " over dims Fe, Fc",
         )
     if "centerline" in workspace and not {"node", "xyz"} <= set(workspace["centerline"].dims):
         raise ReportError(
@@ -201,7 +199,7 @@ def _read_fit(fit_path: Path) -> dict[str, Any] | None:
     except (OSError, json.JSONDecodeError) as exc:
         raise ReportError(str(fit_path), "unreadable", f"a JSON file ({exc})") from exc
     if not isinstance(fit, dict) or not isinstance(fit.get("outputs"), dict):
-        raise ReportError(str(fit_path), "no 'outputs' object", "fit.json as in CONTRACTS.md")
+        raise ReportError(str(fit_path), "no 'outputs' object", f"{FIT} as in CONTRACTS.md")
     return fit
 
 
@@ -225,7 +223,7 @@ def _read_validation(val_path: Path) -> xr.Dataset | None:
         raise ReportError(
             f"{val_path.name} variables",
             lacking,
-            "validation.nc must hold " + ", ".join(VALIDATION_VARS),
+            f"{VALIDATION} must hold " + ", ".join(VALIDATION_VARS),
         )
     return validation
 
@@ -239,14 +237,14 @@ def _list_vtu(data: RunData) -> None:
     try:
         listed = json.loads(str(raw))
     except json.JSONDecodeError as exc:
-        raise ReportError("validation.nc vtu_files", str(raw)[:60], "a JSON list") from exc
+        raise ReportError(f"{VALIDATION} vtu_files", str(raw)[:60], "a JSON list") from exc
     listed = listed if isinstance(listed, list) else []
     per_point = len(listed) == data.validation.sizes.get("point", -1)
     for index, rel in enumerate(listed):
         path = inside_run(data.run_dir, rel)
         if path is None:
             warnings.warn(
-                f"validation.nc vtu_files entry {str(rel)!r} lies outside the run "
+                f"{VALIDATION} vtu_files entry {str(rel)!r} lies outside the run "
                 f"folder {data.run_dir}: not opened",
                 stacklevel=3,  # at the caller of load_run
             )
@@ -285,14 +283,14 @@ def load_run(run_dir: Path) -> RunData:
         run_dir=run_dir,
         workspace=workspace,
         sliced=sliced,
-        config=_decode_config(workspace.attrs.get("config"), "workspace.nc config"),
+        config=_decode_config(workspace.attrs.get("config"), f"{WORKSPACE} config"),
     )
-    data.fit = _read_fit(run_dir / "fit.json")
+    data.fit = _read_fit(run_dir / FIT)
     if data.fit is not None:
         data.surrogates = fit_surrogates(data.fit)
         data.study, data.study_ours = study_surrogates(data.fit)
     data.trajectory = _read_trajectory(run_dir / TRAJECTORY)
-    data.validation = _read_validation(run_dir / "validation.nc")
+    data.validation = _read_validation(run_dir / VALIDATION)
     if data.validation is not None:
         _list_vtu(data)
     return data

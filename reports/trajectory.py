@@ -15,6 +15,7 @@ import xarray as xr  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from reports.errors import ReportError  # noqa: E402
+from reports.files import TRAJECTORY  # noqa: E402
 
 MM = 1e3
 """Metres to millimetres, for axis labels only."""
@@ -54,7 +55,7 @@ def plot_tip_history(
         with xr.open_dataset(source) as opened:
             data = opened.load()
     except (OSError, ValueError) as error:
-        raise ReportError(str(source), "unreadable", f"a trajectory.nc file ({error})") from None
+        raise ReportError(str(source), "unreadable", f"a {TRAJECTORY} file ({error})") from None
     tips = [n for n in ("x", "y", "z") if n in data and data[n].dims == ("time",)]
     if not tips:
         raise ReportError(f"{source} variables", sorted(data.data_vars), "x, y or z over time")

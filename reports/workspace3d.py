@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from reports.compare import staged
 from reports.errors import ReportError
 from reports.figures import FORMATS, save
+from reports.files import REACH, REPORT_INDEX, WORKSPACE
 from reports.html import num as number
 from reports.offscreen import pyvista_offscreen
 from reports.render3d import MM, WINDOW, finish, new_plotter
@@ -159,11 +160,11 @@ def build_workspace3d_page(run_dir: Path, out: Path) -> Path:
     """Write ``out/index.html``: the three-chamber workspace of a run (``workspace.nc`` and
     ``reach3d.json``), its render, the volume against the tip load and its checks."""
     try:
-        reach = json.loads((run_dir / "reach3d.json").read_text())
-        workspace = xr.load_dataset(run_dir / "workspace.nc")
+        reach = json.loads((run_dir / REACH).read_text())
+        workspace = xr.load_dataset(run_dir / WORKSPACE)
     except (OSError, ValueError) as error:
         raise ReportError(
-            "run_dir", str(run_dir), f"readable reach3d.json and workspace.nc ({error})"
+            "run_dir", str(run_dir), f"readable {REACH} and {WORKSPACE} ({error})"
         ) from None
     return staged(out, lambda stage: _page(workspace, reach, stage))
 
@@ -223,5 +224,5 @@ def _page(workspace: xr.Dataset, reach: dict, stage: Path) -> Path:
         cases=int(workspace["ux"].size),
         stable=int(workspace["stable"].sum()),
     )
-    (stage / "index.html").write_text(page, encoding="utf-8")
-    return stage / "index.html"
+    (stage / REPORT_INDEX).write_text(page, encoding="utf-8")
+    return stage / REPORT_INDEX

@@ -51,6 +51,20 @@ def test_reports_is_forbidden_all_of_the_other_packages():
     assert set(contract["forbidden_modules"]) == {"rodsim", "femcheck", "pipelines"}
 
 
+def _names(module: object) -> dict[str, str]:
+    return {k: v for k, v in vars(module).items() if k.isupper() and isinstance(v, str)}
+
+
+def test_the_report_reads_each_file_under_the_name_the_pipelines_write():
+    # the two packages may not import each other: their names of the run folder's files agree
+    # by this test alone
+    import pipelines.files.names
+    import reports.files
+
+    read, written = _names(reports.files), _names(pipelines.files.names)
+    assert read and {k: written.get(k) for k in read} == read
+
+
 def test_a_stage_importing_the_command_line_breaks_the_layers(tmp_path):
     tree = _copy_tree(tmp_path)
     checks = tree / "pipelines" / "fit" / "checks.py"

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from reports.data import RunData, config_section, finite_or_none
+from reports.files import COEFFICIENTS
 from reports.grids import converged_grid, output_on_grid, surrogate_on_grid
 from reports.html import _finite as _number
 from reports.html import mm, term_label
@@ -48,7 +49,7 @@ def section(data: RunData) -> dict[str, Any] | None:
         "outputs": outputs,
         "cases": [{"name": k, "value": v} for k, v in cases.items()],
         "extra": flatten(extra) if extra else [],
-        "csv": (data.run_dir / "coefficients.csv").is_file(),
+        "csv": (data.run_dir / COEFFICIENTS).is_file(),
     }
 
 

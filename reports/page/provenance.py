@@ -12,11 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from reports.data import TRAJECTORY, RunData, finite_or_none
+from reports.data import RunData, finite_or_none
 from reports.environment import current_environment, file_dates
+from reports.files import COEFFICIENTS, FIT, TRAJECTORY, VALIDATION, WORKSPACE
 
-RESULT_FILES = ("workspace.nc", "validation.nc", "fit.json", "coefficients.csv", TRAJECTORY)
-"""Result files whose versions and modification times the appendix lists."""
+RESULT_FILES = (WORKSPACE, VALIDATION, FIT, COEFFICIENTS, TRAJECTORY)
+"""Result files whose modification times the appendix lists."""
 
 
 def flatten(value: Any, prefix: str = "") -> list[tuple[str, str]]:
@@ -83,11 +84,11 @@ def _attr_rows(attrs: dict[str, Any], word: str, source: str) -> list[dict[str, 
 
 def _versions(data: RunData) -> list[dict[str, Any]]:
     """Versions recorded by each stage."""
-    rows = _attr_rows(data.workspace.attrs, "version", "workspace.nc")
+    rows = _attr_rows(data.workspace.attrs, "version", WORKSPACE)
     if data.fit is not None:
-        rows += _attr_rows(data.fit, "version", "fit.json")
+        rows += _attr_rows(data.fit, "version", FIT)
     if data.validation is not None:
-        rows += _attr_rows(data.validation.attrs, "version", "validation.nc")
+        rows += _attr_rows(data.validation.attrs, "version", VALIDATION)
     if data.trajectory is not None:
         rows += _attr_rows(data.trajectory.attrs, "version", TRAJECTORY)
     return rows
@@ -150,7 +151,7 @@ def timings(data: RunData) -> list[dict[str, Any]]:
         if "time" in k.lower() and finite_or_none(v) is not None:
             rows.append(
                 {
-                    "source": "workspace.nc",
+                    "source": WORKSPACE,
                     "name": k,
                     "value": float(v),
                     "note": f"{n_cases} rod cases: {float(v) / n_cases * 1e3:.3g} ms of wall time "
@@ -160,17 +161,17 @@ def timings(data: RunData) -> list[dict[str, Any]]:
     if data.fit is not None:
         for k, v in data.fit.items():
             if "time" in k.lower() and finite_or_none(v) is not None:
-                rows.append({"source": "fit.json", "name": k, "value": float(v), "note": ""})
+                rows.append({"source": FIT, "name": k, "value": float(v), "note": ""})
     if data.validation is not None:
         val = data.validation
         for k, v in val.attrs.items():
             if "time" in k.lower() and finite_or_none(v) is not None:
-                rows.append({"source": "validation.nc", "name": k, "value": float(v), "note": ""})
+                rows.append({"source": VALIDATION, "name": k, "value": float(v), "note": ""})
         if "wall_time" in val:
             wall = val["wall_time"].values.astype(float)
             rows.append(
                 {
-                    "source": "validation.nc",
+                    "source": VALIDATION,
                     "name": "sum of wall_time",
                     "value": float(np.nansum(wall)),
                     "note": f"FEM points: {wall.size}, slowest {np.nanmax(wall):.3g} s",
