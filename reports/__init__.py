@@ -1,7 +1,8 @@
 """Reports: turn the result files of a run folder into figures and offline HTML pages.
 
-The package never runs a solver. Of ``pipelines`` it uses only ``pipelines.fit.surrogate`` (the
-polynomial of ``fit.json``, through :mod:`reports.surrogates`); it imports no solver.
+The package reads result files only: it imports nothing of ``pipelines``, ``rodsim`` or
+``femcheck``, runs no solver and evaluates no polynomial (the fit stage writes fit.json's
+polynomials evaluated where the report draws them, ``surrogates.nc``).
 
 Public API
 ----------
@@ -13,13 +14,15 @@ ReportError : a run folder the report cannot use
 
 Layout
 ------
-Reading: :mod:`~reports.data` (the run folder's files), :mod:`~reports.surrogates` (fit.json's
-polynomials), :mod:`~reports.grids` (the workspace on its (Fe, Fc) grid). Drawing:
-:mod:`reports.figures` (matplotlib, one module per kind of figure), :mod:`~reports.render3d`
-(PyVista, with :mod:`~reports.fem_meshes` and :mod:`~reports.offscreen`). The page:
-:mod:`reports.page` (one module per section), :mod:`~reports.calibration` (the calibration's
-section), :mod:`~reports.html` (templates and number filters), :mod:`~reports.environment`
-(versions, commit, machine), :mod:`~reports.build` (the page put together and in place).
+Reading: :mod:`~reports.files` (the run folder's file names), :mod:`~reports.data` (its files),
+:mod:`~reports.fit_checks` (fit.json's polynomials checked), :mod:`~reports.surrogates` (the
+polynomials evaluated, surrogates.nc), :mod:`~reports.grids` (the workspace on its (Fe, Fc)
+grid). Drawing: :mod:`reports.figures` (matplotlib, one module per kind of figure),
+:mod:`~reports.render3d` (PyVista, with :mod:`~reports.fem_meshes` and
+:mod:`~reports.offscreen`). The page: :mod:`reports.page` (one module per section),
+:mod:`~reports.calibration` (the calibration's section), :mod:`~reports.html` (templates and
+number filters), :mod:`~reports.environment` (versions, commit, machine), :mod:`~reports.build`
+(the page put together and in place).
 Other pages: :mod:`~reports.compare`, :mod:`~reports.workspace3d`, :mod:`~reports.trajectory`.
 """
 

@@ -1,11 +1,12 @@
 """Build ``DIR/report/index.html`` and its figures from the result files of a run folder.
 
-The report never runs a solver: every number on the page is read from, or computed from, the
-files in the run folder (``workspace.nc``, ``fit.json``, ``validation.nc``, ``fem/*.vtu``,
-``trajectory.nc``). The page opens with the findings; the configuration, solver settings,
-timings and versions are in its appendix. Every figure is written as PNG (for the page), SVG
-and PDF (for papers); the FEM meshes are copied with their points in the reference
-configuration so that ParaView's Warp By Vector deforms them once.
+The report never runs a solver nor evaluates a polynomial: every number on the page is read
+from, or computed from, the files in the run folder (``workspace.nc``, ``fit.json``,
+``surrogates.nc``, ``validation.nc``, ``fem/*.vtu``, ``trajectory.nc``). The page opens with
+the findings; the configuration, solver settings, timings and versions are in its appendix.
+Every figure is written as PNG (for the page), SVG and PDF (for papers); the FEM meshes are
+copied with their points in the reference configuration so that ParaView's Warp By Vector
+deforms them once.
 
 Here the page is put together from its sections (:mod:`reports.page`) and put in place at
 once: it is built in a new folder that then replaces ``report/``.
@@ -23,7 +24,7 @@ from typing import Any
 
 from reports import calibration, figures
 from reports.data import RunData, load_run
-from reports.files import COEFFICIENTS, REPORT_DIR, REPORT_INDEX
+from reports.files import COEFFICIENTS, REPORT_DIR, REPORT_INDEX, SURROGATES
 from reports.html import render_page
 from reports.page import (
     assumptions,
@@ -111,6 +112,7 @@ def page_context(
         "vtu_rows": vtu[0],
         "vtu_errors": vtu[1],
         "has_config_json": bool(data.config),
+        "surrogates_missing": SURROGATES if data.surrogates_missing else None,
         "dpi": figures.DPI,
     }
 

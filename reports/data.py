@@ -1,9 +1,10 @@
 """Read the result files of a run folder into one object, :class:`RunData`.
 
-Nothing here solves anything: it only reads ``workspace.nc``, ``fit.json``, ``validation.nc``
-and ``trajectory.nc`` (schemas in ``docs/CONTRACTS.md``) and checks that they are usable. The
-polynomials of ``fit.json`` are rebuilt by :mod:`reports.surrogates`; the workspace's values
-on its (Fe, Fc) grid are read by :mod:`reports.grids`.
+Nothing here solves or evaluates anything: it only reads ``workspace.nc``, ``fit.json``,
+``surrogates.nc``, ``validation.nc`` and ``trajectory.nc`` (schemas in ``docs/CONTRACTS.md``)
+and checks that they are usable (fit.json's polynomials by :mod:`reports.fit_checks`, the
+polynomials evaluated by :mod:`reports.surrogates`); the workspace's values on its (Fe, Fc)
+grid are read by :mod:`reports.grids`.
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ from typing import Any
 import xarray as xr
 
 from reports.errors import ReportError
-from reports.files import FIT, TRAJECTORY, VALIDATION, WORKSPACE
-from reports.surrogates import PolynomialSurrogate, fit_surrogates, study_surrogates
+from reports.files import FIT, SURROGATES, TRAJECTORY, VALIDATION, WORKSPACE
+from reports.fit_checks import check_fit
+from reports.surrogates import check_surrogates
 
 WORKSPACE_VARS = ("ux", "uz")
 """Variables of ``workspace.nc`` that the report cannot do without (a user's measured data may
@@ -68,14 +70,10 @@ class RunData:
         path, a symbolic link out): never opened, see :func:`inside_run`.
     sliced : dict
         Swept dimensions beyond Fe and Fc, each reduced to its first value (name to value).
-    surrogates : dict of str to PolynomialSurrogate
-        The polynomial of each output of ``fit.json`` (empty without a fit).
-    study : dict of str to PolynomialSurrogate
-        The study's Tables 1-2 polynomials (``"x"``, ``"z"``) from the ``study`` block of
-        ``fit.json`` (empty when the block is absent).
-    study_ours : dict of str to PolynomialSurrogate
-        Our own order-3 polynomials of the same block (``"x"``, ``"z"``; an entry is absent
-        when the block has none).
+    surrogates : xarray.Dataset or None
+        Contents of ``surrogates.nc`` (the polynomials of ``fit.json`` evaluated by the fit
+        stage, checked against fit.json and the workspace's grid), or None without a fit or
+        without the file.
     trajectory : xarray.Dataset or None
         Contents of ``trajectory.nc`` (dynamics over ``time``), or None when absent.
     """
@@ -90,16 +88,25 @@ class RunData:
     missing_vtu: list[str] = field(default_factory=list)
     refused_vtu: list[str] = field(default_factory=list)
     sliced: dict[str, object] = field(default_factory=dict)
-    surrogates: dict[str, PolynomialSurrogate] = field(default_factory=dict)
-    study: dict[str, PolynomialSurrogate] = field(default_factory=dict)
-    study_ours: dict[str, PolynomialSurrogate] = field(default_factory=dict)
+    surrogates: xr.Dataset | None = None
     trajectory: xr.Dataset | None = None
 
     @property
     def study_block(self) -> dict[str, Any] | None:
         """The ``study`` block of ``fit.json`` (schema in CONTRACTS.md), or None."""
         block = self.fit.get("study") if self.fit is not None else None
-        return block if isinstance(block, dict) and self.study else None
+        return block if isinstance(block, dict) else None
+
+    @property
+    def surrogates_missing(self) -> bool:
+        """A fit without ``surrogates.nc`` (an older softreach's, or a fit.json written by
+        hand): what needs the polynomials evaluated is left out."""
+        return self.fit is not None and self.surrogates is None
+
+    @property
+    def study_evaluated(self) -> bool:
+        """The study's Tables 1-2 (and our cubic) are in ``surrogates.nc``, evaluated."""
+        return self.study_block is not None and self.surrogates is not None
 
 
 def inside_run(run_dir: Path, entry: object) -> Path | None:
@@ -191,7 +198,8 @@ def _read_workspace(run_dir: Path) -> tuple[xr.Dataset, dict[str, object]]:
 
 
 def _read_fit(fit_path: Path) -> dict[str, Any] | None:
-    """``fit.json`` with its ``outputs`` object, None when the file is absent."""
+    """``fit.json`` with its ``outputs`` object and its polynomials checked, None when the file
+    is absent."""
     if not fit_path.is_file():
         return None
     try:
@@ -200,7 +208,19 @@ def _read_fit(fit_path: Path) -> dict[str, Any] | None:
         raise ReportError(str(fit_path), "unreadable", f"a JSON file ({exc})") from exc
     if not isinstance(fit, dict) or not isinstance(fit.get("outputs"), dict):
         raise ReportError(str(fit_path), "no 'outputs' object", f"{FIT} as in CONTRACTS.md")
+    check_fit(fit)
     return fit
+
+
+def _read_surrogates(
+    path: Path, fit: dict[str, Any], workspace: xr.Dataset
+) -> xr.Dataset | None:
+    """``surrogates.nc`` checked against ``fit`` and ``workspace``, None when it is absent."""
+    if not path.is_file():
+        return None
+    surfaces = _open_netcdf(path)
+    check_surrogates(surfaces, fit, workspace)
+    return surfaces
 
 
 def _read_trajectory(trajectory_path: Path) -> xr.Dataset | None:
@@ -263,8 +283,8 @@ def load_run(run_dir: Path) -> RunData:
     Parameters
     ----------
     run_dir : Path
-        A run folder holding ``workspace.nc`` and optionally ``fit.json``, ``validation.nc``
-        and ``trajectory.nc``.
+        A run folder holding ``workspace.nc`` and optionally ``fit.json`` (with
+        ``surrogates.nc``), ``validation.nc`` and ``trajectory.nc``.
 
     Returns
     -------
@@ -274,8 +294,10 @@ def load_run(run_dir: Path) -> RunData:
     Raises
     ------
     ReportError
-        If ``workspace.nc`` is missing, unreadable or lacks a variable the report needs, or if
-        ``fit.json``, ``validation.nc`` or ``trajectory.nc`` exist but cannot be read.
+        If ``workspace.nc`` is missing, unreadable or lacks a variable the report needs, if
+        ``fit.json``, ``surrogates.nc``, ``validation.nc`` or ``trajectory.nc`` exist but
+        cannot be read, or if fit.json's polynomials are malformed or surrogates.nc does not
+        hold them on the workspace's grid.
     """
     run_dir = Path(run_dir)
     workspace, sliced = _read_workspace(run_dir)
@@ -287,8 +309,7 @@ def load_run(run_dir: Path) -> RunData:
     )
     data.fit = _read_fit(run_dir / FIT)
     if data.fit is not None:
-        data.surrogates = fit_surrogates(data.fit)
-        data.study, data.study_ours = study_surrogates(data.fit)
+        data.surrogates = _read_surrogates(run_dir / SURROGATES, data.fit, workspace)
     data.trajectory = _read_trajectory(run_dir / TRAJECTORY)
     data.validation = _read_validation(run_dir / VALIDATION)
     if data.validation is not None:

@@ -1,8 +1,9 @@
 """The workspace on its (Fe, Fc) grid: outputs, convergence, tips, stability, study differences.
 
 Every array here is read from ``workspace.nc`` as loaded in :class:`reports.data.RunData`
-(or evaluated from ``fit.json``'s polynomials on the same grid), shaped (nFe, nFc). A flag
-variable's codes are named by its own CF attributes (``flag_values``, ``flag_meanings``).
+(or from ``surrogates.nc``: fit.json's polynomials as the fit stage evaluated them on the same
+grid), shaped (nFe, nFc). A flag variable's codes are named by its own CF attributes
+(``flag_values``, ``flag_meanings``).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from reports import surrogates
 from reports.data import RunData
 
 
@@ -34,22 +36,24 @@ def grid_values(data: RunData) -> dict[str, np.ndarray]:
 
 
 def surrogate_on_grid(data: RunData, name: str) -> np.ndarray:
-    """Evaluate the surrogate of output ``name`` on the workspace grid (Fe, Fc).
+    """The surrogate of output ``name`` on the workspace grid (Fe, Fc), as ``surrogates.nc``
+    holds it.
 
     Parameters
     ----------
     data : RunData
-        The loaded run; ``name`` must be one of ``data.surrogates``.
+        The loaded run; ``data.surrogates`` must not be None.
     name : str
-        An output of ``fit.json`` (e.g. ``"ux"``).
+        A variable of ``surrogates.nc`` on (Fe, Fc): an output of ``fit.json`` (e.g.
+        ``"ux"``), or ``study_x``, ``ours_x``, ...
 
     Returns
     -------
     numpy.ndarray
         Array of shape (nFe, nFc) in the output's units.
     """
-    grid = grid_values(data)
-    return data.surrogates[name](grid["Fe"], grid["Fc"])
+    assert data.surrogates is not None
+    return surrogates.on_grid(data.surrogates, name)
 
 
 def output_on_grid(data: RunData, name: str) -> np.ndarray:
@@ -307,7 +311,7 @@ def study_difference(data: RunData, name: str) -> np.ndarray:
     Parameters
     ----------
     data : RunData
-        The loaded run; ``data.study`` must hold ``name``.
+        The loaded run; ``data.study_evaluated`` must be True.
     name : str
         ``"x"`` or ``"z"``.
 
@@ -316,7 +320,6 @@ def study_difference(data: RunData, name: str) -> np.ndarray:
     numpy.ndarray
         Shape (nFe, nFc) [m].
     """
-    grid = grid_values(data)
     values, _ = study_target(data, name)
-    diff = data.study[name](grid["Fe"], grid["Fc"]) - values
+    diff = surrogate_on_grid(data, f"study_{name}") - values
     return np.where(converged_grid(data), diff, np.nan)

@@ -1,188 +1,134 @@
-"""The polynomials of ``fit.json``, checked and rebuilt: the fit's own and the study's.
+"""The fit's polynomials as the fit stage evaluated them, ``surrogates.nc``: checked against
+``fit.json`` and the workspace, and read where the report draws them.
 
-The one module of reports that uses ``pipelines``: the polynomials are evaluated by
-:class:`pipelines.fit.surrogate.PolynomialSurrogate` (the project's one evaluator), rebuilt with
-:func:`pipelines.fit.surrogate.surrogate_from_fit`; everything else of reports reaches them
-through here.
+The report evaluates no polynomial: ``softreach fit`` writes every fitted output (and, with the
+study's block in ``fit.json``, the study's Tables 1-2 and our own cubic of the same cases) on
+the workspace's grid, on a fine grid, on the study's lines of constant Fe and at Fe = Fc = 0
+(schema in docs/CONTRACTS.md, section "surrogates.nc"). Every value here is read from that
+file, in metres.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-from pipelines.fit.surrogate import (
-    PolynomialSurrogate,
-    n_terms,
-    surrogate_from_fit,
-    term_names,
-)
+import numpy as np
+import xarray as xr
+
 from reports.errors import ReportError
+from reports.files import FIT, SURROGATES
+from reports.fit_checks import STUDY_OUTPUTS
 
-STUDY_OUTPUTS = {"x": 1, "z": 2}
-"""The study's polynomials in the ``study`` block of ``fit.json``, with their table number."""
-
-def _finite(value: object) -> bool:
-    return not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
-
-
-def fit_surrogates(fit: dict[str, Any]) -> dict[str, PolynomialSurrogate]:
-    """Check the polynomials of a ``fit.json`` dict and rebuild them.
-
-    Parameters
-    ----------
-    fit : dict
-        ``fit.json`` content with an ``outputs`` object.
-
-    Returns
-    -------
-    dict of str to PolynomialSurrogate
-        One per output; each evaluates in the output's units at ``Fe, Fc`` in newtons.
-
-    Raises
-    ------
-    ReportError
-        If the scaling is not finite centres with positive half ranges [N], or an output's
-        ``terms`` are not ``term_names(order)`` or its ``coefficients`` not one finite number
-        per term.
-
-    Examples
-    --------
-    >>> fit = {"scaling": {"Fe": {"center": 3.0, "half_range": 3.0},
-    ...                    "Fc": {"center": 5.0, "half_range": 5.0}},
-    ...        "outputs": {"ux": {"order": 1, "terms": ["1", "Fe", "Fc"],
-    ...                           "coefficients": [1e-3, 0.0, 2e-3]}}}
-    >>> round(float(fit_surrogates(fit)["ux"](0.0, 2.0)), 12)   # 1e-3 m + 2e-3 m/N * 2 N
-    0.005
-    >>> fit["outputs"]["ux"]["terms"] = ["1", "Fe", "P"]
-    >>> fit_surrogates(fit)  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    reports.errors.ReportError: fit.json outputs.ux.terms = ['1', 'Fe', 'P']: the terms of ...
-    """
-    scaling = fit.get("scaling")
-    for name in ("Fe", "Fc"):
-        entry = scaling.get(name) if isinstance(scaling, dict) else None
-        ok = (
-            isinstance(entry, dict)
-            and _finite(entry.get("center"))
-            and _finite(entry.get("half_range"))
-            and entry["half_range"] > 0
-        )
-        if not ok:
-            raise ReportError(
-                f"fit.json scaling.{name}", entry, "finite center and positive half_range in N"
-            )
-    surrogates = {}
-    for name, out in fit["outputs"].items():
-        key = f"fit.json outputs.{name}"
-        order = out.get("order") if isinstance(out, dict) else None
-        if isinstance(order, bool) or not isinstance(order, int) or order < 0:
-            raise ReportError(f"{key}.order", order, "a non-negative integer")
-        if out.get("terms") != term_names(order):
-            raise ReportError(
-                f"{key}.terms",
-                out.get("terms"),
-                f"the terms of order {order} in Eq. (14) order: {term_names(order)}",
-            )
-        coefs = out.get("coefficients")
-        if not (
-            isinstance(coefs, list)
-            and len(coefs) == n_terms(order)
-            and all(_finite(c) for c in coefs)
-        ):
-            raise ReportError(
-                f"{key}.coefficients", coefs, f"{n_terms(order)} finite numbers (one per term)"
-            )
-        surrogates[name] = surrogate_from_fit(fit, name)
-    return surrogates
+REFIT = "rerun `softreach fit WORKSPACE --out DIR` to write it again"
+"""What a user does about a ``surrogates.nc`` that does not match the run's other files."""
 
 
-def _interval_scaling(block: dict[str, Any]) -> dict[str, Any]:
-    """The ``scaling`` entry of a fit.json dict equivalent to the block's ``interval``."""
-    interval = block.get("interval")
-    scaling: dict[str, Any] = {}
-    for name in ("Fe", "Fc"):
-        bounds = interval.get(name) if isinstance(interval, dict) else None
-        ok = (
-            isinstance(bounds, list)
-            and len(bounds) == 2
-            and all(_finite(b) for b in bounds)
-            and bounds[1] > bounds[0]
-        )
-        if not ok:
-            raise ReportError(f"fit.json study.interval.{name}", bounds, "[low, high] in N")
-        scaling[name] = {
-            "center": 0.5 * (bounds[0] + bounds[1]),
-            "half_range": 0.5 * (bounds[1] - bounds[0]),
-        }
-    return scaling
-
-
-def study_surrogates(
-    fit: dict[str, Any],
-) -> tuple[dict[str, PolynomialSurrogate], dict[str, PolynomialSurrogate]]:
-    """Rebuild the polynomials of the ``study`` block of a ``fit.json`` dict.
+def expected_variables(fit: dict[str, Any]) -> dict[str, tuple[str, ...]]:
+    """The variables ``surrogates.nc`` holds for a checked ``fit.json`` dict, with their dims.
 
     Parameters
     ----------
     fit : dict
-        ``fit.json`` content; without a ``study`` block nothing is rebuilt.
+        ``fit.json`` content (:func:`reports.fit_checks.check_fit`).
 
     Returns
     -------
-    study, ours : dict of str to PolynomialSurrogate
-        The study's Tables 1-2 (``"x"``, ``"z"``) and our own cubic of the same cases (an
-        output is left out of ``ours`` when the block has none); both evaluate in metres at
-        ``Fe, Fc`` in newtons.
-
-    Raises
-    ------
-    ReportError
-        If the block's ``interval`` is not two increasing finite bounds per force, or an
-        output's coefficients are not 10 finite numbers (a cubic in Eq. (14) order).
+    dict of str to tuple of str
+        Name to dimensions: each output on the inputs and on the fine grid; with the study's
+        block, the study's polynomials on the grid, the fine grid and its lines and at the
+        origin, and our cubic (where the block has one) on the grid and at the origin.
 
     Examples
     --------
-    >>> table_1 = [0.00053, -0.001239, 0.00431, 0.0005059, -0.0008825,
-    ...            -1.349e-5, -5.366e-5, 6.66e-5, 4.519e-6, -5.082e-7]
-    >>> block = {"interval": {"Fe": [0.0, 6.0], "Fc": [0.0, 10.0]},
-    ...          "outputs": {"x": {"coefficients": table_1, "ours": None},
-    ...                      "z": {"coefficients": [0.0] * 10, "ours": None}}}
-    >>> study, ours = study_surrogates({"study": block})
-    >>> round(float(study["x"](0.0, 1.0)), 10), sorted(ours)   # c0 + c2 + c5 + c9 [m]
-    (0.0048260018, [])
+    >>> expected_variables({"inputs": ["Fe", "Fc"], "outputs": {"ux": {}}})
+    {'ux': ('Fe', 'Fc'), 'ux_fine': ('Fe_fine', 'Fc_fine')}
     """
+    first, second = fit.get("inputs", ["Fe", "Fc"])
+    expected: dict[str, tuple[str, ...]] = {}
+    for name in fit["outputs"]:
+        expected[name] = (first, second)
+        expected[f"{name}_fine"] = (f"{first}_fine", f"{second}_fine")
     block = fit.get("study")
-    if block is None:
-        return {}, {}
-    if not isinstance(block, dict) or not isinstance(block.get("outputs"), dict):
-        raise ReportError("fit.json study", str(block)[:60], "the study block of CONTRACTS.md")
-    scaling = _interval_scaling(block)
-    study: dict[str, PolynomialSurrogate] = {}
-    ours: dict[str, PolynomialSurrogate] = {}
-    for name in STUDY_OUTPUTS:
-        out = block["outputs"].get(name)
-        if not isinstance(out, dict):
-            raise ReportError(f"fit.json study.outputs.{name}", out, "an object (CONTRACTS.md)")
-        own = out.get("ours")
-        for target, key, coefs in (
-            (study, f"study.outputs.{name}.coefficients", out.get("coefficients")),
-            (
-                ours,
-                f"study.outputs.{name}.ours.coefficients",
-                own.get("coefficients") if isinstance(own, dict) else None,
-            ),
-        ):
-            if coefs is None and target is ours:
-                continue
-            if not (
-                isinstance(coefs, list)
-                and len(coefs) == n_terms(3)
-                and all(_finite(c) for c in coefs)
-            ):
-                raise ReportError(f"fit.json {key}", coefs, "10 finite numbers (a cubic)")
-            fake = {"scaling": scaling, "outputs": {name: {"order": 3, "coefficients": coefs}}}
-            target[name] = surrogate_from_fit(fake, name)
-    return study, ours
+    for name in STUDY_OUTPUTS if block is not None else ():
+        expected[f"study_{name}"] = ("Fe", "Fc")
+        expected[f"study_{name}_fine"] = ("Fe_fine", "Fc_fine")
+        expected[f"study_{name}_lines"] = ("Fe", "Fc_line")
+        expected[f"study_{name}_origin"] = ()
+        if block["outputs"][name].get("ours") is not None:
+            expected[f"ours_{name}"] = ("Fe", "Fc")
+            expected[f"ours_{name}_origin"] = ()
+    return expected
 
+
+def check_surrogates(surfaces: xr.Dataset, fit: dict[str, Any], workspace: xr.Dataset) -> None:
+    """Check that ``surrogates.nc`` holds what ``fit.json`` lists, on the workspace's grid.
+
+    Parameters
+    ----------
+    surfaces : xarray.Dataset
+        ``surrogates.nc``'s content.
+    fit : dict
+        The run's checked ``fit.json`` content.
+    workspace : xarray.Dataset
+        The run's workspace (its ``Fe`` and ``Fc`` give the grid).
+
+    Raises
+    ------
+    ReportError
+        If a variable of :func:`expected_variables` is missing or not on its dimensions, or the
+        file's Fe or Fc values are not the workspace's (a file of another sweep).
+    """
+    expected = expected_variables(fit)
+    missing = sorted(n for n in expected if n not in surfaces.data_vars)
+    if missing:
+        raise ReportError(
+            f"{SURROGATES} variables", missing, f"every output {FIT} lists ({REFIT})"
+        )
+    misplaced = sorted(n for n, dims in expected.items() if set(surfaces[n].dims) != set(dims))
+    if misplaced:
+        raise ReportError(
+            f"{SURROGATES} dims",
+            {n: surfaces[n].dims for n in misplaced},
+            "those of docs/CONTRACTS.md, section surrogates.nc",
+        )
+    for dim in ("Fe", "Fc"):
+        stored = surfaces[dim].values.astype(float) if dim in surfaces.coords else None
+        if stored is None or not np.array_equal(stored, workspace[dim].values.astype(float)):
+            raise ReportError(f"{SURROGATES} {dim}", stored, f"the workspace's {dim} ({REFIT})")
+
+
+def on_grid(surfaces: xr.Dataset, name: str) -> np.ndarray:
+    """Variable ``name`` of ``surrogates.nc`` on the workspace's grid, shape (nFe, nFc) [m].
+
+    Examples
+    --------
+    >>> ds = xr.Dataset({"ux": (("Fc", "Fe"), [[1.0, 2.0]])}, coords={"Fe": [0, 1], "Fc": [0]})
+    >>> on_grid(ds, "ux").tolist()
+    [[1.0], [2.0]]
+    """
+    return surfaces[name].transpose("Fe", "Fc").values
+
+
+def on_fine_grid(surfaces: xr.Dataset, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Variable ``name_fine`` of ``surrogates.nc`` with its grid.
+
+    Returns
+    -------
+    fe, fc, values : numpy.ndarray
+        The fine grid's Fe and Fc [N] and the values [m], each of shape (nFe_fine, nFc_fine).
+    """
+    fine_fe, fine_fc = np.meshgrid(
+        surfaces["Fe_fine"].values, surfaces["Fc_fine"].values, indexing="ij"
+    )
+    return fine_fe, fine_fc, surfaces[f"{name}_fine"].transpose("Fe_fine", "Fc_fine").values
+
+
+def on_lines(surfaces: xr.Dataset, name: str, fe_index: np.ndarray) -> np.ndarray:
+    """The study's polynomial ``name`` on the lines of constant Fe at the grid's ``fe_index``,
+    fine in Fc (``Fc_line``): shape (len(fe_index), nFc_line) [m]."""
+    return surfaces[f"study_{name}_lines"].transpose("Fe", "Fc_line").values[fe_index]
+
+
+def at_origin(surfaces: xr.Dataset, name: str) -> float:
+    """Scalar ``name_origin`` of ``surrogates.nc``: a polynomial at Fe = Fc = 0 [m]."""
+    return float(surfaces[f"{name}_origin"].values)

@@ -49,6 +49,7 @@ def test_reports_is_forbidden_all_of_the_other_packages():
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
     (contract,) = [c for c in config["contracts"] if c.get("source_modules") == ["reports"]]
     assert set(contract["forbidden_modules"]) == {"rodsim", "femcheck", "pipelines"}
+    assert "ignore_imports" not in contract, "reports reads files: no import of them allowed"
 
 
 def _names(module: object) -> dict[str, str]:

@@ -16,6 +16,7 @@ from reports.data import RunData
 from reports.figures.axes import load_axes, signed_map
 from reports.figures.style import COLOUR_MAPS, FAILED, FONT, HALO, MM, PALETTE, new_figure
 from reports.grids import converged_grid, output_on_grid, study_difference, surrogate_on_grid
+from reports.surrogates import on_fine_grid
 
 LABELS = {"ux": "$u_x$", "uy": "$u_y$", "uz": "$u_z$", "x": "$x$", "z": "$u_z$"}
 """Axis symbols of the fitted outputs and of the study's polynomials."""
@@ -30,27 +31,25 @@ def surfaces(data: RunData) -> Figure:
     """Fitted polynomial surfaces with the rod data as points (the study's Fig. 5).
 
     With the study's polynomials in the run, each panel also shows the study's Table 1 (over
-    ``x``) or Table 2 (over ``uz``) polynomial as a black wireframe.
+    ``x``) or Table 2 (over ``uz``) polynomial as a black wireframe. The surfaces are those of
+    ``surrogates.nc`` on its fine grid.
 
     Parameters
     ----------
     data : RunData
-        The loaded run; ``data.fit`` must not be None.
+        The loaded run; ``data.fit`` and ``data.surrogates`` must not be None.
 
     Returns
     -------
     matplotlib.figure.Figure
         The figure; :func:`reports.figures.save` writes it.
     """
-    assert data.fit is not None
+    assert data.fit is not None and data.surrogates is not None
     names = list(data.fit["outputs"])
-    study_of = {"ux": "x", "uz": "z"}
+    study_of = {"ux": "x", "uz": "z"} if data.study_evaluated else {}
     ws = data.workspace
     fe = ws["Fe"].values.astype(float)
     fc = ws["Fc"].values.astype(float)
-    fine_fe, fine_fc = np.meshgrid(
-        np.linspace(fe.min(), fe.max(), 30), np.linspace(fc.min(), fc.max(), 30), indexing="ij"
-    )
     grid_fe, grid_fc = np.meshgrid(fe, fc, indexing="ij")
     ok = converged_grid(data)
     with matplotlib.rc_context(FONT):
@@ -58,7 +57,8 @@ def surfaces(data: RunData) -> Figure:
         for n, name in enumerate(names):
             ax = fig.add_subplot(1, len(names), n + 1, projection="3d")
             out = data.fit["outputs"][name]
-            surf = data.surrogates[name](fine_fe, fine_fc) * MM
+            fine_fe, fine_fc, surf = on_fine_grid(data.surrogates, name)
+            surf = surf * MM
             ax.plot_surface(fine_fe, fine_fc, surf, cmap=COLOUR_MAPS["fc"], alpha=0.55, lw=0)
             values = output_on_grid(data, name) * MM
             ax.scatter(
@@ -71,13 +71,13 @@ def surfaces(data: RunData) -> Figure:
                 label="rod data",
             )
             study = study_of.get(name)
-            if study in data.study:
+            if study is not None:
                 offset = 0.0
                 if name == "ux" and "x" in ws:  # Table 1 is of x; ux = x - x_rest
                     offset = float(
                         np.nanmedian(output_on_grid(data, "ux") - output_on_grid(data, "x"))
                     )
-                wire = (data.study[study](fine_fe, fine_fc) + offset) * MM
+                wire = (on_fine_grid(data.surrogates, f"study_{study}")[2] + offset) * MM
                 ax.plot_wireframe(
                     fine_fe,
                     fine_fc,
@@ -199,8 +199,8 @@ def error_maps(data: RunData) -> Figure:
     Parameters
     ----------
     data : RunData
-        The loaded run; ``data.fit`` must not be None, and its error checks give the regions
-        drawn.
+        The loaded run; ``data.fit`` and ``data.surrogates`` must not be None, and the fit's
+        error checks give the regions drawn.
 
     Returns
     -------
@@ -275,7 +275,7 @@ def study_differences(data: RunData) -> Figure:
     Parameters
     ----------
     data : RunData
-        The loaded run; ``data.study`` must hold ``"x"`` and ``"z"``.
+        The loaded run; ``data.study_evaluated`` must be True.
 
     Returns
     -------

@@ -16,6 +16,7 @@ from reports.data import RunData
 from reports.figures.axes import x_z_axes, x_z_height
 from reports.figures.style import FAILED, FONT, HALO, MM, colour_map, new_figure
 from reports.grids import centerlines_at, converged_grid, output_on_grid, tip_xz
+from reports.surrogates import on_lines
 
 
 def pick_fe_index(data: RunData) -> int:
@@ -106,8 +107,8 @@ def workspace_lines(data: RunData) -> Figure:
 
     Solid coloured lines join the tips at one tip load Fe (Fc increasing to the right, as in
     the study); thin grey lines join the tips at one chamber force Fc, labelled in N. With the
-    study's polynomials in the run (``fit.json`` ``study``), the study's own lines of constant
-    Fe are drawn dashed over ours.
+    study's polynomials in the run (``fit.json`` ``study``, evaluated in ``surrogates.nc``),
+    the study's own lines of constant Fe are drawn dashed over ours.
 
     Parameters
     ----------
@@ -184,28 +185,25 @@ def workspace_lines(data: RunData) -> Figure:
 
 
 def _study_tips(data: RunData, positions: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """The study's polynomial tips [mm] on about four lines of constant Fe (fine in Fc), with
-    those tip loads [N]; None without the study's polynomials.
+    """The study's polynomial tips [mm] on about four lines of constant Fe within its interval
+    (``surrogates.nc``'s lines, fine in Fc), with those tip loads [N]; None without the
+    study's polynomials evaluated.
 
     Table 1 gives the tip x, Table 2 the vertical displacement; it is drawn at the rest
     height of our tip (``z - uz``) when the plot shows positions.
     """
-    if not data.study:
+    if not data.study_evaluated:
         return None
-    ws = data.workspace
-    fe = ws["Fe"].values.astype(float)
-    fc = ws["Fc"].values.astype(float)
-    interval = (data.study_block or {}).get("interval") or {}
-    fe_lo, fe_hi = interval.get("Fe", (fe.min(), fe.max()))
-    fc_lo, fc_hi = interval.get("Fc", (fc.min(), fc.max()))
-    fe_in = fe[(fe >= fe_lo - 1e-9) & (fe <= fe_hi + 1e-9)]
-    if fe_in.size == 0:
+    assert data.surrogates is not None and data.study_block is not None
+    fe = data.workspace["Fe"].values.astype(float)
+    fe_lo, fe_hi = data.study_block["interval"]["Fe"]
+    inside = np.flatnonzero((fe >= fe_lo - 1e-9) & (fe <= fe_hi + 1e-9))
+    if inside.size == 0:
         return None
-    fe_in = fe_in[sorted(_fc_labels(fe_in, count=4))]
-    fine = np.linspace(max(fc_lo, fc.min()), min(fc_hi, fc.max()), 60)
-    grid_fe, grid_fc = np.meshgrid(fe_in, fine, indexing="ij")
-    sx = data.study["x"](grid_fe, grid_fc)
-    sz = data.study["z"](grid_fe, grid_fc)
+    lines = inside[sorted(_fc_labels(fe[inside], count=4))]
+    fe_in = fe[lines]
+    sx = on_lines(data.surrogates, "x", lines)
+    sz = on_lines(data.surrogates, "z", lines)
     if positions:
         rest = float(np.nanmedian(output_on_grid(data, "z") - output_on_grid(data, "uz")))
         sz = sz + rest

@@ -204,11 +204,11 @@ def _workspace(data: RunData, fe_index: int) -> list[Plot]:
             "Tip workspace (study Fig. 4B)",
             f"Tip {what}. Coloured lines: constant tip load Fe, Fc increasing to the right "
             "(as in the study); grey lines: constant chamber force Fc, labelled in N at the "
-            "largest Fe." + (study if data.study else "") + " Crosses: not converged.",
+            "largest Fe." + (study if data.study_evaluated else "") + " Crosses: not converged.",
             partial(figures.workspace_lines, data),
         )
     )
-    if data.study:
+    if data.study_evaluated:
         plots.append(
             Plot(
                 "study_difference",
@@ -241,34 +241,36 @@ def _stability(data: RunData) -> list[Plot]:
 
 
 def _fit(data: RunData) -> list[Plot]:
-    """The study's Fig. 5, the CV curves and the error maps, when the run has a fit."""
+    """The study's Fig. 5, the CV curves and the error maps, when the run has a fit (the
+    surfaces and the maps only with the polynomials evaluated, ``surrogates.nc``)."""
     if data.fit is None:
         return []
-    return [
-        Plot(
-            "surfaces",
-            "Fitted surfaces and rod data (study Fig. 5)",
-            "Surfaces: the polynomials of fit.json (pipelines.fit.surrogate.PolynomialSurrogate); "
-            "blue points: rod data of workspace.nc"
-            + ("; black wireframe: the study's Tables 1–2." if data.study else "."),
-            partial(figures.surfaces, data),
-        ),
-        Plot(
-            "cv",
-            "Cross-validation error against order",
-            "Leave-one-out RMSE of each order tried (fit.json cv); the star marks the order used.",
-            partial(figures.cv_curves, data),
-        ),
-        Plot(
-            "error_maps",
-            "Surrogate error maps",
-            "|surrogate − rod| of the fit on the full grid at every converged case. The dashed "
-            "box is the inner box of the extrapolation test (fitted inside, evaluated on the "
-            "hatched rest); circles are the held-out points of the interpolation test when "
-            "fit.json lists them.",
-            partial(figures.error_maps, data),
-        ),
-    ]
+    cv = Plot(
+        "cv",
+        "Cross-validation error against order",
+        "Leave-one-out RMSE of each order tried (fit.json cv); the star marks the order used.",
+        partial(figures.cv_curves, data),
+    )
+    if data.surrogates is None:
+        return [cv]
+    surfaces = Plot(
+        "surfaces",
+        "Fitted surfaces and rod data (study Fig. 5)",
+        "Surfaces: the polynomials of fit.json (evaluated by softreach fit, surrogates.nc); "
+        "blue points: rod data of workspace.nc"
+        + ("; black wireframe: the study's Tables 1–2." if data.study_evaluated else "."),
+        partial(figures.surfaces, data),
+    )
+    error_maps = Plot(
+        "error_maps",
+        "Surrogate error maps",
+        "|surrogate − rod| of the fit on the full grid at every converged case. The dashed "
+        "box is the inner box of the extrapolation test (fitted inside, evaluated on the "
+        "hatched rest); circles are the held-out points of the interpolation test when "
+        "fit.json lists them.",
+        partial(figures.error_maps, data),
+    )
+    return [surfaces, cv, error_maps]
 
 
 def _validation(data: RunData) -> list[Plot]:

@@ -121,7 +121,7 @@ def computed(data: RunData) -> str:
             + ", ".join(data.fit["outputs"])
             + f" (order {', '.join(str(o) for o in orders)})"
         )
-    if data.study:
+    if data.study_block is not None:
         parts.append("the study's Tables 1–2 on the same grid")
     if data.trajectory is not None:
         parts.append("a dynamic simulation (trajectory.nc)")

@@ -1,5 +1,5 @@
 """The fit section: each polynomial's summary, coefficient table and checks (with its RMSE
-recomputed from ``workspace.nc``), and why it has its order."""
+recomputed from ``workspace.nc`` and ``surrogates.nc``), and why it has its order."""
 
 from __future__ import annotations
 
@@ -55,10 +55,10 @@ def section(data: RunData) -> dict[str, Any] | None:
 
 def _output(data: RunData, name: str, out: dict[str, Any], ok: np.ndarray) -> dict[str, Any]:
     """The row of fitted output ``name`` (its ``fit.json`` entry ``out``): summary, the RMSE
-    recomputed on the converged cases ``ok`` and whether it agrees, coefficients in rows of
-    five, CV table, checks and the reason for its order."""
+    recomputed on the converged cases ``ok`` (None without ``surrogates.nc``) and whether it
+    agrees, coefficients in rows of five, CV table, checks and the reason for its order."""
     recomputed = None
-    if name in data.workspace:
+    if name in data.workspace and data.surrogates is not None:
         err = surrogate_on_grid(data, name) - output_on_grid(data, name)
         err = err[ok & np.isfinite(err)]
         recomputed = float(np.sqrt(np.mean(err**2))) if err.size else None

@@ -14,9 +14,9 @@ import numpy as np
 
 from reports.data import RunData, finite_or_none
 from reports.environment import current_environment, file_dates
-from reports.files import COEFFICIENTS, FIT, TRAJECTORY, VALIDATION, WORKSPACE
+from reports.files import COEFFICIENTS, FIT, SURROGATES, TRAJECTORY, VALIDATION, WORKSPACE
 
-RESULT_FILES = (WORKSPACE, VALIDATION, FIT, COEFFICIENTS, TRAJECTORY)
+RESULT_FILES = (WORKSPACE, VALIDATION, FIT, COEFFICIENTS, SURROGATES, TRAJECTORY)
 """Result files whose modification times the appendix lists."""
 
 
@@ -87,6 +87,8 @@ def _versions(data: RunData) -> list[dict[str, Any]]:
     rows = _attr_rows(data.workspace.attrs, "version", WORKSPACE)
     if data.fit is not None:
         rows += _attr_rows(data.fit, "version", FIT)
+    if data.surrogates is not None:
+        rows += _attr_rows(data.surrogates.attrs, "version", SURROGATES)
     if data.validation is not None:
         rows += _attr_rows(data.validation.attrs, "version", VALIDATION)
     if data.trajectory is not None:

@@ -1,8 +1,9 @@
 """The study side by side: the study's Tables 1-2 beside our cubic and our rod, with one
 sentence per difference and where it comes from.
 
-Computed from the ``study`` block of ``fit.json`` and the workspace it was fitted on
-(:class:`reports.data.RunData`); the card at the top of the page is
+Read from the ``study`` block of ``fit.json``, the polynomials as the fit stage evaluated them
+(``surrogates.nc``; without it only what fit.json states) and the workspace they were fitted
+on (:class:`reports.data.RunData`); the card at the top of the page is
 :func:`reports.page.findings.study_finding`.
 """
 
@@ -13,10 +14,11 @@ from typing import Any
 import numpy as np
 
 from reports.data import RunData
-from reports.grids import converged_grid, grid_values, study_target
+from reports.fit_checks import STUDY_OUTPUTS
+from reports.grids import converged_grid, grid_values, study_target, surrogate_on_grid
 from reports.html import _finite as _number
 from reports.html import mm, num
-from reports.surrogates import STUDY_OUTPUTS
+from reports.surrogates import at_origin
 
 CUBIC_RESOLUTION = 2.0
 """Two cubics count as agreeing on an edge of the grid when they differ there by at most this
@@ -47,7 +49,8 @@ def section(data: RunData) -> dict[str, Any] | None:
     represent at all (our own cubic's misfit of the rod, ``ours - rod``) and the difference
     of the two cubics (``study - ours``), read on the grid's edges where one load is zero
     (chambers alone: bending per newton a/EI; tip load alone: the stretch of a straight rod,
-    L/EA) and in the interior (the tip load acting on the bent rod).
+    L/EA) and in the interior (the tip load acting on the bent rod). Without ``surrogates.nc``
+    only the sentences that need no polynomial on the grid are said.
 
     Parameters
     ----------
@@ -76,25 +79,25 @@ def section(data: RunData) -> dict[str, Any] | None:
     use = ok & inside
     outputs: dict[str, Any] = {}
     for name in STUDY_OUTPUTS:
-        target, variable = study_target(data, name)
+        _, variable = study_target(data, name)
         stored = block["outputs"][name]
-        study = data.study[name](grid["Fe"], grid["Fc"])
-        diff = np.where(use, study - target, np.nan)
         entry: dict[str, Any] = {
             "variable": variable,
             "rmse": _number(stored.get("rmse")),
             "max": _number(stored.get("max_abs_error")),
             "origin": _number(stored.get("error_at_origin")),
             "worst": stored.get("worst") if isinstance(stored.get("worst"), dict) else None,
-            "diff": diff,
             "misfit": None,
             "poly": None,
         }
-        if name in data.study_ours:
-            ours = data.study_ours[name](grid["Fe"], grid["Fc"])
-            entry["misfit"] = _number((stored.get("ours") or {}).get("rmse"))
-            entry["ours_origin"] = float(data.study_ours[name](0.0, 0.0))
-            entry["poly"] = np.where(use, study - ours, np.nan)
+        if stored.get("ours") is not None:
+            entry["misfit"] = _number(stored["ours"].get("rmse"))
+            if data.surrogates is not None:
+                study = surrogate_on_grid(data, f"study_{name}")
+                ours = surrogate_on_grid(data, f"ours_{name}")
+                entry["study_origin"] = at_origin(data.surrogates, f"study_{name}")
+                entry["ours_origin"] = at_origin(data.surrogates, f"ours_{name}")
+                entry["poly"] = np.where(use, study - ours, np.nan)
         outputs[name] = entry
     terms = block.get("terms") or []
     rows = []
@@ -111,9 +114,7 @@ def section(data: RunData) -> dict[str, Any] | None:
         rows.append(row)
     return {
         "rows": rows,
-        "outputs": {
-            n: {k: v for k, v in o.items() if k not in ("diff", "poly")} for n, o in outputs.items()
-        },
+        "outputs": {n: {k: v for k, v in o.items() if k != "poly"} for n, o in outputs.items()},
         "sentences": _study_sentences(data, outputs, fe, fc),
         "cases": block.get("cases") or {},
         "source": str(block.get("source", "")),
@@ -130,7 +131,7 @@ def _study_sentences(
 ) -> list[str]:
     """One sentence per difference between the study's polynomials and our rod."""
     x, z = outputs["x"], outputs["z"]
-    first = (_rest_sentence(data, x, z), _misfit_sentence(x, z))
+    first = (_rest_sentence(x, z), _misfit_sentence(x, z))
     sentences = [s for s in first if s is not None]
     if x["poly"] is None or z["poly"] is None:
         return sentences
@@ -139,7 +140,7 @@ def _study_sentences(
     return sentences + ([interior] if interior is not None else [])
 
 
-def _rest_sentence(data: RunData, x: dict[str, Any], z: dict[str, Any]) -> str | None:
+def _rest_sentence(x: dict[str, Any], z: dict[str, Any]) -> str | None:
     """How far the study's polynomials (and our cubic) are off at rest, Fe = Fc = 0."""
     if x["origin"] is None or z["origin"] is None:
         return None
@@ -149,8 +150,8 @@ def _rest_sentence(data: RunData, x: dict[str, Any], z: dict[str, Any]) -> str |
     )
     if "ours_origin" in x and "ours_origin" in z:
         # the rod at rest, recovered from the stored study-minus-rod error there
-        rod_x = float(data.study["x"](0.0, 0.0)) - x["origin"]
-        rod_z = float(data.study["z"](0.0, 0.0)) - z["origin"]
+        rod_x = x["study_origin"] - x["origin"]
+        rod_z = z["study_origin"] - z["origin"]
         text += (
             f", our own cubic {mm(x['ours_origin'] - rod_x, 2)} and "
             f"{mm(z['ours_origin'] - rod_z, 2)} mm: a cubic through this response does "

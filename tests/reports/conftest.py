@@ -1,7 +1,9 @@
 """Synthetic, schema-exact run folders for the report tests (schemas in docs/CONTRACTS.md).
 
 The rod shapes come from a small planar elastica (fixed-point iteration on the bending angle),
-not from rodsim: the report must work on any file in the schema.
+not from rodsim: the report must work on any file in the schema. ``surrogates.nc`` is written
+as the fit stage writes it, from the folder's fit.json and workspace.nc
+(:func:`write_surrogates`).
 """
 
 from __future__ import annotations
@@ -247,7 +249,23 @@ def make_fit(path: Path, ws: xr.Dataset, order: int = 3, study: bool = True) -> 
         ux, uz = outputs["ux"]["coefficients"][k], outputs["uz"]["coefficients"][k]
         rows.append(f"c{k},{term},m,{ux!r},{uz!r}")
     (path.parent / "coefficients.csv").write_text("\n".join(rows) + "\n")
+    write_surrogates(path.parent)
     return fit
+
+
+def write_surrogates(run_dir: Path) -> xr.Dataset:
+    """Write ``run_dir/surrogates.nc`` from its fit.json and workspace.nc as the fit stage
+    does (:func:`pipelines.fit.surfaces.surrogate_surfaces`): after a test edits fit.json, the
+    polynomials the report draws are those of the edited file."""
+    from pipelines.fit.surfaces import surrogate_surfaces
+    from pipelines.stages import write_dataset
+
+    fit = json.loads((run_dir / "fit.json").read_text())
+    with xr.open_dataset(run_dir / "workspace.nc") as stored:
+        surfaces = surrogate_surfaces(fit, stored.load())
+    assert surfaces is not None, "a fit of one robot over two inputs"
+    write_dataset(surfaces, run_dir / "surrogates.nc")
+    return surfaces
 
 
 def _module_mesh(centerline: np.ndarray, rest: np.ndarray) -> meshio.Mesh:
@@ -489,4 +507,5 @@ def variant_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
     fit = json.loads((run / "fit.json").read_text())
     del fit["study"]
     (run / "fit.json").write_text(json.dumps(fit))
+    write_surrogates(run)
     return quick_report(run)

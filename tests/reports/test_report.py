@@ -18,6 +18,7 @@ import reports
 import reports.data
 import reports.errors
 import reports.fem_meshes
+import reports.fit_checks
 import reports.grids
 import reports.html
 import reports.render3d
@@ -25,7 +26,7 @@ import reports.surrogates
 from reports import ReportError, build_report
 from reports.html import sci
 
-from .conftest import quick_report
+from .conftest import quick_report, write_surrogates
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -231,13 +232,15 @@ def test_cli_prints_a_report_error_as_one_line_and_exits_2(
 
 
 def test_surrogate_on_grid_is_the_cubic_written_out(run_factory: Callable[..., Path]) -> None:
-    # Table 1 of the study as a fit.json output: the report must evaluate Eq. (14) exactly.
+    # Table 1 of the study as a fit.json output: the report must draw Eq. (14) exactly, as
+    # the fit stage writes it into surrogates.nc.
     table_1 = [0.00053, -0.001239, 0.00431, 0.0005059, -0.0008825,
                -1.349e-5, -5.366e-5, 6.66e-5, 4.519e-6, -5.082e-7]  # fmt: skip
     run = run_factory(validation=False)
     fit = json.loads((run / "fit.json").read_text())
     fit["outputs"]["ux"]["coefficients"] = table_1
     (run / "fit.json").write_text(json.dumps(fit))
+    write_surrogates(run)
     data = reports.data.load_run(run)
     fe, fc = np.meshgrid(data.workspace["Fe"].values, data.workspace["Fc"].values, indexing="ij")
     c = table_1
@@ -314,6 +317,7 @@ def test_the_public_names_of_reports_are_those_the_pipelines_import() -> None:
         reports.data,
         reports.errors,
         reports.fem_meshes,
+        reports.fit_checks,
         reports.grids,
         reports.html,
         reports.render3d,

@@ -18,10 +18,11 @@ import xarray as xr
 
 from pipelines.fit.tables import study_block
 from reports.data import load_run
+from reports.figures import workspace_lines
 from reports.grids import study_difference
 from reports.html import sci
 
-from .conftest import TABLE_1, TABLE_2, quick_report
+from .conftest import LENGTH, TABLE_1, TABLE_2, quick_report
 
 FE = np.arange(0.0, 6.5, 0.5)
 FC = np.arange(0.0, 10.5, 0.5)
@@ -141,6 +142,23 @@ def test_the_difference_map_is_the_study_minus_the_rod_case_by_case(
     ok = data.workspace["converged"].values == 1
     np.testing.assert_allclose(got[ok], expected[ok], rtol=0, atol=1e-15)
     assert np.isnan(got[~ok]).all()
+
+
+def test_the_study_s_dashed_lines_of_fig_4b_are_the_tables_at_grid_tip_loads(
+    run_factory: Callable[..., Path],
+) -> None:
+    data = load_run(run_factory(validation=False))
+    dashed = [ln for ln in workspace_lines(data).axes[0].get_lines() if ln.get_linestyle() == "--"]
+    assert dashed
+    fc = np.linspace(0.0, 10.0, 60)  # the study's interval, within the synthetic grid
+    for line in dashed:
+        x, z = line.get_xdata() / 1e3, line.get_ydata() / 1e3  # mm to m
+        # Table 2 is a displacement: drawn at the rest height of the tip, z = -L
+        assert any(
+            np.allclose(x, _cubic(TABLE_1, fe, fc), rtol=0, atol=1e-15)
+            and np.allclose(z, _cubic(TABLE_2, fe, fc) - LENGTH, rtol=0, atol=1e-15)
+            for fe in data.workspace["Fe"].values
+        )
 
 
 def test_without_a_study_block_the_page_says_how_to_get_one(variant_report: Path) -> None:
