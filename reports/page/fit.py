@@ -1,5 +1,5 @@
 """The fit section: each polynomial's summary, coefficient table and checks (with its RMSE
-recomputed from ``workspace.nc``), and why it has its order."""
+recomputed from ``workspace.nc`` and ``surrogates.nc``), and why it has its order."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from reports.data import RunData, config_section, finite_or_none
+from reports.files import COEFFICIENTS
 from reports.grids import converged_grid, output_on_grid, surrogate_on_grid
 from reports.html import _finite as _number
 from reports.html import mm, term_label
@@ -48,16 +49,16 @@ def section(data: RunData) -> dict[str, Any] | None:
         "outputs": outputs,
         "cases": [{"name": k, "value": v} for k, v in cases.items()],
         "extra": flatten(extra) if extra else [],
-        "csv": (data.run_dir / "coefficients.csv").is_file(),
+        "csv": (data.run_dir / COEFFICIENTS).is_file(),
     }
 
 
 def _output(data: RunData, name: str, out: dict[str, Any], ok: np.ndarray) -> dict[str, Any]:
     """The row of fitted output ``name`` (its ``fit.json`` entry ``out``): summary, the RMSE
-    recomputed on the converged cases ``ok`` and whether it agrees, coefficients in rows of
-    five, CV table, checks and the reason for its order."""
+    recomputed on the converged cases ``ok`` (None without ``surrogates.nc``) and whether it
+    agrees, coefficients in rows of five, CV table, checks and the reason for its order."""
     recomputed = None
-    if name in data.workspace:
+    if name in data.workspace and data.surrogates is not None:
         err = surrogate_on_grid(data, name) - output_on_grid(data, name)
         err = err[ok & np.isfinite(err)]
         recomputed = float(np.sqrt(np.mean(err**2))) if err.size else None
