@@ -16,6 +16,7 @@ what its own stage needs (the FEM's gmsh and scikit-fem, xarray and scipy cost s
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -263,9 +264,11 @@ def fit_stage(
         if "outputs" in result and result["inputs"] == ["Fe", "Fc"]:
             # the study's Tables 1-2 are polynomials in (Fe, Fc) of one robot
             result["study"] = study_block(dataset)
-        written.append(write_text(out / FIT, fit_json_text(result)))
+        text = fit_json_text(result)
+        written.append(write_text(out / FIT, text))
         write_text(out / COEFFICIENTS, coefficients_csv_text(result))
-        surfaces = surrogate_surfaces(result, dataset)
+        surfaces = surrogate_surfaces(result, dataset,
+                                      fit_sha256=hashlib.sha256(text.encode()).hexdigest())
         if surfaces is None:
             (out / SURROGATES).unlink(missing_ok=True)  # a stale one, of a fit of one robot
         else:

@@ -219,7 +219,7 @@ def _read_surrogates(
     if not path.is_file():
         return None
     surfaces = _open_netcdf(path)
-    check_surrogates(surfaces, fit, workspace)
+    check_surrogates(surfaces, fit, workspace, fit_bytes=(path.parent / FIT).read_bytes())
     return surfaces
 
 

@@ -10,6 +10,7 @@ file, in metres.
 
 from __future__ import annotations
 
+import hashlib
 from typing import Any
 
 import numpy as np
@@ -60,8 +61,10 @@ def expected_variables(fit: dict[str, Any]) -> dict[str, tuple[str, ...]]:
     return expected
 
 
-def check_surrogates(surfaces: xr.Dataset, fit: dict[str, Any], workspace: xr.Dataset) -> None:
-    """Check that ``surrogates.nc`` holds what ``fit.json`` lists, on the workspace's grid.
+def check_surrogates(surfaces: xr.Dataset, fit: dict[str, Any], workspace: xr.Dataset, *,
+                     fit_bytes: bytes | None = None) -> None:
+    """Check that ``surrogates.nc`` is of the run's ``fit.json`` and holds what it lists, on
+    the workspace's grid.
 
     Parameters
     ----------
@@ -71,13 +74,21 @@ def check_surrogates(surfaces: xr.Dataset, fit: dict[str, Any], workspace: xr.Da
         The run's checked ``fit.json`` content.
     workspace : xarray.Dataset
         The run's workspace (its ``Fe`` and ``Fc`` give the grid).
+    fit_bytes : bytes, optional
+        The ``fit.json`` file as read: the file's ``fit_sha256`` attribute, when it has one,
+        must be its SHA-256.
 
     Raises
     ------
     ReportError
-        If a variable of :func:`expected_variables` is missing or not on its dimensions, or the
-        file's Fe or Fc values are not the workspace's (a file of another sweep).
+        If the file is of another ``fit.json``, a variable of :func:`expected_variables` is
+        missing or not on its dimensions, or the file's Fe or Fc values are not the
+        workspace's (a file of another sweep).
     """
+    recorded = surfaces.attrs.get("fit_sha256")
+    if fit_bytes is not None and recorded and recorded != hashlib.sha256(fit_bytes).hexdigest():
+        raise ReportError(f"{SURROGATES} fit_sha256", recorded,
+                          f"the SHA-256 of this run's {FIT}: it is of another fit ({REFIT})")
     expected = expected_variables(fit)
     missing = sorted(n for n in expected if n not in surfaces.data_vars)
     if missing:

@@ -29,7 +29,8 @@ LINE_POINTS = 60
 STUDY_OUTPUTS = ("x", "z")
 
 
-def surrogate_surfaces(fit: dict[str, Any], workspace: xr.Dataset) -> xr.Dataset | None:
+def surrogate_surfaces(fit: dict[str, Any], workspace: xr.Dataset, *,
+                       fit_sha256: str = "") -> xr.Dataset | None:
     """``surrogates.nc``'s content for a fit of one robot over two inputs; None for a fit of
     several groups (its page draws their coefficients, not their surfaces).
 
@@ -40,6 +41,9 @@ def surrogate_surfaces(fit: dict[str, Any], workspace: xr.Dataset) -> xr.Dataset
         block when it has one).
     workspace : xarray.Dataset
         The fitted workspace (its input axes give the grid).
+    fit_sha256 : str
+        The SHA-256 (hex) of the ``fit.json`` text these polynomials are of (attribute
+        ``fit_sha256``): a reader tells a ``surrogates.nc`` of another fit by it.
 
     Returns
     -------
@@ -93,6 +97,7 @@ def surrogate_surfaces(fit: dict[str, Any], workspace: xr.Dataset) -> xr.Dataset
         "title": "The fit's polynomials evaluated where the report draws them",
         "softreach_version": __version__,
         "source": fit.get("source", ""),
+        "fit_sha256": fit_sha256,
         "units_note": "SI units: m, N",
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)

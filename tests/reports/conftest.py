@@ -9,6 +9,7 @@ as the fit stage writes it, from the folder's fit.json and workspace.nc
 from __future__ import annotations
 
 import itertools
+import hashlib
 import json
 from collections.abc import Callable
 from pathlib import Path
@@ -260,9 +261,10 @@ def write_surrogates(run_dir: Path) -> xr.Dataset:
     from pipelines.fit.surfaces import surrogate_surfaces
     from pipelines.stages import write_dataset
 
-    fit = json.loads((run_dir / "fit.json").read_text())
+    text = (run_dir / "fit.json").read_bytes()
     with xr.open_dataset(run_dir / "workspace.nc") as stored:
-        surfaces = surrogate_surfaces(fit, stored.load())
+        surfaces = surrogate_surfaces(json.loads(text), stored.load(),
+                                      fit_sha256=hashlib.sha256(text).hexdigest())
     assert surfaces is not None, "a fit of one robot over two inputs"
     write_dataset(surfaces, run_dir / "surrogates.nc")
     return surfaces

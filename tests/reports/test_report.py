@@ -176,6 +176,7 @@ def test_without_held_out_points_only_the_box_is_marked(run_factory: Callable[..
     for out in fit["outputs"].values():
         del out["interpolation"]["points"]
     (run / "fit.json").write_text(json.dumps(fit))
+    write_surrogates(run)  # of the edited fit.json, as `softreach fit` writes them together
     html = " ".join(quick_report(run).read_text(encoding="utf-8").split())
     assert "does not list the held-out points" in html
 

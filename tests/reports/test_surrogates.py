@@ -90,6 +90,19 @@ def test_surrogates_nc_lacking_an_output_of_fit_json_is_a_report_error(
         load_run(run)
 
 
+def test_surrogates_nc_of_an_edited_fit_json_is_a_report_error(
+    run_factory: Callable[..., Path],
+) -> None:
+    # the polynomials drawn must be those of the fit.json shown: an edited coefficient (a
+    # valid file) leaves a surrogates.nc whose recorded digest is of the old text
+    run = run_factory(validation=False)
+    fit = json.loads((run / "fit.json").read_text())
+    fit["outputs"]["ux"]["coefficients"][0] += 1e-3
+    (run / "fit.json").write_text(json.dumps(fit, indent=2) + "\n")
+    with pytest.raises(ReportError, match="fit_sha256"):
+        load_run(run)
+
+
 def test_a_coefficient_list_one_short_is_a_report_error(run_factory: Callable[..., Path]) -> None:
     run = run_factory(validation=False)
     fit = json.loads((run / "fit.json").read_text())
