@@ -8,8 +8,8 @@ as the fit stage writes it, from the folder's fit.json and workspace.nc
 
 from __future__ import annotations
 
-import itertools
 import hashlib
+import itertools
 import json
 from collections.abc import Callable
 from pathlib import Path
