@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from pipelines.errors import UserError
-from pipelines.execution.executor import check_scheduler
+from pipelines.execution.scheduler import check_scheduler
 
 
 def add_preset_argument(parser: argparse.ArgumentParser) -> None:

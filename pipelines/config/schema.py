@@ -30,7 +30,7 @@ from pipelines.config.budget import check_results_size
 from pipelines.config.fem import FemConfig
 from pipelines.config.sweep import AXIS_NAMES, LOAD_ANGLE, Sweep, axis_key, chamber_axis
 from pipelines.errors import UserError
-from pipelines.execution.executor import check_scheduler
+from pipelines.execution.scheduler import check_scheduler
 from rodsim import Actuation, Constitutive, SolverMethod, SolverSettings, min_chamber_offset
 
 #: The rod solver's own defaults, the one source of the ``[solver]`` defaults.

@@ -18,6 +18,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Protocol
 
 from pipelines.errors import UserError
+from pipelines.execution.scheduler import check_scheduler
 
 #: Linux prctl option: the signal a process gets when its parent dies.
 PR_SET_PDEATHSIG = 1
@@ -25,28 +26,6 @@ PR_SET_PDEATHSIG = 1
 POLL = 0.1
 
 _stop = {"requested": False}
-
-#: Address schemes of a Dask scheduler.
-SCHEDULER_SCHEMES = ("tcp://", "tls://", "inproc://")
-
-
-def check_scheduler(key: str, address: str) -> str:
-    """``address`` if it looks like a Dask scheduler address, else UserError under ``key``.
-
-    Examples
-    --------
-    >>> check_scheduler("--scheduler", "tcp://host:8786")
-    'tcp://host:8786'
-    >>> check_scheduler("--scheduler", "host:8786")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    pipelines.errors.UserError: --scheduler = 'host:8786': a Dask scheduler address like ...
-    """
-    scheme = next((s for s in SCHEDULER_SCHEMES if address.startswith(s)), None)
-    if scheme is None or len(address) == len(scheme):
-        raise UserError(key, address, "a Dask scheduler address like tcp://host:8786")
-    return address
-
 
 @contextlib.contextmanager
 def graceful_interrupts() -> Iterator[None]:
