@@ -2,7 +2,8 @@
 
 A stage is up to date only when the key of its inputs matches the recorded one AND every output
 is there with the digest it was written with (:func:`pipelines.files.runfolder.digest`); a
-missing, truncated or edited output reruns the stage with a one-line warning, and an
+changed key reruns the stage and says so, a missing, truncated or edited output reruns it
+with a one-line warning, and an
 unreadable record reruns every stage. Use it with the run folder held
 (:func:`pipelines.files.runfolder.claim`).
 """
@@ -87,6 +88,8 @@ class StageCache:
                 self._say(f"{name} stage: up to date (inputs unchanged, outputs verified)")
                 return False
             self._say(f"warning: {name} stage reruns: {why}")
+        elif record is not None:
+            self._say(f"{name} stage reruns: its inputs changed since it last ran here")
         if self.stages.pop(name, None) is not None:  # its old outputs are no longer vouched for
             self._write()
         start = time.perf_counter()
