@@ -899,8 +899,10 @@ def pack(cbasis, grid, rod_c, lengths, node_s, mid_s, tolerance_data, max_iterat
     return np.ascontiguousarray(floats), ints
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _take(F, at, size):
+    """The ``size`` values of ``F`` from ``at`` on, and the offset after them (inlined: its
+    constant sizes would otherwise compile it once per literal value)."""
     return F[at : at + size], at + size
 
 

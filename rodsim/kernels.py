@@ -474,15 +474,21 @@ def solve_block_tridiagonal(lower, diag, upper, rhs, out) -> bool:
 
 
 @njit(cache=True)
-def _combine(basis: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Loads at parameters ``p``: ``sum_k p_k basis[k]`` (loads are affine in the parameters)."""
-    flat = basis.reshape(basis.shape[0], -1)
+def _combine_flat(flat: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``sum_k p_k flat[k]`` of loads flattened to (P, size)."""
     out = np.zeros(flat.shape[1])
     for k in range(p.shape[0]):
         if p[k] != 0.0:
             for i in range(flat.shape[1]):
                 out[i] += p[k] * flat[k, i]
-    return out.reshape(basis.shape[1:])
+    return out
+
+
+@njit(cache=True, inline="always")
+def _combine(basis: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Loads at parameters ``p``: ``sum_k p_k basis[k]`` (loads are affine in the parameters).
+    Inlined, so that the loop compiles once (:func:`_combine_flat`) for loads of any shape."""
+    return _combine_flat(basis.reshape((basis.shape[0], -1)), p).reshape(basis.shape[1:])
 
 
 @njit(cache=True)
@@ -579,20 +585,21 @@ def loads_at(p, basis):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def next_load_step(converged, iterations, max_iterations, lam, target, dlam, steps):
     """The load-step policy of both path solvers: after an accepted step at ``target`` the
     fraction moves there and an easy step (at most a third of ``max_iterations``) doubles the
-    next one; after a failed step it is halved. Returns ``(lam, dlam, steps)``."""
+    next one; after a failed step it is halved. Returns ``(lam, dlam, steps)``. Inlined: a
+    caller's ``steps = 0`` would otherwise compile it once more for the literal 0."""
     if converged:
         return target, dlam * 2.0 if iterations <= max_iterations // 3 else dlam, steps + 1
     return lam, dlam * 0.5, steps
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def next_target(lam, dlam):
     """The load fraction the next step tries: ``lam + dlam``, or the end when that is within
-    round-off of it."""
+    round-off of it (inlined, like :func:`next_load_step`: a few operations)."""
     target = lam + dlam
     return 1.0 if target > 1.0 - 1e-12 else target
 
