@@ -29,7 +29,8 @@ the interpolated frames are made orthonormal by a polar (Newton-Schulz) iteratio
 The data of a solve: ``cbasis`` (the continuum loads of the base and each unit load, see
 :func:`rodsim.shooting.continuum_basis`), ``grid = (starts, sizes, module, module_end)`` of
 the RK4 steps, ``rod_c = (base_position, R0, 1/B, 1/K)`` per module, and ``loads``, the loads
-at one case as :func:`combine_loads` fills them.
+at one case as :func:`combine_loads` fills them. Kernels called from one place are inlined
+there (see "Compile cost" in :mod:`rodsim.kernels`).
 """
 
 from __future__ import annotations
@@ -270,7 +271,7 @@ def _step(j, grid, rod_c, loads):
     return h, c, n0, _force(s + 0.5 * h, k, loads, module_end), _force(s + h, k, loads, module_end)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _shoot_base(x, grid, rod_c, loads, Y):
     """The RK4 pass of :func:`shoot` without the variational equations, its state held in
     scalars (twice as fast as through arrays); returns the tip state (15-tuple)."""
@@ -346,7 +347,7 @@ def _norm_inf(r):
     return max(abs(r[0]), abs(r[1]), abs(r[2]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _broyden(Jinv, alpha, dx, r, rt):
     """Good Broyden update of the inverse Jacobian after the step ``alpha dx`` that took the
     residual from ``r`` to ``rt`` (Sherman-Morrison): the chord steps along a path then
@@ -452,7 +453,7 @@ def newton(
     return STATUS_MAX_ITER, iterations, norm
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def continuation(
     x, cbasis, p_from, p_to, grid, rod_c, loads, work, Y, Jinv, have_jacobian, controls, lengths
 ):
@@ -581,7 +582,7 @@ def dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions, directors):
             imid += 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def initial_moment(rod_c, grid, loads, x):
     """Clamp moment of the loads on the straight rod (moment balance of the whole rod with
     the reference shape): ``M + (p(L) - p0) x F + int (p(s) - p0) x f ds``; a cold start for
@@ -609,7 +610,7 @@ def initial_moment(rod_c, grid, loads, x):
         s = module_end[k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _det3(a) -> float:
     return (
         a[0, 0] * (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1])
@@ -906,7 +907,7 @@ def _take(F, at, size):
     return F[at : at + size], at + size
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def unpack(F, ints):
     """The tuples of :func:`pack` back, as views."""
     P, nm, S, n, max_iterations = ints[0], ints[1], ints[2], ints[3], ints[4]

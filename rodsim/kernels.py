@@ -29,6 +29,18 @@ with all velocities zero::
     T_i = Δ(m)_i + A(kappa x m D)_i + (w_i x Q_i N_i) l_i + tau_ext_i
 
 with ``Δ`` the difference and ``A`` the trapezoidal average of joint quantities (zero ghosts).
+
+Compile cost
+------------
+numba compiles every kernel on its own and then again inside each kernel that calls it (the
+callee's LLVM code is linked into the caller's, optimised and translated once more), so each
+level of a call tree compiles everything below it anew. A kernel called from one place only is
+therefore inlined there (``inline="always"``: it is compiled once, as part of its caller), in
+this module and in :mod:`rodsim.stability`, :mod:`rodsim.path` and
+:mod:`rodsim._shooting_kernels`; so are a few tiny kernels that would otherwise compile once
+per literal argument. Kernels called from several places or from Python stay on their own.
+Each kernel compiles for one signature: callers pass the same dtypes and layouts, and bools
+through :func:`plain`.
 """
 
 from __future__ import annotations
@@ -434,7 +446,7 @@ def _inverse3(a: np.ndarray, out: np.ndarray) -> float:
     return det
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_block_tridiagonal(lower, diag, upper, rhs, out) -> bool:
     """Block Thomas algorithm for ``J x = rhs`` with 3x3 blocks; False if a pivot block is singular.
 
@@ -604,7 +616,7 @@ def next_target(lam, dlam):
     return 1.0 if target > 1.0 - 1e-12 else target
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def continuation(rod_data, basis, Q, p_from, p_to, settings, keep):
     """Follow the equilibrium from load parameters ``p_from`` (where ``Q`` is in equilibrium)
     to ``p_to``, trying the whole way first and halving the load step on failure.

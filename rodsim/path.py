@@ -8,6 +8,9 @@ branch for a stable one (a push along the unstable mode, then the gradient flow)
 continuation cannot pass (a fold, a limit point), the load is located as far as continuation
 reached and the state settles from there (a snap-through). A case is reported unstable only
 when no stable state was found from it.
+
+The helpers of :func:`solve_cases` are inlined into it (see "Compile cost" in
+:mod:`rodsim.kernels`).
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ LIMIT_POINT = int(CriticalKind.LIMIT_POINT)
 FOLD_MARGIN = 0.05
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def extrapolate_directors(Q_prev: np.ndarray, Q: np.ndarray, t: float, out: np.ndarray) -> None:
     """Secant predictor on SO(3): turn each element on from ``Q`` by ``t`` times the rotation
     that took it from ``Q_prev`` to ``Q`` (``out = exp(t log(Q Q_prev^T)) Q``)."""
@@ -71,7 +74,7 @@ def secant_ratio(p_prev, p_here, p_next) -> float:
     return n2 / n1 if cosine > 1.0 - 1e-9 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _flow(rod_data, load_data, Q, weights, scale, settings):
     """The gradient flow from ``Q`` (an equilibrium at a nearby load) to an equilibrium at
     ``load_data``: the quasi-static step that cannot jump to another branch the way a Newton
@@ -98,7 +101,7 @@ def _flow(rod_data, load_data, Q, weights, scale, settings):
     return negative == 0, residual
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _locate_loss(rod_data, basis, good, p_from, p_to, settings, weights, scale):
     """Parameters where stability is lost between the stable ``good`` at ``p_from`` and
     ``p_to``, by bisection to :data:`CRITICAL_RTOL`; each probe follows the gradient flow from
@@ -123,7 +126,7 @@ def _locate_loss(rod_data, basis, good, p_from, p_to, settings, weights, scale):
     return p_from + 0.5 * (lo + hi) * delta
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _settle_stable(rod_data, load_data, Q, mode, lowest, weights, scale, settings, base):
     """Look for a stable state at ``load_data`` from the equilibrium ``Q`` whose lowest
     eigenvalue ``lowest`` < 0 has the eigenvector ``mode``. Returns ``(found, iterations,

@@ -22,6 +22,8 @@ is used.
   the gradient flow ``M d(delta)/dt = T``; it is followed with pseudo-transient continuation
   (backward Euler with a pseudo-time step ``1 / mu``: ``(J - mu M) step = -T``), starting with
   a small push along the unstable mode, and polished by Newton.
+
+Kernels called from one place are inlined there (see "Compile cost" in :mod:`rodsim.kernels`).
 """
 
 from __future__ import annotations
@@ -67,8 +69,16 @@ def _sym3_eigenvalues(a: np.ndarray) -> tuple[float, float, float]:
     p1 = a[0, 1] ** 2 + a[0, 2] ** 2 + a[1, 2] ** 2
     q = (a[0, 0] + a[1, 1] + a[2, 2]) / 3.0
     if p1 == 0.0:
-        e = sorted([a[0, 0], a[1, 1], a[2, 2]])
-        return e[0], e[1], e[2]
+        # the diagonal, ordered by three compare-and-swaps (a compiled sorted() of a list is a
+        # whole timsort, compiled again in every kernel above this one)
+        lo, mid, hi = a[0, 0], a[1, 1], a[2, 2]
+        if lo > mid:
+            lo, mid = mid, lo
+        if mid > hi:
+            mid, hi = hi, mid
+        if lo > mid:
+            lo, mid = mid, lo
+        return lo, mid, hi
     p2 = (a[0, 0] - q) ** 2 + (a[1, 1] - q) ** 2 + (a[2, 2] - q) ** 2 + 2.0 * p1
     p = np.sqrt(p2 / 6.0)
     b = np.empty((3, 3))
@@ -228,7 +238,7 @@ def _lowest_dense(kd, ks, weights, mode) -> float:
     return values[0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lowest_mode(kd, ks, weights, negative, pivot_inverse, mode) -> float:
     """Lowest eigenvalue of ``K v = lambda M v`` [N m / (rad m)]; ``mode`` (nb, 3) holds a
     start vector on entry and the eigenvector on exit.
@@ -288,7 +298,7 @@ def lowest_mode(kd, ks, weights, negative, pivot_inverse, mode) -> float:
     return _lowest_dense(kd, ks, weights, mode)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lowest_block(kd, ks, weights, pivot_inverse, start, mode) -> float:
     """Lowest eigenpair by subspace iteration with a block of :data:`BLOCK` vectors and
     Rayleigh-Ritz: it converges at the ratio of the lowest to the (BLOCK+1)-th eigenvalue, so
@@ -346,7 +356,7 @@ def _lowest_block(kd, ks, weights, pivot_inverse, start, mode) -> float:
     return value
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tangent(rod_data, load_data, Q, keep):
     """The symmetric tangent ``(kd, ks)`` at the converged state ``Q``: from the Jacobian
     Newton left in ``keep`` (one step before ``Q``, within the Newton tolerance of it), else
@@ -391,7 +401,7 @@ def _tip(rod_data, load_data, Q, base) -> np.ndarray:
     return node_positions(Q, w, rod_data[0], base)[n]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def push_direction(rod_data, load_data, Q, mode, base) -> None:
     """Scale ``mode`` to a push of :data:`PUSH` rad and fix its sign by a rule that does not
     depend on the path: the tip moves toward +y (out of the plane of the study's robot), else
