@@ -243,7 +243,7 @@ class ShootingSolver:
             float(self.settings.min_load_step),
         )
 
-    def clamp_moment(self, solution, values) -> np.ndarray:
+    def clamp_moment(self, solution: Solution, values: np.ndarray) -> np.ndarray:
         """Clamp moment of a converged single-case ``solution`` at ``values`` (its shape's
         moment balance): how a path or solve starts from any solver's result."""
         params = np.concatenate([[1.0], np.asarray(values, dtype=float).reshape(-1)])
@@ -256,7 +256,9 @@ class ShootingSolver:
         )
         return x
 
-    def solve(self, values, start: Solution | None = None, *, cold: bool = False) -> Solution:
+    def solve(
+        self, values: np.ndarray, start: Solution | None = None, *, cold: bool = False
+    ) -> Solution:
         """The single case at ``values`` (k,), a single-case Solution; warm from ``start`` (a
         converged single-case Solution) or the last case solved, unless ``cold``."""
         params = self._params
@@ -408,7 +410,9 @@ def solve_path_shooting(
     return result if result is not None else empty_path(values, rod.elements)
 
 
-def _hand_over(solver: ShootingSolver, path: Solution, c: int, begin: Solution | None):
+def _hand_over(
+    solver: ShootingSolver, path: Solution, c: int, begin: Solution | None
+) -> Solution | None:
     """Case ``c`` of ``path`` by the discrete path solver, from the last case solved (case
     ``c - 1`` if it converged, else ``begin``), written into ``path``. Returns the state the
     next stretch of shooting starts from."""
