@@ -64,13 +64,20 @@ def extrapolate_directors(Q_prev: np.ndarray, Q: np.ndarray, t: float, out: np.n
 def secant_ratio(p_prev, p_here, p_next) -> float:
     """``t`` with ``p_next - p_here = t (p_here - p_prev)``, or 0 when the three are not on a
     line (then a secant prediction would point the wrong way)."""
-    d1 = p_here - p_prev
-    d2 = p_next - p_here
-    n1 = np.sqrt((d1 * d1).sum())
-    n2 = np.sqrt((d2 * d2).sum())
+    # scalar loops, not array expressions: the same sums in the same order, and no temporary
+    # arrays to compile in every kernel that calls this one
+    s11 = s22 = s12 = 0.0
+    for q in range(p_here.shape[0]):
+        d1 = p_here[q] - p_prev[q]
+        d2 = p_next[q] - p_here[q]
+        s11 += d1 * d1
+        s22 += d2 * d2
+        s12 += d1 * d2
+    n1 = np.sqrt(s11)
+    n2 = np.sqrt(s22)
     if n1 == 0.0 or n2 == 0.0:
         return 0.0
-    cosine = (d1 * d2).sum() / (n1 * n2)
+    cosine = s12 / (n1 * n2)
     return n2 / n1 if cosine > 1.0 - 1e-9 else 0.0
 
 

@@ -303,15 +303,22 @@ def _lowest_block(kd, ks, weights, pivot_inverse, start, mode) -> float:
     """Lowest eigenpair by subspace iteration with a block of :data:`BLOCK` vectors and
     Rayleigh-Ritz: it converges at the ratio of the lowest to the (BLOCK+1)-th eigenvalue, so
     a cluster of up to BLOCK close modes does not slow it down."""
+    # written in scalar loops, not array expressions (the same operations in the same order):
+    # their temporaries and broadcasting would be compiled again in every kernel above this one
     nb = kd.shape[0]
     block = np.empty((BLOCK, nb, 3))
-    block[0] = start
+    for r in range(nb):
+        for a in range(3):
+            block[0, r, a] = start[r, a]
     for b in range(1, BLOCK):
         for r in range(nb):
             for a in range(3):
                 block[b, r, a] = np.sin(5.0 * b * r + 11.0 * a + 3.0 * b)
     applied = np.empty((BLOCK, nb, 3))
     y = np.empty((nb, 3))
+    ritz = np.empty((BLOCK, BLOCK))
+    rotated = np.empty((BLOCK, nb, 3))
+    kx = np.empty((nb, 3))
     value = np.inf
     for _ in range(MAX_EIGEN_ITERATIONS):
         # M-orthonormalise (modified Gram-Schmidt), then Rayleigh-Ritz on the span
@@ -319,27 +326,53 @@ def _lowest_block(kd, ks, weights, pivot_inverse, start, mode) -> float:
             for c in range(b):
                 dot = 0.0
                 for r in range(nb):
-                    dot += weights[r] * (block[b, r] * block[c, r]).sum()
-                block[b] -= dot * block[c]
+                    part = 0.0
+                    for a in range(3):
+                        part += block[b, r, a] * block[c, r, a]
+                    dot += weights[r] * part
+                for r in range(nb):
+                    for a in range(3):
+                        block[b, r, a] -= dot * block[c, r, a]
             norm = 0.0
             for r in range(nb):
-                norm += weights[r] * (block[b, r] ** 2).sum()
-            block[b] /= np.sqrt(norm)
+                part = 0.0
+                for a in range(3):
+                    part += block[b, r, a] ** 2
+                norm += weights[r] * part
+            size = np.sqrt(norm)
+            for r in range(nb):
+                for a in range(3):
+                    block[b, r, a] /= size
         for b in range(BLOCK):
             _apply(kd, ks, block[b], applied[b])
-        ritz = np.empty((BLOCK, BLOCK))
         for b in range(BLOCK):
             for c in range(BLOCK):
-                ritz[b, c] = 0.5 * ((block[b] * applied[c]).sum() + (block[c] * applied[b]).sum())
+                one = 0.0
+                other = 0.0
+                for r in range(nb):
+                    for a in range(3):
+                        one += block[b, r, a] * applied[c, r, a]
+                for r in range(nb):
+                    for a in range(3):
+                        other += block[c, r, a] * applied[b, r, a]
+                ritz[b, c] = 0.5 * (one + other)
         values, vectors = np.linalg.eigh(ritz)
-        rotated = np.zeros((BLOCK, nb, 3))
-        kx = np.zeros((nb, 3))
+        for r in range(nb):
+            for a in range(3):
+                kx[r, a] = 0.0
+                for b in range(BLOCK):
+                    rotated[b, r, a] = 0.0
         for b in range(BLOCK):
             for c in range(BLOCK):
-                rotated[b] += vectors[c, b] * block[c]
-                if b == 0:
-                    kx += vectors[c, 0] * applied[c]
-        block[:] = rotated
+                for r in range(nb):
+                    for a in range(3):
+                        rotated[b, r, a] += vectors[c, b] * block[c, r, a]
+                        if b == 0:
+                            kx[r, a] += vectors[c, 0] * applied[c, r, a]
+        for b in range(BLOCK):
+            for r in range(nb):
+                for a in range(3):
+                    block[b, r, a] = rotated[b, r, a]
         value = values[0]
         misfit = 0.0
         for r in range(nb):
@@ -352,7 +385,9 @@ def _lowest_block(kd, ks, weights, pivot_inverse, start, mode) -> float:
                 for a in range(3):
                     y[r, a] = weights[r] * block[b, r, a]
             solve_factored(ks, pivot_inverse, y, block[b])
-    mode[:] = block[0]
+    for r in range(nb):
+        for a in range(3):
+            mode[r, a] = block[0, r, a]
     return value
 
 
