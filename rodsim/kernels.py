@@ -29,6 +29,18 @@ with all velocities zero::
     T_i = Δ(m)_i + A(kappa x m D)_i + (w_i x Q_i N_i) l_i + tau_ext_i
 
 with ``Δ`` the difference and ``A`` the trapezoidal average of joint quantities (zero ghosts).
+
+Compile cost
+------------
+numba compiles every kernel on its own and then again inside each kernel that calls it (the
+callee's LLVM code is linked into the caller's, optimised and translated once more), so each
+level of a call tree compiles everything below it anew. A kernel called from one place only is
+therefore inlined there (``inline="always"``: it is compiled once, as part of its caller), in
+this module and in :mod:`rodsim.stability`, :mod:`rodsim.path` and
+:mod:`rodsim._shooting_kernels`; so are a few tiny kernels that would otherwise compile once
+per literal argument. Kernels called from several places or from Python stay on their own.
+Each kernel compiles for one signature: callers pass the same dtypes and layouts, and bools
+through :func:`plain`.
 """
 
 from __future__ import annotations
@@ -434,7 +446,7 @@ def _inverse3(a: np.ndarray, out: np.ndarray) -> float:
     return det
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_block_tridiagonal(lower, diag, upper, rhs, out) -> bool:
     """Block Thomas algorithm for ``J x = rhs`` with 3x3 blocks; False if a pivot block is singular.
 
@@ -474,15 +486,21 @@ def solve_block_tridiagonal(lower, diag, upper, rhs, out) -> bool:
 
 
 @njit(cache=True)
-def _combine(basis: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Loads at parameters ``p``: ``sum_k p_k basis[k]`` (loads are affine in the parameters)."""
-    flat = basis.reshape(basis.shape[0], -1)
+def _combine_flat(flat: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``sum_k p_k flat[k]`` of loads flattened to (P, size)."""
     out = np.zeros(flat.shape[1])
     for k in range(p.shape[0]):
         if p[k] != 0.0:
             for i in range(flat.shape[1]):
                 out[i] += p[k] * flat[k, i]
-    return out.reshape(basis.shape[1:])
+    return out
+
+
+@njit(cache=True, inline="always")
+def _combine(basis: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Loads at parameters ``p``: ``sum_k p_k basis[k]`` (loads are affine in the parameters).
+    Inlined, so that the loop compiles once (:func:`_combine_flat`) for loads of any shape."""
+    return _combine_flat(basis.reshape((basis.shape[0], -1)), p).reshape(basis.shape[1:])
 
 
 @njit(cache=True)
@@ -579,25 +597,26 @@ def loads_at(p, basis):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def next_load_step(converged, iterations, max_iterations, lam, target, dlam, steps):
     """The load-step policy of both path solvers: after an accepted step at ``target`` the
     fraction moves there and an easy step (at most a third of ``max_iterations``) doubles the
-    next one; after a failed step it is halved. Returns ``(lam, dlam, steps)``."""
+    next one; after a failed step it is halved. Returns ``(lam, dlam, steps)``. Inlined: a
+    caller's ``steps = 0`` would otherwise compile it once more for the literal 0."""
     if converged:
         return target, dlam * 2.0 if iterations <= max_iterations // 3 else dlam, steps + 1
     return lam, dlam * 0.5, steps
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def next_target(lam, dlam):
     """The load fraction the next step tries: ``lam + dlam``, or the end when that is within
-    round-off of it."""
+    round-off of it (inlined, like :func:`next_load_step`: a few operations)."""
     target = lam + dlam
     return 1.0 if target > 1.0 - 1e-12 else target
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def continuation(rod_data, basis, Q, p_from, p_to, settings, keep):
     """Follow the equilibrium from load parameters ``p_from`` (where ``Q`` is in equilibrium)
     to ``p_to``, trying the whole way first and halving the load step on failure.
