@@ -399,6 +399,10 @@ def calibrate_stage(
     ``calibrated.toml`` (and ``coefficients_comparison.csv`` for a polynomial source), unless
     they are up to date.
 
+    Each law's fit and each parameter's profile are kept in ``out/.cache/calibrate-<key>/``
+    as they finish, so a killed calibration resumes there; the folder goes once the files are
+    written.
+
     Parameters
     ----------
     data : TipData
@@ -429,24 +433,29 @@ def calibrate_stage(
     ------
     UserError
         A rod the solver cannot solve at the data with the start parameters.
+    pipelines.errors.Interrupted
+        Ctrl-C or SIGTERM: the parts kept are said, the same call resumes from them.
     """
     record = cache or StageCache(out)
     result: list[Any] = [None]
     written: list[Path] = []
 
+    inputs = {"data": [data.source, data.kind, data.fingerprint()], "names": list(names),
+              "laws": laws, "config": config_data}
+    key = digest_key("calibrate", stage_key("calibrate", config), inputs)
+
     def work() -> None:
         from pipelines.calibrate.files import COMPARISON_FILE, calibration_texts
         from pipelines.calibrate.fit import calibrate
 
-        result[0] = calibrate(data, config, names, laws=laws)
+        kept = RecordFolder(out / CACHE_DIR / f"calibrate-{key[:16]}", "part_", digits=5)
+        result[0] = calibrate(data, config, names, laws=laws, kept=kept)
         texts = calibration_texts(result[0], config_data=config_data, command=command)
         if COMPARISON_FILE not in texts:  # one of an earlier calibration to a polynomial
             (out / COMPARISON_FILE).unlink(missing_ok=True)
         written.extend(write_text(out / name, text) for name, text in texts.items())
+        kept.remove()
 
-    inputs = {"data": [data.source, data.kind, data.fingerprint()], "names": list(names),
-              "laws": laws, "config": config_data}
-    key = digest_key("calibrate", stage_key("calibrate", config), inputs)
     record.run("calibrate", key, lambda: written, work)
     return [out / name for name in record.output_digests("calibrate")], result[0]
 

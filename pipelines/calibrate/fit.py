@@ -62,13 +62,14 @@ import json
 import math
 import time
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import stats
 
 from pipelines.calibrate.data import TipData
 from pipelines.calibrate.identifiability import identifiability, runaway
-from pipelines.calibrate.least_squares import least_squares
+from pipelines.calibrate.least_squares import LeastSquaresFit, least_squares
 from pipelines.calibrate.model import TipModel
 from pipelines.calibrate.parameters import (
     DEFAULT_PARAMETERS,
@@ -78,21 +79,81 @@ from pipelines.calibrate.parameters import (
 from pipelines.calibrate.profiles import profile_bounds
 from pipelines.calibrate.result import LEVEL, Calibration, rms, warnings_of
 from pipelines.config import Config, overlay, parse_config
+from pipelines.errors import Interrupted
+from pipelines.execution.executor import graceful_interrupts
+
+if TYPE_CHECKING:
+    from pipelines.files.records import RecordFolder
 
 #: A residual standard deviation below this [m] is the solver's own noise (exact data, e.g. a
 #: rod's own output): intervals are then the Wald ones (no profile at that scale).
 EXACT_SIGMA = 1e-8
+#: Record numbers of one law's finished parts: ``law * SLOTS`` its fit, ``+ 1 + k`` the profile
+#: of parameter k.
+SLOTS = 1000
+
+
+def _kept_fit(kept: RecordFolder | None, slot: int) -> tuple[LeastSquaresFit, int] | None:
+    """The Levenberg-Marquardt fit kept in record ``slot``, and the sweeps it took."""
+    arrays = kept.load(slot) if kept else None
+    if arrays is None:
+        return None
+    fit = LeastSquaresFit(
+        theta=arrays["theta"], residual=arrays["residual"], jacobian=arrays["jacobian"],
+        start_residual=arrays["start_residual"], iterations=int(arrays["iterations"]),
+        converged=bool(arrays["converged"]), message=str(arrays["message"]),
+        clean=bool(arrays["clean"]),
+    )
+    return fit, int(arrays["evaluations"])
+
+
+def _keep_fit(kept: RecordFolder | None, slot: int, fit: LeastSquaresFit, evaluations: int):
+    if kept:
+        kept.save(slot, {
+            "theta": fit.theta, "residual": fit.residual, "jacobian": fit.jacobian,
+            "start_residual": fit.start_residual, "iterations": np.array(fit.iterations),
+            "converged": np.array(fit.converged), "message": np.array(fit.message),
+            "clean": np.array(fit.clean), "evaluations": np.array(evaluations),
+        })
+
+
+def _profile(kept: RecordFolder | None, slot: int, model: TipModel, bounds) -> tuple:
+    """The profile bounds ``(lower, upper)`` of one parameter (None: unbounded on that side)
+    from record ``slot``, or computed by ``bounds()`` and kept there."""
+    arrays = kept.load(slot) if kept else None
+    if arrays is not None:
+        model.evaluations += int(arrays["evaluations"])
+        return tuple(None if math.isnan(b) else float(b) for b in arrays["bounds"])
+    before = model.evaluations
+    lower, upper = bounds()
+    if kept:
+        kept.save(slot, {
+            "bounds": np.array([math.nan if b is None else b for b in (lower, upper)]),
+            "evaluations": np.array(model.evaluations - before),
+        })
+    return lower, upper
 
 
 def _fit_law(
-    data: TipData, config: Config, names: Sequence[str], law: tuple[str, str]
+    data: TipData,
+    config: Config,
+    names: Sequence[str],
+    law: tuple[str, str],
+    *,
+    kept: RecordFolder | None,
+    slot: int,
 ) -> tuple[Calibration, int]:
     law_config = parse_config(
         overlay(json.loads(config.to_json()), {"robot": {"constitutive": law[0],
                                                           "actuation": law[1]}})
     )
     model = TipModel(law_config, data, names)
-    fit = least_squares(model, law)
+    stored = _kept_fit(kept, slot)
+    if stored is None:
+        fit = least_squares(model, law)
+        _keep_fit(kept, slot, fit, model.evaluations)
+    else:
+        fit, model.evaluations = stored
     info = identifiability(fit.jacobian, names)
     ran_off = runaway(fit.theta, info["directions"])
     n = len(fit.residual)
@@ -115,11 +176,13 @@ def _fit_law(
             profile[name] = (values[name] / spread, values[name] * spread)
             continue
         back = -1.0 if fit.theta[k] > 0.0 else 1.0  # the side of the start
-        lower, upper = profile_bounds(
-            model, law, fit.theta, cost, fit.jacobian, np.nan_to_num(covariance), k,
-            threshold=(t * sigma) ** 2, wald=wald, clean=fit.clean,
-            sides=(-1.0, 1.0) if determined[k] else (back,),
-        )
+        lower, upper = _profile(kept, slot + 1 + k, model, lambda k=k, wald=wald, back=back: (
+            profile_bounds(
+                model, law, fit.theta, cost, fit.jacobian, np.nan_to_num(covariance), k,
+                threshold=(t * sigma) ** 2, wald=wald, clean=fit.clean,
+                sides=(-1.0, 1.0) if determined[k] else (back,),
+            )
+        ))
         profile[name] = (
             0.0 if lower is None else values[name] * math.exp(lower),
             math.inf if upper is None else values[name] * math.exp(upper),
@@ -166,6 +229,7 @@ def calibrate(
     names: Sequence[str] = DEFAULT_PARAMETERS,
     *,
     laws: Sequence[tuple[str, str]] | None = None,
+    kept: RecordFolder | None = None,
 ) -> Calibration:
     """Fit the parameters ``names`` of the config's rod to ``data``.
 
@@ -180,6 +244,9 @@ def calibrate(
     laws : sequence of (constitutive, actuation), optional
         Fit each of these laws instead of the config's, and keep the one with the smallest
         residual (all are listed in :attr:`Calibration.laws`).
+    kept : RecordFolder, optional
+        Where each law's fit and each parameter's profile are kept as they finish (and found
+        again: a calibration stopped part-way resumes there, with the same result).
 
     Returns
     -------
@@ -189,6 +256,8 @@ def calibrate(
     ------
     UserError
         See :func:`check_calibration`; or the rod does not converge at the start parameters.
+    pipelines.errors.Interrupted
+        Ctrl-C or SIGTERM (between two sweeps of the model): what is kept is said.
 
     Examples
     --------
@@ -212,10 +281,19 @@ def calibrate(
     start = time.perf_counter()
     candidates = []
     evaluations = 0
-    for law in laws or [(config.robot.constitutive, config.robot.actuation)]:
-        result, count = _fit_law(data, config, names, law)
-        candidates.append(result)
-        evaluations += count
+    try:
+        with graceful_interrupts():
+            for number, law in enumerate(laws or [(config.robot.constitutive,
+                                                   config.robot.actuation)]):
+                result, count = _fit_law(data, config, names, law, kept=kept,
+                                         slot=number * SLOTS)
+                candidates.append(result)
+                evaluations += count
+    except KeyboardInterrupt:
+        raise Interrupted(
+            f"the calibration's finished fits and profiles are kept in {kept.folder}; the same "
+            "command resumes from them" if kept else "nothing was kept (an in-memory calibration)"
+        ) from None
     candidates.sort(key=lambda c: float(c.residual @ c.residual))
     best = candidates[0]
     table = tuple(

@@ -15,6 +15,7 @@ from pipelines.calibrate.data import TipData
 from pipelines.calibrate.parameters import calibrated_overlay, start_values
 from pipelines.config import Config, overlay
 from pipelines.errors import UserError
+from pipelines.execution.executor import check_stop
 from pipelines.model import build_rod, load_family, load_paths, pressurise, solver_settings
 from rodsim import CriticalKind
 
@@ -63,6 +64,7 @@ class TipModel:
     def model(self, theta: np.ndarray, law: tuple[str, str], *, check: bool) -> tuple:
         """``(model values (n_obs,), clean)``: clean when every state is stable and no path
         crosses a critical point (then the stability check may be skipped nearby)."""
+        check_stop()  # Ctrl-C or SIGTERM stops between two sweeps
         self.evaluations += 1
         config = self.config_at(theta, law)
         rod = build_rod(config)

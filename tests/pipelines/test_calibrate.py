@@ -16,13 +16,16 @@ import pytest
 import xarray as xr
 from scipy import stats
 
+from pipelines.calibrate import fit as fit_module
 from pipelines.calibrate.data import TipData, read_tip_data
 from pipelines.calibrate.files import calibration_texts, toml_text
 from pipelines.calibrate.fit import calibrate
 from pipelines.calibrate.parameters import LAWS, PARAMETERS, start_values
 from pipelines.cli import main
 from pipelines.config import load_config, parse_config
+from pipelines.errors import Interrupted
 from pipelines.files.atomic import write_text
+from pipelines.stages import calibrate_stage
 from pipelines.sweep.solve import run_sweep
 
 #: A grid that loads the rod in bending, stretch and shear (42 cases, 84 tip values).
@@ -183,6 +186,38 @@ def test_calibrate_from_a_csv_on_the_command_line(tips, tmp_path, capsys):
     assert content["data"]["quantities"] == ["ux", "uz"]  # uy = 0 throughout: not observed
     assert content["data"]["points"] == tips.Fe.size
     assert tomllib.loads((out / "calibrated.toml").read_text())["robot"]["chambers"]["offset"]
+
+
+def test_a_calibration_stopped_after_its_first_profile_resumes_to_the_same_result(
+    tips, tmp_path, monkeypatch
+):
+    data = _data(tips, seed=5)
+    names = ("bending", "actuation_gain")
+    whole = calibrate(data, START, names)
+    calls = {"profiles": 0}
+    original = fit_module.profile_bounds
+
+    def stop_at_the_second(*args, **kwargs):
+        calls["profiles"] += 1
+        if calls["profiles"] == 2:
+            raise KeyboardInterrupt
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(fit_module, "profile_bounds", stop_at_the_second)
+    stage = {"config": START, "names": names, "out": tmp_path, "laws": None,
+             "config_data": {"sweep": GRID}, "command": "softreach calibrate"}
+    with pytest.raises(Interrupted, match="the same command resumes"):
+        calibrate_stage(data, **stage)
+    (kept,) = (tmp_path / ".cache").glob("calibrate-*")
+    assert len(list(kept.glob("*.npz"))) == 2  # the fit and the first profile
+    calls["profiles"] = 2  # from here on each call counts once more
+    monkeypatch.setattr(fit_module, "least_squares", None)  # the fit is kept: not called
+    _, resumed = calibrate_stage(data, **stage)
+    assert calls["profiles"] == 3  # only the second parameter's profile was computed
+    assert resumed.values == whole.values and resumed.profile == whole.profile
+    np.testing.assert_array_equal(resumed.residual, whole.residual)
+    assert resumed.evaluations == whole.evaluations
+    assert not kept.exists()
 
 
 BAD_DATA = {
