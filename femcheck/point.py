@@ -568,7 +568,7 @@ class PointResult:
             Points at the undeformed positions [m]; point data ``displacement`` [m]; cell data
             ``max_principal_stretch``, ``principal_stretch``, ``von_mises`` [Pa], ``J``.
         """
-        import meshio
+        import meshio  # needed only to export, not to solve
 
         mesh = self.problem.mesh
         return meshio.Mesh(

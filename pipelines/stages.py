@@ -70,7 +70,7 @@ def file_digests(*paths: Path) -> dict[str, Any]:
 def sweep_outputs(config: Config, out: Path) -> list[Path]:
     """The files the sweep stage writes for ``config``: the workspace, and the reachable
     volume for a study over Fe and the three chambers."""
-    from pipelines.config import chamber_axis
+    from pipelines.config import chamber_axis  # pydantic loads with a config, not with stages
 
     names = list(config.sweep.axes())
     chambers = sorted(c[0] for c in map(chamber_axis, names) if c is not None)

@@ -44,6 +44,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
 def calibrate(args: argparse.Namespace) -> int:
     """Check the data and the parameters, then run the calibrate stage."""
+    # the stage's modules load with the command, not with the parser (fast start-up)
     from pipelines.calibrate.data import parse_select, read_tip_data
     from pipelines.calibrate.files import summary_lines
     from pipelines.calibrate.parameters import (

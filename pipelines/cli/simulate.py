@@ -30,6 +30,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
 def simulate(args: argparse.Namespace) -> int:
     """Check the case, then run the simulate stage."""
+    # the stage's modules load with the command, not with the parser (fast start-up)
     from pipelines.config import load_config
     from pipelines.simulate.trajectory import check_case
     from pipelines.stages import simulate_stage

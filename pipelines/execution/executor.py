@@ -131,7 +131,7 @@ class DaskExecutor:
         self, fn: Callable[[Any], Any], items: Sequence[Any]
     ) -> Iterator[tuple[int, Any]]:
         """All tasks on the cluster; results as they finish."""
-        from distributed import as_completed
+        from distributed import as_completed  # dask loads only for a cluster (seconds)
 
         futures = self._client.map(fn, list(items), pure=False)
         index = {future.key: k for k, future in enumerate(futures)}

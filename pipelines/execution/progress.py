@@ -45,7 +45,7 @@ class PointProgress:
 
     def __enter__(self) -> PointProgress:
         if self.show:
-            from rich.progress import (
+            from rich.progress import (  # loaded only when a bar is drawn
                 BarColumn,
                 Progress,
                 TaskProgressColumn,
