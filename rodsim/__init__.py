@@ -16,6 +16,8 @@ Solution, Status, CriticalKind : the one result type, how a case ended, which cr
 tangent_stiffness : the tangent of the torque balance (stability)
 simulate, LoadHistory, Damping, DynamicsSettings, RodState, Trajectory : dynamics (implicit
     midpoint on SO(3), or PyElastica's position Verlet) on the same discrete rod
+integrate, Segment, Checkpoint : an implicit run in segments, each ending on a checkpoint it
+    resumes from exactly
 natural_frequencies, rod_inertia : small vibrations, and the inertia taken from the section
 """
 
@@ -48,16 +50,19 @@ _LAZY = {
         "LoadHistory",
         "RodState",
         "Trajectory",
+        "integrate",
         "natural_frequencies",
         "rod_inertia",
         "simulate",
     ),
     "rodsim.shooting": ("ShootingSolver",),
+    "rodsim.checkpoint": ("Checkpoint", "Segment"),
 }
 _MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
 
 __all__ = [
     "Actuation",
+    "Checkpoint",
     "Constitutive",
     "CriticalKind",
     "Damping",
@@ -69,6 +74,7 @@ __all__ = [
     "Rod",
     "RodState",
     "Section",
+    "Segment",
     "ShootingSolver",
     "Solution",
     "SolverMethod",
@@ -78,6 +84,7 @@ __all__ = [
     "chamber_layout",
     "cowper_shear_factor",
     "frame_from_direction",
+    "integrate",
     "min_chamber_offset",
     "natural_frequencies",
     "rod_inertia",

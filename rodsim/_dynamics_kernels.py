@@ -980,8 +980,10 @@ def implicit_run(model, basis, history, breaks, jumps, nu, coef, x, v, Q, om, ac
     generalised-alpha ``c = beta + (alpha_m - alpha_f) / 2`` and ``e = c - 1/6``). It also
     sees a residual static error that a step much longer than the slowest period would
     reflect about the equilibrium without moving.
-    ``control = [t, h, spacing, dissipated, factor_step]`` and ``counts = [steps,
-    rejected, iterations, jacobians, row, next_break]`` carry the run between calls;
+    ``control = [t, h, spacing, dissipated, factor_step, kinetic]`` and ``counts = [steps,
+    rejected, iterations, jacobians, row, next_break]`` carry the run between calls (with
+    the state, ``accs`` and ``factors``: all that the next step depends on; the strains are
+    recomputed from ``x``, ``Q``, as the steps compute them);
     ``settings = (tolerance m, newton tolerance m, max Newton iterations, max_step,
     min_step, adaptive, record_every, t_end)``; ``rec`` as in :func:`_record`. Returns
     :data:`RUN_DONE`, :data:`RUN_FULL` (the buffers are full: call again with fresh ones and
@@ -995,11 +997,13 @@ def implicit_run(model, basis, history, breaks, jumps, nu, coef, x, v, Q, om, ac
     rod_data = model[0]
     lengths = rod_data[0]
     n = Q.shape[0]
-    t, h, spacing, dissipated, factor_step = control
+    t, h, spacing = control[0], control[1], control[2]
+    # the kinetic energy is carried, not recomputed: after a damper's decay the steps take it
+    # as decay^2 times that of the undecayed rates, which differs from it in the last bits
+    dissipated, factor_step, kinetic = control[3], control[4], control[5]
     w = np.empty((n, 3))
     kappa = np.empty((n, 3))
     strains(rod_data, x, Q, w, kappa)
-    kinetic = kinetic_energy(model, x, v, Q, om)
     u = np.empty((n, BLOCK))
     guess = np.empty((n, BLOCK))
     x_new, v_new = np.empty_like(x), np.empty_like(v)
@@ -1131,7 +1135,7 @@ def implicit_run(model, basis, history, breaks, jumps, nu, coef, x, v, Q, om, ac
             _record(model, basis, times, values, t, x, Q, kinetic, dissipated, h_try, rec,
                     counts[4])
             counts[4] += 1
-    control[0], control[1], control[2], control[3], control[4] = (
-        t, h, spacing, dissipated, factor_step
+    control[0], control[1], control[2], control[3], control[4], control[5] = (
+        t, h, spacing, dissipated, factor_step, kinetic
     )
     return status

@@ -22,6 +22,10 @@ PyElastica's analytical linear damper.
   about ``2 / omega_max``, the element-scale axial and shear waves: PyElastica uses
   ``0.01 L / n``).
 
+The implicit schemes run in segments (:func:`integrate`): each ends on a
+:class:`rodsim.checkpoint.Checkpoint` from which the run goes on bit for bit as if it had not
+stopped (a caller can keep them and resume a killed run).
+
 Details of the discrete equations: :mod:`rodsim._dynamics_kernels`; the model and its checks:
 ``docs/dynamics.md``.
 """
@@ -29,12 +33,14 @@ Details of the discrete equations: :mod:`rodsim._dynamics_kernels`; the model an
 from __future__ import annotations
 
 import time as clock
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from rodsim import _dynamics_kernels as dk
+from rodsim.checkpoint import RECORDS, TANGENT_BLOCKS, Checkpoint, Segment
 from rodsim.loads import LoadFamily, Loads
 from rodsim.rod import Rod
 from rodsim.solution import Solution
@@ -46,6 +52,7 @@ __all__ = [
     "RodState",
     "Trajectory",
     "generalized_alpha_coefficients",
+    "integrate",
     "natural_frequencies",
     "rod_inertia",
     "simulate",
@@ -385,6 +392,25 @@ class Trajectory:
         """Kinetic + potential + dissipated energy (m,), J."""
         return self.kinetic_energy + self.potential_energy + self.dissipated_energy
 
+    @classmethod
+    def joined(cls, segments: Sequence[Segment], *, wall_time: float = 0.0) -> Trajectory:
+        """The trajectory of the consecutive segments of one run (:func:`integrate`), the
+        first from its start; ``wall_time`` in s."""
+        if not segments:
+            raise ValueError("a trajectory needs at least the run's first segment")
+        last = segments[-1].checkpoint
+        parts = {name: np.concatenate([getattr(s, name) for s in segments]) for name in RECORDS}
+        return cls(
+            **parts,
+            final=RodState(last.positions, last.velocities, last.directors,
+                           last.angular_velocities),
+            steps=last.steps,
+            rejected=last.rejected,
+            newton_iterations=last.newton_iterations,
+            jacobians=last.jacobians,
+            wall_time=wall_time,
+        )
+
 
 def generalized_alpha_coefficients(spectral_radius: float) -> tuple[float, float, float, float]:
     """``(alpha_m, alpha_f, beta, gamma)`` of Chung and Hulbert's generalised-alpha method.
@@ -481,6 +507,27 @@ def simulate(
     """
     settings = settings or DynamicsSettings()
     damping = damping or Damping()
+    _check_damping(settings, damping)
+    started = clock.perf_counter()
+    if settings.scheme != "verlet":
+        segments = list(integrate(rod, history, t_end=t_end, initial=initial, damping=damping,
+                                  settings=settings, t_start=t_start))
+        return Trajectory.joined(segments, wall_time=clock.perf_counter() - started)
+    x, v, Q, om = _start_state(rod, initial, t_start, t_end)
+    return _run_verlet(rod, _model(rod, damping), history.family.basis(rod), history, damping,
+                       settings, t_start, t_end, x, v, Q, om, started)
+
+
+def _check_damping(settings: DynamicsSettings, damping: Damping) -> None:
+    """Stiffness-proportional damping only in the midpoint rule."""
+    if damping.stiffness > 0.0 and settings.scheme == "verlet":
+        raise ValueError("stiffness-proportional damping needs the implicit scheme")
+    if damping.stiffness > 0.0 and settings.scheme == "generalized_alpha":
+        raise ValueError("stiffness-proportional damping needs the midpoint scheme")
+
+
+def _start_state(rod: Rod, initial: RodState | None, t_start: float, t_end: float) -> tuple:
+    """Copies of the start's ``(x, v, Q, om)``, the clamped node (and element) held."""
     initial = initial or RodState.at_rest(rod)
     if initial.directors.shape[0] != rod.elements:
         raise ValueError(
@@ -488,25 +535,106 @@ def simulate(
         )
     if not t_end > t_start:
         raise ValueError(f"t_end must be after t_start = {t_start}, got {t_end}")
-    model = _model(rod, damping)
-    basis = history.family.basis(rod)
-    x = initial.positions.copy()
-    v = initial.velocities.copy()
-    Q = initial.directors.copy()
-    om = initial.angular_velocities.copy()
+    x, v = initial.positions.copy(), initial.velocities.copy()
+    Q, om = initial.directors.copy(), initial.angular_velocities.copy()
     v[0] = 0.0
     if not rod.clamp_joint:
         om[0] = 0.0
-    started = clock.perf_counter()
+    return x, v, Q, om
+
+
+#: Records per segment of :func:`integrate` by default (and per buffer of the compiled loop).
+SEGMENT_RECORDS = 4096
+
+
+def integrate(
+    rod: Rod,
+    history: LoadHistory,
+    *,
+    t_end: float,
+    initial: RodState | None = None,
+    damping: Damping | None = None,
+    settings: DynamicsSettings | None = None,
+    t_start: float = 0.0,
+    resume: Checkpoint | None = None,
+    segment: int = SEGMENT_RECORDS,
+) -> Iterator[Segment]:
+    """:func:`simulate`'s implicit run, one :class:`rodsim.checkpoint.Segment` at a time: each
+    holds ``segment`` recorded instants (the first one also the start; the last one what is
+    left) and the :class:`rodsim.checkpoint.Checkpoint` it ended on.
+
+    A run resumed from any segment's checkpoint takes the same steps as the run that did not
+    stop: its segments' records, joined (:meth:`Trajectory.joined`), are those of
+    :func:`simulate` bit for bit, however the run was cut. Position Verlet is not resumable
+    (``settings.scheme = "verlet"``: :func:`simulate` runs it in one go).
+
+    Parameters
+    ----------
+    rod, history, t_end, initial, damping, settings, t_start
+        As in :func:`simulate` (``t_end`` in s); the same for every part of one run.
+    resume : Checkpoint, optional
+        Go on from here (the last segment's checkpoint) to ``t_end``, instead of starting at
+        ``t_start`` from ``initial`` (then not used: leave it None). Nothing is left to do
+        when the checkpoint is at ``t_end``.
+    segment : int
+        Recorded instants per segment (``settings.record_every`` steps each).
+
+    Yields
+    ------
+    Segment
+        In time order; the first (when not resumed) begins with the start.
+
+    Raises
+    ------
+    ValueError
+        Position Verlet, a checkpoint of another scheme or rod or later than ``t_end``, an
+        ``initial`` with a checkpoint, ``segment`` below 1 (and :func:`simulate`'s).
+    RuntimeError
+        As in :func:`simulate`, when the segment that cannot be completed is asked for.
+
+    Examples
+    --------
+    Cut after the first segment of 5 instants, resumed from its checkpoint:
+
+    >>> from rodsim import Module, Rod, Section, frame_from_direction
+    >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1e5, shear=1e5,
+    ...                             linear_density=1.0)
+    >>> frame = frame_from_direction(np.array([1.0, 0, 0]), np.array([0, 0, 1.0]))
+    >>> rod = Rod((Module(1.0, 6, section),), base_directors=frame)
+    >>> history = LoadHistory.constant(Loads(tip_force=[0, 0, -0.01]))
+    >>> first = next(integrate(rod, history, t_end=0.2, segment=5))
+    >>> rest = list(integrate(rod, history, t_end=0.2, resume=first.checkpoint, segment=5))
+    >>> joined = Trajectory.joined([first, *rest])
+    >>> whole = simulate(rod, history, t_end=0.2)
+    >>> len(first.time), bool(np.array_equal(joined.positions, whole.positions))
+    (6, True)
+    """
+    settings = settings or DynamicsSettings()
+    damping = damping or Damping()
     if settings.scheme == "verlet":
-        if damping.stiffness > 0.0:
-            raise ValueError("stiffness-proportional damping needs the implicit scheme")
-        return _run_verlet(rod, model, basis, history, damping, settings, t_start, t_end,
-                           x, v, Q, om, started)
-    if settings.scheme == "generalized_alpha" and damping.stiffness > 0.0:
-        raise ValueError("stiffness-proportional damping needs the midpoint scheme")
-    return _run_implicit(rod, model, basis, history, damping, settings, t_start, t_end,
-                         x, v, Q, om, started)
+        raise ValueError("position Verlet is not resumable: simulate() runs it in one go")
+    _check_damping(settings, damping)
+    if segment < 1:
+        raise ValueError(f"segment must be at least 1 record, got {segment}")
+    model = _model(rod, damping)
+    basis = history.family.basis(rod)
+    if resume is None:
+        x, v, Q, om = _start_state(rod, initial, t_start, t_end)
+        start, first = _starting_point(rod, model, basis, history, settings, t_start, t_end,
+                                       x, v, Q, om)
+        return _segments(rod, model, basis, history, damping, settings, t_end, start, first,
+                         segment)
+    if initial is not None:
+        raise ValueError("a resumed run goes on from its checkpoint: initial must be None")
+    if resume.scheme != settings.scheme or resume.elements != rod.elements:
+        raise ValueError(
+            f"a checkpoint of {resume.scheme} on {resume.elements} elements cannot go on in "
+            f"{settings.scheme} on {rod.elements}"
+        )
+    if resume.time > t_end:
+        raise ValueError(f"the checkpoint at t = {resume.time} s is after t_end = {t_end} s")
+    return _segments(rod, model, basis, history, damping, settings, t_end, resume, None,
+                     segment)
 
 
 def _run_verlet(rod, model, basis, history, damping, settings, t0, t_end, x, v, Q, om, started):
@@ -561,8 +689,6 @@ def _loads(basis, history: LoadHistory, t: float) -> tuple:
     return dk.loads_from_parameters(basis, dk.parameters_at(history.times, history.values, t))
 
 
-#: Records per buffer of the compiled midpoint loop (it returns to grow them).
-_CHUNK = 4096
 _FAILURES = {
     dk.RUN_MIN_STEP_NEWTON: "Newton does not converge",
     dk.RUN_MIN_STEP_ERROR: "the error estimate asks for smaller steps",
@@ -570,81 +696,94 @@ _FAILURES = {
 }
 
 
-def _run_implicit(rod, model, basis, history, damping, settings, t0, t_end, x, v, Q, om, started):
+def _starting_point(rod, model, basis, history, settings, t0, t_end, x, v, Q, om) -> tuple:
+    """The checkpoint a run starts from (the accelerations at ``t0``, the first step, no
+    tangent yet) and its first record, the start."""
     n = rod.elements
-    coefficients = np.zeros(5)
-    if settings.scheme == "generalized_alpha":
-        coefficients[0] = dk.GENERALIZED_ALPHA
-        coefficients[1:] = generalized_alpha_coefficients(settings.spectral_radius)
     lengths = rod.rest_lengths
     tolerance = settings.tolerance * rod.length
     max_step = np.inf if settings.max_step is None else float(settings.max_step)
-    breaks = np.append(history.breakpoints(t0, t_end), t_end)
-    jumps = np.array([history.jumps_at(b) for b in breaks])
-    blocks = [np.zeros((n, 6, 6)) for _ in range(7)]
-    # (lower, lower2, diag, upper, inverse, piv, gain, gain2), see dk.block_factor
-    factors = (*blocks[:5], np.zeros((n, 6), dtype=np.int64), *blocks[5:])
     acc, alpha = np.zeros_like(x), np.zeros_like(om)
     if not dk.accelerations(model, _loads(basis, history, t0), x, v, Q, om, acc, alpha):
         raise RuntimeError(f"the stretch law has no solution at t = {t0:g} s")
-    # the last accelerations, and the generalised-alpha's auxiliary ones (a_0 = vdot_0)
-    accs = (acc, alpha, acc.copy(), alpha.copy())
     if settings.time_step is not None:
         h = float(settings.time_step)
     else:
         scale = max(np.abs(acc).max(), (np.linalg.norm(alpha, axis=1) * lengths).max())
         h = min(max_step, t_end - t0,
                 0.1 * np.sqrt(2.0 * tolerance / scale) if scale > 0 else (t_end - t0) / 100.0)
-    control = np.array([t0, h, 0.0, 0.0, np.nan])
-    counts = np.zeros(6, dtype=np.int64)
-    controls = (
-        tolerance,
-        _newton_tolerance(settings, damping) * tolerance,
-        settings.max_newton_iterations,
-        max_step,
-        float(settings.min_step),
-        settings.adaptive,
-        settings.record_every,
-        float(t_end),
-    )
-    chunks = []
     first = _buffers(1, n)
     kinetic, potential = _energies(model, basis, history, t0, x, v, Q, om)
     first[0][0], first[1][0], first[2][0], first[3][0], first[5][0] = (
         t0, x, kinetic, potential, np.nan
     )
-    chunks.append(first)
-    while True:
-        rec = _buffers(_CHUNK, n)
+    # the generalised-alpha's auxiliary accelerations start as the true ones (a_0 = vdot_0)
+    start = Checkpoint(
+        scheme=settings.scheme, time=t0, step=h, lag=0.0, dissipated=0.0, kinetic=kinetic,
+        tangent_step=np.nan, steps=0, rejected=0, newton_iterations=0, jacobians=0,
+        positions=x, velocities=v, directors=Q, angular_velocities=om, accelerations=acc,
+        angular_accelerations=alpha, auxiliary=acc, auxiliary_angular=alpha,
+        tangent=np.zeros((len(TANGENT_BLOCKS), n, 6, 6)),
+    )
+    return start, first
+
+
+def _segments(rod, model, basis, history, damping, settings, t_end, start: Checkpoint,
+              first: tuple | None, segment: int) -> Iterator[Segment]:
+    """The compiled loop from ``start`` to ``t_end``, one segment per return (its records
+    after ``first``'s, when given)."""
+    n = rod.elements
+    coefficients = np.zeros(5)
+    if settings.scheme == "generalized_alpha":
+        coefficients[0] = dk.GENERALIZED_ALPHA
+        coefficients[1:] = generalized_alpha_coefficients(settings.spectral_radius)
+    tolerance = settings.tolerance * rod.length
+    # the breaks still ahead (the ones passed were landed on: none is at start.time or before)
+    breaks = np.append(history.breakpoints(start.time, t_end), t_end)
+    jumps = np.array([history.jumps_at(b) for b in breaks])
+    x, v, Q, om = (a.copy() for a in (start.positions, start.velocities, start.directors,
+                                      start.angular_velocities))
+    accs = tuple(a.copy() for a in (start.accelerations, start.angular_accelerations,
+                                    start.auxiliary, start.auxiliary_angular))
+    tangent = start.tangent.copy()
+    # (lower, lower2, diag, upper, inverse, piv, gain, gain2), see dk.block_factor
+    factors = (*tangent[:5], np.zeros((n, 6), dtype=np.int64), *tangent[5:])
+    control = np.array([start.time, start.step, start.lag, start.dissipated,
+                        start.tangent_step, start.kinetic])
+    counts = np.array([start.steps, start.rejected, start.newton_iterations, start.jacobians,
+                       0, 0], dtype=np.int64)
+    max_step = np.inf if settings.max_step is None else float(settings.max_step)
+    controls = (tolerance, _newton_tolerance(settings, damping) * tolerance,
+                settings.max_newton_iterations, max_step, float(settings.min_step),
+                settings.adaptive, settings.record_every, float(t_end))
+    while control[0] < t_end:
+        rec = _buffers(segment, n)
         counts[4] = 0
         status = dk.implicit_run(
             model, basis, (history.times, history.values), breaks, jumps,
             float(damping.analytical), coefficients, x, v, Q, om, accs, factors, control,
             counts, controls, rec,
         )
-        chunks.append(tuple(part[: counts[4]] for part in rec))
-        if status == dk.RUN_DONE:
-            break
-        if status != dk.RUN_FULL:
+        if status not in (dk.RUN_DONE, dk.RUN_FULL):
             raise RuntimeError(
                 f"no step above min_step = {settings.min_step:g} s at t = {control[0]:.6g} s "
                 f"({_FAILURES[status]})"
             )
-    parts = [np.concatenate([chunk[k] for chunk in chunks]) for k in range(6)]
-    return Trajectory(
-        time=parts[0],
-        positions=parts[1],
-        kinetic_energy=parts[2],
-        potential_energy=parts[3],
-        dissipated_energy=parts[4],
-        step_sizes=parts[5],
-        final=RodState(x, v, Q, om),
-        steps=int(counts[0]),
-        rejected=int(counts[1]),
-        newton_iterations=int(counts[2]),
-        jacobians=int(counts[3]),
-        wall_time=clock.perf_counter() - started,
-    )
+        records = [part[: counts[4]] for part in rec]
+        if first is not None:
+            records = [np.concatenate([head, part]) for head, part in zip(first, records,
+                                                                           strict=True)]
+            first = None
+        checkpoint = Checkpoint(
+            scheme=settings.scheme, time=control[0], step=control[1], lag=control[2],
+            dissipated=control[3], kinetic=control[5], tangent_step=control[4],
+            steps=counts[0], rejected=counts[1], newton_iterations=counts[2],
+            jacobians=counts[3], positions=x.copy(), velocities=v.copy(), directors=Q.copy(),
+            angular_velocities=om.copy(), accelerations=accs[0].copy(),
+            angular_accelerations=accs[1].copy(), auxiliary=accs[2].copy(),
+            auxiliary_angular=accs[3].copy(), tangent=tangent.copy(),
+        )
+        yield Segment(*records, checkpoint=checkpoint)
 
 
 #: Newton's tolerance (a fraction of the step tolerance) in damped and in undamped runs, see
