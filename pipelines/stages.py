@@ -345,6 +345,10 @@ def simulate_stage(
     """Run ``case`` and write ``out/trajectory.nc`` and the tip-against-time figure beside it,
     unless they are up to date.
 
+    Each segment of the run is kept in ``out/.cache/simulate-<key>/`` as it ends, so a killed
+    simulation resumes there, with the same trajectory; the folder goes once
+    ``trajectory.nc`` is written.
+
     Parameters
     ----------
     config : Config
@@ -366,20 +370,24 @@ def simulate_stage(
     ------
     UserError
         Loads under which the rod's motion cannot be followed.
+    pipelines.errors.Interrupted
+        Ctrl-C or SIGTERM: the simulated time kept is said, the same call resumes there.
     """
     import dataclasses
 
     record = cache or StageCache(out)
     written: list[Path] = []
+    key = digest_key("simulate", stage_key("simulate", config), dataclasses.asdict(case))
 
     def work() -> None:
         from pipelines.simulate.trajectory import run_simulation
         from reports.trajectory import plot_tip_history
 
-        path = write_dataset(run_simulation(config, case), out / TRAJECTORY)
+        records = RecordFolder(out / CACHE_DIR / f"simulate-{key[:16]}", "segment_", digits=5)
+        path = write_dataset(run_simulation(config, case, records=records), out / TRAJECTORY)
+        records.remove()
         written.extend([path, *plot_tip_history(path, out)])
 
-    key = digest_key("simulate", stage_key("simulate", config), dataclasses.asdict(case))
     record.run("simulate", key, lambda: written, work)
     return [out / name for name in record.output_digests("simulate")]
 

@@ -27,7 +27,7 @@ STAGE_SECTIONS = {
 }
 #: Bumped when what a stage keeps between runs for the same inputs changes (its task or point
 #: records): older records are then not reused.
-RECORD_FORMAT = {"sweep": 1, "validate": 2}
+RECORD_FORMAT = {"sweep": 1, "validate": 2, "simulate": 1}
 
 
 def stage_key(stage: str, config: Any) -> str:

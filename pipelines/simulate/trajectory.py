@@ -12,30 +12,39 @@ generalised-alpha on SO(3), ``[simulate] scheme``, adaptive steps). Loading prot
 Damping is the ratio ``zeta`` of the robot's first mode: mass-proportional Rayleigh damping
 ``alpha = 2 zeta omega_1``, with ``omega_1`` the lowest natural frequency of the straight,
 unloaded robot (all six strain modes and rotary inertia).
+
+The run goes in segments of :data:`SEGMENT_RECORDS` instants (:func:`rodsim.dynamics.integrate`);
+handed a record folder, it keeps each one as it ends and goes on from the kept ones, so a
+killed run resumes where it stopped, with the trajectory it would have had.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
+from collections.abc import Iterator
 
 import numpy as np
 import xarray as xr
 
 from pipelines.config import Config
-from pipelines.errors import UserError
+from pipelines.errors import Interrupted, UserError
+from pipelines.execution.executor import check_stop, graceful_interrupts
+from pipelines.files.records import RecordFolder
 from pipelines.model import build_rod, load_family, solver_settings
 from pipelines.version import __version__
 from rodsim import Rod, solve
+from rodsim.checkpoint import Checkpoint, Segment
 from rodsim.dynamics import (
     Damping,
     DynamicsSettings,
     LoadHistory,
     RodState,
     Trajectory,
+    integrate,
     natural_frequencies,
-    simulate,
 )
 
 _SCHEMES = {
@@ -44,6 +53,9 @@ _SCHEMES = {
 }
 #: Steps at least this many per run, for a smooth tip history: ``max_step = t_end / SAMPLES``.
 SAMPLES = 500
+#: Recorded instants (one per step) per kept segment of a run: a kill loses at most this many
+#: steps (the default robot takes about 4000 in 0.35 s).
+SEGMENT_RECORDS = 4096
 
 
 @dataclasses.dataclass(frozen=True)
@@ -135,27 +147,160 @@ def _start(config: Config, rod: Rod, case: SimulationCase) -> tuple[LoadHistory,
     return history, RodState.at_rest(rod, shaped), protocol
 
 
-def run_simulation(config: Config, case: SimulationCase) -> xr.Dataset:
-    """Simulate ``case`` on the robot of ``config``; the trajectory as a Dataset
-    (schema: ``docs/CONTRACTS.md``, trajectory.nc)."""
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Simulation:
+    """A case set up on the config's robot: what its run and its trajectory need.
+
+    Attributes
+    ----------
+    rod : Rod
+    history : LoadHistory
+        The loads in time (N, from t = 0 s).
+    initial : RodState
+        The start.
+    damping : Damping
+        Mass-proportional, ``alpha`` in 1/s.
+    settings : DynamicsSettings
+    omega : float
+        The first natural frequency of the straight unloaded robot, rad/s.
+    protocol : str
+        The loading protocol in words.
+    """
+
+    rod: Rod
+    history: LoadHistory
+    initial: RodState
+    damping: Damping
+    settings: DynamicsSettings
+    omega: float
+    protocol: str
+
+
+def _set_up(config: Config, case: SimulationCase) -> _Simulation:
+    """The robot, loads, start, damping and integration settings of ``case``."""
     rod = build_rod(config)
     history, initial, protocol = _start(config, rod, case)
     omega = float(natural_frequencies(rod, count=1)[0])
-    damping = Damping.ratio(case.damping, omega)
     settings = DynamicsSettings(scheme=config.simulate.scheme,
                                 spectral_radius=config.simulate.spectral_radius,
                                 tolerance=config.simulate.tolerance,
                                 max_step=case.t_end / SAMPLES)
-    started = time.perf_counter()
+    return _Simulation(rod, history, initial, Damping.ratio(case.damping, omega), settings,
+                       omega, protocol)
+
+
+def _segments(
+    simulation: _Simulation, case: SimulationCase, *, resume: Checkpoint | None = None
+) -> Iterator[Segment]:
+    """The run's segments of :data:`SEGMENT_RECORDS` instants, from the start or from
+    ``resume`` (a kept segment's checkpoint) to ``case.t_end``.
+
+    Raises
+    ------
+    UserError
+        Under ``--Fe``: loads under which the rod's motion cannot be followed.
+    """
+    parts = integrate(simulation.rod, simulation.history, t_end=case.t_end,
+                      initial=simulation.initial if resume is None else None,
+                      damping=simulation.damping, settings=simulation.settings, resume=resume,
+                      segment=SEGMENT_RECORDS)
     try:
-        run = simulate(rod, history, t_end=case.t_end, initial=initial, damping=damping,
-                       settings=settings)
+        yield from parts
     except RuntimeError as error:
         raise UserError(
             "--Fe", case.tip_load, f"loads under which the rod's motion can be followed ({error})"
         ) from None
-    return trajectory_dataset(config, case, run, length=rod.length, omega=omega, damping=damping,
-                              protocol=protocol, wall_time=time.perf_counter() - started)
+
+
+def _kept_segments(
+    simulation: _Simulation, case: SimulationCase, records: RecordFolder
+) -> list[Segment]:
+    """The longest run of kept segments from the start that one run of ``case`` gives: the
+    records ``0, 1, ...`` up to the first one missing, damaged or not following on (it and
+    the rest are done again)."""
+    kept: list[Segment] = []
+    for index in itertools.count():
+        stored = records.load(index)
+        try:
+            segment = None if stored is None else Segment.from_arrays(stored)
+        except (ValueError, TypeError):
+            segment = None
+        if segment is None or not _follows(simulation, kept, segment):
+            break
+        kept.append(segment)
+        if segment.checkpoint.time >= case.t_end:
+            break
+    return kept
+
+
+def _follows(simulation: _Simulation, kept: list[Segment], segment: Segment) -> bool:
+    """Whether ``segment`` is the next piece of the run after ``kept``: the run's scheme and
+    rod, the first beginning at the start, each after the one before."""
+    checkpoint = segment.checkpoint
+    if checkpoint.scheme != simulation.settings.scheme or (
+        checkpoint.elements != simulation.rod.elements
+    ):
+        return False
+    if not kept:
+        return segment.time.size > 0 and segment.time[0] == 0.0
+    before = kept[-1].checkpoint
+    return bool(segment.time.size and segment.time[0] > before.time) and (
+        checkpoint.time >= segment.time[-1] and checkpoint.steps > before.steps
+    )
+
+
+def run_simulation(
+    config: Config, case: SimulationCase, *, records: RecordFolder | None = None
+) -> xr.Dataset:
+    """Simulate ``case`` on the robot of ``config``; the trajectory as a Dataset
+    (schema: ``docs/CONTRACTS.md``, trajectory.nc).
+
+    Parameters
+    ----------
+    config : Config
+        The robot (``[robot]``, ``[load]``, ``[solver]``) and ``[simulate]``.
+    case : SimulationCase
+        Fe, Fc [N], t_end [s], the damping ratio and the start.
+    records : RecordFolder, optional
+        Where each segment of the run is kept the moment it ends; the segments already kept
+        there are not simulated again, so a killed run resumes where it stopped, with the
+        same trajectory (:func:`pipelines.stages.simulate_stage` passes one owned by these
+        inputs).
+
+    Raises
+    ------
+    UserError
+        Loads under which the rod's motion cannot be followed.
+    pipelines.errors.Interrupted
+        Ctrl-C or SIGTERM; it says how much simulated time was kept.
+    """
+    started = time.perf_counter()
+    done: list[Segment] = []
+    try:
+        with graceful_interrupts():
+            simulation = _set_up(config, case)
+            if records is not None:
+                done += _kept_segments(simulation, case, records)
+            check_stop()
+            for segment in _segments(simulation, case,
+                                    resume=done[-1].checkpoint if done else None):
+                if records is not None:
+                    records.save(len(done), segment.to_arrays())
+                done.append(segment)
+                check_stop()
+    except KeyboardInterrupt:
+        reached = done[-1].checkpoint.time if done else 0.0
+        kept = (
+            f"the first {reached:.6g} s of the {case.t_end:g} s simulated are kept in "
+            f"{records.folder}; the same command resumes from there"
+            if records is not None
+            else "nothing was kept (an in-memory simulation)"
+        )
+        raise Interrupted(kept) from None
+    run = Trajectory.joined(done, wall_time=time.perf_counter() - started)
+    return trajectory_dataset(config, case, run, length=simulation.rod.length,
+                              omega=simulation.omega, damping=simulation.damping,
+                              protocol=simulation.protocol, wall_time=run.wall_time)
 
 
 def trajectory_dataset(
