@@ -94,7 +94,7 @@ class Checkpoint:
             object.__setattr__(self, name, float(getattr(self, name)))
         for name in _COUNTS:
             object.__setattr__(self, name, int(getattr(self, name)))
-        n = np.shape(self.directors)[0]
+        n = np.shape(self.directors)[0] if np.ndim(self.directors) == 3 else -1
         shapes = {
             **dict.fromkeys(_NODE_ARRAYS, (n + 1, 3)),
             **dict.fromkeys(_ELEMENT_ARRAYS, (n, 3)),
