@@ -19,6 +19,10 @@ from rodsim.dynamics import (
 
 from .conftest import HORIZONTAL
 
+#: Like tests/rodsim/test_dynamics.py: the first implicit run compiles its kernels (half a
+#: minute cold), so these run in the slow tier (`make test-slow`).
+pytestmark = pytest.mark.slow
+
 #: What a trajectory records, and how the integration went.
 RECORDED = ("time", "positions", "kinetic_energy", "potential_energy", "dissipated_energy",
             "step_sizes")
