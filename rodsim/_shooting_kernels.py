@@ -207,8 +207,9 @@ def _row(Y, j):
 
 @njit(cache=True)
 def _rhs_variational(y, n, c, dy):
-    """Derivative of the state array ``y`` with its three Jacobian columns (33 values) where
-    the internal force is ``n``, into ``dy``; ``c`` from :func:`_module_constants`."""
+    """Derivative of the state array ``y`` with its Jacobian columns (``BASE + 6 k`` values: the
+    three of Newton's Jacobian, or the six Jacobi fields of :mod:`rodsim._jacobi_kernels`)
+    where the internal force is ``n``, into ``dy``; ``c`` from :func:`_module_constants`."""
     base = (
         y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12],
         y[13], y[14],
@@ -225,7 +226,7 @@ def _rhs_variational(y, n, c, dy):
     u0, u1, u2 = u
     v0, v1, v2 = v
     b0, b1, b2, q0, q1, q2 = c[6], c[7], c[8], c[9], c[10], c[11]
-    for col in range(3):
+    for col in range((y.shape[0] - BASE) // 6):
         o = BASE + 6 * col
         t0, t1, t2 = y[o], y[o + 1], y[o + 2]
         dmx, dmy, dmz = y[o + 3], y[o + 4], y[o + 5]

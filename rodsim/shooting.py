@@ -28,6 +28,7 @@ from dataclasses import fields
 
 import numpy as np
 
+from rodsim._jacobi_kernels import JACOBI, conjugate_test, jacobi_pass
 from rodsim._shooting_kernels import (
     combine_loads,
     moment_from_positions,
@@ -297,6 +298,32 @@ class ShootingSolver:
         reconstructed discrete state (see the module notes); the margin in units of EI / L^2."""
         negative, lowest = self._lowest(params)
         return negative, lowest / self.rod.bending_scale
+
+    def conjugate_points(self) -> tuple[int, float, float]:
+        """The conjugate-point test of the last case solved (:mod:`rodsim._jacobi_kernels`).
+
+        Returns
+        -------
+        crossings : int
+            Simple conjugate points on the rod: its unstable modes (-1: the fields are not
+            finite).
+        margin : float
+            The least ``det T`` along the rod, dimensionless: 1 for an unloaded rod, zero at a
+            critical load, negative past one.
+        largest_change : float
+            The largest change of ``T`` between two step nodes (the test resolves the rod only
+            when it is well below 1).
+        """
+        nm = len(self.lengths)
+        loads = (np.zeros(3), np.zeros(3), *(np.zeros((nm, 3)) for _ in range(4)))
+        combine_loads(self.cbasis, self._params, self.lengths, loads)
+        work = tuple(np.zeros(JACOBI) for _ in range(6))
+        theta = np.empty((self.grid[0].shape[0] + 1, 3, 6))
+        tip_dm = np.empty((3, 6))
+        if not jacobi_pass(self.x.copy(), self.grid, self.rod_c, loads, work, theta, tip_dm):
+            return -1, np.nan, np.nan
+        crossings, margin, change = conjugate_test(theta, tip_dm)
+        return int(crossings), float(margin), float(change)
 
     def _lowest(self, params: np.ndarray) -> tuple[int, float]:
         """``(unstable_modes, lowest eigenvalue in N)`` of the last solved state."""
