@@ -266,6 +266,7 @@ def load_paths(
     starts: Solution,
     *,
     settings: SolverSettings,
+    tip_only: bool = False,
 ) -> list[Solution]:
     """The second half of the loading protocol: at each chamber state, the tip load raised
     from 0 through its Fe values, starting from that state pressurised (:func:`pressurise`).
@@ -284,6 +285,8 @@ def load_paths(
         converged, when stability is not checked) is no start: that path begins at the
         unloaded rod.
     settings : SolverSettings
+    tip_only : bool
+        Keep each case's tip alone (:func:`rodsim.solve_path`).
 
     Returns
     -------
@@ -297,7 +300,8 @@ def load_paths(
              for j in range(len(rows))]
     usable = np.atleast_1d(starts.stable if settings.check_stability else starts.converged)
     if all(f.tolist() == [0.0] for f in loads) and bool(np.all(usable)):
-        return [starts[j : j + 1] for j in range(len(starts))]
+        paths = [starts[j : j + 1] for j in range(len(starts))]
+        return [p.tips_only() for p in paths] if tip_only else paths
     return solve_paths(
         rod,
         family,
@@ -305,6 +309,7 @@ def load_paths(
                                                                          strict=True)],
         settings=settings,
         starts=[starts[j] if usable[j] else None for j in range(len(starts))],
+        tip_only=tip_only,
     )
 
 

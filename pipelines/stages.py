@@ -113,13 +113,15 @@ def sweep_stage(
     def work() -> None:
         import json
 
-        from pipelines.sweep.reach3d import reach_from_workspace
         from pipelines.sweep.solve import sweep_contents
 
         records = RecordFolder(out / CACHE_DIR / f"sweep-{key[:16]}", "paths_", digits=5)
         contents = sweep_contents(config, scheduler=scheduler, records=records)
         summary = None
-        if out / REACH in sweep_outputs(config, out):  # only then is xarray needed
+        if out / REACH in sweep_outputs(config, out):
+            # only then are xarray and scipy.spatial (the hulls) needed: a second at start-up
+            from pipelines.sweep.reach3d import reach_from_workspace
+
             summary = reach_from_workspace(contents.to_dataset())
         if summary is None:
             (out / REACH).unlink(missing_ok=True)  # a stale one, of another study

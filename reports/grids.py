@@ -138,8 +138,73 @@ def tip_xz(data: RunData) -> tuple[np.ndarray, np.ndarray, bool]:
     return output_on_grid(data, "ux"), output_on_grid(data, "uz"), False
 
 
-STABILITY_VARS = ("stability_margin", "stable")
-"""Variables of ``workspace.nc`` over (Fe, Fc) without which the report shows no stability."""
+@dataclass(frozen=True)
+class Margin:
+    """A stability margin ``workspace.nc`` may carry over (Fe, Fc), as the page names it.
+
+    Attributes
+    ----------
+    variable : str
+        The workspace variable, e.g. ``"conjugate_margin"``.
+    name : str
+        Its name on the page, e.g. ``"conjugate-point margin"``.
+    scale : str
+        What its numbers are measured in (the variable's ``units`` is "1" for both), e.g.
+        ``"EI/L²"``; below 0 is unstable for every margin listed.
+    description : str
+        What the number is, in a few words, for the figure's caption.
+    """
+
+    variable: str
+    name: str
+    scale: str
+    description: str
+
+
+MARGINS = (
+    Margin(
+        "conjugate_margin",
+        "conjugate-point margin",
+        "det T; 1 unloaded, 0 critical",
+        "least det T along the rod of the Jacobi fields started at the free tip: 1 unloaded, "
+        "0 at a critical load",
+    ),
+    Margin(
+        "stability_margin",
+        "stability margin",
+        "EI/L²",
+        "lowest eigenvalue of the tangent stiffness in units of EI/L²",
+    ),
+)
+"""The margins ``workspace.nc`` may carry, in order of preference: :func:`stability_grids`
+shows the first the file has with a finite value. ``conjugate_margin`` comes first because in a
+file of both (the conjugate-point test decided most cases, the discrete tangent a few) it is the
+one finite on most cases; a file of the tangent alone has it NaN throughout, or not at all (older
+files), and shows ``stability_margin``."""
+
+
+def stability_missing(data: RunData) -> list[str]:
+    """What ``workspace.nc`` lacks for the report to show its stability.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    list of str
+        Empty when the workspace has ``stable`` and at least one of :data:`MARGINS`; else
+        what is missing: ``"conjugate_margin or stability_margin"`` (no margin at all) and/or
+        ``"stable"``.
+    """
+    ws = data.workspace
+    missing = []
+    if not any(m.variable in ws for m in MARGINS):
+        missing.append(" or ".join(m.variable for m in MARGINS))
+    if "stable" not in ws:
+        missing.append("stable")
+    return missing
 
 
 def flag_meanings(attrs: dict[str, Any]) -> dict[int, str]:
@@ -206,7 +271,11 @@ class StabilityGrids:
     Attributes
     ----------
     margin : numpy.ndarray
-        ``stability_margin`` [EI/L²], shape (nFe, nFc); NaN where the file has none.
+        The margin the file has (:attr:`margin_source`), shape (nFe, nFc), in that margin's
+        scale (EI/L² for ``stability_margin``, det T for ``conjugate_margin``); NaN where the
+        file has none.
+    margin_source : Margin
+        Which of :data:`MARGINS` ``margin`` is, with its page name and scale.
     stable : numpy.ndarray
         Boolean (nFe, nFc): converged and ``stable == 1``.
     unstable : numpy.ndarray
@@ -219,13 +288,21 @@ class StabilityGrids:
         value of ``critical_kind``, or None without that variable), ``kind`` (the code's
         meaning in the variable's ``flag_meanings``, e.g. ``"limit_point"``; None when the
         file names no meaning for it) and ``kind_name`` (as the page shows it).
+    decided_by : dict of str to int or None
+        Converged cases per test that decided their stability, from ``stability_test``: the
+        test's name (its ``flag_meanings`` entry with spaces, e.g. ``"conjugate points"``;
+        ``"code 5"`` for a code the file does not name) to the number of cases, in the order
+        of the codes, tests deciding no case left out; None when the file has no
+        ``stability_test``.
     """
 
     margin: np.ndarray
+    margin_source: Margin
     stable: np.ndarray
     unstable: np.ndarray
     failed: np.ndarray
     critical: list[dict[str, Any]]
+    decided_by: dict[str, int] | None
 
 
 def stability_grids(data: RunData) -> StabilityGrids | None:
@@ -234,50 +311,78 @@ def stability_grids(data: RunData) -> StabilityGrids | None:
     Parameters
     ----------
     data : RunData
-        The loaded run; it needs ``stability_margin`` and ``stable`` over (Fe, Fc), and may
-        have ``status``, ``critical_Fe`` and ``critical_kind`` (over Fc).
+        The loaded run; it needs ``stable`` and at least one of the margins of
+        :data:`MARGINS` over (Fe, Fc), and may have ``status`` and ``stability_test`` (over
+        (Fe, Fc)), ``critical_Fe`` and ``critical_kind`` (over Fc).
 
     Returns
     -------
     StabilityGrids or None
-        The file's values, or None when ``stability_margin`` or ``stable`` is absent.
+        The file's values, or None when :func:`stability_missing` names anything. The margin
+        is the first of :data:`MARGINS` the file has with a finite value, else the first it
+        has.
     """
     ws = data.workspace
-    if any(v not in ws for v in STABILITY_VARS):
+    if stability_missing(data):
         return None
-    margin = output_on_grid(data, "stability_margin")
+    present = [m for m in MARGINS if m.variable in ws]
+    values = {m.variable: output_on_grid(data, m.variable) for m in present}
+    source = next((m for m in present if np.isfinite(values[m.variable]).any()), present[0])
     stable = output_on_grid(data, "stable") == 1
     if "status" in ws:
         converged = output_on_grid(data, "status") == 0
     else:
         converged = converged_grid(data)
-    critical: list[dict[str, Any]] = []
-    if "critical_Fe" in ws and ws["critical_Fe"].dims == ("Fc",):
-        fc = ws["Fc"].values.astype(float)
-        crit = ws["critical_Fe"].values.astype(float)
-        has_kind = "critical_kind" in ws and ws["critical_kind"].dims == ("Fc",)
-        codes = ws["critical_kind"].values if has_kind else None
-        meanings = flag_meanings(dict(ws["critical_kind"].attrs)) if has_kind else {}
-        for j in np.flatnonzero(np.isfinite(crit)):
-            code = int(codes[j]) if codes is not None else None
-            kind = meanings.get(code) if code is not None else None
-            if code is None:
-                name = "—"
-            elif kind is None:
-                name = f"code {code}"
-            else:
-                name = kind.replace("_", " ")
-            critical.append(
-                {"Fc": float(fc[j]), "Fe": float(crit[j]), "code": code, "kind": kind,
-                 "kind_name": name}
-            )
     return StabilityGrids(
-        margin=margin,
+        margin=values[source.variable],
+        margin_source=source,
         stable=converged & stable,
         unstable=converged & ~stable,
         failed=~converged,
-        critical=critical,
+        critical=_critical_loads(data),
+        decided_by=_decided_by(data, converged),
     )
+
+
+def _critical_loads(data: RunData) -> list[dict[str, Any]]:
+    """The finite ``critical_Fe`` entries with their kinds (:attr:`StabilityGrids.critical`)."""
+    ws = data.workspace
+    critical: list[dict[str, Any]] = []
+    if "critical_Fe" not in ws or ws["critical_Fe"].dims != ("Fc",):
+        return critical
+    fc = ws["Fc"].values.astype(float)
+    crit = ws["critical_Fe"].values.astype(float)
+    has_kind = "critical_kind" in ws and ws["critical_kind"].dims == ("Fc",)
+    codes = ws["critical_kind"].values if has_kind else None
+    meanings = flag_meanings(dict(ws["critical_kind"].attrs)) if has_kind else {}
+    for j in np.flatnonzero(np.isfinite(crit)):
+        code = int(codes[j]) if codes is not None else None
+        kind = meanings.get(code) if code is not None else None
+        if code is None:
+            name = "—"
+        elif kind is None:
+            name = f"code {code}"
+        else:
+            name = kind.replace("_", " ")
+        critical.append(
+            {"Fc": float(fc[j]), "Fe": float(crit[j]), "code": code, "kind": kind,
+             "kind_name": name}
+        )
+    return critical
+
+
+def _decided_by(data: RunData, converged: np.ndarray) -> dict[str, int] | None:
+    """Converged cases per code of ``stability_test``, by the file's names
+    (:attr:`StabilityGrids.decided_by`); None without that variable."""
+    ws = data.workspace
+    if "stability_test" not in ws:
+        return None
+    names = flag_names(dict(ws["stability_test"].attrs))
+    codes = output_on_grid(data, "stability_test")[converged].astype(int)
+    return {
+        names.get(int(code), f"code {code}"): int(count)
+        for code, count in zip(*np.unique(codes, return_counts=True), strict=True)
+    }
 
 
 def study_target(data: RunData, name: str) -> tuple[np.ndarray, str]:

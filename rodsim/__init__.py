@@ -9,10 +9,11 @@ Module, Rod, frame_from_direction : the rod
 Constitutive, Actuation : the rod's constitutive laws and what chamber forces do (Literal types)
 Loads, LoadFamily : one load case, and a family of cases linear in k parameters
 solve, solve_path, solve_paths, snake_order, SolverSettings : static solves (shooting or discrete)
-SolverMethod : the static solvers (a Literal type)
+SolverMethod, Certificate : the static solvers, and the shooting solver's stability tests
+    (Literal types)
 ShootingSolver : a fast, reusable single solve (fourth order, ``linear`` law)
-Solution, Status, CriticalKind : the one result type, how a case ended, which critical point
-    was crossed on the way to it
+Solution, Status, StabilityTest, CriticalKind : the one result type, how a case ended, which
+    test certified its stability, which critical point was crossed on the way to it
 tangent_stiffness : the tangent of the torque balance (stability)
 simulate, LoadHistory, Damping, DynamicsSettings, RodState, Trajectory : dynamics (implicit
     midpoint on SO(3), or PyElastica's position Verlet) on the same discrete rod
@@ -35,9 +36,9 @@ from rodsim.section import (
     min_chamber_offset,
     tube_bundle,
 )
-from rodsim.settings import SolverMethod, SolverSettings
+from rodsim.settings import Certificate, SolverMethod, SolverSettings
 from rodsim.solution import Solution
-from rodsim.status import CriticalKind, Status
+from rodsim.status import CriticalKind, StabilityTest, Status
 
 #: Names loaded on first use: importing rodsim (a configuration does, for the solver's
 #: defaults) loads no compiled code; a static sweep never loads the dynamics.
@@ -62,6 +63,7 @@ _MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
 
 __all__ = [
     "Actuation",
+    "Certificate",
     "Checkpoint",
     "Constitutive",
     "CriticalKind",
@@ -79,6 +81,7 @@ __all__ = [
     "Solution",
     "SolverMethod",
     "SolverSettings",
+    "StabilityTest",
     "Status",
     "Trajectory",
     "chamber_layout",

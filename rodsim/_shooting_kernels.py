@@ -53,6 +53,7 @@ from rodsim.kernels import (
 )
 from rodsim.path import secant_ratio
 from rodsim.stability import stability
+from rodsim.status import StabilityTest
 
 #: The state: p (3), R row-major (9), m (3); then per Jacobian column dtheta (3), dm (3).
 BASE = 15
@@ -66,6 +67,20 @@ FULL_TRIAL_RESIDUAL = 1e4
 #: A chord step (with a Jacobian from an earlier state) is kept when it shrinks the residual
 #: at least by this factor; else the Jacobian is recomputed.
 CHORD_CONTRACTION = 0.25
+#: The conjugate-point test certifies a state stable when ``det T`` stays above this along the
+#: rod (:func:`conjugate_pass`). Its zeros are the conjugate points, but a double one (a rod
+#: with two equal bending stiffnesses, both planes critical at once) touches zero without a
+#: sign change; near zero the discrete tangent decides. On a column of equal stiffnesses
+#: ``det T = cos^2(pi/2 sqrt(P/P_cr))``: the tangent takes over above 0.73 P_cr.
+CONJUGATE_MARGIN = 0.05
+#: ... and when no entry of ``T`` changes by more than this over one RK4 step, relative to the
+#: largest entry (the step nodes resolve ``T``; a pair of conjugate points between two nodes
+#: would need it to swing by more).
+CONJUGATE_RESOLUTION = 0.25
+# numba reads module globals as compile-time constants: plain ints named after StabilityTest
+TEST_CONJUGATE = int(StabilityTest.CONJUGATE_POINTS)
+TEST_TANGENT = int(StabilityTest.DISCRETE_TANGENT)
+TEST_FALLBACK = int(StabilityTest.TANGENT_FALLBACK)
 
 
 @njit(cache=True)
@@ -205,19 +220,11 @@ def _row(Y, j):
     )  # fmt: skip
 
 
-@njit(cache=True)
-def _rhs_variational(y, n, c, dy):
-    """Derivative of the state array ``y`` with its Jacobian columns (``BASE + 6 k`` values: the
-    three of Newton's Jacobian, or the six Jacobi fields of :mod:`rodsim._jacobi_kernels`)
-    where the internal force is ``n``, into ``dy``; ``c`` from :func:`_module_constants`."""
-    base = (
-        y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12],
-        y[13], y[14],
-    )  # fmt: skip
-    mm, nn, u, v = _strains(base, n, c)
-    d = _derivative(base, n, u, v)
-    for a in range(BASE):
-        dy[a] = d[a]
+@njit(cache=True, inline="always")
+def _jacobi_column(y, mm, nn, u, v, c, t):
+    """The derivative of one column ``t = (dtheta, dm)`` (6-tuple) of the variational
+    equations at the state ``y`` (15-tuple or array) with its :func:`_strains` ``mm, nn, u, v``;
+    ``c`` from :func:`_module_constants`."""
     r00, r01, r02 = y[3], y[4], y[5]
     r10, r11, r12 = y[6], y[7], y[8]
     r20, r21, r22 = y[9], y[10], y[11]
@@ -226,27 +233,78 @@ def _rhs_variational(y, n, c, dy):
     u0, u1, u2 = u
     v0, v1, v2 = v
     b0, b1, b2, q0, q1, q2 = c[6], c[7], c[8], c[9], c[10], c[11]
-    for col in range((y.shape[0] - BASE) // 6):
+    t0, t1, t2, dmx, dmy, dmz = t
+    # du = B^-1 ((R^T m) x dtheta + R^T dm)
+    du0 = b0 * (mm1 * t2 - mm2 * t1 + r00 * dmx + r10 * dmy + r20 * dmz)
+    du1 = b1 * (mm2 * t0 - mm0 * t2 + r01 * dmx + r11 * dmy + r21 * dmz)
+    du2 = b2 * (mm0 * t1 - mm1 * t0 + r02 * dmx + r12 * dmy + r22 * dmz)
+    # w = dtheta x v + K^-1 ((R^T n) x dtheta); dm' = R ((R^T n) x w)
+    w0 = t1 * v2 - t2 * v1 + q0 * (nn1 * t2 - nn2 * t1)
+    w1 = t2 * v0 - t0 * v2 + q1 * (nn2 * t0 - nn0 * t2)
+    w2 = t0 * v1 - t1 * v0 + q2 * (nn0 * t1 - nn1 * t0)
+    z0 = nn1 * w2 - nn2 * w1
+    z1 = nn2 * w0 - nn0 * w2
+    z2 = nn0 * w1 - nn1 * w0
+    return (
+        du0 - (u1 * t2 - u2 * t1),
+        du1 - (u2 * t0 - u0 * t2),
+        du2 - (u0 * t1 - u1 * t0),
+        r00 * z0 + r01 * z1 + r02 * z2,
+        r10 * z0 + r11 * z1 + r12 * z2,
+        r20 * z0 + r21 * z1 + r22 * z2,
+    )
+
+
+@njit(cache=True)
+def _rhs_variational(y, n, c, dy):
+    """Derivative of the state array ``y`` with its three Jacobian columns (33 values) where
+    the internal force is ``n``, into ``dy``; ``c`` from :func:`_module_constants`."""
+    base = (
+        y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12],
+        y[13], y[14],
+    )  # fmt: skip
+    mm, nn, u, v = _strains(base, n, c)
+    d = _derivative(base, n, u, v)
+    for a in range(BASE):
+        dy[a] = d[a]
+    for col in range(3):
         o = BASE + 6 * col
-        t0, t1, t2 = y[o], y[o + 1], y[o + 2]
-        dmx, dmy, dmz = y[o + 3], y[o + 4], y[o + 5]
-        # du = B^-1 ((R^T m) x dtheta + R^T dm)
-        du0 = b0 * (mm1 * t2 - mm2 * t1 + r00 * dmx + r10 * dmy + r20 * dmz)
-        du1 = b1 * (mm2 * t0 - mm0 * t2 + r01 * dmx + r11 * dmy + r21 * dmz)
-        du2 = b2 * (mm0 * t1 - mm1 * t0 + r02 * dmx + r12 * dmy + r22 * dmz)
-        dy[o] = du0 - (u1 * t2 - u2 * t1)
-        dy[o + 1] = du1 - (u2 * t0 - u0 * t2)
-        dy[o + 2] = du2 - (u0 * t1 - u1 * t0)
-        # w = dtheta x v + K^-1 ((R^T n) x dtheta); dm' = R ((R^T n) x w)
-        w0 = t1 * v2 - t2 * v1 + q0 * (nn1 * t2 - nn2 * t1)
-        w1 = t2 * v0 - t0 * v2 + q1 * (nn2 * t0 - nn0 * t2)
-        w2 = t0 * v1 - t1 * v0 + q2 * (nn0 * t1 - nn1 * t0)
-        z0 = nn1 * w2 - nn2 * w1
-        z1 = nn2 * w0 - nn0 * w2
-        z2 = nn0 * w1 - nn1 * w0
-        dy[o + 3] = r00 * z0 + r01 * z1 + r02 * z2
-        dy[o + 4] = r10 * z0 + r11 * z1 + r12 * z2
-        dy[o + 5] = r20 * z0 + r21 * z1 + r22 * z2
+        t = (y[o], y[o + 1], y[o + 2], y[o + 3], y[o + 4], y[o + 5])
+        dt = _jacobi_column(base, mm, nn, u, v, c, t)
+        for a in range(6):
+            dy[o + a] = dt[a]
+
+
+@njit(cache=True, inline="always")
+def _axpy6(t, h, k):
+    """``t + h k`` for 6-tuples (one Jacobi field)."""
+    return (
+        t[0] + h * k[0], t[1] + h * k[1], t[2] + h * k[2],
+        t[3] + h * k[3], t[4] + h * k[4], t[5] + h * k[5],
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _rk4_6(t, s, k1, k2, k3, k4):
+    """The RK4 update ``t + s (k1 + 2 (k2 + k3) + k4)`` of a 6-tuple (``s = h / 6``)."""
+    return (
+        _rk4_part(t, s, k1, k2, k3, k4, 0), _rk4_part(t, s, k1, k2, k3, k4, 1),
+        _rk4_part(t, s, k1, k2, k3, k4, 2), _rk4_part(t, s, k1, k2, k3, k4, 3),
+        _rk4_part(t, s, k1, k2, k3, k4, 4), _rk4_part(t, s, k1, k2, k3, k4, 5),
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _fields_rhs(y, n, c, ta, tb, tc):
+    """The derivatives of the state 15-tuple ``y`` and of three Jacobi fields (6-tuples) where
+    the internal force is ``n``."""
+    mm, nn, u, v = _strains(y, n, c)
+    return (
+        _derivative(y, n, u, v),
+        _jacobi_column(y, mm, nn, u, v, c, ta),
+        _jacobi_column(y, mm, nn, u, v, c, tb),
+        _jacobi_column(y, mm, nn, u, v, c, tc),
+    )
 
 
 @njit(cache=True, inline="always")
@@ -500,6 +558,93 @@ def continuation(
 
 
 @njit(cache=True, inline="always")
+def conjugate_pass(grid, rod_c, loads, Y):
+    """The conjugate-point test of the solution whose step states are ``Y``.
+
+    With dead loads the second variation of the energy is a quadratic form in the rotation
+    field ``dtheta`` alone, and its Jacobi equations are the variational equations of the
+    shooting pass in ``(dtheta, dm)``. A clamped-free rod is stable when every piece
+    ``[sigma, L]`` of it, clamped at ``sigma`` and free at the tip, is (Manning, SIAM Review 51
+    (2009) 193-212; Dhanakoti, arXiv 2407.07601): a short piece at the tip is, and stability is
+    lost at the first ``sigma`` where that piece has a Jacobi field with ``dtheta(sigma) = 0``
+    and a free tip -- a conjugate point. With ``T(sigma)`` the ``dtheta`` of the three fields
+    started at the tip with ``dtheta(L) = I``, ``dm(L) = 0``, the conjugate points are the
+    zeros of ``det T``; each simple one adds an unstable mode (the Morse index theorem:
+    ``B^-1`` is positive definite) and changes the sign of ``det T``.
+
+    The three fields are integrated from the tip to the clamp over the solution's own RK4
+    steps, backwards, the state at each step's start reset to the forward solution's node
+    state, so the test has the solver's fourth order; the state and fields are kept in
+    registers (tuples), as in the plain pass.
+
+    Returns ``(crossings, margin, largest_change)``: the sign changes of ``det T`` over the
+    step nodes (a double conjugate point, of a rod with two equal bending stiffnesses, touches
+    zero without one), the least ``det T`` (1 unloaded, 0 at a critical load, where a conjugate
+    point reaches the clamp) and the largest change of an entry of ``T`` from one node to the
+    next, relative to the largest entry at either node or 1 (in tension the fields grow like
+    ``cosh``; the nodes resolve ``T`` when this is well below 1); -1 crossings when a value is
+    not finite.
+    """
+    ta = (1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    tb = (0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+    tc = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    crossings = 0
+    last_sign = 1.0
+    margin = 1.0
+    largest_change = 0.0
+    for j in range(grid[0].shape[0] - 1, -1, -1):
+        h, c, n0, nh, n1 = _step(j, grid, rod_c, loads)
+        g = -h
+        y = _row(Y, j + 1)
+        k1, a1, b1, c1 = _fields_rhs(y, n1, c, ta, tb, tc)
+        k2, a2, b2, c2 = _fields_rhs(
+            _axpy15(y, 0.5 * g, k1), nh, c,
+            _axpy6(ta, 0.5 * g, a1), _axpy6(tb, 0.5 * g, b1), _axpy6(tc, 0.5 * g, c1),
+        )  # fmt: skip
+        k3, a3, b3, c3 = _fields_rhs(
+            _axpy15(y, 0.5 * g, k2), nh, c,
+            _axpy6(ta, 0.5 * g, a2), _axpy6(tb, 0.5 * g, b2), _axpy6(tc, 0.5 * g, c2),
+        )  # fmt: skip
+        _, a4, b4, c4 = _fields_rhs(
+            _axpy15(y, g, k3), n0, c, _axpy6(ta, g, a3), _axpy6(tb, g, b3), _axpy6(tc, g, c3)
+        )
+        sixth = g / 6.0
+        na = _rk4_6(ta, sixth, a1, a2, a3, a4)
+        nb = _rk4_6(tb, sixth, b1, b2, b3, b4)
+        nc = _rk4_6(tc, sixth, c1, c2, c3, c4)
+        change = 0.0
+        size = 1.0
+        for a in range(3):
+            change = max(change, abs(na[a] - ta[a]), abs(nb[a] - tb[a]), abs(nc[a] - tc[a]))
+            size = max(size, abs(ta[a]), abs(tb[a]), abs(tc[a]))
+            size = max(size, abs(na[a]), abs(nb[a]), abs(nc[a]))
+        ta, tb, tc = na, nb, nc
+        largest_change = max(largest_change, change / size)
+        # det T with the columns dtheta of the three fields
+        d = (
+            ta[0] * (tb[1] * tc[2] - tc[1] * tb[2])
+            - tb[0] * (ta[1] * tc[2] - tc[1] * ta[2])
+            + tc[0] * (ta[1] * tb[2] - tb[1] * ta[2])
+        )
+        if not np.isfinite(d):
+            return -1, np.nan, np.nan
+        if d != 0.0:
+            sign = 1.0 if d > 0.0 else -1.0
+            if sign != last_sign:
+                crossings += 1
+                last_sign = sign
+        margin = min(margin, d)
+    return crossings, margin, largest_change
+
+
+@njit(cache=True)
+def conjugate_test(grid, rod_c, loads, Y):
+    """:func:`conjugate_pass` called from Python (:meth:`rodsim.shooting.ShootingSolver.
+    conjugate_points`); the path walk inlines the pass itself."""
+    return conjugate_pass(grid, rod_c, loads, Y)
+
+
+@njit(cache=True, inline="always")
 def _hermite_weights(t, h):
     """Cubic Hermite weights of ``y0, f0, y1, f1`` at the fraction ``t`` of a step ``h``."""
     t2 = t * t
@@ -584,6 +729,28 @@ def dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions, directors):
 
 
 @njit(cache=True, inline="always")
+def tip_output(grid, rod_c, loads, Y, node_s, out):
+    """The tip position (the last node of ``node_s``) into ``out`` as :func:`dense_output`
+    computes it, with the same arithmetic (bit for bit), without the rest of the shape."""
+    starts, sizes, module, module_end = grid
+    _, _, binv, kinv = rod_c
+    j = starts.shape[0] - 1
+    k = module[j]
+    s = starts[j]
+    h = sizes[j]
+    c = _module_constants(loads, binv, kinv, k)
+    y0 = _row(Y, j)
+    y1 = _row(Y, j + 1)
+    # dense_output carries the derivative at a step's start over from the step before
+    at = s if j == 0 or module[j - 1] != k else starts[j - 1] + sizes[j - 1]
+    f0 = _rhs15(y0, _force(at, k, loads, module_end), c)
+    f1 = _rhs15(y1, _force(s + h, k, loads, module_end), c)
+    w = _hermite_weights(min(max((node_s[node_s.shape[0] - 1] - s) / h, 0.0), 1.0), h)
+    for a in range(3):
+        out[a] = _hermite(w, y0, y1, f0, f1, a)
+
+
+@njit(cache=True, inline="always")
 def initial_moment(rod_c, grid, loads, x):
     """Clamp moment of the loads on the straight rod (moment balance of the whole rod with
     the reference shape): ``M + (p(L) - p0) x F + int (p(s) - p0) x f ds``; a cold start for
@@ -642,7 +809,7 @@ def refresh_mode(mode):
 
 
 @njit(cache=True)
-def _buffers(modules: int, steps: int):
+def buffers(modules: int, steps: int):
     """Work arrays of one shooting solve: the loads at a case (as :func:`combine_loads` fills
     them), the RK4 stages of a pass with the variational equations and the states at the
     step nodes."""
@@ -667,6 +834,20 @@ def _buffers(modules: int, steps: int):
     return loads, work, np.zeros((steps + 1, BASE))
 
 
+@njit(cache=True, inline="always")
+def _copy_loads(source, target):
+    """The loads of one case (as :func:`combine_loads` fills them) into ``target``."""
+    for a in range(3):
+        target[0][a] = source[0][a]
+        target[1][a] = source[1][a]
+    for k in range(source[2].shape[0]):
+        for a in range(3):
+            target[2][k, a] = source[2][k, a]
+            target[3][k, a] = source[3][k, a]
+            target[4][k, a] = source[4][k, a]
+            target[5][k, a] = source[5][k, a]
+
+
 @njit(cache=True)
 def solve_cases(
     cbasis,
@@ -681,6 +862,8 @@ def solve_cases(
     node_s,
     mid_s,
     check,
+    conjugate,
+    shapes,
     rod_data,
     basis,
     weights,
@@ -691,9 +874,22 @@ def solve_cases(
     plus the moment of the load change on the last shape, ``shape_start`` at ``p_start``),
     load continuation where Newton fails.
 
+    With ``check`` each state's stability is tested: with ``conjugate`` by its conjugate points
+    (:func:`conjugate_pass`), the discrete tangent at the reconstructed state deciding where
+    that test is not conclusive (:data:`CONJUGATE_MARGIN`, :data:`CONJUGATE_RESOLUTION`); else
+    by the tangent alone.
+
+    With ``shapes`` every case's positions and directors are returned; else only its tip (as
+    positions (m, 1, 3); directors (m, 0, 3, 3)), the shape computed only where it is needed (the
+    tangent's test, a predictor off the line of the last cases, and the last case before the
+    walk stopped, returned as ``last_shape``: positions and directors, NaN when it stopped at
+    its first case).
+
     Returns per case positions, directors, status, iterations, residual, load steps, unstable
-    modes and the lowest eigenvalue (discrete tangent at the reconstructed state; -1 / NaN
-    without ``check``), and the clamp moments ``x`` (m, 3). Stops (``stopped`` is its index,
+    modes, the tangent's lowest eigenvalue (-1 / NaN without ``check``; NaN where the
+    conjugate-point test decided), the test that decided (:class:`rodsim.StabilityTest`) and
+    the conjugate-point margin (NaN where it did not run), the clamp moments ``x`` (m, 3) and
+    ``last_shape``. Stops (``stopped`` is its index,
     else m) at the first case that is unstable, failed, needed load continuation (Newton did
     not converge from the prediction; the first case may continue the load from ``p_start``)
     or where the sign of the shooting Jacobian's determinant changed (a singular point was
@@ -705,16 +901,24 @@ def solve_cases(
     nb = weights.shape[0]
     S = grid[0].shape[0]
     nm = lengths.shape[0]
-    positions = np.full((m, n + 1, 3), np.nan)
-    directors = np.full((m, n, 3, 3), np.nan)
+    positions = np.full((m, n + 1 if shapes else 1, 3), np.nan)
+    directors = np.full((m, n if shapes else 0, 3, 3), np.nan)
+    # the shape of the case at hand where ``shapes`` is off, and the last case's step states
+    # and loads, from which its shape is computed when it is needed after all
+    here_positions = np.full((n + 1, 3), np.nan)
+    here_directors = np.full((n, 3, 3), np.nan)
+    last_shape = (np.full((n + 1, 3), np.nan), np.full((n, 3, 3), np.nan))
     status = np.zeros(m, dtype=np.int32)
     iterations = np.zeros(m, dtype=np.int32)
     residual = np.full(m, np.inf)
     load_steps = np.zeros(m, dtype=np.int32)
     unstable = np.zeros(m, dtype=np.int32)
     lowest = np.full(m, np.nan)
+    tested = np.zeros(m, dtype=np.int8)
+    conjugate_margin = np.full(m, np.nan)
     clamp = np.full((m, 3), np.nan)
-    loads, work, Y = _buffers(nm, S)
+    loads, work, Y = buffers(nm, S)
+    last_loads, _, last_Y = buffers(nm, S)
     Jinv = np.zeros((3, 3))
     have_jacobian = np.zeros(1, dtype=np.int64)
     mode = np.empty((nb, 3))
@@ -735,13 +939,18 @@ def solve_cases(
     stopped = m
     last_sign = 0
     for c in range(m):
+        t = secant_ratio(p_prev, p_here, params[c]) if have_prev else 0.0
+        t0 = secant_ratio(p_pp, p_prev, p_here) if have_pp and t > 0.0 else 0.0
+        if not shapes and c > 0:
+            last_Y[:] = Y
+            _copy_loads(loads, last_loads)
+            if t == 0.0:  # the predictor below needs the last case's shape
+                dense_output(grid, rod_c, loads, Y, node_s, mid_s, shape, here_directors)
         combine_loads(cbasis, params[c], lengths, loads)
         st = STATUS_MAX_ITER
         it = 0
         res = np.inf
         steps = 0
-        t = secant_ratio(p_prev, p_here, params[c]) if have_prev else 0.0
-        t0 = secant_ratio(p_pp, p_prev, p_here) if have_pp and t > 0.0 else 0.0
         if t0 > 0.0:
             # quadratic through the last three cases on the line (coordinates -1 - 1/t0, -1, 0)
             tp = -1.0 - 1.0 / t0
@@ -817,21 +1026,42 @@ def solve_cases(
         p_here[:] = params[c]
         have_prev = True
         clamp[c] = x
-        dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions[c], directors[c])
-        shape[:] = positions[c]
-        if check:
-            refresh_mode(mode)
-            load_data = loads_at(params[c], basis)
-            negative, value = stability(
-                rod_data, load_data, directors[c], weights, mode, plain(True), fresh, scale
-            )
-            unstable[c] = negative
-            lowest[c] = value
-            if negative > 0:
-                stopped = c
-                break
+        if shapes:
+            dense_output(grid, rod_c, loads, Y, node_s, mid_s, positions[c], directors[c])
+            shape[:] = positions[c]
+            case_directors = directors[c]
         else:
+            tip_output(grid, rod_c, loads, Y, node_s, positions[c, 0])
+            case_directors = here_directors
+        if not check:
             unstable[c] = -1
+            continue
+        tested[c] = TEST_TANGENT
+        if conjugate:
+            crossings, margin, change = conjugate_pass(grid, rod_c, loads, Y)
+            conjugate_margin[c] = margin
+            if (
+                crossings == 0
+                and margin >= CONJUGATE_MARGIN
+                and change <= CONJUGATE_RESOLUTION
+            ):
+                tested[c] = TEST_CONJUGATE
+                continue
+            tested[c] = TEST_FALLBACK
+        if not shapes:
+            dense_output(grid, rod_c, loads, Y, node_s, mid_s, here_positions, here_directors)
+        refresh_mode(mode)
+        load_data = loads_at(params[c], basis)
+        negative, value = stability(
+            rod_data, load_data, case_directors, weights, mode, plain(True), fresh, scale
+        )
+        unstable[c] = negative
+        lowest[c] = value
+        if negative > 0:
+            stopped = c
+            break
+    if not shapes and 0 < stopped < m:
+        dense_output(grid, rod_c, last_loads, last_Y, node_s, mid_s, last_shape[0], last_shape[1])
     return (
         positions,
         directors,
@@ -841,7 +1071,10 @@ def solve_cases(
         load_steps,
         unstable,
         lowest,
+        tested,
+        conjugate_margin,
         clamp,
+        last_shape,
         stopped,
     )
 
@@ -985,7 +1218,7 @@ def solve_one(F, ints, params, state, have_jacobian, positions, directors):
     controls = (tolerance, max_iterations, tol[2], tol[3])
     nm = lengths.shape[0]
     S = grid[0].shape[0]
-    loads, work, Y = _buffers(nm, S)
+    loads, work, Y = buffers(nm, S)
     Jinv = state[3:12].reshape((3, 3))
     combine_loads(cbasis, params, lengths, loads)
     trial = np.empty(3)

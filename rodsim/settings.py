@@ -8,6 +8,8 @@ from typing import Literal, get_args
 
 #: The static solver (:attr:`SolverSettings.method`).
 SolverMethod = Literal["shooting", "discrete"]
+#: The stability test of the shooting solver (:attr:`SolverSettings.certificate`).
+Certificate = Literal["conjugate", "tangent"]
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,14 @@ class SolverSettings:
         RK4 steps over the rod for ``shooting``. At 20: 7.5e-9 m max tip error on the study's
         grid (benchmarks/shooting_vs_peer.py; 6 steps reach 1e-6 m). The error goes as
         (kappa h)^4: a rod curled far past the study's range (kappa L ~ 5) needs ~64 for 1e-8 m.
+    certificate : Certificate
+        How ``shooting`` certifies a state's stability. ``conjugate``: no conjugate point
+        along the rod, from the Jacobi fields of the solution integrated over its own RK4
+        steps (:func:`rodsim._shooting_kernels.conjugate_pass`, about the cost of one Newton
+        iteration), with the discrete tangent's inertia deciding where that test is near zero,
+        finds a conjugate point or does not resolve the rod. ``tangent``: the discrete
+        tangent's inertia for every state (the reference; ten times the cost). The discrete
+        solver always uses the tangent.
     """
 
     relative_tolerance: float = 1e-10
@@ -46,7 +56,10 @@ class SolverSettings:
     check_stability: bool = True
     method: SolverMethod = "shooting"
     shooting_steps: int = 20
+    certificate: Certificate = "conjugate"
 
     def __post_init__(self) -> None:
         if self.method not in get_args(SolverMethod):
             raise ValueError(f"unknown solver method {self.method!r}")
+        if self.certificate not in get_args(Certificate):
+            raise ValueError(f"unknown stability certificate {self.certificate!r}")

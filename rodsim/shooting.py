@@ -7,44 +7,53 @@ comes from the variational equations (the method and its compiled kernels:
 continuum rod and its loads as arrays, fast single solves) and drives a path of cases
 (:func:`solve_path_shooting`).
 
-Stability: the discrete tangent of :mod:`rodsim.stability` evaluated at the discrete state
-reconstructed from the continuum solution (directors = the frame at the element midpoints).
-That state is an equilibrium of the discrete torque balance only up to its O(h^2) truncation
-error, so the inertia and margin agree with the discrete solver's to O(h^2) (tested on the
-standing column and the study's robot). Along a path the sign of ``det dm(L)/dm(0)`` is
-watched as well: it changes where the tangent of the continuum problem is singular (a
-conjugate point at the tip, the Jacobi test; it gives the parity of the unstable modes, not
-their number). A case that is unstable, where that sign changes, or where Newton does not
-converge from the prediction (a fold may lie in between, which shooting could jump over
-unnoticed) is handed to the discrete path solver (:func:`rodsim.discrete.solve_path_discrete`,
-started from the previous case), which locates the critical point and follows a stable branch;
-shooting resumes from its result. Those cases carry the discrete solver's second-order
-accuracy.
+Stability (:attr:`rodsim.SolverSettings.certificate`): by default each state's conjugate
+points, from the Jacobi fields of the solution integrated over its own RK4 steps (one more pass
+at about the cost of a Newton iteration, :func:`rodsim._shooting_kernels.conjugate_pass`; fourth
+order, tested against the Euler column's closed forms and the discrete tangent). Where that test
+is not conclusive -- its margin near zero, a conjugate point found, or the rod not resolved --
+the discrete tangent of :mod:`rodsim.stability` decides, evaluated at the discrete state
+reconstructed from the continuum solution (directors = the frame at the element midpoints);
+that state is an equilibrium of the discrete torque balance only up to its O(h^2) truncation
+error, so its inertia and margin agree with the discrete solver's to O(h^2). Each case records
+which test decided (:class:`rodsim.StabilityTest`). Along a path the sign of
+``det dm(L)/dm(0)`` is watched as well: it changes where the tangent of the continuum problem
+is singular (a conjugate point at the tip). A case that is unstable, where that sign changes,
+or where Newton does not converge from the prediction (a fold may lie in between, which
+shooting could jump over unnoticed) is handed to the discrete path solver
+(:func:`rodsim.discrete.solve_path_discrete`, started from the previous case), which locates
+the critical point and follows a stable branch; shooting resumes from its result. Those cases
+carry the discrete solver's second-order accuracy.
 """
 
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import numpy as np
 
-from rodsim._jacobi_kernels import JACOBI, conjugate_test, jacobi_pass
 from rodsim._shooting_kernels import (
+    CONJUGATE_MARGIN,
+    CONJUGATE_RESOLUTION,
+    buffers,
     combine_loads,
+    conjugate_test,
     moment_from_positions,
     pack,
     refresh_mode,
+    shoot,
     solve_cases,
     solve_one,
 )
 from rodsim.discrete import solve_path_discrete
 from rodsim.kernels import STATUS_OK, jacobian_store, loads_at
 from rodsim.loads import LoadFamily, Loads
+from rodsim.path import CRITICAL_RTOL
 from rodsim.rod import Rod
 from rodsim.settings import SolverSettings
 from rodsim.solution import Solution, empty_path, from_kernel, start_weights, store
 from rodsim.stability import stability
-from rodsim.status import Status
+from rodsim.status import CriticalKind, StabilityTest, Status
 
 #: Newton steps in the clamp moment are capped at this many times ``max_rotation_step``
 #: (rad) of rotation over the rod, ``|dm| L / EI_min``: a step cannot wind the rod round.
@@ -281,17 +290,31 @@ class ShootingSolver:
         # a single solve is meant to be cheap from Python: no allocation it can avoid here
         converged = st == STATUS_OK
         unstable, lowest = (-1, np.nan) if converged else (0, np.nan)
+        tested, conjugate_margin = StabilityTest.NONE, np.nan
         if converged and self.settings.check_stability:
-            unstable, lowest = self._lowest(params)
+            unstable, lowest, tested, conjugate_margin = self._certify(params)
         if converged:
             positions, directors = self.positions.copy(), self.directors.copy()
         else:
             positions = np.full_like(self.positions, np.nan)
             directors = np.full_like(self.directors, np.nan)
-        cases = (positions, directors, st, it, res, steps, unstable, lowest)
+        cases = (
+            positions, directors, st, it, res, steps, unstable, lowest, tested, conjugate_margin
+        )
         return from_kernel(
             params[1:].copy(), cases, self.rod.bending_scale, self._no_critical.copy()
         )
+
+    def _certify(self, params: np.ndarray) -> tuple[int, float, int, float]:
+        """``(unstable_modes, lowest eigenvalue in N, stability test, conjugate margin)`` of the
+        last solved state, decided as the path walk decides
+        (:func:`rodsim._shooting_kernels.solve_cases`)."""
+        if self.settings.certificate == "tangent":
+            return (*self._lowest(params), StabilityTest.DISCRETE_TANGENT, np.nan)
+        crossings, margin, change = self.conjugate_points()
+        if crossings == 0 and margin >= CONJUGATE_MARGIN and change <= CONJUGATE_RESOLUTION:
+            return 0, np.nan, StabilityTest.CONJUGATE_POINTS, margin
+        return (*self._lowest(params), StabilityTest.TANGENT_FALLBACK, margin)
 
     def stability(self, params: np.ndarray) -> tuple[int, float]:
         """``(unstable_modes, margin)`` of the last solved state: the discrete tangent at the
@@ -300,7 +323,8 @@ class ShootingSolver:
         return negative, lowest / self.rod.bending_scale
 
     def conjugate_points(self) -> tuple[int, float, float]:
-        """The conjugate-point test of the last case solved (:mod:`rodsim._jacobi_kernels`).
+        """The conjugate-point test of the last case solved
+        (:func:`rodsim._shooting_kernels.conjugate_pass`).
 
         Returns
         -------
@@ -311,18 +335,13 @@ class ShootingSolver:
             The least ``det T`` along the rod, dimensionless: 1 for an unloaded rod, zero at a
             critical load, negative past one.
         largest_change : float
-            The largest change of ``T`` between two step nodes (the test resolves the rod only
-            when it is well below 1).
+            The largest change of an entry of ``T`` between two step nodes, relative to its
+            largest entry or 1 (the test resolves the rod only when it is well below 1).
         """
-        nm = len(self.lengths)
-        loads = (np.zeros(3), np.zeros(3), *(np.zeros((nm, 3)) for _ in range(4)))
+        loads, work, Y = buffers(len(self.lengths), self.grid[0].shape[0])
         combine_loads(self.cbasis, self._params, self.lengths, loads)
-        work = tuple(np.zeros(JACOBI) for _ in range(6))
-        theta = np.empty((self.grid[0].shape[0] + 1, 3, 6))
-        tip_dm = np.empty((3, 6))
-        if not jacobi_pass(self.x.copy(), self.grid, self.rod_c, loads, work, theta, tip_dm):
-            return -1, np.nan, np.nan
-        crossings, margin, change = conjugate_test(theta, tip_dm)
+        shoot(self.x.copy(), False, self.grid, self.rod_c, loads, work, Y, np.empty(3), work[7])
+        crossings, margin, change = conjugate_test(self.grid, self.rod_c, loads, Y)
         return int(crossings), float(margin), float(change)
 
     def _lowest(self, params: np.ndarray) -> tuple[int, float]:
@@ -346,11 +365,14 @@ class ShootingSolver:
         )
         return int(negative), float(value)
 
-    def walk(self, begin: Solution | None, params: np.ndarray, controls: tuple) -> tuple:
+    def walk(
+        self, begin: Solution | None, params: np.ndarray, controls: tuple, *, shapes: bool = True
+    ) -> tuple:
         """The compiled path walk (:func:`rodsim._shooting_kernels.solve_cases`) over the
         weights ``params`` (m, P) from ``begin`` (a converged single case; None: the straight,
-        unloaded rod). Returns the kernel's output: per case fields, clamp moments and the
-        index of the case it stopped at (m when it went through)."""
+        unloaded rod); ``shapes`` False: the tip of each case alone. Returns the kernel's
+        output: per case fields, clamp moments, the shape of the last case before the one it
+        stopped at (without ``shapes``) and the index of that case (m when it went through)."""
         rod = self.rod
         if begin is None:
             x_start = np.zeros(3)
@@ -372,6 +394,8 @@ class ShootingSolver:
             self.node_s,
             self.mid_s,
             bool(self.settings.check_stability),
+            self.settings.certificate == "conjugate",
+            shapes,
             rod.kernel_data,
             basis,
             weights,
@@ -388,18 +412,21 @@ def solve_path_shooting(
     start: Solution | None = None,
     steps: int | None = None,
     solver: ShootingSolver | None = None,
+    tip_only: bool = False,
 ) -> Solution:
     """:func:`rodsim.solve_path` by shooting (RK4, fourth order) for the ``linear`` law.
 
     Same arguments and the same :class:`rodsim.Solution`: positions at the rod's nodes,
-    directors at its element midpoints (the continuum solution there), stability from the
-    discrete tangent at that state. A case that is unstable, where Newton does not converge
-    from the prediction, or where the sign of the shooting Jacobian changes (a critical point
-    in between) is handed to the discrete path solver (:func:`rodsim.discrete.
-    solve_path_discrete`, from the previous case: it locates critical points and follows a
-    stable branch), and shooting resumes from its result; those cases have the discrete
-    solver's (second-order) accuracy. ``solver``, a :class:`ShootingSolver` of this rod and
-    family, saves its set-up when many paths are solved (:func:`rodsim.solve_paths`).
+    directors at its element midpoints (the continuum solution there), stability certified as
+    :attr:`rodsim.SolverSettings.certificate` says. A case that is unstable, where Newton does
+    not converge from the prediction, or where the sign of the shooting Jacobian changes (a
+    critical point in between) is handed to the discrete path solver
+    (:func:`rodsim.discrete.solve_path_discrete`, from the previous case: it locates critical
+    points and follows a stable branch), and shooting resumes from its result; those cases
+    have the discrete solver's (second-order) accuracy. ``solver``, a :class:`ShootingSolver`
+    of this rod and family, saves its set-up when many paths are solved
+    (:func:`rodsim.solve_paths`). ``tip_only``: positions hold the tip alone (m, 1, 3) and
+    directors nothing (m, 0, 3, 3); the rest is the same, bit for bit.
 
     Examples
     --------
@@ -423,35 +450,87 @@ def solve_path_shooting(
     begin = start  # the state the next stretch of shooting starts from (None: unloaded)
     first = 0
     while first < m:
-        out = solver.walk(begin, params[first:], controls)
+        out = solver.walk(begin, params[first:], controls, shapes=not tip_only)
         stopped = int(out[-1])
         if result is None and stopped == m:  # the whole path by shooting
-            return from_kernel(values, out[:8], rod.bending_scale)
+            return from_kernel(values, out[:10], rod.bending_scale)
         if result is None:
-            result = empty_path(values, rod.elements)
-        store(result, out[:8], first, stopped, rod.bending_scale)
+            result = empty_path(values, rod.elements, tip_only=tip_only)
+        store(result, out[:10], first, stopped, rod.bending_scale)
         if first + stopped >= m:
             break
-        begin = _hand_over(solver, result, first + stopped, begin)
+        c = first + stopped
+        shot = None  # case c - 1 when this walk solved it (by shooting, stable)
+        conjugate = solver.settings.certificate == "conjugate"
+        if stopped > 0 and result.status[c - 1] == Status.CONVERGED:
+            begin = result[c - 1]
+            if tip_only:  # its shape, which the walk computed for this hand-over
+                begin = replace(begin, positions=out[-2][0], directors=out[-2][1])
+            shot = begin if conjugate else None
+        begin = _hand_over(solver, result, c, begin)
+        if shot is not None and result.critical_kind[c] == CriticalKind.BIFURCATION:
+            located = _critical_by_shooting(solver, shot, result.values[c])
+            if located is not None:
+                result.critical_values[c] = located
         first += stopped + 1
-    return result if result is not None else empty_path(values, rod.elements)
+    return result if result is not None else empty_path(values, rod.elements, tip_only=tip_only)
 
 
 def _hand_over(
     solver: ShootingSolver, path: Solution, c: int, begin: Solution | None
 ) -> Solution | None:
-    """Case ``c`` of ``path`` by the discrete path solver, from the last case solved (case
-    ``c - 1`` if it converged, else ``begin``), written into ``path``. Returns the state the
-    next stretch of shooting starts from."""
-    if c > 0 and path.status[c - 1] == Status.CONVERGED:
-        begin = path[c - 1]
+    """Case ``c`` of ``path`` by the discrete path solver from ``begin`` (the last case
+    solved: None, the unloaded rod), written into ``path`` (its tip alone where ``path`` holds
+    no shapes). Returns the state the next stretch of shooting starts from."""
     other = solve_path_discrete(
         solver.rod, solver.family, path.values[c : c + 1], settings=solver.settings, start=begin
     )
+    nodes, elements = path.positions.shape[1], path.directors.shape[1]
     for field in fields(Solution):
+        value = getattr(other, field.name)[0]
+        if field.name == "positions":
+            value = value[len(value) - nodes :]
+        elif field.name == "directors":
+            value = value[:elements]
         if field.name != "values":
-            getattr(path, field.name)[c] = getattr(other, field.name)[0]
+            getattr(path, field.name)[c] = value
     return other[0] if other.converged[0] else begin
+
+
+def _critical_by_shooting(
+    solver: ShootingSolver, stable: Solution, values: np.ndarray
+) -> np.ndarray | None:
+    """Where the branch through the stable shooting state ``stable`` loses stability on the way to
+    ``values``, by bisection on the conjugate-point test of shooting solutions (each probe warm
+    from the last stable one) to :data:`rodsim.path.CRITICAL_RTOL`: the critical load at the
+    solver's fourth order, where the discrete solver located it at its second.
+
+    None where the test cannot tell: the branch is not followed to ``values``, or ``det T``
+    does not change sign there (a double conjugate point, of a rod with equal bending
+    stiffnesses, only touches zero); the discrete solver's location then stands.
+    """
+    p_from = np.asarray(stable.values, dtype=float)
+    delta = np.asarray(values, dtype=float) - p_from
+    end = solver.solve(p_from + delta, start=stable)
+    if not end.converged or solver.conjugate_points()[0] < 1:
+        return None
+    span = float(np.sqrt(delta @ delta))
+    below = stable
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        here = p_from + mid * delta
+        if (hi - lo) * span <= CRITICAL_RTOL * float(np.sqrt(here @ here)):
+            break
+        probe = solver.solve(here, start=below)
+        if not probe.converged:
+            return None
+        crossings, margin, _ = solver.conjugate_points()
+        if crossings == 0 and margin > 0.0:
+            lo, below = mid, probe
+        else:
+            hi = mid
+    return p_from + 0.5 * (lo + hi) * delta
 
 
 def shooting_solve(

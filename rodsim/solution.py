@@ -5,14 +5,15 @@ Free of compiled code: a result can be handled without loading numba.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from rodsim.status import CriticalKind, Status
+from rodsim.status import CriticalKind, StabilityTest, Status
 
 #: The fields of :class:`Solution` every solver kernel returns first, in this order (the last
-#: one unscaled: the lowest eigenvalue in N, the margin times :attr:`rodsim.Rod.bending_scale`).
+#: one unscaled: the lowest eigenvalue in N, the margin times :attr:`rodsim.Rod.bending_scale`);
+#: the shooting kernel adds :data:`_CERTIFICATE_FIELDS`.
 _KERNEL_FIELDS = (
     "positions",
     "directors",
@@ -23,6 +24,7 @@ _KERNEL_FIELDS = (
     "unstable_modes",
     "stability_margin",
 )
+_CERTIFICATE_FIELDS = ("stability_test", "conjugate_margin")
 
 
 @dataclass(frozen=True, eq=False)
@@ -37,9 +39,11 @@ class Solution:
     values : ndarray (..., k)
         Load-family parameters of each case (see :class:`rodsim.LoadFamily`).
     positions : ndarray (..., n+1, 3)
-        Node positions, m; NaN where the case did not converge.
+        Node positions, m; NaN where the case did not converge. Solved with ``tip_only``
+        (:func:`rodsim.solve_path`): the tip alone, (..., 1, 3).
     directors : ndarray (..., n, 3, 3)
-        Element directors (rows d1, d2, d3); NaN where the case did not converge.
+        Element directors (rows d1, d2, d3); NaN where the case did not converge. With
+        ``tip_only``: none, (..., 0, 3, 3).
     status : ndarray (...) of int8
         :class:`rodsim.Status` codes.
     iterations, load_steps : ndarray (...) of int32
@@ -47,12 +51,19 @@ class Solution:
     residual : ndarray (...)
         Max-norm of the torque balance at the end, N m.
     unstable_modes : ndarray (...) of int32
-        Negative eigenvalues of the tangent stiffness (0: stable), all six strain modes.
+        Unstable modes (0: stable; -1: not checked): negative eigenvalues of the tangent
+        stiffness, all six strain modes, or the conjugate points along the rod.
     stability_margin : ndarray (...)
-        Lowest eigenvalue of ``K v = lambda M v`` (``M``: element lengths) in units of
-        ``EI / L^2`` (largest bending stiffness, total length): pi^2 / 4 for bending of an
-        unloaded cantilever, lowered one for one by an axial compression ``P L^2 / EI``;
-        negative when unstable, NaN where not converged.
+        Lowest eigenvalue of the discrete tangent ``K v = lambda M v`` (``M``: element
+        lengths) in units of ``EI / L^2`` (largest bending stiffness, total length): pi^2 / 4
+        for bending of an unloaded cantilever, lowered one for one by an axial compression
+        ``P L^2 / EI``; negative when unstable, NaN where not converged or where the
+        conjugate-point test certified the state without the tangent.
+    stability_test : ndarray (...) of int8
+        :class:`rodsim.StabilityTest` codes: which test decided ``unstable_modes``.
+    conjugate_margin : ndarray (...)
+        The conjugate-point test's margin, the least ``det T`` along the rod (dimensionless:
+        1 unloaded, 0 at a critical load, negative past one); NaN where it did not run.
     critical_values : ndarray (..., k)
         Where a critical point was crossed on the way from the previous case to this one
         (family parameters, located to 1e-6 relative), else NaN.
@@ -72,6 +83,8 @@ class Solution:
     stability_margin: np.ndarray
     critical_values: np.ndarray
     critical_kind: np.ndarray
+    stability_test: np.ndarray
+    conjugate_margin: np.ndarray
 
     def __len__(self) -> int:
         if self.status.ndim == 0:
@@ -107,6 +120,12 @@ class Solution:
         """Tip position (..., 3), m."""
         return self.positions[..., -1, :]
 
+    def tips_only(self) -> Solution:
+        """This solution with the tip alone for positions (..., 1, 3) and no directors, as a
+        path solved with ``tip_only`` holds it (copies: the full arrays can be let go)."""
+        return replace(self, positions=self.positions[..., -1:, :].copy(),
+                       directors=self.directors[..., :0, :, :].copy())
+
 
 def from_kernel(
     values: np.ndarray,
@@ -124,8 +143,10 @@ def from_kernel(
     cases : tuple
         What every solver kernel returns first, per case: ``(positions, directors, status,
         iterations, residual, load_steps, unstable_modes, lowest)``, ``lowest`` the lowest
-        eigenvalue of the tangent in N (margin times ``bending_scale``); arrays with a case
-        axis, or scalars for a single case.
+        eigenvalue of the tangent in N (margin times ``bending_scale``), and from the shooting
+        kernel ``(stability_test, conjugate_margin)`` after them (else the tangent tested
+        every converged case it checked); arrays with a case axis, or scalars for a single
+        case.
     bending_scale : float
         :attr:`rodsim.Rod.bending_scale`, N: the unit of the stability margin.
     critical_values, critical_kind : ndarray, optional
@@ -135,10 +156,11 @@ def from_kernel(
     --------
     >>> one = from_kernel(np.array([1.0]), (np.zeros((3, 3)), np.zeros((2, 3, 3)), 0, 4, 1e-12,
     ...                                     1, 0, 2.0), bending_scale=4.0)
-    >>> one.converged, float(one.stability_margin), int(one.critical_kind)
-    (True, 0.5, 0)
+    >>> one.converged, float(one.stability_margin), int(one.critical_kind), int(one.stability_test)
+    (True, 0.5, 0, 2)
     """
-    positions, directors, status, iterations, residual, load_steps, unstable, lowest = cases
+    positions, directors, status, iterations, residual, load_steps, unstable, lowest = cases[:8]
+    tested, conjugate = cases[8:] if len(cases) > 8 else _tangent_tested(status, unstable)
     if critical_values is None:
         critical_values = np.full(np.shape(values), np.nan)
     if critical_kind is None:
@@ -155,7 +177,17 @@ def from_kernel(
         stability_margin=_typed(lowest, np.float64) / bending_scale,
         critical_values=critical_values,
         critical_kind=_typed(critical_kind, np.int8),
+        stability_test=_typed(tested, np.int8),
+        conjugate_margin=_typed(conjugate, np.float64),
     )
+
+
+def _tangent_tested(status, unstable) -> tuple[np.ndarray, np.ndarray]:
+    """``(stability_test, conjugate_margin)`` of a kernel that tests with the tangent alone:
+    the tangent where a converged case was checked (``unstable >= 0``)."""
+    checked = (np.asarray(status) == Status.CONVERGED) & (np.asarray(unstable) >= 0)
+    tested = np.where(checked, StabilityTest.DISCRETE_TANGENT, StabilityTest.NONE)
+    return tested, np.full(np.shape(status), np.nan)
 
 
 def store(path: Solution, cases: tuple, first: int, count: int, bending_scale: float) -> None:
@@ -172,7 +204,9 @@ def store(path: Solution, cases: tuple, first: int, count: int, bending_scale: f
     ([0, 4, 0], [nan, 0.5, nan])
     """
     done = slice(first, first + count)
-    for name, array in zip(_KERNEL_FIELDS, cases, strict=True):
+    if len(cases) == len(_KERNEL_FIELDS):
+        cases = (*cases, *_tangent_tested(cases[2], cases[6]))
+    for name, array in zip(_KERNEL_FIELDS + _CERTIFICATE_FIELDS, cases, strict=True):
         getattr(path, name)[done] = array[:count]
     path.stability_margin[done] /= bending_scale
 
@@ -182,9 +216,10 @@ def _typed(value, dtype) -> np.ndarray:
     return np.asarray(value).astype(dtype, copy=False)[()]
 
 
-def empty_path(values: np.ndarray, elements: int) -> Solution:
+def empty_path(values: np.ndarray, elements: int, *, tip_only: bool = False) -> Solution:
     """A :class:`Solution` of ``len(values)`` cases of a rod of ``elements`` elements, none
-    solved yet (status 0, the rest NaN or 0): filled case by case by a path driver.
+    solved yet (status 0, the rest NaN or 0): filled case by case by a path driver
+    (``tip_only``: positions of the tip alone, no directors).
 
     Examples
     --------
@@ -195,8 +230,8 @@ def empty_path(values: np.ndarray, elements: int) -> Solution:
     m = len(values)
     return Solution(
         values=values,
-        positions=np.full((m, elements + 1, 3), np.nan),
-        directors=np.full((m, elements, 3, 3), np.nan),
+        positions=np.full((m, 1 if tip_only else elements + 1, 3), np.nan),
+        directors=np.full((m, 0 if tip_only else elements, 3, 3), np.nan),
         status=np.zeros(m, dtype=np.int8),
         iterations=np.zeros(m, dtype=np.int32),
         load_steps=np.zeros(m, dtype=np.int32),
@@ -205,6 +240,8 @@ def empty_path(values: np.ndarray, elements: int) -> Solution:
         stability_margin=np.full(m, np.nan),
         critical_values=np.full(values.shape, np.nan),
         critical_kind=np.full(m, CriticalKind.NONE, dtype=np.int8),
+        stability_test=np.zeros(m, dtype=np.int8),
+        conjugate_margin=np.full(m, np.nan),
     )
 
 

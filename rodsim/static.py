@@ -29,6 +29,7 @@ def solve_path(
     *,
     settings: SolverSettings | None = None,
     start: Solution | None = None,
+    tip_only: bool = False,
 ) -> Solution:
     """Solve the load cases ``family.at(values[c])`` in the order given.
 
@@ -47,6 +48,10 @@ def solve_path(
     start : Solution, optional
         A single converged case of the same family to start from. By default the path starts
         at the straight, unloaded rod (no base load either).
+    tip_only : bool
+        Keep each case's tip alone (positions (m, 1, 3), no directors): a study of where the
+        tip goes, in a fraction of the memory and, by shooting, without computing the shapes.
+        Every other field is the same, bit for bit.
 
     Returns
     -------
@@ -66,8 +71,11 @@ def solve_path(
     """
     settings = settings or SolverSettings()
     if _shooting(rod, settings):
-        return solve_path_shooting(rod, family, values, settings=settings, start=start)
-    return solve_path_discrete(rod, family, values, settings=settings, start=start)
+        return solve_path_shooting(
+            rod, family, values, settings=settings, start=start, tip_only=tip_only
+        )
+    path = solve_path_discrete(rod, family, values, settings=settings, start=start)
+    return path.tips_only() if tip_only else path
 
 
 def solve(rod: Rod, loads: Loads, *, settings: SolverSettings | None = None) -> Solution:
@@ -96,9 +104,11 @@ def solve_paths(
     *,
     settings: SolverSettings | None = None,
     starts: list[Solution | None] | None = None,
+    tip_only: bool = False,
 ) -> list[Solution]:
     """Several independent paths of one rod and load family, :func:`solve_path` each
-    (``paths[k]`` from ``starts[k]``, None: the unloaded rod), with the solver set up once.
+    (``paths[k]`` from ``starts[k]``, None: the unloaded rod; ``tip_only`` as there), with the
+    solver set up once.
 
     The same results as separate :func:`solve_path` calls, without their per-call set-up
     (about 2 ms for the shooting solver), which dominates short paths.
@@ -119,11 +129,13 @@ def solve_paths(
     if _shooting(rod, settings):
         solver = ShootingSolver(rod, family, settings)
         return [
-            solve_path_shooting(rod, family, v, settings=settings, start=s, solver=solver)
+            solve_path_shooting(
+                rod, family, v, settings=settings, start=s, solver=solver, tip_only=tip_only
+            )
             for v, s in zip(paths, starts, strict=True)
         ]
     return [
-        solve_path_discrete(rod, family, v, settings=settings, start=s)
+        solve_path(rod, family, v, settings=settings, start=s, tip_only=tip_only)
         for v, s in zip(paths, starts, strict=True)
     ]
 

@@ -1,5 +1,6 @@
-"""The rod solver's two vocabularies of stored integers: how a load case ended (:class:`Status`)
-and which critical point was crossed on the way to it (:class:`CriticalKind`)."""
+"""The rod solver's vocabularies of stored integers: how a load case ended (:class:`Status`),
+which test certified its stability (:class:`StabilityTest`) and which critical point was
+crossed on the way to it (:class:`CriticalKind`)."""
 
 from __future__ import annotations
 
@@ -35,6 +36,28 @@ class Status(enum.IntEnum):
         return self is Status.CONVERGED
 
 
+class StabilityTest(enum.IntEnum):
+    """The test that decided a state's stability; the integer is what result files store.
+
+    Examples
+    --------
+    >>> StabilityTest(1).name
+    'CONJUGATE_POINTS'
+    >>> StabilityTest(1).message
+    'no conjugate point along the rod (Jacobi fields of the shooting solution)'
+    """
+
+    NONE = 0
+    CONJUGATE_POINTS = 1
+    DISCRETE_TANGENT = 2
+    TANGENT_FALLBACK = 3
+
+    @property
+    def message(self) -> str:
+        """What the test was, in words."""
+        return _TEST_MESSAGES[self]
+
+
 class CriticalKind(enum.IntEnum):
     """The critical point crossed on the way from one case of a path to the next; the integer
     is what result files store.
@@ -64,6 +87,17 @@ _STATUS_MESSAGES = {
     Status.NO_STRETCH: "tension beyond what the stretch law can balance",
     Status.NOT_FINITE: "non-finite residual",
 }
+_TEST_MESSAGES = {
+    StabilityTest.NONE: "not tested (not converged, or stability not checked)",
+    StabilityTest.CONJUGATE_POINTS: (
+        "no conjugate point along the rod (Jacobi fields of the shooting solution)"
+    ),
+    StabilityTest.DISCRETE_TANGENT: "inertia of the discrete tangent stiffness",
+    StabilityTest.TANGENT_FALLBACK: (
+        "inertia of the discrete tangent stiffness: the conjugate-point test was near zero, "
+        "found a conjugate point or did not resolve the rod"
+    ),
+}
 _KIND_MESSAGES = {
     CriticalKind.NONE: "no critical point",
     CriticalKind.BIFURCATION: "bifurcation (stability lost on a branch that goes on)",
@@ -87,6 +121,18 @@ def flag_attributes() -> dict[str, object]:
     [0, 1, 2, 3, 4, 5]
     """
     return _flags(Status)
+
+
+def stability_test_flag_attributes() -> dict[str, object]:
+    """CF-convention ``flag_values`` / ``flag_meanings`` for a stored :class:`StabilityTest`
+    variable.
+
+    Examples
+    --------
+    >>> stability_test_flag_attributes()["flag_meanings"]
+    'none conjugate_points discrete_tangent tangent_fallback'
+    """
+    return _flags(StabilityTest)
 
 
 def critical_flag_attributes() -> dict[str, object]:

@@ -19,16 +19,18 @@ RAM_FRACTION = 0.25
 PER_CASE_VALUES = 20
 
 
-def results_bytes(cases: int, elements: int) -> int:
+def results_bytes(cases: int, elements: int, *, centerline: bool = True) -> int:
     """Estimated size in bytes of the sweep's results: per case the centreline (elements + 1
-    nodes x 3 float64) and :data:`PER_CASE_VALUES` other float64 values.
+    nodes x 3 float64; without ``centerline`` the tip alone, 3) and :data:`PER_CASE_VALUES`
+    other float64 values.
 
     Examples
     --------
-    >>> results_bytes(273, 50)
-    377832
+    >>> results_bytes(273, 50), results_bytes(273, 50, centerline=False)
+    (377832, 50232)
     """
-    return cases * ((elements + 1) * 3 * 8 + PER_CASE_VALUES * 8)
+    nodes = elements + 1 if centerline else 1
+    return cases * (nodes * 3 * 8 + PER_CASE_VALUES * 8)
 
 
 def default_memory_budget() -> float:
@@ -40,7 +42,9 @@ def default_memory_budget() -> float:
     return RAM_FRACTION * (ram if ram > 0 else 64e9)
 
 
-def check_results_size(counts: Sequence[int], elements: int, budget: float | None) -> None:
+def check_results_size(
+    counts: Sequence[int], elements: int, budget: float | None, *, centerline: bool = True
+) -> None:
     """UserError naming the sweep grid when its results would exceed the memory budget.
 
     Parameters
@@ -51,6 +55,8 @@ def check_results_size(counts: Sequence[int], elements: int, budget: float | Non
         Elements of the whole rod.
     budget : float or None
         ``[execution] memory_budget`` [bytes]; None: :func:`default_memory_budget`.
+    centerline : bool
+        ``[sweep] centerline``: whether every case's centreline is kept.
 
     Examples
     --------
@@ -61,7 +67,7 @@ def check_results_size(counts: Sequence[int], elements: int, budget: float | Non
     pipelines.errors.UserError: sweep = '1001 x 1001 = 1.002e+06 cases': results within ...
     """
     cases = math.prod(counts)
-    estimate = results_bytes(cases, elements)
+    estimate = results_bytes(cases, elements, centerline=centerline)
     limit = budget if budget is not None else default_memory_budget()
     if estimate > limit:
         source = "[execution] memory_budget" if budget is not None else (
@@ -71,5 +77,6 @@ def check_results_size(counts: Sequence[int], elements: int, budget: float | Non
             "sweep",
             f"{' x '.join(map(str, counts))} = {cases:.4g} cases",
             f"results within the memory budget: about {estimate / 1e9:.3g} GB estimated "
-            f"> {limit / 1e9:.3g} GB ({source})",
+            f"> {limit / 1e9:.3g} GB ({source})"
+            + ("; [sweep] centerline = false keeps the tips alone" if centerline else ""),
         )

@@ -31,7 +31,14 @@ from pipelines.config.fem import FemConfig
 from pipelines.config.sweep import AXIS_NAMES, LOAD_ANGLE, Sweep, axis_key, chamber_axis
 from pipelines.errors import UserError
 from pipelines.execution.scheduler import check_scheduler
-from rodsim import Actuation, Constitutive, SolverMethod, SolverSettings, min_chamber_offset
+from rodsim import (
+    Actuation,
+    Certificate,
+    Constitutive,
+    SolverMethod,
+    SolverSettings,
+    min_chamber_offset,
+)
 
 #: The rod solver's own defaults, the one source of the ``[solver]`` defaults.
 ROD_SOLVER = SolverSettings()
@@ -151,6 +158,7 @@ class Solver(Strict):
     min_load_step: Annotated[Float, Field(gt=0, lt=1)] = ROD_SOLVER.min_load_step
     method: SolverMethod = ROD_SOLVER.method  # shooting: 4th order (linear law)
     shooting_steps: Annotated[Int, Field(ge=2, le=100_000)] = ROD_SOLVER.shooting_steps
+    certificate: Certificate = ROD_SOLVER.certificate  # conjugate points; tangent: reference
 
 
 
@@ -271,7 +279,7 @@ class Config(Strict):
         if len(set(inputs)) != 2 or any(n not in axes for n in inputs):
             raise UserError("fit.inputs", list(self.fit.inputs), f"two sweep axes of {axes}")
         check_results_size([a.count() for a in self.sweep.axes().values()], self.elements(),
-                           self.execution.memory_budget)
+                           self.execution.memory_budget, centerline=self.sweep.centerline)
         return self
 
     def fit_inputs(self) -> tuple[str, str]:

@@ -27,7 +27,7 @@ STAGE_SECTIONS = {
 }
 #: Bumped when what a stage keeps between runs for the same inputs changes (its task or point
 #: records): older records are then not reused.
-RECORD_FORMAT = {"sweep": 1, "validate": 2, "calibrate": 1, "simulate": 1}
+RECORD_FORMAT = {"sweep": 2, "validate": 2, "calibrate": 1, "simulate": 1}
 
 
 def stage_key(stage: str, config: Any) -> str:

@@ -82,7 +82,7 @@ def solve_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
                             grid_shape=chamber_shape(config))
     check_stop()
     columns = load_paths(rod, family, chunk.chamber_values, chunk.tip_loads, starts,
-                         settings=settings)
+                         settings=settings, tip_only=not config.sweep.centerline)
 
     def stacked(field: str) -> np.ndarray:
         return np.stack([getattr(c, field) for c in columns], axis=1)
@@ -95,6 +95,8 @@ def solve_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
         "residual": stacked("residual"),
         "unstable_modes": stacked("unstable_modes"),
         "stability_margin": stacked("stability_margin"),
+        "stability_test": stacked("stability_test"),
+        "conjugate_margin": stacked("conjugate_margin"),
         "critical_Fe": critical[:, 0],
         "critical_kind": critical[:, 1].astype(np.int8),
     }
@@ -277,12 +279,13 @@ def _kept_part(records: RecordFolder, index: int, chunk: Chunk) -> dict[str, np.
         return None
     part = {name: stored[name] for name in PART_FIELDS}
     shape = (len(chunk.tip_loads), len(chunk.chamber_values))
-    grid_ok = all(part[name].shape[:2] == shape for name in PART_FIELDS[:6])
-    column_ok = all(part[name].shape == shape[1:] for name in PART_FIELDS[6:])
+    grid_ok = all(part[name].shape[:2] == shape for name in PART_FIELDS[:8])
+    column_ok = all(part[name].shape == shape[1:] for name in PART_FIELDS[8:])
     return part if grid_ok and column_ok else None
 
 
-#: What a solved block holds (see :func:`solve_chunk`): six arrays on (Fe, Fc, ...), two on Fc.
+#: What a solved block holds (see :func:`solve_chunk`): eight arrays on (Fe, Fc, ...) (the
+#: centreline, or the tip alone without ``[sweep] centerline``, first), two on Fc.
 PART_FIELDS = (
     "centerline",
     "status",
@@ -290,6 +293,8 @@ PART_FIELDS = (
     "residual",
     "unstable_modes",
     "stability_margin",
+    "stability_test",
+    "conjugate_margin",
     "critical_Fe",
     "critical_kind",
 )

@@ -12,7 +12,11 @@ from pipelines.files.netcdf import Contents, Field
 from pipelines.model import build_rod, chamber_pressure
 from pipelines.version import __version__
 from rodsim import Rod, Status
-from rodsim.status import critical_flag_attributes, flag_attributes
+from rodsim.status import (
+    critical_flag_attributes,
+    flag_attributes,
+    stability_test_flag_attributes,
+)
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,8 @@ def workspace_contents(
         **_solve_fields(layout, solved),
         **_critical_fields(layout, solved, chambers),
     }
+    if not config.sweep.centerline:  # [sweep] centerline = false: the tips alone were kept
+        del data["centerline"]
     coords = {
         a.name: Field((a.name,), a.values, {"long_name": a.long_name, "units": a.units})
         for a in axes
@@ -58,9 +64,10 @@ def workspace_contents(
         layout.robot_shape)
     for a in chambers:
         coords.update(_converted_coordinate(a, areas, layout.robots, layout.grid))
-    coords["node"] = Field(("node",), np.arange(solved["centerline"].shape[-2]),
-                           {"long_name": "node index from the clamp"})
-    coords["xyz"] = Field(("xyz",), np.array(["x", "y", "z"]))
+    if config.sweep.centerline:
+        coords["node"] = Field(("node",), np.arange(solved["centerline"].shape[-2]),
+                               {"long_name": "node index from the clamp"})
+        coords["xyz"] = Field(("xyz",), np.array(["x", "y", "z"]))
     attrs = {
         "title": config.title,
         "softreach_version": __version__,
@@ -103,7 +110,8 @@ def _tip_fields(layout: _Layout, centerline: np.ndarray, rods: list[Rod]) -> dic
 
 
 def _solve_fields(layout: _Layout, solved: dict[str, np.ndarray]) -> dict[str, Field]:
-    """How each case's solve ended, its centreline, and its stability."""
+    """How each case's solve ended, its centreline, and its stability with the test that
+    decided it."""
     status = solved["status"]
     converged = status == Status.CONVERGED
     unstable = solved["unstable_modes"]
@@ -126,13 +134,28 @@ def _solve_fields(layout: _Layout, solved: dict[str, np.ndarray]) -> dict[str, F
         ),
         "unstable_modes": layout.field(
             np.where(converged, unstable, -1).astype(np.int8),
-            "negative eigenvalues of the tangent stiffness (-1 where not converged)",
+            "unstable modes: negative eigenvalues of the tangent stiffness, or conjugate "
+            "points along the rod (-1 where not converged)",
+            "1",
+        ),
+        "stability_test": Field(
+            layout.grid,
+            solved["stability_test"].astype(np.int8),
+            {"long_name": "the test that decided the case's stability (rodsim.StabilityTest)",
+             **stability_test_flag_attributes()},
+        ),
+        "conjugate_margin": layout.field(
+            np.where(converged, solved["conjugate_margin"], np.nan),
+            "conjugate-point margin: least det T along the rod of the Jacobi fields started at "
+            "the free tip (1 unloaded, 0 at a critical load, < 0 past one; NaN where the test "
+            "did not run)",
             "1",
         ),
         "stability_margin": layout.field(
             np.where(converged, solved["stability_margin"], np.nan),
             "lowest eigenvalue of the tangent stiffness per unit rotation and length, in units "
-            "of EI/L^2 (pi^2/4 for an unloaded cantilever's bending; < 0 unstable)",
+            "of EI/L^2 (pi^2/4 for an unloaded cantilever's bending; < 0 unstable; NaN where "
+            "the conjugate-point test decided without the tangent)",
             "1",
         ),
     }

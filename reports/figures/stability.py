@@ -25,14 +25,16 @@ file's ``flag_meanings``. A kind not listed here, or not named by the file, gets
 def stability_map(data: RunData) -> Figure:
     """Stability margin over (Fc, Fe) with unstable and failed cases and the critical loads.
 
-    The margin is drawn on a sequential map with its zero contour (the stability boundary) as
-    a dashed line, so the map keeps its meaning in grey.
+    The margin is the one :func:`reports.grids.stability_grids` picks (``conjugate_margin``
+    [det T] or ``stability_margin`` [EI/L²]), named in the title and the colour bar. It is
+    drawn on a sequential map with its zero contour (the stability boundary) as a dashed line,
+    so the map keeps its meaning in grey.
 
     Parameters
     ----------
     data : RunData
-        The loaded run; its workspace must hold ``stability_margin`` and ``stable``
-        (:func:`reports.grids.stability_grids` is not None).
+        The loaded run; its workspace must hold ``stable`` and a margin of
+        :data:`reports.grids.MARGINS` (:func:`reports.grids.stability_grids` is not None).
 
     Returns
     -------
@@ -53,9 +55,10 @@ def stability_map(data: RunData) -> Figure:
         ax.set_xlabel("$F_c$ [N]")
         ax.set_ylabel("$F_e$ [N]")
         round_ticks(ax)
-        ax.set_title("Stability of the equilibria reached (workspace.nc stability_margin)")
+        source = grids.margin_source
+        ax.set_title(f"Stability of the equilibria reached (workspace.nc {source.variable})")
         if np.isnan(grids.margin).any():
-            handles.append(patches.Patch(fc="0.88", ec="0.6", label="no margin in the file"))
+            handles.append(patches.Patch(fc="0.88", ec="0.6", label=f"no {source.name}"))
         if handles:
             ax.legend(
                 handles=handles,
@@ -75,7 +78,8 @@ def _margin(
     ax.set_facecolor("0.88")
     shown = np.ma.masked_invalid(grids.margin)
     mesh = ax.pcolormesh(fc, fe, shown, shading="nearest", cmap=COLOUR_MAPS["margin"])
-    fig.colorbar(mesh, ax=ax, label="stability margin, EI/L² (< 0 unstable)")
+    source = grids.margin_source
+    fig.colorbar(mesh, ax=ax, label=f"{source.name}\n({source.scale}; < 0 unstable)")
     handles: list[Any] = []
     finite = grids.margin[np.isfinite(grids.margin)]
     if finite.size and finite.min() < 0 < finite.max() and fe.size > 1 and fc.size > 1:

@@ -222,15 +222,18 @@ def _workspace(data: RunData, fe_index: int) -> list[Plot]:
 
 
 def _stability(data: RunData) -> list[Plot]:
-    """The stability map, when the workspace has the stability variables."""
-    if stability_grids(data) is None:
+    """The stability map, when the workspace has the stability variables; the caption names
+    the margin it shows (:attr:`reports.grids.StabilityGrids.margin_source`)."""
+    grids = stability_grids(data)
+    if grids is None:
         return []
+    source = grids.margin_source
     return [
         Plot(
             "stability",
             "Stability map",
-            "Colour: stability margin of each case (workspace.nc stability_margin, lowest "
-            "eigenvalue of the tangent stiffness in units of EI/L²; below 0 unstable; the "
+            f"Colour: {source.name} of each case (workspace.nc {source.variable}, "
+            f"{source.description}; below 0 unstable; the "
             "dashed line is margin 0 when the map crosses it). Open circles: converged but "
             "unstable (stable = 0); crosses: not converged. The black line with markers is "
             "critical_Fe, the first tip load along the load path at that Fc where stability "

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from reports.data import RunData
-from reports.grids import converged_grid
+from reports.grids import converged_grid, stability_missing
 from reports.html import _finite as _number
 from reports.html import mm, num
 from reports.page.fit import order_reason
@@ -52,8 +52,8 @@ def _sentence(text: str) -> str:
 
     Examples
     --------
-    >>> _sentence("lowest margin 1.6 EI/L²")
-    'Lowest margin 1.6 EI/L²'
+    >>> _sentence("lowest stability margin 1.6 (EI/L²)")
+    'Lowest stability margin 1.6 (EI/L²)'
     """
     return text[:1].upper() + text[1:]
 
@@ -107,7 +107,7 @@ def computed(data: RunData) -> str:
         f"{rod} of a {robot} over {_axis_text(ws['Fe'].values, 'Fe')} × "
         f"{_axis_text(ws['Fc'].values, 'Fc')}: {cases}"
     ]
-    if "stability_margin" in ws:
+    if not stability_missing(data):
         parts.append("the stability of every equilibrium")
     if data.validation is not None:
         val = data.validation
@@ -290,7 +290,9 @@ def _band_sentence(val: Any) -> str:
 
 
 def stability_finding(stability: dict[str, Any]) -> Finding | None:
-    """The stability summary in one card.
+    """The stability summary in one card: the lowest margin, named with its scale (e.g.
+    "lowest stability margin 1.6 (EI/L²)" or "lowest conjugate-point margin 1 (det T; ...)"),
+    and the unstable cases and critical loads.
 
     Parameters
     ----------
@@ -306,10 +308,10 @@ def stability_finding(stability: dict[str, Any]) -> Finding | None:
         return None
     low = stability.get("min")
     margin = (
-        f"lowest margin {num(low['value'], 3)} EI/L² at Fe = {num(low['Fe'])} N, "
-        f"Fc = {num(low['Fc'])} N"
+        f"lowest {stability['margin_name']} {num(low['value'], 3)} "
+        f"({stability['margin_scale']}) at Fe = {num(low['Fe'])} N, Fc = {num(low['Fc'])} N"
         if low
-        else "no margin"
+        else f"no {stability['margin_name']}"
     )
     if stability["unstable"] == 0 and not stability["critical"]:
         headline = f"all {stability['stable']} converged equilibria stable"

@@ -9,15 +9,17 @@ from typing import Any
 import numpy as np
 
 from reports.data import RunData
-from reports.grids import STABILITY_VARS, flag_names, output_on_grid, stability_grids
+from reports.grids import flag_names, output_on_grid, stability_grids, stability_missing
 
 
 def section(data: RunData) -> dict[str, Any]:
-    """Counts, margin range and critical loads of the stability variables of ``workspace.nc``.
+    """Counts, margin range, deciding tests and critical loads of the stability variables of
+    ``workspace.nc``.
 
     Every number is the file's: the cases are counted by its ``stable`` and ``status`` (or
-    ``converged``) flags, the margin range is that of its ``stability_margin`` and the critical
-    loads are its finite ``critical_Fe`` entries.
+    ``converged``) flags and by its ``stability_test``, the margin range is that of the margin
+    :func:`reports.grids.stability_grids` picks (``conjugate_margin`` or ``stability_margin``)
+    and the critical loads are its finite ``critical_Fe`` entries.
 
     Parameters
     ----------
@@ -29,14 +31,16 @@ def section(data: RunData) -> dict[str, Any]:
     dict
         ``available`` False with the ``missing`` variables when the file has no stability;
         else the counts (``total``, ``stable``, ``unstable``, ``failed`` and ``by_status``),
-        the margin's ``min`` and ``max`` [EI/L²] with their loads [N], ``margin_meaning``,
-        ``protocol``, ``has_critical``, ``n_fc`` and ``critical``
+        ``decided_by`` (:attr:`reports.grids.StabilityGrids.decided_by`), the margin shown
+        (``margin_variable``, ``margin_name``, ``margin_scale`` and ``margin_meaning``, the
+        variable's ``long_name``), its ``min`` and ``max`` (in its scale: EI/L² or det T) with
+        their loads [N], ``protocol``, ``has_critical``, ``n_fc`` and ``critical``
         (:attr:`reports.grids.StabilityGrids.critical`).
     """
     ws = data.workspace
     grids = stability_grids(data)
     if grids is None:
-        return {"available": False, "missing": [v for v in STABILITY_VARS if v not in ws]}
+        return {"available": False, "missing": stability_missing(data)}
     fe, fc = ws["Fe"].values.astype(float), ws["Fc"].values.astype(float)
     finite = np.isfinite(grids.margin)
     extremes = {}
@@ -55,6 +59,7 @@ def section(data: RunData) -> dict[str, Any]:
                 {"code": int(code), "name": names.get(int(code), ""), "count": int(count)}
             )
     protocol = ws.attrs.get("loading_protocol")
+    source = grids.margin_source
     return {
         "available": True,
         "protocol": str(protocol).strip().rstrip(".") if protocol is not None else None,
@@ -63,7 +68,11 @@ def section(data: RunData) -> dict[str, Any]:
         "unstable": int(grids.unstable.sum()),
         "failed": int(grids.failed.sum()),
         "by_status": by_status,
-        "margin_meaning": str(ws["stability_margin"].attrs.get("long_name", "")),
+        "decided_by": grids.decided_by,
+        "margin_variable": source.variable,
+        "margin_name": source.name,
+        "margin_scale": source.scale,
+        "margin_meaning": str(ws[source.variable].attrs.get("long_name", "")),
         "min": extremes["min"],
         "max": extremes["max"],
         "has_critical": "critical_Fe" in ws,

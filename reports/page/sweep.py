@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from reports.data import RunData
-from reports.grids import converged_grid, output_on_grid
+from reports.grids import converged_grid, output_on_grid, stability_grids
 from reports.page.provenance import flatten
 
 MAX_FAILED_ROWS = 60
@@ -169,16 +169,21 @@ def cases(data: RunData) -> list[dict[str, Any]]:
     -------
     list of dict
         One row per (Fe, Fc) [N], Fe outer: the workspace's values there (``x``, ``z``,
-        ``ux``, ``uz`` [m], ``iterations``, ``residual``, ``stability_margin``, those
-        present), ``converged``, and ``stable`` and ``pressure`` [Pa] when the file has them.
+        ``ux``, ``uz`` [m], ``iterations``, ``residual``, those present), ``converged``,
+        ``stable`` and ``pressure`` [Pa] when the file has them, and ``margin`` (in its
+        scale: EI/L² or det T) when it has stability: the margin the stability section shows
+        (:attr:`reports.grids.StabilityGrids.margin_source`).
     """
     ws = data.workspace
     fe, fc = ws["Fe"].values, ws["Fc"].values
     arrays = {
         k: output_on_grid(data, k)
-        for k in ("x", "z", "ux", "uz", "iterations", "residual", "stability_margin")
+        for k in ("x", "z", "ux", "uz", "iterations", "residual")
         if k in ws
     }
+    grids = stability_grids(data)
+    if grids is not None:
+        arrays["margin"] = grids.margin
     ok = converged_grid(data)
     # The pressure of each Fc as the sweep wrote it (workspace.nc chamber_pressure [Pa]); the
     # report does not convert forces to pressures itself.

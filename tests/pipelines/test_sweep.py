@@ -7,6 +7,7 @@ import xarray as xr
 from pipelines.cli import main
 from pipelines.config import default_config, parse_config
 from pipelines.sweep.solve import run_sweep
+from rodsim import StabilityTest
 
 
 @pytest.fixture(scope="module")
@@ -102,20 +103,31 @@ STANDING = {
 }
 
 
-def _standing(chunk_paths: int, workers: int) -> xr.Dataset:
+def _standing(chunk_paths: int, workers: int, centerline: bool = True) -> xr.Dataset:
     config = parse_config(
-        {**STANDING, "execution": {"chunk_paths": chunk_paths, "workers": workers}}
+        {**STANDING, "sweep": {**STANDING["sweep"], "centerline": centerline},
+         "execution": {"chunk_paths": chunk_paths, "workers": workers}}
     )
     return run_sweep(config, show_progress=False)
 
 
-def test_a_standing_sweep_does_not_depend_on_how_it_was_cut_into_tasks():
-    reference = _standing(1, 1)
+@pytest.mark.parametrize("centerline", [True, False])
+def test_a_standing_sweep_is_the_same_bits_however_it_was_cut_into_tasks(centerline):
+    # past buckling: cases certified by conjugate points, handed to the tangent and to the
+    # discrete solver, a critical load located; every variable the same, bit for bit
+    reference = _standing(1, 1, centerline)
+    assert set(np.unique(reference.stability_test)) == {1, 2, 3}
     for chunk_paths, workers in ((8, 1), (100, 1), (1, 2)):
-        other = _standing(chunk_paths, workers)
-        assert np.abs(other.centerline - reference.centerline).max() <= 1e-9 * 0.108
-        assert (other.stable == reference.stable).all()
-        assert np.array_equal(other.critical_Fe, reference.critical_Fe, equal_nan=True)
+        other = _standing(chunk_paths, workers, centerline)
+        for name in reference.data_vars:
+            assert np.array_equal(other[name], reference[name], equal_nan=True), name
+
+
+def test_a_sweep_without_centrelines_has_the_same_tips_bit_for_bit():
+    full, tips = _standing(8, 1), _standing(8, 1, centerline=False)
+    assert "centerline" not in tips and "node" not in tips.dims
+    for name in tips.data_vars:
+        assert np.array_equal(tips[name], full[name], equal_nan=True), name
 
 
 def test_a_standing_column_is_reported_buckled_and_stable_past_its_critical_load():
@@ -131,14 +143,31 @@ def test_a_standing_column_is_reported_buckled_and_stable_past_its_critical_load
     assert float(ds.x.sel(Fe=4.5, Fc=0.05)) > 0.01
 
 
-def test_the_default_study_is_stable_everywhere(default_workspace):
+def test_the_default_study_is_stable_everywhere_by_its_conjugate_points(default_workspace):
     ds = default_workspace
     assert int(ds.stable.sum()) == ds.stable.size
+    # hanging, in tension: det T of the tip-started Jacobi fields is least, 1, at the tip (up
+    # to RK4's error in a rotation, 5e-8), so no case needs the tangent
+    assert (ds.stability_test == int(StabilityTest.CONJUGATE_POINTS)).all()
+    assert float(ds.conjugate_margin.min()) >= 1.0 - 5e-8
+    assert np.isnan(ds.stability_margin).all()
+    assert np.isnan(ds.critical_Fe).all()
+
+
+def test_the_tangent_certificate_agrees_with_the_conjugate_points_on_the_default_study(
+    default_workspace,
+):
+    config = parse_config({"solver": {"certificate": "tangent"}})
+    ds = run_sweep(config, show_progress=False)
+    assert np.array_equal(ds.stable.values, default_workspace.stable.values)
+    assert (ds.stability_test == int(StabilityTest.DISCRETE_TANGENT)).all()
+    assert np.isnan(ds.conjugate_margin).all()
+    # the same states: the certificate decides nothing else
+    assert np.array_equal(ds.centerline.values, default_workspace.centerline.values)
     # the unloaded module's lowest mode is torsion: margin pi^2 GJ / (4 EI) = 1.656
     assert float(ds.stability_margin.sel(Fe=0, Fc=0)) == pytest.approx(
         np.pi**2 / 4 * ds.torsion_stiffness / ds.bending_stiffness, rel=1e-3
     )
-    assert np.isnan(ds.critical_Fe).all()
 
 
 def test_pressurised_far_past_the_study_the_loaded_robot_escapes_out_of_plane():

@@ -448,6 +448,45 @@ def add_stability(run_dir: Path, *, critical: bool = True) -> xr.Dataset:
     return ws
 
 
+TEST_FLAGS = {
+    "flag_values": [0, 1, 2, 3],
+    "flag_meanings": "none conjugate_points discrete_tangent tangent_fallback",
+}
+CONJUGATE_UNSTABLE = (-0.25, -0.5)
+"""``conjugate_margin`` of the two unstable cases of :func:`add_conjugate_stability`, in the
+order of :func:`add_stability`'s (Fe, Fc) = (second-to-last, last), (last, second-to-last)."""
+
+
+def add_conjugate_stability(run_dir: Path) -> xr.Dataset:
+    """:func:`add_stability` as the default certificate writes it: the conjugate-point test
+    decided every case.
+
+    ``conjugate_margin`` [det T] is ``1 - 0.1 i - 0.02 j`` at the stable case (i, j) (1 at
+    Fe = Fc = 0), :data:`CONJUGATE_UNSTABLE` at the two unstable ones and NaN at the failed
+    one, as the sweep writes it; ``stability_margin`` is NaN everywhere; ``stability_test``
+    is 1 (conjugate points) on every case, the failed one included, so only a count over the
+    converged cases gives 29 of the 30.
+    """
+    ws = add_stability(run_dir)
+    n_fe, n_fc = ws.sizes["Fe"], ws.sizes["Fc"]
+    i, j = np.meshgrid(np.arange(n_fe), np.arange(n_fc), indexing="ij")
+    margin = 1.0 - 0.1 * i - 0.02 * j
+    margin[n_fe - 2, n_fc - 1], margin[n_fe - 1, n_fc - 2] = CONJUGATE_UNSTABLE
+    margin[ws["status"].values != 0] = np.nan
+    dims2 = ("Fe", "Fc")
+    ws["conjugate_margin"] = (
+        dims2, margin, _attrs("1", "least det T of the Jacobi fields from the free tip")
+    )
+    ws["stability_margin"] = (
+        dims2, np.full((n_fe, n_fc), np.nan), ws["stability_margin"].attrs
+    )
+    ws["stability_test"] = (
+        dims2, np.ones((n_fe, n_fc), dtype=np.int8), {"long_name": "test", **TEST_FLAGS}
+    )
+    ws.to_netcdf(run_dir / "workspace.nc")
+    return ws
+
+
 @pytest.fixture
 def run_factory(tmp_path: Path) -> Callable[..., Path]:
     """Return a function making a synthetic run folder under a fresh temporary directory."""

@@ -14,9 +14,18 @@ from matplotlib.lines import Line2D
 
 from reports import figures
 from reports.data import load_run
+from reports.grids import stability_grids
 from reports.html import num
 
-from .conftest import PROTOCOL, add_stability, make_run, quick_report
+from .conftest import (
+    CONJUGATE_UNSTABLE,
+    PROTOCOL,
+    TEST_FLAGS,
+    add_conjugate_stability,
+    add_stability,
+    make_run,
+    quick_report,
+)
 
 
 def _section(index: Path) -> str:
@@ -41,6 +50,32 @@ def stability_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, xr.Da
     ws = add_stability(run)
     quick_report(run)
     return run, ws
+
+
+@pytest.fixture(scope="module")
+def conjugate_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, xr.Dataset]:
+    """A run folder whose stability the conjugate-point test decided
+    (:func:`add_conjugate_stability`), and its report."""
+    run = make_run(tmp_path_factory.mktemp("conjugate") / "run", fit=False, validation=False)
+    ws = add_conjugate_stability(run)
+    quick_report(run)
+    return run, ws
+
+
+def _cases_table(index: Path) -> tuple[list[str], dict[tuple[str, str], list[str]]]:
+    """Header cells of the table of all rod cases, and its rows by (Fe, Fc) as shown."""
+    html = " ".join(index.read_text(encoding="utf-8").split())
+    start = html.index('<h3 id="cases">')
+    table = html[start : html.index("</table>", start)]
+    header = re.findall(r"<th[^>]*>(.*?)</th>", table)
+    cells = (re.findall(r"<td[^>]*>(.*?)</td>", tr) for tr in re.findall(r"<tr.*?</tr>", table))
+    return header, {(row[0], row[1]): row for row in cells if row}
+
+
+def _colour_bar_label(run: Path) -> tuple[str, str]:
+    """Title of the stability map and label of its colour bar."""
+    fig = figures.stability_map(load_run(run))
+    return fig.axes[0].get_title(), fig.axes[1].get_ylabel()
 
 
 def test_stability_section_and_map_are_shown(stability_run: tuple[Path, xr.Dataset]) -> None:
@@ -166,3 +201,111 @@ def test_critical_kinds_the_file_does_not_name_get_squares(
     assert len(squares) == 2  # codes 1 and 2, each its own entry
     labels = [h.get_label() for h in _line_handles(ax) if h.get_marker() == "s"]
     assert labels == ["critical $F_e$: code 1", "critical $F_e$: code 2"]
+
+
+MARGIN_SCALE = "det T; 1 unloaded, 0 critical"
+
+
+def test_conjugate_margin_range_is_shown_under_its_own_name(
+    conjugate_run: tuple[Path, xr.Dataset],
+) -> None:
+    run, ws = conjugate_run
+    index = run / "report" / "index.html"
+    section = _section(index)
+    fe, fc = ws["Fe"].values, ws["Fc"].values
+    # the fixture's design: 1 at Fe = Fc = 0, its second unstable value at the last Fe and
+    # the second-to-last Fc
+    low, high = [num(CONJUGATE_UNSTABLE[1]), num(fe[-1]), num(fc[-2])], ["1", "0", "0"]
+    caption = f"Conjugate-point margin [{MARGIN_SCALE}] of the converged cases"
+    margins = {row[0]: row[1:] for row in _table(section, caption)}
+    assert margins == {"min": low, "max": high}
+    assert "(workspace.nc conjugate_margin)" in section
+    assert "conjugate_margin: least det T of the Jacobi fields from the free tip." in section
+    assert "EI/L²" not in section and "Stability margin" not in section
+    card = (
+        f"Lowest conjugate-point margin {num(CONJUGATE_UNSTABLE[1], 3)} ({MARGIN_SCALE}) at "
+        f"Fe = {num(fe[-1])} N, Fc = {num(fc[-2])} N."
+    )
+    assert card in " ".join(index.read_text(encoding="utf-8").split())
+    header, rows = _cases_table(index)
+    column = header.index(f"conjugate-point margin [{MARGIN_SCALE}]")
+    assert rows[("0", "0")][column] == "1"
+    assert rows[(num(fe[-1]), num(fc[-2]))][column] == num(CONJUGATE_UNSTABLE[1], 3)
+
+
+def test_conjugate_margin_map_names_its_variable(conjugate_run: tuple[Path, xr.Dataset]) -> None:
+    run, _ = conjugate_run
+    assert (run / "report" / "stability.png").stat().st_size > 1000
+    title, label = _colour_bar_label(run)
+    assert "conjugate_margin" in title
+    assert label == f"conjugate-point margin\n({MARGIN_SCALE}; < 0 unstable)"
+
+
+def test_the_tests_that_decided_are_counted_over_converged_cases(
+    conjugate_run: tuple[Path, xr.Dataset],
+) -> None:
+    run, ws = conjugate_run
+    section = _section(run / "report" / "index.html")
+    # stability_test is 1 on all 30 cases; one of them did not converge
+    assert ws["stability_test"].size == 30 and int((ws["status"].values != 0).sum()) == 1
+    sentence = (
+        "Stability decided by (workspace.nc <code>stability_test</code>, converged cases): "
+        "conjugate points 29."
+    )
+    assert sentence in section
+
+
+def test_an_old_file_keeps_its_margin_in_ei_per_l2(
+    stability_run: tuple[Path, xr.Dataset],
+) -> None:
+    run, _ = stability_run
+    index = run / "report" / "index.html"
+    section = _section(index)
+    assert "Stability margin [EI/L²] of the converged cases (workspace.nc stability_margin)" in (
+        section
+    )
+    assert "stability_margin: lowest eigenvalue, EI/L^2 units." in section
+    assert "Stability decided by" not in section
+    assert "conjugate" not in section
+    header, _ = _cases_table(index)
+    assert "stability margin [EI/L²]" in header
+    title, label = _colour_bar_label(run)
+    assert title.endswith("(workspace.nc stability_margin)")
+    assert label == "stability margin\n(EI/L²; < 0 unstable)"
+
+
+def test_a_mixed_file_shows_the_conjugate_margin_and_counts_both_tests(
+    run_factory: Callable[..., Path],
+) -> None:
+    run = run_factory(fit=False, validation=False)
+    ws = add_conjugate_stability(run)
+    tangent = [(0, 1), (1, 2), (2, 3)]  # three cases the discrete tangent decided
+    conjugate = ws["conjugate_margin"].values.copy()
+    tangent_margin = np.full_like(conjugate, np.nan)
+    for i, j in tangent:
+        conjugate[i, j], tangent_margin[i, j] = np.nan, 2.0
+        ws["stability_test"].values[i, j] = 2
+    ws["conjugate_margin"].values = conjugate
+    ws["stability_margin"].values = tangent_margin
+    ws.to_netcdf(run / "workspace.nc")
+    grids = stability_grids(load_run(run))
+    assert grids is not None
+    assert grids.margin_source.variable == "conjugate_margin"
+    np.testing.assert_array_equal(grids.margin, conjugate)
+    assert grids.decided_by == {"conjugate points": 26, "discrete tangent": 3}
+
+
+def test_a_tangent_file_with_an_empty_conjugate_margin_shows_the_tangents(
+    run_factory: Callable[..., Path],
+) -> None:
+    run = run_factory(fit=False, validation=False)
+    ws = add_stability(run)
+    shape = ws["stability_margin"].shape
+    ws["conjugate_margin"] = (("Fe", "Fc"), np.full(shape, np.nan), {"units": "1"})
+    ws["stability_test"] = (("Fe", "Fc"), np.full(shape, 2, dtype=np.int8), dict(TEST_FLAGS))
+    ws.to_netcdf(run / "workspace.nc")
+    grids = stability_grids(load_run(run))
+    assert grids is not None
+    assert (grids.margin_source.name, grids.margin_source.scale) == ("stability margin", "EI/L²")
+    np.testing.assert_array_equal(grids.margin, ws["stability_margin"].values)
+    assert grids.decided_by == {"discrete tangent": 29}

@@ -15,6 +15,9 @@ DEFAULT_MODULE = dict(
 )
 #: The second-order discrete rod, for tests of that scheme itself.
 DISCRETE = SolverSettings(method="discrete")
+#: The shooting solver with the discrete tangent's inertia for every state (the reference the
+#: conjugate-point certificate is checked against), for tests of the tangent's margin.
+TANGENT = SolverSettings(certificate="tangent")
 HORIZONTAL = frame_from_direction(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
 
 

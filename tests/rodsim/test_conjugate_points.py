@@ -11,10 +11,20 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from rodsim import LoadFamily, Loads, Module, Rod, Section, frame_from_direction, tube_bundle
+from rodsim import (
+    LoadFamily,
+    Loads,
+    Module,
+    Rod,
+    Section,
+    StabilityTest,
+    frame_from_direction,
+    solve_path,
+    tube_bundle,
+)
 from rodsim.shooting import ShootingSolver
 
-from .conftest import DEFAULT_MODULE
+from .conftest import DEFAULT_MODULE, DISCRETE, TANGENT
 from .test_stability import shear_stretch_critical_load
 
 UP = frame_from_direction(np.array([0.0, 0.0, 1.0]))
@@ -133,6 +143,8 @@ def test_approaching_a_fold_the_margin_falls_to_zero_with_the_tangent_s():
 def test_every_state_of_the_study_s_grid_is_certified_as_the_tangent_certifies_it():
     # the default robot hanging, Fe 0-6 N and Fc 0-10 N (the study's box): in tension the
     # tip-started fields grow towards the clamp (cosh, not cos), so det T is least, 1, at the tip
+    # (unloaded but bent, T only rotates: det T = 1 up to RK4's error in a rotation, 20 steps
+    # of (kappa h)^5 / 120 with kappa L <= 1 rad over the box, 5e-8)
     rod = Rod((Module(0.108, 50, tube_bundle(**DEFAULT_MODULE)),))
     family = LoadFamily((Loads(tip_force=[0.0, 0.0, -1.0]), Loads(chamber_forces=([1.0],))))
     solver = ShootingSolver(rod, family)
@@ -142,4 +154,79 @@ def test_every_state_of_the_study_s_grid_is_certified_as_the_tangent_certifies_i
             crossings, margin, _ = solver.conjugate_points()
             modes = solver.stability(np.array([1.0, tip_load, chamber_force]))[0]
             assert crossings == modes == 0
-            assert margin >= 1.0 - 1e-12
+            assert margin >= 1.0 - 5e-8
+
+
+def test_the_path_walk_certifies_the_study_s_grid_by_conjugate_points_alone():
+    # the default robot hanging (tension): every margin is 1, far from the threshold, so no
+    # state needs the tangent, and the verdicts are the tangent's
+    rod = Rod((Module(0.108, 50, tube_bundle(**DEFAULT_MODULE)),))
+    family = LoadFamily((Loads(tip_force=[0.0, 0.0, -1.0]), Loads(chamber_forces=([1.0],))))
+    cases = np.array([(fe, fc) for fc in np.linspace(0, 10, 11) for fe in np.linspace(0, 6, 13)])
+    ours = solve_path(rod, family, cases)
+    reference = solve_path(rod, family, cases, settings=TANGENT)
+    assert (ours.stability_test == StabilityTest.CONJUGATE_POINTS).all()
+    assert ours.stable.all() and reference.stable.all()
+    assert np.isnan(ours.stability_margin).all()
+    assert np.array_equal(ours.positions, reference.positions)
+
+
+def test_a_column_swept_past_buckling_is_handed_to_the_tangent_before_its_critical_load():
+    # round section: both planes buckle at once, a double conjugate point that det T touches
+    # without a sign change; det T = cos^2(pi/2 sqrt(P / P_cr)) falls below the certificate's
+    # 0.05 at 0.73 P_cr, from where the tangent decides and the critical load is the tangent's
+    section = tube_bundle(**DEFAULT_MODULE)
+    rod = Rod((Module(0.108, 50, section),), base_directors=UP)
+    loads = np.arange(0.0, 4.01, 0.25)[:, None]
+    ours = solve_path(rod, TIP_DOWN, loads)
+    reference = solve_path(rod, TIP_DOWN, loads, settings=TANGENT)
+    critical = shear_stretch_critical_load(
+        section.bend_twist[0], section.shear_stretch[0], section.shear_stretch[2], 0.108
+    )
+    assert np.array_equal(ours.stable, reference.stable) and ours.stable.all()
+    conjugate = ours.stability_test == StabilityTest.CONJUGATE_POINTS
+    assert (loads[conjugate, 0] < 0.73 * critical).all()
+    assert (loads[~conjugate, 0] > 0.6 * critical).all()
+    crossed = np.flatnonzero(ours.critical_kind == 1)
+    assert crossed.size == 1
+    located = ours.critical_values[crossed[0], 0]
+    assert located == reference.critical_values[crossed[0], 0]
+    # the discrete tangent's second-order error at 50 elements, (pi / 2n)^2 / 12 = 8e-5
+    assert located == pytest.approx(critical, rel=1e-4)
+
+
+@pytest.mark.parametrize("settings", [None, TANGENT, DISCRETE], ids=["conjugate", "tangent",
+                                                                    "discrete"])
+def test_a_path_solved_for_its_tips_alone_is_the_full_path_s_tips_bit_for_bit(settings):
+    # the over-curled robot past its out-of-plane bifurcation: cases certified, handed to the
+    # tangent and to the discrete solver, with a critical point located; Fc then Fe varied so
+    # that the walk leaves the line of its last cases (the predictor needs the last shape)
+    rod = Rod((Module(0.108, 50, tube_bundle(**DEFAULT_MODULE)),))
+    family = LoadFamily((Loads(tip_force=[0.0, 0.0, -1.0]), Loads(chamber_forces=([1.0],))))
+    cases = np.array([(5.0, fc) for fc in np.arange(40.0, 58.0, 2.0)] + [(4.0, 56.0), (3.0, 54.0)])
+    full = solve_path(rod, family, cases, settings=settings)
+    tips = solve_path(rod, family, cases, settings=settings, tip_only=True)
+    assert (full.critical_kind == 1).sum() == 1
+    assert tips.positions.shape == (len(cases), 1, 3) and tips.directors.shape[1] == 0
+    assert np.array_equal(tips.positions[:, 0], full.tip)
+    for name in ("status", "iterations", "unstable_modes", "stability_test", "critical_kind"):
+        assert np.array_equal(getattr(tips, name), getattr(full, name))
+    for name in ("residual", "stability_margin", "conjugate_margin", "critical_values"):
+        assert np.array_equal(getattr(tips, name), getattr(full, name), equal_nan=True)
+
+
+def test_a_simple_critical_load_is_located_on_the_shooting_path_at_fourth_order():
+    # unequal bending planes: the conjugate point is simple, det T changes sign, and the
+    # bisection runs on shooting solutions (RK4: 20 steps leave ~1e-6 here); with the tangent
+    # the discrete solver locates it, at its second order, (pi / 2n)^2 / 12 = 8e-5 at 50
+    loads = np.arange(0.0, 3.01, 0.25)[:, None]
+    critical = shear_stretch_critical_load(1.0, 1e9, 1e9, 1.0)
+    located = {}
+    for name, settings in (("conjugate", None), ("tangent", TANGENT)):
+        path = solve_path(column(UNEQUAL).rod, TIP_DOWN, loads, settings=settings)
+        crossed = np.flatnonzero(path.critical_kind == 1)
+        assert crossed.size == 1 and path.stable.all()
+        located[name] = path.critical_values[crossed[0], 0]
+    assert located["conjugate"] == pytest.approx(critical, rel=1e-5)
+    assert located["tangent"] == pytest.approx(critical, rel=1e-4)
+    assert abs(located["conjugate"] - critical) < abs(located["tangent"] - critical)

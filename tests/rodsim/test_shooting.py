@@ -11,6 +11,7 @@ from rodsim import (
     Rod,
     Section,
     SolverSettings,
+    StabilityTest,
     frame_from_direction,
     snake_order,
     solve,
@@ -19,7 +20,7 @@ from rodsim import (
 )
 from rodsim.shooting import ShootingSolver, shooting_solve, solve_path_shooting
 
-from .conftest import DEFAULT_MODULE, DISCRETE, HORIZONTAL
+from .conftest import DEFAULT_MODULE, DISCRETE, HORIZONTAL, TANGENT
 from .elastica import cantilever_tip
 from .test_paths import two_segment_elastica_tip
 from .test_stability import TIP_DOWN, shear_stretch_critical_load, standing
@@ -228,7 +229,8 @@ def test_warm_path_agrees_with_cold_single_solves_and_the_fast_entry():
         fast = solver.solve([fe, fc])  # warm from the previous case
         assert np.abs(fast.positions - cold.positions).max() < 1e-10
         assert fast.unstable_modes == 0
-        assert fast.stability_margin == pytest.approx(path.stability_margin[k], rel=1e-6)
+        assert fast.stability_test == path.stability_test[k] == StabilityTest.CONJUGATE_POINTS
+        assert fast.conjugate_margin == pytest.approx(path.conjugate_margin[k], rel=1e-6)
     # a start from a discrete solution (its clamp moment from its shape)
     discrete = solve_path(rod, family, cases[:1], settings=DISCRETE)
     resumed = solver.solve(cases[0], start=discrete[0])
@@ -244,7 +246,7 @@ def test_stability_of_the_standing_column_agrees_with_the_discrete_tangent():
     expected = shear_stretch_critical_load(bending, shear, axial, 0.108)
     loads = np.arange(0.0, 4.01, 0.25)[:, None]
     rod = standing(SECTION)
-    ours = solve_path_shooting(rod, LoadFamily((TIP_DOWN,)), loads)
+    ours = solve_path_shooting(rod, LoadFamily((TIP_DOWN,)), loads, settings=TANGENT)
     theirs = solve_path(rod, LoadFamily((TIP_DOWN,)), loads, settings=DISCRETE)
     assert ours.stable.all()
     # before the critical load: the same verdicts, and the margin is the lowest eigenvalue of
@@ -279,7 +281,7 @@ def lowest_eigenvalue(rod, loads, equilibrium) -> float:
 
 def test_margins_of_a_bent_robot_agree_with_the_discrete_solvers():
     rod, cases = default_rod(), study_grid(3.0)
-    ours = solve_path_shooting(rod, LoadFamily(UNITS), cases)
+    ours = solve_path_shooting(rod, LoadFamily(UNITS), cases, settings=TANGENT)
     theirs = solve_path(rod, LoadFamily(UNITS), cases, settings=DISCRETE)
     assert (ours.unstable_modes == theirs.unstable_modes).all()
     for k, (fe, fc) in enumerate(cases):

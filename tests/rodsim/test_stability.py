@@ -16,7 +16,7 @@ from rodsim import (
     tube_bundle,
 )
 
-from .conftest import DEFAULT_MODULE
+from .conftest import DEFAULT_MODULE, TANGENT
 
 UP = frame_from_direction(np.array([0.0, 0.0, 1.0]))
 TIP_DOWN = Loads(tip_force=[0.0, 0.0, -1.0])  # per newton, along -z
@@ -54,7 +54,7 @@ def test_an_unloaded_cantilever_has_the_bending_margin_pi2_over_4():
     # EI (pi / 2L)^2; torsion is made stiffer so that bending is the lowest mode
     section = Section.isotropic(bending=1.0, torsion=3.0, axial=1e9, shear=1e9, linear_density=1.0)
     rod = Rod((Module(1.0, 100, section),))
-    path = solve_path(rod, LoadFamily((TIP_DOWN,)), np.zeros((1, 1)))
+    path = solve_path(rod, LoadFamily((TIP_DOWN,)), np.zeros((1, 1)), settings=TANGENT)
     # second-order discretisation: (pi/2)^2 (1 - (pi / 2n)^2 / 12 ...) -> 2e-5 relative here
     assert path.stability_margin[0] == pytest.approx(np.pi**2 / 4, rel=1e-4)
     assert path.stable[0]
@@ -65,7 +65,7 @@ def test_axial_compression_lowers_the_margin_one_for_one():
     section = Section.isotropic(bending=1.0, torsion=3.0, axial=1e9, shear=1e9, linear_density=1.0)
     rod = standing(section, elements=100, length=1.0)
     loads = np.array([[0.0], [0.5], [1.5]])  # N, with EI / L^2 = 1 N
-    path = solve_path(rod, LoadFamily((TIP_DOWN,)), loads)
+    path = solve_path(rod, LoadFamily((TIP_DOWN,)), loads, settings=TANGENT)
     expected = np.pi**2 / 4 - loads[:, 0]
     assert np.allclose(path.stability_margin, expected, rtol=1e-4)
 
@@ -119,13 +119,15 @@ def test_a_column_past_its_critical_load_stands_buckled_as_the_elastica():
     assert np.hypot(tip[0], tip[1]) > 0.5
 
 
-def test_an_over_curled_robot_carrying_a_load_escapes_out_of_plane():
+@pytest.mark.parametrize("settings", [None, TANGENT], ids=["conjugate", "tangent"])
+def test_an_over_curled_robot_carrying_a_load_escapes_out_of_plane(settings):
     # the default robot, pressurised far past the study's range, lifts its load over the top;
-    # the planar state then loses stability to a sideways (out-of-plane) mode
+    # the planar state then loses stability to a sideways (out-of-plane) mode (either
+    # certificate: the conjugate-point test hands the case to the tangent there)
     rod = Rod((Module(0.108, 50, tube_bundle(**DEFAULT_MODULE)),))
     chamber_forces = np.arange(40.0, 56.0, 2.0)
     values = np.column_stack([np.full_like(chamber_forces, 5.0), chamber_forces])
-    path = solve_path(rod, LoadFamily((TIP_DOWN, CHAMBER_ONE)), values)
+    path = solve_path(rod, LoadFamily((TIP_DOWN, CHAMBER_ONE)), values, settings=settings)
     crossed = np.flatnonzero(path.critical_kind == 1)
     assert crossed.size == 1
     assert 46.0 < path.critical_values[crossed[0], 1] < 52.0
@@ -135,7 +137,8 @@ def test_an_over_curled_robot_carrying_a_load_escapes_out_of_plane():
     assert path.stable.all()
 
 
-def test_a_fold_is_located_and_the_rod_snaps_to_the_stable_branch():
+@pytest.mark.parametrize("settings", [None, TANGENT], ids=["conjugate", "tangent"])
+def test_a_fold_is_located_and_the_rod_snaps_to_the_stable_branch(settings):
     # out-of-plane modes made stiff: the planar over-curled state folds back (a limit point)
     # and the rod snaps through to the curled branch
     bending = 0.01476
@@ -148,13 +151,14 @@ def test_a_fold_is_located_and_the_rod_snaps_to_the_stable_branch():
     rod = Rod((Module(0.108, 50, section),))
     chamber_forces = np.arange(50.0, 60.5, 1.0)
     values = np.column_stack([np.full_like(chamber_forces, 5.0), chamber_forces])
-    path = solve_path(rod, LoadFamily((TIP_DOWN, CHAMBER_ONE)), values)
+    path = solve_path(rod, LoadFamily((TIP_DOWN, CHAMBER_ONE)), values, settings=settings)
     folds = np.flatnonzero(path.critical_kind == 2)
     assert folds.size == 1
     fold = path.critical_values[folds[0], 1]
     assert chamber_forces[folds[0] - 1] < fold < chamber_forces[folds[0]]
     # approaching the fold the margin falls towards zero
-    assert path.stability_margin[folds[0] - 1] < 0.5 * path.stability_margin[0]
+    margin = path.stability_margin if settings is TANGENT else path.conjugate_margin
+    assert margin[folds[0] - 1] < 0.5 * margin[0]
     # after the snap the tip has jumped (curled: it rises to the clamp's height) and is stable
     assert path.tip[folds[0], 2] - path.tip[folds[0] - 1, 2] > 0.02
     assert path.stable.all()
