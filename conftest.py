@@ -8,11 +8,13 @@ user's."""
 import pytest
 
 SLOW_DOCTESTS = ("rodsim/dynamics.py",)
+#: The functions of those modules whose examples run a simulation.
+SIMULATING = ("simulate", "integrate")
 
 
 def pytest_collection_modifyitems(items):
     for item in items:
-        if item.nodeid.startswith(SLOW_DOCTESTS) and "simulate" in item.name:
+        if item.nodeid.startswith(SLOW_DOCTESTS) and any(n in item.name for n in SIMULATING):
             item.add_marker(pytest.mark.slow)
 
 
