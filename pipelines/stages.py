@@ -67,6 +67,12 @@ def file_digests(*paths: Path) -> dict[str, Any]:
     return {path.name: digest(path) for path in paths if path.is_file()}
 
 
+def _kept_pieces(out: Path, stage: str, key: str, prefix: str) -> RecordFolder:
+    """The record folder of a stage's finished pieces for its inputs ``key``:
+    ``out/.cache/<stage>-<key16>/<prefix>NNNNN.npz`` (docs/CONTRACTS.md)."""
+    return RecordFolder(out / CACHE_DIR / f"{stage}-{key[:16]}", prefix, digits=5)
+
+
 def sweep_outputs(config: Config, out: Path) -> list[Path]:
     """The files the sweep stage writes for ``config``: the workspace, and the reachable
     volume for a study over Fe and the three chambers."""
@@ -116,7 +122,7 @@ def sweep_stage(
         from pipelines.sweep.reach3d import reach_from_workspace
         from pipelines.sweep.solve import sweep_contents
 
-        records = RecordFolder(out / CACHE_DIR / f"sweep-{key[:16]}", "paths_", digits=5)
+        records = _kept_pieces(out, "sweep", key, "paths_")
         contents = sweep_contents(config, scheduler=scheduler, records=records)
         summary = None
         if out / REACH in sweep_outputs(config, out):  # only then is xarray needed
@@ -383,7 +389,7 @@ def simulate_stage(
         from pipelines.simulate.trajectory import run_simulation
         from reports.trajectory import plot_tip_history
 
-        records = RecordFolder(out / CACHE_DIR / f"simulate-{key[:16]}", "segment_", digits=5)
+        records = _kept_pieces(out, "simulate", key, "segment_")
         path = write_dataset(run_simulation(config, case, records=records), out / TRAJECTORY)
         records.remove()
         written.extend([path, *plot_tip_history(path, out)])
@@ -456,7 +462,7 @@ def calibrate_stage(
         from pipelines.calibrate.files import COMPARISON_FILE, calibration_texts
         from pipelines.calibrate.fit import calibrate
 
-        kept = RecordFolder(out / CACHE_DIR / f"calibrate-{key[:16]}", "part_", digits=5)
+        kept = _kept_pieces(out, "calibrate", key, "part_")
         result[0] = calibrate(data, config, names, laws=laws, kept=kept)
         texts = calibration_texts(result[0], config_data=config_data, command=command)
         if COMPARISON_FILE not in texts:  # one of an earlier calibration to a polynomial

@@ -507,12 +507,12 @@ def simulate(
     """
     settings = settings or DynamicsSettings()
     damping = damping or Damping()
-    _check_damping(settings, damping)
     started = clock.perf_counter()
     if settings.scheme != "verlet":
         segments = list(integrate(rod, history, t_end=t_end, initial=initial, damping=damping,
                                   settings=settings, t_start=t_start))
         return Trajectory.joined(segments, wall_time=clock.perf_counter() - started)
+    _check_damping(settings, damping)
     x, v, Q, om = _start_state(rod, initial, t_start, t_end)
     return _run_verlet(rod, _model(rod, damping), history.family.basis(rod), history, damping,
                        settings, t_start, t_end, x, v, Q, om, started)
@@ -696,13 +696,18 @@ _FAILURES = {
 }
 
 
+def _step_limits(rod: Rod, settings: DynamicsSettings) -> tuple[float, float]:
+    """The error tolerance of a step, m, and the longest step, s."""
+    max_step = np.inf if settings.max_step is None else float(settings.max_step)
+    return settings.tolerance * rod.length, max_step
+
+
 def _starting_point(rod, model, basis, history, settings, t0, t_end, x, v, Q, om) -> tuple:
     """The checkpoint a run starts from (the accelerations at ``t0``, the first step, no
     tangent yet) and its first record, the start."""
     n = rod.elements
     lengths = rod.rest_lengths
-    tolerance = settings.tolerance * rod.length
-    max_step = np.inf if settings.max_step is None else float(settings.max_step)
+    tolerance, max_step = _step_limits(rod, settings)
     acc, alpha = np.zeros_like(x), np.zeros_like(om)
     if not dk.accelerations(model, _loads(basis, history, t0), x, v, Q, om, acc, alpha):
         raise RuntimeError(f"the stretch law has no solution at t = {t0:g} s")
@@ -737,7 +742,7 @@ def _segments(rod, model, basis, history, damping, settings, t_end, start: Check
     if settings.scheme == "generalized_alpha":
         coefficients[0] = dk.GENERALIZED_ALPHA
         coefficients[1:] = generalized_alpha_coefficients(settings.spectral_radius)
-    tolerance = settings.tolerance * rod.length
+    tolerance, max_step = _step_limits(rod, settings)
     # the breaks still ahead (the ones passed were landed on: none is at start.time or before)
     breaks = np.append(history.breakpoints(start.time, t_end), t_end)
     jumps = np.array([history.jumps_at(b) for b in breaks])
@@ -752,7 +757,6 @@ def _segments(rod, model, basis, history, damping, settings, t_end, start: Check
                         start.tangent_step, start.kinetic])
     counts = np.array([start.steps, start.rejected, start.newton_iterations, start.jacobians,
                        0, 0], dtype=np.int64)
-    max_step = np.inf if settings.max_step is None else float(settings.max_step)
     controls = (tolerance, _newton_tolerance(settings, damping) * tolerance,
                 settings.max_newton_iterations, max_step, float(settings.min_step),
                 settings.adaptive, settings.record_every, float(t_end))

@@ -58,10 +58,11 @@ the files' content in :mod:`pipelines.calibrate.files`.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -98,26 +99,20 @@ def _kept_fit(kept: RecordFolder | None, slot: int) -> tuple[LeastSquaresFit, in
     arrays = kept.load(slot) if kept else None
     if arrays is None:
         return None
-    fit = LeastSquaresFit(
-        theta=arrays["theta"], residual=arrays["residual"], jacobian=arrays["jacobian"],
-        start_residual=arrays["start_residual"], iterations=int(arrays["iterations"]),
-        converged=bool(arrays["converged"]), message=str(arrays["message"]),
-        clean=bool(arrays["clean"]),
-    )
+    values = {f.name: arrays[f.name] for f in dataclasses.fields(LeastSquaresFit)}
+    fit = LeastSquaresFit(**{k: v.item() if v.ndim == 0 else v for k, v in values.items()})
     return fit, int(arrays["evaluations"])
 
 
 def _keep_fit(kept: RecordFolder | None, slot: int, fit: LeastSquaresFit, evaluations: int):
     if kept:
-        kept.save(slot, {
-            "theta": fit.theta, "residual": fit.residual, "jacobian": fit.jacobian,
-            "start_residual": fit.start_residual, "iterations": np.array(fit.iterations),
-            "converged": np.array(fit.converged), "message": np.array(fit.message),
-            "clean": np.array(fit.clean), "evaluations": np.array(evaluations),
-        })
+        arrays = {f.name: np.asarray(getattr(fit, f.name)) for f in dataclasses.fields(fit)}
+        kept.save(slot, arrays | {"evaluations": np.array(evaluations)})
 
 
-def _profile(kept: RecordFolder | None, slot: int, model: TipModel, bounds) -> tuple:
+def _profile(
+    kept: RecordFolder | None, slot: int, model: TipModel, bounds: Callable[[], tuple]
+) -> tuple:
     """The profile bounds ``(lower, upper)`` of one parameter (None: unbounded on that side)
     from record ``slot``, or computed by ``bounds()`` and kept there."""
     arrays = kept.load(slot) if kept else None
@@ -176,13 +171,12 @@ def _fit_law(
             profile[name] = (values[name] / spread, values[name] * spread)
             continue
         back = -1.0 if fit.theta[k] > 0.0 else 1.0  # the side of the start
-        lower, upper = _profile(kept, slot + 1 + k, model, lambda k=k, wald=wald, back=back: (
-            profile_bounds(
-                model, law, fit.theta, cost, fit.jacobian, np.nan_to_num(covariance), k,
-                threshold=(t * sigma) ** 2, wald=wald, clean=fit.clean,
-                sides=(-1.0, 1.0) if determined[k] else (back,),
-            )
-        ))
+        bounds = functools.partial(
+            profile_bounds, model, law, fit.theta, cost, fit.jacobian,
+            np.nan_to_num(covariance), k, threshold=(t * sigma) ** 2, wald=wald, clean=fit.clean,
+            sides=(-1.0, 1.0) if determined[k] else (back,),
+        )
+        lower, upper = _profile(kept, slot + 1 + k, model, bounds)
         profile[name] = (
             0.0 if lower is None else values[name] * math.exp(lower),
             math.inf if upper is None else values[name] * math.exp(upper),

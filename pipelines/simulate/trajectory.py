@@ -212,12 +212,10 @@ def _segments(
         ) from None
 
 
-def _kept_segments(
-    simulation: _Simulation, case: SimulationCase, records: RecordFolder
-) -> list[Segment]:
-    """The longest run of kept segments from the start that one run of ``case`` gives: the
-    records ``0, 1, ...`` up to the first one missing, damaged or not following on (it and
-    the rest are done again)."""
+def _kept_segments(case: SimulationCase, records: RecordFolder) -> list[Segment]:
+    """The kept segments ``0, 1, ...`` up to the first one missing or damaged (it and the rest
+    are done again). The folder is the stage's for exactly these inputs (its key), and a run is
+    deterministic, so each kept segment is the one the run would take there."""
     kept: list[Segment] = []
     for index in itertools.count():
         stored = records.load(index)
@@ -225,28 +223,12 @@ def _kept_segments(
             segment = None if stored is None else Segment.from_arrays(stored)
         except (ValueError, TypeError):
             segment = None
-        if segment is None or not _follows(simulation, kept, segment):
+        if segment is None:
             break
         kept.append(segment)
         if segment.checkpoint.time >= case.t_end:
             break
     return kept
-
-
-def _follows(simulation: _Simulation, kept: list[Segment], segment: Segment) -> bool:
-    """Whether ``segment`` is the next piece of the run after ``kept``: the run's scheme and
-    rod, the first beginning at the start, each after the one before."""
-    checkpoint = segment.checkpoint
-    if checkpoint.scheme != simulation.settings.scheme or (
-        checkpoint.elements != simulation.rod.elements
-    ):
-        return False
-    if not kept:
-        return segment.time.size > 0 and segment.time[0] == 0.0
-    before = kept[-1].checkpoint
-    return bool(segment.time.size and segment.time[0] > before.time) and (
-        checkpoint.time >= segment.time[-1] and checkpoint.steps > before.steps
-    )
 
 
 def run_simulation(
@@ -280,7 +262,7 @@ def run_simulation(
         with graceful_interrupts():
             simulation = _set_up(config, case)
             if records is not None:
-                done += _kept_segments(simulation, case, records)
+                done += _kept_segments(case, records)
             check_stop()
             for segment in _segments(simulation, case,
                                     resume=done[-1].checkpoint if done else None):
