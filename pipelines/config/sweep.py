@@ -15,7 +15,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import ConfigDict, Field, model_validator
 
-from pipelines.config.base import FiniteFloat, Int, Strict
+from pipelines.config.base import Bool, FiniteFloat, Int, Strict
 from pipelines.errors import UserError
 
 
@@ -118,7 +118,7 @@ class Sweep(Strict):
     Fe: Axis  # tip load magnitude, N
     Fc: Axis | None = None  # force of chamber 1, N (absent when Fc1 or pressure1 is swept)
     actuated_modules: list[Annotated[Int, Field(ge=1)]] | None = None  # 1-based; default all
-    centerline: bool = True  # false: keep each case's tip, status and stability, no centreline
+    centerline: Bool = True  # false: keep each case's tip, status and stability, no centreline
 
     @model_validator(mode="after")
     def _axes(self) -> Sweep:

@@ -73,15 +73,20 @@ def stability_map(data: RunData) -> Figure:
 def _margin(
     fig: Figure, ax: Any, grids: StabilityGrids, fe: np.ndarray, fc: np.ndarray
 ) -> list[Any]:
-    """The margin map with its colour bar and, when the map crosses it, the zero contour;
-    returns the legend handles."""
+    """The margin map with its colour bar (from zero, or the least margin below it, to the
+    largest) and, when the map crosses it, the zero contour; returns the legend handles."""
     ax.set_facecolor("0.88")
     shown = np.ma.masked_invalid(grids.margin)
-    mesh = ax.pcolormesh(fc, fe, shown, shading="nearest", cmap=COLOUR_MAPS["margin"])
+    finite = grids.margin[np.isfinite(grids.margin)]
+    # the colours run from zero (critical) or below it to the largest margin: a map of margins
+    # that differ by round-off alone is one colour, not a gradient over the last digits
+    low = min(0.0, float(finite.min())) if finite.size else 0.0
+    high = max(float(finite.max()), low + 1.0) if finite.size else 1.0
+    mesh = ax.pcolormesh(fc, fe, shown, shading="nearest", cmap=COLOUR_MAPS["margin"],
+                         vmin=low, vmax=high)
     source = grids.margin_source
     fig.colorbar(mesh, ax=ax, label=f"{source.name}\n({source.scale}; < 0 unstable)")
     handles: list[Any] = []
-    finite = grids.margin[np.isfinite(grids.margin)]
     if finite.size and finite.min() < 0 < finite.max() and fe.size > 1 and fc.size > 1:
         filled = np.where(np.isfinite(grids.margin), grids.margin, finite.max())
         ax.contour(fc, fe, filled, levels=[0.0], colors="k", linewidths=1.4, linestyles="--")

@@ -259,6 +259,8 @@ CONFIG_CASES = {
     "scheduler not tcp://": config_case(
         '[execution]\nscheduler = "localhost:8786"\n', "execution.scheduler"
     ),
+    "centerline as a string": config_case('[sweep]\ncenterline = "no"\n', "sweep.centerline"),
+    "unknown certificate": config_case('[solver]\ncertificate = "eigen"\n', "solver.certificate"),
     "zero chunk_paths": config_case("[execution]\nchunk_paths = 0\n", "execution.chunk_paths"),
     "zero workers": config_case("[execution]\nworkers = 0\n", "execution.workers"),
     # fem

@@ -6,6 +6,7 @@ import xarray as xr
 
 from pipelines.cli import main
 from pipelines.config import default_config, parse_config
+from pipelines.errors import UserError
 from pipelines.sweep.solve import run_sweep
 from rodsim import StabilityTest
 
@@ -191,3 +192,17 @@ def test_pressurised_far_past_the_study_the_loaded_robot_escapes_out_of_plane():
     # at Fc = 56 N the bent-over robot leaves the x-z plane once it carries more than that
     assert np.abs(ds.y.sel(Fc=56.0).sel(Fe=slice(None, critical))).max() < 1e-12
     assert (np.abs(ds.y.sel(Fc=56.0).sel(Fe=slice(critical, None))) > 1e-3).all()
+
+
+def test_the_memory_budget_counts_a_tip_per_case_without_centrelines():
+    # a million cases at 50 elements: 51 x 3 + 20 float64 a case, 1.39 GB, with centrelines;
+    # 3 + 20, 0.18 GB, without
+    million = {"Fe": {"start": 0.0, "stop": 6.0, "step": 0.006},
+               "Fc": {"start": 0.0, "stop": 10.0, "step": 0.01}}
+    with pytest.raises(UserError, match=r"1\.39 GB.*centerline = false"):
+        parse_config({"sweep": million, "execution": {"memory_budget": 1e9}})
+    parse_config({"sweep": {**million, "centerline": False},
+                  "execution": {"memory_budget": 0.19e9}})
+    with pytest.raises(UserError, match=r"0\.184 GB"):
+        parse_config({"sweep": {**million, "centerline": False},
+                      "execution": {"memory_budget": 0.18e9}})

@@ -309,3 +309,18 @@ def test_a_tangent_file_with_an_empty_conjugate_margin_shows_the_tangents(
     assert (grids.margin_source.name, grids.margin_source.scale) == ("stability margin", "EI/L²")
     np.testing.assert_array_equal(grids.margin, ws["stability_margin"].values)
     assert grids.decided_by == {"discrete tangent": 29}
+
+
+def test_margins_equal_to_round_off_are_one_colour_from_zero(
+    run_factory: Callable[..., Path],
+) -> None:
+    # a hanging rod in tension: every conjugate margin is 1 to within RK4's 1e-9; the colours
+    # run from 0 (critical) to the largest margin, not over the last digits
+    run = run_factory(fit=False, validation=False)
+    ws = add_conjugate_stability(run)
+    ws["conjugate_margin"] = ws["conjugate_margin"] * 0.0 + 1.0 - 1e-9 * np.isfinite(
+        ws["conjugate_margin"]
+    )
+    ws.to_netcdf(run / "workspace.nc")
+    mesh = figures.stability_map(load_run(run)).axes[0].collections[0]
+    assert mesh.norm.vmin == 0.0 and mesh.norm.vmax == 1.0

@@ -18,6 +18,15 @@ DISCRETE = SolverSettings(method="discrete")
 #: The shooting solver with the discrete tangent's inertia for every state (the reference the
 #: conjugate-point certificate is checked against), for tests of the tangent's margin.
 TANGENT = SolverSettings(certificate="tangent")
+#: The default robot's bending (EI 0.01476 N m^2) with its out-of-plane modes made stiff:
+#: pressurised far past the study, its planar over-curled state folds back near Fc = 55.8 N (a
+#: limit point).
+PLANAR_SECTION = Section(
+    bend_twist=[100 * 0.01476, 0.01476, 1.0],
+    shear_stretch=[37.5, 37.5, 180.2],
+    linear_density=0.4,
+    chamber_positions=[[-0.0113, 0.0]],
+)
 HORIZONTAL = frame_from_direction(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
 
 

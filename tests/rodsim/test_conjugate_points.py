@@ -17,6 +17,7 @@ from rodsim import (
     Module,
     Rod,
     Section,
+    SolverSettings,
     StabilityTest,
     frame_from_direction,
     solve_path,
@@ -24,7 +25,7 @@ from rodsim import (
 )
 from rodsim.shooting import ShootingSolver
 
-from .conftest import DEFAULT_MODULE, DISCRETE, TANGENT
+from .conftest import DEFAULT_MODULE, DISCRETE, PLANAR_SECTION, TANGENT
 from .test_stability import shear_stretch_critical_load
 
 UP = frame_from_direction(np.array([0.0, 0.0, 1.0]))
@@ -118,14 +119,7 @@ def test_the_planar_over_curled_robot_is_unstable_out_of_plane_where_the_tangent
 def test_approaching_a_fold_the_margin_falls_to_zero_with_the_tangent_s():
     # out-of-plane modes made stiff: the planar over-curled state folds back near Fc = 55.8 N
     # (a limit point, test_stability): no mode is unstable before it, and both margins vanish
-    bending = 0.01476
-    section = Section(
-        bend_twist=[100 * bending, bending, 1.0],
-        shear_stretch=[37.5, 37.5, 180.2],
-        linear_density=0.4,
-        chamber_positions=[[-0.0113, 0.0]],
-    )
-    rod = Rod((Module(0.108, 50, section),))
+    rod = Rod((Module(0.108, 50, PLANAR_SECTION),))
     family = LoadFamily((Loads(tip_force=[0.0, 0.0, -1.0]), Loads(chamber_forces=([1.0],))))
     solver = ShootingSolver(rod, family)
     margins, tangent_margins = [], []
@@ -230,3 +224,24 @@ def test_a_simple_critical_load_is_located_on_the_shooting_path_at_fourth_order(
     assert located["conjugate"] == pytest.approx(critical, rel=1e-5)
     assert located["tangent"] == pytest.approx(critical, rel=1e-4)
     assert abs(located["conjugate"] - critical) < abs(located["tangent"] - critical)
+
+
+def test_the_over_curled_robot_s_bifurcation_by_shooting_is_the_discrete_solvers_limit():
+    # the out-of-plane bifurcation of the robot pressurised far past the study (kappa L ~ 5):
+    # located on the shooting path it barely moves with the RK4 steps (fourth order); the
+    # discrete solver's location converges to it at second order in the elements
+    family = LoadFamily((Loads(tip_force=[0.0, 0.0, -1.0]), Loads(chamber_forces=([1.0],))))
+    values = np.column_stack([np.full(8, 5.0), np.arange(40.0, 56.0, 2.0)])
+
+    def critical(elements: int, settings) -> float:
+        rod = Rod((Module(0.108, elements, tube_bundle(**DEFAULT_MODULE)),))
+        path = solve_path(rod, family, values, settings=settings)
+        crossed = np.flatnonzero(path.critical_kind == 1)
+        assert crossed.size == 1 and path.stable.all()
+        return float(path.critical_values[crossed[0], 1])
+
+    limit = critical(50, SolverSettings(shooting_steps=80))
+    assert critical(50, None) == pytest.approx(limit, rel=3e-5)  # 20 steps: (kappa h)^4
+    coarse, fine = (critical(n, TANGENT) - limit for n in (50, 100))
+    assert 3.0 < coarse / fine < 5.0  # second order
+    assert abs(fine) / limit < 2e-4

@@ -20,7 +20,7 @@ from rodsim import (
 )
 from rodsim.shooting import ShootingSolver, shooting_solve, solve_path_shooting
 
-from .conftest import DEFAULT_MODULE, DISCRETE, HORIZONTAL, TANGENT
+from .conftest import DEFAULT_MODULE, DISCRETE, HORIZONTAL, PLANAR_SECTION, TANGENT
 from .elastica import cantilever_tip
 from .test_paths import two_segment_elastica_tip
 from .test_stability import TIP_DOWN, shear_stretch_critical_load, standing
@@ -317,14 +317,7 @@ def test_an_upside_down_clamp_frame_and_a_base_offset_are_honoured():
 
 def test_a_fold_is_handed_to_the_discrete_solver_and_the_path_resumes_by_shooting():
     # test_stability's fold: the planar over-curled state folds and the rod snaps through
-    bending = 0.01476
-    section = Section(
-        bend_twist=[100 * bending, bending, 1.0],
-        shear_stretch=[37.5, 37.5, 180.2],
-        linear_density=0.4,
-        chamber_positions=[[-0.0113, 0.0]],
-    )
-    rod = Rod((Module(0.108, 50, section),))
+    rod = Rod((Module(0.108, 50, PLANAR_SECTION),))
     family = LoadFamily((TIP_DOWN, Loads(chamber_forces=([1.0],))))
     forces = np.arange(50.0, 60.5, 1.0)
     values = np.column_stack([np.full_like(forces, 5.0), forces])

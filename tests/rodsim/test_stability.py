@@ -16,7 +16,7 @@ from rodsim import (
     tube_bundle,
 )
 
-from .conftest import DEFAULT_MODULE, TANGENT
+from .conftest import DEFAULT_MODULE, PLANAR_SECTION, TANGENT
 
 UP = frame_from_direction(np.array([0.0, 0.0, 1.0]))
 TIP_DOWN = Loads(tip_force=[0.0, 0.0, -1.0])  # per newton, along -z
@@ -141,14 +141,7 @@ def test_an_over_curled_robot_carrying_a_load_escapes_out_of_plane(settings):
 def test_a_fold_is_located_and_the_rod_snaps_to_the_stable_branch(settings):
     # out-of-plane modes made stiff: the planar over-curled state folds back (a limit point)
     # and the rod snaps through to the curled branch
-    bending = 0.01476
-    section = Section(
-        bend_twist=[100 * bending, bending, 1.0],
-        shear_stretch=[37.5, 37.5, 180.2],
-        linear_density=0.4,
-        chamber_positions=[[-0.0113, 0.0]],
-    )
-    rod = Rod((Module(0.108, 50, section),))
+    rod = Rod((Module(0.108, 50, PLANAR_SECTION),))
     chamber_forces = np.arange(50.0, 60.5, 1.0)
     values = np.column_stack([np.full_like(chamber_forces, 5.0), chamber_forces])
     path = solve_path(rod, LoadFamily((TIP_DOWN, CHAMBER_ONE)), values, settings=settings)
