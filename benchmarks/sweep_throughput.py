@@ -12,7 +12,7 @@ Prints, in one run and side by side:
    97 x 161 and 193 x 321 (Fe, Fc) grids of the study's box, warm (a first run fills numba's
    cache), best of N wall times; the marginal cost of a case is the slope of a least-squares
    line through the four (a process starts in about 1.5 s, so the two small grids alone leave
-   the slope to the noise). Grids above 5000 cases run on two local processes unless
+   the slope to the noise). Grids above 20000 cases run on two local processes unless
    ``workers`` is set: here ``workers = 1`` throughout, so the slope is one core's. Variants:
    the certificate, the tangent, ``[sweep] centerline = false``, and 7 RK4 steps.
 3. The peer's figure (a C++ RK4 shooting solver without a stability check): measured outside
