@@ -27,6 +27,7 @@ from pipelines.files.meshcache import user_cache_dir
 from pipelines.files.names import (
     CACHE_DIR,
     COEFFICIENTS,
+    FEM_DIR,
     FIT,
     REACH,
     REPORT_DIR,
@@ -206,8 +207,12 @@ def validate_stage(
         write_dataset(dataset, out / VALIDATION)
         records.remove()
 
+    def written() -> list[Path]:
+        # validation.nc and the deformed meshes beside it: a missing or changed one reruns it
+        return [out / VALIDATION, *sorted((out / FEM_DIR).glob("*.vtu"))]
+
     (cache or StageCache(out)).run(
-        "validate", digest_key("validate", key, file_digests(workspace)), [out / VALIDATION], work
+        "validate", digest_key("validate", key, file_digests(workspace)), written, work
     )
     return out / VALIDATION
 
@@ -274,7 +279,7 @@ def fit_stage(
             result["study"] = study_block(dataset)
         text = fit_json_text(result)
         written.append(write_text(out / FIT, text))
-        write_text(out / COEFFICIENTS, coefficients_csv_text(result))
+        written.append(write_text(out / COEFFICIENTS, coefficients_csv_text(result)))
         surfaces = surrogate_surfaces(result, dataset,
                                       fit_sha256=hashlib.sha256(text.encode()).hexdigest())
         if surfaces is None:
@@ -320,7 +325,11 @@ def report_stage(run_dir: Path, *, cache: StageCache | None = None) -> Path:
         _build_report(run_dir)
 
     inputs = file_digests(*(run_dir / name for name in REPORT_INPUTS))
-    (cache or StageCache(run_dir)).run("report", digest_key("report", inputs), [index], work)
+    def written() -> list[Path]:
+        # every file of the page (figures, tables, meshes), not the index alone
+        return sorted(p for p in (run_dir / REPORT_DIR).rglob("*") if p.is_file())
+
+    (cache or StageCache(run_dir)).run("report", digest_key("report", inputs), written, work)
     return index
 
 

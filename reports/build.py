@@ -24,7 +24,7 @@ from typing import Any
 
 from reports import calibration, figures
 from reports.data import RunData, load_run
-from reports.files import COEFFICIENTS, REPORT_DIR, REPORT_INDEX, SURROGATES
+from reports.files import COEFFICIENTS, REPORT_DIR, REPORT_INDEX, REPORT_SCRATCH, SURROGATES
 from reports.html import render_page
 from reports.page import (
     assumptions,
@@ -121,7 +121,7 @@ def _replace_dir(new: Path, target: Path) -> None:
     """Put folder ``new`` at ``target``, removing an older ``target`` only after the swap."""
     old = None
     if target.exists():
-        old = Path(tempfile.mkdtemp(prefix=".report-old-", dir=target.parent))
+        old = Path(tempfile.mkdtemp(prefix=f"{REPORT_SCRATCH}old-", dir=target.parent))
         os.replace(target, old / REPORT_DIR)
     os.replace(new, target)
     if old is not None:
@@ -161,7 +161,7 @@ def build_report(
     """
     run_dir = Path(run_dir)
     data = load_run(run_dir)
-    tmp = _new_folder(run_dir, ".report-")
+    tmp = _new_folder(run_dir, REPORT_SCRATCH)
     try:
         fe_index = figures.pick_fe_index(data)
         figs = write_figures(data, tmp, fe_index, formats)

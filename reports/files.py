@@ -26,3 +26,6 @@ RESIDUALS = "residuals.csv"
 #: The report's folder in the run folder, and the page in it.
 REPORT_DIR = "report"
 REPORT_INDEX = "index.html"
+#: Prefix of the folders the page is built in beside ``report/`` before it replaces it (a
+#: killed build leaves one; the next command holding the run folder removes it).
+REPORT_SCRATCH = ".report-"

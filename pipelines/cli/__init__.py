@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 from pipelines.cli.parser import EXIT_USER_ERROR, build_parser
 from pipelines.errors import Interrupted, UserError
+from pipelines.files.outdir import remove_unused_folders
 
 #: Exit code of a command stopped by Ctrl-C or SIGTERM.
 EXIT_INTERRUPTED = 130
@@ -38,6 +39,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not isinstance(error, _user_errors()):
             raise
         print(f"softreach {args.command}: error: {error}", file=sys.stderr)
+        remove_unused_folders()  # an --out this command created for nothing
         return EXIT_USER_ERROR
     except KeyboardInterrupt as interrupt:
         kept = interrupt.kept if isinstance(interrupt, Interrupted) else "no result was written"

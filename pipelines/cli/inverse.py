@@ -76,13 +76,20 @@ def _config(args: argparse.Namespace):
     if args.config is not None and args.config_option is not None:
         raise UserError("--config", args.config_option, "the config once (CONFIG or --config)")
     path = args.config if args.config is not None else args.config_option
-    if args.run is not None and path is not None:
-        raise UserError("--run", args.run, "a run folder or a config, not both")
-    return load_config(path, preset=getattr(args, "preset", None))
+    return load_config(path, preset=args.preset)
 
 
 def inverse(args: argparse.Namespace) -> int:
     """Run the command; returns its exit code."""
+    if args.run is not None:
+        # a finished run answers for its own robot: a config or preset beside it would be
+        # another robot's, and the answer would not be for the robot the user named
+        given = [("CONFIG", args.config), ("--config", args.config_option),
+                 ("--preset", args.preset)]
+        for name, value in given:
+            if value is not None:
+                raise UserError("--run", args.run, f"a run folder or {name}, not both (the "
+                                "run's own config decides its answers)")
     tip_load = _finite(args.Fe, "--Fe", "tip load in N")
     if args.target is not None:
         return _three_chambers(args, tip_load, _target(args.target))

@@ -30,6 +30,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_config_argument(p)
     p.add_argument("--out", required=True, help="run folder")
     p.add_argument("--quick", action="store_true", help="a fast, coarse run")
+    p.add_argument("--no-fem", action="store_true",
+                   help="skip the FEM check (as [fem] enabled = false): no validation.nc")
     p.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
     p.set_defaults(handler=run)
 
@@ -216,9 +218,14 @@ def compare(args: argparse.Namespace) -> int:
     from reports.compare import build_comparison, load_members
 
     runs = [Path(run) for run in args.runs]
+    seen: dict[Path, Path] = {}
     for run in runs:
         if not (run / WORKSPACE).is_file():
             raise UserError("RUN", str(run), f"a run folder with {WORKSPACE}")
+        if run.resolve() in seen:  # a run beside itself compares nothing
+            raise UserError("RUN", str(run), f"a run folder not given before (it is "
+                            f"{seen[run.resolve()]} again)")
+        seen[run.resolve()] = run
     load_members(runs)  # everything about the runs is checked before the out folder exists
     out = check_out_dir(args.out)
     with claim(out):
@@ -234,6 +241,8 @@ def run(args: argparse.Namespace) -> int:
     from pipelines.run import quick_config, run_all
 
     config = load_config(args.config, preset=args.preset)
+    if args.no_fem:  # the same as the config's own switch, so the stages' keys agree with it
+        config = config.model_copy(update={"fem": config.fem.model_copy(update={"enabled": False})})
     check_fit_order(quick_config(config) if args.quick else config)
     scheduler = parse_scheduler(args.scheduler)
     out = check_out_dir(args.out)

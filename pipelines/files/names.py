@@ -20,6 +20,10 @@ SURROGATES = "surrogates.nc"
 #: The report's folder (``index.html`` and its figures).
 REPORT_DIR = "report"
 REPORT_INDEX = "index.html"
+#: Prefix of the folders the report builds its page in (``.report-<pid>-<hex>``,
+#: ``.report-old-*``): a killed build leaves one, removed by the next command that holds the
+#: run folder (:func:`pipelines.files.runfolder.claim`).
+REPORT_SCRATCH = ".report-"
 #: ``softreach simulate``: the trajectory.
 TRAJECTORY = "trajectory.nc"
 #: ``softreach calibrate``: the calibration, its residual map, the calibrated config and, for

@@ -7,6 +7,7 @@ created or written, with a :class:`pipelines.errors.UserError` under ``--out``.
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -77,6 +78,8 @@ def check_out_dir(path: str | os.PathLike[str], key: str = "--out", create: bool
         raise UserError(key, str(folder), "an existing folder")
     try:
         folder.mkdir(parents=True, exist_ok=True)
+        if missing:
+            _CREATED.append(missing[-1])
         fd, probe = tempfile.mkstemp(prefix=".softreach-write-check.", dir=folder)
         os.close(fd)
         os.unlink(probe)
@@ -91,3 +94,38 @@ def check_out_dir(path: str | os.PathLike[str], key: str = "--out", create: bool
             key, str(folder), f"a folder that can be created and written ({reason})"
         ) from None
     return folder
+
+
+#: The topmost folder each :func:`check_out_dir` of this process created, for
+#: :func:`remove_unused_folders`.
+_CREATED: list[Path] = []
+
+
+def remove_unused_folders() -> list[Path]:
+    """Remove the folders :func:`check_out_dir` created in this process that hold no file but
+    a run folder's lock (``.cache/lock``): a command that ends in a user error (exit 2) leaves
+    nothing behind. A folder with any result in it stays (never lost work). Returns the
+    folders removed.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> root = pathlib.Path(tempfile.mkdtemp())
+    >>> empty, used = check_out_dir(root / "a" / "b"), check_out_dir(root / "c")
+    >>> _ = (used / "fit.json").write_text("{}")
+    >>> [p.name for p in remove_unused_folders() if p.parent == root]
+    ['a']
+    >>> sorted(p.name for p in root.iterdir())
+    ['c']
+    """
+    removed = []
+    while _CREATED:
+        top = _CREATED.pop()
+        if not top.is_dir():
+            continue
+        spare = all(p.is_dir() or (p.name == "lock" and p.parent.name == ".cache")
+                    for p in top.rglob("*"))
+        if spare:
+            shutil.rmtree(top, ignore_errors=True)
+            removed.append(top)
+    return removed

@@ -13,11 +13,12 @@ import contextlib
 import fcntl
 import hashlib
 import os
+import shutil
 from collections.abc import Iterator
 from pathlib import Path
 
 from pipelines.errors import UserError
-from pipelines.files.names import CACHE_DIR
+from pipelines.files.names import CACHE_DIR, REPORT_SCRATCH
 
 #: The lock file in the run folder's cache folder.
 LOCK = "lock"
@@ -79,11 +80,26 @@ def _tidy(cache: Path) -> None:
 
 
 def remove_stale_parts(folder: Path) -> list[Path]:
-    """Delete the ``.*.part`` files an interrupted write left in ``folder`` (and below)."""
+    """Delete what an interrupted command left in ``folder``: the ``.*.part`` files of its
+    writes (and below) and the report's scratch folders (:data:`REPORT_SCRATCH`); called by
+    :func:`claim` with the folder held, so none of them is another command's work in progress.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> (folder / f"{REPORT_SCRATCH}4242-00ff").mkdir()
+    >>> _ = (folder / "workspace.nc").write_text("kept")
+    >>> [p.name for p in remove_stale_parts(folder)], [p.name for p in folder.iterdir()]
+    (['.report-4242-00ff'], ['workspace.nc'])
+    """
     stale = [p for p in folder.rglob(".*.part") if p.is_file()]
     for path in stale:
         path.unlink(missing_ok=True)
-    return stale
+    scratch = [p for p in folder.glob(f"{REPORT_SCRATCH}*") if p.is_dir()]
+    for path in scratch:
+        shutil.rmtree(path, ignore_errors=True)
+    return stale + scratch
 
 
 def digest(path: str | os.PathLike[str]) -> dict[str, int | str]:

@@ -11,7 +11,7 @@ import pytest
 from femcheck.errors import GeometryError
 from femcheck.geometry import ModuleGeometry, geometry_fields
 
-from .study import bar, module, tube
+from .study import bar, centres, module, tube
 
 
 def test_the_chamber_count_and_offset_follow_from_the_given_centres():
@@ -46,7 +46,16 @@ def test_a_module_needs_the_centre_of_at_least_one_chamber():
 
 def test_femcheck_trusts_the_centres_it_is_given_tubes_overlapping_is_the_config_s_check():
     # 2 a sin(60 deg) = 14.9 mm < 2 ro = 15 mm: overlapping tubes, no rings to collide
-    module(offset=0.0086, rings_per_gap=0).validate()
+    from pipelines.config import Chambers
+    from pipelines.errors import UserError
+
+    geometry = module(offset=0.0086, rings_per_gap=0)
+    (x1, y1), (x2, y2) = geometry.chamber_centres[:2]
+    assert math.hypot(x2 - x1, y2 - y1) < 2 * geometry.outer_radius  # they do overlap
+    assert geometry.validate() is geometry  # accepted, centres as given
+    assert geometry.chamber_centres == centres(3, 0.0086)
+    with pytest.raises(UserError, match="overlap"):  # the config is where it is refused
+        Chambers(count=3, inner_radius=0.004, outer_radius=0.0075, offset=0.0086)
 
 
 def test_geometry_has_no_default_sizes():
@@ -157,7 +166,12 @@ def test_caps_longer_than_the_module_are_rejected():
 
 
 def test_a_module_without_links_or_rings_is_valid():
-    module(link_position_fractions=(), rings_per_gap=0).validate()
+    geometry = module(link_position_fractions=(), rings_per_gap=0)
+    assert geometry.validate() is geometry
+    # then the tubes run free from cap to cap: one span, 108 - 4 - 4 = 100 mm, and no ring
+    assert [s.kind for s in geometry.slabs()] == ["base_cap", "end_cap"]
+    assert geometry.gaps() == ((-0.004, pytest.approx(-0.104, rel=1e-12)),)
+    assert geometry.ring_spans() == ()
 
 
 def test_solid_cylinder_sizes_must_be_positive():

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
+import tracemalloc
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -455,13 +455,21 @@ def test_bad_input_is_one_line_naming_the_key_and_changes_nothing(name, tmp_path
     }
 
 
-def test_the_billion_case_grid_is_refused_in_under_a_second_with_its_estimate(tmp_path, capsys):
+def test_the_billion_case_grid_is_refused_from_its_estimate_without_being_built(
+    tmp_path, capsys
+):
     config = _write(tmp_path, "huge.toml", HUGE)
-    start = time.perf_counter()
-    assert main(["config", "check", config]) == 2
-    elapsed = time.perf_counter() - start
+    tracemalloc.start()
+    try:
+        assert main(["config", "check", config]) == 2
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
     message = capsys.readouterr().err
-    assert elapsed < 1.0
+    # the (Fe, Fc) pairs alone would take 1e9 x 2 x 8 B = 16 GB: a check that built the grid,
+    # or anything per case, would allocate GBs; 100 MB is a tenth of a byte per case (the
+    # imports of a first call take ~15 MB)
+    assert peak < 100e6
     assert "1e+09 cases" in message and "GB estimated" in message
 
 

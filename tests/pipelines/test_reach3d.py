@@ -11,6 +11,7 @@ import pytest
 from pipelines.config import parse_config
 from pipelines.model import build_rod, load_family, solver_settings
 from pipelines.sweep.reach3d import (
+    ChamberGrid,
     boundary_triangles,
     check_boundary,
     kuhn_tetrahedra,
@@ -192,14 +193,22 @@ def test_chamber_forces_rotated_one_place_rotate_the_tip_by_120_degrees_about_th
 
 
 def test_summary_reports_each_load_with_its_volume_in_cubic_centimetres():
-    rod, family, settings = robot("moment+axial")
+    # Tips an affine map of the forces, tip = A F + b: the image of the 10 N force cube is a
+    # parallelepiped of volume |det A| (10 N)^3. A is triangular, det A = 2 * 3 * 0.5 mm^3/N^3
+    # = 3e-9 m^3/N^3: 3e-6 m^3 = 3 cm^3 at the first load; at the second the map is shrunk by
+    # 0.9 (and moved), 0.9^3 = 0.729 of the volume: 2.187 cm^3, a change of -27.1 %.
     forces = box_grid(4)
+    A = 1e-3 * np.array([[2.0, 1.0, -0.5], [0.0, 3.0, 0.25], [0.0, 0.0, 0.5]])  # m/N
+    shape = (4, 4, 4)
     grids = [
-        solve_chamber_grid(rod, family, Fe=Fe, forces=forces, settings=settings)[0]
-        for Fe in (0.0, 2.0)
+        ChamberGrid(Fe=Fe, forces=forces, tips=mesh(forces) @ (scale * A).T + shift,
+                    converged=np.ones(shape, bool), stable=np.ones(shape, bool))
+        for Fe, scale, shift in ((0.0, 1.0, 0.0), (2.0, 0.9, np.array([0.0, 0.0, -0.01])))
     ]
-    summary = reach_summary(grids)
-    first, second = summary["loads"]
+    first, second = reach_summary(grids)["loads"]
     assert first["valid"] and second["valid"]
-    assert first["volume_cm3"] == pytest.approx(reachable_volume(grids[0].tips) * 1e6)
-    assert second["relative_change"] == pytest.approx(second["volume"] / first["volume"] - 1)
+    assert (first["Fe"], second["Fe"]) == (0.0, 2.0)
+    assert first["volume"] == pytest.approx(3e-6, rel=1e-12)
+    assert first["volume_cm3"] == pytest.approx(3.0, rel=1e-12)
+    assert second["volume_cm3"] == pytest.approx(2.187, rel=1e-12)
+    assert second["relative_change"] == pytest.approx(-0.271, rel=1e-12)

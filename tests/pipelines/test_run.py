@@ -1,7 +1,6 @@
 """`softreach run`: all stages into one folder, each rerun only when its inputs changed."""
 
 import json
-import time
 
 import pytest
 
@@ -17,13 +16,19 @@ def _stage_times(out):
     }
 
 
-def test_run_writes_every_stage_and_reruns_nothing_when_nothing_changed(tmp_path, small_config):
+def test_run_writes_every_stage_and_reruns_nothing_when_nothing_changed(
+    tmp_path, small_config, capsys
+):
     out = tmp_path / "run"
     assert main(["run", str(small_config), "--out", str(out)]) == 0
     first = _stage_times(out)
-    start = time.perf_counter()
+    capsys.readouterr()
     assert main(["run", str(small_config), "--out", str(out)]) == 0
-    assert time.perf_counter() - start < 10
+    # the stage record found every stage's key and outputs unchanged: no stage ran
+    said = capsys.readouterr().out.splitlines()
+    for stage in ("sweep", "fit", "report"):
+        assert f"{stage} stage: up to date (inputs unchanged, outputs verified)" in said
+    assert not [line for line in said if "stage: done in" in line or "reruns" in line]
     assert _stage_times(out) == first
 
 

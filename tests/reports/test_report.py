@@ -5,6 +5,7 @@ from __future__ import annotations
 import doctest
 import importlib.util
 import json
+import re
 import shutil
 from collections.abc import Callable
 from html.parser import HTMLParser
@@ -24,9 +25,8 @@ import reports.html
 import reports.render3d
 import reports.surrogates
 from reports import ReportError, build_report
-from reports.html import sci
 
-from .conftest import quick_report, write_surrogates
+from .conftest import LENGTH, TABLE_1, TABLE_2, quick_report, write_surrogates
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -125,15 +125,70 @@ def test_3d_renders_are_not_blank(full_report: Path) -> None:
         assert differs.mean() > 0.02, f"{path.name} is (nearly) blank"
 
 
-def test_numbers_on_the_page_come_from_the_files(full_report: Path) -> None:
-    run = full_report.parent.parent
-    html = full_report.read_text(encoding="utf-8")
-    fit = json.loads((run / "fit.json").read_text())
+def _cubic(c: list[float], fe: np.ndarray, fc: np.ndarray) -> np.ndarray:
+    """Eq. (14) written out."""
+    return (
+        c[0] + c[1] * fe + c[2] * fc + c[3] * fe**2 + c[4] * fe * fc + c[5] * fc**2
+        + c[6] * fe**3 + c[7] * fe**2 * fc + c[8] * fe * fc**2 + c[9] * fc**3
+    )  # fmt: skip
+
+
+def _table_cells(html: str, caption: str) -> list[str]:
+    """The texts of the <td> cells of the table with ``caption``, in reading order."""
+    start = html.index(f"<caption>{caption}")
+    return re.findall(r"<td[^>]*>(.*?)</td>", html[start : html.index("</table>", start)])
+
+
+@pytest.fixture(scope="module")
+def exact_fit_page(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """The page of a run whose cubic fit is known in closed form (whitespace collapsed).
+
+    Every case converged, ux and uz are the study's Tables 1 and 2 plus d w(i), w = (1, -4, 6,
+    -4, 1) over the five equally spaced Fe: the fourth difference, orthogonal on this grid to
+    every Fe^p Fc^q with p <= 3, so the least-squares cubic is the table itself and its
+    residual is d w, of RMS d sqrt(70 / 5) = d sqrt(14) and maximum 6 d. d sqrt(14) = 0.1 mm
+    for ux, 0.25 mm for uz.
+    """
+    import xarray as xr
+
+    from .conftest import make_fit, make_run
+
+    run = make_run(tmp_path_factory.mktemp("exact") / "run", fit=False, validation=False)
+    with xr.open_dataset(run / "workspace.nc") as ds:
+        ws = ds.load()
+    fe, fc = np.meshgrid(ws["Fe"].values, ws["Fc"].values, indexing="ij")
+    w = np.array([1.0, -4.0, 6.0, -4.0, 1.0])[:, None]
+    ws["converged"][:] = 1
+    ws["ux"][:] = _cubic(TABLE_1, fe, fc) + 1e-4 / np.sqrt(14.0) * w
+    ws["uz"][:] = _cubic(TABLE_2, fe, fc) + 2.5e-4 / np.sqrt(14.0) * w
+    ws["x"][:] = ws["ux"].values
+    ws["z"][:] = ws["uz"].values - LENGTH
+    ws.to_netcdf(run / "workspace.nc")
+    make_fit(run / "fit.json", ws)
+    return " ".join(quick_report(run).read_text(encoding="utf-8").split())
+
+
+def test_numbers_on_the_page_come_from_the_files(exact_fit_page: str) -> None:
+    html = exact_fit_page
     assert ">1.25<" in html  # solve_time attribute of workspace.nc
-    for out in fit["outputs"].values():
-        assert str(sci(out["coefficients"][4])) in html
-        assert f"{out['rmse'] * 1e3:.4g}" in html
-        assert f"{out['extrapolation']['rmse'] * 1e3:.4g}" in html
+    # RMSE d sqrt(14) and max 6 d in mm: ux 0.1 and 0.6 / sqrt(14) = 0.1604, uz 0.25 and
+    # 1.5 / sqrt(14) = 0.4009 (order 3, 10 terms)
+    assert '<tr><td class="l">ux</td><td>3</td><td>10</td><td>0.1</td> <td>0.1604</td>' in html
+    assert '<tr><td class="l">uz</td><td>3</td><td>10</td><td>0.25</td> <td>0.4009</td>' in html
+    # conftest's fit.json states the extrapolation RMSE and max as 8 and 10 times the fit's
+    assert "<td>0.8</td><td>1.604</td></tr>" in html
+    assert "<td>2</td><td>4.009</td></tr>" in html
+    # the coefficients are the tables, to four digits (m·10^e below 1e-4, minus U+2212)
+    assert _table_cells(html, "Coefficients of ux") == [
+        "0.00053", "−0.001239", "0.00431", "0.0005059", "−0.0008825",
+        "−1.349·10<sup>−5</sup>", "−5.366·10<sup>−5</sup>", "6.66·10<sup>−5</sup>",
+        "4.519·10<sup>−6</sup>", "−5.082·10<sup>−7</sup>",
+    ]  # fmt: skip
+    assert _table_cells(html, "Coefficients of uz") == [
+        "−0.0003464", "−0.0007543", "0.0002173", "0.0001893", "−0.0002307",
+        "9.324·10<sup>−5</sup>", "−2.785·10<sup>−5</sup>", "3.801·10<sup>−5</sup>",
+        "−1.54·10<sup>−5</sup>", "−3.171·10<sup>−8</sup>",
+    ]  # fmt: skip
     assert "(differs from fit.json)" not in html, "coefficients do not reproduce the stored RMSE"
 
 

@@ -15,7 +15,6 @@ from matplotlib.lines import Line2D
 from reports import figures
 from reports.data import load_run
 from reports.grids import stability_grids
-from reports.html import num
 
 from .conftest import (
     CONJUGATE_UNSTABLE,
@@ -97,18 +96,21 @@ def test_stability_counts_match_the_file(stability_run: tuple[Path, xr.Dataset])
     counts = {row[0]: row[1] for row in _table(section, "Rod cases by stability")}
     converged = ws["status"].values == 0
     stable = ws["stable"].values == 1
-    assert counts["stable"] == str(int(stable.sum()))
-    assert counts["unstable (converged, stable = 0)"] == str(int((converged & ~stable).sum()))
-    assert counts["not converged"] == str(int((~converged).sum()))
-    assert counts["total"] == str(ws["stable"].size)
-    assert counts["&nbsp;&nbsp;status 3 (singular)"] == str(int((~converged).sum()))
-    assert (converged & ~stable).sum() == 2 and (~converged).sum() == 1  # the fixture's design
+    # the fixture's design: 30 cases, 2 converged unstable, 1 failed (status 3), 27 stable
+    assert (converged & ~stable).sum() == 2 and (~converged).sum() == 1 and stable.sum() == 27
+    assert counts["stable"] == "27"
+    assert counts["unstable (converged, stable = 0)"] == "2"
+    assert counts["not converged"] == "1"
+    assert counts["total"] == "30"
+    assert counts["&nbsp;&nbsp;status 3 (singular)"] == "1"
+    # the fixture's margin 2 - 0.3 i + 0.05 j on Fe = 0, 1.5 .. 6 N, Fc = 0, 2 .. 10 N: the
+    # largest 2.25 at (i, j) = (0, 5); the unstable cases -0.4 - 0.1 i at (3, 5) and (4, 4),
+    # the lowest -0.8 at Fe = 6 N, Fc = 8 N
+    assert ws["Fe"].values.tolist() == [0.0, 1.5, 3.0, 4.5, 6.0]
+    assert ws["Fc"].values.tolist() == [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
     margins = {row[0]: row[1:] for row in _table(section, "Stability margin")}
-    values = ws["stability_margin"].values
-    assert margins["min"][0] == num(np.nanmin(values))
-    assert margins["max"][0] == num(np.nanmax(values))
-    i, j = np.unravel_index(np.nanargmin(values), values.shape)
-    assert margins["min"][1:] == [num(ws["Fe"].values[i]), num(ws["Fc"].values[j])]
+    assert margins["min"] == ["-0.8", "6", "8"]
+    assert margins["max"][0] == "2.25"
 
 
 def test_critical_table_lists_exactly_the_finite_critical_loads(
@@ -116,14 +118,10 @@ def test_critical_table_lists_exactly_the_finite_critical_loads(
 ) -> None:
     run, ws = stability_run
     rows = _table(_section(run / "report" / "index.html"), "Critical loads")
-    crit = ws["critical_Fe"].values
-    names = {0: "none", 1: "bifurcation", 2: "limit point"}
-    expected = [
-        [num(ws["Fc"].values[j]), num(crit[j]), names[int(ws["critical_kind"].values[j])]]
-        for j in np.flatnonzero(np.isfinite(crit))
-    ]
-    assert len(expected) == 2
-    assert rows == expected
+    # the fixture's: a bifurcation at Fe = 4.125 N on Fc = 8 N, a limit point at 3.875 N on
+    # Fc = 10 N, no critical load on the other chamber forces
+    assert int(np.isfinite(ws["critical_Fe"].values).sum()) == 2
+    assert rows == [["8", "4.125", "bifurcation"], ["10", "3.875", "limit point"]]
 
 
 def test_without_critical_loads_the_table_is_replaced_by_a_sentence(
@@ -212,25 +210,23 @@ def test_conjugate_margin_range_is_shown_under_its_own_name(
     run, ws = conjugate_run
     index = run / "report" / "index.html"
     section = _section(index)
-    fe, fc = ws["Fe"].values, ws["Fc"].values
-    # the fixture's design: 1 at Fe = Fc = 0, its second unstable value at the last Fe and
-    # the second-to-last Fc
-    low, high = [num(CONJUGATE_UNSTABLE[1]), num(fe[-1]), num(fc[-2])], ["1", "0", "0"]
+    # the fixture's design: 1 at Fe = Fc = 0, its second unstable value, -0.5, at the last Fe
+    # (6 N) and the second-to-last Fc (8 N)
+    assert CONJUGATE_UNSTABLE[1] == -0.5
+    assert (ws["Fe"].values[-1], ws["Fc"].values[-2]) == (6.0, 8.0)
+    low, high = ["-0.5", "6", "8"], ["1", "0", "0"]
     caption = f"Conjugate-point margin [{MARGIN_SCALE}] of the converged cases"
     margins = {row[0]: row[1:] for row in _table(section, caption)}
     assert margins == {"min": low, "max": high}
     assert "(workspace.nc conjugate_margin)" in section
     assert "conjugate_margin: least det T of the Jacobi fields from the free tip." in section
     assert "EI/L²" not in section and "Stability margin" not in section
-    card = (
-        f"Lowest conjugate-point margin {num(CONJUGATE_UNSTABLE[1], 3)} ({MARGIN_SCALE}) at "
-        f"Fe = {num(fe[-1])} N, Fc = {num(fc[-2])} N."
-    )
+    card = f"Lowest conjugate-point margin -0.5 ({MARGIN_SCALE}) at Fe = 6 N, Fc = 8 N."
     assert card in " ".join(index.read_text(encoding="utf-8").split())
     header, rows = _cases_table(index)
     column = header.index(f"conjugate-point margin [{MARGIN_SCALE}]")
     assert rows[("0", "0")][column] == "1"
-    assert rows[(num(fe[-1]), num(fc[-2]))][column] == num(CONJUGATE_UNSTABLE[1], 3)
+    assert rows[("6", "8")][column] == "-0.5"
 
 
 def test_conjugate_margin_map_names_its_variable(conjugate_run: tuple[Path, xr.Dataset]) -> None:

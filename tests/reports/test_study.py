@@ -20,7 +20,6 @@ from pipelines.fit.tables import study_block
 from reports.data import load_run
 from reports.figures import workspace_lines
 from reports.grids import study_difference
-from reports.html import sci
 
 from .conftest import LENGTH, TABLE_1, TABLE_2, quick_report
 
@@ -89,30 +88,52 @@ def test_without_tip_x_table_1_is_compared_with_ux() -> None:
     assert study_block(ws)["outputs"]["x"]["compared_with"] == "ux"
 
 
+#: Our cubic of the rod as the study_page fixture states it in fit.json: each coefficient twice
+#: the study's (distinct from the tables, and read without a rounding tie at four digits).
+OURS_X = [0.00106, -0.002478, 0.00862, 0.0010118, -0.001765,
+          -2.698e-5, -1.0732e-4, 1.332e-4, 9.038e-6, -1.0164e-6]  # fmt: skip
+OURS_Z = [-0.0006928, -0.0015086, 0.0004346, 0.0003786, -0.0004614,
+          1.8648e-4, -5.57e-5, 7.602e-5, -3.08e-5, -6.342e-8]  # fmt: skip
+
+
 @pytest.fixture(scope="module")
 def study_page(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
-    from .conftest import make_run
+    from .conftest import make_run, write_surrogates
 
     run = make_run(tmp_path_factory.mktemp("study") / "run", validation=False)
+    fit = json.loads((run / "fit.json").read_text())
+    for name, ours in (("x", OURS_X), ("z", OURS_Z)):
+        fit["study"]["outputs"][name]["ours"]["coefficients"] = ours
+    (run / "fit.json").write_text(json.dumps(fit, indent=1))
+    write_surrogates(run)
     html = " ".join(quick_report(run).read_text(encoding="utf-8").split())
     start = html.index('<h2 id="study">')
     return run, html[start : html.index("<h2 ", start + 1)]
 
 
 def test_tables_1_and_2_stand_beside_our_coefficients(study_page: tuple[Path, str]) -> None:
-    run, section = study_page
-    block = json.loads((run / "fit.json").read_text())["study"]
+    # Each row: Table 1, our x, Table 2, our z, to four significant digits, plain from 1e-4 on
+    # and m·10^e below, negative with the minus sign U+2212
+    _, section = study_page
     rows = re.findall(r"<tr><td class=\"l\">c<sub>(\d)</sub></td>(.*?)</tr>", section)
     assert [int(k) for k, _ in rows] == list(range(10))
-    for k, cells in rows:
-        values = re.findall(r"<td>(.*?)</td>", cells)
-        expected = [
-            TABLE_1[int(k)],
-            block["outputs"]["x"]["ours"]["coefficients"][int(k)],
-            TABLE_2[int(k)],
-            block["outputs"]["z"]["ours"]["coefficients"][int(k)],
-        ]
-        assert values == [str(sci(v)) for v in expected]
+    expected = [
+        ["0.00053", "0.00106", "−0.0003464", "−0.0006928"],
+        ["−0.001239", "−0.002478", "−0.0007543", "−0.001509"],
+        ["0.00431", "0.00862", "0.0002173", "0.0004346"],
+        ["0.0005059", "0.001012", "0.0001893", "0.0003786"],
+        ["−0.0008825", "−0.001765", "−0.0002307", "−0.0004614"],
+        ["−1.349·10<sup>−5</sup>", "−2.698·10<sup>−5</sup>", "9.324·10<sup>−5</sup>",
+         "0.0001865"],
+        ["−5.366·10<sup>−5</sup>", "−0.0001073", "−2.785·10<sup>−5</sup>",
+         "−5.57·10<sup>−5</sup>"],
+        ["6.66·10<sup>−5</sup>", "0.0001332", "3.801·10<sup>−5</sup>", "7.602·10<sup>−5</sup>"],
+        ["4.519·10<sup>−6</sup>", "9.038·10<sup>−6</sup>", "−1.54·10<sup>−5</sup>",
+         "−3.08·10<sup>−5</sup>"],
+        ["−5.082·10<sup>−7</sup>", "−1.016·10<sup>−6</sup>", "−3.171·10<sup>−8</sup>",
+         "−6.342·10<sup>−8</sup>"],
+    ]  # fmt: skip
+    assert [re.findall(r"<td>(.*?)</td>", cells) for _, cells in rows] == expected
 
 
 def test_the_page_gives_the_rms_and_max_of_the_study_minus_our_rod(

@@ -136,6 +136,41 @@ def test_section_of_three_tubes_has_the_parallel_axis_stiffness():
     assert s.chamber_area == pytest.approx(np.pi * 0.004**2)
 
 
+# The default module by hand: three tubes ri = 4 mm, ro = 7.5 mm at a = 11.3 mm from the axis,
+# E = 4.75e5 Pa, nu = 0.49, so G = E / (2 (1 + nu)) = 4.75e5 / 2.98 = 159395.97315436242 Pa;
+# per tube A = pi (ro^2 - ri^2) = pi * 4.025e-5 m^2. Evaluated in exact rational arithmetic
+# (40 digits of pi), not with rodsim.
+
+
+def test_default_section_twists_as_one_body_with_the_bundles_polar_moment():
+    # The tubes tied by the links twist as one body about the robot axis (the model of
+    # rodsim.section.tube_bundle): GJ = G sum_i (J_tube + A a^2), the polar moment of each
+    # annulus, J_tube = pi (ro^4 - ri^4) / 2 (torsion of a circular tube), moved to the robot
+    # axis by the parallel-axis theorem (for the non-circular bundle an upper bound of
+    # Saint-Venant's torsion constant)
+    #   J_tube = pi / 2 * (3.1640625e-9 - 2.56e-10) = pi * 1.45403125e-9 m^4
+    #   A a^2  = pi * 4.025e-5 * 1.2769e-4          = pi * 5.1395225e-9 m^4
+    #   J      = 3 pi (1.45403125e-9 + 5.1395225e-9) = pi * 1.978066125e-8 m^4
+    #   GJ     = 159395.97315436242 * pi * 1.978066125e-8 = 0.009905308903161222 N m^2
+    torsion = 0.009905308903161222
+    assert tube_bundle(**DEFAULT_MODULE).bend_twist[2] == pytest.approx(torsion, rel=1e-12)
+
+
+def test_default_section_shears_with_cowpers_factor_of_a_hollow_circle():
+    # Each tube shears with Cowper's coefficient of a hollow circular section (Cowper 1966,
+    # J. Appl. Mech. 33:335, Table 1): k = 6 (1 + nu) (1 + m^2)^2 / ((7 + 6 nu) (1 + m^2)^2
+    # + (20 + 12 nu) m^2), m = ri / ro = 8 / 15, so m^2 = 64 / 225, (1 + m^2)^2 = 83521 / 50625:
+    #   k   = 8.94 * 1.6497975308641975 / (9.94 * 1.6497975308641975 + 25.88 * 64 / 225)
+    #       = 14.749189925925926 / (16.398987456790123 + 7.361422222222222)
+    #       = 37333887 / 60143537 = 0.6207464486167483
+    #   kGA = k G 3 A = 0.6207464486167483 * 159395.97315436242 * pi * 1.2075e-4
+    #       = 0.6207464486167483 * 60.46643410653006 = 37.53432423214716 N
+    shear = 37.53432423214716
+    s = tube_bundle(**DEFAULT_MODULE)
+    assert s.shear_stretch[0] == pytest.approx(shear, rel=1e-12)
+    assert s.shear_stretch[1] == pytest.approx(shear, rel=1e-12)
+
+
 def test_exact_jacobian_matches_finite_differences_in_a_bent_twisted_state():
     from rodsim import kernels
 

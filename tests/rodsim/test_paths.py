@@ -27,8 +27,12 @@ def test_a_case_that_cannot_converge_is_reported_and_the_path_goes_on(make_rod):
     assert result.converged.tolist() == [True, False, True]
     assert Status(int(result.status[1])) is Status.NO_STRETCH
     assert np.isnan(result.positions[1]).all()
-    assert np.isfinite(result.residual[1]) or np.isinf(result.residual[1])
-    assert result.positions[2, -1, 2] < result.positions[0, -1, 2]
+    # no dilatation balances the tension, so there is no torque balance to measure: the
+    # residual says so (infinite), never a small number that would read as converged
+    assert result.residual[1] == np.inf
+    # and the next case is solved as if alone: n = EA (e - 1) / e at n = 20 N, EA = 180 N
+    # gives the stretch e = 1 / (1 - 20 / 180) = 9 / 8 of the 1 m rod
+    assert result.positions[2, -1, 2] == pytest.approx(-9 / 8, rel=1e-12)
 
 
 def test_warm_started_path_agrees_with_independent_cold_solves():

@@ -28,6 +28,10 @@ from .test_stability import TIP_DOWN, shear_stretch_critical_load, standing
 SECTION = tube_bundle(**DEFAULT_MODULE)
 UNITS = (Loads(tip_force=np.array([0.0, 0.0, -1.0])), Loads(chamber_forces=(np.array([1.0]),)))
 NO_CHECK = SolverSettings(check_stability=False)
+#: Newton to 1e-12 of the torque scale (near round-off): a tip is then its discretisation's,
+#: not where the stopping test left it.
+TIGHT = SolverSettings(relative_tolerance=1e-12)
+TIGHT_DISCRETE = SolverSettings(method="discrete", relative_tolerance=1e-12)
 
 
 def default_rod(elements: int = 50, actuation: str = "moment") -> Rod:
@@ -45,10 +49,10 @@ def observed_order(steps, errors) -> float:
     return float(np.polyfit(np.log(1.0 / np.asarray(steps)), np.log(errors), 1)[0])
 
 
-def discrete_limit(rod_of, loads, sizes=(200, 400)) -> np.ndarray:
+def discrete_limit(rod_of, loads, sizes=(200, 400), settings=DISCRETE) -> np.ndarray:
     """Richardson extrapolation of the discrete (second-order) tip: the continuum tip to
     O(h^4)."""
-    coarse, fine = (solve(rod_of(n), loads, settings=DISCRETE).tip for n in sizes)
+    coarse, fine = (solve(rod_of(n), loads, settings=settings).tip for n in sizes)
     return (4.0 * fine - coarse) / 3.0
 
 
@@ -66,10 +70,24 @@ def test_tip_error_on_the_study_grid_converges_at_fourth_order():
 
 
 def test_the_default_robot_agrees_with_the_discrete_solvers_continuum_limit():
+    # Both solvers discretise the same continuum rod. The discrete tip extrapolated from 200
+    # and 400 elements is its tip to O(h^4); the shooting tip must approach that limit at
+    # RK4's fourth order (halving the step divides the difference by 2^4), which it cannot
+    # if the two converge to different rods. Newton runs to 1e-12 here: at the default 1e-10
+    # the discrete tip stops ~2e-10 m short of its limit, more than the RK4 error measured.
     loads = Loads(tip_force=np.array([0.0, 0.0, -3.0]), chamber_forces=(np.array([5.0]),))
-    limit = discrete_limit(default_rod, loads)
-    tip = shooting_solve(default_rod(), loads, steps=64).tip
-    assert np.abs(tip - limit).max() < 2e-10
+    limit = discrete_limit(default_rod, loads, settings=TIGHT_DISCRETE)
+    coarser = discrete_limit(default_rod, loads, sizes=(100, 200), settings=TIGHT_DISCRETE)
+    steps = (32, 64)
+    errors = [
+        np.abs(shooting_solve(default_rod(), loads, settings=TIGHT, steps=n).tip - limit).max()
+        for n in steps
+    ]
+    # the reference is good enough to measure that: its O(h^4) remainder, |limit - coarser|
+    # / (2^4 - 1), is below 1 % of the 64-step difference
+    assert np.abs(limit - coarser).max() / 15 < 0.01 * errors[1]
+    # the error is C h^4 (1 + O(h)): the observed order from two steps is 4 + O(h)
+    assert observed_order(steps, errors) == pytest.approx(4.0, abs=0.15)
     # and at 50 elements the discrete solver is off by its O(h^2) error, ~1e-6 m
     assert np.abs(solve(default_rod(), loads, settings=DISCRETE).tip - limit).max() > 1e-8
 
