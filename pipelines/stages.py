@@ -401,7 +401,12 @@ def simulate_stage(
         from reports.trajectory import plot_tip_history
 
         records = _kept_pieces(out, "simulate", key, "segment_")
-        path = write_dataset(run_simulation(config, case, records=records), out / TRAJECTORY)
+        try:
+            dataset = run_simulation(config, case, records=records)
+        except UserError:
+            records.remove()  # a refused run keeps nothing: its segments resume nothing
+            raise
+        path = write_dataset(dataset, out / TRAJECTORY)
         records.remove()
         written.extend([path, *plot_tip_history(path, out)])
 

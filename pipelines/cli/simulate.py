@@ -49,4 +49,7 @@ def simulate(args: argparse.Namespace) -> int:
         paths = simulate_stage(config, out, case)
     for path in paths:
         print(f"wrote {path}")
+    if case.damping == 0.0:
+        print("note: damping 0 (the default): the rod oscillates about its equilibrium for "
+              "ever, so its last instant is not the static state; --damping 0.1 lets it settle")
     return 0

@@ -15,7 +15,10 @@ unloaded robot (all six strain modes and rotary inertia).
 
 The run goes in segments of :data:`SEGMENT_RECORDS` instants (:func:`rodsim.dynamics.integrate`);
 handed a record folder, it keeps each one as it ends and goes on from the kept ones, so a
-killed run resumes where it stopped, with the trajectory it would have had.
+killed run resumes where it stopped, with the trajectory it would have had. After each segment
+the records the whole run would take at the rate of its steps so far are held against the memory
+budget (``[execution] memory_budget``, as the sweep's), and a run that would exceed it is
+refused there, after its first segment, not after the machine's memory.
 """
 
 from __future__ import annotations
@@ -30,13 +33,14 @@ import numpy as np
 import xarray as xr
 
 from pipelines.config import Config
+from pipelines.config.budget import default_memory_budget
 from pipelines.errors import Interrupted, UserError
 from pipelines.execution.executor import check_stop, graceful_interrupts
 from pipelines.files.records import RecordFolder
 from pipelines.model import build_rod, load_family, solver_settings
 from pipelines.version import __version__
 from rodsim import Rod, solve
-from rodsim.checkpoint import Checkpoint, Segment
+from rodsim.checkpoint import RECORDS, Checkpoint, Segment
 from rodsim.dynamics import (
     Damping,
     DynamicsSettings,
@@ -269,6 +273,7 @@ def run_simulation(
                 if records is not None:
                     records.save(len(done), segment.to_arrays())
                 done.append(segment)
+                _check_budget(config, case, done)
                 check_stop()
     except KeyboardInterrupt:
         reached = done[-1].checkpoint.time if done else 0.0
@@ -283,6 +288,33 @@ def run_simulation(
     return trajectory_dataset(config, case, run, length=simulation.rod.length,
                               omega=simulation.omega, damping=simulation.damping,
                               protocol=simulation.protocol, wall_time=run.wall_time)
+
+
+#: Copies of the records a run holds at once: its segments and the joined trajectory.
+RECORD_COPIES = 2
+
+
+def _check_budget(config: Config, case: SimulationCase, done: list[Segment]) -> None:
+    """UserError under ``--t-end`` when the whole run, at the rate of its recorded instants so
+    far, would hold more than the memory budget (``[execution] memory_budget``, else a quarter
+    of the machine's RAM, as the sweep's)."""
+    start, reached = float(done[0].time[0]), float(done[-1].checkpoint.time)
+    if reached <= start or reached >= case.t_end:
+        return
+    instants = sum(len(s.time) for s in done)
+    per_instant = sum(np.asarray(getattr(done[0], n)).nbytes for n in RECORDS) / len(done[0].time)
+    projected = instants * (case.t_end - start) / (reached - start)
+    estimate = RECORD_COPIES * projected * per_instant
+    budget = config.execution.memory_budget
+    limit = budget if budget is not None else default_memory_budget()
+    if estimate > limit:
+        source = "[execution] memory_budget" if budget is not None else "a quarter of the RAM"
+        raise UserError(
+            "--t-end", case.t_end,
+            f"a run within the memory budget: {instants} steps covered {reached - start:.3g} s "
+            f"(the loads set their size), so {case.t_end:g} s takes about {projected:.3g} "
+            f"steps, {estimate / 1e9:.3g} GB > {limit / 1e9:.3g} GB ({source})",
+        )
 
 
 def trajectory_dataset(

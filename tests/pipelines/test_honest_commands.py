@@ -120,3 +120,30 @@ def test_a_run_compared_with_itself_is_refused(tmp_path):
     assert done.returncode == 2 and "given before" in done.stderr
     assert done.stderr.count("\n") == 1
     assert not (tmp_path / "page").exists()
+
+
+@pytest.mark.slow  # the implicit dynamics compile on a first run (30 s cold)
+@pytest.mark.parametrize("loads", [["--t-end", "1e9"], ["--Fc", "1e6"]])
+def test_a_simulation_beyond_the_memory_budget_is_refused_after_its_first_segment(
+    tmp_path, loads
+):
+    # before: --t-end 1e9 ran on silently, its memory growing ~24 MB/s; --Fc 1e6 ran on with
+    # no end in sight. Now the first segment's rate of steps projects the whole run's records
+    config = tmp_path / "budget.toml"
+    config.write_text("[execution]\nmemory_budget = 1e9\n")
+    options = {"--Fe": "3", "--Fc": "5", **dict(zip(loads[::2], loads[1::2], strict=True))}
+    out = tmp_path / "sim"
+    done = _softreach("simulate", str(config), *[x for kv in options.items() for x in kv],
+                      "--out", str(out))
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.count("\n") == 1
+    assert "--t-end" in done.stderr and "> 1 GB ([execution] memory_budget)" in done.stderr
+    assert not out.exists()  # neither the folder nor the segments of the refused run stay
+
+
+@pytest.mark.slow  # the implicit dynamics compile on a first run (30 s cold)
+def test_an_undamped_simulation_says_its_last_instant_is_not_the_static_state(tmp_path):
+    done = _softreach("simulate", "--Fe", "3", "--Fc", "5", "--t-end", "0.05", "--out",
+                      str(tmp_path / "sim"))
+    assert done.returncode == 0, done.stderr
+    assert "damping 0 (the default)" in done.stdout and "--damping 0.1" in done.stdout
