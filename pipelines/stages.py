@@ -27,7 +27,6 @@ from pipelines.files.meshcache import user_cache_dir
 from pipelines.files.names import (
     CACHE_DIR,
     COEFFICIENTS,
-    FEM_DIR,
     FIT,
     REACH,
     REPORT_DIR,
@@ -194,8 +193,11 @@ def validate_stage(
             "compares one robot's tip at points of (Fe, Fc)"
         )
     key = stage_key("validate", config)
+    written: list[Path] = []
 
     def work() -> None:
+        import json
+
         import xarray as xr
 
         from pipelines.validate.stage import run_validation
@@ -204,15 +206,13 @@ def validate_stage(
         with xr.open_dataset(workspace) as stored:
             swept = stored.load()
         dataset = run_validation(config, swept, out, records_folder=records.folder)
-        write_dataset(dataset, out / VALIDATION)
+        # validation.nc and the deformed meshes it names: a missing or changed one reruns it
+        written.append(write_dataset(dataset, out / VALIDATION))
+        written.extend(out / name for name in json.loads(dataset.attrs["vtu_files"]))
         records.remove()
 
-    def written() -> list[Path]:
-        # validation.nc and the deformed meshes beside it: a missing or changed one reruns it
-        return [out / VALIDATION, *sorted((out / FEM_DIR).glob("*.vtu"))]
-
     (cache or StageCache(out)).run(
-        "validate", digest_key("validate", key, file_digests(workspace)), written, work
+        "validate", digest_key("validate", key, file_digests(workspace)), lambda: written, work
     )
     return out / VALIDATION
 

@@ -637,6 +637,14 @@ def conjugate_pass(grid, rod_c, loads, Y):
     return crossings, margin, largest_change
 
 
+@njit(cache=True, inline="always")
+def certified(crossings, margin, change) -> bool:
+    """Whether :func:`conjugate_pass`'s ``(crossings, margin, largest_change)`` certify the state
+    stable by themselves (:data:`CONJUGATE_MARGIN`, :data:`CONJUGATE_RESOLUTION`); else the
+    discrete tangent decides."""
+    return crossings == 0 and margin >= CONJUGATE_MARGIN and change <= CONJUGATE_RESOLUTION
+
+
 @njit(cache=True)
 def conjugate_test(grid, rod_c, loads, Y):
     """:func:`conjugate_pass` called from Python (:meth:`rodsim.shooting.ShootingSolver.
@@ -1040,11 +1048,7 @@ def solve_cases(
         if conjugate:
             crossings, margin, change = conjugate_pass(grid, rod_c, loads, Y)
             conjugate_margin[c] = margin
-            if (
-                crossings == 0
-                and margin >= CONJUGATE_MARGIN
-                and change <= CONJUGATE_RESOLUTION
-            ):
+            if certified(crossings, margin, change):
                 tested[c] = TEST_CONJUGATE
                 continue
             tested[c] = TEST_FALLBACK

@@ -109,6 +109,14 @@ def _flow(rod_data, load_data, Q, weights, scale, settings):
 
 
 @njit(cache=True, inline="always")
+def located(lo, hi, span, here) -> bool:
+    """Whether a bisection between the fractions ``lo`` and ``hi`` of a load step of length
+    ``span`` has located the critical load at ``here`` (the parameters) to
+    :data:`CRITICAL_RTOL`."""
+    return (hi - lo) * span <= CRITICAL_RTOL * np.sqrt((here * here).sum())
+
+
+@njit(cache=True, inline="always")
 def _locate_loss(rod_data, basis, good, p_from, p_to, settings, weights, scale):
     """Parameters where stability is lost between the stable ``good`` at ``p_from`` and
     ``p_to``, by bisection to :data:`CRITICAL_RTOL`; each probe follows the gradient flow from
@@ -121,7 +129,7 @@ def _locate_loss(rod_data, basis, good, p_from, p_to, settings, weights, scale):
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         here = p_from + mid * delta
-        if (hi - lo) * span <= CRITICAL_RTOL * np.sqrt((here * here).sum()):
+        if located(lo, hi, span, here):
             break
         trial[:] = below
         stable, _ = _flow(rod_data, loads_at(here, basis), trial, weights, scale, settings)

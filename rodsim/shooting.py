@@ -33,9 +33,8 @@ from dataclasses import fields, replace
 import numpy as np
 
 from rodsim._shooting_kernels import (
-    CONJUGATE_MARGIN,
-    CONJUGATE_RESOLUTION,
     buffers,
+    certified,
     combine_loads,
     conjugate_test,
     moment_from_positions,
@@ -48,7 +47,7 @@ from rodsim._shooting_kernels import (
 from rodsim.discrete import solve_path_discrete
 from rodsim.kernels import STATUS_OK, jacobian_store, loads_at
 from rodsim.loads import LoadFamily, Loads
-from rodsim.path import CRITICAL_RTOL
+from rodsim.path import located
 from rodsim.rod import Rod
 from rodsim.settings import SolverSettings
 from rodsim.solution import Solution, empty_path, from_kernel, start_weights, store
@@ -224,6 +223,7 @@ class ShootingSolver:
         self._no_critical = np.full(family.parameters, np.nan)
         self._basis = None
         self._stability_work = None
+        self._conjugate_work = None
 
     def discrete_basis(self) -> tuple[np.ndarray, np.ndarray]:
         """The family's loads on the discrete rod and the free elements' lengths (for the
@@ -312,7 +312,7 @@ class ShootingSolver:
         if self.settings.certificate == "tangent":
             return (*self._lowest(params), StabilityTest.DISCRETE_TANGENT, np.nan)
         crossings, margin, change = self.conjugate_points()
-        if crossings == 0 and margin >= CONJUGATE_MARGIN and change <= CONJUGATE_RESOLUTION:
+        if certified(crossings, margin, change):
             return 0, np.nan, StabilityTest.CONJUGATE_POINTS, margin
         return (*self._lowest(params), StabilityTest.TANGENT_FALLBACK, margin)
 
@@ -338,7 +338,9 @@ class ShootingSolver:
             The largest change of an entry of ``T`` between two step nodes, relative to its
             largest entry or 1 (the test resolves the rod only when it is well below 1).
         """
-        loads, work, Y = buffers(len(self.lengths), self.grid[0].shape[0])
+        if self._conjugate_work is None:  # allocated once: single solves are called in loops
+            self._conjugate_work = buffers(len(self.lengths), self.grid[0].shape[0])
+        loads, work, Y = self._conjugate_work
         combine_loads(self.cbasis, self._params, self.lengths, loads)
         shoot(self.x.copy(), False, self.grid, self.rod_c, loads, work, Y, np.empty(3), work[7])
         crossings, margin, change = conjugate_test(self.grid, self.rod_c, loads, Y)
@@ -448,6 +450,7 @@ def solve_path_shooting(
     m = len(values)
     result = None  # allocated when a case leaves shooting (else the kernel's arrays serve)
     begin = start  # the state the next stretch of shooting starts from (None: unloaded)
+    conjugate = solver.settings.certificate == "conjugate"  # bifurcations located again
     first = 0
     while first < m:
         out = solver.walk(begin, params[first:], controls, shapes=not tip_only)
@@ -461,7 +464,6 @@ def solve_path_shooting(
             break
         c = first + stopped
         shot = None  # case c - 1 when this walk solved it (by shooting, stable)
-        conjugate = solver.settings.certificate == "conjugate"
         if stopped > 0 and result.status[c - 1] == Status.CONVERGED:
             begin = result[c - 1]
             if tip_only:  # its shape, which the walk computed for this hand-over
@@ -520,7 +522,7 @@ def _critical_by_shooting(
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         here = p_from + mid * delta
-        if (hi - lo) * span <= CRITICAL_RTOL * float(np.sqrt(here @ here)):
+        if located(lo, hi, span, here):
             break
         probe = solver.solve(here, start=below)
         if not probe.converged:

@@ -54,8 +54,6 @@ def workspace_contents(
         **_solve_fields(layout, solved),
         **_critical_fields(layout, solved, chambers),
     }
-    if not config.sweep.centerline:  # [sweep] centerline = false: the tips alone were kept
-        del data["centerline"]
     coords = {
         a.name: Field((a.name,), a.values, {"long_name": a.long_name, "units": a.units})
         for a in axes
@@ -64,7 +62,9 @@ def workspace_contents(
         layout.robot_shape)
     for a in chambers:
         coords.update(_converted_coordinate(a, areas, layout.robots, layout.grid))
-    if config.sweep.centerline:
+    if config.sweep.centerline:  # else ([sweep] centerline = false) the tips alone were kept
+        data["centerline"] = layout.field(solved["centerline"], "rod centreline nodes", "m",
+                                          (*layout.grid, "node", "xyz"))
         coords["node"] = Field(("node",), np.arange(solved["centerline"].shape[-2]),
                                {"long_name": "node index from the clamp"})
         coords["xyz"] = Field(("xyz",), np.array(["x", "y", "z"]))
@@ -110,8 +110,7 @@ def _tip_fields(layout: _Layout, centerline: np.ndarray, rods: list[Rod]) -> dic
 
 
 def _solve_fields(layout: _Layout, solved: dict[str, np.ndarray]) -> dict[str, Field]:
-    """How each case's solve ended, its centreline, and its stability with the test that
-    decided it."""
+    """How each case's solve ended, and its stability with the test that decided it."""
     status = solved["status"]
     converged = status == Status.CONVERGED
     unstable = solved["unstable_modes"]
@@ -125,8 +124,6 @@ def _solve_fields(layout: _Layout, solved: dict[str, np.ndarray]) -> dict[str, F
         "iterations": layout.field(solved["iterations"].astype(np.int32), "Newton iterations",
                                    "1"),
         "residual": layout.field(solved["residual"], "max-norm of the torque balance", "N m"),
-        "centerline": layout.field(solved["centerline"], "rod centreline nodes", "m",
-                                   (*layout.grid, "node", "xyz")),
         "stable": layout.field(
             (converged & (unstable == 0)).astype(np.int8),
             "1 if the case converged to a stable equilibrium",
