@@ -20,6 +20,9 @@ gmsh keeps one global model per process: mesh from one thread at a time.
 from __future__ import annotations
 
 import math
+import signal
+import threading
+from collections.abc import Callable
 
 import gmsh
 import meshio
@@ -126,9 +129,26 @@ def tip_centre_node(mesh: skfem.MeshTet, geometry: Geometry) -> int:
 
 
 # -- gmsh -------------------------------------------------------------------------------------
+def _signal_handlers() -> Callable[[], None]:
+    """A function that puts back this process's handlers of SIGINT and SIGTERM as they are now
+    (only the main thread may set them; elsewhere it does nothing)."""
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def restore() -> None:
+        for sig, handler in handlers.items():
+            if handler is not None:
+                signal.signal(sig, handler)
+
+    return restore
+
+
 def _generate(geometry: Geometry, h: float, half: bool, chamber_h: float | None,
               corner_h: float | None) -> meshio.Mesh:
+    kept = _signal_handlers()
     gmsh.initialize(readConfigFiles=False, interruptible=False)
+    kept()  # gmsh installs C handlers that end the process on SIGTERM: the caller's again
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.option.setNumber("General.NumThreads", 1)

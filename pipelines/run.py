@@ -12,7 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from pipelines.config import Config
-from pipelines.files.names import REPORT_DIR, REPORT_INDEX, VALIDATION, WORKSPACE
+from pipelines.errors import Interrupted
+from pipelines.files.names import FIT, REPORT_DIR, REPORT_INDEX, VALIDATION, WORKSPACE
 from pipelines.files.runfolder import claim
 from pipelines.files.stagerecord import StageCache
 from pipelines.stages import (
@@ -71,17 +72,28 @@ def run_all(
     """
     if quick:
         config = quick_config(config)
-    with claim(out):
-        cache = StageCache(out)
-        sweep_stage(config, out, scheduler=scheduler, cache=cache)
-        if config.fem.enabled and not fem_checkable(config):
-            print("validate stage: skipped (the FEM check is for studies over Fe and Fc only)")
-        if config.fem.enabled and fem_checkable(config):
-            validate_stage(config, out, cache=cache)
-        elif (out / VALIDATION).exists():
-            # a validation from another configuration must not be reported against this one
-            (out / VALIDATION).unlink()
-        fit_stage(out / WORKSPACE, out, order=config.fit.order, max_order=config.fit.max_order,
-                  inputs=config.fit_inputs(), cache=cache)
-        report_stage(out, cache=cache)
+    written: list[str] = []
+    try:
+        with claim(out):
+            cache = StageCache(out)
+            sweep_stage(config, out, scheduler=scheduler, cache=cache)
+            written.append(WORKSPACE)
+            if config.fem.enabled and not fem_checkable(config):
+                print("validate stage: skipped (the FEM check is for studies over Fe and Fc "
+                      "only)")
+            if config.fem.enabled and fem_checkable(config):
+                validate_stage(config, out, cache=cache)
+                written.append(VALIDATION)
+            elif (out / VALIDATION).exists():
+                # a validation from another configuration must not be reported against this one
+                (out / VALIDATION).unlink()
+            fit_stage(out / WORKSPACE, out, order=config.fit.order,
+                      max_order=config.fit.max_order, inputs=config.fit_inputs(), cache=cache)
+            written.append(FIT)
+            report_stage(out, cache=cache)
+    except KeyboardInterrupt as stop:
+        # say what the finished stages wrote as well as what the stopped one kept
+        kept = stop.kept if isinstance(stop, Interrupted) else "the stopped stage kept nothing"
+        finished = f"{', '.join(written)} written and up to date; " if written else ""
+        raise Interrupted(f"{finished}{kept}") from None
     return out / REPORT_DIR / REPORT_INDEX

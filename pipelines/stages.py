@@ -20,7 +20,7 @@ import hashlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from pipelines.errors import UserError
+from pipelines.errors import Interrupted, UserError
 from pipelines.files.atomic import atomic_path, write_text
 from pipelines.files.keys import digest_key, stage_key
 from pipelines.files.meshcache import user_cache_dir
@@ -181,6 +181,8 @@ def validate_stage(
     UserError
         No workspace, a study over other axes than Fe and Fc, a robot or loads the FEM does
         not model, an invalid geometry, a workspace of another rod.
+    pipelines.errors.Interrupted
+        Ctrl-C or SIGTERM: how many finished points are kept is said.
     """
     workspace = out / WORKSPACE if workspace is None else workspace
     if not workspace.is_file():
@@ -205,7 +207,15 @@ def validate_stage(
         records = RecordFolder(out / CACHE_DIR / f"validate-{key}", "point_", digits=2)
         with xr.open_dataset(workspace) as stored:
             swept = stored.load()
-        dataset = run_validation(config, swept, out, records_folder=records.folder)
+        try:
+            dataset = run_validation(config, swept, out, records_folder=records.folder)
+        except KeyboardInterrupt:
+            # a stop lands between two Python-level steps of the FEM (a linear solve at most)
+            kept = len(list(records.folder.glob("point_*.npz")))
+            raise Interrupted(
+                f"{kept} finished FEM points are kept in {records.folder}; the same command "
+                "resumes from them"
+            ) from None
         # validation.nc and the deformed meshes it names: a missing or changed one reruns it
         written.append(write_dataset(dataset, out / VALIDATION))
         written.extend(out / name for name in json.loads(dataset.attrs["vtu_files"]))

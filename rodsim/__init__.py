@@ -52,10 +52,10 @@ _LAZY = {
         "RodState",
         "Trajectory",
         "integrate",
-        "natural_frequencies",
         "rod_inertia",
         "simulate",
     ),
+    "rodsim.modes": ("natural_frequencies",),
     "rodsim.shooting": ("ShootingSolver",),
     "rodsim.checkpoint": ("Checkpoint", "Segment"),
 }

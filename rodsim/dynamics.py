@@ -33,7 +33,7 @@ Details of the discrete equations: :mod:`rodsim._dynamics_kernels`; the model an
 from __future__ import annotations
 
 import time as clock
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -53,7 +53,6 @@ __all__ = [
     "Trajectory",
     "generalized_alpha_coefficients",
     "integrate",
-    "natural_frequencies",
     "rod_inertia",
     "simulate",
 ]
@@ -301,7 +300,9 @@ class DynamicsSettings:
         of a damped run is on the static solution to about this tolerance.
     max_step, min_step : float
         Bounds of the adaptive step, s (``max_step`` None: unbounded). A step that needs
-        less than ``min_step`` stops the run (``RuntimeError``).
+        less than ``min_step`` stops the run (``RuntimeError``): a rejected step is retried
+        shorter, and one to be retried below ``min_step`` ends it (a step shortened to land
+        on a load break is not a rejection).
     newton_tolerance : float, optional
         Newton stops when its last correction moved no node (and no element rotation times
         its length) by more than this fraction of the step tolerance, or when its observed
@@ -543,8 +544,11 @@ def _start_state(rod: Rod, initial: RodState | None, t_start: float, t_end: floa
     return x, v, Q, om
 
 
-#: Records per segment of :func:`integrate` by default (and per buffer of the compiled loop).
+#: Records per segment of :func:`integrate` by default.
 SEGMENT_RECORDS = 4096
+#: Records per call of the compiled loop: :func:`integrate`'s ``monitor`` is called between
+#: calls (the loop's state is carried whole, so the cut changes no bit of the run).
+CHUNK_RECORDS = 128
 
 
 def integrate(
@@ -558,6 +562,7 @@ def integrate(
     t_start: float = 0.0,
     resume: Checkpoint | None = None,
     segment: int = SEGMENT_RECORDS,
+    monitor: Callable[[float], bool] | None = None,
 ) -> Iterator[Segment]:
     """:func:`simulate`'s implicit run, one :class:`rodsim.checkpoint.Segment` at a time: each
     holds ``segment`` recorded instants (the first one also the start; the last one what is
@@ -578,6 +583,11 @@ def integrate(
         when the checkpoint is at ``t_end``.
     segment : int
         Recorded instants per segment (``settings.record_every`` steps each).
+    monitor : callable, optional
+        Called with the time reached (s) after every :data:`CHUNK_RECORDS` recorded instants
+        (the compiled loop returns to Python that often: about 10 ms of steps on the default
+        robot); when it returns True the run ends there, its last segment cut short (and
+        still a checkpoint to resume from). For progress and for a stop request.
 
     Yields
     ------
@@ -623,7 +633,7 @@ def integrate(
         start, first = _starting_point(rod, model, basis, history, settings, t_start, t_end,
                                        x, v, Q, om)
         return _segments(rod, model, basis, history, damping, settings, t_end, start, first,
-                         segment)
+                         segment, monitor)
     if initial is not None:
         raise ValueError("a resumed run goes on from its checkpoint: initial must be None")
     if resume.scheme != settings.scheme or resume.elements != rod.elements:
@@ -634,7 +644,7 @@ def integrate(
     if resume.time > t_end:
         raise ValueError(f"the checkpoint at t = {resume.time} s is after t_end = {t_end} s")
     return _segments(rod, model, basis, history, damping, settings, t_end, resume, None,
-                     segment)
+                     segment, monitor)
 
 
 def _run_verlet(rod, model, basis, history, damping, settings, t0, t_end, x, v, Q, om, started):
@@ -734,9 +744,11 @@ def _starting_point(rod, model, basis, history, settings, t0, t_end, x, v, Q, om
 
 
 def _segments(rod, model, basis, history, damping, settings, t_end, start: Checkpoint,
-              first: tuple | None, segment: int) -> Iterator[Segment]:
+              first: tuple | None, segment: int,
+              monitor: Callable[[float], bool] | None) -> Iterator[Segment]:
     """The compiled loop from ``start`` to ``t_end``, one segment per return (its records
-    after ``first``'s, when given)."""
+    after ``first``'s, when given), in calls of :data:`CHUNK_RECORDS` records with ``monitor``
+    asked between them."""
     n = rod.elements
     coefficients = np.zeros(5)
     if settings.scheme == "generalized_alpha":
@@ -760,14 +772,22 @@ def _segments(rod, model, basis, history, damping, settings, t_end, start: Check
     controls = (tolerance, _newton_tolerance(settings, damping) * tolerance,
                 settings.max_newton_iterations, max_step, float(settings.min_step),
                 settings.adaptive, settings.record_every, float(t_end))
-    while control[0] < t_end:
+    stopped = False
+    while control[0] < t_end and not stopped:
         rec = _buffers(segment, n)
         counts[4] = 0
-        status = dk.implicit_run(
-            model, basis, (history.times, history.values), breaks, jumps,
-            float(damping.analytical), coefficients, x, v, Q, om, accs, factors, control,
-            counts, controls, rec,
-        )
+        while True:
+            rows = min(int(counts[4]) + CHUNK_RECORDS, segment)
+            status = dk.implicit_run(
+                model, basis, (history.times, history.values), breaks, jumps,
+                float(damping.analytical), coefficients, x, v, Q, om, accs, factors, control,
+                counts, controls, tuple(part[:rows] for part in rec),
+            )
+            if status != dk.RUN_FULL or rows == segment:
+                break
+            if monitor is not None and monitor(float(control[0])):
+                stopped = True
+                break
         if status not in (dk.RUN_DONE, dk.RUN_FULL):
             raise RuntimeError(
                 f"no step above min_step = {settings.min_step:g} s at t = {control[0]:.6g} s "
@@ -788,6 +808,8 @@ def _segments(rod, model, basis, history, damping, settings, t_end, start: Check
             auxiliary_angular=accs[3].copy(), tangent=tangent.copy(),
         )
         yield Segment(*records, checkpoint=checkpoint)
+        if not stopped and monitor is not None and control[0] < t_end:
+            stopped = monitor(float(control[0]))
 
 
 #: Newton's tolerance (a fraction of the step tolerance) in damped and in undamped runs, see
@@ -813,84 +835,3 @@ def _buffers(rows: int, elements: int) -> tuple[np.ndarray, ...]:
         np.zeros(rows),
         np.zeros(rows),
     )
-
-
-def natural_frequencies(
-    rod: Rod,
-    loads: Loads | None = None,
-    *,
-    state: RodState | None = None,
-    count: int = 6,
-) -> np.ndarray:
-    """Lowest angular frequencies (rad/s) of small vibrations about a rest state.
-
-    The stiffness is the tangent of the node forces and element torques (central differences
-    in the element rotations and node positions); the mass the lumped masses and element
-    second moments of :func:`rod_inertia`. All six strain modes and rotary inertia count, as
-    in the time integration.
-
-    Parameters
-    ----------
-    rod : Rod
-    loads : Loads, optional
-        The loads at rest (default none).
-    state : RodState, optional
-        The equilibrium under ``loads`` (default: the straight rod, an equilibrium without
-        loads).
-    count : int
-        How many frequencies.
-
-    Examples
-    --------
-    The first bending frequency of a slender cantilever, 1.8751^2 sqrt(EI / (rho A L^4)):
-
-    >>> from rodsim import Module, Rod, Section
-    >>> section = Section.isotropic(bending=1.0, torsion=1.0, axial=1e5, shear=1e5,
-    ...                             linear_density=1.0)
-    >>> omega = natural_frequencies(Rod((Module(1.0, 40, section),)), count=1)
-    >>> round(float(omega[0] / 1.8751**2), 3)
-    1.0
-    """
-    loads = loads or Loads()
-    state = state or RodState.at_rest(rod)
-    model = _model(rod, Damping())
-    node_forces, tip_moment, kappa0, sigma0 = (np.ascontiguousarray(a) for a in loads.arrays(rod))
-    n = rod.elements
-    first = 0 if rod.clamp_joint else 1
-    mass, inertia = model[1], model[2]
-
-    def generalised(x, Q) -> np.ndarray:
-        w, N = np.empty((n, 3)), np.empty((n, 3))
-        force, torque = np.empty((n + 1, 3)), np.empty((n, 3))
-        if not dk.internal_loads(model[0], kappa0, sigma0, tip_moment, x, Q, w, N, force, torque):
-            raise ValueError("the stretch law has no solution at this state")
-        return np.concatenate([torque[first:].ravel(), (force + node_forces)[1:].ravel()])
-
-    size = 3 * (n - first) + 3 * n
-    stiffness = np.zeros((size, size))
-    step_rotation, step_position = 1e-6, 1e-6 * rod.rest_lengths.min()
-    rotated = np.empty((3, 3))
-    for column in range(size):
-        columns = []
-        for sign in (1.0, -1.0):
-            x = state.positions.copy()
-            Q = state.directors.copy()
-            if column < 3 * (n - first):
-                i, a = divmod(column, 3)
-                delta = np.zeros(3)
-                delta[a] = sign * step_rotation
-                dk._rotate(Q[first + i], delta, 1.0, rotated)
-                Q[first + i] = rotated
-                step = step_rotation
-            else:
-                j, a = divmod(column - 3 * (n - first), 3)
-                x[j + 1, a] += sign * step_position
-                step = step_position
-            columns.append(generalised(x, Q))
-        stiffness[:, column] = -(columns[0] - columns[1]) / (2.0 * step)
-    diagonal = np.concatenate([inertia[first:].ravel(), np.repeat(mass[1:], 3)])
-    scale = 1.0 / np.sqrt(diagonal)
-    dynamic = scale[:, None] * stiffness * scale[None, :]
-    squared = np.linalg.eigvalsh(0.5 * (dynamic + dynamic.T))
-    return np.sqrt(np.clip(squared[:count], 0.0, None))
-

@@ -82,6 +82,7 @@ from pipelines.calibrate.result import LEVEL, Calibration, rms, warnings_of
 from pipelines.config import Config, overlay, parse_config
 from pipelines.errors import Interrupted
 from pipelines.execution.executor import graceful_interrupts
+from pipelines.execution.progress import ProgressLine
 
 if TYPE_CHECKING:
     from pipelines.files.records import RecordFolder
@@ -137,12 +138,15 @@ def _fit_law(
     *,
     kept: RecordFolder | None,
     slot: int,
+    line: ProgressLine,
 ) -> tuple[Calibration, int]:
     law_config = parse_config(
         overlay(json.loads(config.to_json()), {"robot": {"constitutive": law[0],
                                                           "actuation": law[1]}})
     )
-    model = TipModel(law_config, data, names)
+    phase = ["fit"]
+    model = TipModel(law_config, data, names, progress=lambda sweeps: line.update(
+        sweeps, f"{law[0]}/{law[1]} law, {phase[0]}: sweep {sweeps} of the model"))
     stored = _kept_fit(kept, slot)
     if stored is None:
         fit = least_squares(model, law)
@@ -176,6 +180,7 @@ def _fit_law(
             np.nan_to_num(covariance), k, threshold=(t * sigma) ** 2, wald=wald, clean=fit.clean,
             sides=(-1.0, 1.0) if determined[k] else (back,),
         )
+        phase[0] = f"profile of {name}"
         lower, upper = _profile(kept, slot + 1 + k, model, bounds)
         profile[name] = (
             0.0 if lower is None else values[name] * math.exp(lower),
@@ -276,11 +281,11 @@ def calibrate(
     candidates = []
     evaluations = 0
     try:
-        with graceful_interrupts():
+        with graceful_interrupts(), ProgressLine("calibrate") as line:
             for number, law in enumerate(laws or [(config.robot.constitutive,
                                                    config.robot.actuation)]):
                 result, count = _fit_law(data, config, names, law, kept=kept,
-                                         slot=number * SLOTS)
+                                         slot=number * SLOTS, line=line)
                 candidates.append(result)
                 evaluations += count
     except KeyboardInterrupt:

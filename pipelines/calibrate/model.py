@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from pydantic import ValidationError
@@ -31,8 +31,9 @@ class TipModel:
     """The config's rod with some parameters set, solved at the data's cases by the sweep's
     loading protocol; residuals (model - data) [m] stacked quantity by quantity."""
 
-    def __init__(self, config: Config, data: TipData, names: Sequence[str]) -> None:
-        self.config = config
+    def __init__(self, config: Config, data: TipData, names: Sequence[str], *,
+                 progress: Callable[[int], None] | None = None) -> None:
+        self.config, self.progress = config, progress
         self.base = json.loads(config.to_json())
         self.names = tuple(names)
         self.start = start_values(config)
@@ -66,6 +67,8 @@ class TipModel:
         crosses a critical point (then the stability check may be skipped nearby)."""
         check_stop()  # Ctrl-C or SIGTERM stops between two sweeps
         self.evaluations += 1
+        if self.progress is not None:
+            self.progress(self.evaluations)
         config = self.config_at(theta, law)
         rod = build_rod(config)
         family = load_family(config, rod)

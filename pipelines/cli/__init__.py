@@ -11,7 +11,9 @@ SIGTERM (what was kept is said).
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 from pipelines.cli.parser import EXIT_USER_ERROR, build_parser
@@ -30,9 +32,16 @@ def _user_errors() -> tuple[type[Exception], ...]:
     return (UserError,) if loaded is None else (UserError, loaded.ReportError)
 
 
+def _terminate(signum: int, frame: object) -> None:
+    """SIGTERM as Ctrl-C: the command ends saying what it kept, not killed mid-sentence."""
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``softreach`` console script; returns the exit code."""
     args = build_parser().parse_args(argv)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
     try:
         return args.handler(args)
     except Exception as error:
@@ -44,7 +53,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt as interrupt:
         kept = interrupt.kept if isinstance(interrupt, Interrupted) else "no result was written"
         print(f"softreach {args.command}: interrupted; {kept}", file=sys.stderr)
+        remove_unused_folders()  # an --out that the stop left empty
         return EXIT_INTERRUPTED
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 __all__ = ["EXIT_INTERRUPTED", "EXIT_USER_ERROR", "main"]

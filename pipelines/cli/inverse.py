@@ -97,6 +97,17 @@ def inverse(args: argparse.Namespace) -> int:
                         parse_order(args.order))
 
 
+#: Tip coordinates are printed to this resolution, m: the rod's tips converge to about
+#: 1e-12 m, so a straight robot's y of 1.2e-18 m is a 0 and is printed as one.
+TIP_RESOLUTION_DIGITS = 12
+
+
+def _position(values) -> str:
+    """``(x, y, z) m`` of a tip, round-off below the solver's accuracy shown as 0."""
+    shown = (round(float(v), TIP_RESOLUTION_DIGITS) + 0.0 for v in values)  # no "-0"
+    return "(" + ", ".join(f"{v:.9g}" for v in shown) + ") m"
+
+
 def _emit(args: argparse.Namespace, content: dict[str, Any], lines: list[str]) -> None:
     print(json.dumps(content, allow_nan=False) if args.json else "\n".join(lines))
 
@@ -115,7 +126,7 @@ def _three_chambers(args, tip_load: float, target: tuple[float, float, float]) -
         " kPa)"
         for k in (1, 2, 3)
     )
-    tip = f"({result.x:.9g}, {result.y:.9g}, {result.z:.9g}) m"
+    tip = _position((result.x, result.y, result.z))
     if result.status == "unreachable":
         lines = [
             f"unreachable: ({', '.join(f'{v:.6g}' for v in target)}) m at Fe = {tip_load:.6g} N;"
@@ -172,16 +183,18 @@ def _chamber_one(args, tip_load: float, target_x: float, order: int | str) -> in
         "z": float(tip[2]),
         "residual": result.residual,
         "rod_solves": result.forward_calls,
-        "Fc1_surrogate": result.Fc_surrogate,
+        # null where the surrogate's own range at this load does not reach the target
+        "Fc1_surrogate": None if math.isnan(result.Fc_surrogate) else result.Fc_surrogate,
     }
     line = f"Fc = {result.Fc:.9g} N"
     if result.pressure is not None:
         line += f"  (pressure {result.pressure:.9g} Pa = {result.pressure / 1e3:.6g} kPa)"
     lines = [
         line,
-        f"tip ({tip[0]:.9g}, {tip[1]:.9g}, {tip[2]:.9g}) m; tip x residual = "
+        f"tip {_position(tip)}; tip x residual = "
         f"{result.residual:.3g} m ({result.status}, {result.forward_calls} rod solves; "
-        f"surrogate guess {result.Fc_surrogate:.6g} N)",
+        + ("the surrogate's range does not reach it)" if math.isnan(result.Fc_surrogate)
+           else f"surrogate guess {result.Fc_surrogate:.6g} N)"),
     ]
     _emit(args, content, lines)
     return 0

@@ -49,9 +49,15 @@ def graceful_interrupts() -> Iterator[None]:
         _stop["requested"] = False
 
 
+def stop_requested() -> bool:
+    """Whether Ctrl-C or SIGTERM came in a :func:`graceful_interrupts` block (for compiled
+    work that returns to Python between chunks and ends there)."""
+    return _stop["requested"]
+
+
 def check_stop() -> None:
     """Raise ``KeyboardInterrupt`` if a stop was requested (call between pieces of work)."""
-    if _stop["requested"]:
+    if stop_requested():
         raise KeyboardInterrupt
 
 

@@ -32,6 +32,24 @@ def progress_unordered(
             yield index, result
 
 
+def _line():
+    """A started rich progress line: description, bar, per cent, elapsed and ETA."""
+    from rich.progress import (  # loaded only when a bar is drawn
+        BarColumn,
+        Progress,
+        TaskProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    bar = Progress(TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(),
+                   TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                   transient=True)
+    bar.__enter__()
+    return bar
+
+
 class PointProgress:
     """A rich progress line for a stage of slow points (the FEM's) on a terminal, silent
     otherwise: the points done plus the current point's estimated share (the ``fraction_done``
@@ -45,19 +63,7 @@ class PointProgress:
 
     def __enter__(self) -> PointProgress:
         if self.show:
-            from rich.progress import (  # loaded only when a bar is drawn
-                BarColumn,
-                Progress,
-                TaskProgressColumn,
-                TextColumn,
-                TimeElapsedColumn,
-                TimeRemainingColumn,
-            )
-
-            self._bar = Progress(TextColumn("{task.description}"), BarColumn(),
-                                 TaskProgressColumn(), TimeElapsedColumn(),
-                                 TextColumn("ETA"), TimeRemainingColumn(), transient=True)
-            self._bar.__enter__()
+            self._bar = _line()
             self._task = self._bar.add_task("FEM", total=self.total)
         return self
 
@@ -79,3 +85,30 @@ class PointProgress:
                 self._task, completed=self.done + state.fraction_done,
                 description=f"FEM {self.done + 1}/{self.total} {self.label} it "
                             f"{state.newton_iterations} |R| {state.residual_norm:.0e}")
+
+
+class ProgressLine:
+    """A rich progress line on a terminal, silent otherwise: a description, and with a
+    ``total`` the share done and an ETA (simulate: over simulated time); without one, a
+    running count (calibrate: the sweeps of the model so far)."""
+
+    def __init__(self, label: str, *, total: float | None = None, show: bool = True) -> None:
+        self.label, self.total = label, total
+        self.show = show and sys.stderr.isatty()
+        self._bar = self._task = None
+
+    def __enter__(self) -> ProgressLine:
+        if self.show:
+            self._bar = _line()
+            self._task = self._bar.add_task(self.label, total=self.total)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._bar is not None:
+            self._bar.__exit__(*exc)
+
+    def update(self, completed: float, text: str) -> None:
+        """``completed`` of the total so far, said as ``text`` after the label."""
+        if self._bar is not None:
+            self._bar.update(self._task, completed=completed,
+                             description=f"{self.label} {text}")

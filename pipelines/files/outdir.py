@@ -103,9 +103,9 @@ _CREATED: list[Path] = []
 
 def remove_unused_folders() -> list[Path]:
     """Remove the folders :func:`check_out_dir` created in this process that hold no file but
-    a run folder's lock (``.cache/lock``): a command that ends in a user error (exit 2) leaves
-    nothing behind. A folder with any result in it stays (never lost work). Returns the
-    folders removed.
+    a run folder's lock (``.cache/lock``): a command that ends in a user error (exit 2), or is
+    stopped before it kept anything, leaves nothing behind. A folder with any result in it
+    stays (never lost work). Returns the folders removed.
 
     Examples
     --------

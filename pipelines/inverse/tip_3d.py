@@ -67,6 +67,11 @@ NULL_SHARE = 1e-4
 SAME_SOLUTION = 1e-6
 #: Grid points per chamber of the starting grid when none is given (125 solves).
 SEED_POINTS = 5
+#: A force this share of the box's width from a bound is on it: the trust-region-reflective
+#: iterates stay strictly inside the box (scipy starts 1e-10 N inside a bound at 0 N and ends
+#: at such a force or at 1e-59 N), which would print "Fc2 = 1e-10 N" for "chamber 2 off". On
+#: the default robot a 1e-7 N move of a 10 N box moves the tip by about 1e-10 m.
+ON_BOUND = 1e-8
 
 
 @dataclass(frozen=True)
@@ -301,6 +306,8 @@ def _polish(
         max_nfev=100,
     )
     forces = np.clip(full(fit.x), lower, upper)
+    forces = np.where(forces - lower < ON_BOUND * width, lower, forces)
+    forces = np.where(upper - forces < ON_BOUND * width, upper, forces)
     reached = tip(forces)
     local = _Local(forces, reached, float(np.linalg.norm(reached - target)))
     return local, jacobian(forces, np.ones(3, dtype=bool))

@@ -18,7 +18,15 @@ handed a record folder, it keeps each one as it ends and goes on from the kept o
 killed run resumes where it stopped, with the trajectory it would have had. After each segment
 the records the whole run would take at the rate of its steps so far are held against the memory
 budget (``[execution] memory_budget``, as the sweep's), and a run that would exceed it is
-refused there, after its first segment, not after the machine's memory.
+refused there, after its first segment, not after the machine's memory. Inside a segment the
+compiled loop returns every :data:`rodsim.dynamics.CHUNK_RECORDS` instants (about 10 ms on
+the default robot): a progress line moves on a terminal, and Ctrl-C or SIGTERM ends the run
+there, the segment so far kept.
+
+A run whose steps collapse, the error asking for a step below :data:`COLLAPSE` of the period
+of the robot's fastest mode, ends with that said: an implicit scheme is stable at any step,
+so steps far below every period of the robot mean loads that move it faster than it can
+respond (``--Fc 1e6``), not a mode to resolve.
 """
 
 from __future__ import annotations
@@ -35,7 +43,8 @@ import xarray as xr
 from pipelines.config import Config
 from pipelines.config.budget import default_memory_budget
 from pipelines.errors import Interrupted, UserError
-from pipelines.execution.executor import check_stop, graceful_interrupts
+from pipelines.execution.executor import check_stop, graceful_interrupts, stop_requested
+from pipelines.execution.progress import ProgressLine
 from pipelines.files.records import RecordFolder
 from pipelines.model import build_rod, load_family, solver_settings
 from pipelines.version import __version__
@@ -48,8 +57,8 @@ from rodsim.dynamics import (
     RodState,
     Trajectory,
     integrate,
-    natural_frequencies,
 )
+from rodsim.modes import natural_frequencies
 
 _SCHEMES = {
     "midpoint": "implicit midpoint on SO(3), adaptive steps",
@@ -60,6 +69,10 @@ SAMPLES = 500
 #: Recorded instants (one per step) per kept segment of a run: a kill loses at most this many
 #: steps (the default robot takes about 4000 in 0.35 s).
 SEGMENT_RECORDS = 4096
+#: The least step, as a fraction of the period of the robot's fastest mode (straight,
+#: unloaded): on the default robot 3.3e-8 s, 17 times below its first step (5.7e-7 s) and
+#: 1000 times below its steps once moving; ``--Fc 1e6`` asks for 1e-8 s within 0.5 ms.
+COLLAPSE = 1e-4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -167,6 +180,8 @@ class _Simulation:
     settings : DynamicsSettings
     omega : float
         The first natural frequency of the straight unloaded robot, rad/s.
+    fastest : float
+        Its highest natural frequency, rad/s (the steps' collapse is measured by it).
     protocol : str
         The loading protocol in words.
     """
@@ -177,6 +192,7 @@ class _Simulation:
     damping: Damping
     settings: DynamicsSettings
     omega: float
+    fastest: float
     protocol: str
 
 
@@ -184,35 +200,48 @@ def _set_up(config: Config, case: SimulationCase) -> _Simulation:
     """The robot, loads, start, damping and integration settings of ``case``."""
     rod = build_rod(config)
     history, initial, protocol = _start(config, rod, case)
-    omega = float(natural_frequencies(rod, count=1)[0])
+    frequencies = natural_frequencies(rod, count=6 * rod.elements)
+    omega, fastest = float(frequencies[0]), float(frequencies[-1])
     settings = DynamicsSettings(scheme=config.simulate.scheme,
                                 spectral_radius=config.simulate.spectral_radius,
                                 tolerance=config.simulate.tolerance,
-                                max_step=case.t_end / SAMPLES)
+                                max_step=case.t_end / SAMPLES,
+                                min_step=COLLAPSE * 2.0 * math.pi / fastest)
     return _Simulation(rod, history, initial, Damping.ratio(case.damping, omega), settings,
-                       omega, protocol)
+                       omega, fastest, protocol)
 
 
 def _segments(
-    simulation: _Simulation, case: SimulationCase, *, resume: Checkpoint | None = None
+    simulation: _Simulation, case: SimulationCase, *, resume: Checkpoint | None = None,
+    progress: ProgressLine | None = None,
 ) -> Iterator[Segment]:
     """The run's segments of :data:`SEGMENT_RECORDS` instants, from the start or from
-    ``resume`` (a kept segment's checkpoint) to ``case.t_end``.
+    ``resume`` (a kept segment's checkpoint) to ``case.t_end``; a stop request ends the run
+    with the segment so far.
 
     Raises
     ------
     UserError
-        Under ``--Fe``: loads under which the rod's motion cannot be followed.
+        Under ``--Fe, --Fc``: loads under which the rod's motion cannot be followed (its steps
+        collapse, Newton fails, the stretch law has no solution).
     """
+
+    def monitor(time: float) -> bool:
+        if progress is not None:
+            progress.update(time, f"t = {time:.4g} of {case.t_end:g} s")
+        return stop_requested()
+
     parts = integrate(simulation.rod, simulation.history, t_end=case.t_end,
                       initial=simulation.initial if resume is None else None,
                       damping=simulation.damping, settings=simulation.settings, resume=resume,
-                      segment=SEGMENT_RECORDS)
+                      segment=SEGMENT_RECORDS, monitor=monitor)
     try:
         yield from parts
     except RuntimeError as error:
         raise UserError(
-            "--Fe", case.tip_load, f"loads under which the rod's motion can be followed ({error})"
+            "--Fe, --Fc", (case.tip_load, case.chamber_force),
+            f"loads whose motion the rod can follow ({error}; min_step is {COLLAPSE:g} of the "
+            "period of the robot's fastest mode)",
         ) from None
 
 
@@ -267,14 +296,19 @@ def run_simulation(
             simulation = _set_up(config, case)
             if records is not None:
                 done += _kept_segments(case, records)
+            if done:
+                print(f"simulate: the first {done[-1].checkpoint.time:.6g} s kept by an "
+                      "earlier, stopped run of these inputs; going on from there", flush=True)
             check_stop()
-            for segment in _segments(simulation, case,
-                                    resume=done[-1].checkpoint if done else None):
-                if records is not None:
-                    records.save(len(done), segment.to_arrays())
-                done.append(segment)
-                _check_budget(config, case, done)
-                check_stop()
+            with ProgressLine("simulate", total=case.t_end) as progress:
+                for segment in _segments(simulation, case, progress=progress,
+                                        resume=done[-1].checkpoint if done else None):
+                    if records is not None:
+                        records.save(len(done), segment.to_arrays())
+                    done.append(segment)
+                    _check_budget(config, case, done)
+                    check_stop()
+            check_stop()  # a stop between segments ends the run without a segment of its own
     except KeyboardInterrupt:
         reached = done[-1].checkpoint.time if done else 0.0
         kept = (

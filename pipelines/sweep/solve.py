@@ -210,6 +210,9 @@ def sweep_contents(
         _kept_part(records, k, chunk) if records else None for k, chunk in enumerate(chunks)
     ]
     todo = [k for k, part in enumerate(parts) if part is None]
+    if len(todo) < len(chunks):
+        print(f"sweep: {len(chunks) - len(todo)} of {len(chunks)} tasks kept by an earlier, "
+              f"stopped run of these inputs; solving the other {len(todo)}", flush=True)
     workers = config.execution.workers
     if workers is None and config.sweep.cases() < INLINE_BELOW:
         workers = 1

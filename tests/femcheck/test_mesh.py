@@ -12,6 +12,8 @@ from it by at most theta / 2, so a triangulated cylinder's area is within the fr
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -408,3 +410,23 @@ def test_a_refinement_coarser_than_h_is_rejected_before_gmsh_runs(field, monkeyp
     monkeypatch.setattr(femcheck.mesh.gmsh, "initialize", no_gmsh)
     with pytest.raises(GeometryError, match=f"^{field} = "):
         build_mesh(GEOMETRY, H, **{field: 2 * H})
+
+
+#: Meshes a bar, then sends itself SIGTERM: the handler set before meshing must get it.
+SIGNAL_AFTER_MESHING = """
+import os, signal, time
+from femcheck.geometry import SolidCylinder
+from femcheck.mesh import build_mesh
+signal.signal(signal.SIGTERM, lambda signum, frame: print("handled", flush=True))
+build_mesh(SolidCylinder(radius=0.01, length=0.1), 0.01)
+os.kill(os.getpid(), signal.SIGTERM)
+time.sleep(0.1)
+"""
+
+
+def test_meshing_leaves_the_processs_own_signal_handlers():
+    # before: gmsh.initialize installed C handlers that ended the process on SIGTERM, so a
+    # stopped `softreach run` died in its FEM without saying what it kept
+    done = subprocess.run([sys.executable, "-c", SIGNAL_AFTER_MESHING], capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 0 and done.stdout == "handled\n", done

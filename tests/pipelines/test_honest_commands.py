@@ -5,14 +5,24 @@ silently ignored, a folder left after an exit-2 error, a killed report's scratch
 for ever, no way to skip the FEM from the command line.
 """
 
+import json
+import os
+import pty
+import re
+import signal
 import subprocess
 import sys
+import time
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pipelines.cli import main
 
 from .conftest import SMALL_TOML
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _softreach(*args: str, cwd=None) -> subprocess.CompletedProcess:
@@ -123,17 +133,13 @@ def test_a_run_compared_with_itself_is_refused(tmp_path):
 
 
 @pytest.mark.slow  # the implicit dynamics compile on a first run (30 s cold)
-@pytest.mark.parametrize("loads", [["--t-end", "1e9"], ["--Fc", "1e6"]])
-def test_a_simulation_beyond_the_memory_budget_is_refused_after_its_first_segment(
-    tmp_path, loads
-):
-    # before: --t-end 1e9 ran on silently, its memory growing ~24 MB/s; --Fc 1e6 ran on with
-    # no end in sight. Now the first segment's rate of steps projects the whole run's records
+def test_a_simulation_beyond_the_memory_budget_is_refused_after_its_first_segment(tmp_path):
+    # before: --t-end 1e9 ran on silently, its memory growing ~24 MB/s. Now the first
+    # segment's rate of steps projects the whole run's records
     config = tmp_path / "budget.toml"
     config.write_text("[execution]\nmemory_budget = 1e9\n")
-    options = {"--Fe": "3", "--Fc": "5", **dict(zip(loads[::2], loads[1::2], strict=True))}
     out = tmp_path / "sim"
-    done = _softreach("simulate", str(config), *[x for kv in options.items() for x in kv],
+    done = _softreach("simulate", str(config), "--Fe", "3", "--Fc", "5", "--t-end", "1e9",
                       "--out", str(out))
     assert done.returncode == 2, done.stderr
     assert done.stderr.count("\n") == 1
@@ -142,8 +148,138 @@ def test_a_simulation_beyond_the_memory_budget_is_refused_after_its_first_segmen
 
 
 @pytest.mark.slow  # the implicit dynamics compile on a first run (30 s cold)
+def test_a_simulation_whose_steps_collapse_ends_saying_so(tmp_path):
+    # before: --Fc 1e6 ran on with no end in sight, its steps 1e-8 s and shrinking; the least
+    # step is now 1e-4 of the period of the robot's fastest mode (3.3e-8 s here)
+    out = tmp_path / "sim"
+    done = _softreach("simulate", "--Fe", "3", "--Fc", "1e6", "--out", str(out))
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.count("\n") == 1
+    assert "--Fe, --Fc = (3.0, 1000000.0)" in done.stderr
+    assert "no step above min_step" in done.stderr and "fastest mode" in done.stderr
+    assert not out.exists()
+
+
+#: A robot of 200 elements: a segment of the run takes about a second, its chunks 30 ms.
+SLOW_ROBOT = "[robot]\nelements = 200\n[execution]\nmemory_budget = 1e11\n"
+
+
+@pytest.mark.slow  # the implicit dynamics compile on a first run (30 s cold)
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_a_signal_stops_a_running_simulation_inside_its_segment(tmp_path, stop):
+    # before: a stop came only between segments of 4096 steps (seconds on a fine robot),
+    # SIGTERM outside a stage killed the command without a word
+    config = tmp_path / "slow.toml"
+    config.write_text(SLOW_ROBOT)
+    out = tmp_path / "sim"
+    running = subprocess.Popen(
+        [sys.executable, "-m", "pipelines.cli", "simulate", str(config), "--Fe", "3", "--Fc",
+         "5", "--t-end", "2", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    while not list(out.glob(".cache/simulate-*/segment_00000.npz")):
+        assert running.poll() is None, running.communicate()
+        time.sleep(0.005)
+    running.send_signal(stop)  # the second segment has just begun
+    _, stderr = running.communicate(timeout=60)
+    assert running.returncode == 130, stderr
+    assert stderr.count("\n") == 1 and "the same command resumes from there" in stderr
+    kept = sorted(out.glob(".cache/simulate-*/segment_*.npz"))
+    assert len(kept) == 2
+    with np.load(kept[1]) as second:
+        assert 0 < len(second["time"]) < 4096  # cut inside its segment, at a chunk's end
+
+
+@pytest.mark.slow  # the implicit dynamics compile on a first run (30 s cold)
 def test_an_undamped_simulation_says_its_last_instant_is_not_the_static_state(tmp_path):
     done = _softreach("simulate", "--Fe", "3", "--Fc", "5", "--t-end", "0.05", "--out",
                       str(tmp_path / "sim"))
     assert done.returncode == 0, done.stderr
     assert "damping 0 (the default)" in done.stdout and "--damping 0.1" in done.stdout
+
+
+def _on_a_terminal(*args: str) -> tuple[int, str]:
+    """The console command on a pseudo-terminal, as in a user's shell: exit code, output."""
+    pid, terminal = pty.fork()
+    if pid == 0:  # the child: the command, its stdout and stderr the terminal
+        os.execv(sys.executable, [sys.executable, "-m", "pipelines.cli", *args])
+    output = b""
+    while True:
+        try:
+            chunk = os.read(terminal, 4096)
+        except OSError:  # the command ended and closed the terminal
+            break
+        if not chunk:
+            break
+        output += chunk
+    _, status = os.waitpid(pid, 0)
+    os.close(terminal)
+    return os.waitstatus_to_exitcode(status), output.decode(errors="replace")
+
+
+@pytest.mark.slow  # the implicit dynamics compile on a first run (30 s cold)
+def test_a_simulation_on_a_terminal_shows_its_progress_in_simulated_time(tmp_path):
+    # before: no progress line, even on a terminal
+    code, output = _on_a_terminal("simulate", "--Fe", "3", "--Fc", "5", "--t-end", "1",
+                                  "--out", str(tmp_path / "sim"))
+    assert code == 0, output
+    assert re.search(r"simulate t = 0\.\d+ of 1 s", output)
+
+
+def test_a_calibration_on_a_terminal_shows_its_progress_in_sweeps(tmp_path):
+    # before: a calibration of minutes said nothing until it ended
+    config = tmp_path / "small.toml"
+    config.write_text(SMALL_TOML)
+    assert main(["sweep", str(config), "--out", str(tmp_path / "data")]) == 0
+    code, output = _on_a_terminal("calibrate", str(tmp_path / "data" / "workspace.nc"),
+                                  str(config), "--params", "bending", "--out",
+                                  str(tmp_path / "cal"))
+    assert code == 0, output
+    assert re.search(r"calibrate linear/moment law, fit: sweep \d+ of the model", output)
+
+
+def test_a_stopped_run_says_which_stages_finished_as_well_as_what_the_stopped_one_kept(
+    tmp_path, monkeypatch, capsys
+):
+    # before: a run stopped in its FEM said "no result was written" beside a workspace.nc
+    config = tmp_path / "with_fem.toml"
+    config.write_text(SMALL_TOML.replace("enabled = false", "enabled = true"))
+
+    def stopped_in_the_fem(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("pipelines.run.validate_stage", stopped_in_the_fem)
+    assert main(["run", str(config), "--out", str(tmp_path / "run")]) == 130
+    said = capsys.readouterr().err
+    assert said == ("softreach run: interrupted; workspace.nc written and up to date; the "
+                    "stopped stage kept nothing\n")
+
+
+def test_a_target_the_surrogate_does_not_reach_but_the_rod_does_is_said_in_words(tmp_path):
+    # before: x = 0 at Fe = 0 (the straight robot, just off the polynomial's range at Fc = 0)
+    # printed "surrogate guess nan N", and with --json ended in a traceback (NaN in JSON)
+    config = tmp_path / "small.toml"
+    config.write_text(SMALL_TOML)
+    done = _softreach("inverse", str(config), "--Fe", "0", "--x", "0", "--json")
+    assert done.returncode == 0, done.stderr
+    answer = json.loads(done.stdout)
+    assert answer["status"] == "ok" and answer["Fc1"] == 0.0 and answer["Fc1_surrogate"] is None
+    said = _softreach("inverse", str(config), "--Fe", "0", "--x", "0")
+    assert said.returncode == 0 and "nan" not in said.stdout
+    assert "the surrogate's range does not reach it" in said.stdout
+
+
+def test_a_chamber_left_off_by_the_3d_inverse_is_said_to_be_at_0_n():
+    # before: chambers 2 and 3 of a target in chamber 1's bending plane (y = 0) printed as
+    # "Fc2 = 1.02679752e-59 N", "Fc3 = 4.97236092e-32 N", elsewhere "1e-10 N" (the
+    # least-squares iterates stay strictly inside the box)
+    done = _softreach("inverse", "examples/workspace3d.toml", "--Fe", "0", "--target",
+                      "0.01,0,-0.105", "--json", cwd=REPO)
+    assert done.returncode == 1, done.stderr  # beyond the reach: the nearest point is said
+    answer = json.loads(done.stdout)
+    assert answer["Fc1"] > 0 and answer["Fc2"] == 0.0 and answer["Fc3"] == 0.0
+    assert answer["y"] == pytest.approx(0.0, abs=1e-12)
+    said = _softreach("inverse", "examples/workspace3d.toml", "--Fe", "0", "--target",
+                      "0.01,0,-0.105", cwd=REPO)
+    assert "Fc2 = 0 N (0 kPa)  Fc3 = 0 N (0 kPa)" in said.stdout
+    assert re.search(r"nearest reachable point \(0\.00996\d*, 0, -0\.1087\d*\) m", said.stdout)

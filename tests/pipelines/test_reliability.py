@@ -161,17 +161,16 @@ def _wait_for_parts(out: Path, count: int, process: subprocess.Popen) -> list[Pa
 
 @pytest.fixture(scope="module")
 def large(tmp_path_factory):
-    """A ~10 s sweep solved once uninterrupted: its result and its wall time."""
+    """A ~10 s sweep solved once uninterrupted, and its result."""
     folder = tmp_path_factory.mktemp("large")
     config = folder / "large.toml"
     config.write_text(LARGE_TOML)
-    start = time.perf_counter()
     assert main(["sweep", str(config), "--out", str(folder / "whole")]) == 0
-    return config, _variables(folder / "whole" / "workspace.nc"), time.perf_counter() - start
+    return config, _variables(folder / "whole" / "workspace.nc")
 
 
-def test_a_killed_sweep_resumes_with_the_same_result(tmp_path, large):
-    config, whole, full_time = large
+def test_a_killed_sweep_resumes_with_the_same_result(tmp_path, large, capsys):
+    config, whole = large
     out = tmp_path / "killed"
     process = _sweep_process(config, out)
     _wait_for_parts(out, 5, process)
@@ -179,12 +178,11 @@ def test_a_killed_sweep_resumes_with_the_same_result(tmp_path, large):
     process.wait()
     kept = len(list(out.glob(".cache/sweep-*/paths_*.npz")))
     total = 21  # 501 Fc values in tasks of 25 paths
-    start = time.perf_counter()
     assert main(["sweep", str(config), "--out", str(out)]) == 0
-    rerun = time.perf_counter() - start
+    said = capsys.readouterr().out
+    assert f"sweep: {kept} of {total} tasks kept by an earlier, stopped run" in said
     resumed = _variables(out / "workspace.nc")
     assert all(np.array_equal(whole[k], resumed[k], equal_nan=True) for k in whole)
-    assert rerun <= (total - kept) / total * full_time + 2.0
     assert not list(out.glob(".cache/sweep-*"))  # the kept tasks go once merged
 
 
@@ -203,10 +201,13 @@ def test_ctrl_c_stops_at_once_and_says_what_was_kept(tmp_path, medium):
     out = tmp_path / "interrupted"
     process = _sweep_process(config, out)
     _wait_for_parts(out, 3, process)
+    before = len(list(out.glob(".cache/sweep-*/paths_*.npz")))
     process.send_signal(signal.SIGINT)
-    start = time.perf_counter()
     _, err = process.communicate(timeout=30)
-    assert time.perf_counter() - start < 1.0
+    # at once: the task in hand, and one that ended while the signal was sent, at most
+    # (the time it takes: benchmarks/stop_latency.py)
+    kept = len(list(out.glob(".cache/sweep-*/paths_*.npz")))
+    assert before <= kept <= before + 2
     assert process.returncode == 130
     assert "sweep tasks are kept in" in err and "Traceback" not in err
     assert main(["sweep", str(config), "--out", str(out)]) == 0
@@ -229,3 +230,57 @@ def test_pool_workers_die_with_a_killed_parent(tmp_path, medium):
     process.wait()
     _, alive = psutil.wait_procs(workers, timeout=5)
     assert not alive, f"orphaned workers: {[p.pid for p in alive]}"
+
+
+def _variables_and_steps(path: Path) -> dict[str, np.ndarray]:
+    with xr.open_dataset(path) as ds:
+        found = {name: ds[name].values.copy() for name in ds.data_vars}
+        found.update({name: np.array(ds.attrs[name]) for name in
+                      ("steps", "rejected_steps", "newton_iterations")})
+        return found
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL],
+                         ids=["ctrl-c", "sigterm", "kill"])
+def test_a_stopped_simulation_resumes_to_the_uninterrupted_trajectory(tmp_path, stop):
+    # a stop inside a segment keeps the segment so far (a kill: the whole segments before);
+    # the same command goes on from there, step for step
+    case = ["--Fe", "3", "--Fc", "5", "--t-end", "0.6", "--damping", "0.2"]
+    assert main(["simulate", *case, "--out", str(tmp_path / "whole")]) == 0
+    out = tmp_path / "stopped"
+    running = subprocess.Popen([sys.executable, "-m", "pipelines.cli", "simulate", *case,
+                                "--out", str(out)], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    while not list(out.glob(".cache/simulate-*/segment_00000.npz")):
+        assert running.poll() is None, running.communicate()
+        time.sleep(0.005)
+    running.send_signal(stop)
+    _, err = running.communicate(timeout=60)
+    assert running.returncode == (-9 if stop == signal.SIGKILL else 130), err
+    assert "Traceback" not in err
+    assert main(["simulate", *case, "--out", str(out)]) == 0
+    whole = _variables_and_steps(tmp_path / "whole" / "trajectory.nc")
+    resumed = _variables_and_steps(out / "trajectory.nc")
+    assert all(np.array_equal(whole[k], resumed[k], equal_nan=True) for k in whole)
+    assert not list(out.glob(".cache/simulate-*"))  # the kept segments go once joined
+
+
+def test_a_run_stopped_in_its_fem_check_says_what_it_kept(tmp_path):
+    # before: gmsh's own handlers ended the process on SIGTERM without a word once it had
+    # meshed, and Ctrl-C said "no result was written" beside a finished workspace.nc
+    config = tmp_path / "fem.toml"
+    config.write_text("[fem]\nenabled = true\n")
+    out = tmp_path / "run"
+    running = subprocess.Popen([sys.executable, "-m", "pipelines.cli", "run", str(config),
+                                "--quick", "--out", str(out)], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    while not list(out.glob(".cache/validate-*/point_*.npz")):
+        assert running.poll() is None, running.communicate()
+        time.sleep(0.01)
+    running.send_signal(signal.SIGTERM)
+    _, err = running.communicate(timeout=60)
+    assert running.returncode == 130, err
+    kept = len(list(out.glob(".cache/validate-*/point_*.npz")))
+    assert err == (f"softreach run: interrupted; workspace.nc written and up to date; {kept} "
+                   f"finished FEM points are kept in {next(out.glob('.cache/validate-*'))}; "
+                   "the same command resumes from them\n")

@@ -9,6 +9,7 @@ import pytest
 from rodsim import LoadFamily, Loads, Module, Rod, Section
 from rodsim.checkpoint import Checkpoint, Segment
 from rodsim.dynamics import (
+    CHUNK_RECORDS,
     Damping,
     DynamicsSettings,
     LoadHistory,
@@ -145,3 +146,40 @@ def test_a_damaged_checkpoint_is_refused_when_read_back():
     with pytest.raises(ValueError, match="scheme"):
         Checkpoint.from_arrays({k[11:]: v for k, v in arrays.items()
                                 if k.startswith("checkpoint_")} | {"scheme": np.array("euler")})
+
+
+def test_a_monitor_that_asks_to_stop_ends_the_run_mid_segment_and_it_resumes_bit_for_bit():
+    rod = small_rod()
+    settings = DynamicsSettings(max_step=1e-4)  # 2000 steps
+    whole = simulate(rod, HISTORY, t_end=T_END, settings=settings)
+    assert len(whole.time) > 3 * CHUNK_RECORDS + 1  # the run is longer than the stop
+    seen: list[float] = []
+
+    def third_call_stops(time: float) -> bool:
+        seen.append(time)
+        return len(seen) == 3
+
+    parts = list(integrate(rod, HISTORY, t_end=T_END, settings=settings,
+                           monitor=third_call_stops))
+    assert len(parts) == 1 and len(parts[0].time) == 1 + 3 * CHUNK_RECORDS  # start + 3 calls
+    assert seen == sorted(seen) and seen[-1] == parts[0].checkpoint.time < T_END
+    rest = list(integrate(rod, HISTORY, t_end=T_END, settings=settings,
+                          resume=parts[0].checkpoint))
+    assert_bit_identical(Trajectory.joined([*parts, *rest]), whole)
+
+
+def test_steps_that_collapse_below_min_step_end_the_run_with_that_said():
+    rod = small_rod()
+    whole = simulate(rod, HISTORY, t_end=T_END)
+    # a least step above the median one: the error estimate asks for steps below it
+    settings = DynamicsSettings(min_step=float(np.nanmedian(whole.step_sizes)))
+    with pytest.raises(RuntimeError, match="the error estimate asks for smaller steps"):
+        simulate(rod, HISTORY, t_end=T_END, settings=settings)
+
+
+def test_a_step_cut_short_to_land_on_a_load_break_is_not_a_collapse():
+    # two breaks 1e-9 s apart: the step landing on the second is 1e-9 s, far below min_step
+    close = LoadHistory(HISTORY.family, [0.0, 0.05, 0.05 + 1e-9, 0.2], [[0.0], [0.0], [0.02],
+                                                                          [0.02]])
+    run = simulate(small_rod(), close, t_end=T_END, settings=DynamicsSettings(min_step=1e-6))
+    assert run.time[-1] == T_END and np.nanmin(run.step_sizes) < 1e-8
