@@ -1,13 +1,14 @@
 """Stop latency: how long each long-running command takes to end after Ctrl-C or SIGTERM
 (issue 30: within a second, exit 130, saying what it kept).
 
-Each command is started as a user starts it, in a fresh process; once it is busy (the first
+Each command is started as a user starts it, in a fresh process. Once it is busy (the first
 piece of work kept in its run folder, or a fixed wait where a stage keeps nothing before its
-first piece ends) the signal is sent, and the time to the process's exit, its exit code and its
-last line are printed side by side. The stop is checked between chunks of compiled work (a
-segment of the dynamics returns every 128 steps) and between FEM Newton iterations, so the
-latency is one chunk, one linear solve, plus the interpreter's exit (about 0.4 s with numba
-loaded).
+first piece ends: the FEM's meshing, a calibration's first fit, the report's figures) the
+signal is sent, and the time to the process's exit, its exit code and its last line are
+printed side by side. The stop is checked between chunks of compiled work (the dynamics'
+loop returns every 128 steps, the sweep between tasks) and between the FEM's Python-level
+steps, so the latency is one chunk or one linear solve; a stopped command then exits without
+the interpreter's teardown (about 0.4 s with numba loaded).
 
     .venv/bin/python benchmarks/stop_latency.py [--signal INT|TERM] [--only NAME ...]
 """
@@ -46,6 +47,7 @@ def commands(folder: Path) -> dict[str, tuple[list[str], str | float]]:
         "validate": (["run", str(folder / "fem.toml"), "--out", str(folder / "fem")], 25.0),
         "calibrate": (["calibrate", str(folder / "sweep-data" / "workspace.nc"),
                        "--compare-laws", "--out", str(folder / "cal")], 8.0),
+        "report": (["report", str(folder / "sweep-data")], 3.0),
     }
 
 
@@ -76,15 +78,15 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         table = commands(folder)
-        if options.only is None or "calibrate" in options.only:
-            # the calibration's data: a small sweep's tips (ux, uz at every Fe, Fc)
+        if options.only is None or {"calibrate", "report"} & set(options.only):
+            # the calibration's data and the report's run: the default sweep
             subprocess.run([sys.executable, "-m", "pipelines.cli", "sweep", "--out",
                             str(folder / "sweep-data")], check=True, capture_output=True)
         print(f"{'command':<10} {'SIG' + options.signal:>8}  exit  last line")
         for name, (args, busy) in table.items():
             if options.only and name not in options.only:
                 continue
-            out = Path(args[args.index("--out") + 1])
+            out = Path(args[args.index("--out") + 1] if "--out" in args else args[1])
             seconds, code, line = stop_after_busy(args, busy, out, sig)
             print(f"{name:<10} {seconds:7.2f}s  {code:>4}  {line}")
 

@@ -46,8 +46,9 @@ def quick_config(config: Config) -> Config:
 
 
 def run_all(
-    config: Config, out: Path, *, quick: bool = False, scheduler: str | None = None
-) -> Path:
+    config: Config, out: Path, *, quick: bool = False, scheduler: str | None = None,
+    report: bool = True,
+) -> Path | None:
     """Run every stage of the study into ``out``; returns the report's index.html.
 
     Holds the run folder for the whole run (:func:`pipelines.files.runfolder.claim`). Each
@@ -64,11 +65,13 @@ def run_all(
         Run :func:`quick_config` instead: doubled grid steps, 20 elements, a coarse FEM.
     scheduler : str, optional
         A Dask scheduler address for the sweep (``tcp://host:8786``).
+    report : bool
+        Build the report (False: ``softreach run --skip report``).
 
     Returns
     -------
-    Path
-        ``out/report/index.html``.
+    Path or None
+        ``out/report/index.html``; None without a report.
     """
     if quick:
         config = quick_config(config)
@@ -90,10 +93,11 @@ def run_all(
             fit_stage(out / WORKSPACE, out, order=config.fit.order,
                       max_order=config.fit.max_order, inputs=config.fit_inputs(), cache=cache)
             written.append(FIT)
-            report_stage(out, cache=cache)
+            if report:
+                report_stage(out, cache=cache)
     except KeyboardInterrupt as stop:
         # say what the finished stages wrote as well as what the stopped one kept
         kept = stop.kept if isinstance(stop, Interrupted) else "the stopped stage kept nothing"
         finished = f"{', '.join(written)} written and up to date; " if written else ""
         raise Interrupted(f"{finished}{kept}") from None
-    return out / REPORT_DIR / REPORT_INDEX
+    return out / REPORT_DIR / REPORT_INDEX if report else None

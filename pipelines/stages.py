@@ -358,9 +358,17 @@ def _build_report(run_dir: Path) -> Path:
 
         return build_workspace3d_page(run_dir, run_dir / REPORT_DIR)
     if dims == ["Fe", "Fc"]:
+        from pipelines.execution.progress import ProgressLine
         from reports import build_report
 
-        return build_report(run_dir)
+        with ProgressLine("report") as line:
+            made = []
+
+            def told(name: str) -> None:
+                made.append(name)
+                line.update(len(made), f"figure {len(made)}: {name}")
+
+            return build_report(run_dir, progress=told)
     from reports.compare import build_comparison
 
     return build_comparison([run_dir], run_dir / REPORT_DIR)

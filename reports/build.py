@@ -19,6 +19,7 @@ import os
 import secrets
 import shutil
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -129,7 +130,8 @@ def _replace_dir(new: Path, target: Path) -> None:
 
 
 def build_report(
-    run_dir: Path, *, render_3d: bool = True, formats: tuple[str, ...] = figures.FORMATS
+    run_dir: Path, *, render_3d: bool = True, formats: tuple[str, ...] = figures.FORMATS,
+    progress: Callable[[str], None] | None = None,
 ) -> Path:
     """Write ``run_dir/report/index.html`` with its figures and files beside it.
 
@@ -148,6 +150,8 @@ def build_report(
     formats : tuple of str, optional
         Formats of every figure, some of :data:`reports.figures.FORMATS` (default all); the
         PNG is always written, for the page.
+    progress : callable, optional
+        Told the name of each figure and render before it is made (a progress line).
 
     Returns
     -------
@@ -164,12 +168,13 @@ def build_report(
     tmp = _new_folder(run_dir, REPORT_SCRATCH)
     try:
         fe_index = figures.pick_fe_index(data)
-        figs = write_figures(data, tmp, fe_index, formats)
+        figs = write_figures(data, tmp, fe_index, formats, progress)
         if (run_dir / COEFFICIENTS).is_file():
             shutil.copyfile(run_dir / COEFFICIENTS, tmp / COEFFICIENTS)
         if data.config:
             (tmp / "config.json").write_text(json.dumps(data.config, indent=2) + "\n")
-        shots, errors = write_renders(data, tmp, fe_index, formats) if render_3d else ([], [])
+        shots, errors = (write_renders(data, tmp, fe_index, formats, progress) if render_3d
+                         else ([], []))
         vtu = copy_meshes(data, tmp) if render_3d else ([], [])
         html = render_page(page_context(data, figs, shots, errors, vtu))
         (tmp / REPORT_INDEX).write_text(html, encoding="utf-8")

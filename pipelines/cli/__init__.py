@@ -11,6 +11,7 @@ SIGTERM (what was kept is said).
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -60,4 +61,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous)
 
 
-__all__ = ["EXIT_INTERRUPTED", "EXIT_USER_ERROR", "main"]
+def console() -> None:
+    """The ``softreach`` console script: :func:`main`, its code as the exit status. A stopped
+    command ends at once: the interpreter's teardown (about 0.4 s once numba and the FEM are
+    loaded) is skipped, everything it kept being written and closed already."""
+    code = main()
+    if code == EXIT_INTERRUPTED:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
+__all__ = ["EXIT_INTERRUPTED", "EXIT_USER_ERROR", "console", "main"]

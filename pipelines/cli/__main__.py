@@ -1,7 +1,5 @@
 """``python -m pipelines.cli``: the ``softreach`` command."""
 
-import sys
+from pipelines.cli import console
 
-from pipelines.cli import main
-
-sys.exit(main())
+console()

@@ -19,7 +19,7 @@ from pipelines.cli.options import (
     parse_scheduler,
 )
 from pipelines.errors import UserError
-from pipelines.files.names import WORKSPACE
+from pipelines.files.names import REPORT_DIR, WORKSPACE
 from pipelines.files.outdir import check_out_dir
 from pipelines.files.runfolder import claim
 
@@ -32,6 +32,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quick", action="store_true", help="a fast, coarse run")
     p.add_argument("--no-fem", action="store_true",
                    help="skip the FEM check (as [fem] enabled = false): no validation.nc")
+    p.add_argument("--skip", default="", metavar="STAGE[,STAGE]",
+                   help="stages not to run: validate (as --no-fem), report")
     p.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
     p.set_defaults(handler=run)
 
@@ -241,11 +243,32 @@ def run(args: argparse.Namespace) -> int:
     from pipelines.run import quick_config, run_all
 
     config = load_config(args.config, preset=args.preset)
-    if args.no_fem:  # the same as the config's own switch, so the stages' keys agree with it
+    skip = _skipped_stages(args.skip)
+    if args.no_fem or "validate" in skip:
+        # the same as the config's own switch, so the stages' keys agree with it
         config = config.model_copy(update={"fem": config.fem.model_copy(update={"enabled": False})})
     check_fit_order(quick_config(config) if args.quick else config)
     scheduler = parse_scheduler(args.scheduler)
     out = check_out_dir(args.out)
-    index = run_all(config, out, quick=args.quick, scheduler=scheduler)
-    print(f"report: {index.resolve()}")
+    index = run_all(config, out, quick=args.quick, scheduler=scheduler,
+                    report="report" not in skip)
+    if index is not None:
+        print(f"report: {index.resolve()}")
+    elif (out / REPORT_DIR).is_dir():
+        print(f"note: {REPORT_DIR}/ was not rebuilt (--skip report): it shows the results it "
+              f"was built from; `softreach report {args.out}` brings it up to date")
     return 0
+
+
+#: The stages ``run --skip`` leaves out: the sweep and the fit are what the others read.
+SKIPPABLE = ("validate", "report")
+
+
+def _skipped_stages(text: str) -> set[str]:
+    """The stages of ``--skip STAGE[,STAGE]``; UserError naming an unknown one."""
+    names = {name.strip() for name in text.split(",") if name.strip()}
+    unknown = sorted(names - set(SKIPPABLE))
+    if unknown:
+        raise UserError("--skip", text, f"stages among {', '.join(SKIPPABLE)} (the sweep and "
+                        "the fit are what the others read)")
+    return names

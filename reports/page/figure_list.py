@@ -112,7 +112,8 @@ def add_figure(out: Path, plot: Plot, formats: tuple[str, ...]) -> FigureEntry:
 
 
 def write_figures(
-    data: RunData, out: Path, fe_index: int, formats: tuple[str, ...]
+    data: RunData, out: Path, fe_index: int, formats: tuple[str, ...],
+    progress: Callable[[str], None] | None = None,
 ) -> dict[str, FigureEntry]:
     """Write the matplotlib figures of the run in ``formats`` and describe them.
 
@@ -126,13 +127,20 @@ def write_figures(
         Index of the tip load of the centreline figure into the ``Fe`` coordinate.
     formats : tuple of str
         Formats written (PNG always).
+    progress : callable, optional
+        Told each figure's name before it is drawn.
 
     Returns
     -------
     dict of str to FigureEntry
         The pictures by name, in the order drawn.
     """
-    return {plot.name: add_figure(out, plot, formats) for plot in plots(data, fe_index)}
+    drawn = {}
+    for plot in plots(data, fe_index):
+        if progress is not None:
+            progress(plot.name)
+        drawn[plot.name] = add_figure(out, plot, formats)
+    return drawn
 
 
 def plots(data: RunData, fe_index: int) -> list[Plot]:

@@ -3,6 +3,7 @@ configuration; a render or copy that fails is reported on the page instead."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +20,8 @@ RENDER_WIDTH = 560
 
 
 def write_renders(
-    data: RunData, out: Path, fe_index: int, formats: tuple[str, ...]
+    data: RunData, out: Path, fe_index: int, formats: tuple[str, ...],
+    progress: Callable[[str], None] | None = None,
 ) -> tuple[list[FigureEntry], list[str]]:
     """PyVista renders; a failing render is reported on the page instead of the picture.
 
@@ -33,6 +35,8 @@ def write_renders(
         Index of the tip load of the rod render into the ``Fe`` coordinate.
     formats : tuple of str
         Formats of every picture (PNG always; the others hold the PNG).
+    progress : callable, optional
+        Told each render's name before it is made.
 
     Returns
     -------
@@ -49,6 +53,8 @@ def write_renders(
     if "centerline" not in data.workspace:
         errors.append("No rod render: workspace.nc has no centerline.")
     else:
+        if progress is not None:
+            progress("render_rods")
         try:
             render3d.rod_family(data, out / "render_rods.png", fe_index, formats=others)
             entries.append(
@@ -71,6 +77,8 @@ def write_renders(
     for k in order[:MAX_FEM_RENDERS]:
         vtu, point = data.vtu_files[k], data.vtu_points[k]
         name = f"render_fem_{k}.png"
+        if progress is not None:
+            progress(name.removesuffix(".png"))
         try:
             caption = render3d.fem_module(data, vtu, out / name, point, formats=others)
         except (RuntimeError, OSError, ImportError, ValueError) as exc:

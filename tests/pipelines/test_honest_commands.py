@@ -180,7 +180,8 @@ def test_a_signal_stops_a_running_simulation_inside_its_segment(tmp_path, stop):
     while not list(out.glob(".cache/simulate-*/segment_00000.npz")):
         assert running.poll() is None, running.communicate()
         time.sleep(0.005)
-    running.send_signal(stop)  # the second segment has just begun
+    time.sleep(0.3)  # well inside the second segment (a second long), not between two
+    running.send_signal(stop)
     _, stderr = running.communicate(timeout=60)
     assert running.returncode == 130, stderr
     assert stderr.count("\n") == 1 and "the same command resumes from there" in stderr
@@ -283,3 +284,25 @@ def test_a_chamber_left_off_by_the_3d_inverse_is_said_to_be_at_0_n():
                       "0.01,0,-0.105", cwd=REPO)
     assert "Fc2 = 0 N (0 kPa)  Fc3 = 0 N (0 kPa)" in said.stdout
     assert re.search(r"nearest reachable point \(0\.00996\d*, 0, -0\.1087\d*\) m", said.stdout)
+
+
+def test_run_skip_report_stops_after_the_fit_and_says_an_old_page_is_not_rebuilt(
+    tmp_path, capsys
+):
+    # before: no way to leave the report out of a run (a 17 s page for each try of a config)
+    config = tmp_path / "small.toml"
+    config.write_text(SMALL_TOML)
+    out = tmp_path / "run"
+    assert main(["run", str(config), "--skip", "report", "--out", str(out)]) == 0
+    assert (out / "fit.json").is_file() and not (out / "report").exists()
+    (out / "report").mkdir()  # a page of an earlier run
+    assert main(["run", str(config), "--skip", "report", "--out", str(out)]) == 0
+    assert "report/ was not rebuilt (--skip report)" in capsys.readouterr().out
+
+
+def test_run_skip_refuses_a_stage_the_others_read(tmp_path, capsys):
+    assert main(["run", "--skip", "fit", "--out", str(tmp_path / "run")]) == 2
+    said = capsys.readouterr().err
+    assert said == ("softreach run: error: --skip = 'fit': stages among validate, report (the "
+                    "sweep and the fit are what the others read)\n")
+    assert not (tmp_path / "run").exists()
