@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from pipelines.config import Chambers, Config, Material, Stiffness
+from pipelines.config.units import is_pressure
 from pipelines.errors import UserError
 from rodsim import (
     LoadFamily,
@@ -164,24 +165,13 @@ def load_family(
     >>> [round(float(f[1]), 9) for f in family.at((0.0, 0.0, 1e5)).chamber_forces]
     [5.026548246]
     """
-    load = config.load
     count = len(rod.modules)
-    fixed = load.chamber_forces
-    if fixed is not None:
-        if len(fixed) != count:
-            raise UserError("load.chamber_forces", fixed, f"one list per module ({count})")
-        for k, (forces, module) in enumerate(zip(fixed, rod.modules, strict=True)):
-            if len(forces) > module.section.chamber_count:
-                raise UserError(
-                    f"load.chamber_forces[{k}]",
-                    forces,
-                    f"at most {module.section.chamber_count} forces (chambers of module {k + 1})",
-                )
+    base = _fixed_loads(config, rod)
     actuated = config.sweep.actuated_modules or list(range(1, count + 1))
     for index in actuated:
         if index > count:
             raise UserError("sweep.actuated_modules", actuated, f"module numbers 1..{count}")
-    components = [Loads(tip_force=np.asarray(load.direction) / np.linalg.norm(load.direction))]
+    components = [_tip_load(config)]
     for chamber, kind in chambers:
         per_module = []
         for k, module in enumerate(rod.modules):
@@ -196,13 +186,63 @@ def load_family(
                 unit[chamber - 1] = section.chamber_area if kind == "pressure" else 1.0
             per_module.append(unit)
         components.append(Loads(chamber_forces=tuple(per_module)))
-    base = Loads(
+    return LoadFamily(tuple(components), base=base)
+
+
+def _fixed_loads(config: Config, rod: Rod) -> Loads:
+    """The loads of every case: ``[load]``'s fixed ones and gravity."""
+    load = config.load
+    count = len(rod.modules)
+    fixed = load.chamber_forces
+    if fixed is not None:
+        if len(fixed) != count:
+            raise UserError("load.chamber_forces", fixed, f"one list per module ({count})")
+        for k, (forces, module) in enumerate(zip(fixed, rod.modules, strict=True)):
+            if len(forces) > module.section.chamber_count:
+                raise UserError(
+                    f"load.chamber_forces[{k}]",
+                    forces,
+                    f"at most {module.section.chamber_count} forces (chambers of module {k + 1})",
+                )
+    return Loads(
         tip_moment=np.asarray(load.tip_moment),
         gravity=np.asarray(config.robot.gravity),
         distributed_force=np.asarray(load.distributed_force),
         chamber_forces=() if fixed is None else tuple(np.asarray(f, dtype=float) for f in fixed),
     )
-    return LoadFamily(tuple(components), base=base)
+
+
+def row_family(config: Config, rod: Rod) -> LoadFamily:
+    """The loads of a data row: ``base + Fe * (1 N tip load) + sum_j v_j * (unit of actuator
+    j)``, the actuators of ``[[robot.actuators]]`` in their order, each on its own chamber of
+    its own module: 1 Pa of pressure (the force ``p * A`` with that module's bore area) or
+    1 N of chamber force, as its unit is a pressure or N. ``base`` as in :func:`load_family`.
+
+    Examples
+    --------
+    >>> from pipelines.config import parse_config
+    >>> two = {"modules": [{"length": 0.1, "elements": 10}, {"length": 0.1, "elements": 10}],
+    ...        "actuators": [{"name": "p4", "module": 2, "chamber": 1, "unit": "kPa"}]}
+    >>> config = parse_config({"robot": two})
+    >>> family = row_family(config, build_rod(config))
+    >>> [np.round(f, 6).tolist() for f in family.at((0.0, 1e5)).chamber_forces]
+    [[0.0], [5.026548]]
+    """
+    actuators = config.robot.actuators or []
+    components = [_tip_load(config)]
+    for actuator in actuators:
+        per_module = [np.zeros(actuator.chamber) for _ in rod.modules]
+        section = rod.modules[actuator.module - 1].section
+        per_module[actuator.module - 1][actuator.chamber - 1] = (
+            section.chamber_area if is_pressure(actuator.unit) else 1.0)
+        components.append(Loads(chamber_forces=tuple(per_module)))
+    return LoadFamily(tuple(components), base=_fixed_loads(config, rod))
+
+
+def _tip_load(config: Config) -> Loads:
+    """1 N of tip load along ``[load] direction``."""
+    direction = np.asarray(config.load.direction)
+    return Loads(tip_force=direction / np.linalg.norm(direction))
 
 
 def solver_settings(config: Config) -> SolverSettings:

@@ -28,6 +28,7 @@ from pipelines.files.names import (
     CACHE_DIR,
     COEFFICIENTS,
     FIT,
+    PREDICTIONS,
     REACH,
     REPORT_DIR,
     REPORT_INDEX,
@@ -430,6 +431,33 @@ def simulate_stage(
 
     record.run("simulate", key, lambda: written, work)
     return [out / name for name in record.output_digests("simulate")]
+
+
+def predict_stage(
+    config: Config, data: Path, out: Path, *, cache: StageCache | None = None
+) -> Path:
+    """The robot of ``config`` at every row of the CSV ``data``: write
+    ``out/predictions.csv`` (schema in docs/CONTRACTS.md), unless it is up to date.
+
+    Raises
+    ------
+    UserError
+        Bad data (:func:`pipelines.predict.rows.read_rows`).
+    """
+    from pipelines.predict.rows import read_rows
+    from pipelines.predict.table import prediction_table
+
+    rows = read_rows(data, config)  # refused before any work
+    key = digest_key("predict", stage_key("predict", config), file_digests(data))
+    path = out / PREDICTIONS
+
+    def work() -> None:
+        from pipelines.predict.solve import predict_rows
+
+        write_text(path, prediction_table(rows, predict_rows(config, rows)))
+
+    (cache or StageCache(out)).run("predict", key, lambda: [path], work)
+    return path
 
 
 def calibrate_stage(

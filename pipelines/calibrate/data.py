@@ -31,7 +31,6 @@ Public API (stable)
 
 from __future__ import annotations
 
-import csv
 import hashlib
 import math
 from collections.abc import Sequence
@@ -44,6 +43,7 @@ from numpy.typing import NDArray
 
 from pipelines.config import Config
 from pipelines.errors import UserError
+from pipelines.files.table import read_table, table_number
 from pipelines.files.workspace import check_workspace_file, open_workspace, workspace_points
 from pipelines.fit.files import read_fit
 from pipelines.fit.surrogate import PolynomialSurrogate, Scaling, surrogate_from_fit, term_names
@@ -288,42 +288,8 @@ def _fit_json(path: Path, config: Config) -> TipData:
     return _polynomial_data(polynomials, config, str(path), "polynomial", box)
 
 
-def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
-    try:
-        with path.open(newline="", encoding="utf-8") as handle:
-            rows = [row for row in csv.reader(handle) if any(cell.strip() for cell in row)]
-    except (OSError, UnicodeDecodeError, csv.Error) as error:
-        raise UserError("DATA", str(path), f"a readable UTF-8 CSV file ({error})") from None
-    if not rows:
-        raise UserError("DATA", str(path), "a CSV with a header row and data rows")
-    header = [cell.strip() for cell in rows[0]]
-    if len(set(header)) != len(header):
-        raise UserError("DATA", str(path), f"a CSV whose column names differ ({header})")
-    body = rows[1:]
-    for k, row in enumerate(body, start=2):
-        if len(row) != len(header):
-            raise UserError(
-                f"DATA line {k}", ",".join(row), f"{len(header)} cells, one per column {header}"
-            )
-    return header, body
-
-
-def _number(path: Path, line: int, column: str, text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value):
-        raise UserError(
-            f"DATA {path.name} line {line}, column {column}",
-            text.strip(),
-            "a finite number (no NaN, inf or empty cell)",
-        )
-    return value
-
-
 def _csv(path: Path, config: Config, select: dict[str, float]) -> TipData:
-    header, body = _read_rows(path)
+    header, body = read_table(path)
     if "term" in header:
         _no_select(select, "a coefficient table")
         return _coefficient_table(path, header, body, config)
@@ -362,7 +328,7 @@ def _csv(path: Path, config: Config, select: dict[str, float]) -> TipData:
                 f"--select {name}=VALUE",
             )
     columns = {
-        c: np.array([_number(path, line, c, row[header.index(c)]) for line, row in rows])
+        c: np.array([table_number(path, line, c, row[header.index(c)]) for line, row in rows])
         for c in used
     }
     observed = {q: columns[q] for q in ("ux", "uz")}
@@ -416,7 +382,7 @@ def _coefficient_table(
                 terms[: len(cells)],
                 "the terms of Eq. (14) in order: 1, Fe, Fc, Fe^2, Fe*Fc, Fc^2, ...",
             )
-        coefficients = [_number(path, k, column, c) for k, c in enumerate(cells, start=2)]
+        coefficients = [table_number(path, k, column, c) for k, c in enumerate(cells, start=2)]
         polynomials[quantity] = (
             PolynomialSurrogate.from_monomial(coefficients, scaling_fe, scaling_fc),
             coefficients,

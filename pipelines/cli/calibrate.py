@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pipelines.cli.options import add_config_argument
+from pipelines.cli.options import add_config_argument, refuse_row_parts
 from pipelines.files.outdir import check_out_dir
 from pipelines.files.runfolder import claim
 
@@ -56,7 +56,7 @@ def calibrate(args: argparse.Namespace) -> int:
     from pipelines.config import load_config, user_mapping
     from pipelines.stages import calibrate_stage
 
-    config = load_config(args.config, preset=args.preset)
+    config = refuse_row_parts(load_config(args.config, preset=args.preset), "calibrate")
     names = parse_parameters(args.params or ",".join(DEFAULT_PARAMETERS))
     select = parse_select(args.select)
     data = read_tip_data(args.data, config, select=select)

@@ -23,7 +23,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from pipelines.cli.options import add_config_argument, parse_order
+from pipelines.cli.options import add_config_argument, parse_order, refuse_row_parts
 from pipelines.errors import UserError
 
 #: Exit code of a target the robot cannot reach (the nearest reachable point is said).
@@ -76,7 +76,7 @@ def _config(args: argparse.Namespace):
     if args.config is not None and args.config_option is not None:
         raise UserError("--config", args.config_option, "the config once (CONFIG or --config)")
     path = args.config if args.config is not None else args.config_option
-    return load_config(path, preset=args.preset)
+    return refuse_row_parts(load_config(path, preset=args.preset), "inverse")
 
 
 def inverse(args: argparse.Namespace) -> int:

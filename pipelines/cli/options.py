@@ -34,6 +34,28 @@ def add_config_argument(parser: argparse.ArgumentParser) -> None:
     add_preset_argument(parser)
 
 
+def refuse_row_parts(config, command: str):
+    """``config``, unless it names actuators or markers, which only ``softreach predict`` uses
+    yet: a command must not ignore them (a sweep's chamber axes drive the same chamber of every
+    actuated module, not one actuator). UserError naming the key.
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> refuse_row_parts(default_config(), "sweep") is not None
+    True
+    """
+    for key in ("actuators", "markers"):
+        given = getattr(config.robot, key)
+        if given:
+            raise UserError(
+                f"robot.{key}", [part.name for part in given],
+                f"none for `softreach {command}`: [[robot.{key}]] are used by `softreach "
+                "predict` only so far (a sweep's chamber axes drive the same chamber of every "
+                "actuated module)")
+    return config
+
+
 def parse_order(text: str, key: str = "--order") -> int | str:
     """``"auto"`` (for ``--order`` only) or a whole number >= 1 (``--order 0`` would fit a
     constant).

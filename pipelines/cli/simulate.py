@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from pipelines.cli.options import add_config_argument
+from pipelines.cli.options import add_config_argument, refuse_row_parts
 from pipelines.files.outdir import check_out_dir
 from pipelines.files.runfolder import claim
 
@@ -35,7 +35,7 @@ def simulate(args: argparse.Namespace) -> int:
     from pipelines.simulate.trajectory import check_case
     from pipelines.stages import simulate_stage
 
-    config = load_config(args.config, preset=args.preset)
+    config = refuse_row_parts(load_config(args.config, preset=args.preset), "simulate")
     case = check_case(
         config,
         tip_load=args.Fe,

@@ -17,6 +17,7 @@ from pipelines.cli.options import (
     add_preset_argument,
     parse_order,
     parse_scheduler,
+    refuse_row_parts,
 )
 from pipelines.errors import UserError
 from pipelines.files.names import REPORT_DIR, WORKSPACE
@@ -87,7 +88,7 @@ def sweep(args: argparse.Namespace) -> int:
     from pipelines.config import load_config
     from pipelines.stages import sweep_stage
 
-    config = load_config(args.config, preset=args.preset)
+    config = refuse_row_parts(load_config(args.config, preset=args.preset), "sweep")
     scheduler = parse_scheduler(args.scheduler)
     out = check_out_dir(args.out)
     with claim(out):
@@ -192,7 +193,7 @@ def validate(args: argparse.Namespace) -> int:
     from pipelines.config import load_config
     from pipelines.stages import validate_stage
 
-    config = load_config(args.config, preset=args.preset)
+    config = refuse_row_parts(load_config(args.config, preset=args.preset), "validate")
     if not args.out.strip() or not (Path(args.out) / WORKSPACE).is_file():
         raise UserError(
             "--out", args.out, f"a run folder with {WORKSPACE} (run `softreach sweep` first)"
@@ -242,7 +243,7 @@ def run(args: argparse.Namespace) -> int:
     from pipelines.fit.orders import check_fit_order
     from pipelines.run import quick_config, run_all
 
-    config = load_config(args.config, preset=args.preset)
+    config = refuse_row_parts(load_config(args.config, preset=args.preset), "run")
     skip = _skipped_stages(args.skip)
     if args.no_fem or "validate" in skip:
         # the same as the config's own switch, so the stages' keys agree with it

@@ -29,6 +29,7 @@ from pipelines.config.base import (
 from pipelines.config.budget import check_results_size
 from pipelines.config.fem import FemConfig
 from pipelines.config.sweep import AXIS_NAMES, LOAD_ANGLE, Sweep, axis_key, chamber_axis
+from pipelines.config.units import ACTUATOR_UNITS
 from pipelines.errors import UserError
 from pipelines.execution.scheduler import check_scheduler
 from rodsim import (
@@ -99,6 +100,30 @@ class ModuleSpec(Strict):
     chambers: Chambers | None = None
 
 
+#: A data column's name: letters, digits and underscores, not starting with a digit.
+ColumnName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=64)]
+
+
+class Actuator(Strict):
+    """``[[robot.actuators]]``: one chamber of one module driven on its own, named as the
+    data column that holds its value (in ``unit``: a pressure, or the chamber force in N)."""
+
+    name: ColumnName
+    module: Annotated[Int, Field(ge=1)]  # 1-based from the clamp
+    chamber: Annotated[Int, Field(ge=1)]  # 1-based, as the module's chambers are numbered
+    unit: Literal[ACTUATOR_UNITS]  # type: ignore[valid-type]
+
+
+class Marker(Strict):
+    """``[[robot.markers]]``: a point fixed to the cross-section at arc length ``s`` of the
+    unloaded robot (m, from the clamp), ``offset`` (m) in its section frame (d1, d2, d3); its
+    data columns are ``<name>_x``, ``<name>_y``, ``<name>_z`` (m, base frame)."""
+
+    name: ColumnName
+    s: NonNegativeFloat  # m
+    offset: Vector = (0.0, 0.0, 0.0)  # m, section frame
+
+
 class Robot(Strict):
     """``[robot]``: the rod, its clamp, its laws and its section (SI units)."""
 
@@ -116,6 +141,38 @@ class Robot(Strict):
     material: Material
     chambers: Chambers
     modules: list[ModuleSpec] | None = None  # when given, [robot] length/elements are unused
+    actuators: list[Actuator] | None = None  # chambers driven one by one (data, predict)
+    markers: list[Marker] | None = None  # measured points (data, predict)
+
+    def total_length(self) -> float:
+        """The robot's length, m: its modules' or ``length``."""
+        return sum(m.length for m in self.modules) if self.modules else self.length
+
+    @model_validator(mode="after")
+    def _actuators_and_markers(self) -> Robot:
+        modules = self.modules or []
+        count = max(len(modules), 1)
+        names = ["Fe"]
+        for k, actuator in enumerate(self.actuators or []):
+            key = f"robot.actuators.{k}"
+            if actuator.module > count:
+                raise UserError(f"{key}.module", actuator.module, f"a module 1..{count}")
+            chambers = (modules[actuator.module - 1].chambers if modules else None) or self.chambers
+            if actuator.chamber > chambers.count:
+                raise UserError(f"{key}.chamber", actuator.chamber,
+                                f"a chamber 1..{chambers.count} of module {actuator.module}")
+            names.append(actuator.name)
+        length = self.total_length()
+        for k, marker in enumerate(self.markers or []):
+            if marker.s > length:
+                raise UserError(f"robot.markers.{k}.s", marker.s,
+                                f"an arc length within the robot, 0..{length:g} m")
+            names += [f"{marker.name}_{axis}" for axis in "xyz"]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise UserError("robot.actuators, robot.markers", repeated[0],
+                            "names whose data columns are distinct (and not Fe)")
+        return self
 
     @model_validator(mode="after")
     def _directions(self) -> Robot:

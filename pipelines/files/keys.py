@@ -23,6 +23,7 @@ STAGE_SECTIONS = {
     "validate": ("robot", "load", "sweep", "solver", "fem"),
     "fit": ("fit",),
     "simulate": ("robot", "load", "solver", "simulate"),
+    "predict": ("robot", "load", "solver"),
     "calibrate": ("robot", "load", "sweep", "solver"),
 }
 #: Bumped when what a stage keeps between runs for the same inputs changes (its task or point

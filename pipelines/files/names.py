@@ -26,6 +26,7 @@ REPORT_INDEX = "index.html"
 REPORT_SCRATCH = ".report-"
 #: ``softreach simulate``: the trajectory.
 TRAJECTORY = "trajectory.nc"
+PREDICTIONS = "predictions.csv"
 #: ``softreach calibrate``: the calibration, its residual map, the calibrated config and, for
 #: a polynomial source, the calibrated rod's coefficients beside the source's.
 CALIBRATION = "calibration.json"

@@ -1,0 +1,187 @@
+"""``softreach predict``: the robot at every row of a data file, its markers' positions.
+
+Expectations: the constant-curvature arc of a rod bent by a chamber moment alone, the study's
+own sweep at its grid points, one pressure given in three units, the rows in any order.
+"""
+
+import csv
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipelines.cli import main
+from pipelines.config import parse_config
+from pipelines.predict.rows import Rows
+from pipelines.predict.solve import predict_rows
+from pipelines.sweep.solve import run_sweep
+
+REPO = Path(__file__).resolve().parents[2]
+#: EI = 0.02 N m^2, chamber offset a = 11.3 mm, L = 0.108 m, no gravity, moment actuation.
+BEND = 0.02
+OFFSET = 0.0113
+LENGTH = 0.108
+ARC_ROBOT = {
+    "robot": {
+        "stiffness": {"bending": BEND, "axial": 300.0, "shear": 40.0, "torsion": 0.01},
+        "actuators": [{"name": "F1", "module": 1, "chamber": 1, "unit": "N"}],
+        "markers": [{"name": "side", "s": LENGTH / 2, "offset": [0.01, 0.0, 0.0]},
+                    {"name": "end", "s": LENGTH}],
+    }
+}
+
+
+def _arc(kappa: float, s: float) -> np.ndarray:
+    """The centreline of a rod along -z bent toward +x at curvature kappa, at arc length s."""
+    return np.array([(1.0 - math.cos(kappa * s)) / kappa, 0.0, -math.sin(kappa * s) / kappa])
+
+
+def test_a_chamber_moment_alone_bends_the_markers_onto_a_circle():
+    # M = bending_gain F a about d2 (chamber 1 on -x): a circle of curvature F a / EI, the
+    # section frame turned by kappa s; d1 = (cos, 0, sin) of that angle in the x-z plane
+    config = parse_config(ARC_ROBOT)
+    force = 5.0
+    kappa = force * OFFSET / BEND
+    found = predict_rows(config, Rows(np.array([[0.0, force]]), ["F1"], [["5"]]))
+    side = _arc(kappa, LENGTH / 2) + 0.01 * np.array(
+        [math.cos(kappa * LENGTH / 2), 0.0, math.sin(kappa * LENGTH / 2)])
+    # RK4 on the rotation of a constant curvature: (kappa h)^5 / 120 a step, 1e-11 m here
+    assert found.positions[0, 0] == pytest.approx(side, abs=1e-9)
+    assert found.positions[0, 1] == pytest.approx(_arc(kappa, LENGTH), abs=1e-9)
+    assert found.converged[0] and found.stable[0]
+
+
+def test_rows_of_the_study_grid_give_the_sweeps_tips():
+    # the same loading protocol (chamber first, then Fe), other steps along it: the same state
+    config = parse_config({"robot": {"actuators": [
+        {"name": "Fc", "module": 1, "chamber": 1, "unit": "N"}]}})
+    grid = run_sweep(config, show_progress=False)
+    cases = [(0.0, 0.0), (3.0, 5.0), (6.0, 10.0), (1.5, 8.5)]
+    found = predict_rows(config, Rows(np.array(cases), ["Fe", "Fc"], [[""] * 2] * 4))
+    for k, (fe, fc) in enumerate(cases):
+        tip = grid.sel(Fe=fe, Fc=fc)
+        rest = np.array([0.0, 0.0, -LENGTH])
+        swept = rest + np.array([tip.ux.item(), tip.uy.item(), tip.uz.item()])
+        # both converged to the solver's tolerance, 1e-12 m on this robot's tips
+        assert found.positions[k, 0] == pytest.approx(swept, abs=1e-10)
+
+
+def _predicted(tmp_path, rows: str, unit: str, name: str = "p") -> list[dict[str, str]]:
+    config = tmp_path / f"{name}.toml"
+    config.write_text(
+        f'[[robot.actuators]]\nname = "p"\nmodule = 1\nchamber = 1\nunit = "{unit}"\n'
+        '[[robot.actuators]]\nname = "q"\nmodule = 1\nchamber = 2\nunit = "N"\n')
+    data = tmp_path / f"{name}.csv"
+    data.write_text(rows)
+    out = tmp_path / f"out-{name}"
+    assert main(["predict", str(config), str(data), "--out", str(out)]) == 0
+    with (out / "predictions.csv").open() as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_one_pressure_in_mbar_kpa_and_pa_is_one_prediction(tmp_path):
+    tips = {}
+    for unit, scale in (("mbar", 1.0), ("kPa", 0.1), ("Pa", 100.0)):
+        rows = "".join(f"{p * scale:g},{q},{fe}\n" for p, q, fe in [(400, 0, 0), (250, 2, 3)])
+        table = _predicted(tmp_path, "p,q,Fe\n" + rows, unit, name=unit)
+        tips[unit] = [[float(r[f"tip_{a}"]) for a in "xyz"] for r in table]
+    assert tips["mbar"] == tips["kPa"] == tips["Pa"]
+    assert tips["mbar"][0][0] > 0.0  # chamber 1 (on -x) bends the robot toward +x
+
+
+def test_a_rows_prediction_does_not_depend_on_the_others_or_their_order(tmp_path):
+    rows = [(400, 0, 0), (0, 3, 2), (250, 2, 3), (100, 0, 6)]
+    forward = _predicted(tmp_path, "p,q,Fe\n" + "".join(f"{p},{q},{f}\n" for p, q, f in rows),
+                         "mbar", name="forward")
+    backward = _predicted(tmp_path, "p,q,Fe\n" + "".join(f"{p},{q},{f}\n" for p, q, f in
+                                                           rows[::-1]), "mbar", name="backward")
+    assert forward == backward[::-1]
+
+
+def test_labels_are_kept_and_a_measured_column_stays_beside_its_prediction(tmp_path):
+    table = _predicted(tmp_path, "hold,p,q,tip_x\na,0,0,0.001\nb,300,0,0.02\n", "mbar")
+    assert [r["hold"] for r in table] == ["a", "b"]
+    assert [r["tip_x_measured"] for r in table] == ["0.001", "0.02"]
+    assert float(table[0]["tip_z"]) == -LENGTH and table[0]["stable"] == "1"
+
+
+@pytest.mark.parametrize(
+    ("rows", "said"),
+    [
+        ("p,Fe\n100,0\n", "DATA = '{data}': a column for every actuator; missing: q"),
+        ("p,q\n100,nan\n", "DATA bad.csv line 2, column q = 'nan': a finite number"),
+        ("p,q,Fe\n100,0,-1\n", "DATA bad.csv line 2, column Fe = '-1': a tip load >= 0 in N"),
+        ("p,q\n", "DATA = '{data}': a CSV with at least one data row"),
+    ],
+    ids=["missing-column", "nan", "negative-load", "no-rows"],
+)
+def test_bad_data_is_one_line_and_writes_nothing(tmp_path, rows, said):
+    config = tmp_path / "arm.toml"
+    config.write_text(
+        '[[robot.actuators]]\nname = "p"\nmodule = 1\nchamber = 1\nunit = "mbar"\n'
+        '[[robot.actuators]]\nname = "q"\nmodule = 1\nchamber = 2\nunit = "N"\n')
+    data = tmp_path / "bad.csv"
+    data.write_text(rows)
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "pipelines.cli", "predict", str(config),
+                           str(data), "--out", str(out)], capture_output=True, text=True,
+                          check=False)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1
+    assert said.format(data=data) in done.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("robot", "said"),
+    [
+        ('[[robot.markers]]\nname = "far"\ns = 0.2\n',
+         "robot.markers.0.s = 0.2: an arc length within the robot, 0..0.108 m"),
+        ('[[robot.actuators]]\nname = "p"\nmodule = 2\nchamber = 1\nunit = "mbar"\n',
+         "robot.actuators.0.module = 2: a module 1..1"),
+        ('[[robot.actuators]]\nname = "p"\nmodule = 1\nchamber = 4\nunit = "mbar"\n',
+         "robot.actuators.0.chamber = 4: a chamber 1..3 of module 1"),
+        ('[[robot.actuators]]\nname = "p"\nmodule = 1\nchamber = 1\nunit = "atm"\n',
+         "robot.actuators.0.unit = 'atm'"),
+    ],
+    ids=["marker-beyond-the-tip", "no-such-module", "no-such-chamber", "unknown-unit"],
+)
+def test_a_bad_actuator_or_marker_is_one_line(tmp_path, robot, said):
+    config = tmp_path / "arm.toml"
+    config.write_text(robot)
+    data = tmp_path / "rows.csv"
+    data.write_text("p\n1\n")
+    done = subprocess.run([sys.executable, "-m", "pipelines.cli", "predict", str(config),
+                           str(data), "--out", str(tmp_path / "out")], capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert said in done.stderr
+
+
+@pytest.mark.parametrize("command", [["sweep"], ["run"], ["simulate", "--Fe", "1", "--Fc", "1"],
+                                     ["inverse", "--Fe", "1", "--x", "0.01"]],
+                         ids=lambda c: c[0])
+def test_a_command_that_would_ignore_the_actuators_refuses_them(tmp_path, command):
+    # the sweep's chamber axes drive the same chamber of every actuated module: a config's
+    # actuators would be dropped without a word
+    out = ["--out", str(tmp_path / "out")] if command[0] != "inverse" else []
+    done = subprocess.run([sys.executable, "-m", "pipelines.cli", command[0],
+                           "examples/two_segment_arm.toml", *command[1:], *out],
+                          capture_output=True, text=True, check=False, cwd=REPO)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "robot.actuators = ['p1', 'p2', 'p4']: none for `softreach" in done.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_shipped_arm_example_predicts_every_row(tmp_path):
+    out = tmp_path / "arm"
+    assert main(["predict", str(REPO / "examples" / "two_segment_arm.toml"),
+                 str(REPO / "examples" / "two_segment_arm.csv"), "--out", str(out)]) == 0
+    with (out / "predictions.csv").open() as handle:
+        table = list(csv.DictReader(handle))
+    assert [r["hold"] for r in table] == ["rest", "first", "both", "all"]
+    assert all(r["converged"] == "1" and r["stable"] == "1" for r in table)
+    # at rest, hanging: the joint marker on the axis below the clamp, stretched by its weight
+    assert float(table[0]["mid_x"]) == 0.0 and float(table[0]["mid_z"]) < -0.1
