@@ -134,7 +134,7 @@ def build_rod(config: Config) -> Rod:
     normal = None if robot.base_normal is None else np.asarray(robot.base_normal)
     return Rod(
         modules=modules,
-        base_position=np.zeros(3),
+        base_position=np.asarray(robot.base_position, dtype=float),
         base_directors=frame_from_direction(np.asarray(robot.base_direction), normal),
         constitutive=robot.constitutive,
         actuation=robot.actuation,

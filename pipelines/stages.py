@@ -536,6 +536,55 @@ def calibrate_stage(
     return [out / name for name in record.output_digests("calibrate")], result[0]
 
 
+def calibrate_rows_stage(
+    config: Config,
+    data: Path,
+    params: str,
+    out: Path,
+    *,
+    holdout: tuple[str, float, float] | None,
+    config_data: dict[str, Any],
+    command: str,
+    cache: StageCache | None = None,
+) -> tuple[list[Path], Any]:
+    """Fit the robot of ``config`` to the measured markers of the rows of ``data``
+    (:mod:`pipelines.calibrate.rows`) and write ``calibration.json`` and ``calibrated.toml``,
+    unless they are up to date.
+
+    Returns
+    -------
+    (list of Path, RowCalibration or None)
+        The stage's files, and the calibration (None when it was up to date).
+
+    Raises
+    ------
+    UserError
+        Bad data, parameters or holdout, checked before anything is solved.
+    """
+    from pipelines.calibrate.rows import parse_row_parameters, row_data
+    from pipelines.predict.rows import read_rows
+
+    rows = row_data(read_rows(data, config), config, holdout)  # refused before any work
+    parse_row_parameters(params, config)
+    result: list[Any] = [None]
+    written: list[Path] = []
+    inputs = {"params": params, "holdout": holdout, "config": config_data}
+    key = digest_key("calibrate-rows", stage_key("predict", config), file_digests(data), inputs)
+
+    def work() -> None:
+        from pipelines.calibrate.files import row_calibration_texts
+        from pipelines.calibrate.rows import calibrate_rows
+
+        result[0] = calibrate_rows(config, rows, params)
+        texts = row_calibration_texts(result[0], data=str(data), config_data=config_data,
+                                      command=command)
+        written.extend(write_text(out / name, text) for name, text in texts.items())
+
+    record = cache or StageCache(out)
+    record.run("calibrate", key, lambda: written, work)
+    return [out / name for name in record.output_digests("calibrate")], result[0]
+
+
 def inverse_run_folder(config: Config, *, order: int | str) -> Path:
     """A run folder holding ``config``'s sweep and its fit of ``order`` (what the inverse reads):
     ``<user cache>/runs/<sweep key>``, its sweep and fit stages run there when they are not up

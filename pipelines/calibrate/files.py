@@ -370,3 +370,47 @@ def summary_lines(result: Calibration) -> list[str]:
             f"{row['tip_distance_max'] * 1e3:.4g} mm"
         )
     return lines
+
+
+def _without_none(value: Any) -> Any:
+    """A mapping as TOML can hold it: keys whose value is None left out."""
+    if isinstance(value, dict):
+        return {k: _without_none(v) for k, v in value.items() if v is not None}
+    if isinstance(value, list):
+        return [_without_none(v) for v in value]
+    return value
+
+
+def row_calibration_texts(result: Any, *, data: str, config_data: dict[str, Any],
+                          command: str) -> dict[str, str]:
+    """``calibration.json`` and ``calibrated.toml`` of a calibration on rows
+    (:class:`pipelines.calibrate.rows.RowCalibration`; schemas in docs/CONTRACTS.md)."""
+    content = {
+        "kind": "rows",
+        "command": command,
+        "softreach_version": __version__,
+        "data": data,
+        "rows_fitted": result.rows,
+        "parameters": {
+            name: {"value": result.values[name], "interval_95": result.intervals[name]}
+            for name in result.values
+        },
+        "residuals": {"rms": result.residual_rms, "per_marker": result.per_marker_rms},
+        "holdout": result.holdout,
+        "evaluations": result.evaluations,
+        "converged": result.converged,
+        "message": result.message,
+        "wall_time": result.wall_time,
+    }
+    written = overlay(config_data, _without_none(result.overlay))
+    if "modules" in result.overlay["robot"]:
+        written["robot"]["modules"] = _without_none(result.overlay["robot"]["modules"])
+    lines = [f"# Calibrated by softreach {__version__}:", f"#   {command}",
+             f"# {result.rows} rows of {data}; residual rms {result.residual_rms * 1e3:.4g} mm."]
+    for name, value in result.values.items():
+        lines.append(f"#   {name} = {value} (95 % {result.intervals[name]})")
+    header = "\n".join(lines) + "\n# Laid over the default config like any config file.\n\n"
+    return {
+        RESULT_FILE: json.dumps(content, indent=1, allow_nan=False) + "\n",
+        CONFIG_FILE: header + toml_text(written),
+    }

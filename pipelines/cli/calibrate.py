@@ -38,8 +38,57 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="fit every constitutive/actuation law and keep the best",
     )
+    p.add_argument(
+        "--holdout", metavar="COLUMN=LO:HI",
+        help="data with [[robot.actuators]]: leave out and predict the rows whose COLUMN lies "
+        "in LO..HI",
+    )
     p.add_argument("--out", required=True, help="folder for calibration.json and calibrated.toml")
     p.set_defaults(handler=calibrate)
+
+
+#: ``--params`` of a calibration on rows when none are given.
+ROW_DEFAULT_PARAMETERS = "bending,bending_gain,frame_offset"
+
+
+def _calibrate_rows(args: argparse.Namespace, config) -> int:
+    """A calibration on the rows of a robot's own data ([[robot.actuators]] in CONFIG)."""
+    from pathlib import Path
+
+    from pipelines.calibrate.rows import parse_holdout
+    from pipelines.config import user_mapping
+    from pipelines.errors import UserError
+    from pipelines.stages import calibrate_rows_stage
+
+    for given, option in ((args.select, "--select"), (args.compare_laws, "--compare-laws")):
+        if given:
+            raise UserError(option, given, "none with data rows of [[robot.actuators]] (a "
+                            "calibration on rows fits the config's law)")
+    data = Path(args.data)
+    if data.suffix.lower() != ".csv" or not data.is_file():
+        raise UserError("DATA", args.data, "an existing .csv of rows: a column per actuator, "
+                        "optionally Fe, and the measured <marker>_x, _y, _z (m)")
+    params = args.params or ROW_DEFAULT_PARAMETERS
+    holdout = parse_holdout(args.holdout)
+    command = " ".join(["softreach", "calibrate", args.data, args.config, "--params", params]
+                       + ([f"--holdout {args.holdout}"] if args.holdout else [])
+                       + ["--out", args.out])
+    out = check_out_dir(args.out)
+    with claim(out):
+        paths, result = calibrate_rows_stage(
+            config, data, params, out, holdout=holdout,
+            config_data=user_mapping(args.config, args.preset), command=command)
+    if result is not None:
+        for name, value in result.values.items():
+            print(f"calibrated {name} = {value} (95 % {result.intervals[name]})")
+        print(f"residual rms {result.residual_rms * 1e3:.4g} mm over {result.rows} rows, "
+              f"{result.evaluations} solves of the rows, {result.wall_time:.1f} s")
+        for source, errors in (result.holdout or {}).items():
+            if isinstance(errors, dict):
+                said = ", ".join(f"{m} {e['rms'] * 1e3:.3g} mm" for m, e in errors.items())
+                print(f"held-out rows, {source.replace('_', ' ')}: {said}")
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
 
 
 def calibrate(args: argparse.Namespace) -> int:
@@ -56,7 +105,15 @@ def calibrate(args: argparse.Namespace) -> int:
     from pipelines.config import load_config, user_mapping
     from pipelines.stages import calibrate_stage
 
-    config = refuse_row_parts(load_config(args.config, preset=args.preset), "calibrate")
+    config = load_config(args.config, preset=args.preset)
+    if config.robot.actuators:
+        return _calibrate_rows(args, config)
+    if args.holdout is not None:
+        from pipelines.errors import UserError
+
+        raise UserError("--holdout", args.holdout, "none without [[robot.actuators]] in "
+                        "CONFIG (rows of a robot's own data)")
+    config = refuse_row_parts(config, "calibrate")
     names = parse_parameters(args.params or ",".join(DEFAULT_PARAMETERS))
     select = parse_select(args.select)
     data = read_tip_data(args.data, config, select=select)

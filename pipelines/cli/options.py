@@ -35,9 +35,10 @@ def add_config_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def refuse_row_parts(config, command: str):
-    """``config``, unless it names actuators or markers, which only ``softreach predict`` uses
-    yet: a command must not ignore them (a sweep's chamber axes drive the same chamber of every
-    actuated module, not one actuator). UserError naming the key.
+    """``config``, unless it names actuators or markers or moves the clamp, which only
+    ``softreach predict`` and a calibration on rows use yet: a command must not ignore them
+    (a sweep's chamber axes drive the same chamber of every actuated module, not one
+    actuator). UserError naming the key.
 
     Examples
     --------
@@ -51,8 +52,12 @@ def refuse_row_parts(config, command: str):
             raise UserError(
                 f"robot.{key}", [part.name for part in given],
                 f"none for `softreach {command}`: [[robot.{key}]] are used by `softreach "
-                "predict` only so far (a sweep's chamber axes drive the same chamber of every "
-                "actuated module)")
+                "predict` and a calibration on their data only so far (a sweep's chamber axes "
+                "drive the same chamber of every actuated module)")
+    if any(config.robot.base_position):
+        raise UserError("robot.base_position", list(config.robot.base_position),
+                        f"[0, 0, 0] for `softreach {command}` (the clamp elsewhere is for data "
+                        "frames: predict and a calibration on rows)")
     return config
 
 

@@ -130,6 +130,7 @@ class Robot(Strict):
     length: PositiveFloat  # m
     elements: Annotated[Int, Field(ge=2, le=100_000)]
     base_direction: Vector
+    base_position: Vector  # m: the clamp in the data's frame
     base_normal: Vector | None = None  # d1 at the clamp; absent: e_x projected
     constitutive: Constitutive
     actuation: Actuation

@@ -1,0 +1,378 @@
+"""Calibration on a robot's own data: rows of actuator values and measured markers.
+
+The model is :func:`pipelines.predict.solve.predict_rows` (each row from the unloaded robot by
+the loading protocol) on the config with the fitted parameters laid over it:
+
+- ``bending``, ``axial``, ``shear``, ``torsion``: a factor on that stiffness of every module
+  (its effective section, derived or given), or of module m alone as ``bending.m``;
+- ``bending_gain``: a factor on ``[robot] bending_gain`` (the chamber moment per ``Fc a``);
+- ``frame_offset``: where the clamp is in the data's frame, ``[robot] base_position`` (3
+  values, m).
+
+Least squares (trust-region reflective, ``scipy.optimize.least_squares``) in the logarithms of
+the factors and in the offset, from the config's values; the Jacobian by forward differences
+(each a solve of every row). The 95 % intervals are Wald's, ``t(0.975, n - p)`` standard
+errors from ``sigma^2 (J^T J)^-1`` with ``sigma^2`` the residual variance, in the logarithm for
+a factor. ``--holdout COLUMN=LO:HI`` leaves out the rows whose COLUMN lies in LO..HI; they are
+predicted by the calibrated rod, by the uncalibrated one and by an affine least-squares map
+from the inputs (Fe and the actuators, SI) to the measured coordinates fitted on the same rows.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy import optimize, stats
+
+from pipelines.config import Config, overlay
+from pipelines.errors import UserError
+from pipelines.execution.executor import check_stop, graceful_interrupts
+from pipelines.execution.progress import ProgressLine
+from pipelines.model import build_rod
+from pipelines.predict.rows import Rows
+from pipelines.predict.solve import marker_table, predict_rows
+
+__all__ = ["RowCalibration", "RowData", "calibrate_rows", "parse_holdout", "row_data"]
+
+#: Stiffnesses that may be fitted (``[robot.stiffness]`` keys).
+STIFFNESSES = ("bending", "axial", "shear", "torsion")
+#: The other parameters.
+OTHERS = ("bending_gain", "frame_offset")
+#: Confidence of the intervals.
+LEVEL = 0.95
+#: Significant digits of the calibrated values written into the config (1e-10 relative
+#: moves a marker by ~1e-11 m).
+DIGITS = 10
+
+
+@dataclass(frozen=True)
+class RowData:
+    """Rows with measured marker coordinates, split into the fitted and the held-out ones.
+
+    Attributes
+    ----------
+    rows : Rows
+        All rows (inputs in SI).
+    observed : ndarray (m, markers, 3)
+        Measured coordinates, m; NaN where the data have no column for one.
+    fitted : ndarray (m,) of bool
+        The rows the calibration uses; the others are held out.
+    """
+
+    rows: Rows
+    observed: np.ndarray
+    fitted: np.ndarray
+
+    def subset(self, mask: np.ndarray) -> Rows:
+        """The rows where ``mask`` holds."""
+        index = np.flatnonzero(mask)
+        return Rows(self.rows.values[index], self.rows.header,
+                    [self.rows.cells[k] for k in index])
+
+
+def parse_holdout(text: str | None) -> tuple[str, float, float] | None:
+    """``--holdout COLUMN=LO:HI`` as ``(column, lo, hi)``.
+
+    Examples
+    --------
+    >>> parse_holdout("hold=9:22")
+    ('hold', 9.0, 22.0)
+    """
+    if text is None:
+        return None
+    name, _, bounds = text.partition("=")
+    lo, _, hi = bounds.partition(":")
+    try:
+        low, high = float(lo), float(hi)
+    except ValueError:
+        low = high = math.nan
+    if not name.strip() or not (math.isfinite(low) and math.isfinite(high) and low <= high):
+        raise UserError("--holdout", text, "COLUMN=LO:HI, a numeric column and LO <= HI")
+    return name.strip(), low, high
+
+
+def row_data(rows: Rows, config: Config, holdout: tuple[str, float, float] | None) -> RowData:
+    """The measured markers of ``rows`` (columns ``<marker>_x/_y/_z``) and the split.
+
+    Raises
+    ------
+    UserError
+        No measured marker column, a cell of one that is not a finite number, a holdout
+        column that the data do not have or that is not numeric, no row left to fit.
+    """
+    names, _, _ = marker_table(config)
+    header = rows.header
+    observed = np.full((len(rows.cells), len(names), 3), np.nan)
+    found = 0
+    for j, name in enumerate(names):
+        for a, axis in enumerate("xyz"):
+            column = f"{name}_{axis}"
+            if column not in header:
+                continue
+            found += 1
+            for k, cells in enumerate(rows.cells):
+                observed[k, j, a] = _number(cells[header.index(column)], column, k)
+    if not found:
+        wanted = ", ".join(f"{n}_x" for n in names)
+        raise UserError("DATA", f"columns {header}", f"measured markers ({wanted}, ... in m)")
+    fitted = np.ones(len(rows.cells), dtype=bool)
+    if holdout is not None:
+        column, low, high = holdout
+        if column not in header:
+            raise UserError("--holdout", column, f"a column of the data ({', '.join(header)})")
+        values = np.array([_number(c[header.index(column)], column, k, key="--holdout")
+                           for k, c in enumerate(rows.cells)])
+        fitted = ~((values >= low) & (values <= high))
+    if not fitted.any():
+        raise UserError("--holdout", holdout, "a range that leaves rows to calibrate on")
+    return RowData(rows, observed, fitted)
+
+
+def _number(text: str, column: str, row: int, *, key: str = "DATA") -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise UserError(f"{key} row {row + 1}, column {column}", text,
+                        "a finite number (no NaN, inf or empty cell)")
+    return value
+
+
+@dataclass(frozen=True)
+class _Parameter:
+    """One fitted quantity: its name, how it enters theta, and the config keys it sets."""
+
+    name: str
+    logarithmic: bool
+    size: int
+
+
+def parse_row_parameters(text: str, config: Config) -> list[_Parameter]:
+    """``--params`` of a calibration on rows.
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> [p.name for p in parse_row_parameters("bending,frame_offset", default_config())]
+    ['bending', 'frame_offset']
+    """
+    modules = len(config.robot.modules or [None])
+    names = [part.strip() for part in text.split(",") if part.strip()]
+    allowed = (f"comma-separated names from {[*STIFFNESSES, *OTHERS]}, a stiffness of one "
+               f"module as NAME.m (m = 1..{modules}), each once")
+    if not names or len(set(names)) != len(names):
+        raise UserError("--params", text, allowed)
+    found = []
+    for name in names:
+        base, _, module = name.partition(".")
+        if base in OTHERS and not module:
+            found.append(_Parameter(name, base != "frame_offset",
+                                    3 if base == "frame_offset" else 1))
+        elif base in STIFFNESSES and (not module or module.isdigit() and
+                                      1 <= int(module) <= modules):
+            if module and base in names:
+                raise UserError("--params", name, f"{base} for every module or per module, "
+                                "not both")
+            found.append(_Parameter(name, True, 1))
+        else:
+            raise UserError("--params", name, allowed)
+    return found
+
+
+@dataclass(frozen=True)
+class RowCalibration:
+    """The result: fitted values with intervals, residuals, held-out errors."""
+
+    values: dict[str, Any]
+    intervals: dict[str, Any]
+    overlay: dict[str, Any]
+    config: Config
+    residual_rms: float
+    per_marker_rms: dict[str, float]
+    holdout: dict[str, Any] | None
+    rows: int
+    evaluations: int
+    converged: bool
+    message: str
+    wall_time: float
+
+
+class _RowModel:
+    """The config's robot with the parameters of theta laid over it, at the fitted rows."""
+
+    def __init__(self, config: Config, data: RowData, parameters: Sequence[_Parameter],
+                 line: ProgressLine) -> None:
+        self.config, self.parameters, self.line = config, list(parameters), line
+        self.base = json.loads(config.to_json())
+        self.rows = data.subset(data.fitted)
+        observed = data.observed[data.fitted]
+        self.measured = np.isfinite(observed)
+        self.observed = observed[self.measured]
+        rod = build_rod(config)
+        self.sections = [
+            {"bending": float(m.section.bend_twist[0]), "torsion": float(m.section.bend_twist[2]),
+             "shear": float(m.section.shear_stretch[0]), "axial": float(m.section.shear_stretch[2]),
+             "linear_density": float(m.section.linear_density)}
+            for m in rod.modules
+        ]
+        self.evaluations = 0
+
+    def start(self) -> np.ndarray:
+        parts = [np.zeros(p.size) if p.logarithmic else np.array(self.config.robot.base_position)
+                 for p in self.parameters]
+        return np.concatenate(parts)
+
+    def split(self, theta: np.ndarray) -> dict[str, np.ndarray]:
+        return {p.name: theta[index] for p, index in
+                zip(self.parameters, _indices(self.parameters), strict=True)}
+
+    def overlay_at(self, theta: np.ndarray, *, digits: int = 17) -> dict[str, Any]:
+        """The config keys that theta sets: every module's stiffness whole, the gain, the
+        clamp (to ``digits`` significant digits: 17 in the model, fewer where written)."""
+        parts = self.split(theta)
+
+        def rounded(value: float) -> float:
+            return float(f"{value:.{digits}g}")
+
+        robot: dict[str, Any] = {}
+        stiffness = []
+        for m, section in enumerate(self.sections, start=1):
+            values = dict(section)
+            for name in STIFFNESSES:
+                for key in (name, f"{name}.{m}"):
+                    if key in parts:
+                        values[name] *= math.exp(float(parts[key][0]))
+            stiffness.append({k: rounded(v) for k, v in values.items()})
+        if self.config.robot.modules:
+            robot["modules"] = [dict(module, stiffness=s) for module, s in
+                                zip(self.base["robot"]["modules"], stiffness, strict=True)]
+        else:
+            robot["stiffness"] = stiffness[0]
+        if "bending_gain" in parts:
+            gain = self.config.robot.bending_gain * math.exp(float(parts["bending_gain"][0]))
+            robot["bending_gain"] = rounded(gain)
+        if "frame_offset" in parts:
+            robot["base_position"] = [rounded(float(v)) for v in parts["frame_offset"]]
+        return {"robot": robot}
+
+    def config_at(self, theta: np.ndarray) -> Config:
+        return Config.model_validate(overlay(self.base, self.overlay_at(theta)))
+
+    def residual(self, theta: np.ndarray) -> np.ndarray:
+        check_stop()  # Ctrl-C or SIGTERM stops between two solves of the rows
+        self.evaluations += 1
+        self.line.update(self.evaluations, f"solve {self.evaluations} of the rows")
+        found = predict_rows(self.config_at(theta), self.rows)
+        if not found.converged.all():
+            return np.full(self.observed.size, 1.0)  # far from any data: the step is refused
+        return found.positions[self.measured] - self.observed
+
+
+def _errors(positions: np.ndarray, observed: np.ndarray, names: list[str],
+            length: float) -> dict[str, Any]:
+    """Per marker: RMS over the rows of the distance between prediction and measurement
+    (over the measured coordinates), m and per cent of the robot's length."""
+    out = {}
+    for j, name in enumerate(names):
+        difference = np.where(np.isfinite(observed[:, j]), positions[:, j] - observed[:, j], 0.0)
+        rms = float(np.sqrt(np.mean(np.sum(difference**2, axis=1))))
+        out[name] = {"rms": rms, "percent_of_length": 100.0 * rms / length}
+    return out
+
+
+def _linear_map(data: RowData) -> np.ndarray:
+    """An affine least-squares map from the inputs (Fe, actuators; SI) to the measured
+    coordinates, fitted on the fitted rows; its predictions at every row (m, markers, 3)."""
+    inputs = np.column_stack([np.ones(len(data.rows.values)), data.rows.values])
+    flat = data.observed.reshape(len(inputs), -1)
+    predicted = np.full_like(flat, np.nan)
+    for column in range(flat.shape[1]):
+        if np.isfinite(flat[:, column]).all():
+            coefficients, *_ = np.linalg.lstsq(inputs[data.fitted], flat[data.fitted, column],
+                                               rcond=None)
+            predicted[:, column] = inputs @ coefficients
+    return predicted.reshape(data.observed.shape)
+
+
+def calibrate_rows(config: Config, data: RowData, text: str) -> RowCalibration:
+    """Fit the parameters ``text`` (``--params``) of the robot of ``config`` to ``data``.
+
+    Raises
+    ------
+    UserError
+        Bad parameters, fewer measured values than parameters, a start at which a row does
+        not converge.
+    KeyboardInterrupt
+        Ctrl-C or SIGTERM, between two solves of the rows (nothing of the fit is kept: it
+        takes seconds to a minute).
+    """
+    parameters = parse_row_parameters(text, config)
+    size = sum(p.size for p in parameters)
+    started = time.perf_counter()
+    with graceful_interrupts(), ProgressLine("calibrate") as line:
+        model = _RowModel(config, data, parameters, line)
+        if model.observed.size <= size:
+            raise UserError("DATA", f"{model.observed.size} measured values",
+                            f"more than the {size} fitted values ({text})")
+        theta0 = model.start()
+        if np.all(model.residual(theta0) == 1.0):
+            raise UserError("CONFIG", "the start", "a robot that converges at every row")
+        fit = optimize.least_squares(model.residual, theta0, method="trf", x_scale="jac",
+                                     xtol=1e-10, ftol=1e-12, gtol=1e-12, max_nfev=200)
+    calibrated = model.config_at(fit.x)
+    n, p = fit.fun.size, size
+    dof = n - p
+    sigma2 = float(fit.fun @ fit.fun) / dof
+    covariance = sigma2 * np.linalg.pinv(fit.jac.T @ fit.jac)
+    t = float(stats.t.ppf(0.5 + LEVEL / 2.0, dof))
+    spread = t * np.sqrt(np.clip(np.diag(covariance), 0.0, None))
+    values, intervals = {}, {}
+    for p_, index in zip(parameters, _indices(parameters), strict=True):
+        theta, half = fit.x[index], spread[index]
+        if p_.logarithmic:
+            values[p_.name] = float(math.exp(theta[0]))
+            intervals[p_.name] = [float(math.exp(theta[0] - half[0])),
+                                  float(math.exp(theta[0] + half[0]))]
+        else:
+            values[p_.name] = [float(v) for v in theta]
+            intervals[p_.name] = [[float(v - h), float(v + h)] for v, h in zip(theta, half,
+                                                                                strict=True)]
+    names, _, _ = marker_table(config)
+    length = config.robot.total_length()
+    fitted_positions = predict_rows(calibrated, data.subset(data.fitted)).positions
+    per_marker = _errors(fitted_positions, data.observed[data.fitted], names, length)
+    holdout = None
+    if not data.fitted.all():
+        held = ~data.fitted
+        rows = data.subset(held)
+        holdout = {
+            "rows": int(held.sum()),
+            "calibrated": _errors(predict_rows(calibrated, rows).positions,
+                                  data.observed[held], names, length),
+            "uncalibrated": _errors(predict_rows(config, rows).positions,
+                                    data.observed[held], names, length),
+            "linear_map": _errors(_linear_map(data)[held], data.observed[held], names, length),
+        }
+    return RowCalibration(
+        values=values, intervals=intervals, overlay=model.overlay_at(fit.x, digits=DIGITS),
+        config=calibrated,
+        residual_rms=float(np.sqrt(np.mean(fit.fun**2))), per_marker_rms=per_marker,
+        holdout=holdout, rows=int(data.fitted.sum()), evaluations=model.evaluations,
+        converged=bool(fit.success), message=str(fit.message),
+        wall_time=time.perf_counter() - started,
+    )
+
+
+def _indices(parameters: Sequence[_Parameter]) -> list[slice]:
+    out, k = [], 0
+    for p in parameters:
+        out.append(slice(k, k + p.size))
+        k += p.size
+    return out

@@ -1,0 +1,163 @@
+"""``softreach calibrate DATA.csv CONFIG`` on a robot's own rows (actuators and markers).
+
+The data are made by the rod itself with known parameters (a two-segment arm under gravity,
+markers at the joint and beyond the tip), exact or with Gaussian noise of known size, so the
+expectations are the parameters themselves and the noise.
+"""
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipelines.calibrate.rows import (
+    _linear_map,
+    _RowModel,
+    calibrate_rows,
+    parse_row_parameters,
+    row_data,
+)
+from pipelines.cli import main
+from pipelines.config import load_config
+from pipelines.execution.progress import ProgressLine
+from pipelines.predict.rows import Rows
+from pipelines.predict.solve import predict_rows
+
+REPO = Path(__file__).resolve().parents[2]
+ARM = REPO / "examples" / "two_segment_arm.toml"
+#: The truth: segment 1 30 % stiffer in bending, segment 2 20 % softer, the clamp moved.
+TRUTH = {"bending.1": 1.3, "bending.2": 0.8, "frame_offset": [0.002, -0.001, 0.003]}
+PARAMS = "bending.1,bending.2,frame_offset"
+MARKERS = [f"{m}_{a}" for m in ("mid", "tip") for a in "xyz"]
+
+
+def _arm_rows(path: Path, seed: int, count: int, noise: float) -> None:
+    """``count`` rows of the arm at random pressures (0-500 mbar) and tip loads (0-0.5 N),
+    the markers where the true arm puts them plus N(0, noise) per coordinate."""
+    config = load_config(ARM)
+    rng = np.random.default_rng(seed)
+    values = np.column_stack([rng.uniform(0, 0.5, count), rng.uniform(0, 5e4, (count, 3))])
+    empty = Rows(values, [*["Fe", "p1", "p2", "p4"], "tip_x"], [["0"] * 5] * count)
+    model = _RowModel(config, row_data(empty, config, None),
+                      parse_row_parameters(PARAMS, config), ProgressLine("", show=False))
+    theta = np.array([np.log(TRUTH["bending.1"]), np.log(TRUTH["bending.2"]),
+                      *TRUTH["frame_offset"]])
+    true = predict_rows(model.config_at(theta), Rows(values, [], [[]] * count)).positions
+    measured = true + rng.normal(0.0, noise, true.shape)
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["row", "Fe", "p1", "p2", "p4", *MARKERS])
+        for k in range(count):
+            writer.writerow([k, repr(float(values[k, 0])),
+                             *(repr(float(v / 100.0)) for v in values[k, 1:]),  # mbar
+                             *(repr(float(v)) for v in measured[k].ravel())])
+
+
+def _calibrated(tmp_path: Path, seed: int, count: int, noise: float, holdout=None):
+    data = tmp_path / f"arm{seed}.csv"
+    _arm_rows(data, seed, count, noise)
+    config = load_config(ARM)
+    from pipelines.predict.rows import read_rows
+
+    return calibrate_rows(config, row_data(read_rows(data, config), config, holdout), PARAMS)
+
+
+def test_exact_rows_give_back_the_parameters_they_were_made_with(tmp_path):
+    found = _calibrated(tmp_path, seed=0, count=12, noise=0.0)
+    # the rows' markers converge to ~1e-12 m; the factors are then found to ~1e-8
+    assert found.values["bending.1"] == pytest.approx(1.3, rel=1e-7)
+    assert found.values["bending.2"] == pytest.approx(0.8, rel=1e-7)
+    assert found.values["frame_offset"] == pytest.approx(TRUTH["frame_offset"], abs=1e-9)
+
+
+def test_noisy_rows_hold_the_true_parameters_in_their_95_percent_intervals(tmp_path):
+    found = _calibrated(tmp_path, seed=3, count=40, noise=3e-4)
+    for name in ("bending.1", "bending.2"):
+        low, high = found.intervals[name]
+        assert low <= TRUTH[name] <= high
+    for (low, high), true in zip(found.intervals["frame_offset"], TRUTH["frame_offset"],
+                                 strict=True):
+        assert low <= true <= high
+    # the residual is the noise: sigma^2 chi^2(n - p) / (n - p), n = 240 values, p = 5
+    assert found.residual_rms == pytest.approx(3e-4, rel=0.2)
+
+
+@pytest.mark.slow  # 20 calibrations of 40 rows
+def test_the_intervals_cover_the_truth_in_at_least_18_of_20_seeds(tmp_path):
+    covered = {name: 0 for name in ("bending.1", "bending.2", "x", "y", "z")}
+    for seed in range(20):
+        found = _calibrated(tmp_path, seed=100 + seed, count=40, noise=3e-4)
+        for name in ("bending.1", "bending.2"):
+            covered[name] += found.intervals[name][0] <= TRUTH[name] <= found.intervals[name][1]
+        for axis, (low, high), true in zip("xyz", found.intervals["frame_offset"],
+                                           TRUTH["frame_offset"], strict=True):
+            covered[axis] += low <= true <= high
+    assert min(covered.values()) >= 18, covered
+
+
+def test_held_out_rows_are_predicted_to_the_noise_and_the_linear_map_is_fitted_beside(
+    tmp_path
+):
+    found = _calibrated(tmp_path, seed=5, count=60, noise=3e-4, holdout=("row", 40, 59))
+    held = found.holdout
+    assert held["rows"] == 20 and found.rows == 40
+    # a distance of three N(0, s) coordinates: rms sqrt(3) s, here 0.52 mm, within sampling
+    for marker in ("mid", "tip"):
+        assert held["calibrated"][marker]["rms"] == pytest.approx(np.sqrt(3) * 3e-4, rel=0.3)
+        assert held["uncalibrated"][marker]["rms"] > 3 * held["calibrated"][marker]["rms"]
+        assert held["linear_map"][marker]["rms"] > 0
+
+
+def test_an_affine_data_map_is_recovered_by_the_linear_map():
+    rng = np.random.default_rng(0)
+    inputs = rng.uniform(0, 1, (10, 2))
+    measured = (0.1 + inputs @ np.array([[1.0, 2.0, 3.0], [-1.0, 0.5, 0.0]]))[:, None, :]
+    data = type("D", (), {"rows": Rows(inputs, [], []), "observed": measured,
+                          "fitted": np.arange(10) < 6})()
+    assert _linear_map(data) == pytest.approx(measured, abs=1e-12)
+
+
+def test_the_calibrated_config_predicts_what_the_calibration_reported(tmp_path):
+    data = tmp_path / "arm.csv"
+    _arm_rows(data, seed=7, count=30, noise=3e-4)
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(data), str(ARM), "--params", PARAMS, "--holdout", "row=20:29",
+                 "--out", str(out)]) == 0
+    report = json.loads((out / "calibration.json").read_text())
+    assert report["kind"] == "rows" and report["rows_fitted"] == 20
+    assert main(["predict", str(out / "calibrated.toml"), str(data), "--out",
+                 str(tmp_path / "pred")]) == 0
+    with (tmp_path / "pred" / "predictions.csv").open() as handle:
+        table = list(csv.DictReader(handle))[20:]
+    for marker in ("mid", "tip"):
+        distance = [np.linalg.norm([float(r[f"{marker}_{a}"]) - float(r[f"{marker}_{a}_measured"])
+                                    for a in "xyz"]) for r in table]
+        # the written values are rounded to 10 digits: 1e-11 m
+        assert np.sqrt(np.mean(np.square(distance))) == pytest.approx(
+            report["holdout"]["calibrated"][marker]["rms"], abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("options", "said"),
+    [
+        (["--params", "bending.3"], "--params = 'bending.3': comma-separated names"),
+        (["--params", "bending,bending.1"], "--params = 'bending.1': bending for every module"),
+        (["--holdout", "row=5"], "--holdout = 'row=5': COLUMN=LO:HI"),
+        (["--holdout", "hold=0:3"], "--holdout = 'hold': a column of the data"),
+        (["--compare-laws"], "--compare-laws = True: none with data rows"),
+    ],
+    ids=["no-such-module", "both", "no-range", "no-column", "laws"],
+)
+def test_a_bad_calibration_on_rows_is_one_line_and_writes_nothing(tmp_path, options, said):
+    data = tmp_path / "arm.csv"
+    data.write_text("row,p1,p2,p4,tip_x\n0,0,0,0,0.0\n1,100,0,0,0.001\n")
+    done = subprocess.run([sys.executable, "-m", "pipelines.cli", "calibrate", str(data),
+                           str(ARM), *options, "--out", str(tmp_path / "cal")],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert said in done.stderr
+    assert not (tmp_path / "cal").exists()
