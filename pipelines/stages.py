@@ -434,10 +434,15 @@ def simulate_stage(
 
 
 def predict_stage(
-    config: Config, data: Path, out: Path, *, cache: StageCache | None = None
+    config: Config, data: Path, out: Path, *, calibration: dict[str, Any] | None = None,
+    cache: StageCache | None = None,
 ) -> Path:
     """The robot of ``config`` at every row of the CSV ``data``: write
     ``out/predictions.csv`` (schema in docs/CONTRACTS.md), unless it is up to date.
+
+    With ``calibration`` (the prediction part of the calibration.json of a calibration on
+    rows that wrote ``config``, :func:`pipelines.predict.intervals.calibration_beside`), the
+    95 % prediction intervals too.
 
     Raises
     ------
@@ -448,13 +453,17 @@ def predict_stage(
     from pipelines.predict.table import prediction_table
 
     rows = read_rows(data, config)  # refused before any work
-    key = digest_key("predict", stage_key("predict", config), file_digests(data))
+    key = digest_key("predict", stage_key("predict", config), file_digests(data), calibration)
     path = out / PREDICTIONS
 
     def work() -> None:
+        from pipelines.predict.intervals import prediction_bands
         from pipelines.predict.solve import predict_rows
 
-        write_text(path, prediction_table(rows, predict_rows(config, rows)))
+        found = predict_rows(config, rows)
+        bands = (None if calibration is None else
+                 prediction_bands(config, rows, calibration, found.positions))
+        write_text(path, prediction_table(rows, found, bands))
 
     (cache or StageCache(out)).run("predict", key, lambda: [path], work)
     return path
@@ -561,11 +570,12 @@ def calibrate_rows_stage(
     UserError
         Bad data, parameters or holdout, checked before anything is solved.
     """
-    from pipelines.calibrate.rows import parse_row_parameters, row_data
+    from pipelines.calibrate.rows import row_data
+    from pipelines.predict.parameters import parse_robot_parameters
     from pipelines.predict.rows import read_rows
 
     rows = row_data(read_rows(data, config), config, holdout)  # refused before any work
-    parse_row_parameters(params, config)
+    parse_robot_parameters(params, config)
     result: list[Any] = [None]
     written: list[Path] = []
     inputs = {"params": params, "holdout": holdout, "config": config_data}

@@ -64,6 +64,8 @@ def _json(run_dir: Path) -> dict[str, Any] | None:
         content = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ReportError(str(path), "unreadable", f"a JSON file ({exc})") from exc
+    if isinstance(content, dict) and content.get("kind") == "rows":
+        return None  # a calibration on a robot's own rows: not a section of this page yet
     missing = [k for k in ("data", "model", "parameters", "residuals") if k not in content]
     if missing:
         raise ReportError(f"{path.name} keys", missing, f"the {CALIBRATION} schema")

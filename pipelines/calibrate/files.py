@@ -28,6 +28,7 @@ from pipelines.calibrate.model import FD_STEP
 from pipelines.calibrate.parameters import PARAMETERS
 from pipelines.calibrate.result import CORRELATED, LEVEL, WEAK_FACTOR, Calibration, rms
 from pipelines.config import overlay, parse_config
+from pipelines.files.keys import stage_key
 from pipelines.files.names import (
     CALIBRATED,
     CALIBRATION,
@@ -401,6 +402,8 @@ def row_calibration_texts(result: Any, *, data: str, config_data: dict[str, Any]
         "converged": result.converged,
         "message": result.message,
         "wall_time": result.wall_time,
+        "prediction": {"params": result.params, "covariance": _matrix(result.covariance),
+                       "sigma": result.sigma, "dof": result.dof},
     }
     written = overlay(config_data, _without_none(result.overlay))
     if "modules" in result.overlay["robot"]:
@@ -410,7 +413,10 @@ def row_calibration_texts(result: Any, *, data: str, config_data: dict[str, Any]
     for name, value in result.values.items():
         lines.append(f"#   {name} = {value} (95 % {result.intervals[name]})")
     header = "\n".join(lines) + "\n# Laid over the default config like any config file.\n\n"
+    text = header + toml_text(written)
+    # the robot these intervals are of, as the written file gives it (predict checks it)
+    content["prediction"]["config_key"] = stage_key("predict", parse_config(tomllib.loads(text)))
     return {
         RESULT_FILE: json.dumps(content, indent=1, allow_nan=False) + "\n",
-        CONFIG_FILE: header + toml_text(written),
+        CONFIG_FILE: text,
     }

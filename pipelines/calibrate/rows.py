@@ -20,30 +20,24 @@ from the inputs (Fe and the actuators, SI) to the measured coordinates fitted on
 
 from __future__ import annotations
 
-import json
 import math
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy import optimize, stats
 
-from pipelines.config import Config, overlay
+from pipelines.config import Config
 from pipelines.errors import UserError
 from pipelines.execution.executor import check_stop, graceful_interrupts
 from pipelines.execution.progress import ProgressLine
-from pipelines.model import build_rod
+from pipelines.predict.parameters import RobotParameters
 from pipelines.predict.rows import Rows
 from pipelines.predict.solve import marker_table, predict_rows
 
 __all__ = ["RowCalibration", "RowData", "calibrate_rows", "parse_holdout", "row_data"]
 
-#: Stiffnesses that may be fitted (``[robot.stiffness]`` keys).
-STIFFNESSES = ("bending", "axial", "shear", "torsion")
-#: The other parameters.
-OTHERS = ("bending_gain", "frame_offset")
 #: Confidence of the intervals.
 LEVEL = 0.95
 #: Significant digits of the calibrated values written into the config (1e-10 relative
@@ -146,50 +140,15 @@ def _number(text: str, column: str, row: int, *, key: str = "DATA") -> float:
 
 
 @dataclass(frozen=True)
-class _Parameter:
-    """One fitted quantity: its name, how it enters theta, and the config keys it sets."""
-
-    name: str
-    logarithmic: bool
-    size: int
-
-
-def parse_row_parameters(text: str, config: Config) -> list[_Parameter]:
-    """``--params`` of a calibration on rows.
-
-    Examples
-    --------
-    >>> from pipelines.config import default_config
-    >>> [p.name for p in parse_row_parameters("bending,frame_offset", default_config())]
-    ['bending', 'frame_offset']
-    """
-    modules = len(config.robot.modules or [None])
-    names = [part.strip() for part in text.split(",") if part.strip()]
-    allowed = (f"comma-separated names from {[*STIFFNESSES, *OTHERS]}, a stiffness of one "
-               f"module as NAME.m (m = 1..{modules}), each once")
-    if not names or len(set(names)) != len(names):
-        raise UserError("--params", text, allowed)
-    found = []
-    for name in names:
-        base, _, module = name.partition(".")
-        if base in OTHERS and not module:
-            found.append(_Parameter(name, base != "frame_offset",
-                                    3 if base == "frame_offset" else 1))
-        elif base in STIFFNESSES and (not module or module.isdigit() and
-                                      1 <= int(module) <= modules):
-            if module and base in names:
-                raise UserError("--params", name, f"{base} for every module or per module, "
-                                "not both")
-            found.append(_Parameter(name, True, 1))
-        else:
-            raise UserError("--params", name, allowed)
-    return found
-
-
-@dataclass(frozen=True)
 class RowCalibration:
-    """The result: fitted values with intervals, residuals, held-out errors."""
+    """The result: fitted values with intervals, residuals, held-out errors, and what a
+    prediction interval needs (``params``, ``covariance`` of theta, ``sigma`` the residual
+    scatter of one coordinate, m, ``dof``)."""
 
+    params: str
+    covariance: np.ndarray
+    sigma: float
+    dof: int
     values: dict[str, Any]
     intervals: dict[str, Any]
     overlay: dict[str, Any]
@@ -205,71 +164,23 @@ class RowCalibration:
 
 
 class _RowModel:
-    """The config's robot with the parameters of theta laid over it, at the fitted rows."""
+    """The robot with the parameters of theta laid over it (:class:`RobotParameters`), at
+    the fitted rows: the residuals (m) of the measured coordinates."""
 
-    def __init__(self, config: Config, data: RowData, parameters: Sequence[_Parameter],
+    def __init__(self, config: Config, data: RowData, parameters: RobotParameters,
                  line: ProgressLine) -> None:
-        self.config, self.parameters, self.line = config, list(parameters), line
-        self.base = json.loads(config.to_json())
+        self.parameters, self.line = parameters, line
         self.rows = data.subset(data.fitted)
         observed = data.observed[data.fitted]
         self.measured = np.isfinite(observed)
         self.observed = observed[self.measured]
-        rod = build_rod(config)
-        self.sections = [
-            {"bending": float(m.section.bend_twist[0]), "torsion": float(m.section.bend_twist[2]),
-             "shear": float(m.section.shear_stretch[0]), "axial": float(m.section.shear_stretch[2]),
-             "linear_density": float(m.section.linear_density)}
-            for m in rod.modules
-        ]
         self.evaluations = 0
-
-    def start(self) -> np.ndarray:
-        parts = [np.zeros(p.size) if p.logarithmic else np.array(self.config.robot.base_position)
-                 for p in self.parameters]
-        return np.concatenate(parts)
-
-    def split(self, theta: np.ndarray) -> dict[str, np.ndarray]:
-        return {p.name: theta[index] for p, index in
-                zip(self.parameters, _indices(self.parameters), strict=True)}
-
-    def overlay_at(self, theta: np.ndarray, *, digits: int = 17) -> dict[str, Any]:
-        """The config keys that theta sets: every module's stiffness whole, the gain, the
-        clamp (to ``digits`` significant digits: 17 in the model, fewer where written)."""
-        parts = self.split(theta)
-
-        def rounded(value: float) -> float:
-            return float(f"{value:.{digits}g}")
-
-        robot: dict[str, Any] = {}
-        stiffness = []
-        for m, section in enumerate(self.sections, start=1):
-            values = dict(section)
-            for name in STIFFNESSES:
-                for key in (name, f"{name}.{m}"):
-                    if key in parts:
-                        values[name] *= math.exp(float(parts[key][0]))
-            stiffness.append({k: rounded(v) for k, v in values.items()})
-        if self.config.robot.modules:
-            robot["modules"] = [dict(module, stiffness=s) for module, s in
-                                zip(self.base["robot"]["modules"], stiffness, strict=True)]
-        else:
-            robot["stiffness"] = stiffness[0]
-        if "bending_gain" in parts:
-            gain = self.config.robot.bending_gain * math.exp(float(parts["bending_gain"][0]))
-            robot["bending_gain"] = rounded(gain)
-        if "frame_offset" in parts:
-            robot["base_position"] = [rounded(float(v)) for v in parts["frame_offset"]]
-        return {"robot": robot}
-
-    def config_at(self, theta: np.ndarray) -> Config:
-        return Config.model_validate(overlay(self.base, self.overlay_at(theta)))
 
     def residual(self, theta: np.ndarray) -> np.ndarray:
         check_stop()  # Ctrl-C or SIGTERM stops between two solves of the rows
         self.evaluations += 1
         self.line.update(self.evaluations, f"solve {self.evaluations} of the rows")
-        found = predict_rows(self.config_at(theta), self.rows)
+        found = predict_rows(self.parameters.config_at(theta), self.rows)
         if not found.converged.all():
             return np.full(self.observed.size, 1.0)  # far from any data: the step is refused
         return found.positions[self.measured] - self.observed
@@ -313,20 +224,20 @@ def calibrate_rows(config: Config, data: RowData, text: str) -> RowCalibration:
         Ctrl-C or SIGTERM, between two solves of the rows (nothing of the fit is kept: it
         takes seconds to a minute).
     """
-    parameters = parse_row_parameters(text, config)
-    size = sum(p.size for p in parameters)
+    parameters = RobotParameters(config, text)
+    size = parameters.size
     started = time.perf_counter()
     with graceful_interrupts(), ProgressLine("calibrate") as line:
         model = _RowModel(config, data, parameters, line)
         if model.observed.size <= size:
             raise UserError("DATA", f"{model.observed.size} measured values",
                             f"more than the {size} fitted values ({text})")
-        theta0 = model.start()
+        theta0 = parameters.start()
         if np.all(model.residual(theta0) == 1.0):
             raise UserError("CONFIG", "the start", "a robot that converges at every row")
         fit = optimize.least_squares(model.residual, theta0, method="trf", x_scale="jac",
                                      xtol=1e-10, ftol=1e-12, gtol=1e-12, max_nfev=200)
-    calibrated = model.config_at(fit.x)
+    calibrated = parameters.config_at(fit.x)
     n, p = fit.fun.size, size
     dof = n - p
     sigma2 = float(fit.fun @ fit.fun) / dof
@@ -334,7 +245,7 @@ def calibrate_rows(config: Config, data: RowData, text: str) -> RowCalibration:
     t = float(stats.t.ppf(0.5 + LEVEL / 2.0, dof))
     spread = t * np.sqrt(np.clip(np.diag(covariance), 0.0, None))
     values, intervals = {}, {}
-    for p_, index in zip(parameters, _indices(parameters), strict=True):
+    for p_, index in zip(parameters.parameters, parameters.indices(), strict=True):
         theta, half = fit.x[index], spread[index]
         if p_.logarithmic:
             values[p_.name] = float(math.exp(theta[0]))
@@ -361,18 +272,11 @@ def calibrate_rows(config: Config, data: RowData, text: str) -> RowCalibration:
             "linear_map": _errors(_linear_map(data)[held], data.observed[held], names, length),
         }
     return RowCalibration(
-        values=values, intervals=intervals, overlay=model.overlay_at(fit.x, digits=DIGITS),
+        params=text, covariance=covariance, sigma=math.sqrt(sigma2), dof=dof,
+        values=values, intervals=intervals, overlay=parameters.overlay_at(fit.x, digits=DIGITS),
         config=calibrated,
         residual_rms=float(np.sqrt(np.mean(fit.fun**2))), per_marker_rms=per_marker,
         holdout=holdout, rows=int(data.fitted.sum()), evaluations=model.evaluations,
         converged=bool(fit.success), message=str(fit.message),
         wall_time=time.perf_counter() - started,
     )
-
-
-def _indices(parameters: Sequence[_Parameter]) -> list[slice]:
-    out, k = [], 0
-    for p in parameters:
-        out.append(slice(k, k + p.size))
-        k += p.size
-    return out

@@ -23,14 +23,19 @@ def predict(args: argparse.Namespace) -> int:
 
     from pipelines.config import load_config
     from pipelines.errors import UserError
+    from pipelines.predict.intervals import calibration_beside
     from pipelines.stages import predict_stage
 
     config = load_config(args.config)
     data = Path(args.data)
     if not data.is_file():
         raise UserError("DATA", args.data, "an existing CSV file")
+    calibration = calibration_beside(Path(args.config), config)
     out = check_out_dir(args.out)
     with claim(out):
-        path = predict_stage(config, data, out)
+        path = predict_stage(config, data, out, calibration=calibration)
+    if calibration is None:
+        print("note: no prediction intervals: CONFIG is not a calibrated.toml beside the "
+              "calibration.json of a calibration on rows")
     print(f"wrote {path}")
     return 0

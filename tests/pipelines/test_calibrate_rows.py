@@ -14,16 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipelines.calibrate.rows import (
-    _linear_map,
-    _RowModel,
-    calibrate_rows,
-    parse_row_parameters,
-    row_data,
-)
+from pipelines.calibrate.rows import _linear_map, calibrate_rows, row_data
 from pipelines.cli import main
 from pipelines.config import load_config
-from pipelines.execution.progress import ProgressLine
+from pipelines.predict.parameters import RobotParameters
 from pipelines.predict.rows import Rows
 from pipelines.predict.solve import predict_rows
 
@@ -41,12 +35,10 @@ def _arm_rows(path: Path, seed: int, count: int, noise: float) -> None:
     config = load_config(ARM)
     rng = np.random.default_rng(seed)
     values = np.column_stack([rng.uniform(0, 0.5, count), rng.uniform(0, 5e4, (count, 3))])
-    empty = Rows(values, [*["Fe", "p1", "p2", "p4"], "tip_x"], [["0"] * 5] * count)
-    model = _RowModel(config, row_data(empty, config, None),
-                      parse_row_parameters(PARAMS, config), ProgressLine("", show=False))
     theta = np.array([np.log(TRUTH["bending.1"]), np.log(TRUTH["bending.2"]),
                       *TRUTH["frame_offset"]])
-    true = predict_rows(model.config_at(theta), Rows(values, [], [[]] * count)).positions
+    truth = RobotParameters(config, PARAMS).config_at(theta)
+    true = predict_rows(truth, Rows(values, [], [[]] * count)).positions
     measured = true + rng.normal(0.0, noise, true.shape)
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
@@ -161,3 +153,36 @@ def test_a_bad_calibration_on_rows_is_one_line_and_writes_nothing(tmp_path, opti
     assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
     assert said in done.stderr
     assert not (tmp_path / "cal").exists()
+
+
+def test_predicts_intervals_hold_95_percent_of_new_measurements(tmp_path):
+    # calibrated on 40 rows; 200 new rows of the same arm with fresh noise: 1200 coordinates,
+    # of which 95 % +- 3 binomial standard deviations (0.6 %) must fall inside
+    fit, new = tmp_path / "fit.csv", tmp_path / "new.csv"
+    _arm_rows(fit, seed=11, count=40, noise=3e-4)
+    _arm_rows(new, seed=12, count=200, noise=3e-4)
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(fit), str(ARM), "--params", PARAMS, "--out", str(out)]) == 0
+    assert main(["predict", str(out / "calibrated.toml"), str(new), "--out",
+                 str(tmp_path / "pred")]) == 0
+    with (tmp_path / "pred" / "predictions.csv").open() as handle:
+        table = list(csv.DictReader(handle))
+    inside = [float(r[f"{c}_low"]) <= float(r[f"{c}_measured"]) <= float(r[f"{c}_high"])
+              for r in table for c in MARKERS]
+    assert len(inside) == 1200
+    assert 0.93 <= np.mean(inside) <= 0.97
+
+
+def test_a_calibrated_config_edited_after_its_calibration_gets_no_intervals(tmp_path):
+    data = tmp_path / "fit.csv"
+    _arm_rows(data, seed=13, count=12, noise=3e-4)
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(data), str(ARM), "--params", "bending", "--out",
+                 str(out)]) == 0
+    edited = out / "calibrated.toml"
+    edited.write_text(edited.read_text().replace("gravity = [0.0, 0.0, -9.81]",
+                                                 "gravity = [0.0, 0.0, -9.8]"))
+    done = subprocess.run([sys.executable, "-m", "pipelines.cli", "predict", str(edited),
+                           str(data), "--out", str(tmp_path / "pred")], capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 2 and "no prediction interval would hold" in done.stderr
