@@ -52,12 +52,34 @@ def chamber_pressure(force: float | np.ndarray, area: float) -> float | np.ndarr
     return force / area
 
 
+def chamber_positions(chambers: Chambers) -> np.ndarray:
+    """The chambers' centres (count, 2) in the section frame (d1, d2), m: at ``angles``
+    (degrees from d1 toward d2, converted here) when given, else :func:`rodsim.chamber_layout`.
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> chambers = default_config().robot.chambers.model_copy(update={"angles": [0.0, 90.0, 180.0]})
+    >>> chamber_positions(chambers).round(4).tolist()
+    [[0.0113, 0.0], [0.0, 0.0113], [-0.0113, 0.0]]
+    """
+    if chambers.angles is None:
+        return chamber_layout(chambers.count, chambers.offset)
+    radians = np.deg2rad(np.asarray(chambers.angles, dtype=float))
+    return chambers.offset * np.column_stack([np.cos(radians), np.sin(radians)])
+
+
 def section_of(stiffness: Stiffness | None, material: Material, chambers: Chambers) -> Section:
     """The rod section: given effective values, else derived from the tube geometry.
 
-    The chamber layout and bore area always come from ``chambers`` (they turn pressure into
-    chamber force and moment).
+    The chamber layout and area always come from ``chambers`` (they turn pressure into
+    chamber force and moment): its ``angles`` and ``area`` when given (then the section's
+    stiffness must be given too: the tube bundle is derived for equally spaced round tubes).
     """
+    if stiffness is None and (chambers.angles is not None or chambers.area is not None):
+        raise UserError("robot.stiffness", None, "effective values beside chambers given by "
+                        "area or angles (the tube bundle's are derived for equally spaced "
+                        "round tubes)")
     derived = tube_bundle(
         count=chambers.count,
         inner_radius=chambers.inner_radius,
@@ -75,8 +97,8 @@ def section_of(stiffness: Stiffness | None, material: Material, chambers: Chambe
         axial=stiffness.axial,
         shear=stiffness.shear,
         linear_density=stiffness.linear_density,
-        chamber_positions=chamber_layout(chambers.count, chambers.offset),
-        chamber_area=derived.chamber_area,
+        chamber_positions=chamber_positions(chambers),
+        chamber_area=derived.chamber_area if chambers.area is None else chambers.area,
     )
 
 
@@ -127,10 +149,13 @@ def build_rod(config: Config) -> Rod:
                 section_of(robot.stiffness, robot.material, robot.chambers),
             ),
         )
+    specs = robot.modules or [None] * len(modules)
     modules = tuple(
         dataclasses.replace(m, section=dataclasses.replace(
-            m.section, bending_gain=robot.bending_gain, axial_gain=robot.axial_gain))
-        for m in modules)
+            m.section,
+            bending_gain=_own(spec, "bending_gain", robot.bending_gain),
+            axial_gain=_own(spec, "axial_gain", robot.axial_gain)))
+        for m, spec in zip(modules, specs, strict=True))
     normal = None if robot.base_normal is None else np.asarray(robot.base_normal)
     return Rod(
         modules=modules,
@@ -139,6 +164,12 @@ def build_rod(config: Config) -> Rod:
         constitutive=robot.constitutive,
         actuation=robot.actuation,
     )
+
+
+def _own(spec, key: str, robot_value: float) -> float:
+    """A module's own value of ``key`` where it gives one, else the robot's."""
+    value = None if spec is None else getattr(spec, key)
+    return robot_value if value is None else value
 
 
 #: A swept chamber quantity: (chamber number from 1, "force" in N or "pressure" in Pa).

@@ -64,12 +64,26 @@ class Material(Strict):
 
 
 class Chambers(Strict):
-    """``[robot.chambers]``: equally spaced tubes (radii and offset in m)."""
+    """``[robot.chambers]``: equally spaced tubes (radii and offset in m); or chambers of any
+    shape and place, each by its ``area`` (m^2) and its ``angles`` (degrees about the axis from
+    d1 toward d2) at ``offset`` (its area centroid from the axis, m), for a section of given
+    effective stiffness."""
 
     count: Annotated[Int, Field(ge=2, le=12)]
     inner_radius: PositiveFloat  # m
     outer_radius: PositiveFloat  # m
-    offset: PositiveFloat  # chamber axis to robot axis, m
+    offset: PositiveFloat  # chamber axis (area centroid) to robot axis, m
+    area: PositiveFloat | None = None  # m^2, each chamber; absent: the tube's bore
+    angles: list[FiniteFloat] | None = None  # degrees; absent: chamber 1 on -d1, equally spaced
+
+    @model_validator(mode="after")
+    def _angles(self) -> Chambers:
+        if self.angles is not None:
+            turns = sorted(round(a % 360.0, 9) for a in self.angles)
+            if len(self.angles) != self.count or len(set(turns)) != len(turns):
+                raise UserError("robot.chambers.angles", self.angles,
+                                f"{self.count} distinct angles in degrees, one per chamber")
+        return self
 
     @model_validator(mode="after")
     def _geometry(self) -> Chambers:
@@ -98,6 +112,8 @@ class ModuleSpec(Strict):
     stiffness: Stiffness | None = None
     material: Material | None = None
     chambers: Chambers | None = None
+    bending_gain: PositiveFloat | None = None  # absent: [robot] bending_gain
+    axial_gain: FiniteFloat | None = None  # absent: [robot] axial_gain
 
 
 #: A data column's name: letters, digits and underscores, not starting with a digit.

@@ -105,6 +105,10 @@ def check_supported(config: Config) -> None:
         if not np.allclose(normal / np.linalg.norm(normal), [1.0, 0.0, 0.0], atol=1e-9):
             raise UserError("robot.base_normal", list(robot.base_normal),
                             "validate puts chamber 1 on -x: omit it or give [1, 0, 0]")
+    for key in ("angles", "area"):
+        if getattr(robot.chambers, key) is not None:
+            raise UserError(f"robot.chambers.{key}", getattr(robot.chambers, key),
+                            "none for validate: the FEM builds equally spaced round tubes")
     for key in ("tip_moment", "distributed_force"):
         if any(getattr(load, key)):
             raise UserError(f"load.{key}", list(getattr(load, key)),

@@ -6,6 +6,7 @@ own sweep at its grid points, one pressure given in three units, the rows in any
 
 import csv
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -185,3 +186,58 @@ def test_the_shipped_arm_example_predicts_every_row(tmp_path):
     assert all(r["converged"] == "1" and r["stable"] == "1" for r in table)
     # at rest, hanging: the joint marker on the axis below the clamp, stretched by its weight
     assert float(table[0]["mid_x"]) == 0.0 and float(table[0]["mid_z"]) < -0.1
+
+
+def _tip(config_data: dict, row: list[float]) -> np.ndarray:
+    found = predict_rows(parse_config(config_data), Rows(np.array([row]), [], [[]]))
+    return found.positions[0, -1]
+
+
+def test_chamber_1_placed_at_0_degrees_bends_the_robot_the_other_way():
+    # the default layout puts chamber 1 on -d1 (180 degrees): at 0 degrees the arc mirrors
+    placed = {"robot": {**ARC_ROBOT["robot"],
+                        "chambers": {"angles": [0.0, 120.0, 240.0]}}}
+    default, mirrored = _tip(ARC_ROBOT, [0.0, 5.0]), _tip(placed, [0.0, 5.0])
+    assert mirrored == pytest.approx(default * np.array([-1.0, 1.0, 1.0]), abs=1e-12)
+
+
+def test_a_chamber_given_by_area_turns_pressure_into_force_with_that_area():
+    area = 2.0e-4  # m^2
+    by_area = {"robot": {**ARC_ROBOT["robot"], "chambers": {"area": area},
+                         "actuators": [{"name": "p", "module": 1, "chamber": 1, "unit": "kPa"}]}}
+    assert _tip(by_area, [0.0, 25e3]) == pytest.approx(_tip(ARC_ROBOT, [0.0, 25e3 * area]),
+                                                       abs=1e-15)
+
+
+def test_a_modules_own_bending_gain_scales_its_chamber_moment():
+    two = [{"length": 0.05, "elements": 10}, {"length": 0.05, "elements": 10}]
+    arm = {"robot": {"stiffness": ARC_ROBOT["robot"]["stiffness"], "modules": two,
+                     "actuators": [{"name": "F", "module": 2, "chamber": 1, "unit": "N"}]}}
+    doubled = {"robot": {**arm["robot"], "modules": [two[0], {**two[1], "bending_gain": 2.0}]}}
+    assert _tip(doubled, [0.0, 3.0]) == pytest.approx(_tip(arm, [0.0, 6.0]), abs=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("chambers", "said"),
+    [({"angles": [0.0, 90.0]}, "robot.chambers.angles = [0.0, 90.0]: 3 distinct angles"),
+     ({"angles": [0.0, 360.0, 90.0]}, "3 distinct angles in degrees"),
+     ({"area": 1e-4, "angles": None}, "robot.stiffness = None: effective values beside")],
+    ids=["too-few", "the-same-twice", "no-stiffness"],
+)
+def test_chambers_by_angle_or_area_are_checked(chambers, said):
+    from pipelines.errors import UserError
+
+    with pytest.raises(UserError, match=re.escape(said)):
+        from pipelines.model import build_rod
+
+        build_rod(parse_config({"robot": {"chambers": chambers}}))
+
+
+def test_the_fem_check_refuses_chambers_it_cannot_build():
+    from pipelines.errors import UserError
+    from pipelines.validate.module import check_supported
+
+    config = parse_config({"robot": {**ARC_ROBOT["robot"], "chambers": {"area": 1e-4},
+                                     "actuators": None, "markers": None}})
+    with pytest.raises(UserError, match=r"robot.chambers.area = 0.0001: none for validate"):
+        check_supported(config)
