@@ -156,6 +156,7 @@ def build_rod(config: Config) -> Rod:
             bending_gain=_own(spec, "bending_gain", robot.bending_gain),
             axial_gain=_own(spec, "axial_gain", robot.axial_gain)))
         for m, spec in zip(modules, specs, strict=True))
+    modules = _with_tendons(modules, robot.actuators or [])
     normal = None if robot.base_normal is None else np.asarray(robot.base_normal)
     return Rod(
         modules=modules,
@@ -164,6 +165,37 @@ def build_rod(config: Config) -> Rod:
         constitutive=robot.constitutive,
         actuation=robot.actuation,
     )
+
+
+def _with_tendons(modules: tuple[Module, ...], actuators) -> tuple[Module, ...]:
+    """The modules with each tendon's place appended to the chambers of every module it
+    passes (1 to its anchor's): at its angle, at its offset at that module's middle."""
+    tendons = [a for a in actuators if a.kind == "tendon"]
+    if not tendons:
+        return modules
+    ends = np.cumsum([m.length for m in modules])
+    middles = ends - 0.5 * np.array([m.length for m in modules])
+    places = [[] for _ in modules]
+    for tendon in tendons:
+        first, last = tendon.offset[0], tendon.offset[-1]
+        anchor = ends[tendon.module - 1]
+        turn = math.radians(tendon.angle)
+        for k in range(tendon.module):
+            offset = first + (last - first) * middles[k] / anchor
+            places[k].append(offset * np.array([math.cos(turn), math.sin(turn)]))
+    return tuple(
+        m if not extra else dataclasses.replace(m, section=dataclasses.replace(
+            m.section, chamber_positions=np.vstack([m.section.chamber_positions, extra])))
+        for m, extra in zip(modules, places, strict=True))
+
+
+def tendon_chamber(config: Config, rod: Rod, tendon_index: int, module: int) -> int:
+    """The chamber index (0-based) that tendon ``tendon_index`` (among the tendons, in the
+    order of ``[[robot.actuators]]``) takes in ``module`` (0-based), by :func:`build_rod`."""
+    tendons = [a for a in (config.robot.actuators or []) if a.kind == "tendon"]
+    before = sum(1 for t in tendons[:tendon_index] if t.module > module)
+    appended = sum(1 for t in tendons if t.module > module)
+    return rod.modules[module].section.chamber_count - appended + before
 
 
 def _own(spec, key: str, robot_value: float) -> float:
@@ -261,11 +293,17 @@ def row_family(config: Config, rod: Rod) -> LoadFamily:
     """
     actuators = config.robot.actuators or []
     components = [_tip_load(config)]
+    tendons = 0
     for actuator in actuators:
-        per_module = [np.zeros(actuator.chamber) for _ in rod.modules]
-        section = rod.modules[actuator.module - 1].section
-        per_module[actuator.module - 1][actuator.chamber - 1] = (
-            section.chamber_area if is_pressure(actuator.unit) else 1.0)
+        per_module = [np.zeros(m.section.chamber_count) for m in rod.modules]
+        if actuator.kind == "tendon":  # a pull of 1 N in every module it passes
+            for k in range(actuator.module):
+                per_module[k][tendon_chamber(config, rod, tendons, k)] = -1.0
+            tendons += 1
+        else:
+            section = rod.modules[actuator.module - 1].section
+            per_module[actuator.module - 1][actuator.chamber - 1] = (
+                section.chamber_area if is_pressure(actuator.unit) else 1.0)
         components.append(Loads(chamber_forces=tuple(per_module)))
     return LoadFamily(tuple(components), base=_fixed_loads(config, rod))
 

@@ -121,13 +121,38 @@ ColumnName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_lengt
 
 
 class Actuator(Strict):
-    """``[[robot.actuators]]``: one chamber of one module driven on its own, named as the
-    data column that holds its value (in ``unit``: a pressure, or the chamber force in N)."""
+    """``[[robot.actuators]]``: named as the data column that holds its value.
+
+    - ``kind = "chamber"`` (default): one chamber of one module driven on its own (``unit``:
+      a pressure, or the chamber force in N);
+    - ``kind = "tendon"``: a tendon pulled at the clamp with a tension in N, fixed in the
+      cross-sections at ``angle`` (degrees from d1 toward d2) and ``offset`` from the axis (m:
+      one value, or the values at the clamp and at the anchor, linear in between), anchored at
+      the end of ``module``: in every module it passes it pulls as a chamber force of -T there
+      (the internal wrench of a tendon parallel to the axis in that module; its compression
+      counts with ``actuation = "moment+axial"``).
+    """
 
     name: ColumnName
-    module: Annotated[Int, Field(ge=1)]  # 1-based from the clamp
-    chamber: Annotated[Int, Field(ge=1)]  # 1-based, as the module's chambers are numbered
+    module: Annotated[Int, Field(ge=1)]  # 1-based from the clamp; a tendon's anchor module
     unit: Literal[ACTUATOR_UNITS]  # type: ignore[valid-type]
+    kind: Literal["chamber", "tendon"] = "chamber"
+    chamber: Annotated[Int, Field(ge=1)] | None = None  # 1-based, a chamber's
+    offset: list[PositiveFloat] | None = None  # m, a tendon's: [r] or [r_clamp, r_anchor]
+    angle: FiniteFloat | None = None  # degrees, a tendon's
+
+    @model_validator(mode="after")
+    def _kind(self) -> Actuator:
+        if self.kind == "chamber":
+            if self.chamber is None or self.offset is not None or self.angle is not None:
+                raise UserError(f"robot.actuators {self.name}", self.kind,
+                                "a chamber actuator with chamber and no offset or angle")
+        elif (self.chamber is not None or self.angle is None or self.offset is None
+              or len(self.offset) not in (1, 2) or self.unit != "N"):
+            raise UserError(f"robot.actuators {self.name}", self.kind,
+                            "a tendon with angle (degrees), offset ([r] or [r_clamp, "
+                            "r_anchor], m), unit = \"N\" (tension) and no chamber")
+        return self
 
 
 class Marker(Strict):
@@ -175,7 +200,7 @@ class Robot(Strict):
             if actuator.module > count:
                 raise UserError(f"{key}.module", actuator.module, f"a module 1..{count}")
             chambers = (modules[actuator.module - 1].chambers if modules else None) or self.chambers
-            if actuator.chamber > chambers.count:
+            if actuator.kind == "chamber" and actuator.chamber > chambers.count:
                 raise UserError(f"{key}.chamber", actuator.chamber,
                                 f"a chamber 1..{chambers.count} of module {actuator.module}")
             names.append(actuator.name)

@@ -241,3 +241,52 @@ def test_the_fem_check_refuses_chambers_it_cannot_build():
                                      "actuators": None, "markers": None}})
     with pytest.raises(UserError, match=r"robot.chambers.area = 0.0001: none for validate"):
         check_supported(config)
+
+
+def _tendon_robot(modules: list[dict], tendon: dict) -> dict:
+    return {"robot": {"stiffness": ARC_ROBOT["robot"]["stiffness"], "modules": modules,
+                      "actuators": [{"name": "T", "kind": "tendon", "unit": "N", **tendon}]}}
+
+
+def test_a_tendon_along_the_axis_bends_the_robot_toward_itself_on_a_circle():
+    # a tendon at r on +d1 anchored at the tip: the internal moment T r everywhere, no force
+    # at the tip; with the moment law the arc of curvature T r / EI, toward +x (d1)
+    robot = _tendon_robot([{"length": LENGTH, "elements": 50}],
+                          {"module": 1, "angle": 0.0, "offset": [0.01]})
+    kappa = 5.0 * 0.01 / BEND
+    assert _tip(robot, [0.0, 5.0]) == pytest.approx(_arc(kappa, LENGTH), abs=1e-9)
+
+
+def test_a_converging_tendon_bends_each_module_by_its_own_offset_and_stops_at_its_anchor():
+    # offset 12 mm at the clamp, 4 mm at the end of module 2 (of 3): module k's curvature is
+    # T r(s_k) / EI at its middle s_k; module 3 is carried straight
+    lengths = (0.04, 0.04, 0.03)
+    modules = [{"length": length, "elements": 40} for length in lengths]
+    robot = _tendon_robot(modules, {"module": 2, "angle": 0.0, "offset": [0.012, 0.004]})
+    tension, anchor = 4.0, lengths[0] + lengths[1]
+    angle, point = 0.0, np.zeros(3)
+    for k, length in enumerate(lengths):
+        middle = sum(lengths[:k]) + length / 2
+        kappa = tension * (0.012 - 0.008 * middle / anchor) / BEND if k < 2 else 0.0
+        turn = angle + kappa * length
+        if kappa:
+            point = point + np.array([math.cos(angle) - math.cos(turn), 0.0,
+                                      -(math.sin(turn) - math.sin(angle))]) / kappa
+        else:
+            point = point + length * np.array([math.sin(angle), 0.0, -math.cos(angle)])
+        angle = turn
+    assert _tip(robot, [0.0, tension]) == pytest.approx(point, abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    "tendon",
+    [{"module": 1, "angle": 0.0, "offset": [0.01], "chamber": 1},
+     {"module": 1, "offset": [0.01]},
+     {"module": 1, "angle": 0.0, "offset": [0.01, 0.005, 0.001]}],
+    ids=["with-a-chamber", "no-angle", "three-offsets"],
+)
+def test_a_tendon_without_its_routing_is_refused(tendon):
+    from pipelines.errors import UserError
+
+    with pytest.raises(UserError, match="a tendon with angle"):
+        parse_config(_tendon_robot([{"length": LENGTH, "elements": 10}], tendon))
