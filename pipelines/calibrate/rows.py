@@ -40,6 +40,9 @@ __all__ = ["RowCalibration", "RowData", "calibrate_rows", "parse_holdout", "row_
 
 #: Confidence of the intervals.
 LEVEL = 0.95
+#: Forward-difference step of the Jacobian, relative (of a log factor or an offset in m, at
+#: least this absolute): the markers move ~1e-7 m, far above the rows' convergence.
+DIFF_STEP = 1e-6
 #: Significant digits of the calibrated values written into the config (1e-10 relative
 #: moves a marker by ~1e-11 m).
 DIGITS = 10
@@ -235,8 +238,14 @@ def calibrate_rows(config: Config, data: RowData, text: str) -> RowCalibration:
         theta0 = parameters.start()
         if np.all(model.residual(theta0) == 1.0):
             raise UserError("CONFIG", "the start", "a robot that converges at every row")
-        fit = optimize.least_squares(model.residual, theta0, method="trf", x_scale="jac",
-                                     xtol=1e-10, ftol=1e-12, gtol=1e-12, max_nfev=200)
+        # steps scaled to 10 % of a factor and 1 mm of offset: the first trust region is
+        # that (a Jacobian-scaled one jumps the factors of the tentacle example to a far
+        # minimum of 18 times the cost)
+        scale = np.concatenate([np.full(p.size, 0.1 if p.logarithmic else 1e-3)
+                                for p in parameters.parameters])
+        fit = optimize.least_squares(model.residual, theta0, method="trf", x_scale=scale,
+                                     diff_step=DIFF_STEP, xtol=1e-10, ftol=1e-12, gtol=1e-12,
+                                     max_nfev=200)
     calibrated = parameters.config_at(fit.x)
     n, p = fit.fun.size, size
     dof = n - p

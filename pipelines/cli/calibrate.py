@@ -83,6 +83,9 @@ def _calibrate_rows(args: argparse.Namespace, config) -> int:
             print(f"calibrated {name} = {value} (95 % {result.intervals[name]})")
         print(f"residual rms {result.residual_rms * 1e3:.4g} mm over {result.rows} rows, "
               f"{result.evaluations} solves of the rows, {result.wall_time:.1f} s")
+        if not result.converged:
+            print(f"softreach calibrate: warning: the fit did not converge ({result.message}); "
+                  "the values are where it stopped", file=sys.stderr)
         for source, errors in (result.holdout or {}).items():
             if isinstance(errors, dict):
                 said = ", ".join(f"{m} {e['rms'] * 1e3:.3g} mm" for m, e in errors.items())

@@ -4,6 +4,8 @@ prediction intervals (:mod:`pipelines.predict.intervals`).
 
 - ``bending``, ``axial``, ``shear``, ``torsion``: a factor on that stiffness of every module
   (its effective section, derived or given), or of module m alone as ``bending.m``;
+- ``stiffness``: one factor on all four of every module (a Young's modulus of the whole robot);
+- ``density``: a factor on every module's linear density (its weight);
 - ``bending_gain``: a factor on ``[robot] bending_gain``;
 - ``frame_offset``: where the clamp is in the data's frame, ``[robot] base_position`` (m).
 
@@ -28,7 +30,7 @@ __all__ = ["OTHERS", "STIFFNESSES", "RobotParameters", "parse_robot_parameters"]
 #: Stiffnesses that may be fitted (``[robot.stiffness]`` keys).
 STIFFNESSES = ("bending", "axial", "shear", "torsion")
 #: The other parameters.
-OTHERS = ("bending_gain", "frame_offset")
+OTHERS = ("stiffness", "density", "bending_gain", "frame_offset")
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,9 @@ def parse_robot_parameters(text: str, config: Config) -> list[_Parameter]:
             if module and base in names:
                 raise UserError("--params", name, f"{base} for every module or per module, "
                                 "not both")
+            if "stiffness" in names:
+                raise UserError("--params", name, "stiffness (all four) or single "
+                                "stiffnesses, not both")
             found.append(_Parameter(name, True, 1))
         else:
             raise UserError("--params", name, allowed)
@@ -129,9 +134,11 @@ class RobotParameters:
         for m, section in enumerate(self.sections, start=1):
             values = dict(section)
             for name in STIFFNESSES:
-                for key in (name, f"{name}.{m}"):
+                for key in (name, f"{name}.{m}", "stiffness"):
                     if key in parts:
                         values[name] *= math.exp(float(parts[key][0]))
+            if "density" in parts:
+                values["linear_density"] *= math.exp(float(parts["density"][0]))
             stiffness.append({k: rounded(v) for k, v in values.items()})
         if self.config.robot.modules:
             robot["modules"] = [dict(module, stiffness=s) for module, s in

@@ -186,3 +186,34 @@ def test_a_calibrated_config_edited_after_its_calibration_gets_no_intervals(tmp_
                            str(data), "--out", str(tmp_path / "pred")], capture_output=True,
                           text=True, check=False)
     assert done.returncode == 2 and "no prediction interval would hold" in done.stderr
+
+
+TENTACLE = REPO / "examples" / "soromox_tentacle"
+
+
+def test_the_tentacle_example_ships_with_its_licence_and_its_source():
+    notice = (TENTACLE / "LICENSE-soromox.txt").read_text()
+    assert "Copyright (c) 2025-2026 SoRoMoX contributors" in notice
+    assert "Permission is hereby granted, free of charge" in notice
+    assert "tud-phi/soromox" in (TENTACLE / "README.md").read_text()
+
+
+def test_the_tentacle_calibrated_on_8_holds_predicts_the_other_14(tmp_path):
+    # the authors' split; E and rho as one factor each. Pins: a change of the result must be
+    # deliberate (their own identified model: 11.9, 10.8, 12.0, 28.4 mm, mean norms, 22 holds)
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(TENTACLE / "holds.csv"), str(TENTACLE / "tentacle.toml"),
+                 "--params", "stiffness,density", "--holdout", "hold=8:21", "--out",
+                 str(out)]) == 0
+    report = json.loads((out / "calibration.json").read_text())
+    assert report["converged"] and report["rows_fitted"] == 8
+    assert report["parameters"]["stiffness"]["value"] == pytest.approx(0.75106, rel=1e-4)
+    assert report["parameters"]["density"]["value"] == pytest.approx(0.76553, rel=1e-4)
+    held = report["holdout"]
+    assert held["rows"] == 14
+    found = [held["calibrated"][m]["rms"] for m in ("m1", "m2", "m3", "m4")]
+    assert found == pytest.approx([0.01034, 0.00886, 0.00983, 0.01812], abs=2e-5)
+    # the physics beats the start everywhere and the data map beyond the first marker
+    for marker in ("m2", "m3", "m4"):
+        assert held["calibrated"][marker]["rms"] < held["linear_map"][marker]["rms"]
+        assert held["calibrated"][marker]["rms"] < held["uncalibrated"][marker]["rms"]
