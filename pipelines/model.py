@@ -289,7 +289,7 @@ def row_family(config: Config, rod: Rod) -> LoadFamily:
     >>> config = parse_config({"robot": two})
     >>> family = row_family(config, build_rod(config))
     >>> [np.round(f, 6).tolist() for f in family.at((0.0, 1e5)).chamber_forces]
-    [[0.0], [5.026548]]
+    [[0.0, 0.0, 0.0], [5.026548, 0.0, 0.0]]
     """
     actuators = config.robot.actuators or []
     components = [_tip_load(config)]
