@@ -1,13 +1,9 @@
 """Calibration on a robot's own data: rows of actuator values and measured markers.
 
 The model is :func:`pipelines.predict.solve.predict_rows` (each row from the unloaded robot by
-the loading protocol) on the config with the fitted parameters laid over it:
-
-- ``bending``, ``axial``, ``shear``, ``torsion``: a factor on that stiffness of every module
-  (its effective section, derived or given), or of module m alone as ``bending.m``;
-- ``bending_gain``: a factor on ``[robot] bending_gain`` (the chamber moment per ``Fc a``);
-- ``frame_offset``: where the clamp is in the data's frame, ``[robot] base_position`` (3
-  values, m).
+the loading protocol) on the config with the fitted parameters laid over it
+(:mod:`pipelines.predict.parameters`: stiffness factors of every module or of one, the weight,
+the chamber moment's gain, the clamp's place in the data's frame).
 
 Least squares (trust-region reflective, ``scipy.optimize.least_squares``) in the logarithms of
 the factors and in the offset, from the config's values; the Jacobian by forward differences
@@ -32,6 +28,7 @@ from pipelines.config import Config
 from pipelines.errors import UserError
 from pipelines.execution.executor import check_stop, graceful_interrupts
 from pipelines.execution.progress import ProgressLine
+from pipelines.files.table import table_number
 from pipelines.predict.parameters import RobotParameters
 from pipelines.predict.rows import Rows
 from pipelines.predict.solve import marker_table, predict_rows
@@ -70,7 +67,7 @@ class RowData:
         """The rows where ``mask`` holds."""
         index = np.flatnonzero(mask)
         return Rows(self.rows.values[index], self.rows.header,
-                    [self.rows.cells[k] for k in index])
+                    [self.rows.cells[k] for k in index], self.rows.source)
 
 
 def parse_holdout(text: str | None) -> tuple[str, float, float] | None:
@@ -114,7 +111,8 @@ def row_data(rows: Rows, config: Config, holdout: tuple[str, float, float] | Non
                 continue
             found += 1
             for k, cells in enumerate(rows.cells):
-                observed[k, j, a] = _number(cells[header.index(column)], column, k)
+                observed[k, j, a] = table_number(rows.source, k + 2, column,
+                                                 cells[header.index(column)])
     if not found:
         wanted = ", ".join(f"{n}_x" for n in names)
         raise UserError("DATA", f"columns {header}", f"measured markers ({wanted}, ... in m)")
@@ -123,23 +121,12 @@ def row_data(rows: Rows, config: Config, holdout: tuple[str, float, float] | Non
         column, low, high = holdout
         if column not in header:
             raise UserError("--holdout", column, f"a column of the data ({', '.join(header)})")
-        values = np.array([_number(c[header.index(column)], column, k, key="--holdout")
+        values = np.array([table_number(rows.source, k + 2, column, c[header.index(column)])
                            for k, c in enumerate(rows.cells)])
         fitted = ~((values >= low) & (values <= high))
     if not fitted.any():
         raise UserError("--holdout", holdout, "a range that leaves rows to calibrate on")
     return RowData(rows, observed, fitted)
-
-
-def _number(text: str, column: str, row: int, *, key: str = "DATA") -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value):
-        raise UserError(f"{key} row {row + 1}, column {column}", text,
-                        "a finite number (no NaN, inf or empty cell)")
-    return value
 
 
 @dataclass(frozen=True)
@@ -170,8 +157,7 @@ class _RowModel:
     """The robot with the parameters of theta laid over it (:class:`RobotParameters`), at
     the fitted rows: the residuals (m) of the measured coordinates."""
 
-    def __init__(self, config: Config, data: RowData, parameters: RobotParameters,
-                 line: ProgressLine) -> None:
+    def __init__(self, data: RowData, parameters: RobotParameters, line: ProgressLine) -> None:
         self.parameters, self.line = parameters, line
         self.rows = data.subset(data.fitted)
         observed = data.observed[data.fitted]
@@ -231,7 +217,7 @@ def calibrate_rows(config: Config, data: RowData, text: str) -> RowCalibration:
     size = parameters.size
     started = time.perf_counter()
     with graceful_interrupts(), ProgressLine("calibrate") as line:
-        model = _RowModel(config, data, parameters, line)
+        model = _RowModel(data, parameters, line)
         if model.observed.size <= size:
             raise UserError("DATA", f"{model.observed.size} measured values",
                             f"more than the {size} fitted values ({text})")

@@ -35,11 +35,14 @@ class Rows:
         The file's columns, in its order.
     cells : list of list of str
         The file's cells, row by row as written (inputs and labels are copied from them).
+    source : Path
+        The file (its name in messages about a cell).
     """
 
     values: np.ndarray
     header: list[str]
     cells: list[list[str]]
+    source: Path = Path("DATA")
 
 
 def read_rows(path: Path, config: Config) -> Rows:
@@ -84,4 +87,4 @@ def read_rows(path: Path, config: Config) -> Rows:
             cell = row[header.index(actuator.name)]
             values[line - 2, j] = to_si(table_number(path, line, actuator.name, cell),
                                         actuator.unit)
-    return Rows(values, header, body)
+    return Rows(values, header, body, path)

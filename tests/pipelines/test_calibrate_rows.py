@@ -141,12 +141,20 @@ def test_the_calibrated_config_predicts_what_the_calibration_reported(tmp_path):
         (["--holdout", "row=5"], "--holdout = 'row=5': COLUMN=LO:HI"),
         (["--holdout", "hold=0:3"], "--holdout = 'hold': a column of the data"),
         (["--compare-laws"], "--compare-laws = True: none with data rows"),
+        (["--holdout", "name=0:3"], "DATA arm.csv line 2, column name = 'a': a finite number"),
+        (["--data", "row,p1,p2,p4,tip_x\n0,0,0,0,nan\n"],
+         "DATA arm.csv line 2, column tip_x = 'nan': a finite number"),
+        (["--data", "row,p1,p2,p4\n0,0,0,0\n"], "measured markers (mid_x, tip_x, ... in m)"),
     ],
-    ids=["no-such-module", "both", "no-range", "no-column", "laws"],
+    ids=["no-such-module", "both", "no-range", "no-column", "laws", "label-holdout",
+         "nan-marker", "no-marker"],
 )
 def test_a_bad_calibration_on_rows_is_one_line_and_writes_nothing(tmp_path, options, said):
     data = tmp_path / "arm.csv"
-    data.write_text("row,p1,p2,p4,tip_x\n0,0,0,0,0.0\n1,100,0,0,0.001\n")
+    rows = "row,name,p1,p2,p4,tip_x\n0,a,0,0,0,0.0\n1,b,100,0,0,0.001\n"
+    if options[0] == "--data":
+        rows, options = options[1], []
+    data.write_text(rows)
     done = subprocess.run([sys.executable, "-m", "pipelines.cli", "calibrate", str(data),
                            str(ARM), *options, "--out", str(tmp_path / "cal")],
                           capture_output=True, text=True, check=False)
