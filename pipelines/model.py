@@ -189,7 +189,7 @@ def _with_tendons(modules: tuple[Module, ...], actuators) -> tuple[Module, ...]:
         for m, extra in zip(modules, places, strict=True))
 
 
-def tendon_chamber(config: Config, rod: Rod, tendon_index: int, module: int) -> int:
+def _tendon_chamber(config: Config, rod: Rod, tendon_index: int, module: int) -> int:
     """The chamber index (0-based) that tendon ``tendon_index`` (among the tendons, in the
     order of ``[[robot.actuators]]``) takes in ``module`` (0-based), by :func:`build_rod`."""
     tendons = [a for a in (config.robot.actuators or []) if a.kind == "tendon"]
@@ -246,7 +246,7 @@ def load_family(
                 )
             unit = np.zeros(chamber)
             if k + 1 in actuated:
-                unit[chamber - 1] = section.chamber_area if kind == "pressure" else 1.0
+                unit[chamber - 1] = _force_per_unit(section, pressure=kind == "pressure")
             per_module.append(unit)
         components.append(Loads(chamber_forces=tuple(per_module)))
     return LoadFamily(tuple(components), base=base)
@@ -298,14 +298,20 @@ def row_family(config: Config, rod: Rod) -> LoadFamily:
         per_module = [np.zeros(m.section.chamber_count) for m in rod.modules]
         if actuator.kind == "tendon":  # a pull of 1 N in every module it passes
             for k in range(actuator.module):
-                per_module[k][tendon_chamber(config, rod, tendons, k)] = -1.0
+                per_module[k][_tendon_chamber(config, rod, tendons, k)] = -1.0
             tendons += 1
         else:
             section = rod.modules[actuator.module - 1].section
-            per_module[actuator.module - 1][actuator.chamber - 1] = (
-                section.chamber_area if is_pressure(actuator.unit) else 1.0)
+            per_module[actuator.module - 1][actuator.chamber - 1] = _force_per_unit(
+                section, pressure=is_pressure(actuator.unit))
         components.append(Loads(chamber_forces=tuple(per_module)))
     return LoadFamily(tuple(components), base=_fixed_loads(config, rod))
+
+
+def _force_per_unit(section: Section, *, pressure: bool) -> float:
+    """The chamber force of one unit of a chamber's value, N: 1 Pa of pressure on its area
+    (:func:`chamber_pressure`'s ``p = F / A`` the other way), or 1 N of force."""
+    return section.chamber_area if pressure else 1.0
 
 
 def _tip_load(config: Config) -> Loads:

@@ -359,15 +359,17 @@ def _build_report(run_dir: Path) -> Path:
 
         return build_workspace3d_page(run_dir, run_dir / REPORT_DIR)
     if dims == ["Fe", "Fc"]:
+        import itertools
+
         from pipelines.execution.progress import ProgressLine
         from reports import build_report
 
         with ProgressLine("report") as line:
-            made = []
+            numbers = itertools.count(1)
 
             def told(name: str) -> None:
-                made.append(name)
-                line.update(len(made), f"figure {len(made)}: {name}")
+                number = next(numbers)
+                line.update(number, f"figure {number}: {name}")
 
             return build_report(run_dir, progress=told)
     from reports.compare import build_comparison

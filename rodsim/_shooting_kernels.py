@@ -842,20 +842,6 @@ def buffers(modules: int, steps: int):
     return loads, work, np.zeros((steps + 1, BASE))
 
 
-@njit(cache=True, inline="always")
-def _copy_loads(source, target):
-    """The loads of one case (as :func:`combine_loads` fills them) into ``target``."""
-    for a in range(3):
-        target[0][a] = source[0][a]
-        target[1][a] = source[1][a]
-    for k in range(source[2].shape[0]):
-        for a in range(3):
-            target[2][k, a] = source[2][k, a]
-            target[3][k, a] = source[3][k, a]
-            target[4][k, a] = source[4][k, a]
-            target[5][k, a] = source[5][k, a]
-
-
 @njit(cache=True)
 def solve_cases(
     cbasis,
@@ -950,10 +936,13 @@ def solve_cases(
         t = secant_ratio(p_prev, p_here, params[c]) if have_prev else 0.0
         t0 = secant_ratio(p_pp, p_prev, p_here) if have_pp and t > 0.0 else 0.0
         if not shapes and c > 0:
-            last_Y[:] = Y
-            _copy_loads(loads, last_loads)
+            # the last case's step states and loads are kept by swapping the buffers: this
+            # case's pass writes its own from scratch
+            Y, last_Y = last_Y, Y
+            loads, last_loads = last_loads, loads
             if t == 0.0:  # the predictor below needs the last case's shape
-                dense_output(grid, rod_c, loads, Y, node_s, mid_s, shape, here_directors)
+                dense_output(grid, rod_c, last_loads, last_Y, node_s, mid_s, shape,
+                             here_directors)
         combine_loads(cbasis, params[c], lengths, loads)
         st = STATUS_MAX_ITER
         it = 0

@@ -808,8 +808,6 @@ def _segments(rod, model, basis, history, damping, settings, t_end, start: Check
             auxiliary_angular=accs[3].copy(), tangent=tangent.copy(),
         )
         yield Segment(*records, checkpoint=checkpoint)
-        if not stopped and monitor is not None and control[0] < t_end:
-            stopped = monitor(float(control[0]))
 
 
 #: Newton's tolerance (a fraction of the step tolerance) in damped and in undamped runs, see

@@ -267,10 +267,13 @@ class ShootingSolver:
         return x
 
     def solve(
-        self, values: np.ndarray, start: Solution | None = None, *, cold: bool = False
+        self, values: np.ndarray, start: Solution | None = None, *, cold: bool = False,
+        certify: bool = True,
     ) -> Solution:
         """The single case at ``values`` (k,), a single-case Solution; warm from ``start`` (a
-        converged single-case Solution) or the last case solved, unless ``cold``."""
+        converged single-case Solution) or the last case solved, unless ``cold``; its
+        stability tested as the settings say, unless not ``certify`` (a probe whose test the
+        caller makes itself)."""
         params = self._params
         params[0] = 1.0
         params[1:] = values
@@ -291,7 +294,7 @@ class ShootingSolver:
         converged = st == STATUS_OK
         unstable, lowest = (-1, np.nan) if converged else (0, np.nan)
         tested, conjugate_margin = StabilityTest.NONE, np.nan
-        if converged and self.settings.check_stability:
+        if converged and certify and self.settings.check_stability:
             unstable, lowest, tested, conjugate_margin = self._certify(params)
         if converged:
             positions, directors = self.positions.copy(), self.directors.copy()
@@ -513,7 +516,8 @@ def _critical_by_shooting(
     """
     p_from = np.asarray(stable.values, dtype=float)
     delta = np.asarray(values, dtype=float) - p_from
-    end = solver.solve(p_from + delta, start=stable)
+    # each probe is solved without the settings' test: the conjugate points alone decide here
+    end = solver.solve(p_from + delta, start=stable, certify=False)
     if not end.converged or solver.conjugate_points()[0] < 1:
         return None
     span = float(np.sqrt(delta @ delta))
@@ -524,7 +528,7 @@ def _critical_by_shooting(
         here = p_from + mid * delta
         if located(lo, hi, span, here):
             break
-        probe = solver.solve(here, start=below)
+        probe = solver.solve(here, start=below, certify=False)
         if not probe.converged:
             return None
         crossings, margin, _ = solver.conjugate_points()

@@ -405,9 +405,7 @@ def row_calibration_texts(result: Any, *, data: str, config_data: dict[str, Any]
         "prediction": {"params": result.params, "covariance": _matrix(result.covariance),
                        "sigma": result.sigma, "dof": result.dof},
     }
-    written = overlay(config_data, _without_none(result.overlay))
-    if "modules" in result.overlay["robot"]:
-        written["robot"]["modules"] = _without_none(result.overlay["robot"]["modules"])
+    written = overlay(config_data, _without_none(result.overlay))  # modules: lists replace
     lines = [f"# Calibrated by softreach {__version__}:", f"#   {command}",
              f"# {result.rows} rows of {data}; residual rms {result.residual_rms * 1e3:.4g} mm."]
     for name, value in result.values.items():

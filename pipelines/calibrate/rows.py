@@ -142,7 +142,6 @@ class RowCalibration:
     values: dict[str, Any]
     intervals: dict[str, Any]
     overlay: dict[str, Any]
-    config: Config
     residual_rms: float
     per_marker_rms: dict[str, float]
     holdout: dict[str, Any] | None
@@ -175,14 +174,15 @@ class _RowModel:
         return found.positions[self.measured] - self.observed
 
 
-def _errors(positions: np.ndarray, observed: np.ndarray, names: list[str],
+def _errors(difference: np.ndarray, measured: np.ndarray, names: list[str],
             length: float) -> dict[str, Any]:
     """Per marker: RMS over the rows of the distance between prediction and measurement
-    (over the measured coordinates), m and per cent of the robot's length."""
+    (``difference`` (rows, markers, 3) over the ``measured`` coordinates; NaN where a row's
+    prediction is), m and per cent of the robot's length."""
+    squared = np.sum(np.where(measured, difference, 0.0) ** 2, axis=2)
     out = {}
     for j, name in enumerate(names):
-        difference = np.where(np.isfinite(observed[:, j]), positions[:, j] - observed[:, j], 0.0)
-        rms = float(np.sqrt(np.mean(np.sum(difference**2, axis=1))))
+        rms = float(np.sqrt(np.mean(squared[:, j])))
         out[name] = {"rms": rms, "percent_of_length": 100.0 * rms / length}
     return out
 
@@ -252,24 +252,28 @@ def calibrate_rows(config: Config, data: RowData, text: str) -> RowCalibration:
                                                                                 strict=True)]
     names, _, _ = marker_table(config)
     length = config.robot.total_length()
-    fitted_positions = predict_rows(calibrated, data.subset(data.fitted)).positions
-    per_marker = _errors(fitted_positions, data.observed[data.fitted], names, length)
+    # the fitted rows' differences are the fit's last residuals, not another solve
+    fitted = np.zeros(model.measured.shape)
+    fitted[model.measured] = fit.fun
+    per_marker = _errors(fitted, model.measured, names, length)
     holdout = None
     if not data.fitted.all():
         held = ~data.fitted
-        rows = data.subset(held)
+        rows, observed = data.subset(held), data.observed[held]
+        measured = np.isfinite(observed)
+
+        def errors(predicted: np.ndarray) -> dict[str, Any]:
+            return _errors(predicted - observed, measured, names, length)
+
         holdout = {
             "rows": int(held.sum()),
-            "calibrated": _errors(predict_rows(calibrated, rows).positions,
-                                  data.observed[held], names, length),
-            "uncalibrated": _errors(predict_rows(config, rows).positions,
-                                    data.observed[held], names, length),
-            "linear_map": _errors(_linear_map(data)[held], data.observed[held], names, length),
+            "calibrated": errors(predict_rows(calibrated, rows).positions),
+            "uncalibrated": errors(predict_rows(config, rows).positions),
+            "linear_map": errors(_linear_map(data)[held]),
         }
     return RowCalibration(
         params=text, covariance=covariance, sigma=math.sqrt(sigma2), dof=dof,
         values=values, intervals=intervals, overlay=parameters.overlay_at(fit.x, digits=DIGITS),
-        config=calibrated,
         residual_rms=float(np.sqrt(np.mean(fit.fun**2))), per_marker_rms=per_marker,
         holdout=holdout, rows=int(data.fitted.sum()), evaluations=model.evaluations,
         converged=bool(fit.success), message=str(fit.message),

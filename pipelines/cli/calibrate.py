@@ -86,10 +86,10 @@ def _calibrate_rows(args: argparse.Namespace, config) -> int:
         if not result.converged:
             print(f"softreach calibrate: warning: the fit did not converge ({result.message}); "
                   "the values are where it stopped", file=sys.stderr)
-        for source, errors in (result.holdout or {}).items():
-            if isinstance(errors, dict):
-                said = ", ".join(f"{m} {e['rms'] * 1e3:.3g} mm" for m, e in errors.items())
-                print(f"held-out rows, {source.replace('_', ' ')}: {said}")
+        for source in ("calibrated", "uncalibrated", "linear_map") if result.holdout else ():
+            said = ", ".join(f"{m} {e['rms'] * 1e3:.3g} mm"
+                             for m, e in result.holdout[source].items())
+            print(f"held-out rows, {source.replace('_', ' ')}: {said}")
     print("wrote " + ", ".join(str(p) for p in paths))
     return 0
 

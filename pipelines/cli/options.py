@@ -61,6 +61,15 @@ def refuse_row_parts(config, command: str):
     return config
 
 
+def study_config(args: argparse.Namespace, command: str):
+    """The config of a command that studies the robot's statics or motion (``CONFIG`` over
+    ``--preset``), refused by :func:`refuse_row_parts` if it names what the command would
+    ignore."""
+    from pipelines.config import load_config  # pydantic loads with the command, not the parser
+
+    return refuse_row_parts(load_config(args.config, preset=args.preset), command)
+
+
 def parse_order(text: str, key: str = "--order") -> int | str:
     """``"auto"`` (for ``--order`` only) or a whole number >= 1 (``--order 0`` would fit a
     constant).

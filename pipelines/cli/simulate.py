@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from pipelines.cli.options import add_config_argument, refuse_row_parts
+from pipelines.cli.options import add_config_argument, study_config
 from pipelines.files.outdir import check_out_dir
 from pipelines.files.runfolder import claim
 
@@ -31,11 +31,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def simulate(args: argparse.Namespace) -> int:
     """Check the case, then run the simulate stage."""
     # the stage's modules load with the command, not with the parser (fast start-up)
-    from pipelines.config import load_config
     from pipelines.simulate.trajectory import check_case
     from pipelines.stages import simulate_stage
 
-    config = refuse_row_parts(load_config(args.config, preset=args.preset), "simulate")
+    config = study_config(args, "simulate")
     case = check_case(
         config,
         tip_load=args.Fe,

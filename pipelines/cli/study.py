@@ -17,7 +17,7 @@ from pipelines.cli.options import (
     add_preset_argument,
     parse_order,
     parse_scheduler,
-    refuse_row_parts,
+    study_config,
 )
 from pipelines.errors import UserError
 from pipelines.files.names import REPORT_DIR, WORKSPACE
@@ -85,10 +85,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
 def sweep(args: argparse.Namespace) -> int:
     """``softreach sweep``: the rod over the config's axes -> ``workspace.nc``."""
-    from pipelines.config import load_config
     from pipelines.stages import sweep_stage
 
-    config = refuse_row_parts(load_config(args.config, preset=args.preset), "sweep")
+    config = study_config(args, "sweep")
     scheduler = parse_scheduler(args.scheduler)
     out = check_out_dir(args.out)
     with claim(out):
@@ -190,10 +189,9 @@ def _order_reason(out: dict, requested: int | str) -> str:
 
 def validate(args: argparse.Namespace) -> int:
     """``softreach validate``: the FEM at the configured points -> ``validation.nc``."""
-    from pipelines.config import load_config
     from pipelines.stages import validate_stage
 
-    config = refuse_row_parts(load_config(args.config, preset=args.preset), "validate")
+    config = study_config(args, "validate")
     if not args.out.strip() or not (Path(args.out) / WORKSPACE).is_file():
         raise UserError(
             "--out", args.out, f"a run folder with {WORKSPACE} (run `softreach sweep` first)"
@@ -239,11 +237,10 @@ def compare(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """``softreach run``: every stage, each cached."""
-    from pipelines.config import load_config
     from pipelines.fit.orders import check_fit_order
     from pipelines.run import quick_config, run_all
 
-    config = refuse_row_parts(load_config(args.config, preset=args.preset), "run")
+    config = study_config(args, "run")
     skip = _skipped_stages(args.skip)
     if args.no_fem or "validate" in skip:
         # the same as the config's own switch, so the stages' keys agree with it

@@ -42,6 +42,22 @@ def default_memory_budget() -> float:
     return RAM_FRACTION * (ram if ram > 0 else 64e9)
 
 
+def memory_limit(budget: float | None) -> tuple[float, str]:
+    """The memory a command's results may take, bytes, and where that limit comes from:
+    ``[execution] memory_budget`` when given, else :func:`default_memory_budget`.
+
+    Examples
+    --------
+    >>> memory_limit(1e9)
+    (1000000000.0, '[execution] memory_budget')
+    """
+    if budget is not None:
+        return float(budget), "[execution] memory_budget"
+    return default_memory_budget(), (
+        f"{RAM_FRACTION:g} of this machine's RAM; set [execution] memory_budget"
+    )
+
+
 def check_results_size(
     counts: Sequence[int], elements: int, budget: float | None, *, centerline: bool = True
 ) -> None:
@@ -68,11 +84,8 @@ def check_results_size(
     """
     cases = math.prod(counts)
     estimate = results_bytes(cases, elements, centerline=centerline)
-    limit = budget if budget is not None else default_memory_budget()
+    limit, source = memory_limit(budget)
     if estimate > limit:
-        source = "[execution] memory_budget" if budget is not None else (
-            f"{RAM_FRACTION:g} of this machine's RAM; set [execution] memory_budget"
-        )
         raise UserError(
             "sweep",
             f"{' x '.join(map(str, counts))} = {cases:.4g} cases",

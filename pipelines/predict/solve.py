@@ -9,6 +9,8 @@ or their order; where the robot is multistable it is the branch this protocol re
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from pipelines.config import Config
@@ -33,14 +35,24 @@ def marker_table(config: Config) -> tuple[list[str], np.ndarray, np.ndarray]:
             np.array([m.offset for m in markers], dtype=float))
 
 
+@dataclass(frozen=True)
 class Prediction:
     """Per row: each marker's position (m, base frame), whether the state converged and is
-    stable (certified by the solver's stability test)."""
+    stable (certified by the solver's stability test).
 
-    def __init__(self, names: list[str], positions: np.ndarray, converged: np.ndarray,
-                 stable: np.ndarray) -> None:
-        self.names, self.positions = names, positions
-        self.converged, self.stable = converged, stable
+    Attributes
+    ----------
+    names : list of str
+        The markers, in the order of ``positions``' second axis.
+    positions : ndarray (rows, markers, 3)
+        m, base frame; NaN where the row did not converge.
+    converged, stable : ndarray (rows,) of bool
+    """
+
+    names: list[str]
+    positions: np.ndarray
+    converged: np.ndarray
+    stable: np.ndarray
 
 
 def predict_rows(config: Config, rows: Rows) -> Prediction:
@@ -65,8 +77,7 @@ def predict_rows(config: Config, rows: Rows) -> Prediction:
         paths.append(pressurised if fe == 0.0 else np.vstack([pressurised, [[fe, *actuators]]]))
     solved = solve_paths(rod, family, paths, settings=solver_settings(config))
     names, arc_lengths, offsets = marker_table(config)
-    ends = [path[len(path.values) - 1] for path in solved]
+    ends = [path[-1] for path in solved]
     positions = np.array([marker_positions(rod, end, arc_lengths, offsets) for end in ends])
-    converged = np.array([bool(end.converged) for end in ends])
-    stable = np.array([bool(end.converged and end.unstable_modes == 0) for end in ends])
-    return Prediction(names, positions, converged, stable)
+    return Prediction(names, positions, np.array([end.converged for end in ends]),
+                      np.array([end.stable for end in ends]))

@@ -41,7 +41,7 @@ import numpy as np
 import xarray as xr
 
 from pipelines.config import Config
-from pipelines.config.budget import default_memory_budget
+from pipelines.config.budget import memory_limit
 from pipelines.errors import Interrupted, UserError
 from pipelines.execution.executor import check_stop, graceful_interrupts, stop_requested
 from pipelines.execution.progress import ProgressLine
@@ -307,8 +307,7 @@ def run_simulation(
                         records.save(len(done), segment.to_arrays())
                     done.append(segment)
                     _check_budget(config, case, done)
-                    check_stop()
-            check_stop()  # a stop between segments ends the run without a segment of its own
+                    check_stop()  # after a segment a stop cut short, or between two
     except KeyboardInterrupt:
         reached = done[-1].checkpoint.time if done else 0.0
         kept = (
@@ -339,10 +338,8 @@ def _check_budget(config: Config, case: SimulationCase, done: list[Segment]) -> 
     per_instant = sum(np.asarray(getattr(done[0], n)).nbytes for n in RECORDS) / len(done[0].time)
     projected = instants * (case.t_end - start) / (reached - start)
     estimate = RECORD_COPIES * projected * per_instant
-    budget = config.execution.memory_budget
-    limit = budget if budget is not None else default_memory_budget()
+    limit, source = memory_limit(config.execution.memory_budget)
     if estimate > limit:
-        source = "[execution] memory_budget" if budget is not None else "a quarter of the RAM"
         raise UserError(
             "--t-end", case.t_end,
             f"a run within the memory budget: {instants} steps covered {reached - start:.3g} s "
