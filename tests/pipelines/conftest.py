@@ -1,5 +1,7 @@
 import pytest
 
+from pipelines.cli import main
+
 SMALL_TOML = """
 title = "small test study"
 [robot]
@@ -17,3 +19,11 @@ def small_config(tmp_path):
     path = tmp_path / "small.toml"
     path.write_text(SMALL_TOML)
     return path
+
+
+def command_in_process(capsys, *args: str) -> tuple[int, str]:
+    """A softreach command run by its entry point in this process (no interpreter start):
+    the exit code and what it wrote to stderr."""
+    capsys.readouterr()
+    code = main(list(args))
+    return code, capsys.readouterr().err

@@ -7,8 +7,6 @@ expectations are the parameters themselves and the noise.
 
 import csv
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +18,8 @@ from pipelines.config import load_config
 from pipelines.predict.parameters import RobotParameters
 from pipelines.predict.rows import Rows
 from pipelines.predict.solve import predict_rows
+
+from .conftest import command_in_process
 
 REPO = Path(__file__).resolve().parents[2]
 ARM = REPO / "examples" / "two_segment_arm.toml"
@@ -149,17 +149,17 @@ def test_the_calibrated_config_predicts_what_the_calibration_reported(tmp_path):
     ids=["no-such-module", "both", "no-range", "no-column", "laws", "label-holdout",
          "nan-marker", "no-marker"],
 )
-def test_a_bad_calibration_on_rows_is_one_line_and_writes_nothing(tmp_path, options, said):
+def test_a_bad_calibration_on_rows_is_one_line_and_writes_nothing(tmp_path, capsys, options,
+                                                                  said):
     data = tmp_path / "arm.csv"
     rows = "row,name,p1,p2,p4,tip_x\n0,a,0,0,0,0.0\n1,b,100,0,0,0.001\n"
     if options[0] == "--data":
         rows, options = options[1], []
     data.write_text(rows)
-    done = subprocess.run([sys.executable, "-m", "pipelines.cli", "calibrate", str(data),
-                           str(ARM), *options, "--out", str(tmp_path / "cal")],
-                          capture_output=True, text=True, check=False)
-    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
-    assert said in done.stderr
+    code, stderr = command_in_process(capsys, "calibrate", str(data), str(ARM), *options,
+                                      "--out", str(tmp_path / "cal"))
+    assert code == 2 and stderr.count("\n") == 1, stderr
+    assert said in stderr
     assert not (tmp_path / "cal").exists()
 
 
@@ -181,7 +181,7 @@ def test_predicts_intervals_hold_95_percent_of_new_measurements(tmp_path):
     assert 0.93 <= np.mean(inside) <= 0.97
 
 
-def test_a_calibrated_config_edited_after_its_calibration_gets_no_intervals(tmp_path):
+def test_a_calibrated_config_edited_after_its_calibration_gets_no_intervals(tmp_path, capsys):
     data = tmp_path / "fit.csv"
     _arm_rows(data, seed=13, count=12, noise=3e-4)
     out = tmp_path / "cal"
@@ -190,10 +190,9 @@ def test_a_calibrated_config_edited_after_its_calibration_gets_no_intervals(tmp_
     edited = out / "calibrated.toml"
     edited.write_text(edited.read_text().replace("gravity = [0.0, 0.0, -9.81]",
                                                  "gravity = [0.0, 0.0, -9.8]"))
-    done = subprocess.run([sys.executable, "-m", "pipelines.cli", "predict", str(edited),
-                           str(data), "--out", str(tmp_path / "pred")], capture_output=True,
-                          text=True, check=False)
-    assert done.returncode == 2 and "no prediction interval would hold" in done.stderr
+    code, stderr = command_in_process(capsys, "predict", str(edited), str(data), "--out",
+                                      str(tmp_path / "pred"))
+    assert code == 2 and "no prediction interval would hold" in stderr
 
 
 TENTACLE = REPO / "examples" / "soromox_tentacle"

@@ -7,8 +7,6 @@ own sweep at its grid points, one pressure given in three units, the rows in any
 import csv
 import math
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +17,8 @@ from pipelines.config import parse_config
 from pipelines.predict.rows import Rows
 from pipelines.predict.solve import predict_rows
 from pipelines.sweep.solve import run_sweep
+
+from .conftest import command_in_process
 
 REPO = Path(__file__).resolve().parents[2]
 #: EI = 0.02 N m^2, chamber offset a = 11.3 mm, L = 0.108 m, no gravity, moment actuation.
@@ -119,7 +119,7 @@ def test_labels_are_kept_and_a_measured_column_stays_beside_its_prediction(tmp_p
     ],
     ids=["missing-column", "nan", "negative-load", "no-rows"],
 )
-def test_bad_data_is_one_line_and_writes_nothing(tmp_path, rows, said):
+def test_bad_data_is_one_line_and_writes_nothing(tmp_path, capsys, rows, said):
     config = tmp_path / "arm.toml"
     config.write_text(
         '[[robot.actuators]]\nname = "p"\nmodule = 1\nchamber = 1\nunit = "mbar"\n'
@@ -127,11 +127,10 @@ def test_bad_data_is_one_line_and_writes_nothing(tmp_path, rows, said):
     data = tmp_path / "bad.csv"
     data.write_text(rows)
     out = tmp_path / "out"
-    done = subprocess.run([sys.executable, "-m", "pipelines.cli", "predict", str(config),
-                           str(data), "--out", str(out)], capture_output=True, text=True,
-                          check=False)
-    assert done.returncode == 2 and done.stderr.count("\n") == 1
-    assert said.format(data=data) in done.stderr
+    code, stderr = command_in_process(capsys, "predict", str(config), str(data), "--out",
+                                      str(out))
+    assert code == 2 and stderr.count("\n") == 1
+    assert said.format(data=data) in stderr
     assert not out.exists()
 
 
@@ -149,30 +148,29 @@ def test_bad_data_is_one_line_and_writes_nothing(tmp_path, rows, said):
     ],
     ids=["marker-beyond-the-tip", "no-such-module", "no-such-chamber", "unknown-unit"],
 )
-def test_a_bad_actuator_or_marker_is_one_line(tmp_path, robot, said):
+def test_a_bad_actuator_or_marker_is_one_line(tmp_path, capsys, robot, said):
     config = tmp_path / "arm.toml"
     config.write_text(robot)
     data = tmp_path / "rows.csv"
     data.write_text("p\n1\n")
-    done = subprocess.run([sys.executable, "-m", "pipelines.cli", "predict", str(config),
-                           str(data), "--out", str(tmp_path / "out")], capture_output=True,
-                          text=True, check=False)
-    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
-    assert said in done.stderr
+    code, stderr = command_in_process(capsys, "predict", str(config), str(data), "--out",
+                                      str(tmp_path / "out"))
+    assert code == 2 and stderr.count("\n") == 1, stderr
+    assert said in stderr
 
 
 @pytest.mark.parametrize("command", [["sweep"], ["run"], ["simulate", "--Fe", "1", "--Fc", "1"],
                                      ["inverse", "--Fe", "1", "--x", "0.01"]],
                          ids=lambda c: c[0])
-def test_a_command_that_would_ignore_the_actuators_refuses_them(tmp_path, command):
+def test_a_command_that_would_ignore_the_actuators_refuses_them(tmp_path, capsys, command):
     # the sweep's chamber axes drive the same chamber of every actuated module: a config's
     # actuators would be dropped without a word
     out = ["--out", str(tmp_path / "out")] if command[0] != "inverse" else []
-    done = subprocess.run([sys.executable, "-m", "pipelines.cli", command[0],
-                           "examples/two_segment_arm.toml", *command[1:], *out],
-                          capture_output=True, text=True, check=False, cwd=REPO)
-    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
-    assert "robot.actuators = ['p1', 'p2', 'p4']: none for `softreach" in done.stderr
+    code, stderr = command_in_process(capsys, command[0],
+                                      str(REPO / "examples" / "two_segment_arm.toml"),
+                                      *command[1:], *out)
+    assert code == 2 and stderr.count("\n") == 1, stderr
+    assert "robot.actuators = ['p1', 'p2', 'p4']: none for `softreach" in stderr
     assert not (tmp_path / "out").exists()
 
 
