@@ -52,9 +52,24 @@ def chamber_pressure(force: float | np.ndarray, area: float) -> float | np.ndarr
     return force / area
 
 
+def chamber_angles(chambers: Chambers) -> list[float]:
+    """The chambers' angles about the axis, degrees from d1 toward d2: ``angles`` when given,
+    else :func:`rodsim.chamber_layout`'s (chamber 1 at 180, equally spaced).
+
+    Examples
+    --------
+    >>> from pipelines.config import default_config
+    >>> chamber_angles(default_config().robot.chambers)
+    [180.0, 300.0, 420.0]
+    """
+    if chambers.angles is not None:
+        return [float(a) for a in chambers.angles]
+    return [180.0 + 360.0 * k / chambers.count for k in range(chambers.count)]
+
+
 def chamber_positions(chambers: Chambers) -> np.ndarray:
-    """The chambers' centres (count, 2) in the section frame (d1, d2), m: at ``angles``
-    (degrees from d1 toward d2, converted here) when given, else :func:`rodsim.chamber_layout`.
+    """The chambers' centres (count, 2) in the section frame (d1, d2), m, at
+    :func:`chamber_angles` (degrees, converted here) and ``offset``.
 
     Examples
     --------
@@ -65,7 +80,7 @@ def chamber_positions(chambers: Chambers) -> np.ndarray:
     """
     if chambers.angles is None:
         return chamber_layout(chambers.count, chambers.offset)
-    radians = np.deg2rad(np.asarray(chambers.angles, dtype=float))
+    radians = np.deg2rad(np.asarray(chamber_angles(chambers)))
     return chambers.offset * np.column_stack([np.cos(radians), np.sin(radians)])
 
 

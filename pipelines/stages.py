@@ -17,6 +17,7 @@ what its own stage needs (the FEM's gmsh and scikit-fem, xarray and scipy cost s
 from __future__ import annotations
 
 import hashlib
+import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -26,12 +27,16 @@ from pipelines.files.keys import digest_key, stage_key
 from pipelines.files.meshcache import user_cache_dir
 from pipelines.files.names import (
     CACHE_DIR,
+    CALIBRATED,
+    CALIBRATION,
+    CALIBRATION_ROWS,
     COEFFICIENTS,
     FIT,
     PREDICTIONS,
     REACH,
     REPORT_DIR,
     REPORT_INDEX,
+    RESIDUALS,
     SURROGATES,
     TRAJECTORY,
     VALIDATION,
@@ -305,13 +310,16 @@ def fit_stage(
 
 
 #: The files of a run folder the report reads (their digests are the report's key).
-REPORT_INPUTS = (WORKSPACE, REACH, VALIDATION, FIT, COEFFICIENTS, SURROGATES, TRAJECTORY)
+REPORT_INPUTS = (WORKSPACE, REACH, VALIDATION, FIT, COEFFICIENTS, SURROGATES, TRAJECTORY,
+                 CALIBRATION, RESIDUALS, CALIBRATION_ROWS, CALIBRATED)
 
 
 def report_stage(run_dir: Path, *, cache: StageCache | None = None) -> Path:
     """Write ``run_dir/report/index.html`` from the result files in ``run_dir`` (unless it is
     up to date): the report of a study over Fe and Fc, the three-chamber workspace page of a
-    study over Fe and three chambers, or else the side-by-side page of a study's robots.
+    study over Fe and three chambers, the page of a calibration on a robot's data rows (a
+    folder of ``softreach calibrate`` on rows, without a workspace), or else the side-by-side
+    page of a study's robots.
 
     Parameters
     ----------
@@ -344,6 +352,14 @@ def report_stage(run_dir: Path, *, cache: StageCache | None = None) -> Path:
     return index
 
 
+def _rows_calibration(run_dir: Path) -> bool:
+    """Whether ``run_dir`` holds a calibration on rows (its ``calibration.json``'s kind)."""
+    try:
+        return json.loads((run_dir / CALIBRATION).read_text()).get("kind") == "rows"
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
 def _build_report(run_dir: Path) -> Path:
     """The page for what ``run_dir`` holds (see :func:`report_stage`)."""
     import xarray as xr
@@ -354,6 +370,10 @@ def _build_report(run_dir: Path) -> Path:
             dims = [d for d in dataset["ux"].dims if d not in ("node", "xyz")]
     except (OSError, ValueError, KeyError):
         pass
+    if not (run_dir / WORKSPACE).exists() and _rows_calibration(run_dir):
+        from reports.rows import build_rows_page
+
+        return build_rows_page(run_dir, run_dir / REPORT_DIR)
     if (run_dir / REACH).is_file():
         from reports.workspace3d import build_workspace3d_page
 
@@ -559,8 +579,8 @@ def calibrate_rows_stage(
     cache: StageCache | None = None,
 ) -> tuple[list[Path], Any]:
     """Fit the robot of ``config`` to the measured markers of the rows of ``data``
-    (:mod:`pipelines.calibrate.rows`) and write ``calibration.json`` and ``calibrated.toml``,
-    unless they are up to date.
+    (:mod:`pipelines.calibrate.rows`) and write ``calibration.json``, ``calibrated.toml`` and
+    ``rows.csv``, unless they are up to date.
 
     Returns
     -------
@@ -588,8 +608,8 @@ def calibrate_rows_stage(
         from pipelines.calibrate.rows import calibrate_rows
 
         result[0] = calibrate_rows(config, rows, params)
-        texts = row_calibration_texts(result[0], data=str(data), config_data=config_data,
-                                      command=command)
+        texts = row_calibration_texts(result[0], rows, data=str(data), config_data=config_data,
+                                      command=command, robot_length=config.robot.total_length())
         written.extend(write_text(out / name, text) for name, text in texts.items())
 
     record = cache or StageCache(out)

@@ -32,6 +32,7 @@ from pipelines.files.keys import stage_key
 from pipelines.files.names import (
     CALIBRATED,
     CALIBRATION,
+    CALIBRATION_ROWS,
     COEFFICIENTS_COMPARISON,
     RESIDUALS,
 )
@@ -382,16 +383,40 @@ def _without_none(value: Any) -> Any:
     return value
 
 
-def row_calibration_texts(result: Any, *, data: str, config_data: dict[str, Any],
-                          command: str) -> dict[str, str]:
-    """``calibration.json`` and ``calibrated.toml`` of a calibration on rows
-    (:class:`pipelines.calibrate.rows.RowCalibration`; schemas in docs/CONTRACTS.md)."""
+def _rows_csv(result: Any, data: Any) -> str:
+    """``rows.csv`` of a calibration on rows: each data row's cells as written, its ``set``,
+    each model's markers where the data measure them (17 significant digits; empty: no value)
+    and the calibrated rod's ``converged`` and ``stable``."""
+    header = data.rows.header
+    measured = [(j, a, f"{name}_{axis}") for j, name in enumerate(result.prediction.names)
+                for a, axis in enumerate("xyz") if f"{name}_{axis}" in header]
+    models = list(result.models)
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow([*header, "set", *(f"{c}_{m}" for _, _, c in measured for m in models),
+                     "converged", "stable"])
+    for k, cells in enumerate(data.rows.cells):
+        values = [result.models[m][k, j, a] for j, a, _ in measured for m in models]
+        writer.writerow([*cells, "fitted" if result.fitted[k] else "held_out",
+                         *(f"{v:.17g}" if math.isfinite(v) else "" for v in values),
+                         int(result.prediction.converged[k]), int(result.prediction.stable[k])])
+    return buffer.getvalue()
+
+
+def row_calibration_texts(result: Any, rows: Any, *, data: str, config_data: dict[str, Any],
+                          command: str, robot_length: float) -> dict[str, str]:
+    """``calibration.json``, ``calibrated.toml`` and ``rows.csv`` of a calibration on rows
+    (:class:`pipelines.calibrate.rows.RowCalibration` of the
+    :class:`pipelines.calibrate.rows.RowData` ``rows``; schemas in docs/CONTRACTS.md)."""
     content = {
         "kind": "rows",
         "command": command,
         "softreach_version": __version__,
         "data": data,
         "rows_fitted": result.rows,
+        "robot_length": robot_length,
+        "markers": list(result.prediction.names),
+        "rows_file": CALIBRATION_ROWS,
         "parameters": {
             name: {"value": result.values[name], "interval_95": result.intervals[name]}
             for name in result.values
@@ -417,4 +442,5 @@ def row_calibration_texts(result: Any, *, data: str, config_data: dict[str, Any]
     return {
         RESULT_FILE: json.dumps(content, indent=1, allow_nan=False) + "\n",
         CONFIG_FILE: text,
+        CALIBRATION_ROWS: _rows_csv(result, rows),
     }

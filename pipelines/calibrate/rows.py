@@ -31,7 +31,7 @@ from pipelines.execution.progress import ProgressLine
 from pipelines.files.table import table_number
 from pipelines.predict.parameters import RobotParameters
 from pipelines.predict.rows import Rows
-from pipelines.predict.solve import marker_table, predict_rows
+from pipelines.predict.solve import Prediction, marker_table, predict_rows
 
 __all__ = ["RowCalibration", "RowData", "calibrate_rows", "parse_holdout", "row_data"]
 
@@ -131,9 +131,12 @@ def row_data(rows: Rows, config: Config, holdout: tuple[str, float, float] | Non
 
 @dataclass(frozen=True)
 class RowCalibration:
-    """The result: fitted values with intervals, residuals, held-out errors, and what a
+    """The result: fitted values with intervals, residuals, held-out errors, each model's
+    markers at every row (``models``: ``calibrated``, ``uncalibrated``, ``linear_map``, each
+    (rows, markers, 3) m, NaN where a row did not converge), the ``fitted`` rows, and what a
     prediction interval needs (``params``, ``covariance`` of theta, ``sigma`` the residual
-    scatter of one coordinate, m, ``dof``)."""
+    scatter of one coordinate, m, ``dof``); ``prediction``: the calibrated rod's
+    :class:`pipelines.predict.solve.Prediction` at every row."""
 
     params: str
     covariance: np.ndarray
@@ -145,6 +148,9 @@ class RowCalibration:
     residual_rms: float
     per_marker_rms: dict[str, float]
     holdout: dict[str, Any] | None
+    models: dict[str, np.ndarray]
+    fitted: np.ndarray
+    prediction: Prediction
     rows: int
     evaluations: int
     converged: bool
@@ -168,7 +174,10 @@ class _RowModel:
         check_stop()  # Ctrl-C or SIGTERM stops between two solves of the rows
         self.evaluations += 1
         self.line.update(self.evaluations, f"solve {self.evaluations} of the rows")
-        found = predict_rows(self.parameters.config_at(theta), self.rows)
+        try:
+            found = predict_rows(self.parameters.config_at(theta), self.rows)
+        except UserError:  # a step to parameters no robot has (a marker beyond its end)
+            return np.full(self.observed.size, 1.0)
         if not found.converged.all():
             return np.full(self.observed.size, 1.0)  # far from any data: the step is refused
         return found.positions[self.measured] - self.observed
@@ -177,13 +186,16 @@ class _RowModel:
 def _errors(difference: np.ndarray, measured: np.ndarray, names: list[str],
             length: float) -> dict[str, Any]:
     """Per marker: RMS over the rows of the distance between prediction and measurement
-    (``difference`` (rows, markers, 3) over the ``measured`` coordinates; NaN where a row's
-    prediction is), m and per cent of the robot's length."""
+    (``difference`` (rows, markers, 3) over the ``measured`` coordinates), m and per cent of
+    the robot's length, over the rows the model gave a value at (not NaN); ``missing`` counts
+    the others, and the RMS is None when there is none."""
     squared = np.sum(np.where(measured, difference, 0.0) ** 2, axis=2)
     out = {}
     for j, name in enumerate(names):
-        rms = float(np.sqrt(np.mean(squared[:, j])))
-        out[name] = {"rms": rms, "percent_of_length": 100.0 * rms / length}
+        valued = squared[np.isfinite(squared[:, j]), j]
+        rms = float(np.sqrt(np.mean(valued))) if valued.size else None
+        out[name] = {"rms": rms, "percent_of_length": None if rms is None else 100.0 * rms / length,
+                     "missing": int(squared.shape[0] - valued.size)}
     return out
 
 
@@ -224,11 +236,10 @@ def calibrate_rows(config: Config, data: RowData, text: str) -> RowCalibration:
         theta0 = parameters.start()
         if np.all(model.residual(theta0) == 1.0):
             raise UserError("CONFIG", "the start", "a robot that converges at every row")
-        # steps scaled to 10 % of a factor and 1 mm of offset: the first trust region is
-        # that (a Jacobian-scaled one jumps the factors of the tentacle example to a far
-        # minimum of 18 times the cost)
-        scale = np.concatenate([np.full(p.size, 0.1 if p.logarithmic else 1e-3)
-                                for p in parameters.parameters])
+        # steps scaled to each parameter's scale (10 % of a factor, 1 mm of offset, a
+        # degree): the first trust region is that (a Jacobian-scaled one jumps the factors
+        # of the tentacle example to a far minimum of 18 times the cost)
+        scale = np.concatenate([np.full(p.size, p.scale) for p in parameters.parameters])
         fit = optimize.least_squares(model.residual, theta0, method="trf", x_scale=scale,
                                      diff_step=DIFF_STEP, xtol=1e-10, ftol=1e-12, gtol=1e-12,
                                      max_nfev=200)
@@ -242,39 +253,31 @@ def calibrate_rows(config: Config, data: RowData, text: str) -> RowCalibration:
     values, intervals = {}, {}
     for p_, index in zip(parameters.parameters, parameters.indices(), strict=True):
         theta, half = fit.x[index], spread[index]
-        if p_.logarithmic:
-            values[p_.name] = float(math.exp(theta[0]))
-            intervals[p_.name] = [float(math.exp(theta[0] - half[0])),
-                                  float(math.exp(theta[0] + half[0]))]
-        else:
-            values[p_.name] = [float(v) for v in theta]
-            intervals[p_.name] = [[float(v - h), float(v + h)] for v, h in zip(theta, half,
-                                                                                strict=True)]
+        values[p_.name] = parameters.value(p_, theta)
+        bounds = [parameters.value(p_, theta - half), parameters.value(p_, theta + half)]
+        intervals[p_.name] = (bounds if p_.size == 1 else
+                              [list(pair) for pair in zip(*bounds, strict=True)])
     names, _, _ = marker_table(config)
     length = config.robot.total_length()
-    # the fitted rows' differences are the fit's last residuals, not another solve
-    fitted = np.zeros(model.measured.shape)
-    fitted[model.measured] = fit.fun
-    per_marker = _errors(fitted, model.measured, names, length)
+    measured = np.isfinite(data.observed)
+    prediction = predict_rows(calibrated, data.rows)
+    models = {"calibrated": prediction.positions,
+              "uncalibrated": predict_rows(config, data.rows).positions,
+              "linear_map": _linear_map(data)}
+
+    def errors(model: str, mask: np.ndarray) -> dict[str, Any]:
+        return _errors(models[model][mask] - data.observed[mask], measured[mask], names, length)
+
     holdout = None
     if not data.fitted.all():
-        held = ~data.fitted
-        rows, observed = data.subset(held), data.observed[held]
-        measured = np.isfinite(observed)
-
-        def errors(predicted: np.ndarray) -> dict[str, Any]:
-            return _errors(predicted - observed, measured, names, length)
-
-        holdout = {
-            "rows": int(held.sum()),
-            "calibrated": errors(predict_rows(calibrated, rows).positions),
-            "uncalibrated": errors(predict_rows(config, rows).positions),
-            "linear_map": errors(_linear_map(data)[held]),
-        }
+        holdout = {"rows": int((~data.fitted).sum()),
+                   **{model: errors(model, ~data.fitted) for model in models}}
     return RowCalibration(
         params=text, covariance=covariance, sigma=math.sqrt(sigma2), dof=dof,
         values=values, intervals=intervals, overlay=parameters.overlay_at(fit.x, digits=DIGITS),
-        residual_rms=float(np.sqrt(np.mean(fit.fun**2))), per_marker_rms=per_marker,
+        residual_rms=float(np.sqrt(np.mean(fit.fun**2))),
+        per_marker_rms=errors("calibrated", data.fitted), models=models, fitted=data.fitted,
+        prediction=prediction,
         holdout=holdout, rows=int(data.fitted.sum()), evaluations=model.evaluations,
         converged=bool(fit.success), message=str(fit.message),
         wall_time=time.perf_counter() - started,

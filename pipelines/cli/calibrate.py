@@ -87,7 +87,8 @@ def _calibrate_rows(args: argparse.Namespace, config) -> int:
             print(f"softreach calibrate: warning: the fit did not converge ({result.message}); "
                   "the values are where it stopped", file=sys.stderr)
         for source in ("calibrated", "uncalibrated", "linear_map") if result.holdout else ():
-            said = ", ".join(f"{m} {e['rms'] * 1e3:.3g} mm"
+            said = ", ".join(f"{m} {e['rms'] * 1e3:.3g} mm" if e["rms"] is not None
+                             else f"{m} none (no row converged)"
                              for m, e in result.holdout[source].items())
             print(f"held-out rows, {source.replace('_', ' ')}: {said}")
     print("wrote " + ", ".join(str(p) for p in paths))

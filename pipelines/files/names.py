@@ -32,6 +32,9 @@ PREDICTIONS = "predictions.csv"
 CALIBRATION = "calibration.json"
 RESIDUALS = "residuals.csv"
 CALIBRATED = "calibrated.toml"
+#: A calibration on rows: each row with every model's markers (calibrated, uncalibrated rod,
+#: the linear data map) and its set (fitted or held out).
+CALIBRATION_ROWS = "rows.csv"
 COEFFICIENTS_COMPARISON = "coefficients_comparison.csv"
 #: A run folder's own bookkeeping: the lock, the stage records, checkpoints, the mesh cache.
 CACHE_DIR = ".cache"

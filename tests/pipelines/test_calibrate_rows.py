@@ -29,15 +29,18 @@ PARAMS = "bending.1,bending.2,frame_offset"
 MARKERS = [f"{m}_{a}" for m in ("mid", "tip") for a in "xyz"]
 
 
-def _arm_rows(path: Path, seed: int, count: int, noise: float) -> None:
+def _arm_rows(path: Path, seed: int, count: int, noise: float, params: str = PARAMS,
+              theta: np.ndarray | None = None) -> None:
     """``count`` rows of the arm at random pressures (0-500 mbar) and tip loads (0-0.5 N),
-    the markers where the true arm puts them plus N(0, noise) per coordinate."""
+    the markers where the true arm puts them (``params`` at ``theta``; by default
+    :data:`TRUTH`) plus N(0, noise) per coordinate."""
     config = load_config(ARM)
     rng = np.random.default_rng(seed)
     values = np.column_stack([rng.uniform(0, 0.5, count), rng.uniform(0, 5e4, (count, 3))])
-    theta = np.array([np.log(TRUTH["bending.1"]), np.log(TRUTH["bending.2"]),
-                      *TRUTH["frame_offset"]])
-    truth = RobotParameters(config, PARAMS).config_at(theta)
+    if theta is None:
+        theta = np.array([np.log(TRUTH["bending.1"]), np.log(TRUTH["bending.2"]),
+                          *TRUTH["frame_offset"]])
+    truth = RobotParameters(config, params).config_at(theta)
     true = predict_rows(truth, Rows(values, [], [[]] * count)).positions
     measured = true + rng.normal(0.0, noise, true.shape)
     with path.open("w", newline="") as handle:
@@ -49,13 +52,14 @@ def _arm_rows(path: Path, seed: int, count: int, noise: float) -> None:
                              *(repr(float(v)) for v in measured[k].ravel())])
 
 
-def _calibrated(tmp_path: Path, seed: int, count: int, noise: float, holdout=None):
+def _calibrated(tmp_path: Path, seed: int, count: int, noise: float, holdout=None,
+                params: str = PARAMS, theta: np.ndarray | None = None):
     data = tmp_path / f"arm{seed}.csv"
-    _arm_rows(data, seed, count, noise)
+    _arm_rows(data, seed, count, noise, params, theta)
     config = load_config(ARM)
     from pipelines.predict.rows import read_rows
 
-    return calibrate_rows(config, row_data(read_rows(data, config), config, holdout), PARAMS)
+    return calibrate_rows(config, row_data(read_rows(data, config), config, holdout), params)
 
 
 def test_exact_rows_give_back_the_parameters_they_were_made_with(tmp_path):
@@ -64,6 +68,34 @@ def test_exact_rows_give_back_the_parameters_they_were_made_with(tmp_path):
     assert found.values["bending.1"] == pytest.approx(1.3, rel=1e-7)
     assert found.values["bending.2"] == pytest.approx(0.8, rel=1e-7)
     assert found.values["frame_offset"] == pytest.approx(TRUTH["frame_offset"], abs=1e-9)
+
+
+def test_exact_rows_give_back_a_length_a_turn_of_the_chambers_and_the_frames_rotation(
+    tmp_path
+):
+    # segment 2 10 % longer, segment 1's chambers turned by 7 degrees, the clamp tilted
+    params = "length.2,chamber_angle.1,frame_rotation"
+    found = _calibrated(tmp_path, seed=1, count=16, noise=0.0, params=params,
+                        theta=np.array([np.log(1.1), 7.0, 0.02, -0.01, 0.03]))
+    assert found.values["length.2"] == pytest.approx(1.1, rel=1e-7)
+    assert found.values["chamber_angle.1"] == pytest.approx(7.0, abs=1e-6)
+    assert found.values["frame_rotation"] == pytest.approx([0.02, -0.01, 0.03], abs=1e-8)
+
+
+def test_a_fitted_length_keeps_each_marker_at_its_fraction_of_its_module():
+    robot = RobotParameters(load_config(ARM), "length.1,length.2")
+    # mid sits at the joint (s = 0.1: the end of module 1), tip at the end of module 2
+    longer_first = robot.config_at(np.array([np.log(1.2), 0.0])).robot.markers
+    assert [m.s for m in longer_first] == pytest.approx([0.12, 0.22], abs=1e-15)
+    shorter_second = robot.config_at(np.array([0.0, np.log(0.5)])).robot.markers
+    assert [m.s for m in shorter_second] == pytest.approx([0.1, 0.15], abs=1e-15)
+
+
+def test_a_turn_of_the_chambers_turns_their_equal_spacing():
+    turned = RobotParameters(load_config(ARM), "chamber_angle.1").config_at(np.array([7.0]))
+    # chamber 1 at 180 degrees, the others 120 apart (rodsim.chamber_layout), each turned
+    assert turned.robot.modules[0].chambers.angles == pytest.approx([187.0, 307.0, 427.0])
+    assert turned.robot.modules[1].chambers.angles == pytest.approx([180.0, 300.0, 420.0])
 
 
 def test_noisy_rows_hold_the_true_parameters_in_their_95_percent_intervals(tmp_path):
@@ -133,11 +165,39 @@ def test_the_calibrated_config_predicts_what_the_calibration_reported(tmp_path):
             report["holdout"]["calibrated"][marker]["rms"], abs=1e-9)
 
 
+def test_rows_csv_holds_each_row_its_set_and_every_models_markers(tmp_path):
+    data = tmp_path / "arm.csv"
+    _arm_rows(data, seed=7, count=12, noise=3e-4)
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(data), str(ARM), "--params", PARAMS, "--holdout", "row=8:11",
+                 "--out", str(out)]) == 0
+    report = json.loads((out / "calibration.json").read_text())
+    assert report["rows_file"] == "rows.csv" and report["markers"] == ["mid", "tip"]
+    assert report["robot_length"] == pytest.approx(0.2, abs=1e-15)
+    with (out / "rows.csv").open() as handle:
+        table = list(csv.DictReader(handle))
+    with data.open() as handle:
+        given = list(csv.DictReader(handle))
+    assert [r["set"] for r in table] == ["fitted"] * 8 + ["held_out"] * 4
+    assert all(r[k] == g[k] for r, g in zip(table, given, strict=True) for k in g)  # as written
+    for model in ("calibrated", "uncalibrated", "linear_map"):
+        for marker in ("mid", "tip"):
+            distance = [np.linalg.norm([float(r[f"{marker}_{a}_{model}"])
+                                        - float(r[f"{marker}_{a}"]) for a in "xyz"])
+                        for r in table[8:]]
+            assert np.sqrt(np.mean(np.square(distance))) == pytest.approx(
+                report["holdout"][model][marker]["rms"], rel=1e-12)
+    assert {r["converged"] for r in table} == {"1"}
+
+
 @pytest.mark.parametrize(
     ("options", "said"),
     [
         (["--params", "bending.3"], "--params = 'bending.3': comma-separated names"),
-        (["--params", "bending,bending.1"], "--params = 'bending.1': bending for every module"),
+        (["--params", "bending,bending.1"], "--params = 'bending.1': one parameter per quantity"),
+        (["--params", "stiffness.2,axial.2"], "--params = 'axial.2': one parameter per quantity"),
+        (["--params", "frame_offset.1"], "--params = 'frame_offset.1': comma-separated names"),
+        (["--params", "axial_gain"], "--params = 'axial_gain': axial_gain with [robot] actuation"),
         (["--holdout", "row=5"], "--holdout = 'row=5': COLUMN=LO:HI"),
         (["--holdout", "hold=0:3"], "--holdout = 'hold': a column of the data"),
         (["--compare-laws"], "--compare-laws = True: none with data rows"),
@@ -146,7 +206,8 @@ def test_the_calibrated_config_predicts_what_the_calibration_reported(tmp_path):
          "DATA arm.csv line 2, column tip_x = 'nan': a finite number"),
         (["--data", "row,p1,p2,p4\n0,0,0,0\n"], "measured markers (mid_x, tip_x, ... in m)"),
     ],
-    ids=["no-such-module", "both", "no-range", "no-column", "laws", "label-holdout",
+    ids=["no-such-module", "both", "stiffness-and-one", "frame-per-module", "axial-gain-unseen",
+         "no-range", "no-column", "laws", "label-holdout",
          "nan-marker", "no-marker"],
 )
 def test_a_bad_calibration_on_rows_is_one_line_and_writes_nothing(tmp_path, capsys, options,
