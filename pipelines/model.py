@@ -224,15 +224,16 @@ ChamberAxis = tuple[int, str]
 
 
 def load_family(
-    config: Config, rod: Rod, *, chambers: Sequence[ChamberAxis] = ((1, "force"),)
+    config: Config, rod: Rod, *, chambers: Sequence[ChamberAxis | str] = ((1, "force"),)
 ) -> LoadFamily:
     """The sweep's loads ``base + Fe * (1 N tip load) + sum_k v_k * (unit of chamber k)``.
 
     ``base`` holds the fixed loads of ``[load]`` and gravity; the tip load acts along
     ``[load] direction``. Each entry of ``chambers`` adds one component acting on that chamber
     of every module of ``[sweep] actuated_modules``: 1 N of chamber force (``"force"``), or
-    1 Pa of pressure (``"pressure"``: the force ``p * A`` with each module's own bore area).
-    The default, chamber 1's force, is the study's ``(Fe, Fc)`` family.
+    1 Pa of pressure (``"pressure"``: the force ``p * A`` with each module's own bore area);
+    or, an actuator's name, one unit of that actuator as :func:`row_family` has it (1 Pa or
+    1 N in its SI unit). The default, chamber 1's force, is the study's ``(Fe, Fc)`` family.
 
     Examples
     --------
@@ -250,7 +251,11 @@ def load_family(
         if index > count:
             raise UserError("sweep.actuated_modules", actuated, f"module numbers 1..{count}")
     components = [_tip_load(config)]
-    for chamber, kind in chambers:
+    for drive in chambers:
+        if isinstance(drive, str):
+            components.append(_actuator_unit(config, rod, drive))
+            continue
+        chamber, kind = drive
         per_module = []
         for k, module in enumerate(rod.modules):
             section = module.section
@@ -307,20 +312,26 @@ def row_family(config: Config, rod: Rod) -> LoadFamily:
     [[0.0, 0.0, 0.0], [5.026548, 0.0, 0.0]]
     """
     actuators = config.robot.actuators or []
-    components = [_tip_load(config)]
-    tendons = 0
-    for actuator in actuators:
-        per_module = [np.zeros(m.section.chamber_count) for m in rod.modules]
-        if actuator.kind == "tendon":  # a pull of 1 N in every module it passes
-            for k in range(actuator.module):
-                per_module[k][_tendon_chamber(config, rod, tendons, k)] = -1.0
-            tendons += 1
-        else:
-            section = rod.modules[actuator.module - 1].section
-            per_module[actuator.module - 1][actuator.chamber - 1] = _force_per_unit(
-                section, pressure=is_pressure(actuator.unit))
-        components.append(Loads(chamber_forces=tuple(per_module)))
+    components = [_tip_load(config), *(_actuator_unit(config, rod, a.name) for a in actuators)]
     return LoadFamily(tuple(components), base=_fixed_loads(config, rod))
+
+
+def _actuator_unit(config: Config, rod: Rod, name: str) -> Loads:
+    """One unit of actuator ``name`` on its own chamber of its own module (1 Pa of pressure
+    on that module's bore area, or 1 N of chamber force), or of a tendon (a pull of 1 N in
+    every module it passes)."""
+    actuators = config.robot.actuators or []
+    actuator = next(a for a in actuators if a.name == name)
+    per_module = [np.zeros(m.section.chamber_count) for m in rod.modules]
+    if actuator.kind == "tendon":
+        tendon = [a.name for a in actuators if a.kind == "tendon"].index(name)
+        for k in range(actuator.module):
+            per_module[k][_tendon_chamber(config, rod, tendon, k)] = -1.0
+    else:
+        section = rod.modules[actuator.module - 1].section
+        per_module[actuator.module - 1][actuator.chamber - 1] = _force_per_unit(
+            section, pressure=is_pressure(actuator.unit))
+    return Loads(chamber_forces=tuple(per_module))
 
 
 def _force_per_unit(section: Section, *, pressure: bool) -> float:

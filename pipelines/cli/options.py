@@ -35,10 +35,11 @@ def add_config_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def refuse_row_parts(config, command: str):
-    """``config``, unless it names actuators or markers or moves the clamp, which only
-    ``softreach predict`` and a calibration on rows use yet: a command must not ignore them
-    (a sweep's chamber axes drive the same chamber of every actuated module, not one
-    actuator). UserError naming the key.
+    """``config``, unless it names actuators or markers or moves the clamp where ``command``
+    would ignore them: markers and the clamp elsewhere are used by ``softreach predict`` and
+    a calibration on rows only; actuators by those and by a sweep (``sweep``, ``run``) that
+    sweeps one of them (a sweep's chamber axes drive the same chamber of every actuated
+    module, not one actuator). UserError naming the key.
 
     Examples
     --------
@@ -46,14 +47,15 @@ def refuse_row_parts(config, command: str):
     >>> refuse_row_parts(default_config(), "sweep") is not None
     True
     """
-    for key in ("actuators", "markers"):
+    swept = command in ("sweep", "run") and config.sweep.actuator_axes()
+    for key in ("markers",) if swept else ("actuators", "markers"):
         given = getattr(config.robot, key)
         if given:
             raise UserError(
                 f"robot.{key}", [part.name for part in given],
                 f"none for `softreach {command}`: [[robot.{key}]] are used by `softreach "
-                "predict` and a calibration on their data only so far (a sweep's chamber axes "
-                "drive the same chamber of every actuated module)")
+                "predict`, a calibration on their data and (actuators) a sweep of them, an "
+                "actuator's name a [sweep] axis")
     if any(config.robot.base_position):
         raise UserError("robot.base_position", list(config.robot.base_position),
                         f"[0, 0, 0] for `softreach {command}` (the clamp elsewhere is for data "

@@ -5,8 +5,9 @@ plays one of three roles in the loading protocol (:func:`pipelines.sweep.run_swe
 
 - ``load``: the tip load ``Fe`` [N], raised from 0 along a path at each chamber state;
 - ``chamber``: a chamber's force ``Fc<k>`` [N] (``Fc`` is ``Fc1``) or pressure
-  ``pressure<k>`` [Pa]; the chambers are pressurised along a snake path through their grid
-  before the tip is loaded;
+  ``pressure<k>`` [Pa], or an actuator of ``[[robot.actuators]]`` by its name (written in its
+  unit, held here in SI: Pa or N); the chambers are pressurised along a snake path through
+  their grid before the tip is loaded;
 - ``robot``: any other swept config key (``"robot.length"``, ``"load.angle"``...): every value
   is a separate robot, solved by the whole protocol on its own.
 
@@ -30,7 +31,8 @@ from typing import Literal
 import numpy as np
 
 from pipelines.config.schema import Config, with_value
-from pipelines.config.sweep import LOAD_ANGLE, chamber_axis
+from pipelines.config.sweep import LOAD_ANGLE, actuator_axis, chamber_axis
+from pipelines.config.units import is_pressure, to_si
 
 #: Units of the numeric keys a study may sweep, by their last name part (``docs/CONTRACTS.md``).
 KEY_UNITS = {
@@ -63,7 +65,8 @@ Role = Literal["load", "chamber", "robot"]
 class StudyAxis:
     """One axis of a study: ``name`` as in ``[sweep]``, its ascending ``values`` in ``units``.
 
-    ``chamber`` is ``(number from 1, "force" | "pressure")`` for a chamber axis, else None.
+    ``chamber`` is ``(number from 1, "force" | "pressure")`` for a chamber axis, else None;
+    ``actuator`` the name of a swept actuator, else None.
     """
 
     name: str
@@ -72,14 +75,28 @@ class StudyAxis:
     long_name: str
     role: Role
     chamber: tuple[int, str] | None = None
+    actuator: str | None = None
+
+    @property
+    def drive(self) -> tuple[int, str] | str | None:
+        """What a chamber-role axis drives (:func:`pipelines.model.load_family`'s entries):
+        its chamber, or its actuator's name."""
+        return self.chamber or self.actuator
 
 
 def study_axes(config: Config) -> tuple[StudyAxis, ...]:
     """The axes of ``config``'s ``[sweep]``, in the declared order."""
     axes = []
+    actuators = {a.name: a for a in config.robot.actuators or []}
     for name, axis in config.sweep.axes().items():
         chamber = chamber_axis(name)
-        if name == "Fe":
+        if actuator_axis(name):
+            unit = actuators[name].unit
+            units = "Pa" if is_pressure(unit) else "N"
+            long_name = f"actuator {name} ({actuators[name].kind}), given in {unit}"
+            axes.append(StudyAxis(name, to_si(axis.grid(), unit), units, long_name, "chamber",
+                                  actuator=name))
+        elif name == "Fe":
             long_name = "tip load along [load] direction"
             axes.append(StudyAxis(name, axis.grid(), "N", long_name, "load"))
         elif chamber is not None:

@@ -28,7 +28,14 @@ from pipelines.config.base import (
 )
 from pipelines.config.budget import check_results_size
 from pipelines.config.fem import FemConfig
-from pipelines.config.sweep import AXIS_NAMES, LOAD_ANGLE, Sweep, axis_key, chamber_axis
+from pipelines.config.sweep import (
+    AXIS_NAMES,
+    LOAD_ANGLE,
+    Sweep,
+    actuator_axis,
+    axis_key,
+    chamber_axis,
+)
 from pipelines.config.units import ACTUATOR_UNITS
 from pipelines.errors import UserError
 from pipelines.execution.scheduler import check_scheduler
@@ -383,10 +390,10 @@ class Config(Strict):
 
     def fit_inputs(self) -> tuple[str, str]:
         """``[fit] inputs`` as sweep axis names: ``Fc`` is chamber 1's axis under whichever
-        name it is swept (``Fc1``, ``pressure1``)."""
+        name it is swept (``Fc1``, ``pressure1``), or the first swept actuator."""
         axes = self.sweep.axes()
-        first = next((n for n in axes if chamber_axis(n) is not None and chamber_axis(n)[0] == 1),
-                     "Fc")
+        first = next((n for n in axes if chamber_axis(n) is not None and chamber_axis(n)[0] == 1
+                      or actuator_axis(n)), "Fc")
         a, b = (first if n == "Fc" and "Fc" not in axes else n for n in self.fit.inputs)
         return a, b
 
@@ -396,7 +403,14 @@ class Config(Strict):
         actuated = self.sweep.actuated_modules or range(1, len(modules) + 1)
         fewest = min((modules[k - 1].chambers or self.robot.chambers).count for k in actuated)
         data = self.model_dump()
+        actuators = [a.name for a in self.robot.actuators or []]
         for name, axis in self.sweep.axes().items():
+            if actuator_axis(name):
+                if name not in actuators:
+                    raise UserError(axis_key(name), axis.model_dump(exclude_none=True),
+                                    f"{AXIS_NAMES} (no actuator is named {name}: "
+                                    f"{actuators or 'none is given'})")
+                continue
             chamber = chamber_axis(name)
             if chamber is not None:
                 if chamber[0] > fewest:

@@ -2,8 +2,9 @@
 
 An axis is ``{start, stop, step}`` (stop included) or ``{values = [...]}``. Its key is ``Fe``
 (the tip load), ``Fc`` (chamber 1's force, the study's axis), a chamber axis ``Fc<k>`` [N] or
-``pressure<k>`` [Pa], ``load.angle`` [deg], or any numeric key of ``[robot]``, ``[load]`` or
-``[solver]`` by its dotted name (:data:`AXIS_NAMES`).
+``pressure<k>`` [Pa], the ``name`` of one of ``[[robot.actuators]]`` (in that actuator's
+unit; checked against the robot by the whole config), ``load.angle`` [deg], or any numeric
+key of ``[robot]``, ``[load]`` or ``[solver]`` by its dotted name (:data:`AXIS_NAMES`).
 """
 
 from __future__ import annotations
@@ -84,9 +85,12 @@ SWEEPABLE_SECTIONS = ("robot", "load", "solver")
 LOAD_ANGLE = "load.angle"
 #: What a ``[sweep]`` key may be, in words.
 AXIS_NAMES = (
-    "Fe, Fc, Fc1..FcN, pressure1..pressureN, load.angle, or a numeric config key of "
-    "[robot], [load] or [solver] by its dotted name in quotes, e.g. \"robot.length\""
+    "Fe, Fc, Fc1..FcN, pressure1..pressureN, an actuator's name, load.angle, or a numeric "
+    "config key of [robot], [load] or [solver] by its dotted name in quotes, e.g. "
+    "\"robot.length\""
 )
+#: What an actuator's name looks like (``[[robot.actuators]]`` ``name``).
+ACTUATOR_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 def chamber_axis(name: str) -> tuple[int, str] | None:
@@ -105,11 +109,25 @@ def chamber_axis(name: str) -> tuple[int, str] | None:
     return int(match.group(2)), "force" if match.group(1) == "Fc" else "pressure"
 
 
+def actuator_axis(name: str) -> bool:
+    """Whether ``name`` is swept as an actuator (a name that is no other kind of axis).
+
+    Examples
+    --------
+    >>> [actuator_axis(n) for n in ("p1", "Fc2", "Fe", "robot.length")]
+    [True, False, False, False]
+    """
+    return (name not in ("Fe", "Fc", "actuated_modules", "centerline")
+            and chamber_axis(name) is None and ACTUATOR_NAME.fullmatch(name) is not None)
+
+
 class Sweep(Strict):
     """``[sweep]``: the axes of the study, each ``{start, stop, step}`` or ``{values}``.
 
     ``Fe`` (tip load, N) and the study's ``Fc`` (force of chamber 1, N) come first; more axes
-    follow in the order written (:data:`AXIS_NAMES`); ``Fc1`` or ``pressure1`` replaces ``Fc``.
+    follow in the order written (:data:`AXIS_NAMES`); ``Fc1`` or ``pressure1`` replaces ``Fc``,
+    and so do actuator axes (which drive one chamber or tendon each, not chamber 1 of every
+    module).
     """
 
     model_config = ConfigDict(extra="allow", frozen=True)
@@ -135,14 +153,23 @@ class Sweep(Strict):
                         f"{chambers[chamber[0]]})",
                     )
                 chambers[chamber[0]] = name
-            elif name != "Fe" and name.split(".")[0] not in SWEEPABLE_SECTIONS:
+            elif (name != "Fe" and not actuator_axis(name)
+                  and name.split(".")[0] not in SWEEPABLE_SECTIONS):
                 raise UserError(axis_key(name), axis.model_dump(exclude_none=True), AXIS_NAMES)
+        if chambers and self.actuator_axes():
+            raise UserError(f"sweep.{next(iter(chambers.values()))}", "beside actuator axes",
+                            "actuator axes or chamber axes (Fc<k>, pressure<k>), not both")
         return self
 
+    def actuator_axes(self) -> list[str]:
+        """The swept actuators' names, in the declared order."""
+        return [n for n in (self.__pydantic_extra__ or {}) if actuator_axis(n)]
+
     def axes(self) -> dict[str, Axis]:
-        """Every swept axis by its config name, in the declared order (Fe first)."""
-        first = {"Fe": self.Fe} | ({"Fc": self.Fc} if self.Fc is not None else {})
-        return first | dict(self.__pydantic_extra__ or {})
+        """Every swept axis by its config name, in the declared order (Fe first; ``Fc``
+        left out when actuators are swept: they replace it)."""
+        study = {"Fc": self.Fc} if self.Fc is not None and not self.actuator_axes() else {}
+        return {"Fe": self.Fe} | study | dict(self.__pydantic_extra__ or {})
 
     def cases(self) -> int:
         """Number of cases of the grid, without building it."""

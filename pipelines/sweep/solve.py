@@ -50,7 +50,7 @@ class Chunk:
 
 def _family(config: Config, rod: Rod) -> LoadFamily:
     """The robot's loads over the study's axes: Fe, then one column per chamber axis."""
-    return load_family(config, rod, chambers=[a.chamber for a in axes_of(config, "chamber")])
+    return load_family(config, rod, chambers=[a.drive for a in axes_of(config, "chamber")])
 
 
 def chamber_shape(config: Config) -> tuple[int, ...]:

@@ -61,7 +61,8 @@ def workspace_contents(
     areas = np.array([r.modules[0].section.chamber_area for r in rods]).reshape(
         layout.robot_shape)
     for a in chambers:
-        coords.update(_converted_coordinate(a, areas, layout.robots, layout.grid))
+        if a.chamber is not None:  # an actuator's axis is in its own unit only
+            coords.update(_converted_coordinate(a, areas, layout.robots, layout.grid))
     if config.sweep.centerline:  # else ([sweep] centerline = false) the tips alone were kept
         data["centerline"] = layout.field(solved["centerline"], "rod centreline nodes", "m",
                                           (*layout.grid, "node", "xyz"))

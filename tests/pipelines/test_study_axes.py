@@ -124,3 +124,52 @@ def test_a_three_chamber_run_writes_its_reachable_volume_and_its_page(tmp_path):
     # a tip load pulls the tip back towards the axis: the reachable volume shrinks
     assert 0.0 < loaded["volume"] < first["volume"]
     assert "cm³" in (tmp_path / "run" / "report" / "index.html").read_text()
+
+
+ARM = {"gravity": [0.0, 0.0, -9.81],
+       "modules": [{"length": 0.1, "elements": 10}, {"length": 0.1, "elements": 10}],
+       "actuators": [{"name": "p1", "module": 1, "chamber": 1, "unit": "mbar"},
+                     {"name": "T", "module": 2, "kind": "tendon", "unit": "N",
+                      "angle": 90.0, "offset": [0.008]}]}
+ARM_SWEEP = {"Fe": {"values": [0.0, 0.2]}, "p1": {"values": [0.0, 150.0, 300.0]},
+             "T": {"values": [0.0, 0.5]}}
+
+
+def test_an_actuator_axis_is_in_si_and_replaces_the_studys_fc():
+    config = parse_config({"robot": ARM, "sweep": ARM_SWEEP})
+    assert list(config.sweep.axes()) == ["Fe", "p1", "T"]
+    assert config.fit_inputs() == ("Fe", "p1")
+    workspace = run_sweep(config, show_progress=False)
+    assert workspace["p1"].values.tolist() == [0.0, 15000.0, 30000.0]  # 1 mbar = 100 Pa
+    assert workspace["p1"].attrs["units"] == "Pa" and workspace["T"].attrs["units"] == "N"
+
+
+def test_a_sweep_of_actuators_puts_the_tip_where_predict_puts_each_row():
+    from pipelines.predict.rows import Rows
+    from pipelines.predict.solve import predict_rows
+
+    config = parse_config({"robot": ARM, "sweep": ARM_SWEEP})
+    workspace = run_sweep(config, show_progress=False)
+    cases = np.array([[fe, p, t] for fe in (0.0, 0.2) for p in (0.0, 1.5e4, 3e4)
+                      for t in (0.0, 0.5)])
+    # predict's rows: each case from the straight robot, its actuators in SI (Pa, N)
+    tips = predict_rows(config, Rows(cases, [], [[]] * len(cases))).positions[:, 0]
+    swept = np.array([[float(workspace[c].sel(Fe=fe, p1=p, T=t)) for c in "xyz"]
+                      for fe, p, t in cases])
+    # both converge to the rod's relative tolerance (1e-10 of the length, 2e-11 m)
+    assert swept == pytest.approx(tips, abs=1e-9)
+    assert workspace["stable"].all()
+
+
+@pytest.mark.parametrize(
+    ("sweep", "said"),
+    [({"p9": {"values": [0.0, 1.0]}}, "no actuator is named p9"),
+     ({"Fc2": {"values": [0.0, 1.0]}, "p1": {"values": [0.0, 1.0]}},
+      "actuator axes or chamber axes"),],
+    ids=["unknown-actuator", "both-kinds"],
+)
+def test_an_actuator_axis_names_an_actuator_and_comes_alone(sweep, said):
+    from pipelines.errors import UserError
+
+    with pytest.raises(UserError, match=said):
+        parse_config({"robot": ARM, "sweep": {"Fe": {"values": [0.0]}, **sweep}})
