@@ -9,6 +9,7 @@ Public API
 build_report : ``DIR/report/index.html`` of a run over Fe and Fc, with its figures
 build_comparison, load_members : several runs (or the robots of one study) side by side
 build_workspace3d_page : the three-chamber workspace page of a study over Fe and 3 chambers
+build_rows_page : the page of a calibration on a robot's own rows (does the rod beat a data fit?)
 plot_tip_history : the tip of a ``trajectory.nc`` against time, as PNG and SVG
 ReportError : a run folder the report cannot use
 
@@ -23,12 +24,14 @@ grid). Drawing: :mod:`reports.figures` (matplotlib, one module per kind of figur
 :mod:`~reports.calibration` (the calibration's section), :mod:`~reports.html` (templates and
 number filters), :mod:`~reports.environment` (versions, commit, machine), :mod:`~reports.build`
 (the page put together and in place).
-Other pages: :mod:`~reports.compare`, :mod:`~reports.workspace3d`, :mod:`~reports.trajectory`.
+Other pages: :mod:`~reports.compare`, :mod:`~reports.workspace3d`, :mod:`~reports.trajectory`,
+:mod:`~reports.rows`.
 """
 
 from reports.build import build_report
 from reports.compare import build_comparison, load_members
 from reports.errors import ReportError
+from reports.rows import build_rows_page
 from reports.trajectory import plot_tip_history
 from reports.workspace3d import build_workspace3d_page
 
@@ -36,6 +39,7 @@ __all__ = [
     "ReportError",
     "build_comparison",
     "build_report",
+    "build_rows_page",
     "build_workspace3d_page",
     "load_members",
     "plot_tip_history",

@@ -23,6 +23,9 @@ TRAJECTORY = "trajectory.nc"
 #: ``softreach calibrate``: the calibration and its residual map.
 CALIBRATION = "calibration.json"
 RESIDUALS = "residuals.csv"
+#: A calibration on rows: each row with every model's markers (calibrated, uncalibrated rod,
+#: the linear data map) and its set (fitted or held out).
+CALIBRATION_ROWS = "rows.csv"
 #: The report's folder in the run folder, and the page in it.
 REPORT_DIR = "report"
 REPORT_INDEX = "index.html"

@@ -5,6 +5,7 @@ Pure numerics: no files, no configuration, no plots; nothing else of softreach i
 Public API
 ----------
 Section, tube_bundle, chamber_layout, cowper_shear_factor, min_chamber_offset : sections
+chambered_section : the section of a designed module (a disc with a bore and chambers)
 Module, Rod, frame_from_direction : the rod
 Constitutive, Actuation : the rod's constitutive laws and what chamber forces do (Literal types)
 Loads, LoadFamily : one load case, and a family of cases linear in k parameters
@@ -37,6 +38,7 @@ from rodsim.section import (
     tube_bundle,
 )
 from rodsim.settings import Certificate, SolverMethod, SolverSettings
+from rodsim.shapes import chambered_section
 from rodsim.solution import Solution
 from rodsim.status import CriticalKind, StabilityTest, Status
 
@@ -85,6 +87,7 @@ __all__ = [
     "Status",
     "Trajectory",
     "chamber_layout",
+    "chambered_section",
     "cowper_shear_factor",
     "frame_from_direction",
     "integrate",
