@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from pipelines.config import Chambers, Config, Material, Stiffness
+from pipelines.config import Chambers, Config, Material, Shape, Stiffness
 from pipelines.config.units import is_pressure
 from pipelines.errors import UserError
 from rodsim import (
@@ -84,26 +84,36 @@ def chamber_positions(chambers: Chambers) -> np.ndarray:
     return chambers.offset * np.column_stack([np.cos(radians), np.sin(radians)])
 
 
-def section_of(stiffness: Stiffness | None, material: Material, chambers: Chambers) -> Section:
-    """The rod section: given effective values, else derived from the tube geometry.
+def section_of(stiffness: Stiffness | None, material: Material,
+               layout: Chambers | Shape, *, outer_radius: float | None = None) -> Section:
+    """A module's section: given effective values, else derived from the material and the
+    layout: the chambers' tubes (:func:`rodsim.tube_bundle`) or the drawn shape
+    (:func:`rodsim.chambered_section`, :func:`rodsim.tube_section` for none), at
+    ``outer_radius`` (m; default the shape's own, a tapered shape's at its start).
 
-    The chamber layout and area always come from ``chambers`` (they turn pressure into
-    chamber force and moment): its ``angles`` and ``area`` when given (then the section's
-    stiffness must be given too: the tube bundle is derived for equally spaced round tubes).
+    The chamber layout and area always come from the layout (they turn pressure into chamber
+    force and moment). Tubes given by ``angles`` or ``area`` need effective values (the
+    bundle is derived for equally spaced round tubes).
     """
-    if stiffness is None and (chambers.angles is not None or chambers.area is not None):
-        raise UserError("robot.stiffness", None, "effective values beside chambers given by "
-                        "area or angles (the tube bundle's are derived for equally spaced "
-                        "round tubes)")
-    derived = tube_bundle(
-        count=chambers.count,
-        inner_radius=chambers.inner_radius,
-        outer_radius=chambers.outer_radius,
-        offset=chambers.offset,
-        youngs_modulus=material.youngs_modulus,
-        poisson_ratio=material.poisson_ratio,
-        density=material.density,
-    )
+    if isinstance(layout, Shape):
+        derived = layout.section(material, outer_radius or layout.outer_radius)
+        positions, area = derived.chamber_positions, derived.chamber_area
+    else:
+        if stiffness is None and (layout.angles is not None or layout.area is not None):
+            raise UserError("robot.stiffness", None, "effective values beside chambers given "
+                            "by area or angles (the tube bundle's are derived for equally "
+                            "spaced round tubes)")
+        derived = tube_bundle(
+            count=layout.count,
+            inner_radius=layout.inner_radius,
+            outer_radius=layout.outer_radius,
+            offset=layout.offset,
+            youngs_modulus=material.youngs_modulus,
+            poisson_ratio=material.poisson_ratio,
+            density=material.density,
+        )
+        positions = chamber_positions(layout)
+        area = derived.chamber_area if layout.area is None else layout.area
     if stiffness is None:
         return derived
     return Section.isotropic(
@@ -112,19 +122,73 @@ def section_of(stiffness: Stiffness | None, material: Material, chambers: Chambe
         axial=stiffness.axial,
         shear=stiffness.shear,
         linear_density=stiffness.linear_density,
-        chamber_positions=chamber_positions(chambers),
-        chamber_area=derived.chamber_area if chambers.area is None else chambers.area,
+        chamber_positions=positions,
+        chamber_area=area,
     )
+
+
+def module_pieces(config: Config) -> list[range]:
+    """The rod modules (0-based) of each module of the config: one each, ``pieces`` of a
+    tapered shape's (:class:`pipelines.config.Shape`), in order from the clamp."""
+    robot = config.robot
+    out, start = [], 0
+    for k in range(1, len(robot.modules or [robot]) + 1):
+        count = len(_piece_elements(config, k))
+        out.append(range(start, start + count))
+        start += count
+    return out
+
+
+def _piece_elements(config: Config, module: int) -> list[int]:
+    """The elements of each piece of module ``module`` (1-based): all of them in one piece,
+    or a tapered shape's ``pieces`` (default one per two elements) as equal as they split."""
+    robot = config.robot
+    elements = robot.modules[module - 1].elements if robot.modules else robot.elements
+    layout = robot.layout(module)
+    if not isinstance(layout, Shape) or layout.outer_radius_end is None:
+        return [elements]
+    pieces = layout.pieces or elements // 2
+    return [len(part) for part in np.array_split(np.arange(elements), pieces)]
+
+
+def _module_rods(config: Config, module: int) -> list[Module]:
+    """Module ``module`` (1-based) of the config as rodsim modules: its pieces, each with its
+    section (at its middle's radius for a taper), its gains and its share of the mass."""
+    robot = config.robot
+    spec = robot.modules[module - 1] if robot.modules else None
+    length = robot.length if spec is None else spec.length
+    stiffness = robot.stiffness if spec is None or spec.stiffness is None else spec.stiffness
+    material = (None if spec is None else spec.material) or robot.material
+    layout = robot.layout(module)
+    counts = np.array(_piece_elements(config, module))
+    middles = (np.cumsum(counts) - 0.5 * counts) / counts.sum()
+    # a taper's pieces each of the section at their middle (the config checked both ends)
+    sections = [section_of(stiffness, material, layout, outer_radius=(
+        layout.radius_at(float(f)) if isinstance(layout, Shape) else None)) for f in middles]
+    lengths = length * counts / counts.sum()
+    mass = robot.mass if spec is None else spec.mass
+    if mass is not None:  # the weight shared as the material is (uniform if it has none)
+        weights = np.array([s.linear_density for s in sections])
+        weights = weights if weights.any() else np.ones(len(sections))
+        densities = mass * weights / float(weights @ lengths)
+        sections = [dataclasses.replace(s, linear_density=float(d))
+                    for s, d in zip(sections, densities, strict=True)]
+    gains = dict(bending_gain=_own(spec, "bending_gain", robot.bending_gain),
+                 axial_gain=_own(spec, "axial_gain", robot.axial_gain))
+    return [Module(float(piece), int(count), dataclasses.replace(section, **gains))
+            for piece, count, section in zip(lengths, counts, sections, strict=True)]
 
 
 def build_rod(config: Config) -> Rod:
     """The robot of ``config`` as a :class:`rodsim.Rod`.
 
-    Modules in series from the clamp at the origin (``[[robot.modules]]``, else one module of
-    ``[robot] length`` [m] and ``elements``), each with its section: the given
-    ``[robot.stiffness]`` [N m^2, N] or the one derived from the material [Pa] and the tubes
-    [m] (:func:`rodsim.tube_bundle`), with the robot's actuation gains; the clamp's directors
-    from ``[robot] base_direction`` (and ``base_normal``), the laws of ``[robot]``.
+    Modules in series from the clamp (``[[robot.modules]]``, else one module of ``[robot]
+    length`` [m] and ``elements``), each with its section: the given ``stiffness`` [N m^2, N],
+    else the one derived from the material [Pa] and its shape or its tubes [m]; a tapered
+    shape becomes uniform pieces (:func:`module_pieces`); a module's ``mass`` [kg] replaces
+    its linear density; the actuation gains its own or the robot's; tendons appended as
+    chambers of the modules they pass; the clamp at ``[robot] base_position`` [m] with its
+    directors from ``base_direction`` (and ``base_normal``), the laws of ``[robot]``.
 
     Parameters
     ----------
@@ -143,35 +207,9 @@ def build_rod(config: Config) -> Rod:
     (0.108, 50, 0.014759)
     """
     robot = config.robot
-    if robot.modules:
-        modules = tuple(
-            Module(
-                spec.length,
-                spec.elements,
-                section_of(
-                    spec.stiffness if spec.stiffness is not None else robot.stiffness,
-                    spec.material or robot.material,
-                    spec.chambers or robot.chambers,
-                ),
-            )
-            for spec in robot.modules
-        )
-    else:
-        modules = (
-            Module(
-                robot.length,
-                robot.elements,
-                section_of(robot.stiffness, robot.material, robot.chambers),
-            ),
-        )
-    specs = robot.modules or [None] * len(modules)
-    modules = tuple(
-        dataclasses.replace(m, section=dataclasses.replace(
-            m.section,
-            bending_gain=_own(spec, "bending_gain", robot.bending_gain),
-            axial_gain=_own(spec, "axial_gain", robot.axial_gain)))
-        for m, spec in zip(modules, specs, strict=True))
-    modules = _with_tendons(modules, robot.actuators or [])
+    modules = tuple(m for k in range(1, len(robot.modules or [robot]) + 1)
+                    for m in _module_rods(config, k))
+    modules = _with_tendons(modules, robot.actuators or [], _owners(config))
     normal = None if robot.base_normal is None else np.asarray(robot.base_normal)
     return Rod(
         modules=modules,
@@ -182,9 +220,15 @@ def build_rod(config: Config) -> Rod:
     )
 
 
-def _with_tendons(modules: tuple[Module, ...], actuators) -> tuple[Module, ...]:
-    """The modules with each tendon's place appended to the chambers of every module it
-    passes (1 to its anchor's): at its angle, at its offset at that module's middle."""
+def _owners(config: Config) -> np.ndarray:
+    """The config module (1-based) each rod module belongs to."""
+    return np.concatenate([[k] * len(r) for k, r in enumerate(module_pieces(config), start=1)])
+
+
+def _with_tendons(modules: tuple[Module, ...], actuators, owners: np.ndarray) -> tuple[Module, ...]:
+    """The modules with each tendon's place appended to the chambers of every rod module it
+    passes (those of config modules 1 to its anchor's, ``owners``): at its angle, at its
+    offset at that rod module's middle."""
     tendons = [a for a in actuators if a.kind == "tendon"]
     if not tendons:
         return modules
@@ -193,9 +237,10 @@ def _with_tendons(modules: tuple[Module, ...], actuators) -> tuple[Module, ...]:
     places = [[] for _ in modules]
     for tendon in tendons:
         first, last = tendon.offset[0], tendon.offset[-1]
-        anchor = ends[tendon.module - 1]
+        passed = np.flatnonzero(owners <= tendon.module)
+        anchor = ends[passed[-1]]
         turn = math.radians(tendon.angle)
-        for k in range(tendon.module):
+        for k in passed:
             offset = first + (last - first) * middles[k] / anchor
             places[k].append(offset * np.array([math.cos(turn), math.sin(turn)]))
     return tuple(
@@ -204,13 +249,15 @@ def _with_tendons(modules: tuple[Module, ...], actuators) -> tuple[Module, ...]:
         for m, extra in zip(modules, places, strict=True))
 
 
-def _tendon_chamber(config: Config, rod: Rod, tendon_index: int, module: int) -> int:
+def _tendon_chamber(config: Config, rod: Rod, tendon_index: int, piece: int) -> int:
     """The chamber index (0-based) that tendon ``tendon_index`` (among the tendons, in the
-    order of ``[[robot.actuators]]``) takes in ``module`` (0-based), by :func:`build_rod`."""
+    order of ``[[robot.actuators]]``) takes in rod module ``piece`` (0-based), by
+    :func:`build_rod`."""
     tendons = [a for a in (config.robot.actuators or []) if a.kind == "tendon"]
-    before = sum(1 for t in tendons[:tendon_index] if t.module > module)
-    appended = sum(1 for t in tendons if t.module > module)
-    return rod.modules[module].section.chamber_count - appended + before
+    owner = _owners(config)[piece]
+    before = sum(1 for t in tendons[:tendon_index] if t.module >= owner)
+    appended = sum(1 for t in tendons if t.module >= owner)
+    return rod.modules[piece].section.chamber_count - appended + before
 
 
 def _own(spec, key: str, robot_value: float) -> float:
@@ -244,28 +291,29 @@ def load_family(
     >>> [round(float(f[1]), 9) for f in family.at((0.0, 0.0, 1e5)).chamber_forces]
     [5.026548246]
     """
-    count = len(rod.modules)
     base = _fixed_loads(config, rod)
-    actuated = config.sweep.actuated_modules or list(range(1, count + 1))
-    for index in actuated:
-        if index > count:
-            raise UserError("sweep.actuated_modules", actuated, f"module numbers 1..{count}")
+    owners = _owners(config)
+    actuated = config.sweep.actuated_modules or [
+        k for k in range(1, int(owners[-1]) + 1) if config.robot.chamber_count(k)]
     components = [_tip_load(config)]
     for drive in chambers:
         if isinstance(drive, str):
             components.append(_actuator_unit(config, rod, drive))
             continue
         chamber, kind = drive
+        if not actuated:
+            raise UserError("sweep", f"chamber {chamber}", "a robot with chambers (none of its "
+                            "modules has any: sweep its actuators by name)")
         per_module = []
-        for k, module in enumerate(rod.modules):
+        for owner, module in zip(owners, rod.modules, strict=True):
             section = module.section
-            if k + 1 in actuated and chamber > section.chamber_count:
+            if owner in actuated and chamber > section.chamber_count:
                 raise UserError(
                     "sweep", f"chamber {chamber}", f"chambers 1..{section.chamber_count} of "
-                    f"module {k + 1}"
+                    f"module {owner}"
                 )
             unit = np.zeros(chamber)
-            if k + 1 in actuated:
+            if owner in actuated:
                 unit[chamber - 1] = _force_per_unit(section, pressure=kind == "pressure")
             per_module.append(unit)
         components.append(Loads(chamber_forces=tuple(per_module)))
@@ -273,25 +321,17 @@ def load_family(
 
 
 def _fixed_loads(config: Config, rod: Rod) -> Loads:
-    """The loads of every case: ``[load]``'s fixed ones and gravity."""
+    """The loads of every case: ``[load]``'s fixed ones (chamber forces per module of the
+    config, on each of its pieces; checked with the config) and gravity."""
     load = config.load
-    count = len(rod.modules)
     fixed = load.chamber_forces
-    if fixed is not None:
-        if len(fixed) != count:
-            raise UserError("load.chamber_forces", fixed, f"one list per module ({count})")
-        for k, (forces, module) in enumerate(zip(fixed, rod.modules, strict=True)):
-            if len(forces) > module.section.chamber_count:
-                raise UserError(
-                    f"load.chamber_forces[{k}]",
-                    forces,
-                    f"at most {module.section.chamber_count} forces (chambers of module {k + 1})",
-                )
+    forces = () if fixed is None else tuple(
+        np.asarray(fixed[owner - 1], dtype=float) for owner in _owners(config))
     return Loads(
         tip_moment=np.asarray(load.tip_moment),
         gravity=np.asarray(config.robot.gravity),
         distributed_force=np.asarray(load.distributed_force),
-        chamber_forces=() if fixed is None else tuple(np.asarray(f, dtype=float) for f in fixed),
+        chamber_forces=forces,
     )
 
 
@@ -323,14 +363,15 @@ def _actuator_unit(config: Config, rod: Rod, name: str) -> Loads:
     actuators = config.robot.actuators or []
     actuator = next(a for a in actuators if a.name == name)
     per_module = [np.zeros(m.section.chamber_count) for m in rod.modules]
+    owners = _owners(config)
     if actuator.kind == "tendon":
         tendon = [a.name for a in actuators if a.kind == "tendon"].index(name)
-        for k in range(actuator.module):
+        for k in np.flatnonzero(owners <= actuator.module):
             per_module[k][_tendon_chamber(config, rod, tendon, k)] = -1.0
-    else:
-        section = rod.modules[actuator.module - 1].section
-        per_module[actuator.module - 1][actuator.chamber - 1] = _force_per_unit(
-            section, pressure=is_pressure(actuator.unit))
+    else:  # on each piece of its module, by that piece's own bore area
+        for k in np.flatnonzero(owners == actuator.module):
+            per_module[k][actuator.chamber - 1] = _force_per_unit(
+                rod.modules[k].section, pressure=is_pressure(actuator.unit))
     return Loads(chamber_forces=tuple(per_module))
 
 

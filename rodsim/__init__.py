@@ -5,7 +5,8 @@ Pure numerics: no files, no configuration, no plots; nothing else of softreach i
 Public API
 ----------
 Section, tube_bundle, chamber_layout, cowper_shear_factor, min_chamber_offset : sections
-chambered_section : the section of a designed module (a disc with a bore and chambers)
+chambered_section, tube_section : the section of a designed module (a disc or tube with round
+    or sector chambers), of a plain disc or tube (a connector)
 Module, Rod, frame_from_direction : the rod
 Constitutive, Actuation : the rod's constitutive laws and what chamber forces do (Literal types)
 Loads, LoadFamily : one load case, and a family of cases linear in k parameters
@@ -38,7 +39,7 @@ from rodsim.section import (
     tube_bundle,
 )
 from rodsim.settings import Certificate, SolverMethod, SolverSettings
-from rodsim.shapes import chambered_section
+from rodsim.shapes import chambered_section, tube_section
 from rodsim.solution import Solution
 from rodsim.status import CriticalKind, StabilityTest, Status
 
@@ -101,6 +102,7 @@ __all__ = [
     "solve_paths",
     "tangent_stiffness",
     "tube_bundle",
+    "tube_section",
 ]
 
 

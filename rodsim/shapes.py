@@ -78,9 +78,11 @@ def chambered_section(
     -------
     Section
         ``EA = E A``, ``EI_1 = E I_11``, ``EI_2 = E I_22`` (``I_11`` the integral of y2^2,
-        ``I_22`` of y1^2 over the solid, about its centroid), ``GJ = G (I_11 + I_22)``,
-        ``kGA = k G A`` with the Cowper coefficient ``k`` of the tube (``bore_radius``,
-        ``outer_radius``), ``linear_density = density A``; each chamber's area centroid in
+        ``I_22`` of y1^2 over the solid, about its centroid, exact), ``GJ = G (I_11 + I_22)``
+        (the polar moment: exact for the disc and the tube, an upper bound with off-axis holes;
+        Saint-Venant's warping is not solved), ``kGA = k G A`` with the Cowper coefficient
+        ``k`` of the tube (``bore_radius``, ``outer_radius``; an approximation for chambered
+        sections), ``linear_density = density A``; each chamber's area centroid in
         ``chamber_positions`` and one chamber's area in ``chamber_area``.
 
     Raises
@@ -91,14 +93,6 @@ def chambered_section(
         bore, or break through the outer wall; sector walls or a septum that leave no chamber;
         sector chambers of unequal openings; a layout whose centroid is off the axis or whose
         d1, d2 are not principal axes.
-
-    Notes
-    -----
-    The moments are exact: round chambers and the bore by the parallel-axis theorem, sector
-    chambers by Green's theorem along their two arcs and two half-walls, in closed form. The
-    torsion constant is the polar moment: exact for the disc and the concentric tube, an
-    upper bound for sections with off-axis holes (Saint-Venant's warping is not solved). The
-    shear coefficient is the annulus's (Cowper 1966), an approximation for chambered sections.
 
     Examples
     --------
@@ -119,13 +113,8 @@ def chambered_section(
     >>> np.round(disc.bend_twist / tubes.bend_twist, 2).tolist()
     [2.83, 2.83, 2.83]
     """
-    given = dict(
-        chamber_radius=chamber_radius,
-        chamber_offset=chamber_offset,
-        outer_wall=outer_wall,
-        inner_wall=inner_wall,
-        septum=septum,
-    )
+    given = dict(chamber_radius=chamber_radius, chamber_offset=chamber_offset,
+                 outer_wall=outer_wall, inner_wall=inner_wall, septum=septum)
     _check_design(count, chamber, given, bore_radius)
     chamber_angles = _chamber_angles(count, angles)
     if chamber == "round":
@@ -136,6 +125,13 @@ def chambered_section(
         holes = _sector_chambers(
             outer_radius, bore_radius, outer_wall, inner_wall, septum, chamber_angles
         )
+    return _solid_section(holes, outer_radius, bore_radius, youngs_modulus, poisson_ratio,
+                          density)
+
+
+def _solid_section(holes: np.ndarray, outer_radius: float, bore_radius: float,
+                   youngs_modulus: float, poisson_ratio: float, density: float) -> Section:
+    """The section of the disc minus the bore minus the chambers of moments ``holes``."""
     axis = np.zeros((1, 2))
     disc, bore = _disc_moments(outer_radius, axis)[0], _disc_moments(bore_radius, axis)[0]
     solid = disc - bore - holes.sum(axis=0)

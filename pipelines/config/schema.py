@@ -43,9 +43,12 @@ from rodsim import (
     Actuation,
     Certificate,
     Constitutive,
+    Section,
     SolverMethod,
     SolverSettings,
+    chambered_section,
     min_chamber_offset,
+    tube_section,
 )
 
 #: The rod solver's own defaults, the one source of the ``[solver]`` defaults.
@@ -111,6 +114,59 @@ class Chambers(Strict):
         return self
 
 
+class Shape(Strict):
+    """``[robot.shape]`` (or a module's ``shape``): the section as a designer draws it, of
+    ``[robot.material]``: a disc of ``outer_radius`` with a central bore (``bore_radius``, 0:
+    none) and ``count`` equal chambers, round (``chamber_radius`` at ``chamber_offset`` from the
+    axis) or sectors of an annulus (between ``bore_radius + inner_wall`` and ``outer_radius -
+    outer_wall``, split by straight septa of ``septum``), at ``angles`` (degrees from d1 toward
+    d2; absent: chamber 1 on -d1, equally spaced); ``chambers = "none"``: a plain disc or tube
+    (a connector, a passive link). All lengths in m (:func:`rodsim.chambered_section`).
+
+    ``outer_radius_end``: the outer radius at the module's end, linear in between (a taper,
+    the chambers' own sizes kept: sector chambers follow the outer wall); the module is then
+    ``pieces`` uniform pieces (default: one per two elements), each of the section at its
+    middle, so the taper is resolved to second order in the piece length.
+    """
+
+    outer_radius: PositiveFloat  # m, at the module's start
+    outer_radius_end: PositiveFloat | None = None  # m: a linear taper to this
+    pieces: Annotated[Int, Field(ge=1)] | None = None
+    bore_radius: NonNegativeFloat = 0.0  # m
+    chambers: Literal["round", "sector", "none"]
+    count: Annotated[Int, Field(ge=2, le=12)] | None = None
+    angles: list[FiniteFloat] | None = None  # degrees
+    chamber_radius: PositiveFloat | None = None  # m, round
+    chamber_offset: PositiveFloat | None = None  # m, round
+    outer_wall: PositiveFloat | None = None  # m, sector
+    inner_wall: PositiveFloat | None = None  # m, sector
+    septum: NonNegativeFloat | None = None  # m, sector
+
+    def chamber_count(self) -> int:
+        """Number of chambers (0 for a plain disc or tube)."""
+        return 0 if self.chambers == "none" else int(self.count or 0)
+
+    def radius_at(self, fraction: float) -> float:
+        """Outer radius at ``fraction`` (0..1) of the module's length, m."""
+        end = self.outer_radius if self.outer_radius_end is None else self.outer_radius_end
+        return self.outer_radius + (end - self.outer_radius) * fraction
+
+    def section(self, material: Material, outer_radius: float) -> Section:
+        """The rodsim section of this shape at ``outer_radius`` (m) of ``material``
+        (:func:`rodsim.chambered_section`, :func:`rodsim.tube_section` without chambers);
+        ValueError for no design."""
+        common = dict(outer_radius=outer_radius, bore_radius=self.bore_radius,
+                      youngs_modulus=material.youngs_modulus,
+                      poisson_ratio=material.poisson_ratio, density=material.density)
+        if self.chambers == "none":
+            return tube_section(**common)
+        angles = None if self.angles is None else np.deg2rad(np.asarray(self.angles, dtype=float))
+        return chambered_section(
+            **common, count=self.count, chamber=self.chambers, angles=angles,
+            chamber_radius=self.chamber_radius, chamber_offset=self.chamber_offset,
+            outer_wall=self.outer_wall, inner_wall=self.inner_wall, septum=self.septum)
+
+
 class ModuleSpec(Strict):
     """One module of a multi-module robot; unset sections fall back to the robot's."""
 
@@ -119,6 +175,8 @@ class ModuleSpec(Strict):
     stiffness: Stiffness | None = None
     material: Material | None = None
     chambers: Chambers | None = None
+    shape: Shape | None = None  # absent: [robot.shape], else the chambers' tubes
+    mass: PositiveFloat | None = None  # kg: the module's weight (replaces its linear density)
     bending_gain: PositiveFloat | None = None  # absent: [robot] bending_gain
     axial_gain: FiniteFloat | None = None  # absent: [robot] axial_gain
 
@@ -189,6 +247,8 @@ class Robot(Strict):
     stiffness: Stiffness | None = None
     material: Material
     chambers: Chambers
+    shape: Shape | None = None  # when given, the section is this (not the chambers' tubes)
+    mass: PositiveFloat | None = None  # kg, a single module's weight (replaces its density)
     modules: list[ModuleSpec] | None = None  # when given, [robot] length/elements are unused
     actuators: list[Actuator] | None = None  # chambers driven one by one (data, predict)
     markers: list[Marker] | None = None  # measured points (data, predict)
@@ -196,6 +256,18 @@ class Robot(Strict):
     def total_length(self) -> float:
         """The robot's length, m: its modules' or ``length``."""
         return sum(m.length for m in self.modules) if self.modules else self.length
+
+    def layout(self, module: int) -> Chambers | Shape:
+        """What gives module ``module``'s (1-based) section and chambers: its own shape or
+        tubes, else the robot's shape, else the robot's tubes."""
+        spec = self.modules[module - 1] if self.modules else None
+        own = None if spec is None else spec.shape or spec.chambers
+        return own or self.shape or self.chambers
+
+    def chamber_count(self, module: int) -> int:
+        """Chambers of module ``module`` (1-based)."""
+        layout = self.layout(module)
+        return layout.chamber_count() if isinstance(layout, Shape) else layout.count
 
     @model_validator(mode="after")
     def _actuators_and_markers(self) -> Robot:
@@ -206,10 +278,12 @@ class Robot(Strict):
             key = f"robot.actuators.{k}"
             if actuator.module > count:
                 raise UserError(f"{key}.module", actuator.module, f"a module 1..{count}")
-            chambers = (modules[actuator.module - 1].chambers if modules else None) or self.chambers
-            if actuator.kind == "chamber" and actuator.chamber > chambers.count:
+            chambers = self.chamber_count(actuator.module)
+            if actuator.kind == "chamber" and actuator.chamber > chambers:
                 raise UserError(f"{key}.chamber", actuator.chamber,
-                                f"a chamber 1..{chambers.count} of module {actuator.module}")
+                                f"a chamber 1..{chambers} of module {actuator.module}"
+                                if chambers else f"a module with chambers (module "
+                                f"{actuator.module} has none)")
             names.append(actuator.name)
         length = self.total_length()
         for k, marker in enumerate(self.markers or []):
@@ -221,6 +295,41 @@ class Robot(Strict):
         if repeated:
             raise UserError("robot.actuators, robot.markers", repeated[0],
                             "names whose data columns are distinct (and not Fe)")
+        return self
+
+    @model_validator(mode="after")
+    def _shapes(self) -> Robot:
+        """Every drawn shape is a design with room for its chambers at both its ends; a taper
+        has the material's sections (not effective values) and pieces of two elements or
+        more."""
+        probe = Material(youngs_modulus=1.0, poisson_ratio=0.3, density=1.0)  # geometry only
+        for k in range(1, len(self.modules or [self]) + 1):
+            spec = self.modules[k - 1] if self.modules else None
+            layout = self.layout(k)
+            if not isinstance(layout, Shape):
+                continue
+            key = "robot.shape" if spec is None or spec.shape is None else (
+                f"robot.modules.{k - 1}.shape")
+            for radius in sorted({layout.outer_radius, layout.radius_at(1.0)}):
+                try:
+                    layout.section(probe, radius)
+                except ValueError as error:
+                    raise UserError(key, layout.model_dump(exclude_none=True),
+                                    f"a design with room for its chambers at outer radius "
+                                    f"{radius:g} m ({error})") from None
+            if layout.outer_radius_end is None:
+                continue
+            stiffness = self.stiffness if spec is None or spec.stiffness is None else (
+                spec.stiffness)
+            elements = self.elements if spec is None else spec.elements
+            if stiffness is not None:
+                raise UserError(f"{key}.outer_radius_end", layout.outer_radius_end,
+                                "none beside effective [stiffness] values (a taper derives "
+                                "each piece's section from the material)")
+            if layout.pieces is not None and layout.pieces > elements // 2:
+                raise UserError(f"{key}.pieces", layout.pieces,
+                                f"at most {elements // 2} (two of the module's {elements} "
+                                "elements or more a piece)")
         return self
 
     @model_validator(mode="after")
@@ -368,8 +477,8 @@ class Config(Strict):
                 raise UserError(
                     "load.chamber_forces", fixed, f"one list per module ({len(modules)})"
                 )
-            for k, (forces, module) in enumerate(zip(fixed, modules, strict=True)):
-                chambers = (module.chambers or self.robot.chambers).count
+            for k, forces in enumerate(fixed):
+                chambers = self.robot.chamber_count(k + 1)
                 if len(forces) > chambers:
                     raise UserError(
                         f"load.chamber_forces[{k}]",
@@ -400,8 +509,11 @@ class Config(Strict):
     def _check_swept_keys(self, modules: list[Any]) -> None:
         """Chamber axes name chambers the actuated modules have; config axes name numeric
         keys, and every value they take gives a valid config."""
-        actuated = self.sweep.actuated_modules or range(1, len(modules) + 1)
-        fewest = min((modules[k - 1].chambers or self.robot.chambers).count for k in actuated)
+        # a robot without chambers (tendons, links) is refused a chamber axis by the sweep
+        # itself: here its default Fc must not refuse it for predict and calibrate
+        actuated = self.sweep.actuated_modules or [
+            k for k in range(1, len(modules) + 1) if self.robot.chamber_count(k)]
+        fewest = min((self.robot.chamber_count(k) for k in actuated), default=math.inf)
         data = self.model_dump()
         actuators = [a.name for a in self.robot.actuators or []]
         for name, axis in self.sweep.axes().items():

@@ -5,8 +5,9 @@ prediction intervals (:mod:`pipelines.predict.intervals`).
 Each of these is fitted for the whole robot, or for module m alone as ``NAME.m``:
 
 - ``bending``, ``axial``, ``shear``, ``torsion``: a factor on that stiffness (the module's
-  effective section, derived or given); ``stiffness``: one factor on all four (a Young's
-  modulus); ``density``: a factor on the linear density (the weight);
+  effective section, derived or given; not of a tapered module); ``stiffness``: one factor on
+  all four (a Young's modulus: on a tapered module's material); ``density``: a factor on the
+  linear density (the weight; on a tapered module's material, and on a ``mass``);
 - ``bending_gain``: a factor on the chamber moment's gain; ``axial_gain``: the chamber
   stretch's gain itself (with ``actuation = "moment+axial"``);
 - ``length``: a factor on the module's reference length; a marker stays at its fraction of
@@ -36,7 +37,7 @@ from scipy.spatial.transform import Rotation
 
 from pipelines.config import Chambers, Config, overlay
 from pipelines.errors import UserError
-from pipelines.model import build_rod, chamber_angles
+from pipelines.model import build_rod, chamber_angles, module_pieces
 
 __all__ = ["FACTORS", "FRAME", "VALUES", "RobotParameters", "parse_robot_parameters"]
 
@@ -125,7 +126,11 @@ def _check_effective(found: list[_Parameter], config: Config) -> None:
     a turn of chambers that no actuator drives."""
     robot = config.robot
     driven = {a.module for a in robot.actuators or [] if a.kind == "chamber"}
+    tapered = {k for k, r in enumerate(module_pieces(config), start=1) if len(r) > 1}
     for p in found:
+        if p.base in STIFFNESSES and (tapered if p.module is None else tapered & {p.module}):
+            raise UserError("--params", p.name, "stiffness (a factor on the material's Young's "
+                            "modulus) for a tapered module, whose pieces' stiffnesses differ")
         if p.base == "axial_gain" and robot.actuation != "moment+axial":
             raise UserError("--params", p.name, "axial_gain with [robot] actuation = "
                             "\"moment+axial\" (without it chambers do not stretch the robot)")
@@ -155,11 +160,14 @@ class RobotParameters:
         self.size = sum(p.size for p in self.parameters)
         self.base = json.loads(config.to_json())
         rod = build_rod(config)
+        pieces = module_pieces(config)
+        # a tapered module's pieces differ: its factors go on its material, not a stiffness
+        self.tapered = [len(r) > 1 for r in pieces]
         self.sections = [
             {"bending": float(m.section.bend_twist[0]), "torsion": float(m.section.bend_twist[2]),
              "shear": float(m.section.shear_stretch[0]), "axial": float(m.section.shear_stretch[2]),
              "linear_density": float(m.section.linear_density)}
-            for m in rod.modules
+            for m in (rod.modules[r[0]] for r in pieces)
         ]
         self.directors = rod.base_directors
 
@@ -220,11 +228,19 @@ class RobotParameters:
 
         modules: list[dict[str, Any]] = [{} for _ in self.sections]
         for m, (own, section) in enumerate(zip(modules, self.sections, strict=True), start=1):
-            stiffness = {name: value * self._factor(parts, (name, "stiffness"), m)
-                         for name, value in section.items() if name != "linear_density"}
-            stiffness["linear_density"] = (section["linear_density"]
-                                           * self._factor(parts, ("density",), m))
-            own["stiffness"] = {k: rounded(v) for k, v in stiffness.items()}
+            weight = self._factor(parts, ("density",), m)
+            if self.tapered[m - 1]:
+                material = self._specs()[m - 1].get("material") or self.base["robot"]["material"]
+                own["material"] = dict(material, youngs_modulus=rounded(
+                    material["youngs_modulus"] * self._factor(parts, ("stiffness",), m)),
+                    density=rounded(material["density"] * weight))
+            else:
+                stiffness = {name: value * self._factor(parts, (name, "stiffness"), m)
+                             for name, value in section.items() if name != "linear_density"}
+                stiffness["linear_density"] = section["linear_density"] * weight
+                own["stiffness"] = {k: rounded(v) for k, v in stiffness.items()}
+            if self._specs()[m - 1].get("mass") is not None:
+                own["mass"] = rounded(self._specs()[m - 1]["mass"] * weight)
             if "bending_gain" in fitted:
                 own["bending_gain"] = rounded(self._module_value("bending_gain", m)
                                               * self._factor(parts, ("bending_gain",), m))

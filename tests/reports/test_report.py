@@ -358,6 +358,7 @@ def test_the_public_names_of_reports_are_those_the_pipelines_import() -> None:
         "ReportError": "reports.errors",
         "build_comparison": "reports.compare",
         "build_report": "reports.build",
+        "build_rows_page": "reports.rows",
         "build_workspace3d_page": "reports.workspace3d",
         "load_members": "reports.compare",
         "plot_tip_history": "reports.trajectory",

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rodsim import chambered_section, cowper_shear_factor
+from rodsim import chambered_section, cowper_shear_factor, tube_section
 
 E, NU, RHO = 4.75e5, 0.49, 1100.0  # Pa, -, kg/m^3
 G = E / (2 * (1 + NU))
@@ -327,3 +327,15 @@ def test_solid_and_holes_fill_the_disc_and_three_or_more_chambers_bend_alike(des
         assert math.isclose(
             s.bend_twist[0], s.bend_twist[1], rel_tol=0, abs_tol=ROUND_OFF * E * radius**4
         )
+
+
+def test_a_plain_tube_is_the_chambered_tube_whose_chambers_shrink_to_nothing():
+    # three round chambers of radius eps at 6 mm take eps^2-small area and inertia: the
+    # chambered tube's values tend to the plain tube's as eps^2 (here eps = 1e-6 m: 1e-8)
+    material = dict(youngs_modulus=1e6, poisson_ratio=0.3, density=1000.0)
+    plain = tube_section(outer_radius=0.01, bore_radius=0.002, **material)
+    holed = chambered_section(outer_radius=0.01, bore_radius=0.002, count=3, chamber="round",
+                              chamber_radius=1e-6, chamber_offset=0.006, **material)
+    assert plain.bend_twist == pytest.approx(holed.bend_twist, rel=1e-7)
+    assert plain.shear_stretch == pytest.approx(holed.shear_stretch, rel=1e-7)
+    assert plain.chamber_count == 0
