@@ -188,6 +188,11 @@ def test_rows_csv_holds_each_row_its_set_and_every_models_markers(tmp_path):
             assert np.sqrt(np.mean(np.square(distance))) == pytest.approx(
                 report["holdout"][model][marker]["rms"], rel=1e-12)
     assert {r["converged"] for r in table} == {"1"}
+    # and the folder's report is the calibration's page, its verdict first
+    assert main(["report", str(out)]) == 0
+    page = (out / "report" / "index.html").read_text()
+    assert "Calibration on rows" in page and "linear map" in page
+    assert (out / "report" / "rows_errors.svg").is_file()
 
 
 @pytest.mark.parametrize(
