@@ -458,13 +458,19 @@ def simulate_stage(
 def predict_stage(
     config: Config, data: Path, out: Path, *, calibration: dict[str, Any] | None = None,
     cache: StageCache | None = None,
-) -> Path:
+) -> tuple[Path, int | None]:
     """The robot of ``config`` at every row of the CSV ``data``: write
     ``out/predictions.csv`` (schema in docs/CONTRACTS.md), unless it is up to date.
 
     With ``calibration`` (the prediction part of the calibration.json of a calibration on
     rows that wrote ``config``, :func:`pipelines.predict.intervals.calibration_beside`), the
     95 % prediction intervals too.
+
+    Returns
+    -------
+    (Path, int or None)
+        The file, and how many rows have another stable state the rows' order reaches
+        (``other_branch``; None when the stage was up to date).
 
     Raises
     ------
@@ -475,20 +481,23 @@ def predict_stage(
     from pipelines.predict.table import prediction_table
 
     rows = read_rows(data, config)  # refused before any work
-    key = digest_key("predict", stage_key("predict", config), file_digests(data), calibration)
+    key = digest_key("predict", stage_key("predict", config), file_digests(data), calibration,
+                     "other_branch")
     path = out / PREDICTIONS
+    flagged: list[int | None] = [None]
 
     def work() -> None:
         from pipelines.predict.intervals import prediction_bands
         from pipelines.predict.solve import predict_rows
 
-        found = predict_rows(config, rows)
+        found = predict_rows(config, rows, branches=True)
+        flagged[0] = int(found.other_branch.sum())
         bands = (None if calibration is None else
                  prediction_bands(config, rows, calibration, found.positions))
         write_text(path, prediction_table(rows, found, bands))
 
     (cache or StageCache(out)).run("predict", key, lambda: [path], work)
-    return path
+    return path, flagged[0]
 
 
 def calibrate_stage(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from pipelines.files.outdir import check_out_dir
 from pipelines.files.runfolder import claim
@@ -33,7 +34,12 @@ def predict(args: argparse.Namespace) -> int:
     calibration = calibration_beside(Path(args.config), config)
     out = check_out_dir(args.out)
     with claim(out):
-        path = predict_stage(config, data, out, calibration=calibration)
+        path, flagged = predict_stage(config, data, out, calibration=calibration)
+    if flagged:
+        print(f"softreach predict: warning: at {flagged} rows the robot is multistable: taken "
+              "in the data's order, each from the last, the rows reach another stable state "
+              "there (column other_branch; the prediction is the one reached from the "
+              "unloaded robot)", file=sys.stderr)
     if calibration is None:
         print("note: no prediction intervals: CONFIG is not a calibrated.toml beside the "
               "calibration.json of a calibration on rows")

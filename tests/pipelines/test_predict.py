@@ -288,3 +288,42 @@ def test_a_tendon_without_its_routing_is_refused(tendon):
 
     with pytest.raises(UserError, match="a tendon with angle"):
         parse_config(_tendon_robot([{"length": LENGTH, "elements": 10}], tendon))
+
+
+def test_a_row_where_the_rows_order_reaches_another_stable_state_is_flagged(tmp_path, capsys):
+    # a column of two chambers on d1 (EI about d2 2/3 of the other: it buckles in the x-z
+    # plane) hanging from its clamp, pushed up at its tip by 0.6 N, twice its Euler load
+    # pi^2 EI / (4 L^2) = 0.305 N: it stands buckled to +x or to -x. Chamber 1 (on +d1) at
+    # 20 kPa tips it to -x; lowering the pressure to 0 and below, a robot driven through the
+    # rows stays there, while each row from the unloaded robot stands it the other way: those
+    # rows have two stable states
+    data = tmp_path / "column.csv"
+    data.write_text("Fe,p\n0.6,20\n0.6,0\n0.6,-5\n0.2,0\n")
+    config = tmp_path / "column.toml"
+    config.write_text("""[robot]
+[[robot.modules]]
+length = 0.2
+elements = 30
+shape = {outer_radius = 0.01, chambers = "round", count = 2, chamber_radius = 0.004, \
+chamber_offset = 0.005, angles = [0.0, 180.0]}
+[robot.material]
+youngs_modulus = 1e6
+poisson_ratio = 0.45
+density = 1000.0
+[[robot.actuators]]
+name = "p"
+module = 1
+chamber = 1
+unit = "kPa"
+[load]
+direction = [0.0, 0.0, 1.0]
+""")
+    code, stderr = command_in_process(capsys, "predict", str(config), str(data), "--out",
+                                      str(tmp_path / "out"))
+    assert code == 0 and "at 2 rows the robot is multistable" in stderr
+    with (tmp_path / "out" / "predictions.csv").open() as handle:
+        table = list(csv.DictReader(handle))
+    # below the Euler load (0.2 N) the straight column is the only state
+    assert [r["other_branch"] for r in table] == ["0", "1", "1", "0"]
+    assert float(table[0]["tip_x"]) < -0.1 and float(table[1]["tip_x"]) > 0.1
+    assert all(r["stable"] == "1" for r in table)
