@@ -121,14 +121,24 @@ def sweep_stage(
         Ctrl-C or SIGTERM: the blocks kept are said, the same call resumes from them.
     """
     key = stage_key("sweep", config)
+    uncertain = config.uncertainty
+    if uncertain is not None and uncertain.source is not None:  # the calibration read
+        key = digest_key(key, file_digests(Path(uncertain.source)))
 
     def work() -> None:
         import json
 
+        from pipelines.files.netcdf import Contents
         from pipelines.sweep.solve import sweep_contents
 
         records = _kept_pieces(out, "sweep", key, "paths_")
         contents = sweep_contents(config, scheduler=scheduler, records=records)
+        if uncertain is not None:
+            from pipelines.uncertainty.bands import band_contents
+
+            fields, attrs = band_contents(config, scheduler=scheduler)
+            contents = Contents({**contents.data_vars, **fields}, contents.coords,
+                                {**contents.attrs, **attrs})
         summary = None
         if out / REACH in sweep_outputs(config, out):
             # only then are xarray and scipy.spatial (the hulls) needed: a second at start-up

@@ -36,6 +36,7 @@ from pipelines.config.sweep import (
     axis_key,
     chamber_axis,
 )
+from pipelines.config.uncertainty import Uncertainty
 from pipelines.config.units import ACTUATOR_UNITS
 from pipelines.errors import UserError
 from pipelines.execution.scheduler import check_scheduler
@@ -467,6 +468,7 @@ class Config(Strict):
     fit: Fit
     fem: FemConfig
     simulate: Simulate
+    uncertainty: Uncertainty | None = None
 
     @model_validator(mode="after")
     def _across_sections(self) -> Config:
@@ -489,6 +491,7 @@ class Config(Strict):
         if actuated is not None and (not actuated or max(actuated) > len(modules)):
             raise UserError("sweep.actuated_modules", actuated, f"module numbers 1..{len(modules)}")
         self._check_swept_keys(modules)
+        self._check_uncertain_keys()
         axes = list(self.sweep.axes())
         inputs = self.fit_inputs()
         if len(set(inputs)) != 2 or any(n not in axes for n in inputs):
@@ -549,13 +552,40 @@ class Config(Strict):
                         axis_key(name), float(value), f"a value that gives a valid config: {error}"
                     ) from None
 
+    def _check_uncertain_keys(self) -> None:
+        """``[uncertainty]``'s keys name numeric config keys of the robot, the load or the
+        solver that no sweep axis sets."""
+        if self.uncertainty is None:
+            return
+        data = self.model_dump()
+        axes = self.sweep.axes()
+        robot_axes = [n for n in axes if n != "Fe" and chamber_axis(n) is None
+                      and not actuator_axis(n)]
+        if robot_axes:
+            raise UserError("uncertainty", self.uncertainty.describe(),
+                            f"a study of one robot (not over {robot_axes[0]}): the samples "
+                            "stand for its uncertain inputs")
+        for name, distribution in self.uncertainty.inputs().items():
+            key = f'uncertainty."{name}"'
+            current = _dotted(data, name)
+            if name.split(".")[0] not in ("robot", "load") or isinstance(current, bool) or (
+                    not isinstance(current, int | float)):
+                raise UserError(key, distribution.model_dump(exclude_none=True),
+                                "a numeric config key of [robot] or [load] by its dotted name "
+                                f"({name} is {'not a key' if current is None else 'not a number'}"
+                                " of this config)")
+            if name in axes:
+                raise UserError(key, distribution.model_dump(exclude_none=True),
+                                "a key no [sweep] axis sets")
+
     def elements(self) -> int:
         """Elements of the whole rod (all modules)."""
         return sum(m.elements for m in self.robot.modules or [self.robot])
 
     def to_json(self) -> str:
-        """The resolved configuration as JSON (stored in every result file)."""
-        return self.model_dump_json()
+        """The resolved configuration as JSON (stored in every result file; ``[uncertainty]
+        from`` by that name)."""
+        return self.model_dump_json(by_alias=True)
 
 
 def _dotted(data: dict[str, Any], name: str) -> Any:

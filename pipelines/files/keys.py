@@ -19,7 +19,7 @@ from pipelines.version import __version__
 ROD_SECTIONS = ("robot", "load", "solver")
 #: The config sections each stage's results depend on.
 STAGE_SECTIONS = {
-    "sweep": ("robot", "load", "sweep", "solver"),
+    "sweep": ("robot", "load", "sweep", "solver", "uncertainty"),
     "validate": ("robot", "load", "sweep", "solver", "fem"),
     "fit": ("fit",),
     "simulate": ("robot", "load", "solver", "simulate"),
