@@ -9,7 +9,7 @@ ux and uz. Counts how often the noise-free true tips lie inside (expected 95 %: 
 pointwise; within one seed the cases share the parameters' error, so the seeds scatter far
 more than cases would), with the spread over seeds and the sweep's wall time.
 
-Run: ``.venv/bin/python benchmarks/uncertainty_coverage.py [--seeds 20]``
+Run: ``.venv/bin/python benchmarks/uncertainty_coverage.py [--seeds 20] [--first 0]``
 """
 
 from __future__ import annotations
@@ -73,11 +73,12 @@ def one_seed(tips: xr.Dataset, seed: int, folder: Path) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--first", type=int, default=0, help="the first seed")
     args = parser.parse_args()
     tips = truth()
     shares, walls = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        for seed in range(args.seeds):
+        for seed in range(args.first, args.first + args.seeds):
             share, wall = one_seed(tips, seed, Path(tmp))
             shares.append(share)
             walls.append(wall)
