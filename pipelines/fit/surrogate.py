@@ -224,7 +224,8 @@ def _order_from_length(length: int) -> int:
     return order
 
 
-def _design(order: int, s_e: NDArray[np.float64], s_c: NDArray[np.float64]) -> NDArray[np.float64]:
+def design_matrix(order: int, s_e: NDArray[np.float64],
+                  s_c: NDArray[np.float64]) -> NDArray[np.float64]:
     """Design matrix of the tensor-product Legendre basis in Eq. (14) term order."""
     v_e = legendre.legvander(s_e, order)
     v_c = legendre.legvander(s_c, order)
@@ -465,7 +466,7 @@ def fit_polynomial(
         )
     scaling_Fe = scaling_Fe or Scaling.from_values(fe)
     scaling_Fc = scaling_Fc or Scaling.from_values(fc)
-    x = _design(order, np.asarray(scaling_Fe.scale(fe)), np.asarray(scaling_Fc.scale(fc)))
+    x = design_matrix(order, np.asarray(scaling_Fe.scale(fe)), np.asarray(scaling_Fc.scale(fc)))
     coef, _, rank, sv = np.linalg.lstsq(x, y, rcond=None)
     u, _, _ = np.linalg.svd(x, full_matrices=False)
     leverage = np.sum(u[:, :rank] ** 2, axis=1)

@@ -48,6 +48,7 @@ from pipelines.fit.checks import (
     interpolation_check,
     interpolation_mask,
 )
+from pipelines.fit.conformal import conformal_summary
 from pipelines.fit.surrogate import Scaling, fit_polynomial, n_terms, term_names
 from pipelines.version import __version__
 
@@ -143,6 +144,8 @@ def _fit_output(
     interpolation = interpolation_check(
         fe, fc, values, order, held_out=held_out, scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc
     )
+    conformal = conformal_summary(fe, fc, values, order, held_out=held_out,
+                                  scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc)
     extrapolation = extrapolation_check(fe, fc, values, order, inner=inner)
 
     return {
@@ -162,6 +165,7 @@ def _fit_output(
         },
         "interpolation": interpolation,
         "extrapolation": extrapolation,
+        "conformal": conformal,
         "linear_share": _finite_or_none(fit.surrogate.linear_share()),
     }
 
