@@ -136,7 +136,7 @@ def sweep_stage(
         if uncertain is not None:
             from pipelines.uncertainty.bands import band_contents
 
-            fields, attrs = band_contents(config, scheduler=scheduler)
+            fields, attrs, samples = band_contents(config, scheduler=scheduler)
             contents = Contents({**contents.data_vars, **fields}, contents.coords,
                                 {**contents.attrs, **attrs})
         summary = None
@@ -145,6 +145,10 @@ def sweep_stage(
             from pipelines.sweep.reach3d import reach_from_workspace
 
             summary = reach_from_workspace(contents.to_dataset())
+            if summary is not None and uncertain is not None:
+                from pipelines.uncertainty.bands import volume_bands
+
+                summary = volume_bands(summary, contents.to_dataset(), samples, uncertain.level)
         if summary is None:
             (out / REACH).unlink(missing_ok=True)  # a stale one, of another study
         else:

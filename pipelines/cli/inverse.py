@@ -112,7 +112,16 @@ def _emit(args: argparse.Namespace, content: dict[str, Any], lines: list[str]) -
     print(json.dumps(content, allow_nan=False) if args.json else "\n".join(lines))
 
 
+#: How near the target a drawn robot's tip must come to count as reaching it (the inverse's
+#: own tolerance), m.
+INVERSE_TOLERANCE = 1e-9
+
+
 def _three_chambers(args, tip_load: float, target: tuple[float, float, float]) -> int:
+    import numpy as np
+
+    from pipelines.inverse.run_files import run_config
+
     if args.run is not None:
         from pipelines.inverse.run_files import inverse_3d_for_run
 
@@ -127,6 +136,19 @@ def _three_chambers(args, tip_load: float, target: tuple[float, float, float]) -
         for k in (1, 2, 3)
     )
     tip = _position((result.x, result.y, result.z))
+    content = result.to_dict()
+    config = run_config(Path(args.run)) if args.run is not None else _config(args)
+    if config.uncertainty is not None and result.status != "unreachable":
+        from pipelines.uncertainty.inverse import forces_band_3d
+
+        content["forces_interval"] = band = forces_band_3d(
+            config, tip_load, np.asarray(target), np.array([result.Fc1, result.Fc2, result.Fc3]),
+            tolerance=INVERSE_TOLERANCE)
+        forces += ("\n" + f"{100 * band['level']:g} % intervals over the uncertain inputs "
+                   + ", ".join(f"Fc{k} {band[f'Fc{k}_low']:.6g} .. {band[f'Fc{k}_high']:.6g} N"
+                               for k in (1, 2, 3)) + f" ({band['reached']} of {band['samples']} "
+                   "drawn robots reach the target)" if band["reached"] else
+                   "\nno drawn robot reaches the target")
     if result.status == "unreachable":
         lines = [
             f"unreachable: ({', '.join(f'{v:.6g}' for v in target)}) m at Fe = {tip_load:.6g} N;"
@@ -138,7 +160,7 @@ def _three_chambers(args, tip_load: float, target: tuple[float, float, float]) -
             f"tip {tip}, residual {result.residual:.3g} m ({result.solutions} solution(s) "
             f"found, {result.rod_solves} rod solves)",
         ]
-    _emit(args, result.to_dict(), lines)
+    _emit(args, content, lines)
     return EXIT_UNREACHABLE if result.status == "unreachable" else 0
 
 
@@ -186,7 +208,20 @@ def _chamber_one(args, tip_load: float, target_x: float, order: int | str) -> in
         # null where the surrogate's own range at this load does not reach the target
         "Fc1_surrogate": None if math.isnan(result.Fc_surrogate) else result.Fc_surrogate,
     }
+    if config.uncertainty is not None:  # each drawn robot solved for the same target
+        from pipelines.uncertainty.inverse import force_band
+
+        swept = config.sweep.axes()["Fc"].grid()
+        band = force_band(config, tip_load, target_x, result.Fc,
+                          (float(swept.min()), float(swept.max())))
+        content["Fc1_interval"] = band
     line = f"Fc = {result.Fc:.9g} N"
+    if config.uncertainty is not None:
+        band = content["Fc1_interval"]
+        line += (f"  ({100 * band['level']:g} % interval over the uncertain inputs "
+                 f"{band['Fc1_low']:.6g} .. {band['Fc1_high']:.6g} N, {band['reached']} of "
+                 f"{band['samples']} drawn robots reach the target)" if band["reached"]
+                 else "  (no drawn robot reaches the target within the swept Fc)")
     if result.pressure is not None:
         line += f"  (pressure {result.pressure:.9g} Pa = {result.pressure / 1e3:.6g} kPa)"
     lines = [

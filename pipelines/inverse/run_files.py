@@ -180,6 +180,15 @@ def inverse_for_run(
     return InverseRunResult(result=result, uz_surrogate=uz)
 
 
+def run_config(run_dir: str | os.PathLike[str]) -> Config:
+    """The resolved config a run folder's workspace was swept with."""
+    path = Path(run_dir) / WORKSPACE
+    if not path.is_file():
+        raise UserError("--run", str(run_dir), "a run folder with workspace.nc")
+    with xr.open_dataset(path) as dataset:
+        return config_from_json(dataset.attrs["config"])
+
+
 def inverse_3d_for_run(run_dir: str | os.PathLike[str], tip_load: float, target):
     """The three chamber forces putting the tip at ``target`` (x, y, z) [m] under
     ``tip_load`` [N], on the rod of a run's config, started from the run's own tips at that

@@ -482,3 +482,17 @@ def inverse_3d_for_config(
         tolerance=tolerance,
         max_starts=max_starts,
     )
+
+
+def polish_for_config(config: Config, *, Fe: float, target: Sequence[float] | np.ndarray,
+                      start: np.ndarray) -> tuple[np.ndarray, float]:
+    """The three chamber forces [N] of ``config``'s robot nearest ``target`` (x, y, z) [m]
+    under ``Fe`` [N], by bounded least squares from ``start`` (a neighbouring robot's answer:
+    the same branch), and the distance [m] the tip stays from the target."""
+    rod = build_rod(config)
+    family = load_family(config, rod, chambers=((1, "force"), (2, "force"), (3, "force")))
+    lower, upper = chamber_box(config, rod)
+    forward = ChamberForward(rod, family, Fe=Fe, settings=solver_settings(config))
+    local, _ = _polish(forward, np.asarray(target, dtype=float), np.asarray(start, dtype=float),
+                       lower, upper)
+    return local.forces, local.residual

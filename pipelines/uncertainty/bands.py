@@ -12,6 +12,8 @@ there.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -24,7 +26,16 @@ from pipelines.sweep.solve import INLINE_BELOW, Chunk, solve_chunk
 from pipelines.uncertainty.samples import draw
 from rodsim import Status
 
-__all__ = ["band_contents"]
+__all__ = ["SampleTips", "band_contents", "volume_bands"]
+
+
+@dataclass(frozen=True)
+class SampleTips:
+    """The drawn robots' tips on the study's grid: ``tips`` (samples, *grid, 3) displacements,
+    m, NaN where a case did not converge; ``stable`` (samples, *grid) of bool."""
+
+    tips: np.ndarray
+    stable: np.ndarray
 
 
 def _sample_tips(configs: list[Config], *, scheduler: str | None, workers: int | None,
@@ -46,10 +57,11 @@ def _sample_tips(configs: list[Config], *, scheduler: str | None, workers: int |
 
 
 def band_contents(config: Config, *, scheduler: str | None = None,
-                  show_progress: bool = True) -> tuple[dict[str, Field], dict[str, object]]:
+                  show_progress: bool = True
+                  ) -> tuple[dict[str, Field], dict[str, object], SampleTips]:
     """workspace.nc's band fields on the study's grid (``ux_low``, ``ux_high``, ``uy_low``,
     ..., m; ``stable_fraction``) and attributes (the inputs, samples, level) of ``config``'s
-    ``[uncertainty]``.
+    ``[uncertainty]``, and the samples' tips (for the bands of what is computed from them).
 
     Raises
     ------
@@ -87,4 +99,37 @@ def band_contents(config: Config, *, scheduler: str | None = None,
              "uncertainty_fixed": json.dumps(drawn.fixed),
              "uncertainty_method": "scrambled Sobol points through each input's inverse "
                                    "distribution; empirical quantiles of the drawn robots' tips"}
-    return fields, attrs
+    return fields, attrs, SampleTips(tips.reshape((len(tips), *shape, 3)),
+                                     stable.reshape((len(tips), *shape)))
+
+
+def volume_bands(summary: dict[str, Any], workspace: Any, samples: SampleTips,
+                 level: float) -> dict[str, Any]:
+    """``reach3d.json``'s summary with, per tip load, the band of the reachable volume over
+    the drawn robots: ``volume_low``, ``volume_high`` [m^3] (and ``_cm3``), the empirical
+    quantiles over the samples whose boundary is valid there, ``volume_valid_fraction``
+    their share (:func:`pipelines.sweep.reach3d.reach_from_workspace` of each sample's tips
+    on the nominal ``workspace``'s grid; a volume does not move with the tips' origin)."""
+    from pipelines.sweep.reach3d import CM3, reach_from_workspace
+
+    volumes = []
+    for tips, stable in zip(samples.tips, samples.stable, strict=True):
+        ws = workspace.copy()
+        for k, axis in enumerate("xyz"):
+            ws[axis] = (ws["ux"].dims, tips[..., k])
+        ws["converged"] = (ws["ux"].dims, np.isfinite(tips[..., 0]).astype(np.int8))
+        ws["stable"] = (ws["ux"].dims, stable.astype(np.int8))
+        found = reach_from_workspace(ws)
+        volumes.append([np.nan if x["volume"] is None else x["volume"] for x in found["loads"]])
+    volumes = np.array(volumes)
+    loads = []
+    for k, load in enumerate(summary["loads"]):
+        valid = volumes[np.isfinite(volumes[:, k]), k]
+        low, high = (np.quantile(valid, [(1 - level) / 2, (1 + level) / 2]) if valid.size
+                     else (None, None))
+        loads.append({**load, "volume_low": None if low is None else float(low),
+                      "volume_high": None if high is None else float(high),
+                      "volume_low_cm3": None if low is None else float(low) / CM3,
+                      "volume_high_cm3": None if high is None else float(high) / CM3,
+                      "volume_valid_fraction": float(valid.size / len(volumes))})
+    return {**summary, "loads": loads, "volume_band_level": level}

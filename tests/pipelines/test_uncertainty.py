@@ -39,7 +39,7 @@ def _arc_ux(gain: float, force: float) -> float:
 
 def test_a_normal_gain_gives_the_tips_band_at_its_own_quantiles():
     config = parse_config(GAIN)
-    fields, attrs = band_contents(config, show_progress=False)
+    fields, attrs, _ = band_contents(config, show_progress=False)
     # the 2.5 % and 97.5 % quantiles of N(1, 0.05), mapped by the monotone arc; 256 Sobol
     # points place a quantile to ~1/256 in probability: 3.5 % of the half width here
     for k, force in enumerate((1.0, 4.0)):
@@ -156,3 +156,76 @@ def test_bad_uncertainty_is_one_line_naming_the_key(tmp_path, capsys, uncertaint
     assert code == 2 and stderr.count("\n") == 1, stderr
     assert said in stderr
     assert not (tmp_path / "out" / "workspace.nc").exists()
+
+
+def test_the_inverses_force_interval_is_the_force_over_the_gains_quantiles():
+    # the tip depends on the chamber force through gain * Fc alone: each drawn robot needs
+    # Fc_nominal / gain, so the interval's ends are Fc_nominal over the gain's quantiles
+    from pipelines.uncertainty.inverse import force_band
+
+    config = parse_config({**GAIN, "sweep": {"Fe": {"values": [0.0, 2.0]},
+                                             "Fc": {"values": [0.0, 5.0, 10.0]}}})
+    from pipelines.model import rod_forward
+
+    nominal = 4.0
+    target = rod_forward(config)(2.0, nominal)
+    band = force_band(config, 2.0, target, nominal, (0.0, 10.0))
+    forces = nominal / draw(config).values[:, 0]
+    assert band["reached"] == 256
+    assert band["Fc1_low"] == pytest.approx(np.quantile(forces, 0.025), rel=1e-6)
+    assert band["Fc1_high"] == pytest.approx(np.quantile(forces, 0.975), rel=1e-6)
+
+
+def test_the_three_forces_scale_with_the_drawn_youngs_modulus():
+    # at Fe = 0 with moment+axial actuation the tip depends on F / E alone (curvature
+    # F a / EI, stretch F / EA): each drawn robot needs the nominal forces times E / E0
+    from pipelines.inverse.tip_3d import polish_for_config
+    from pipelines.uncertainty.inverse import forces_band_3d
+
+    axis = {"values": [0.0, 5.0, 10.0]}
+    config = parse_config({"robot": {"actuation": "moment+axial", "elements": 10},
+                           "sweep": {"Fe": {"values": [0.0]}, "Fc1": axis, "Fc2": axis,
+                                     "Fc3": axis},
+                           "uncertainty": {"samples": 16, "robot.material.youngs_modulus": {
+                               "lognormal": [4.75e5, 1.1]}}})
+    nominal = np.array([5.0, 2.0, 1.0])
+    from pipelines.inverse.tip_3d import ChamberForward
+    from pipelines.model import build_rod, load_family, solver_settings
+
+    rod = build_rod(config)
+    family = load_family(config, rod, chambers=((1, "force"), (2, "force"), (3, "force")))
+    target = ChamberForward(rod, family, Fe=0.0, settings=solver_settings(config)).tip(nominal)
+    assert polish_for_config(config, Fe=0.0, target=target, start=nominal)[1] < 1e-12
+    band = forces_band_3d(config, 0.0, target, nominal, tolerance=1e-9)
+    ratios = np.array([c.robot.material.youngs_modulus for c in draw(config).configs]) / 4.75e5
+    assert band["reached"] == 16
+    for k in range(3):
+        expected = nominal[k] * np.quantile(ratios, [0.025, 0.975])
+        assert [band[f"Fc{k + 1}_low"], band[f"Fc{k + 1}_high"]] == pytest.approx(expected,
+                                                                                 rel=1e-6)
+
+
+def test_the_reachable_volume_band_is_that_of_the_drawn_robots_each_swept_alone(tmp_path):
+    # the band's ends are the quantiles of the volumes of the drawn robots, each swept and
+    # its volume found as a study of its own
+    import json as json_module
+
+    from pipelines.sweep.reach3d import reach_from_workspace
+
+    axis = {"values": [0.0, 5.0, 10.0]}
+    base = {"robot": {"actuation": "moment+axial", "elements": 10},
+            "sweep": {"Fe": {"values": [0.0]}, "Fc1": axis, "Fc2": axis, "Fc3": axis}}
+    config = parse_config({**base, "uncertainty": {"samples": 64,
+                           "robot.material.youngs_modulus": {"lognormal": [4.75e5, 1.1]}}})
+    sweep_stage(config, tmp_path)
+    load = json_module.loads((tmp_path / "reach3d.json").read_text())["loads"][0]
+    moduli = np.array([c.robot.material.youngs_modulus for c in draw(config).configs])
+    volumes = []
+    for modulus in moduli:
+        robot = parse_config({**base, "robot": {**base["robot"],
+                                                "material": {"youngs_modulus": float(modulus)}}})
+        volumes.append(reach_from_workspace(run_sweep(robot, show_progress=False))["loads"][0]
+                       ["volume"])
+    assert load["volume_valid_fraction"] == 1.0
+    assert [load["volume_low"], load["volume_high"]] == pytest.approx(
+        np.quantile(volumes, [0.025, 0.975]), rel=1e-9)
