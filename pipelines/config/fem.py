@@ -98,6 +98,16 @@ class FemIdentify(Strict):
     load_fraction: Annotated[Float, Field(gt=0.0, le=0.1)]
 
 
+class FemAdaptivePoints(Strict):
+    """``[fem] points = { adaptive = N, tolerance = 0.01 }``: the points chosen one by one on
+    the sweep grid, each where the model-form discrepancy's 95 % band is widest
+    (pipelines.validate.adaptive), from the corners and the centre; until the band's half
+    width is at most ``tolerance`` of the robot's length everywhere, or ``adaptive`` points."""
+
+    adaptive: Annotated[Int, Field(ge=6, le=500)]
+    tolerance: Annotated[Float, Field(gt=0.0, lt=1.0)] = 0.01
+
+
 class FemConfig(Strict):
     """``[fem]``: the 3D check of ``softreach validate`` (geometry from ``[robot]``)."""
 
@@ -109,7 +119,8 @@ class FemConfig(Strict):
     corner_mesh_size: PositiveFloat | None = None
     # [Fe, Fc] pairs [N], "grid" (the whole sweep grid) or {stride = [i, j]}; None: corners
     # and centre
-    points: list[tuple[FiniteFloat, FiniteFloat]] | Literal["grid"] | FemGridPoints | None = None
+    points: (list[tuple[FiniteFloat, FiniteFloat]] | Literal["grid"] | FemGridPoints
+             | FemAdaptivePoints | None) = None
     half_model: Bool | Literal["auto"]  # auto: when every load lies in the x-z plane
     material_model: Literal["neo-hookean", "yeoh"]
     # smeared tension-only hoop fibres through the tube walls: a simplification of the
@@ -136,7 +147,8 @@ class FemConfig(Strict):
         points = data.get("points") if isinstance(data, dict) else None
         if isinstance(points, str) and points != "grid" or isinstance(points, bool | int | float):
             raise UserError("fem.points", points,
-                            '[[Fe, Fc], ...] in N, "grid" or { stride = [i, j] }')
+                            '[[Fe, Fc], ...] in N, "grid", { stride = [i, j] } or '
+                            "{ adaptive = N }")
         return data
 
     @model_validator(mode="after")

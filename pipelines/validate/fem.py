@@ -5,6 +5,7 @@ points per task when the points are a map cut into chains."""
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -130,11 +131,13 @@ class PointRecords:
 def solve_points(config, geometry, mesh, points, out_dir: Path,
                   records: PointRecords | None = None,
                   progress: PointProgress | None = None,
-                  order: list[int] | None = None) -> tuple[list[PointSolution], str, object]:
-    """Solve (or reuse) the points of ``order`` (default: all, :func:`solve_order`), each
-    warm-started from the previous converged one; the solutions (NaN for points not in
-    ``order``), the linear solver's name and the FEM problem (None when it could not be set
-    up)."""
+                  order: list[int] | Callable[[list[PointSolution]], Iterator[int]] | None = None
+                  ) -> tuple[list[PointSolution], str, object]:
+    """Solve (or reuse) the points of ``order`` (default: all, :func:`solve_order`; a callable
+    is given the solutions as they fill in and yields each next point, as the adaptive
+    choice does), each warm-started from the previous converged one; the solutions (NaN for
+    points not in ``order``), the linear solver's name and the FEM problem (None when it could
+    not be set up)."""
     direction = np.asarray(config.load.direction, dtype=float)
     direction /= np.linalg.norm(direction)
     nan3 = np.full(3, np.nan)
@@ -148,7 +151,9 @@ def solve_points(config, geometry, mesh, points, out_dir: Path,
         print(f"validate: FEM set-up failed: {error}")
         return solutions, config.fem.linear_solver, None
     start = None  # (state, loads) of the previous converged point
-    for k in solve_order(points) if order is None else order:
+    sequence = (solve_order(points) if order is None
+                else order(solutions) if callable(order) else order)
+    for k in sequence:
         tip_load, chamber_force = points[k]
         stored = records.load(k, problem.n_dofs) if records is not None else None
         if stored is not None:

@@ -15,7 +15,7 @@ def grid_axes(config: Config) -> tuple[np.ndarray, np.ndarray] | None:
     """The Fe and Fc values [N] of the FEM map when ``[fem] points`` is ``"grid"`` or a
     stride (every i-th value from the first, the last always included), else None."""
     spec = config.fem.points
-    if spec is None or isinstance(spec, list):
+    if spec is None or isinstance(spec, list) or hasattr(spec, "adaptive"):
         return None
     stride = (1, 1) if spec == "grid" else spec.stride
     axes = []
@@ -32,15 +32,23 @@ def validation_points(config: Config) -> np.ndarray:
     """The (Fe, Fc) pairs to check [N], shape (n, 2).
 
     ``[fem] points`` when it lists pairs; the map of :func:`grid_axes` (Fe outer, Fc inner)
-    when it is ``"grid"`` or a stride; else the four corners of the sweep grid and the grid
+    when it is ``"grid"`` or a stride; the candidates of an adaptive choice, every point of
+    the sweep grid (Fe outer, Fc inner); else the four corners of the sweep grid and the grid
     point nearest its centre (duplicates removed, so a one-value axis gives fewer points).
     """
     axes = grid_axes(config)
+    if hasattr(config.fem.points, "adaptive"):
+        axes = (config.sweep.Fe.grid(), config.sweep.Fc.grid())
     if axes is not None:
         fe, fc = np.meshgrid(*axes, indexing="ij")
         return np.column_stack([fe.ravel(), fc.ravel()])
     if config.fem.points is not None:
         return np.asarray(config.fem.points, dtype=float).reshape(-1, 2)
+    return corners_and_centre(config)
+
+
+def corners_and_centre(config: Config) -> np.ndarray:
+    """The four corners of the sweep grid and its point nearest the centre (n, 2) [N]."""
     fe, fc = config.sweep.Fe.grid(), config.sweep.Fc.grid()
     centre = (fe[np.argmin(np.abs(fe - (fe[0] + fe[-1]) / 2))],
               fc[np.argmin(np.abs(fc - (fc[0] + fc[-1]) / 2))])

@@ -17,6 +17,7 @@ uninterrupted run would, and solves only the rest.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -28,11 +29,19 @@ from pipelines.config import Config
 from pipelines.execution.progress import PointProgress
 from pipelines.files.keys import stage_key
 from pipelines.files.meshcache import mesh_cache_dir, study_mesh
+from pipelines.validate.adaptive import AdaptiveChoice, adaptive_summary
 from pipelines.validate.bands import with_bands
 from pipelines.validate.dataset import validation_dataset, with_identified
+from pipelines.validate.discrepancy import with_discrepancy
 from pipelines.validate.fem import PointRecords, solve_in_chains, solve_points
 from pipelines.validate.module import check_supported, fem_geometry, geometry_error
-from pipelines.validate.points import grid_axes, half_model_applies, solve_chains, validation_points
+from pipelines.validate.points import (
+    corners_and_centre,
+    grid_axes,
+    half_model_applies,
+    solve_chains,
+    validation_points,
+)
 from pipelines.validate.probes import run_identification
 from pipelines.validate.rods import check_same_rod, rod_tips
 
@@ -82,14 +91,25 @@ def run_validation(config: Config, workspace: xr.Dataset, out_dir: str | Path, *
     records = None if records_folder is None else PointRecords(
         Path(records_folder), stage_key("validate", config), points, out_dir)
     chains = solve_chains(config, points)
-    with mkl_threads(config.fem.solver_threads), PointProgress(len(points)) as progress:
-        if len(chains) == 1:
+    adaptive = config.fem.points if hasattr(config.fem.points, "adaptive") else None
+    choice = None
+    if adaptive is not None:
+        choice = AdaptiveChoice(points, rods, first=corners_and_centre(config),
+                                max_points=adaptive.adaptive,
+                                tolerance=adaptive.tolerance * geometry.length)
+    total = len(points) if choice is None else adaptive.adaptive
+    with mkl_threads(config.fem.solver_threads), PointProgress(total) as progress:
+        if choice is not None or len(chains) == 1:
             solutions, solver_name, problem = solve_points(config, geometry, mesh, points,
                                                            out_dir, records, progress,
-                                                           chains[0])
+                                                           choice or chains[0])
         else:
             solutions, solver_name, problem = solve_in_chains(config, geometry, mesh, points,
                                                               out_dir, records, chains)
+        if choice is not None:  # the points chosen, in the order solved
+            points = points[choice.order]
+            rods = [rods[k] for k in choice.order]
+            solutions = [solutions[k] for k in choice.order]
         identified = None
         if config.fem.identify.enabled and problem is not None:
             identified = run_identification(
@@ -97,7 +117,9 @@ def run_validation(config: Config, workspace: xr.Dataset, out_dir: str | Path, *
                 np.array([s.converged for s in solutions]))
     dataset = validation_dataset(config, geometry, points, rods, solutions, half, mesh,
                                  solver_name)
-    dataset.attrs["fem_chains"] = len(chains)
+    dataset.attrs["fem_chains"] = 1 if choice is not None else len(chains)
+    if choice is not None:
+        dataset.attrs["adaptive"] = json.dumps(adaptive_summary(choice, geometry.length))
     axes = grid_axes(config)
     if axes is not None:
         dataset.attrs["grid_shape"] = [axes[0].size, axes[1].size]
@@ -105,4 +127,4 @@ def run_validation(config: Config, workspace: xr.Dataset, out_dir: str | Path, *
         dataset = with_identified(dataset, identified, geometry.length, config)
     if config.fem.bands.enabled:
         dataset = with_bands(dataset, config, points, rods, out_dir)
-    return dataset
+    return with_discrepancy(dataset, workspace)
