@@ -145,12 +145,21 @@ def test_an_affine_data_map_is_recovered_by_the_linear_map():
     assert _linear_map(data) == pytest.approx(measured, abs=1e-12)
 
 
-def test_the_calibrated_config_predicts_what_the_calibration_reported(tmp_path):
-    data = tmp_path / "arm.csv"
+@pytest.fixture(scope="module")
+def held_out(tmp_path_factory):
+    """A calibration through the CLI on 30 noisy rows of the arm, rows 20-29 held out: the
+    data file and the output folder."""
+    folder = tmp_path_factory.mktemp("held_out")
+    data = folder / "arm.csv"
     _arm_rows(data, seed=7, count=30, noise=3e-4)
-    out = tmp_path / "cal"
+    out = folder / "cal"
     assert main(["calibrate", str(data), str(ARM), "--params", PARAMS, "--holdout", "row=20:29",
                  "--out", str(out)]) == 0
+    return data, out
+
+
+def test_the_calibrated_config_predicts_what_the_calibration_reported(tmp_path, held_out):
+    data, out = held_out
     report = json.loads((out / "calibration.json").read_text())
     assert report["kind"] == "rows" and report["rows_fitted"] == 20
     assert main(["predict", str(out / "calibrated.toml"), str(data), "--out",
@@ -165,12 +174,8 @@ def test_the_calibrated_config_predicts_what_the_calibration_reported(tmp_path):
             report["holdout"]["calibrated"][marker]["rms"], abs=1e-9)
 
 
-def test_rows_csv_holds_each_row_its_set_and_every_models_markers(tmp_path):
-    data = tmp_path / "arm.csv"
-    _arm_rows(data, seed=7, count=12, noise=3e-4)
-    out = tmp_path / "cal"
-    assert main(["calibrate", str(data), str(ARM), "--params", PARAMS, "--holdout", "row=8:11",
-                 "--out", str(out)]) == 0
+def test_rows_csv_holds_each_row_its_set_and_every_models_markers(held_out):
+    data, out = held_out
     report = json.loads((out / "calibration.json").read_text())
     assert report["rows_file"] == "rows.csv" and report["markers"] == ["mid", "tip"]
     assert report["robot_length"] == pytest.approx(0.2, abs=1e-15)
@@ -178,13 +183,13 @@ def test_rows_csv_holds_each_row_its_set_and_every_models_markers(tmp_path):
         table = list(csv.DictReader(handle))
     with data.open() as handle:
         given = list(csv.DictReader(handle))
-    assert [r["set"] for r in table] == ["fitted"] * 8 + ["held_out"] * 4
+    assert [r["set"] for r in table] == ["fitted"] * 20 + ["held_out"] * 10
     assert all(r[k] == g[k] for r, g in zip(table, given, strict=True) for k in g)  # as written
     for model in ("calibrated", "uncalibrated", "linear_map"):
         for marker in ("mid", "tip"):
             distance = [np.linalg.norm([float(r[f"{marker}_{a}_{model}"])
                                         - float(r[f"{marker}_{a}"]) for a in "xyz"])
-                        for r in table[8:]]
+                        for r in table[20:]]
             assert np.sqrt(np.mean(np.square(distance))) == pytest.approx(
                 report["holdout"][model][marker]["rms"], rel=1e-12)
     assert {r["converged"] for r in table} == {"1"}
