@@ -27,7 +27,8 @@ CLI = [sys.executable, "-m", "pipelines.cli"]
 
 
 def validate(points: str, mesh: float, folder: Path) -> tuple[dict, dict | None, float]:
-    config = folder / "config.toml"
+    folder.mkdir(parents=True)
+    config = folder.parent / f"{folder.name}.toml"
     config.write_text(f"[fem]\nmesh_size = {mesh}\npoints = {points}\n[execution]\nworkers = 2\n")
     subprocess.run([*CLI, "sweep", str(config), "--out", str(folder)], check=True,
                    capture_output=True)
