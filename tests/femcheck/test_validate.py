@@ -493,5 +493,5 @@ def test_each_band_variant_fits_its_own_gain_law(run_dir, tmp_path):
 
 
 def test_a_points_value_of_another_kind_is_refused_in_one_line():
-    with pytest.raises(UserError, match=r"fem.points = 'gird': .*\"grid\" or \{ stride"):
+    with pytest.raises(UserError, match=r"fem.points = 'gird': .*\"grid\", \{ stride"):
         parse_config({"fem": {"points": "gird"}})
