@@ -36,6 +36,7 @@ from reports.page import (
     stability,
     study,
     sweep,
+    uncertainty,
     validation,
 )
 from reports.page.figure_list import FigureEntry, write_figures
@@ -74,7 +75,9 @@ def page_context(
     comparison = study.section(data)
     cause = validation.fem_cause(data)
     calibrated = calibration.section(data)
+    budget = uncertainty.section(data)
     cards = [
+        findings.uncertainty_finding(budget),
         findings.surrogate_finding(data),
         findings.study_finding(data, comparison),
         findings.fem_finding(data, cause),
@@ -106,6 +109,8 @@ def page_context(
         "figs": figs,
         "fit": fit.section(data),
         "validation": validation.section(data),
+        "fem_decisions": validation.fem_decisions(data),
+        "uncertainty": budget,
         "dynamics": dynamics.section(data),
         "calibration": calibrated,
         "renders": renders,

@@ -138,6 +138,22 @@ def tip_xz(data: RunData) -> tuple[np.ndarray, np.ndarray, bool]:
     return output_on_grid(data, "ux"), output_on_grid(data, "uz"), False
 
 
+def tip_band(data: RunData) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """The ``[uncertainty]`` band of the tip in the frame of :func:`tip_xz`: x low, x high,
+    z low, z high over (Fe, Fc) [m], None when workspace.nc has no band of ux and uz.
+
+    A position band is the displacement band moved by the rest tip (``x - ux``), so the band
+    is drawn around the tips :func:`tip_xz` gives.
+    """
+    ws = data.workspace
+    if not all(f"u{a}_{s}" in ws for a in "xz" for s in ("low", "high")):
+        return None
+    x, z, _ = tip_xz(data)
+    rest_x, rest_z = x - output_on_grid(data, "ux"), z - output_on_grid(data, "uz")
+    return (rest_x + output_on_grid(data, "ux_low"), rest_x + output_on_grid(data, "ux_high"),
+            rest_z + output_on_grid(data, "uz_low"), rest_z + output_on_grid(data, "uz_high"))
+
+
 @dataclass(frozen=True)
 class Margin:
     """A stability margin ``workspace.nc`` may carry over (Fe, Fc), as the page names it.

@@ -139,21 +139,62 @@ img { max-width: 100%; }
 </style></head><body>
 <h1>{{ title }}</h1>
 <p><b>Reachable volume</b> of the tip over the chamber-force box
-{{ box }}: <b>{{ first }} cm³</b> at Fe = {{ loads[0].Fe }} N{% if loads|length > 1 %}, falling to
-{{ last }} cm³ at Fe = {{ loads[-1].Fe }} N{% endif %}. Boundary: {{ boundary }} (valid where
+{{ box }}: <b>{{ first }} cm³</b>{% if band %} ({{ band }} band {{ loads[0].band }}
+cm³){% endif %} at Fe = {{ loads[0].Fe }} N{% if loads|length > 1 %}, falling to {{ last }}
+cm³{% if band %} ({{ loads[-1].band }}){% endif %} at Fe = {{ loads[-1].Fe }} N{% endif %}.
+Boundary: {{ boundary }} (valid where
 det J keeps one sign on every cell and the surface does not cross itself; a convex hull
 would fill the bowl the set forms). {{ cases }} cases, {{ stable }} stable.</p>
 <img src="{{ render }}" alt="reachable tip positions in 3D">
 <p class="note">{{ caption }}</p>
 <img src="{{ volume.png }}" alt="reachable volume against the tip load">
-<p class="note">Also as <a href="{{ volume.svg }}">svg</a>, <a href="{{ volume.pdf }}">pdf</a>.</p>
-<table><tr><th>Fe [N]</th><th>volume [cm³]</th><th>change</th><th>grid</th><th>valid</th>
+<p class="note">{% if band %}Error bars: the {{ band }} band of the volume over the drawn robots
+([uncertainty], reach3d.json volume_low, volume_high), each robot's volume found on its own tips
+over the same grid, over those whose boundary is valid. {% endif %}Also as
+<a href="{{ volume.svg }}">svg</a>, <a href="{{ volume.pdf }}">pdf</a>.</p>
+<table><tr><th>Fe [N]</th><th>volume [cm³]</th>{% if band %}<th>{{ band }} band [cm³]</th>
+<th>robots with a valid boundary</th>{% endif %}<th>change</th><th>grid</th><th>valid</th>
 <th>det J min … max [m³/N³]</th><th>folded cells</th><th>self-crossings</th></tr>
-{% for l in loads %}<tr><td>{{ l.Fe }}</td><td>{{ l.volume }}</td><td>{{ l.change }}</td>
+{% for l in loads %}<tr><td>{{ l.Fe }}</td><td>{{ l.volume }}</td>{% if band %}<td>{{ l.band }}</td>
+<td>{{ l.band_valid }}</td>{% endif %}<td>{{ l.change }}</td>
 <td>{{ l.shape }}</td><td>{{ l.valid }}</td><td>{{ l.det }}</td><td>{{ l.folded }}</td>
 <td>{{ l.crossings }}</td></tr>{% endfor %}</table>
 </body></html>
 """
+
+
+def volume_band(loads: list[dict]) -> tuple[np.ndarray, np.ndarray] | None:
+    """The low and high ends [cm³] of each load's volume band (reach3d.json
+    ``volume_low_cm3``, ``volume_high_cm3``; NaN where a load has none), None when no load
+    has a band (a run without ``[uncertainty]``)."""
+    if not any(x.get("volume_low_cm3") is not None for x in loads):
+        return None
+    def ends(key: str) -> np.ndarray:
+        return np.array([np.nan if x.get(key) is None else float(x[key]) for x in loads])
+    return ends("volume_low_cm3"), ends("volume_high_cm3")
+
+
+def volume_figure(loads: list[dict]) -> Figure:
+    """The reachable volume against the tip load (reach3d.json ``loads``), with the band of
+    :func:`volume_band` as error bars from its low to its high end when the file has one."""
+    fig = Figure(figsize=(5.0, 3.4))
+    ax = fig.add_subplot()
+    fe = [x["Fe"] for x in loads]
+    volumes = np.array([np.nan if x["volume_cm3"] is None else x["volume_cm3"] for x in loads])
+    ax.plot(fe, volumes, marker="o", color="#0072B2")
+    band = volume_band(loads)
+    if band is not None:
+        low, high = band
+        # each bar from the band's low to its high end (centred on the band, not on the
+        # nominal volume, which need not be its middle)
+        ax.errorbar(fe, 0.5 * (low + high), yerr=0.5 * (high - low), fmt="none",
+                    ecolor="#0072B2", elinewidth=1.0, capsize=3,
+                    label="band over the uncertain inputs")
+        ax.legend(loc="lower left", frameon=False)
+    ax.set_xlabel("tip load Fe [N]")
+    ax.set_ylabel("reachable volume [cm³]")
+    ax.set_ylim(bottom=0)
+    return fig
 
 
 def build_workspace3d_page(run_dir: Path, out: Path) -> Path:
@@ -178,18 +219,8 @@ def _page(workspace: xr.Dataset, reach: dict, stage: Path) -> Path:
     layers = [(f"Fe = {fe[i]:g} N", tips_on_chamber_grid(ws, fe_index=i)) for i in shown]
     caption = render_workspace3d(layers, stage / "workspace3d.png")
     loads = reach["loads"]
-    fig = Figure(figsize=(5.0, 3.4))
-    ax = fig.add_subplot()
-    ax.plot(
-        [x["Fe"] for x in loads],
-        [np.nan if x["volume_cm3"] is None else x["volume_cm3"] for x in loads],
-        marker="o",
-        color="#0072B2",
-    )
-    ax.set_xlabel("tip load Fe [N]")
-    ax.set_ylabel("reachable volume [cm³]")
-    ax.set_ylim(bottom=0)
-    save(fig, stage / "volume.png")
+    band = volume_band(loads)
+    save(volume_figure(loads), stage / "volume.png")
     volume = {fmt: f"volume.{fmt}" for fmt in FORMATS}
 
     rows = [
@@ -204,6 +235,9 @@ def _page(workspace: xr.Dataset, reach: dict, stage: Path) -> Path:
             "det": f"{number(x.get('det_min'), 3)} … {number(x.get('det_max'), 3)}",
             "folded": x.get("folded", "—"),
             "crossings": x.get("self_intersections", "—"),
+            "band": f"{number(x.get('volume_low_cm3'))} – {number(x.get('volume_high_cm3'))}",
+            "band_valid": "—" if x.get("volume_valid_fraction") is None
+            else f"{100 * x['volume_valid_fraction']:.3g} %",
         }
         for x in loads
     ]
@@ -221,6 +255,7 @@ def _page(workspace: xr.Dataset, reach: dict, stage: Path) -> Path:
         render="workspace3d.png",
         caption=caption,
         volume=volume,
+        band=None if band is None else f"{100 * float(reach.get('volume_band_level', 0.95)):g} %",
         cases=int(workspace["ux"].size),
         stable=int(workspace["stable"].sum()),
     )

@@ -31,7 +31,9 @@ def surfaces(data: RunData) -> Figure:
     """Fitted polynomial surfaces with the rod data as points (the study's Fig. 5).
 
     With the study's polynomials in the run, each panel also shows the study's Table 1 (over
-    ``x``) or Table 2 (over ``uz``) polynomial as a black wireframe. The surfaces are those of
+    ``x``) or Table 2 (over ``uz``) polynomial as a black wireframe. With fit.json's
+    ``conformal`` block, each panel's title gives the polynomial's prediction interval against
+    the rod (its largest half width). The surfaces are those of
     ``surrogates.nc`` on its fine grid.
 
     Parameters
@@ -102,10 +104,26 @@ def surfaces(data: RunData) -> Figure:
             ax.set_ylabel("$F_c$ [N]")
             ax.set_zlabel(f"{_label(name)} [mm]", labelpad=4)
             ax.set_box_aspect(None, zoom=0.8)
-            ax.set_title(f"{_label(name)}: order-{out['order']} polynomial and rod data")
+            ax.set_title(f"{_label(name)}: order-{out['order']} polynomial and rod data"
+                         + _interval_title(out))
             ax.view_init(elev=22, azim=-58)
             ax.legend(loc="upper left", fontsize=7)
     return fig
+
+
+def _interval_title(out: dict[str, Any]) -> str:
+    """A second title line with the output's prediction interval against the rod (fit.json
+    ``conformal``), "" without one."""
+    block = out.get("conformal")
+    if not isinstance(block, dict):
+        return ""
+    try:
+        half, level = float(block["half_width_max"]), float(block.get("level", 0.95))
+    except (KeyError, TypeError, ValueError):
+        return ""
+    if not np.isfinite(half):
+        return ""
+    return f"\n{100 * level:g} % interval vs rod: ± {half * MM:.2g} mm at most (jackknife+)"
 
 
 def cv_curves(data: RunData) -> Figure:

@@ -8,6 +8,7 @@ from typing import Any
 import matplotlib
 import numpy as np
 from matplotlib import cm, colors
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
@@ -15,7 +16,7 @@ from matplotlib.ticker import MaxNLocator
 from reports.data import RunData
 from reports.figures.axes import x_z_axes, x_z_height
 from reports.figures.style import FAILED, FONT, HALO, MM, colour_map, new_figure
-from reports.grids import centerlines_at, converged_grid, output_on_grid, tip_xz
+from reports.grids import centerlines_at, converged_grid, output_on_grid, tip_band, tip_xz
 from reports.surrogates import on_lines
 
 
@@ -108,7 +109,10 @@ def workspace_lines(data: RunData) -> Figure:
     Solid coloured lines join the tips at one tip load Fe (Fc increasing to the right, as in
     the study); thin grey lines join the tips at one chamber force Fc, labelled in N. With the
     study's polynomials in the run (``fit.json`` ``study``, evaluated in ``surrogates.nc``),
-    the study's own lines of constant Fe are drawn dashed over ours.
+    the study's own lines of constant Fe are drawn dashed over ours. With workspace.nc's
+    ``[uncertainty]`` band, each converged tip carries an error bar in x and one in z from the
+    band's low to its high end (a :class:`~matplotlib.collections.LineCollection` with gid
+    ``parameter_band``, one segment per bar).
 
     Parameters
     ----------
@@ -127,8 +131,12 @@ def workspace_lines(data: RunData) -> Figure:
     ok = converged_grid(data)
     shown_x, shown_z = np.where(ok, x, np.nan) * MM, np.where(ok, z, np.nan) * MM
     study = _study_tips(data, positions)
+    band = tip_band(data)
     limits_x = np.concatenate([x.ravel() * MM, study[0].ravel() if study else []])
     limits_z = np.concatenate([z.ravel() * MM, study[1].ravel() if study else []])
+    if band is not None:
+        limits_x = np.concatenate([limits_x, *(b[ok] * MM for b in band[:2])])
+        limits_z = np.concatenate([limits_z, *(b[ok] * MM for b in band[2:])])
     norm = colors.Normalize(fe.min(), fe.max())
     cmap = colour_map("fe")
     with matplotlib.rc_context(FONT):
@@ -169,6 +177,8 @@ def workspace_lines(data: RunData) -> Figure:
                     label="study, Tables 1–2 (at the labelled $F_e$)",
                 )
             )
+        if band is not None:
+            handles.append(_band_bars(ax, band, x, z, ok, cmap(norm(ws["Fe"].values))))
         if not ok.all():
             ax.plot(x[~ok] * MM, z[~ok] * MM, ls="none", zorder=4, **FAILED)
             handles.append(Line2D([], [], ls="none", label="not converged", **FAILED))
@@ -182,6 +192,27 @@ def workspace_lines(data: RunData) -> Figure:
             handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2, frameon=False
         )
     return fig
+
+
+def _band_bars(ax: Any, band: tuple[np.ndarray, ...], x: np.ndarray, z: np.ndarray,
+               ok: np.ndarray, fe_colours: np.ndarray) -> Line2D:
+    """Error bars of the tip band at each converged tip with a finite band, in x and in z,
+    coloured by the tip load; returns the legend's handle."""
+    x_lo, x_hi, z_lo, z_hi = (b * MM for b in band)
+    xs, zs = x * MM, z * MM
+    segments, colours = [], []
+    for i, j in zip(*np.nonzero(ok), strict=True):
+        if np.isfinite([x_lo[i, j], x_hi[i, j]]).all():
+            segments.append([(x_lo[i, j], zs[i, j]), (x_hi[i, j], zs[i, j])])
+            colours.append(fe_colours[i])
+        if np.isfinite([z_lo[i, j], z_hi[i, j]]).all():
+            segments.append([(xs[i, j], z_lo[i, j]), (xs[i, j], z_hi[i, j])])
+            colours.append(fe_colours[i])
+    bars = LineCollection(segments, colors=colours, linewidths=0.9, alpha=0.55, zorder=1)
+    bars.set_gid("parameter_band")
+    ax.add_collection(bars)
+    return Line2D([], [], color="0.35", lw=0.9, alpha=0.7, marker="+", ms=7,
+                  label="error bars: band over the uncertain inputs")
 
 
 def _study_tips(data: RunData, positions: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:

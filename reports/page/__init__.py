@@ -7,7 +7,9 @@ Each module computes one part of the page's template context from a loaded
 - :mod:`~reports.page.study`: the study's Tables 1-2 side by side with our cubic and rod;
 - :mod:`~reports.page.assumptions`: the modelling assumptions that decide the results;
 - :mod:`~reports.page.fit`: the polynomial surrogates and why each has its order;
-- :mod:`~reports.page.validation`: rod vs FEM, and the cause of the largest difference;
+- :mod:`~reports.page.validation`: rod vs FEM, the cause of the largest difference and the
+  decisions on the FEM check;
+- :mod:`~reports.page.uncertainty`: the uncertainty budget (how sure the tip is, by source);
 - :mod:`~reports.page.stability`: the stability counts, margins and critical loads;
 - :mod:`~reports.page.dynamics`: the variables of ``trajectory.nc``;
 - :mod:`~reports.page.sweep`: the robot, grid, solver, convergence and every rod case;

@@ -14,7 +14,9 @@ from matplotlib.figure import Figure
 
 from reports import calibration, figures
 from reports.data import RunData
-from reports.grids import stability_grids, tip_xz
+from reports.grids import stability_grids, tip_band, tip_xz
+from reports.html import mm
+from reports.page import uncertainty
 
 CSS_PX_PER_INCH = 120
 """CSS pixels per inch of a figure on the page: 1.25 times its printed size, so that its 9 pt
@@ -194,6 +196,12 @@ def _workspace(data: RunData, fe_index: int) -> list[Plot]:
         else "displacements (workspace.nc ux, uz: the file has no x, z)"
     )
     study = " Dashed black: the study's polynomials (Tables 1–2) on lines of constant Fe."
+    band = (
+        f" Error bars: {uncertainty.band_sentence(data)} (workspace.nc ux_low … uz_high), "
+        "from its low to its high end in x and in z at each converged tip."
+        if tip_band(data) is not None
+        else ""
+    )
     plots = []
     if "centerline" in data.workspace:
         plots.append(
@@ -212,7 +220,8 @@ def _workspace(data: RunData, fe_index: int) -> list[Plot]:
             "Tip workspace (study Fig. 4B)",
             f"Tip {what}. Coloured lines: constant tip load Fe, Fc increasing to the right "
             "(as in the study); grey lines: constant chamber force Fc, labelled in N at the "
-            "largest Fe." + (study if data.study_evaluated else "") + " Crosses: not converged.",
+            "largest Fe." + (study if data.study_evaluated else "") + band
+            + " Crosses: not converged.",
             partial(figures.workspace_lines, data),
         )
     )
@@ -269,7 +278,8 @@ def _fit(data: RunData) -> list[Plot]:
         "Fitted surfaces and rod data (study Fig. 5)",
         "Surfaces: the polynomials of fit.json (evaluated by softreach fit, surrogates.nc); "
         "blue points: rod data of workspace.nc"
-        + ("; black wireframe: the study's Tables 1–2." if data.study_evaluated else "."),
+        + ("; black wireframe: the study's Tables 1–2." if data.study_evaluated else ".")
+        + _conformal_caption(data),
         partial(figures.surfaces, data),
     )
     error_maps = Plot(
@@ -282,6 +292,24 @@ def _fit(data: RunData) -> list[Plot]:
         partial(figures.error_maps, data),
     )
     return [surfaces, cv, error_maps]
+
+
+def _conformal_caption(data: RunData) -> str:
+    """The surrogates' prediction intervals (fit.json conformal) for Fig. 5's caption, "" when
+    fit.json has none."""
+    rows = uncertainty.surrogate_rows(data)
+    if not rows:
+        return ""
+    each = "; ".join(
+        f"{r['name']} ± {mm(r['max'], 2)} mm at most (mean ± {mm(r['mean'], 2)} mm)"
+        for r in rows
+    )
+    level = f"{100 * rows[0]['level']:g} %"
+    return (
+        f" The {level} prediction interval of each polynomial against the rod (fit.json "
+        f"conformal, jackknife+): {each}. It is given in each panel's title, not drawn: at "
+        "this scale it would lie within the surface."
+    )
 
 
 def _validation(data: RunData) -> list[Plot]:
@@ -302,6 +330,8 @@ def _validation(data: RunData) -> list[Plot]:
     ]
     # a map run has the rods' errors in its map
     if "identified_tip_error_percent_length" in val and figures.grid_shape(val) is None:
+        bands = any(f"{name}_low" in val and f"{name}_high" in val
+                    for name in figures.ROD_ERRORS.values() if name in val)
         plots.append(
             Plot(
                 "validation_rods",
@@ -309,9 +339,10 @@ def _validation(data: RunData) -> list[Plot]:
                 "Tip error in % of L of the study's rod (geometry-derived section), of the rod "
                 "identified from four small-load FEM solves (none of them a validation point) "
                 "and of that rod with the FEM's gain law (gains that grow with Fc, set at the "
-                "points with Fe = 0: zero error there by construction), at each point; error "
-                "bars: the spread over the uncertain FEM inputs ([fem.bands]) when "
-                "validation.nc has it.",
+                "points with Fe = 0: zero error there by construction), at each point"
+                + ("; error bars: the spread over the uncertain FEM inputs ([fem.bands], "
+                   "validation.nc *_low, *_high)." if bands
+                   else "; [fem.bands] is off, so no spread over the FEM's inputs is shown."),
                 partial(figures.validation_rods, data),
             )
         )

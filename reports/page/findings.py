@@ -18,6 +18,7 @@ from reports.data import RunData
 from reports.grids import converged_grid, stability_missing
 from reports.html import _finite as _number
 from reports.html import mm, num
+from reports.page import uncertainty
 from reports.page.fit import order_reason
 
 
@@ -109,6 +110,9 @@ def computed(data: RunData) -> str:
     ]
     if not stability_missing(data):
         parts.append("the stability of every equilibrium")
+    band = uncertainty.band_sentence(data)
+    if band:
+        parts.append(band)
     if data.validation is not None:
         val = data.validation
         n = val.sizes.get("point", 0)
@@ -287,6 +291,24 @@ def _band_sentence(val: Any) -> str:
     high = float(val[f"{name}_high"].values[worst])
     return (f" Over the uncertain FEM inputs ({val.sizes.get('variant', 0)} variants) the worst "
             f"point's error spans {num(low, 2)}–{num(high, 2)} % of L.")
+
+
+def uncertainty_finding(budget: dict[str, Any]) -> Finding:
+    """How sure the tip is: the largest source of its uncertainty, the others beside it and
+    those not assessed (:func:`reports.page.uncertainty.finding_text`).
+
+    Parameters
+    ----------
+    budget : dict
+        Output of :func:`reports.page.uncertainty.section`.
+
+    Returns
+    -------
+    Finding
+        Flagged when no source is assessed, or the parameters or the model form are not.
+    """
+    headline, meaning, bad = uncertainty.finding_text(budget)
+    return Finding("How sure: the tip's uncertainty", headline, meaning, "#uncertainty", bad)
 
 
 def stability_finding(stability: dict[str, Any]) -> Finding | None:

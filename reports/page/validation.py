@@ -248,3 +248,84 @@ def _tip_tangent(data: RunData, fe: float, fc: float) -> np.ndarray | None:
     step = line[-1] - line[-2]
     norm = float(np.linalg.norm(step))
     return step / norm if np.isfinite(norm) and norm > 0 else None
+
+
+def fem_decisions(data: RunData) -> list[dict[str, str]]:
+    """The decisions on the FEM check that every page states (``title``, ``text``), each with
+    what this run's validation.nc shows of it when it has one.
+
+    The mesh stays at 3 mm with its stated error, the smeared hoop is a labelled
+    simplification whose modulus is a band input, the gain-law rod counts as validated where
+    it set no gain, and the ten-times speed goal is withdrawn on this machine (the numbers are
+    those of docs/femcheck.md, not of the run).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    list of dict
+    """
+    val = data.validation
+    mesh = (
+        "The default 3 mm mesh stays. It is not converged: at the hardest point of the "
+        "default study, (Fe, Fc) = (6, 10) N, its tip is 2.2 % of |u| from the converged one; "
+        "the fine-mesh preset (walls 1.5 mm, edges 0.75 mm, 6.5 times the unknowns) moved the "
+        "rod-vs-FEM differences by at most 0.34 % of L, at about 30 times the cost "
+        "(docs/femcheck.md, Limits: stated, not computed here)."
+    )
+    if val is not None and _number(val.attrs.get("mesh_size")) is not None:
+        mesh += f" This run's mesh: {mm(val.attrs['mesh_size'])} mm."
+    hoop = (
+        "The FEM's smeared, tension-only hoop fibres are a labelled simplification: they stand "
+        "for the rings or winding of a real module, and their modulus moves the bending by "
+        "about 10 % (docs/femcheck.md). That modulus is an input of the FEM's band "
+        "([fem.bands], fem.hoop_modulus)."
+    )
+    if val is not None:
+        inputs = band_inputs(val)
+        hoop += (
+            f" In this run the band spans {', '.join(inputs)}."
+            if "tip_error_percent_length_low" in val
+            else " In this run [fem.bands] is off: the band was not computed."
+        )
+    gain = (
+        "The rod with the FEM's gain law counts as validated only at the points that set "
+        "none of its gains. Its gains come from the FEM's pure-pressure points (Fe = 0, "
+        "Fc > 0), where it matches the FEM's tip by construction."
+    )
+    if val is not None and "gain_law_node" in val:
+        nodes = int((val["gain_law_node"].values == 1).sum())
+        gain += (f" In this run {nodes} of {val.sizes.get('point', 0)} points set a gain and "
+                 "are not counted.")
+    speed = (
+        "The goal of a ten times faster FEM is withdrawn on this machine: the hardest point "
+        "takes about a minute and the five default points about 90 s at 3 mm on its two "
+        "cores, and what is left is the direct solver's factorisations and the Newton "
+        "iterations of the pressure path (docs/femcheck.md, Where the time goes)."
+    )
+    return [
+        {"title": "Mesh", "text": mesh},
+        {"title": "Smeared hoop", "text": hoop},
+        {"title": "Gain law", "text": gain},
+        {"title": "Speed", "text": speed},
+    ]
+
+
+def band_inputs(val: Any) -> list[str]:
+    """``fem.hoop_modulus = 5e+06–2e+07`` for each input of ``[fem.bands]`` (validation.nc
+    ``band_inputs``), the extra mesh sizes in mm; ["the uncertain FEM inputs"] when unnamed."""
+    shown = []
+    for key, value in _json_attr(val, "band_inputs").items():
+        values = [v for v in (value if isinstance(value, list) else [value])
+                  if _number(v) is not None]
+        if key == "fem.mesh_size":
+            if values:
+                shown.append(f"mesh sizes {', '.join(mm(v) for v in values)} mm")
+        elif len(values) == 2:
+            shown.append(f"{key} = {num(values[0], 3)}–{num(values[1], 3)}")
+        else:
+            shown.append(str(key))
+    return shown or ["the uncertain FEM inputs"]
