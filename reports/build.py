@@ -3,7 +3,10 @@
 The report never runs a solver nor evaluates a polynomial: every number on the page is read
 from, or computed from, the files in the run folder (``workspace.nc``, ``fit.json``,
 ``surrogates.nc``, ``validation.nc``, ``fem/*.vtu``, ``trajectory.nc``). The page opens with
-the findings; the configuration, solver settings, timings and versions are in its appendix.
+a verdict (what was calibrated to the study, what was predicted and checked, what was not)
+and a summary figure, then the findings, the methods with their equations and references, and
+the results; raw tables are folded, and the configuration, solver settings, timings and
+versions are in its appendix.
 Every figure is written as PNG (for the page), SVG and PDF (for papers); the FEM meshes are
 copied with their points in the reference configuration so that ParaView's Warp By Vector
 deforms them once.
@@ -29,18 +32,22 @@ from reports.files import COEFFICIENTS, REPORT_DIR, REPORT_INDEX, REPORT_SCRATCH
 from reports.html import render_page
 from reports.page import (
     assumptions,
+    downloads,
     dynamics,
     findings,
     fit,
+    methods,
     provenance,
     stability,
     study,
     sweep,
     uncertainty,
     validation,
+    verdict,
 )
 from reports.page.figure_list import FigureEntry, write_figures
 from reports.page.renders import copy_meshes, write_renders
+from reports.tips import write_tips
 
 
 def page_context(
@@ -86,6 +93,7 @@ def page_context(
         calibration.finding(calibrated),
     ]
     environment = provenance.environment(data)
+    assumed = assumptions.assumptions(data)
     return {
         "title": str(ws.attrs.get("title", "") or "softreach run"),
         "run_name": data.run_dir.resolve().name,
@@ -94,8 +102,10 @@ def page_context(
         "summary": {
             "computed": findings.computed(data),
             "findings": [c for c in cards if c is not None],
+            "verdict": verdict.section(data, assumed, cards, calibrated),
         },
-        "assumptions": assumptions.assumptions(data),
+        "methods": methods.section(data),
+        "assumptions": assumed,
         "study": comparison,
         "environment": environment,
         "robot": sweep.robot(data),
@@ -118,6 +128,7 @@ def page_context(
         "vtu_rows": vtu[0],
         "vtu_errors": vtu[1],
         "has_config_json": bool(data.config),
+        "downloads": downloads.files(data),
         "surrogates_missing": SURROGATES if data.surrogates_missing else None,
         "dpi": figures.DPI,
     }
@@ -142,7 +153,8 @@ def build_report(
 
     The page is self-contained (relative links, no scripts, no network) and is put in place
     only when complete: it is built in a temporary folder that replaces ``report/``. Beside
-    it: every figure as PNG, SVG and PDF, ``coefficients.csv``, ``config.json`` and, with
+    it: every figure as PNG, SVG and PDF, ``coefficients.csv``, ``config.json``, ``tips.csv``
+    (:mod:`reports.tips`) and, with
     ``render_3d``, the FEM meshes in the reference configuration (``fem_point_XX.vtu``).
 
     Parameters
@@ -176,9 +188,10 @@ def build_report(
         figs = write_figures(data, tmp, fe_index, formats, progress)
         if (run_dir / COEFFICIENTS).is_file():
             shutil.copyfile(run_dir / COEFFICIENTS, tmp / COEFFICIENTS)
+        write_tips(data.workspace, tmp)
         if data.config:
             (tmp / "config.json").write_text(json.dumps(data.config, indent=2) + "\n")
-        shots, errors = (write_renders(data, tmp, fe_index, formats, progress) if render_3d
+        shots, errors = (write_renders(data, tmp, formats, progress) if render_3d
                          else ([], []))
         vtu = copy_meshes(data, tmp) if render_3d else ([], [])
         html = render_page(page_context(data, figs, shots, errors, vtu))

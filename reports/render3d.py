@@ -1,4 +1,5 @@
-"""Off-screen PyVista renders: the family of deformed rods, and the deformed FEM module.
+"""Off-screen PyVista renders of the deformed FEM module (the rods are drawn by the
+centrelines figure, not rendered).
 
 PyVista comes from :mod:`reports.offscreen` (no X server needed); the FEM meshes are read
 and told apart (reference or deformed points, half model) by :mod:`reports.fem_meshes`.
@@ -22,7 +23,6 @@ from reports.fem_meshes import (
     reference_and_deformed,
 )
 from reports.figures import COLOUR_MAPS, raster_formats
-from reports.grids import centerlines_at
 
 MM = 1e3
 """Metres to millimetres, for display."""
@@ -148,81 +148,6 @@ def round_bounds(low: float, high: float, count: int) -> tuple[float, float, int
 def _tube(pv: Any, points_mm: np.ndarray, radius: float) -> Any:
     """A tube along a polyline given in millimetres."""
     return pv.lines_from_points(points_mm).tube(radius=radius, n_sides=16, capping=True)
-
-
-def rod_family(
-    data: RunData, path: Path, fe_index: int, *, formats: tuple[str, ...] = ("svg", "pdf")
-) -> None:
-    """Render the deformed rods of one tip load, every chamber force, as tubes coloured by Fc.
-
-    Tips of every other case are drawn as small grey spheres to show the whole workspace;
-    cases that did not converge are drawn in red.
-
-    Parameters
-    ----------
-    data : RunData
-        The loaded run; the tubes follow its ``centerline`` variable.
-    path : Path
-        PNG to write (SVG and PDF companions beside it).
-    fe_index : int
-        Index of the tip load into the ``Fe`` coordinate.
-    formats : tuple of str, optional
-        Companion formats of the PNG (:func:`reports.figures.raster_formats`).
-    """
-    pv = offscreen.pyvista_offscreen()
-    ws = data.workspace
-    fc, lines, ok = centerlines_at(data, fe_index)
-    lines = lines * MM
-    length = float(np.nanmax(np.linalg.norm(np.diff(lines, axis=1), axis=2).sum(axis=1)))
-    radius = max(length / 220.0, 1e-6)
-    plotter = new_plotter(pv)
-    try:
-        tubes = []
-        for j in range(len(fc)):
-            if not np.isfinite(lines[j]).all():
-                continue
-            tube = _tube(pv, lines[j], radius)
-            if ok[j]:
-                tube.point_data["Fc [N]"] = np.full(tube.n_points, fc[j])
-                tubes.append(tube)
-            else:
-                plotter.add_mesh(tube, color="red", smooth_shading=True)
-        if tubes:
-            plotter.add_mesh(
-                pv.merge(tubes),
-                scalars="Fc [N]",
-                cmap=COLOUR_MAPS["fc"],
-                smooth_shading=True,
-                clim=(fc.min(), fc.max()),
-                scalar_bar_args={
-                    "title": "Fc [N]",
-                    "color": "black",
-                    "vertical": True,
-                    "position_x": 0.8,
-                    "position_y": 0.2,
-                    "height": 0.6,
-                },
-            )
-        tips = ws["centerline"].isel(node=-1).transpose("Fe", "Fc", "xyz").values.reshape(-1, 3)
-        tips = tips[np.isfinite(tips).all(axis=1)] * MM
-        if tips.size:
-            plotter.add_mesh(
-                pv.PolyData(tips), color="#8c8c8c", point_size=9, render_points_as_spheres=True
-            )
-        clamp = pv.Cylinder(
-            center=(0, 0, length / 80), direction=(0, 0, 1), radius=length / 12, height=length / 40
-        )
-        plotter.add_mesh(clamp, color="#404040")
-        fe = float(ws["Fe"].values[fe_index])
-        finish(
-            plotter,
-            path,
-            f"Deformed rods at Fe = {fe:.3g} N (grey: tips of all cases)",
-            view=(0.7, -1.0, 0.35),
-        )
-    finally:
-        plotter.close()
-    raster_formats(path, formats)
 
 
 def fem_module(

@@ -11,7 +11,8 @@ figure; :func:`save` writes it in each of :data:`FORMATS`. One module per kind o
 - :mod:`~reports.figures.validation`: rod vs FEM;
 - :mod:`~reports.figures.stability`: the stability map;
 - :mod:`~reports.figures.robot`: the module drawn to scale;
-- :mod:`~reports.figures.dynamics`: the tip against time (Fig. 3).
+- :mod:`~reports.figures.dynamics`: the tip against time (Fig. 3);
+- :mod:`~reports.figures.summary`: the run at a glance, under the verdict.
 
 The names below are those the rest of reports uses; helpers stay in their modules.
 """
@@ -31,6 +32,8 @@ from reports.figures.style import (
     raster_formats,
     save,
 )
+from reports.figures.summary import panels as summary_panels
+from reports.figures.summary import summary
 from reports.figures.validation import (
     ROD_ERRORS,
     grid_shape,
@@ -61,6 +64,8 @@ __all__ = [
     "save",
     "stability_map",
     "study_differences",
+    "summary",
+    "summary_panels",
     "surfaces",
     "trajectory_tip",
     "validation_map",

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from matplotlib import colors
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
@@ -91,7 +92,8 @@ def load_axes(ax: Any) -> None:
 def signed_map(
     fig: Figure, ax: Any, fe: np.ndarray, fc: np.ndarray, values: np.ndarray, label: str
 ) -> None:
-    """A signed quantity over (Fe, Fc): sequential map, labelled contours, bold zero line.
+    """A signed quantity over (Fe, Fc): diverging map centred on zero (white at zero, so the
+    sign reads at a glance), labelled contours, bold zero line.
 
     Parameters
     ----------
@@ -113,6 +115,7 @@ def signed_map(
         shown.T,
         shading="gouraud" if fe.size > 1 and fc.size > 1 else "nearest",
         cmap=COLOUR_MAPS["signed"],
+        norm=colors.CenteredNorm(0.0),
         rasterized=True,  # a smooth map as one image in SVG/PDF, not thousands of triangles
     )
     fig.colorbar(mesh, ax=ax, label=label)

@@ -7,6 +7,7 @@ from typing import Any
 
 import matplotlib
 import numpy as np
+from matplotlib import colors
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import PathPatch, Rectangle
@@ -204,15 +205,17 @@ def _outside_patch(
     return PathPatch(
         MplPath(outer + inner, codes + codes),
         facecolor="none",
-        edgecolor="white",
+        edgecolor="0.3",  # grey, not white: it must show on the white zero of the signed map
         hatch="//",
         lw=0,
-        alpha=0.7,
+        alpha=0.6,
     )
 
 
 def error_maps(data: RunData) -> Figure:
-    """Maps of |surrogate − rod| over (Fe, Fc) with the held-out and extrapolation regions.
+    """Maps of the signed error surrogate − rod over (Fe, Fc), on a diverging map centred on
+    zero (where the polynomial over- or undershoots reads from the hue), with the held-out and
+    extrapolation regions.
 
     Parameters
     ----------
@@ -236,10 +239,11 @@ def error_maps(data: RunData) -> Figure:
         for n, name in enumerate(names):
             ax = fig.add_subplot(1, len(names), n + 1)
             out = data.fit["outputs"][name]
-            err = np.abs(surrogate_on_grid(data, name) - output_on_grid(data, name)) * MM
+            err = (surrogate_on_grid(data, name) - output_on_grid(data, name)) * MM
             shown = np.ma.masked_array(err, mask=~ok | ~np.isfinite(err))
-            mesh = ax.pcolormesh(fe, fc, shown.T, shading="nearest", cmap=COLOUR_MAPS["error"])
-            fig.colorbar(mesh, ax=ax, label=f"|surrogate − rod| of {_label(name)} [mm]")
+            mesh = ax.pcolormesh(fe, fc, shown.T, shading="nearest", cmap=COLOUR_MAPS["signed"],
+                                 norm=colors.CenteredNorm(0.0))
+            fig.colorbar(mesh, ax=ax, label=f"surrogate − rod, {_label(name)} [mm]")
             handles: list[Any] = []
             if not ok.all():
                 grid_fe, grid_fc = np.meshgrid(fe, fc, indexing="ij")
@@ -251,13 +255,13 @@ def error_maps(data: RunData) -> Figure:
                 b0, b1 = _cell_edges(fc, *box["Fc"])
                 ax.add_patch(_outside_patch((a0, a1, b0, b1), fe, fc))
                 ax.add_patch(
-                    Rectangle((a0, b0), a1 - a0, b1 - b0, fill=False, ec="white", lw=1.6, ls="--")
+                    Rectangle((a0, b0), a1 - a0, b1 - b0, fill=False, ec="k", lw=1.4, ls="--")
                 )
                 handles.append(
                     PathPatch(
                         MplPath([(0, 0), (1, 0)]),
-                        fc="0.5",
-                        ec="white",
+                        fc="white",
+                        ec="0.3",
                         hatch="//",
                         label="extrapolation test (outside inner box)",
                     )
@@ -265,7 +269,7 @@ def error_maps(data: RunData) -> Figure:
             points = (out.get("interpolation") or {}).get("points")
             if points:
                 held = np.asarray(points, dtype=float).reshape(-1, 2)
-                ax.plot(held[:, 0], held[:, 1], "o", mfc="none", mec="w", ms=7, mew=1.4, ls="none")
+                ax.plot(held[:, 0], held[:, 1], "o", mfc="none", mec="k", ms=7, mew=1.4, ls="none")
                 handles.append(
                     Line2D(
                         [],

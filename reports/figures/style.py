@@ -1,10 +1,10 @@
 """The figures' style and their files: palette, colour maps, fonts, and saving as PNG, SVG, PDF.
 
-Colour: every colour map is sequential with lightness rising monotonically
+Colour: every colour map of a magnitude is sequential with lightness rising monotonically
 (:data:`COLOUR_MAPS`), so a map printed in grey keeps its order and reads the same for the
-common colour-vision deficiencies; signed quantities get a labelled zero contour instead of a
-diverging map. Lines and markers use the Okabe-Ito palette (:data:`PALETTE`) and differ in
-shape as well as colour.
+common colour-vision deficiencies; a signed quantity gets a diverging map centred on zero
+(purple-orange, white at zero) and a labelled zero contour. Lines and markers use the
+Okabe-Ito palette (:data:`PALETTE`) and differ in shape as well as colour.
 
 :func:`save` writes a figure in each of :data:`FORMATS`: PNG at :data:`DPI` for the page, SVG
 and PDF (TrueType fonts, no Type 3) for papers. Data stay in SI units; lengths are converted to
@@ -51,11 +51,12 @@ COLOUR_MAPS = {
     "fc": "viridis",
     "fe": "plasma",
     "error": "magma",
-    "signed": "cividis",
+    "signed": "PuOr_r",
     "margin": "cividis",
     "displacement": "plasma",
 }
-"""Colour map of each kind of quantity; all are monotonic in lightness."""
+"""Colour map of each kind of quantity: monotonic in lightness, but for signed quantities
+(diverging, centred on zero, purple-orange for the common colour-vision deficiencies)."""
 
 TRUNCATE = {"viridis": 0.9, "plasma": 0.88}
 """Upper end used of maps whose lightest colours vanish on white when drawn as lines."""

@@ -130,7 +130,7 @@ def workspace_lines(data: RunData) -> Figure:
     x, z, positions = tip_xz(data)
     ok = converged_grid(data)
     shown_x, shown_z = np.where(ok, x, np.nan) * MM, np.where(ok, z, np.nan) * MM
-    study = _study_tips(data, positions)
+    study = study_tips(data, positions)
     band = tip_band(data)
     limits_x = np.concatenate([x.ravel() * MM, study[0].ravel() if study else []])
     limits_z = np.concatenate([z.ravel() * MM, study[1].ravel() if study else []])
@@ -215,7 +215,7 @@ def _band_bars(ax: Any, band: tuple[np.ndarray, ...], x: np.ndarray, z: np.ndarr
                   label="error bars: band over the uncertain inputs")
 
 
-def _study_tips(data: RunData, positions: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def study_tips(data: RunData, positions: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The study's polynomial tips [mm] on about four lines of constant Fe within its interval
     (``surrogates.nc``'s lines, fine in Fc), with those tip loads [N]; None without the
     study's polynomials evaluated.

@@ -160,6 +160,7 @@ def plots(data: RunData, fe_index: int) -> list[Plot]:
     list of Plot
     """
     return [
+        *_summary(data),
         *_robot(data),
         *_workspace(data, fe_index),
         *_stability(data),
@@ -167,6 +168,31 @@ def plots(data: RunData, fe_index: int) -> list[Plot]:
         *_validation(data),
         *_dynamics(data),
         *_calibration(data),
+    ]
+
+
+def _summary(data: RunData) -> list[Plot]:
+    """The run at a glance, under the verdict: its panels are those the run has data for."""
+    intervals = uncertainty.surrogate_rows(data)
+    drawn = figures.summary_panels(data, intervals)
+    names = [getattr(draw, "func", draw).__name__ for draw in drawn]
+    study = "; (b) the study's Table 1 minus our rod's tip x (diverging map, white at zero)"
+    third = (
+        "; (c) rod (circles) and FEM (triangles) tips at the validation points (validation.nc)"
+        if "_fem" in names
+        else "; (c) the surrogates' prediction-interval half widths (fit.json conformal)"
+        if "_intervals" in names
+        else ""
+    )
+    return [
+        Plot(
+            "summary",
+            "The run at a glance",
+            "(a) Tip positions of workspace.nc on lines of constant Fe (colour), equal scale in "
+            "x and z, with the study's Tables 1–2 dashed where fit.json has them"
+            + (study if "_study_difference" in names else "") + third + ".",
+            partial(figures.summary, data, intervals),
+        )
     ]
 
 
@@ -285,10 +311,10 @@ def _fit(data: RunData) -> list[Plot]:
     error_maps = Plot(
         "error_maps",
         "Surrogate error maps",
-        "|surrogate − rod| of the fit on the full grid at every converged case. The dashed "
-        "box is the inner box of the extrapolation test (fitted inside, evaluated on the "
-        "hatched rest); circles are the held-out points of the interpolation test when "
-        "fit.json lists them.",
+        "Surrogate − rod (signed, in mm; diverging map, white at zero) of the fit on the full "
+        "grid at every converged case. The dashed box is the inner box of the extrapolation "
+        "test (fitted inside, evaluated on the hatched rest); circles are the held-out "
+        "points of the interpolation test when fit.json lists them.",
         partial(figures.error_maps, data),
     )
     return [surfaces, cv, error_maps]

@@ -20,7 +20,7 @@ RENDER_WIDTH = 560
 
 
 def write_renders(
-    data: RunData, out: Path, fe_index: int, formats: tuple[str, ...],
+    data: RunData, out: Path, formats: tuple[str, ...],
     progress: Callable[[str], None] | None = None,
 ) -> tuple[list[FigureEntry], list[str]]:
     """PyVista renders; a failing render is reported on the page instead of the picture.
@@ -31,8 +31,6 @@ def write_renders(
         The loaded run.
     out : Path
         Report folder.
-    fe_index : int
-        Index of the tip load of the rod render into the ``Fe`` coordinate.
     formats : tuple of str
         Formats of every picture (PNG always; the others hold the PNG).
     progress : callable, optional
@@ -41,35 +39,14 @@ def write_renders(
     Returns
     -------
     entries : list of FigureEntry
-        The rods at one tip load, then at most :data:`MAX_FEM_RENDERS` FEM meshes, converged
-        points first, the most loaded first.
+        At most :data:`MAX_FEM_RENDERS` FEM meshes, converged points first, the most loaded
+        first (the rods are drawn by the centrelines figure, not rendered again).
     errors : list of str
         Messages of the renders that failed or could not be made.
     """
     others = tuple(f for f in formats if f != "png")
     entries: list[FigureEntry] = []
     errors: list[str] = []
-    fe = float(data.workspace["Fe"].values[fe_index])
-    if "centerline" not in data.workspace:
-        errors.append("No rod render: workspace.nc has no centerline.")
-    else:
-        if progress is not None:
-            progress("render_rods")
-        try:
-            render3d.rod_family(data, out / "render_rods.png", fe_index, formats=others)
-            entries.append(
-                FigureEntry(
-                    "render_rods.png",
-                    "Deformed rods (3D render)",
-                    f"Centrelines of workspace.nc at Fe = {fe:.3g} N drawn as tubes coloured by "
-                    "Fc (tube radius for visibility, not to scale); grey spheres are the tips of "
-                    "every case; red tubes did not converge.",
-                    others,
-                    RENDER_WIDTH,
-                )
-            )
-        except (RuntimeError, OSError, ImportError, ValueError) as exc:
-            errors.append(f"rod render failed: {exc}")
     order = sorted(
         range(len(data.vtu_files)),
         key=lambda k: (not _point_converged(data, k), -_point_load(data, k)),

@@ -182,7 +182,8 @@ def test_the_residual_map_is_drawn_from_every_row_of_residuals_csv(run):
 
 def test_the_findings_summary_links_to_the_section(stated):
     page = (stated / "report" / "index.html").read_text()
-    summary = page[page.index('id="summary"') : page.index("</section>")]
+    start = page.index('<section id="findings">')
+    summary = page[start : page.index("</section>", start)]
     # each card from its opening tag to the end of its paragraph (one match per card)
     cards = re.findall(r'<div class="card( warn)?">(.*?)</p>\s*</div>', summary, re.S)
     (warn, card), = [c for c in cards if 'href="#calibration"' in c[1]]

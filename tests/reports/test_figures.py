@@ -9,6 +9,7 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from reports import figures
@@ -54,7 +55,7 @@ def test_every_page_figure_is_also_svg_and_pdf(full_report: Path) -> None:
         assert _png_dpi(png) >= 200 - 0.5, png.name
 
 
-@pytest.mark.parametrize("kind", sorted(figures.COLOUR_MAPS))
+@pytest.mark.parametrize("kind", sorted(set(figures.COLOUR_MAPS) - {"signed"}))
 def test_colour_maps_keep_their_order_in_grey(kind: str) -> None:
     # Sequential maps whose lightness L* rises monotonically read the same printed in grey and
     # for the usual colour-vision deficiencies (which keep lightness).
@@ -62,6 +63,35 @@ def test_colour_maps_keep_their_order_in_grey(kind: str) -> None:
     steps = np.diff(lightness)
     assert np.all(steps > 0) or np.all(steps < 0), kind
     assert abs(lightness[-1] - lightness[0]) > 40, f"{kind} spans too little lightness"
+
+
+def test_the_signed_map_diverges_from_white_at_zero() -> None:
+    # A signed difference reads its sign from the hue and its size from the distance to the
+    # lightest colour, which marks zero: lightness falls monotonically from the middle to both
+    # ends.
+    lightness = _srgb_lightness(figures.colour_map("signed")(np.linspace(0, 1, 65))[:, :3])
+    middle = int(np.argmax(lightness))
+    assert abs(middle - 32) <= 1, "the lightest colour is the middle of the map"
+    assert lightness[middle] > 90, "zero is (nearly) white"
+    assert np.all(np.diff(lightness[: middle + 1]) > 0)
+    assert np.all(np.diff(lightness[middle:]) < 0)
+
+
+@pytest.mark.parametrize("draw", [figures.study_differences, figures.error_maps])
+def test_signed_maps_are_centred_on_zero(
+    run_factory: Callable[..., Path], draw: Callable[..., Figure]
+) -> None:
+    data = load_run(run_factory(validation=False))
+    meshes = [a.collections[0] for a in draw(data).axes if a.collections
+              and a.collections[0].get_array() is not None]
+    assert meshes
+    for mesh in meshes:
+        values = np.ma.masked_invalid(mesh.get_array())
+        assert values.min() < 0 < values.max(), "a signed difference, not its size"
+        low, high = mesh.norm.vmin, mesh.norm.vmax
+        assert low == pytest.approx(-high), "zero is the middle of the colour bar"
+        assert high >= np.abs(values).max() - 1e-12
+        assert mesh.get_cmap().name == figures.COLOUR_MAPS["signed"]
 
 
 def test_fig_4b_has_a_line_per_tip_load_and_per_chamber_force(

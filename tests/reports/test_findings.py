@@ -57,11 +57,12 @@ def test_the_summary_comes_first_and_every_internal_link_lands(full_report: Path
     assert page.order[1] == "h2#summary" or page.order[1].startswith("h2#")
     assert set(page.links) <= page.ids, set(page.links) - page.ids
     text = _text(full_report)
-    summary = text[text.index('id="summary"') : text.index("</section>")]
+    start = text.index('<section id="findings">')
+    findings = text[start : text.index("</section>", start)]
     for title in ("Surrogate", "Study, Tables 1–2", "Rod vs FEM"):
-        assert title in summary
+        assert title in findings
     for anchor in ("assume-hoop", "assume-cap", "assume-geometry", "assume-shear"):
-        assert f'href="#{anchor}"' in summary
+        assert f'href="#{anchor}"' in findings
 
 
 def test_the_appendix_holds_config_solver_timings_and_versions_once(full_report: Path) -> None:

@@ -80,7 +80,9 @@ def test_page_is_self_contained(full_report: Path) -> None:
     for link in page.links:
         assert not link.startswith(("http:", "https:", "//", "file:", "/")), link
         if not link.startswith("#"):
-            assert "/" not in link, f"{link} is outside the report folder"
+            # beside the page, or (the "Files" list) one of the run folder's own files
+            inside = link.removeprefix("../")
+            assert ".." not in inside, f"{link} is outside the run folder"
             assert (full_report.parent / link).is_file(), link
     assert "coefficients.csv" in page.links
 
@@ -96,7 +98,6 @@ def test_page_shows_the_study_figures_and_tables(full_report: Path) -> None:
         "error_maps.png",
         "validation_map.png",
         "validation_tips.png",
-        "render_rods.png",
     ):
         assert name in srcs, name
     assert any(s.startswith("render_fem_") for s in srcs)
@@ -178,13 +179,16 @@ def test_numbers_on_the_page_come_from_the_files(exact_fit_page: str) -> None:
     # conftest's fit.json states the extrapolation RMSE and max as 8 and 10 times the fit's
     assert "<td>0.8</td><td>1.604</td></tr>" in html
     assert "<td>2</td><td>4.009</td></tr>" in html
-    # the coefficients are the tables, to four digits (m·10^e below 1e-4, minus U+2212)
-    assert _table_cells(html, "Coefficients of ux") == [
+    # our order-3 coefficients, beside the study's in its Tables 1-2 table, are the tables
+    # themselves, to four digits (m·10^e below 1e-4, minus U+2212); columns: c_k, term,
+    # units, study x, ours x, study z, ours z
+    cells = _table_cells(html, "Tables 1–2 beside our order-3 coefficients")
+    assert cells[4::7] == [
         "0.00053", "−0.001239", "0.00431", "0.0005059", "−0.0008825",
         "−1.349·10<sup>−5</sup>", "−5.366·10<sup>−5</sup>", "6.66·10<sup>−5</sup>",
         "4.519·10<sup>−6</sup>", "−5.082·10<sup>−7</sup>",
     ]  # fmt: skip
-    assert _table_cells(html, "Coefficients of uz") == [
+    assert cells[6::7] == [
         "−0.0003464", "−0.0007543", "0.0002173", "0.0001893", "−0.0002307",
         "9.324·10<sup>−5</sup>", "−2.785·10<sup>−5</sup>", "3.801·10<sup>−5</sup>",
         "−1.54·10<sup>−5</sup>", "−3.171·10<sup>−8</sup>",
@@ -403,6 +407,7 @@ def test_report_loads_in_headless_chromium(full_report: Path, tmp_path: Path) ->
     assert result["summary_bottom"] is not None and result["summary_bottom"] <= 900, (
         "the findings fill the 1400 x 900 top screen"
     )
+    assert result["overflow"] == 0, "the page scrolls sideways at 1400 px"
     narrow = checker.check_report(full_report.parent.parent, width=900)  # type: ignore[attr-defined]
     assert narrow["overflow"] == 0, "the page scrolls sideways at 900 px"
     broken = tmp_path / "broken"

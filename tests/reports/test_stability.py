@@ -64,7 +64,7 @@ def conjugate_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, xr.Da
 def _cases_table(index: Path) -> tuple[list[str], dict[tuple[str, str], list[str]]]:
     """Header cells of the table of all rod cases, and its rows by (Fe, Fc) as shown."""
     html = " ".join(index.read_text(encoding="utf-8").split())
-    start = html.index('<h3 id="cases">')
+    start = html.index('<details id="cases">')
     table = html[start : html.index("</table>", start)]
     header = re.findall(r"<th[^>]*>(.*?)</th>", table)
     cells = (re.findall(r"<td[^>]*>(.*?)</td>", tr) for tr in re.findall(r"<tr.*?</tr>", table))

@@ -147,7 +147,8 @@ def _source(run: Path, key: str) -> uncertainty.Source:
 
 
 def _summary(page: str) -> str:
-    return page[page.index('id="summary"') : page.index("</section>")]
+    start = page.index('<section id="findings">')
+    return page[start : page.index("</section>", start)]
 
 
 def test_the_parameters_are_the_widest_half_band_of_x_and_z_over_the_grid(banded: Path) -> None:

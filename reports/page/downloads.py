@@ -1,0 +1,43 @@
+"""The page's "Files" list: the run's data to take away, linked relative to the page.
+
+Only files that exist are listed: a run without FEM has no validation.nc to link, and a link
+to nothing would read as a promise.
+"""
+
+from __future__ import annotations
+
+from reports.data import RunData
+from reports.files import COEFFICIENTS, FIT, VALIDATION, WORKSPACE
+from reports.tips import TIPS
+
+RUN_FILES = (
+    (WORKSPACE, "every rod case: tips, centrelines, convergence and stability (NetCDF)"),
+    (VALIDATION, "rod vs FEM at the validation points (NetCDF)"),
+    (FIT, "the polynomial surrogates, their errors and the study's block (JSON)"),
+    (COEFFICIENTS, "the surrogates' coefficients as a table (CSV)"),
+)
+"""Files of the run folder the list links, with what each holds."""
+
+
+def files(data: RunData) -> list[dict[str, str]]:
+    """The links of the "Files" list, in reading order.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+
+    Returns
+    -------
+    list of dict
+        ``href`` (relative to ``report/index.html``) and ``what`` of each existing file:
+        the run folder's result files, ``tips.csv`` (written beside the page) and the FEM
+        meshes listed in validation.nc.
+    """
+    rows = [{"href": f"../{name}", "what": what} for name, what in RUN_FILES
+            if (data.run_dir / name).is_file()]
+    rows.append({"href": TIPS, "what": "the tip of every rod case, 17 significant digits (CSV)"})
+    for path in data.vtu_files:
+        rel = path.relative_to(data.run_dir).as_posix()
+        rows.append({"href": f"../{rel}", "what": "FEM mesh with its displacement (VTU)"})
+    return rows
