@@ -10,7 +10,7 @@ a ``<base>`` pointing at ``RUN_DIR/report/`` and a small onload script that mark
 ``<img>`` with whether it decoded (``naturalWidth > 0``) and records the page's width and
 height; Chromium's ``--dump-dom`` prints the marked DOM, which is parsed here. ``--screenshot``
 writes a full-page screenshot of the real page; ``--top`` writes what a reader sees first, the
-1400 x 900 top screen (``docs/report-top.png``). The page must not scroll sideways at the window
+1400 x 900 top screen (``docs/report_1400.png``). The page must not scroll sideways at the window
 width (wide tables scroll inside their own boxes): ``overflow`` is the number of pixels it does.
 Exit code 0 when the page has images, all of them loaded and nothing overflows, 1 otherwise, 2
 on bad usage.
