@@ -16,6 +16,7 @@ def _stage_times(out):
     }
 
 
+@pytest.mark.slow  # a whole run with the FEM and the report, twice (15 s)
 def test_run_writes_every_stage_and_reruns_nothing_when_nothing_changed(
     tmp_path, small_config, capsys
 ):

@@ -59,6 +59,7 @@ def test_the_drawn_gains_are_normal_with_the_given_mean_and_sd():
     assert gains.std() == pytest.approx(0.05, rel=0.02)
 
 
+@pytest.mark.slow  # starts a process pool
 def test_the_bands_do_not_depend_on_how_the_samples_are_cut_into_tasks():
     one = band_contents(parse_config({**GAIN, "execution": {"workers": 1}}), show_progress=False)
     two = band_contents(parse_config({**GAIN, "execution": {"workers": 2}}), show_progress=False)
