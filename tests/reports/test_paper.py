@@ -138,6 +138,7 @@ def test_both_pages_take_the_shared_rules_from_one_file() -> None:
                 assert line not in source, (page, line)
 
 
+@pytest.mark.slow  # two reports of their own
 @pytest.mark.parametrize("fit", [True, False])
 def test_the_page_builds_without_a_fit_or_a_validation(
     run_factory: Callable[..., Path], fit: bool,
@@ -147,6 +148,7 @@ def test_the_page_builds_without_a_fit_or_a_validation(
     assert "The rod against a 3D FEM: not run here" in html
 
 
+@pytest.mark.slow  # two reports of their own
 @pytest.mark.parametrize("validation", [True, False])
 def test_no_label_of_the_summary_figure_is_clipped(
     run_factory: Callable[..., Path], validation: bool,

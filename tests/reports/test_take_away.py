@@ -10,6 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import pytest
 import xarray as xr
 
 from .conftest import add_stability, quick_report
@@ -43,6 +44,7 @@ def test_tips_csv_is_workspace_nc_to_the_last_digit(run_factory: Callable[..., P
             assert max(len(d) for d in digits) <= 17, name
 
 
+@pytest.mark.slow  # a report of its own (the fast suite is near its 5 minutes)
 def test_tips_csv_leaves_out_columns_the_workspace_lacks(
     run_factory: Callable[..., Path],
 ) -> None:
@@ -68,6 +70,7 @@ def test_files_list_links_the_run_files_that_exist(run_factory: Callable[..., Pa
         assert (index.parent / link).is_file(), link
 
 
+@pytest.mark.slow  # a report of its own
 def test_files_list_leaves_out_what_the_run_did_not_write(
     run_factory: Callable[..., Path],
 ) -> None:
