@@ -152,7 +152,8 @@ def _solve_fields(layout: _Layout, solved: dict[str, np.ndarray]) -> dict[str, F
         "stability_margin": layout.field(
             np.where(converged, solved["stability_margin"], np.nan),
             "lowest eigenvalue of the tangent stiffness per unit rotation and length, in units "
-            "of EI/L^2 (pi^2/4 for an unloaded cantilever's bending; < 0 unstable; NaN where "
+            "of EI/L^2 (an unloaded cantilever's lowest mode: pi^2/4 in bending, pi^2 GJ/(4 EI) "
+            "in torsion, whichever is lower; < 0 unstable; NaN where "
             "the conjugate-point test decided without the tangent)",
             "1",
         ),
