@@ -16,6 +16,8 @@ from pipelines.files.atomic import atomic_path
 from reports.data import load_run
 from reports.fem_meshes import vtu_configuration, write_reference_vtu
 
+from .conftest import quick_report
+
 
 @pytest.fixture
 def umask() -> Iterator[Callable[[int], None]]:
@@ -39,11 +41,13 @@ def test_result_files_get_the_mode_the_umask_gives_new_files(
     assert stat.S_IMODE(plain.stat().st_mode) == mode
 
 
-def test_the_report_folder_is_readable_by_the_group(full_report: Path) -> None:
+def test_the_report_folder_is_readable_by_the_group(run_factory: Callable[..., Path]) -> None:
+    # a page without its 3D renders: the modes are the folder's, whatever it holds
+    report = quick_report(run_factory(validation=False))
     mask = os.umask(0o022)
     os.umask(mask)
-    assert stat.S_IMODE(full_report.parent.stat().st_mode) == 0o777 & ~mask
-    for path in full_report.parent.iterdir():
+    assert stat.S_IMODE(report.parent.stat().st_mode) == 0o777 & ~mask
+    for path in report.parent.iterdir():
         assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~mask, path.name
 
 
