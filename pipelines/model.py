@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+import rodsim
 from pipelines.config import Chambers, Config, Material, Shape, Stiffness
 from pipelines.config.units import is_pressure
 from pipelines.errors import UserError
@@ -64,7 +65,8 @@ def chamber_angles(chambers: Chambers) -> list[float]:
     """
     if chambers.angles is not None:
         return [float(a) for a in chambers.angles]
-    return [180.0 + 360.0 * k / chambers.count for k in range(chambers.count)]
+    # degrees to 9 decimals, as the config's angles are compared: 300.0, not 299.99999999999994
+    return [round(float(a), 9) for a in np.degrees(rodsim.chamber_angles(chambers.count))]
 
 
 def chamber_positions(chambers: Chambers) -> np.ndarray:
@@ -249,12 +251,12 @@ def _with_tendons(modules: tuple[Module, ...], actuators, owners: np.ndarray) ->
         for m, extra in zip(modules, places, strict=True))
 
 
-def _tendon_chamber(config: Config, rod: Rod, tendon_index: int, piece: int) -> int:
+def _tendon_chamber(config: Config, rod: Rod, tendon_index: int, piece: int,
+                    owner: int) -> int:
     """The chamber index (0-based) that tendon ``tendon_index`` (among the tendons, in the
-    order of ``[[robot.actuators]]``) takes in rod module ``piece`` (0-based), by
-    :func:`build_rod`."""
+    order of ``[[robot.actuators]]``) takes in rod module ``piece`` (0-based) of config
+    module ``owner`` (1-based), by :func:`build_rod`."""
     tendons = [a for a in (config.robot.actuators or []) if a.kind == "tendon"]
-    owner = _owners(config)[piece]
     before = sum(1 for t in tendons[:tendon_index] if t.module >= owner)
     appended = sum(1 for t in tendons if t.module >= owner)
     return rod.modules[piece].section.chamber_count - appended + before
@@ -367,7 +369,7 @@ def _actuator_unit(config: Config, rod: Rod, name: str) -> Loads:
     if actuator.kind == "tendon":
         tendon = [a.name for a in actuators if a.kind == "tendon"].index(name)
         for k in np.flatnonzero(owners <= actuator.module):
-            per_module[k][_tendon_chamber(config, rod, tendon, k)] = -1.0
+            per_module[k][_tendon_chamber(config, rod, tendon, k, int(owners[k]))] = -1.0
     else:  # on each piece of its module, by that piece's own bore area
         for k in np.flatnonzero(owners == actuator.module):
             per_module[k][actuator.chamber - 1] = _force_per_unit(

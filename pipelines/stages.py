@@ -144,11 +144,12 @@ def sweep_stage(
             # only then are xarray and scipy.spatial (the hulls) needed: a second at start-up
             from pipelines.sweep.reach3d import reach_from_workspace
 
-            summary = reach_from_workspace(contents.to_dataset())
+            dataset = contents.to_dataset()
+            summary = reach_from_workspace(dataset)
             if summary is not None and uncertain is not None:
                 from pipelines.uncertainty.bands import volume_bands
 
-                summary = volume_bands(summary, contents.to_dataset(), samples, uncertain.level)
+                summary = volume_bands(summary, dataset, samples, uncertain.level)
         if summary is None:
             (out / REACH).unlink(missing_ok=True)  # a stale one, of another study
         else:

@@ -4,7 +4,8 @@ Pure numerics: no files, no configuration, no plots; nothing else of softreach i
 
 Public API
 ----------
-Section, tube_bundle, chamber_layout, cowper_shear_factor, min_chamber_offset : sections
+Section, tube_bundle, chamber_angles, chamber_layout, cowper_shear_factor, min_chamber_offset :
+    sections
 chambered_section, tube_section : the section of a designed module (a disc or tube with round
     or sector chambers), of a plain disc or tube (a connector)
 Module, Rod, frame_from_direction : the rod
@@ -33,6 +34,7 @@ from rodsim.loads import LoadFamily, Loads
 from rodsim.rod import Actuation, Constitutive, Module, Rod, frame_from_direction
 from rodsim.section import (
     Section,
+    chamber_angles,
     chamber_layout,
     cowper_shear_factor,
     min_chamber_offset,
@@ -87,6 +89,7 @@ __all__ = [
     "StabilityTest",
     "Status",
     "Trajectory",
+    "chamber_angles",
     "chamber_layout",
     "chambered_section",
     "cowper_shear_factor",

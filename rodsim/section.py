@@ -110,17 +110,28 @@ class Section:
         return moment, self.axial_gain * float(forces.sum())
 
 
-def chamber_layout(count: int, offset: float) -> np.ndarray:
-    """Chamber centres (d1, d2), m: ``count`` chambers equally spaced at radius ``offset``.
+def chamber_angles(count: int) -> np.ndarray:
+    """Directions of ``count`` equally spaced chambers about d3, rad from d1 toward d2:
+    chamber 1 on the -d1 side (at pi), so that its pressure bends the rod toward +d1.
 
-    Chamber 1 sits on the -d1 side, so that its pressure bends the rod toward +d1.
+    Examples
+    --------
+    >>> np.round(np.degrees(chamber_angles(3)), 9).tolist()
+    [180.0, 300.0, 420.0]
+    """
+    return np.pi + 2.0 * np.pi * np.arange(count) / count
+
+
+def chamber_layout(count: int, offset: float) -> np.ndarray:
+    """Chamber centres (d1, d2), m: ``count`` chambers at :func:`chamber_angles`, radius
+    ``offset``.
 
     Examples
     --------
     >>> np.round(chamber_layout(3, 0.01) * 1e3, 3).tolist()
     [[-10.0, 0.0], [5.0, -8.66], [5.0, 8.66]]
     """
-    angles = np.pi + 2.0 * np.pi * np.arange(count) / count
+    angles = chamber_angles(count)
     return offset * np.column_stack([np.cos(angles), np.sin(angles)])
 
 

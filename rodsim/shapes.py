@@ -13,7 +13,7 @@ from typing import Literal, get_args
 
 import numpy as np
 
-from rodsim.section import Section, chamber_layout, cowper_shear_factor
+from rodsim.section import Section, chamber_angles, cowper_shear_factor
 
 #: The shape of the chambers (:func:`chambered_section`).
 ChamberKind = Literal["round", "sector"]
@@ -58,7 +58,7 @@ def chambered_section(
         Pa, dimensionless, kg/m^3.
     angles : array (count,), optional
         Direction of each chamber about d3 from d1 toward d2, rad. Default: those of
-        :func:`~rodsim.section.chamber_layout` (chamber 1 at pi, the others equally spaced
+        :func:`~rodsim.section.chamber_angles` (chamber 1 at pi, the others equally spaced
         anticlockwise).
     bore_radius : float
         Radius of the central bore, m; 0 (the default) for none.
@@ -116,14 +116,14 @@ def chambered_section(
     given = dict(chamber_radius=chamber_radius, chamber_offset=chamber_offset,
                  outer_wall=outer_wall, inner_wall=inner_wall, septum=septum)
     _check_design(count, chamber, given, bore_radius)
-    chamber_angles = _chamber_angles(count, angles)
+    directions = _chamber_angles(count, angles)
     if chamber == "round":
         holes = _round_chambers(
-            outer_radius, bore_radius, chamber_radius, chamber_offset, chamber_angles
+            outer_radius, bore_radius, chamber_radius, chamber_offset, directions
         )
     else:
         holes = _sector_chambers(
-            outer_radius, bore_radius, outer_wall, inner_wall, septum, chamber_angles
+            outer_radius, bore_radius, outer_wall, inner_wall, septum, directions
         )
     return _solid_section(holes, outer_radius, bore_radius, youngs_modulus, poisson_ratio,
                           density)
@@ -179,10 +179,10 @@ def _check_design(
 
 
 def _chamber_angles(count: int, angles: np.ndarray | None) -> np.ndarray:
-    """Each chamber's direction about d3 (count,), rad; by default chamber_layout's."""
+    """Each chamber's direction about d3 (count,), rad; by default
+    :func:`~rodsim.section.chamber_angles`."""
     if angles is None:
-        unit = chamber_layout(count, 1.0)
-        return np.arctan2(unit[:, 1], unit[:, 0])
+        return chamber_angles(count)
     angles = np.asarray(angles, dtype=float)
     if angles.shape != (count,) or not np.isfinite(angles).all():
         raise ValueError(f"angles must be {count} finite angles (one per chamber), got {angles}")

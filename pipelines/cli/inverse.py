@@ -125,11 +125,13 @@ def _three_chambers(args, tip_load: float, target: tuple[float, float, float]) -
     if args.run is not None:
         from pipelines.inverse.run_files import inverse_3d_for_run
 
+        config = run_config(Path(args.run))
         result = inverse_3d_for_run(Path(args.run), tip_load, target)
     else:
         from pipelines.inverse.tip_3d import inverse_3d_for_config
 
-        result = inverse_3d_for_config(_config(args), Fe=tip_load, target=target)
+        config = _config(args)
+        result = inverse_3d_for_config(config, Fe=tip_load, target=target)
     forces = "  ".join(
         f"Fc{k} = {getattr(result, f'Fc{k}'):.9g} N ({getattr(result, f'pressure{k}') / 1e3:.6g}"
         " kPa)"
@@ -137,7 +139,6 @@ def _three_chambers(args, tip_load: float, target: tuple[float, float, float]) -
     )
     tip = _position((result.x, result.y, result.z))
     content = result.to_dict()
-    config = run_config(Path(args.run)) if args.run is not None else _config(args)
     if config.uncertainty is not None and result.status != "unreachable":
         from pipelines.uncertainty.inverse import forces_band_3d
 

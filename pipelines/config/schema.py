@@ -537,7 +537,7 @@ class Config(Strict):
             if name == "Fe":
                 continue
             if name != LOAD_ANGLE:
-                current = _dotted(data, name)
+                current = dotted(data, name)
                 if isinstance(current, bool) or not isinstance(current, int | float):
                     raise UserError(
                         axis_key(name), axis.model_dump(exclude_none=True),
@@ -567,7 +567,7 @@ class Config(Strict):
                             "stand for its uncertain inputs")
         for name, distribution in self.uncertainty.inputs().items():
             key = f'uncertainty."{name}"'
-            current = _dotted(data, name)
+            current = dotted(data, name)
             if name.split(".")[0] not in ("robot", "load") or isinstance(current, bool) or (
                     not isinstance(current, int | float)):
                 raise UserError(key, distribution.model_dump(exclude_none=True),
@@ -588,14 +588,30 @@ class Config(Strict):
         return self.model_dump_json(by_alias=True)
 
 
-def _dotted(data: dict[str, Any], name: str) -> Any:
-    """The value at a dotted key of a config mapping, or None."""
+def dotted(data: dict[str, Any], name: str) -> Any:
+    """The value at a dotted key of a config mapping, or None.
+
+    Examples
+    --------
+    >>> dotted({"robot": {"length": 0.1}}, "robot.length"), dotted({}, "robot.length")
+    (0.1, None)
+    """
     node: Any = data
     for part in name.split("."):
         if not isinstance(node, dict) or part not in node:
             return None
         node = node[part]
     return node
+
+
+def set_dotted(data: dict[str, Any], name: str, value: Any) -> None:
+    """Set the (existing) dotted key ``name`` of a config mapping to ``value``; a key whose
+    value is a whole number takes a whole ``value`` as one."""
+    *path, leaf = name.split(".")
+    node = data
+    for part in path:
+        node = node[part]
+    node[leaf] = int(value) if isinstance(node[leaf], int) and value == int(value) else value
 
 
 def with_value(config: Config, values: dict[str, float]) -> Config:
@@ -622,11 +638,7 @@ def with_value(config: Config, values: dict[str, float]) -> Config:
             angle = math.radians(value)
             data["load"]["direction"] = [math.sin(angle), 0.0, -math.cos(angle)]
             continue
-        *path, leaf = name.split(".")
-        node = data
-        for part in path:
-            node = node[part]
-        node[leaf] = int(value) if isinstance(node[leaf], int) and value == int(value) else value
+        set_dotted(data, name, value)
     return validated(data)
 
 

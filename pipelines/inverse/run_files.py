@@ -193,11 +193,8 @@ def inverse_3d_for_run(run_dir: str | os.PathLike[str], tip_load: float, target)
     """The three chamber forces putting the tip at ``target`` (x, y, z) [m] under
     ``tip_load`` [N], on the rod of a run's config, started from the run's own tips at that
     load when its workspace has them (:func:`pipelines.inverse.tip_3d.inverse_3d_for_config`)."""
-    path = Path(run_dir) / WORKSPACE
-    if not path.is_file():
-        raise UserError("--run", str(run_dir), "a run folder with workspace.nc")
-    with xr.open_dataset(path) as dataset:
-        config = config_from_json(dataset.attrs["config"])
+    config = run_config(run_dir)  # refuses a folder without workspace.nc
+    with xr.open_dataset(Path(run_dir) / WORKSPACE) as dataset:
         found = chamber_grids(dataset.load())
     grid = None
     if found is not None:

@@ -21,7 +21,7 @@ from scipy import stats
 from scipy.stats import qmc
 
 from pipelines.config import Config
-from pipelines.config.schema import validated
+from pipelines.config.schema import dotted, set_dotted, validated
 from pipelines.config.uncertainty import Distribution
 from pipelines.errors import UserError
 from pipelines.files.keys import stage_key
@@ -79,9 +79,7 @@ def _tip_calibration(config: Config, content: dict[str, Any], path: str
     for i, name in enumerate(names):
         entry = content["parameters"][name]
         key, value = entry["config_key"], float(entry["config_value"])
-        here: Any = data
-        for part in key.split("."):
-            here = here.get(part) if isinstance(here, dict) else None
+        here = dotted(data, key)
         if not isinstance(here, int | float) or not math.isclose(float(here), value,
                                                                  rel_tol=SAME_VALUE):
             raise UserError("uncertainty.from", path, f"the config of that calibration (its "
@@ -115,14 +113,6 @@ def _ppf(distribution: Distribution, u: np.ndarray) -> np.ndarray:
         return low + (high - low) * u
     median, factor = distribution.lognormal
     return median * factor ** stats.norm.ppf(u)
-
-
-def _set(data: dict[str, Any], key: str, value: float) -> None:
-    *path, leaf = key.split(".")
-    node = data
-    for part in path:
-        node = node[part]
-    node[leaf] = value
 
 
 def draw(config: Config) -> Draw:
@@ -166,9 +156,9 @@ def draw(config: Config) -> Draw:
         data["sweep"]["centerline"] = False
         if not rows_kind:
             for key, value in zip(keys, sample[:calibrated], strict=True):
-                _set(data, key, math.exp(float(value)))
+                set_dotted(data, key, math.exp(float(value)))
         for key, value in zip(given, sample[calibrated:], strict=True):
-            _set(data, key, float(value))
+            set_dotted(data, key, float(value))
         try:
             configs.append(validated(data))
         except UserError as error:
