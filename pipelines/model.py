@@ -18,6 +18,7 @@ import numpy as np
 
 import rodsim
 from pipelines.config import Chambers, Config, Material, Shape, Stiffness
+from pipelines.config.axes import axes_of
 from pipelines.config.units import is_pressure
 from pipelines.errors import UserError
 from rodsim import (
@@ -335,6 +336,12 @@ def _fixed_loads(config: Config, rod: Rod) -> Loads:
         distributed_force=np.asarray(load.distributed_force),
         chamber_forces=forces,
     )
+
+
+def study_family(config: Config, rod: Rod) -> LoadFamily:
+    """The robot's loads over the study's axes: Fe, then one column per chamber axis of
+    ``[sweep]`` (:func:`load_family`)."""
+    return load_family(config, rod, chambers=[a.drive for a in axes_of(config, "chamber")])
 
 
 def row_family(config: Config, rod: Rod) -> LoadFamily:

@@ -89,6 +89,9 @@ AXIS_NAMES = (
     "config key of [robot], [load] or [solver] by its dotted name in quotes, e.g. "
     "\"robot.length\""
 )
+#: The default number of check cases of a large grid (``[sweep] check_cases``): the split
+#: conformal interval's coverage then lies within about 0.7 % of its level (one sd).
+CHECK_CASES_MAX = 1000
 #: What an actuator's name looks like (``[[robot.actuators]]`` ``name``).
 ACTUATOR_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
@@ -117,7 +120,8 @@ def actuator_axis(name: str) -> bool:
     >>> [actuator_axis(n) for n in ("p1", "Fc2", "Fe", "robot.length")]
     [True, False, False, False]
     """
-    return (name not in ("Fe", "Fc", "actuated_modules", "centerline")
+    return (name not in ("Fe", "Fc", "actuated_modules", "centerline", "check_cases",
+                         "check_seed")
             and chamber_axis(name) is None and ACTUATOR_NAME.fullmatch(name) is not None)
 
 
@@ -137,6 +141,12 @@ class Sweep(Strict):
     Fc: Axis | None = None  # force of chamber 1, N (absent when Fc1 or pressure1 is swept)
     actuated_modules: list[Annotated[Int, Field(ge=1)]] | None = None  # 1-based; default all
     centerline: Bool = True  # false: keep each case's tip, status and stability, no centreline
+    # cases drawn uniformly at random in the box of a study over Fe and one chamber or actuator
+    # axis, solved by the same protocol (workspace.nc check_*): the fit's conformal intervals
+    # are calibrated and checked on them; default as many as the grid's cases, at most
+    # CHECK_CASES_MAX
+    check_cases: Annotated[Int, Field(ge=0)] | None = None
+    check_seed: Int = 0  # seed of their draw
 
     @model_validator(mode="after")
     def _axes(self) -> Sweep:
@@ -156,6 +166,10 @@ class Sweep(Strict):
             elif (name != "Fe" and not actuator_axis(name)
                   and name.split(".")[0] not in SWEEPABLE_SECTIONS):
                 raise UserError(axis_key(name), axis.model_dump(exclude_none=True), AXIS_NAMES)
+        if self.check_cases and not self.two_axis():
+            raise UserError("sweep.check_cases", self.check_cases,
+                            "0 for a study over more than Fe and one chamber or actuator axis "
+                            "(the check cases are drawn in the box of those two)")
         if chambers and self.actuator_axes():
             raise UserError(f"sweep.{next(iter(chambers.values()))}", "beside actuator axes",
                             "actuator axes or chamber axes (Fc<k>, pressure<k>), not both")
@@ -174,3 +188,15 @@ class Sweep(Strict):
     def cases(self) -> int:
         """Number of cases of the grid, without building it."""
         return math.prod(axis.count() for axis in self.axes().values())
+
+    def two_axis(self) -> bool:
+        """Whether the study is over Fe and one chamber or actuator axis alone."""
+        names = list(self.axes())
+        return len(names) == 2 and (chamber_axis(names[1]) is not None
+                                    or actuator_axis(names[1]))
+
+    def check_count(self) -> int:
+        """How many check cases the study draws (``check_cases``; 0 unless :meth:`two_axis`)."""
+        if not self.two_axis():
+            return 0
+        return min(self.cases(), CHECK_CASES_MAX) if self.check_cases is None else self.check_cases

@@ -1,13 +1,25 @@
-"""Prediction intervals of a polynomial surrogate: the jackknife+ of its least-squares fit.
+"""Prediction intervals of a polynomial surrogate against the rod: split conformal on check
+cases drawn in the box, else the jackknife+ of its least-squares fit.
 
-Jackknife+ (Barber, Candes, Ramdas and Tibshirani, Ann. Statist. 49, 2021): with ``mu_-i`` the
-fit without case i and ``R_i`` its residual there, the interval at x is from the
-``floor(alpha (n + 1))``-th smallest of ``mu_-i(x) - |R_i|`` to the ``ceil((1 - alpha)
-(n + 1))``-th smallest of ``mu_-i(x) + |R_i|``, ``alpha = 1 - level``; for exchangeable cases
-it covers a new one with probability at least ``1 - 2 alpha``, and about ``1 - alpha`` in
-practice (more for a smooth model's residuals, which are largest at the box's edges). For
-least squares the leave-one-out fits are exact updates of the full one, ``beta_-i = beta -
-(X^T X)^-1 x_i R_i`` with ``R_i = r_i / (1 - h_ii)``, so no refit is needed: ``mu_-i(x) =
+Split conformal (Vovk, Gammerman and Shafer 2005; Lei, G'Sell, Rinaldo, Tibshirani and
+Wasserman, JASA 113, 2018): with the ``n`` check cases of a sweep (drawn independently and
+uniformly in the box, :mod:`pipelines.sweep.check`) and their residuals ``r_i`` against the
+surrogate fitted on the grid, the interval at x is ``mu(x) +- q``, ``q`` the ``ceil(level
+(n + 1))``-th smallest ``|r_i|``; a new case drawn in the box falls inside with probability
+between ``level`` and ``level + 1 / (n + 1)``, whatever the surrogate. Its coverage is
+measured on held-out check cases: the ``q`` of one half of them against the other half, both
+ways (a two-fold cross check).
+
+Without check cases (a measured workspace, a study over more axes) the cases of the grid are
+all there is. Jackknife+ (Barber, Candes, Ramdas and Tibshirani, Ann. Statist. 49, 2021):
+with ``mu_-i`` the fit without case i and ``R_i`` its residual there, the interval at x is
+from the ``floor(alpha (n + 1))``-th smallest of ``mu_-i(x) - |R_i|`` to the ``ceil((1 -
+alpha) (n + 1))``-th smallest of ``mu_-i(x) + |R_i|``, ``alpha = 1 - level``; for
+exchangeable cases it covers a new one with probability at least ``1 - 2 alpha``, and about
+``1 - alpha`` in practice (more for a smooth model's residuals, which are largest at the
+box's edges: 98 % at 95 % on the default study). For least squares the leave-one-out fits are
+exact updates of the full one, ``beta_-i = beta - (X^T X)^-1 x_i R_i`` with ``R_i = r_i / (1 -
+h_ii)``, so no refit is needed: ``mu_-i(x) =
 mu(x) - phi(x)^T pinv(X)[:, i] R_i``.
 
 The cases of a grid stand for unequal shares of the box (an edge case for half a cell, a
@@ -19,12 +31,14 @@ coverage is that of a case drawn uniformly in the box. Scattered cases weigh the
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
 from pipelines.fit.surrogate import Scaling, design_matrix, fit_polynomial, n_terms
 
-__all__ = ["LEVEL", "box_weights", "conformal_summary", "jackknife_plus"]
+__all__ = ["LEVEL", "box_weights", "conformal_summary", "jackknife_plus", "split_conformal"]
 
 
 def box_weights(fe: NDArray[np.float64], fc: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -106,8 +120,54 @@ def jackknife_plus(
     return lower, upper
 
 
+def split_conformal(residuals: NDArray[np.float64], level: float) -> float:
+    """The split-conformal half width of calibration ``residuals`` (m): the ``ceil(level
+    (n + 1))``-th smallest of their absolute values; infinite when ``n`` is too small for one.
+
+    Examples
+    --------
+    >>> split_conformal(np.arange(1.0, 20.0), 0.95)   # n = 19: the 19th smallest
+    19.0
+    >>> split_conformal(np.arange(1.0, 19.0), 0.95)   # n = 18: no finite interval
+    inf
+    """
+    rank = math.ceil(level * (residuals.size + 1))
+    if rank > residuals.size:
+        return math.inf
+    return float(np.sort(np.abs(residuals))[rank - 1])
+
+
 #: Level of the surrogates' prediction intervals.
 LEVEL = 0.95
+
+#: What each method of fit.json's ``conformal`` block is, in words.
+METHODS = {
+    "split": "split conformal on the sweep's check cases, drawn uniformly in the box "
+             "(workspace.nc check_*): the surrogate +- the ceil(level (n + 1))-th smallest "
+             "|rod - surrogate| there",
+    "jackknife+": "jackknife+ (Barber et al. 2021) of the least-squares fit, its leave-one-out "
+                  "fits exact updates of the full one, quantiles weighted by each case's share "
+                  "of the box (the grid's cases alone: conservative where the misfit is "
+                  "largest at the box's edges)",
+}
+
+
+def _split_summary(check_residuals: NDArray[np.float64]) -> dict[str, object] | None:
+    """The split-conformal block from the check cases' residuals [m]; None when they are too
+    few for a finite interval of each half (fewer than ``2 (1 / (1 - level) - 1)``)."""
+    halves = check_residuals[0::2], check_residuals[1::2]
+    widths = [split_conformal(h, LEVEL) for h in halves]
+    half = split_conformal(check_residuals, LEVEL)
+    if not all(map(math.isfinite, widths)):
+        return None
+    inside = [np.abs(other) <= width for other, width in zip(halves[::-1], widths, strict=True)]
+    return {
+        "method": "split", "description": METHODS["split"], "level": LEVEL,
+        "half_width": half, "half_width_mean": half, "half_width_max": half,
+        "held_out": {"cases": int(check_residuals.size),
+                     "coverage": float(np.concatenate(inside).mean()),
+                     "how": "each half of the check cases against the interval of the other"},
+    }
 
 
 def conformal_summary(
@@ -119,17 +179,25 @@ def conformal_summary(
     held_out: NDArray[np.bool_],
     scaling_Fe: Scaling,
     scaling_Fc: Scaling,
+    check: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
 ) -> dict[str, object]:
-    """fit.json's ``conformal`` block of one output: the :data:`LEVEL` jackknife+ interval's
-    half width at the fit's cases (mean and largest, m) and its coverage of the held-out
-    cases (``held_out``) by the jackknife+ of the fit without them."""
+    """fit.json's ``conformal`` block of one output.
+
+    With ``check`` cases (Fe [N], Fc [N], the output's values there [m]) enough for it, the
+    split-conformal interval of the fit of all ``values`` and its two-fold coverage; else the
+    :data:`LEVEL` jackknife+ interval's half width at the fit's cases (mean and largest, m)
+    and its coverage of the ``held_out`` cases by the jackknife+ of the fit without them.
+    """
     scalings = dict(scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc)
+    if check is not None:
+        fit = fit_polynomial(fe, fc, values, order, **scalings)
+        split = _split_summary(check[2] - fit.surrogate(check[0], check[1]))
+        if split is not None:
+            return split
     low, high = jackknife_plus(fe, fc, values, order, (fe, fc), level=LEVEL, **scalings)
     half = 0.5 * (high - low)
     out: dict[str, object] = {
-        "method": "jackknife+ (Barber et al. 2021) of the least-squares fit, its leave-one-out "
-                  "fits exact updates of the full one, quantiles weighted by each case's share "
-                  "of the box",
+        "method": "jackknife+", "description": METHODS["jackknife+"],
         "level": LEVEL, "half_width_mean": float(half.mean()), "half_width_max": float(half.max()),
         "held_out": {"cases": 0, "coverage": None},
     }

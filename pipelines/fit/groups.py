@@ -123,7 +123,10 @@ def _fit_two_axes(
     if tuple(inputs) != ("Fe", "Fc"):
         # the fitter reads its inputs as Fe and Fc; the other axes are scalars here
         scalars = [name for name in ("Fe", "Fc") if name in ds.variables and name not in inputs]
-        ds = ds.drop_vars(scalars).rename({inputs[0]: "Fe", inputs[1]: "Fc"})
+        checks = {f"check_{a}": f"check_{b}" for a, b in zip(inputs, ("Fe", "Fc"), strict=True)
+                  if f"check_{a}" in ds.variables}
+        ds = ds.drop_vars(scalars + [f"check_{n}" for n in scalars if f"check_{n}" in ds])
+        ds = ds.rename({inputs[0]: "Fe", inputs[1]: "Fc", **checks})
     return fit_workspace(
         ds, order=order, max_order=max_order, source=source, inputs=tuple(inputs)
     )

@@ -108,6 +108,20 @@ def _select_order(orders: list[int], cv_rmse: list[float], scale: float) -> int:
     return min(o for o, r in finite if r <= best + CV_ROUNDOFF_FLOOR * scale)
 
 
+def check_cases(
+    ds: xr.Dataset,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], dict[str, NDArray[np.float64]]] | None:
+    """The workspace's converged check cases (:mod:`pipelines.sweep.check`): Fe, Fc [N] and
+    each tip displacement [m]; None without them."""
+    names = ("check_Fe", "check_Fc", "check_ux", "check_uy", "check_uz")
+    if any(name not in ds.variables for name in names):
+        return None
+    kept = np.asarray(ds["check_converged"].values, dtype=bool) if "check_converged" in ds \
+        else np.ones(ds.sizes[ds["check_Fe"].dims[0]], dtype=bool)
+    values = {name[6:]: np.asarray(ds[name].values, dtype=float)[kept] for name in names}
+    return values.pop("Fe"), values.pop("Fc"), values
+
+
 def _fit_output(
     fe: NDArray[np.float64],
     fc: NDArray[np.float64],
@@ -119,6 +133,7 @@ def _fit_output(
     held_out: NDArray[np.bool_],
     inner: NDArray[np.bool_],
     inputs: tuple[str, str],
+    check: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None,
 ) -> dict[str, Any]:
     scaling_Fe, scaling_Fc = Scaling.from_values(fe), Scaling.from_values(fc)
     top = max(max_order, order or 0)
@@ -145,7 +160,7 @@ def _fit_output(
         fe, fc, values, order, held_out=held_out, scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc
     )
     conformal = conformal_summary(fe, fc, values, order, held_out=held_out,
-                                  scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc)
+                                  scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc, check=check)
     extrapolation = extrapolation_check(fe, fc, values, order, inner=inner)
 
     return {
@@ -238,10 +253,12 @@ def fit_workspace(
     _check_terms(requested, used)
     held_out = interpolation_mask(points.Fe, points.Fc, fraction=holdout_fraction, seed=seed)
     inner = extrapolation_mask(points.Fe, points.Fc, extrapolation_margin)
+    checks = check_cases(ds)
     outputs = {
         name: _fit_output(points.Fe, points.Fc, values, units=points.units[name],
                           order=requested, max_order=max_order, held_out=held_out, inner=inner,
-                          inputs=inputs)
+                          inputs=inputs,
+                          check=None if checks is None else (*checks[:2], checks[2][name]))
         for name, values in points.outputs.items()
     }
     scaling = {

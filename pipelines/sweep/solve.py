@@ -17,7 +17,8 @@ from pipelines.execution.executor import check_stop, executor_for, graceful_inte
 from pipelines.execution.progress import progress_unordered
 from pipelines.files.netcdf import Contents
 from pipelines.files.records import RecordFolder
-from pipelines.model import build_rod, load_family, load_paths, pressurise, solver_settings
+from pipelines.model import build_rod, load_paths, pressurise, solver_settings, study_family
+from pipelines.sweep.check import check_fields
 from pipelines.sweep.workspace import workspace_contents
 from rodsim import CriticalKind, LoadFamily, Rod, Solution
 
@@ -48,11 +49,6 @@ class Chunk:
     starts: Solution | None = None
 
 
-def _family(config: Config, rod: Rod) -> LoadFamily:
-    """The robot's loads over the study's axes: Fe, then one column per chamber axis."""
-    return load_family(config, rod, chambers=[a.drive for a in axes_of(config, "chamber")])
-
-
 def chamber_shape(config: Config) -> tuple[int, ...]:
     """The shape of the grid of the chamber axes (the snake path of :func:`pressurise` runs
     through it)."""
@@ -65,7 +61,7 @@ def _robot(config_json: str) -> tuple[Config, Rod, LoadFamily]:
     share it; a pure function of the text)."""
     config = config_from_json(config_json)
     rod = build_rod(config)
-    return config, rod, _family(config, rod)
+    return config, rod, study_family(config, rod)
 
 
 def solve_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
@@ -183,7 +179,7 @@ def _chunks(config: Config) -> tuple[list[Chunk], list[int]]:
     for r, (_, robot) in enumerate(robots(config)):
         rod = build_rod(robot)
         chamber_values = chamber_grid(robot)
-        pressurised = pressurise(rod, _family(robot, rod), chamber_values,
+        pressurised = pressurise(rod, study_family(robot, rod), chamber_values,
                                  settings=solver_settings(robot),
                                  grid_shape=chamber_shape(robot))
         for j in range(0, len(chamber_values), size):
@@ -237,9 +233,10 @@ def sweep_contents(
             else "nothing was kept (an in-memory sweep)"
         )
         raise Interrupted(kept) from None
-    elapsed = time.perf_counter() - start
     solved = _study_arrays(config, parts, owners)
-    return workspace_contents(config, solved, elapsed)
+    checks = check_fields(config)  # a fraction of the grid's time (each its own load path)
+    contents = workspace_contents(config, solved, time.perf_counter() - start)
+    return Contents({**contents.data_vars, **checks}, contents.coords, contents.attrs)
 
 
 def _study_arrays(

@@ -124,7 +124,8 @@ def _interval_title(out: dict[str, Any]) -> str:
         return ""
     if not np.isfinite(half):
         return ""
-    return f"\n{100 * level:g} % interval vs rod: ± {half * MM:.2g} mm at most (jackknife+)"
+    method = {"split": "split conformal"}.get(str(block.get("method")), str(block.get("method")))
+    return f"\n{100 * level:g} % interval vs rod: ± {half * MM:.2g} mm at most ({method})"
 
 
 def cv_curves(data: RunData) -> Figure:

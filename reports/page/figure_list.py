@@ -331,9 +331,10 @@ def _conformal_caption(data: RunData) -> str:
         for r in rows
     )
     level = f"{100 * rows[0]['level']:g} %"
+    method = uncertainty.method_words(rows[0]["method"])
     return (
         f" The {level} prediction interval of each polynomial against the rod (fit.json "
-        f"conformal, jackknife+): {each}. It is given in each panel's title, not drawn: at "
+        f"conformal, {method}): {each}. It is given in each panel's title, not drawn: at "
         "this scale it would lie within the surface."
     )
 

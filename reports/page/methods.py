@@ -45,6 +45,9 @@ REFERENCES = (
     Reference("barber2021", "Barber R. F., Candès E. J., Ramdas A., Tibshirani R. J. (2021). "
               "Predictive inference with the jackknife+. The Annals of Statistics 49(1), "
               "486–507.", "10.1214/20-AOS1965"),
+    Reference("lei2018", "Lei J., G'Sell M., Rinaldo A., Tibshirani R. J., Wasserman L. (2018). "
+              "Distribution-free predictive inference for regression. Journal of the American "
+              "Statistical Association 113(523), 1094–1111.", "10.1080/01621459.2017.1307116"),
 )
 """The works the page cites, in the order of the methods section."""
 

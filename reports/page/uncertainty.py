@@ -12,7 +12,7 @@ the case where it is largest, with where that is:
 - FEM mesh: a stated fact of the mesh study (docs/femcheck.md), not computed here;
 - FEM band: half the spread ``(high - low) / 2`` of ``tip_error_percent_length`` over
   ``[fem.bands]``' variants, largest over the points;
-- surrogate: the polynomials' jackknife+ interval (fit.json ``conformal``).
+- surrogate: the polynomials' conformal interval (fit.json ``conformal``).
 
 A source the run did not assess is listed as not assessed, with what would assess it: it may
 be larger than every source that was. Nothing here solves: every number is read from, or is
@@ -409,6 +409,18 @@ def conformal_blocks(fit: dict[str, Any] | None) -> dict[str, dict[str, Any]]:
     return blocks
 
 
+def method_words(method: str) -> str:
+    """A fit.json ``conformal`` block's ``method`` in words.
+
+    Examples
+    --------
+    >>> method_words("split"), method_words("jackknife+")
+    ('split conformal on check cases drawn in the box', 'jackknife+ of the grid')
+    """
+    return {"split": "split conformal on check cases drawn in the box",
+            "jackknife+": "jackknife+ of the grid"}.get(method, method or "an unnamed method")
+
+
 def surrogate_rows(data: RunData) -> list[dict[str, Any]]:
     """One row per output with a conformal block: ``name``, ``level``, ``mean``, ``max`` [m],
     held-out ``cases`` and ``coverage`` [1] (None when not checked)."""
@@ -424,7 +436,7 @@ def surrogate_rows(data: RunData) -> list[dict[str, Any]]:
 
 
 def surrogate(data: RunData, length: float | None) -> tuple[Source, list[dict[str, Any]]]:
-    """The polynomials' jackknife+ interval against the rod (fit.json ``conformal``)."""
+    """The polynomials' conformal interval against the rod (fit.json ``conformal``)."""
     name = "surrogate"
     if data.fit is None:
         return Source("surrogate", name, False, missing="not assessed: no fit.json",
@@ -450,8 +462,8 @@ def surrogate(data: RunData, length: float | None) -> tuple[Source, list[dict[st
         "surrogate", name, True, worst["max"], _of_length(worst["max"], length),
         f"its widest fitted case, in {worst['name'].removeprefix('u')} (fit.json gives the "
         "width, not the case)",
-        f"the polynomial against the rod: half its {level} prediction interval by jackknife+ "
-        f"(fit.json conformal): {each}",
+        f"the polynomial against the rod: half its {level} prediction interval by "
+        f"{method_words(worst['method'])} (fit.json conformal): {each}",
         notes=notes,
     )
     return source, checks

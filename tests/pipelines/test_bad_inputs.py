@@ -261,6 +261,9 @@ CONFIG_CASES = {
     ),
     "centerline as a string": config_case('[sweep]\ncenterline = "no"\n', "sweep.centerline"),
     "unknown certificate": config_case('[solver]\ncertificate = "eigen"\n', "solver.certificate"),
+    "check cases on a study of three axes": config_case(
+        '[sweep]\ncheck_cases = 50\nFc2 = {values = [0.0, 1.0]}\n', "sweep.check_cases"),
+    "negative check cases": config_case("[sweep]\ncheck_cases = -1\n", "sweep.check_cases"),
     "zero chunk_paths": config_case("[execution]\nchunk_paths = 0\n", "execution.chunk_paths"),
     "zero workers": config_case("[execution]\nworkers = 0\n", "execution.workers"),
     # fem
