@@ -32,6 +32,7 @@ from reports.data import RunData
 from reports.grids import converged_grid, output_on_grid
 from reports.html import _finite as _number
 from reports.html import mm, num
+from reports.page.inverse_budget import chamber_force_spread
 from reports.page.validation import band_inputs
 
 LEVEL = 0.95
@@ -484,7 +485,9 @@ def section(data: RunData) -> dict[str, Any]:
         surrogate), ``dominant`` (the ranked source of the largest half width, or None),
         ``not_assessed`` (the sources the files do not assess, the stated mesh excepted),
         ``length`` [m] (or None), ``discrepancy`` (:func:`discrepancy`), ``surrogate``
-        (:func:`surrogate_rows`) and ``checks`` (``text``, ``ok``).
+        (:func:`surrogate_rows`), ``checks`` (``text``, ``ok``) and ``inverse`` (each
+        source's spread of the chamber force a target x needs,
+        :func:`reports.page.inverse_budget.chamber_force_spread`).
     """
     length = robot_length(data)
     params, checks = parameters(data, length)
@@ -493,7 +496,11 @@ def section(data: RunData) -> dict[str, Any]:
     sources = [params, form, fem_mesh(), fem_band(data, length), surr]
     ranked = [s for s in sources if s.ranked]
     dominant = max(ranked, key=lambda s: s.half_width or 0.0) if ranked else None
+    ux_block = conformal_blocks(data.fit).get("ux")
+    inverse = chamber_force_spread(
+        data, _number(ux_block.get("half_width_max")) if ux_block else None)
     return {
+        "inverse": inverse,
         "sources": sources,
         "dominant": dominant,
         "not_assessed": [s for s in sources if not s.assessed and not s.stated],
@@ -538,6 +545,13 @@ def finding_text(budget: dict[str, Any]) -> tuple[str, str, bool]:
         sentences.append("Not assessed, so possibly larger: " + "; ".join(
             f"{s.name} — {s.reason}" for s in missing)
             + ".")
+    forces = {k: v for k, v in budget.get("inverse", {}).items() if v is not None}
+    if forces:
+        key = max(forces, key=lambda k: forces[k]["force"])
+        name = next(s.name for s in budget["sources"] if s.key == key)
+        sentences.append(
+            f"For the inverse (the chamber force a target x needs): largest {name}, "
+            f"± {num(forces[key]['force'], 2)} N at {forces[key]['where']}, to first order.")
     mesh = next(s for s in budget["sources"] if s.key == "fem_mesh")
     sentences.append(f"FEM mesh, stated: {num(MESH_ERROR_PERCENT_U)} % of |u|, at most "
                      f"{num(mesh.percent)} % of L on the rod-vs-FEM differences ({MESH_SOURCE}).")

@@ -364,3 +364,28 @@ def test_the_3d_page_lists_each_load_s_volume_band(
     text = _text(workspace3d.build_workspace3d_page(tmp_path, tmp_path / "report"))
     assert "<th>95 % band [cm³]</th>" in text
     assert "<td>2</td><td>2</td><td>1 – 2.25</td> <td>75 %</td>" in text  # Fe, volume, band
+
+
+def test_the_inverse_column_is_each_sources_x_part_over_the_tips_sensitivity_to_fc(
+        banded: Path, tmp_path: Path) -> None:
+    # ux = 2 mm/N * Fc exactly, so dux/dFc = 2 mm/N at every case (central differences are
+    # exact on a line): the parameters' widest x half width 2.5 mm moves the force a target x
+    # needs by 1.25 N at (4.5, 4) N, the model form's largest converged |diff_x| 1.2 mm by
+    # 0.6 N at (3, 6) N, the surrogate's 0.3 mm by 0.15 N anywhere
+    run = tmp_path / "linear"
+    shutil.copytree(banded, run)
+    with xr.open_dataset(run / "workspace.nc") as ds:
+        ws = ds.load()
+    ws["ux"] = 2e-3 * ws["Fc"] * xr.ones_like(ws["ux"])
+    ws.to_netcdf(run / "workspace.nc")
+    inverse = uncertainty.section(load_run(run))["inverse"]
+    assert inverse["parameters"]["force"] == pytest.approx(1.25, rel=1e-12)
+    assert inverse["parameters"]["where"] == "Fe = 4.5 N, Fc = 4 N"
+    assert inverse["model_form"]["force"] == pytest.approx(0.6, rel=1e-9)
+    assert inverse["model_form"]["where"] == "Fe = 3 N, Fc = 6 N"
+    assert inverse["surrogate"]["force"] == pytest.approx(0.15, rel=1e-12)
+
+
+def test_the_card_names_the_largest_source_of_the_inverse(banded_page: str) -> None:
+    assert "For the inverse (the chamber force a target x needs): largest parameters" in (
+        banded_page)
