@@ -88,7 +88,7 @@ def page_context(
         findings.surrogate_finding(data),
         findings.study_finding(data, comparison),
         findings.fem_finding(data, cause),
-        findings.stability_finding(stable),
+        findings.stability_finding(stable, data),
         findings.dynamics_finding(data),
         calibration.finding(calibrated),
     ]

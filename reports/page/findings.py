@@ -18,7 +18,7 @@ from reports.data import RunData
 from reports.grids import converged_grid, stability_missing
 from reports.html import _finite as _number
 from reports.html import mm, num
-from reports.page import uncertainty
+from reports.page import uncertainty, validation
 from reports.page.fit import order_reason
 
 
@@ -252,30 +252,46 @@ def fem_finding(data: RunData, cause: dict[str, Any] | None) -> Finding | None:
     if cause["percent"] is not None:
         headline += f" = {num(cause['percent'], 2)} % of L"
     headline += f" at Fe = {num(cause['Fe'])} N, Fc = {num(cause['Fc'])} N"
-    if cause["along"] is not None:
-        meaning = f"{mm(abs(cause['along']), 2)} mm of it along the rod axis" + (
-            f": the end caps' pull Fc·L/EA = {mm(cause['pull'], 2)} mm, absent from the "
-            f"study's pure-moment rod."
-            if cause["pull"] is not None and cause["actuation"] == "moment"
-            else "."
-        )
-    else:
-        meaning = "Tip difference of the rod from the 3D FEM."
+    meaning = (f"{mm(abs(cause['along']), 2)} mm of it along the rod axis."
+               if cause["along"] is not None else "Tip difference of the rod from the 3D FEM.")
     if conv < n:
         meaning += f" Only {conv} of {n} FEM points converged."
-    if "identified_tip_error_percent_length" in val:
-        ident = val["identified_tip_error_percent_length"].values.astype(float)
-        ident = ident[np.isfinite(ident)]
-        if ident.size:
-            meaning += f" A rod identified from the FEM: at most {num(ident.max(), 2)} % of L."
-    if "gain_law_tip_error_percent_length" in val and "gain_law_node" in val:
-        law = val["gain_law_tip_error_percent_length"].values.astype(float)
-        law = law[(val["gain_law_node"].values == 0) & np.isfinite(law)]
-        if law.size:
-            meaning += (f" That rod with the FEM's gain law: at most {num(law.max(), 2)} % of L "
-                        "at the points that set none of its gains.")
+    meaning += _evidence_sentences(validation.fem_evidence(data))
     meaning += _band_sentence(val)
     return Finding("Rod vs FEM", headline, meaning, "#validation", bad=conv < n)
+
+
+def _evidence_sentences(evidence: dict[str, Any]) -> str:
+    """What the FEM's files say about the difference (:func:`reports.page.validation.
+    fem_evidence`), as sentences each led by a space ("" when they say nothing)."""
+    text = ""
+    names = {"bending": "EI", "axial": "EA", "shear": "kGA"}
+    ratios = evidence["ratios"]
+    ident, geo = evidence["identified"], evidence["geometric"]
+    if ident is not None:
+        text += (f" A rod identified from the FEM's small-load responses is at most "
+                 f"{num(ident['percent'], 3)} % of L from it (at Fe = {num(ident['Fe'])} N, "
+                 f"Fc = {num(ident['Fc'])} N)")
+        text += (": further than the geometric rod, whose agreement at large load comes partly "
+                 "from errors that cancel." if geo is not None
+                 and ident["percent"] > geo["percent"] else ".")
+    if ratios:
+        text += (" The FEM's module is not the geometric rod: the identified rod has " + ", ".join(
+            f"{names[k]} ×{num(v, 3)}" for k, v in ratios.items()) + " of the geometric one.")
+    carried, gains = evidence["carried"], evidence["gains"]
+    if carried is not None and carried["ratio"] > 1.0:
+        text += (f" The FEM's chamber carries {num(carried['force'], 4)} N at a nominal Fc = "
+                 f"{num(carried['Fc'])} N (the pressure on the deformed bore and caps).")
+    if gains is not None:
+        text += (f" The actuation gains that make the identified rod reach the FEM under "
+                 f"pressure alone rise from {num(gains['low'], 3)} at Fc = "
+                 f"{num(gains['Fc_low'])} N to {num(gains['high'], 3)} at "
+                 f"{num(gains['Fc_high'])} N (from the FEM's pure-pressure points)")
+        law = evidence["law"]
+        text += (f"; with them the rod is at most {num(law['percent'], 2)} % of L off at the "
+                 f"{law['points']} point{'s' if law['points'] != 1 else ''} that set none of "
+                 "them." if law is not None else ".")
+    return text
 
 
 def _band_sentence(val: Any) -> str:
@@ -311,15 +327,19 @@ def uncertainty_finding(budget: dict[str, Any]) -> Finding:
     return Finding("How sure: the tip's uncertainty", headline, meaning, "#uncertainty", bad)
 
 
-def stability_finding(stability: dict[str, Any]) -> Finding | None:
+def stability_finding(stability: dict[str, Any], data: RunData | None = None
+                      ) -> Finding | None:
     """The stability summary in one card: the lowest margin, named with its scale (e.g.
     "lowest stability margin 1.6 (EI/L²)" or "lowest conjugate-point margin 1 (det T; ...)"),
-    and the unstable cases and critical loads.
+    and the unstable cases and critical loads; with the run's ``data``, what the margin's
+    range and its value at rest mean (:func:`_margin_context`).
 
     Parameters
     ----------
     stability : dict
         Output of :func:`reports.page.stability.section`.
+    data : RunData, optional
+        The loaded run.
 
     Returns
     -------
@@ -335,11 +355,12 @@ def stability_finding(stability: dict[str, Any]) -> Finding | None:
         if low
         else f"no {stability['margin_name']}"
     )
+    context = _margin_context(stability, data) if data is not None else ""
     if stability["unstable"] == 0 and not stability["critical"]:
         headline = f"all {stability['stable']} converged equilibria stable"
         meaning = (
             f"{_sentence(margin)}; no tip load in the swept range makes the module buckle "
-            "or snap at any chamber force."
+            f"or snap at any chamber force.{context}"
         )
         return Finding("Stability", headline, meaning, "#stability")
     headline = (
@@ -354,6 +375,40 @@ def stability_finding(stability: dict[str, Any]) -> Finding | None:
             f"{num(first['Fc'])} N."
         )
     return Finding("Stability", headline, meaning, "#stability", bad=True)
+
+
+def _margin_context(stability: dict[str, Any], data: RunData) -> str:
+    """Sentences (each led by a space) on what the stability margin says here: a tip load
+    along the rod's own axis is a pull (tension), which cannot buckle it, so all-stable is
+    expected; the margin's range; its value at rest beside the unloaded cantilever's lowest
+    modes, (pi/2)^2 in bending and (pi/2)^2 GJ/EI in torsion [EI/L^2]."""
+    import json
+
+    text = ""
+    try:
+        config = json.loads(str(data.workspace.attrs.get("config", "{}")))
+        along = np.dot(config["load"]["direction"], config["robot"]["base_direction"])
+    except (KeyError, TypeError, ValueError):
+        along = None
+    if along is not None and along > 0.99:
+        text += (" The tip load pulls the module along its own axis (it hangs in tension), "
+                 "which cannot buckle it: that every state is stable is expected, not found.")
+    low, high = stability.get("min"), stability.get("max")
+    if stability.get("margin_variable") != "stability_margin" or not low or not high:
+        return text
+    text += (f" The margin moves only from {num(low['value'], 4)} to {num(high['value'], 4)} "
+             f"{stability['margin_scale']} over the grid.")
+    attrs = data.workspace.attrs
+    gj, ei = _number(attrs.get("torsion_stiffness")), _number(attrs.get("bending_stiffness"))
+    ws = data.workspace
+    if gj and ei and 0.0 in ws["Fe"].values and 0.0 in ws["Fc"].values:
+        rest = float(ws["stability_margin"].sel(Fe=0.0, Fc=0.0).values)
+        bending, torsion = (np.pi / 2) ** 2, (np.pi / 2) ** 2 * gj / ei
+        mode, value = ("torsion", torsion) if torsion < bending else ("bending", bending)
+        text += (f" At rest it is {num(rest, 4)}: the unloaded cantilever's lowest mode, "
+                 f"{mode} ((π/2)²{'·GJ/EI' if mode == 'torsion' else ''} = "
+                 f"{num(value, 4)}; in bending (π/2)² = {num(bending, 4)}).")
+    return text
 
 
 def dynamics_finding(data: RunData) -> Finding | None:

@@ -221,11 +221,20 @@ def fem_cause(data: RunData) -> dict[str, Any] | None:
     )
     if result["pull"] is not None and result["actuation"] == "moment":
         text += (
-            f" The chamber pressure on the end cap pulls the 3D module with p·π r_i² = Fc and "
-            f"lengthens it by about Fc·L/EA = {mm(result['pull'], 2)} mm, which the rod with "
-            f'actuation = "moment" (the study\'s pure moment M = Fc·a) leaves out; the part '
-            f"across the tangent is bending, decided in the FEM by the reinforcement."
+            f" The chamber pressure on the end cap pulls the 3D module with p·π r_i² = Fc, "
+            f"about Fc·L/EA = {mm(result['pull'], 2)} mm of stretch, which the rod with "
+            f'actuation = "moment" (the study\'s pure moment M = Fc·a) leaves out'
         )
+        evidence = fem_evidence(data)
+        ident, geo = evidence["identified"], evidence["geometric"]
+        if ident is not None and geo is not None and ident["percent"] > geo["percent"]:
+            text += (
+                f"; but it does not explain the difference: the rod identified from the FEM, "
+                f"which has that pull, is further from it ({num(ident['percent'], 3)} % of L "
+                f"at Fe = {num(ident['Fe'])} N, Fc = {num(ident['Fc'])} N)."
+            )
+        else:
+            text += "."
     elif result["pull"] is not None:
         text += (
             f" The rod includes the end caps' axial pull (actuation = "
@@ -234,6 +243,68 @@ def fem_cause(data: RunData) -> dict[str, Any] | None:
         )
     result["sentence"] = text
     return result
+
+
+def fem_evidence(data: RunData) -> dict[str, Any]:
+    """What the FEM's own files say about why the rod and the FEM differ (validation.nc).
+
+    Returns
+    -------
+    dict
+        ``ratios``: the FEM-identified rod's stiffness over the geometric rod's, by name
+        (``bending``, ``axial``, ``shear``; only those both give); ``identified``: the
+        identified rod's largest tip difference (``percent`` of L, ``Fe``, ``Fc`` [N]) or None;
+        ``geometric``: the same of the geometric rod; ``carried``: the largest ratio of the
+        force the FEM's end cap carries to the nominal Fc (``ratio``, ``Fc`` [N]) over the
+        points with Fc > 0, or None; ``gains``: the gain law's bending gains at its ends
+        (``low``, ``high`` at ``Fc_low``, ``Fc_high`` [N]) or None; ``law``: the gain-law rod's
+        largest difference at the points that set none of its gains (``percent``, ``points``)
+        or None.
+    """
+    val = data.validation
+    out: dict[str, Any] = {"ratios": {}, "identified": None, "geometric": None,
+                           "carried": None, "gains": None, "law": None}
+    if val is None:
+        return out
+    identified, geometric = _json_attr(val, "identified_rod"), _json_attr(val, "geometric_rod")
+    for name in ("bending", "axial", "shear"):
+        a = _number(identified.get(name, {}).get("value"))
+        b = _number(geometric.get(name, {}).get("value"))
+        if a is not None and b:
+            out["ratios"][name] = a / b
+    ok = val["converged"].values.astype(int) == 1
+    fe, fc = val["Fe"].values.astype(float), val["Fc"].values.astype(float)
+
+    def worst(name: str, where: np.ndarray) -> dict[str, Any] | None:
+        if name not in val:
+            return None
+        values = np.where(where, val[name].values.astype(float), np.nan)
+        if not np.isfinite(values).any():
+            return None
+        k = int(np.nanargmax(values))
+        return {"percent": float(values[k]), "Fe": float(fe[k]), "Fc": float(fc[k]),
+                "points": int(np.isfinite(values).sum())}
+
+    out["identified"] = worst("identified_tip_error_percent_length", ok)
+    out["geometric"] = worst("tip_error_percent_length", ok)
+    if "gain_law_node" in val:
+        out["law"] = worst("gain_law_tip_error_percent_length",
+                           ok & (val["gain_law_node"].values == 0))
+    if "chamber_force_carried" in val:
+        pressed = ok & (fc > 0)
+        ratio = np.where(pressed, val["chamber_force_carried"].values.astype(float)
+                         / np.where(pressed, fc, 1.0), np.nan)
+        if np.isfinite(ratio).any():
+            k = int(np.nanargmax(ratio))
+            out["carried"] = {"ratio": float(ratio[k]), "Fc": float(fc[k]),
+                              "force": float(val["chamber_force_carried"].values[k])}
+    law = _json_attr(val, "gain_law")
+    forces = law.get("chamber_force", {}).get("value")
+    gains = law.get("bending_gain", {}).get("value")
+    if isinstance(forces, list) and isinstance(gains, list) and len(gains) >= 2:
+        out["gains"] = {"low": float(gains[0]), "high": float(gains[-1]),
+                        "Fc_low": float(forces[0]), "Fc_high": float(forces[-1])}
+    return out
 
 
 def _tip_tangent(data: RunData, fe: float, fc: float) -> np.ndarray | None:

@@ -498,19 +498,38 @@ def run_factory(tmp_path: Path) -> Callable[..., Path]:
     return factory
 
 
-@pytest.fixture(scope="session")
-def full_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A complete synthetic run folder: workspace, fit, validation and .vtu files."""
-    return make_run(tmp_path_factory.mktemp("full") / "run")
+def built_once(tmp_path_factory: pytest.TempPathFactory, worker_id: str, name: str,
+               build: Callable[[Path], Path]) -> Path:
+    """``build(folder)`` of a session-wide fixture, run once for all pytest-xdist workers.
+
+    The workers of one session share the parent of their temporary roots: the first to ask
+    builds under it, holding a lock, and the others wait and read what it built (the report
+    with its 3D renders takes ~20 s, which each worker spent on its own copy). Tests only read
+    these folders. Without xdist it is built in the session's own temporary root.
+    """
+    import fcntl
+
+    if worker_id == "master":
+        return build(tmp_path_factory.mktemp(name))
+    root = tmp_path_factory.getbasetemp().parent
+    folder, done = root / name, root / f"{name}.done"
+    with (root / f"{name}.lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            folder.mkdir()
+            done.write_text(str(build(folder)))
+    return Path(done.read_text())
 
 
 @pytest.fixture(scope="session")
-def full_report(full_run: Path) -> Path:
-    """The report of a complete run (workspace, fit, validation with .vtu files), with its 3D
-    renders and every figure format."""
+def full_report(tmp_path_factory: pytest.TempPathFactory, worker_id: str) -> Path:
+    """The report of a complete synthetic run folder (workspace, fit, validation with .vtu
+    files; its index.html, the run folder two levels up), with its 3D renders and every figure
+    format."""
     from reports import build_report
 
-    return build_report(full_run)
+    return built_once(tmp_path_factory, worker_id, "full",
+                      lambda folder: build_report(make_run(folder / "run")))
 
 
 def add_trajectory(run_dir: Path) -> xr.Dataset:

@@ -17,9 +17,9 @@ import xarray as xr
 
 from reports.data import load_run
 from reports.environment import current_environment, git_commit
-from reports.page import fit, validation
+from reports.page import findings, fit, stability, validation
 
-from .conftest import AXIAL_STIFFNESS, LENGTH
+from .conftest import AXIAL_STIFFNESS, LENGTH, add_stability
 
 
 class _Outline(HTMLParser):
@@ -136,7 +136,7 @@ def test_later_validation_variables_are_shown_and_summarised(variant_report: Pat
     text = _text(variant_report)
     assert "Other per-point variables of validation.nc" in text
     assert "identified_tip_error_percent_length [%]" in text
-    assert "A rod identified from the FEM: at most 0.75 % of L." in text
+    assert "small-load responses is at most 0.75 % of L from it" in text
 
 
 def test_the_environment_names_every_dependency_with_its_installed_version() -> None:
@@ -176,3 +176,61 @@ def test_config_json_is_the_resolved_config(full_report: Path) -> None:
     with xr.open_dataset(run / "workspace.nc") as ds:
         config = json.loads(ds.attrs["config"])
     assert json.loads((full_report.parent / "config.json").read_text()) == config
+
+
+def test_the_fem_card_says_what_the_fems_files_say_about_the_difference(
+    run_factory: Callable[..., Path],
+) -> None:
+    # conftest's validation given by hand what validate writes beside it: an identified rod
+    # of twice the geometric EI and half its shear stiffness, 9 % of L from the FEM (further
+    # than the geometric rod's conftest errors), end caps carrying 1.1 Fc, a gain law 1.2 -> 1.6
+    data = load_run(run_factory())
+    val = data.validation
+    assert val is not None
+    val.attrs["identified_rod"] = json.dumps({"bending": {"value": 0.04, "units": "N m^2"},
+                                              "shear": {"value": 10.0, "units": "N"}})
+    val.attrs["geometric_rod"] = json.dumps({"bending": {"value": 0.02, "units": "N m^2"},
+                                             "shear": {"value": 20.0, "units": "N"}})
+    val.attrs["gain_law"] = json.dumps({"chamber_force": {"value": [0.0, 10.0]},
+                                        "bending_gain": {"value": [1.2, 1.6]}})
+    fc = val["Fc"].values.astype(float)
+    val["identified_tip_error_percent_length"] = ("point", np.full(fc.size, 9.0))
+    val["chamber_force_carried"] = ("point", 1.1 * fc)
+    evidence = validation.fem_evidence(data)
+    assert evidence["ratios"] == {"bending": 2.0, "shear": 0.5}
+    assert evidence["carried"]["ratio"] == pytest.approx(1.1, rel=1e-12)
+    card = findings.fem_finding(data, validation.fem_cause(data))
+    assert card is not None
+    assert "EI ×2, kGA ×0.5" in card.meaning
+    assert "is at most 9 % of L from it" in card.meaning
+    assert "errors that cancel" in card.meaning
+    assert "rise from 1.2 at Fc = 0 N to 1.6 at 10 N" in card.meaning
+
+
+def test_a_hanging_modules_stability_card_says_what_its_margin_means(
+    run_factory: Callable[..., Path],
+) -> None:
+    # conftest's stability margin made all stable: 2 - 0.3 i + 0.05 j at case (i, j), from
+    # 0.8 (Fe = 6 N, Fc = 0) to 2.25 (Fe = 0, Fc = 10 N), 2 at rest; with GJ/EI = 0.8 the
+    # unloaded cantilever's lowest mode is torsion, (pi/2)^2 0.8 = 1.974 < (pi/2)^2 = 2.467
+    run = run_factory(fit=False, validation=False)
+    add_stability(run, critical=False)
+    data = load_run(run)
+    ws = data.workspace
+    i, j = np.meshgrid(np.arange(ws.sizes["Fe"]), np.arange(ws.sizes["Fc"]), indexing="ij")
+    converged = ws["converged"].values == 1
+    ws["stability_margin"].values[:] = np.where(converged, 2.0 - 0.3 * i + 0.05 * j, np.nan)
+    ws["stable"].values[:] = converged
+    ws["unstable_modes"].values[:] = np.where(converged, 0, -1)
+    ws.attrs.update(torsion_stiffness=0.016, bending_stiffness=0.02)
+    config = {"load": {"direction": [0.0, 0.0, -1.0]}, "robot": {"base_direction": [0, 0, -1]}}
+    ws.attrs["config"] = json.dumps(config)
+    card = findings.stability_finding(stability.section(data), data)
+    assert card is not None and "hangs in tension" in card.meaning
+    assert "moves only from 0.8 to 2.25 EI/L²" in card.meaning
+    assert "At rest it is 2: the unloaded cantilever's lowest mode, torsion" in card.meaning
+    assert "= 1.974" in card.meaning
+    config["load"]["direction"] = [1.0, 0.0, 0.0]  # a sideways push: no such sentence
+    ws.attrs["config"] = json.dumps(config)
+    card = findings.stability_finding(stability.section(data), data)
+    assert card is not None and "tension" not in card.meaning
