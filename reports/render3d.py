@@ -267,7 +267,7 @@ def _rod_overlay(
     val = data.validation
     fe = float(val["Fe"].values[point])
     fc = float(val["Fc"].values[point])
-    rod, interpolated = _rod_at(data, fe, fc)
+    rod, interpolated = rod_at(data, fe, fc)
     label = f"Fe = {fe:.3g} N, Fc = {fc:.3g} N"
     if rod is None:
         return label, "; no rod centreline drawn (loads outside the sweep or not finite)"
@@ -279,8 +279,24 @@ def _rod_overlay(
     return label, caption
 
 
-def _rod_at(data: RunData, fe: float, fc: float) -> tuple[np.ndarray | None, bool]:
-    """Rod centreline [m] at (fe, fc) and whether it was interpolated between grid cases."""
+def rod_at(data: RunData, fe: float, fc: float) -> tuple[np.ndarray | None, bool]:
+    """The rod centreline at the loads (fe, fc): a grid case's, or interpolated between them.
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run.
+    fe, fc : float
+        Tip load and chamber force [N].
+
+    Returns
+    -------
+    centreline : numpy.ndarray or None
+        Node positions [m], shape (node, 3); None without a ``centerline`` in workspace.nc,
+        for loads outside the sweep or a centreline that is not finite.
+    interpolated : bool
+        True when interpolated linearly between the sweep's grid cases.
+    """
     if "centerline" not in data.workspace:
         return None, False
     line = data.workspace["centerline"]
