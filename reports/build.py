@@ -48,6 +48,7 @@ from reports.page import (
 from reports.page.figure_list import FigureEntry, write_figures
 from reports.page.renders import copy_meshes, write_renders
 from reports.tips import write_tips
+from reports.viewer import write_viewer
 
 
 def page_context(
@@ -56,6 +57,7 @@ def page_context(
     renders: list[FigureEntry],
     render_errors: list[str],
     vtu: tuple[list[dict[str, Any]], list[str]] = ([], []),
+    viewer: bool = False,
 ) -> dict[str, Any]:
     """Gather every value the page shows.
 
@@ -71,6 +73,8 @@ def page_context(
         Messages of renders that failed.
     vtu : tuple of (list of dict, list of str), optional
         Rows of the reference-configuration mesh copies and messages of failed copies.
+    viewer : bool, optional
+        ``viewer.html`` (:mod:`reports.viewer`) is written beside the page: list it.
 
     Returns
     -------
@@ -128,7 +132,7 @@ def page_context(
         "vtu_rows": vtu[0],
         "vtu_errors": vtu[1],
         "has_config_json": bool(data.config),
-        "downloads": downloads.files(data),
+        "downloads": downloads.files(data, viewer),
         "surrogates_missing": SURROGATES if data.surrogates_missing else None,
         "dpi": figures.DPI,
     }
@@ -155,7 +159,9 @@ def build_report(
     only when complete: it is built in a temporary folder that replaces ``report/``. Beside
     it: every figure as PNG, SVG and PDF, ``coefficients.csv``, ``config.json``, ``tips.csv``
     (:mod:`reports.tips`) and, with
-    ``render_3d``, the FEM meshes in the reference configuration (``fem_point_XX.vtu``).
+    ``render_3d``, the FEM meshes in the reference configuration (``fem_point_XX.vtu``) and
+    the interactive 3D view ``viewer.html`` (:mod:`reports.viewer`, the one page with a
+    script).
 
     Parameters
     ----------
@@ -163,7 +169,8 @@ def build_report(
         Run folder with ``workspace.nc`` and optionally ``fit.json``, ``validation.nc`` and the
         ``.vtu`` files listed there.
     render_3d : bool, optional
-        Make the PyVista renders and the reference-configuration mesh copies (default True).
+        Make the PyVista renders, the reference-configuration mesh copies and the
+        interactive 3D view (default True).
     formats : tuple of str, optional
         Formats of every figure, some of :data:`reports.figures.FORMATS` (default all); the
         PNG is always written, for the page.
@@ -194,7 +201,8 @@ def build_report(
         shots, errors = (write_renders(data, tmp, formats, progress) if render_3d
                          else ([], []))
         vtu = copy_meshes(data, tmp) if render_3d else ([], [])
-        html = render_page(page_context(data, figs, shots, errors, vtu))
+        viewer = write_viewer(data, tmp) if render_3d else None
+        html = render_page(page_context(data, figs, shots, errors, vtu, viewer is not None))
         (tmp / REPORT_INDEX).write_text(html, encoding="utf-8")
         _replace_dir(tmp, run_dir / REPORT_DIR)
     finally:

@@ -9,6 +9,7 @@ from __future__ import annotations
 from reports.data import RunData
 from reports.files import COEFFICIENTS, FIT, VALIDATION, WORKSPACE
 from reports.tips import TIPS
+from reports.viewer import VIEWER
 
 RUN_FILES = (
     (WORKSPACE, "every rod case: tips, centrelines, convergence and stability (NetCDF)"),
@@ -19,20 +20,22 @@ RUN_FILES = (
 """Files of the run folder the list links, with what each holds."""
 
 
-def files(data: RunData) -> list[dict[str, str]]:
+def files(data: RunData, viewer: bool = False) -> list[dict[str, str]]:
     """The links of the "Files" list, in reading order.
 
     Parameters
     ----------
     data : RunData
         The loaded run.
+    viewer : bool, optional
+        The interactive 3D view ``viewer.html`` was written beside the page: link it.
 
     Returns
     -------
     list of dict
         ``href`` (relative to ``report/index.html``) and ``what`` of each existing file:
-        the run folder's result files, ``tips.csv`` (written beside the page) and the FEM
-        meshes listed in validation.nc.
+        the run folder's result files, ``tips.csv`` (written beside the page), the FEM
+        meshes listed in validation.nc and, with ``viewer``, ``viewer.html``.
     """
     rows = [{"href": f"../{name}", "what": what} for name, what in RUN_FILES
             if (data.run_dir / name).is_file()]
@@ -40,4 +43,8 @@ def files(data: RunData) -> list[dict[str, str]]:
     for path in data.vtu_files:
         rel = path.relative_to(data.run_dir).as_posix()
         rows.append({"href": f"../{rel}", "what": "FEM mesh with its displacement (VTU)"})
+    if viewer:
+        rows.append({"href": VIEWER, "what": "interactive 3D view (viewer.html): the deformed "
+                     "FEM modules and the rod's workspace, to rotate in a browser (it has a "
+                     "script; works offline)"})
     return rows
