@@ -113,7 +113,7 @@ def fem_module(
         before = surface.n_cells
         surface = surface.decimate_pro(1.0 - keep, preserve_topology=True)
         notes.append(f"surface decimated from {before} to {surface.n_cells} triangles "
-                     "to keep this page under 5 MB")
+                     f"to keep this page under {MAX_JSON_BYTES / 1e6:g} MB")
     points = np.asarray(surface.points, dtype=float)
     u = np.asarray(surface.point_data[name], dtype=float)
     reference, _, _ = reference_and_deformed(points, u)
@@ -287,10 +287,13 @@ def write_viewer(data: RunData, folder: Path) -> Path:
     Path
         The written page.
     """
-    content = scene(data)
-    size = len(_json(content))
-    if size > MAX_JSON_BYTES and content["modules"]:
-        content = scene(data, keep=0.9 * MAX_JSON_BYTES / size)
+    content, keep = scene(data), 1.0
+    for _ in range(4):  # decimation reaches its target only roughly: a few tries
+        size = len(_json(content))
+        if size <= MAX_JSON_BYTES or not content["modules"]:
+            break
+        keep *= 0.9 * MAX_JSON_BYTES / size
+        content = scene(data, keep)
     html = environment().get_template(VIEWER).render(
         title=content["title"],
         run_name=data.run_dir.resolve().name,

@@ -296,3 +296,21 @@ def test_headless_chromium_draws_the_module(
     colourful = (canvas.max(axis=-1) - canvas.min(axis=-1)) > 40
     assert colourful.sum() > 0.05 * canvas.shape[0] * canvas.shape[1]
     assert int(body["data-pixels"] or 0) > 0.05 * width * height
+
+
+def test_surfaces_are_decimated_only_when_the_scene_would_be_too_large(
+    run_factory: Callable[..., Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    data = load_run(run_factory())
+    whole = page_scene(write_viewer(data, tmp_path))["modules"]
+    assert not any("decimated" in " ".join(m["notes"]) for m in whole)
+    size = (tmp_path / VIEWER).stat().st_size
+    monkeypatch.setattr("reports.viewer.MAX_JSON_BYTES", size // 2)
+    small = page_scene(write_viewer(data, tmp_path))
+    assert len(json.dumps(small, separators=(",", ":"))) <= size // 2
+    for before, after in zip(whole, small["modules"], strict=True):
+        assert len(after["triangles"]) < len(before["triangles"])
+        assert "decimated" in " ".join(after["notes"])
+        # what is left still carries the displacement colours
+        assert len(after["u"]) == len(after["points"]) // 3
+        assert max(after["u"]) == pytest.approx(max(before["u"]), rel=0.2)
