@@ -44,7 +44,7 @@ def files(data: RunData, viewer: bool = False) -> list[dict[str, str]]:
         rel = path.relative_to(data.run_dir).as_posix()
         rows.append({"href": f"../{rel}", "what": "FEM mesh with its displacement (VTU)"})
     if viewer:
-        rows.append({"href": VIEWER, "what": "interactive 3D view (viewer.html): the deformed "
+        rows.append({"href": VIEWER, "what": "interactive 3D view: the deformed "
                      "FEM modules and the rod's workspace, to rotate in a browser (it has a "
                      "script; works offline)"})
     return rows

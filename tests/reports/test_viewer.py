@@ -242,7 +242,7 @@ def test_the_main_page_lists_the_viewer_only_when_it_is_written(
 ) -> None:
     data = load_run(run_factory(validation=False))
     listed = [f for f in files(data, viewer=True) if f["href"] == VIEWER]
-    assert len(listed) == 1 and "interactive 3D view (viewer.html)" in listed[0]["what"]
+    assert len(listed) == 1 and listed[0]["what"].startswith("interactive 3D view")
     assert VIEWER not in [f["href"] for f in files(data)]
 
 
@@ -265,37 +265,83 @@ class _Body(HTMLParser):
             self.body = dict(attrs)
 
 
-@pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed")
-def test_headless_chromium_draws_the_module(
-    run_factory: Callable[..., Path],
-    viewer_of: Callable[[Path], tuple[Path, Path]],
-    tmp_path: Path,
-) -> None:
-    from PIL import Image
-
-    page, _ = viewer_of(run_factory())
-    scene = page_scene(page)
-    shot = tmp_path / "viewer.png"
+def open_in_chromium(page: Path, profile: Path, shot: Path) -> dict[str, str | None]:
+    """Open ``page`` by file:// in headless Chromium, screenshot it to ``shot``; return the
+    attributes of the dumped DOM's ``<body>``."""
     done = subprocess.run(
-        [str(shutil.which("chromium")), *FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+        [str(shutil.which("chromium")), *FLAGS, f"--user-data-dir={profile}",
          f"--screenshot={shot}", "--dump-dom", page.resolve().as_uri()],
         capture_output=True, text=True, timeout=120, check=False,
     )
     assert done.returncode == 0, done.stderr[-2000:]
     parsed = _Body()
     parsed.feed(done.stdout)
-    body = parsed.body
+    return parsed.body
+
+
+def coloured_share(shot: Path, body: dict[str, str | None]) -> float:
+    """Share of the canvas's pixels in the screenshot that are coloured (not white or grey)."""
+    from PIL import Image
+
+    left, top, width, height = (int(v) for v in (body["data-canvas"] or "").split(","))
+    pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=int)
+    canvas = pixels[top:min(top + height, pixels.shape[0]), left:left + width]
+    colourful = (canvas.max(axis=-1) - canvas.min(axis=-1)) > 40
+    return float(colourful.mean())
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed")
+def test_headless_chromium_draws_the_module(
+    run_factory: Callable[..., Path],
+    viewer_of: Callable[[Path], tuple[Path, Path]],
+    tmp_path: Path,
+) -> None:
+    page, _ = viewer_of(run_factory())
+    scene = page_scene(page)
+    shot = tmp_path / "viewer.png"
+    body = open_in_chromium(page, tmp_path / "profile", shot)
     assert "data-error" not in body, body.get("data-error")
     assert body.get("data-drawn") == "yes", body
     assert body["data-view"] == "m0"
     assert int(body["data-triangles"] or 0) == len(scene["modules"][0]["triangles"]) // 3
     # the canvas, cut out of the screenshot, is coloured by the module's colour map
-    left, top, width, height = (int(v) for v in (body["data-canvas"] or "").split(","))
-    pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=int)
-    canvas = pixels[top:min(top + height, pixels.shape[0]), left:left + width]
-    colourful = (canvas.max(axis=-1) - canvas.min(axis=-1)) > 40
-    assert colourful.sum() > 0.05 * canvas.shape[0] * canvas.shape[1]
+    assert coloured_share(shot, body) > 0.05
+    _, _, width, height = (int(v) for v in (body["data-canvas"] or "").split(","))
     assert int(body["data-pixels"] or 0) > 0.05 * width * height
+
+
+PROBE = """<script>
+// drag (pointer 1: the mouse), zoom, opaque surface, the workspace, the last module, reset
+const c = document.getElementById("view");
+const ev = (type, x, y) =>
+  c.dispatchEvent(new PointerEvent(type, {clientX: x, clientY: y, pointerId: 1}));
+ev("pointerdown", 500, 400); ev("pointermove", 700, 300); ev("pointerup", 700, 300);
+c.dispatchEvent(new WheelEvent("wheel", {deltaY: -300, cancelable: true}));
+document.getElementById("see").click();
+const pick = document.getElementById("pick");
+for (const value of ["w", pick.options[pick.options.length - 2].value]) {
+  pick.value = value;
+  pick.dispatchEvent(new Event("change"));
+}
+document.getElementById("reset").click();
+document.body.dataset.probe = "done " + pick.value;
+</script></body>"""
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed")
+def test_the_controls_redraw_without_errors(
+    run_factory: Callable[..., Path],
+    viewer_of: Callable[[Path], tuple[Path, Path]],
+    tmp_path: Path,
+) -> None:
+    page, _ = viewer_of(run_factory())
+    probe = page.with_name("probe.html")  # beside the page: opened by file:// as it is
+    probe.write_text(page.read_text(encoding="utf-8").replace("</body>", PROBE, 1))
+    shot = tmp_path / "controls.png"
+    body = open_in_chromium(probe, tmp_path / "profile", shot)
+    assert "data-error" not in body, body.get("data-error")
+    assert body.get("data-probe") == f"done m{len(page_scene(page)['modules']) - 1}"
+    assert coloured_share(shot, body) > 0.05, "the last module, opaque, is drawn"
 
 
 def test_surfaces_are_decimated_only_when_the_scene_would_be_too_large(
