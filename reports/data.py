@@ -190,7 +190,8 @@ def _read_workspace(run_dir: Path) -> tuple[xr.Dataset, dict[str, object]]:
             f"{ws_path.name} centerline dims", workspace["centerline"].dims, "(Fe, Fc, node, xyz)"
         )
     sliced: dict[str, object] = {}
-    for dim in [d for d in workspace.dims if d not in ("Fe", "Fc", "node", "xyz")]:
+    # the study's own dims are those of its tips; others (the check cases' "check") are kept
+    for dim in [d for d in workspace["ux"].dims if d not in ("Fe", "Fc", "node", "xyz")]:
         first = workspace[dim].values[0] if dim in workspace.coords else 0
         sliced[str(dim)] = first.item() if hasattr(first, "item") else first
         workspace = workspace.isel({dim: 0})

@@ -428,6 +428,18 @@ def test_extra_swept_dimension_is_sliced_and_said(run_factory: Callable[..., Pat
     assert "this report shows the slice at modules = 1" in html
 
 
+def test_the_check_cases_are_no_swept_dimension(run_factory: Callable[..., Path]) -> None:
+    import xarray as xr
+
+    run = run_factory(fit=False, validation=False)
+    with xr.open_dataset(run / "workspace.nc") as ds:
+        ws = ds.load()
+    ws["check_Fe"] = ("check", np.linspace(0.0, 6.0, 7), {"units": "N"})
+    ws.to_netcdf(run / "workspace.nc")
+    html = " ".join(quick_report(run).read_text(encoding="utf-8").split())
+    assert "this report shows the slice" not in html
+
+
 def test_measured_data_with_only_fe_fc_ux_uz_is_reported(run_factory: Callable[..., Path]) -> None:
     import xarray as xr
 
