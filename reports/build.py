@@ -133,6 +133,7 @@ def page_context(
         "vtu_errors": vtu[1],
         "has_config_json": bool(data.config),
         "downloads": downloads.files(data, viewer),
+        "viewer": viewer,
         "surrogates_missing": SURROGATES if data.surrogates_missing else None,
         "dpi": figures.DPI,
     }
