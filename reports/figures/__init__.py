@@ -20,7 +20,7 @@ The names below are those the rest of reports uses; helpers stay in their module
 from reports.figures.dynamics import TRAJECTORY_TIP, trajectory_tip
 from reports.figures.fit import cv_curves, error_maps, study_differences, surfaces
 from reports.figures.robot import robot_geometry, robot_sketch
-from reports.figures.stability import stability_map
+from reports.figures.stability import stability_caption, stability_map
 from reports.figures.style import (
     COLOUR_MAPS,
     DPI,
@@ -62,6 +62,7 @@ __all__ = [
     "robot_geometry",
     "robot_sketch",
     "save",
+    "stability_caption",
     "stability_map",
     "study_differences",
     "summary",

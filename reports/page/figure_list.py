@@ -265,22 +265,15 @@ def _workspace(data: RunData, fe_index: int) -> list[Plot]:
 
 
 def _stability(data: RunData) -> list[Plot]:
-    """The stability map, when the workspace has the stability variables; the caption names
-    the margin it shows (:attr:`reports.grids.StabilityGrids.margin_source`)."""
-    grids = stability_grids(data)
-    if grids is None:
+    """The stability map, when the workspace has the stability variables; its caption names
+    the margin it shows and only what it draws (:func:`reports.figures.stability_caption`)."""
+    if stability_grids(data) is None:
         return []
-    source = grids.margin_source
     return [
         Plot(
             "stability",
             "Stability map",
-            f"Colour: {source.name} of each case (workspace.nc {source.variable}, "
-            f"{source.description}; below 0 unstable; the "
-            "dashed line is margin 0 when the map crosses it). Open circles: converged but "
-            "unstable (stable = 0); crosses: not converged. The black line with markers is "
-            "critical_Fe, the first tip load along the load path at that Fc where stability "
-            "is lost, marked by its critical_kind.",
+            figures.stability_caption(data),
             partial(figures.stability_map, data),
         )
     ]

@@ -146,7 +146,7 @@ def test_old_workspace_without_stability_still_renders(run_factory: Callable[...
 
 
 def _critical_marks(run: Path) -> dict[str, tuple[list[float], list[float], str]]:
-    """Marker of each critical kind on the stability map: its (Fc, Fe) points and its label."""
+    """Marker of each critical kind on the stability map: its (Fe, Fc) points and its label."""
     ax = figures.stability_map(load_run(run)).axes[0]
     labels = {h.get_marker(): h.get_label() for h in _line_handles(ax)}
     return {
@@ -182,7 +182,7 @@ def test_critical_markers_follow_the_files_flag_meanings(
     ws.to_netcdf(run / "workspace.nc")
     fc, crit = ws["Fc"].values, ws["critical_Fe"].values
     expected = {
-        mark: ([fc[j]], [crit[j]], f"critical $F_e$: {name}") for mark, (j, name) in marks.items()
+        mark: ([crit[j]], [fc[j]], f"critical $F_e$: {name}") for mark, (j, name) in marks.items()
     }
     assert _critical_marks(run) == expected
 
@@ -234,7 +234,10 @@ def test_conjugate_margin_map_names_its_variable(conjugate_run: tuple[Path, xr.D
     assert (run / "report" / "stability.png").stat().st_size > 1000
     title, label = _colour_bar_label(run)
     assert "conjugate_margin" in title
-    assert label == f"conjugate-point margin\n({MARGIN_SCALE}; < 0 unstable)"
+    # the file's long_name and units ("1": dimensionless)
+    assert label == (
+        "least det T of the Jacobi fields from the free\ntip [dimensionless]\n(< 0 unstable)"
+    )
 
 
 def test_the_tests_that_decided_are_counted_over_converged_cases(
@@ -267,7 +270,7 @@ def test_an_old_file_keeps_its_margin_in_ei_per_l2(
     assert "stability margin [EI/L²]" in header
     title, label = _colour_bar_label(run)
     assert title.endswith("(workspace.nc stability_margin)")
-    assert label == "stability margin\n(EI/L²; < 0 unstable)"
+    assert label == "lowest eigenvalue, EI/L^2 units [dimensionless]\n(< 0 unstable)"
 
 
 def test_a_mixed_file_shows_the_conjugate_margin_and_counts_both_tests(
@@ -320,3 +323,77 @@ def test_margins_equal_to_round_off_are_one_colour_from_zero(
     ws.to_netcdf(run / "workspace.nc")
     mesh = figures.stability_map(load_run(run)).axes[0].collections[0]
     assert mesh.norm.vmin == 0.0 and mesh.norm.vmax == 1.0
+
+
+def _variant(run: Path, *, unstable: bool, failed: bool, critical: bool) -> None:
+    """Edit the stability of :func:`add_stability` in place: without ``unstable``, every
+    converged case is stable (margins made positive); without ``failed``, every case
+    converged; without ``critical``, ``critical_Fe`` is NaN throughout."""
+    ws = add_stability(run, critical=critical)
+    if not unstable:
+        ws["stable"].values[ws["status"].values == 0] = 1
+        ws["unstable_modes"].values[ws["status"].values == 0] = 0
+        ws["stability_margin"].values = np.abs(ws["stability_margin"].values) + 0.1
+    if not failed:
+        ws["status"].values[:] = 0
+        ws["converged"].values[:] = 1
+        ws["stability_margin"].values = np.nan_to_num(ws["stability_margin"].values, nan=1.0)
+        ws["stable"].values[:] = ws["stability_margin"].values > 0
+    ws.to_netcdf(run / "workspace.nc")
+
+
+def _drawn(fig: object) -> dict[str, bool]:
+    """Which layers the stability map's axes hold, read from its artists."""
+    ax = fig.axes[0]
+    lines = ax.get_lines()
+    return {
+        "contour": any(c.get_linestyle()[0][1] is not None for c in ax.collections[1:]),
+        "circles": any(line.get_marker() == "o" and len(line.get_xdata()) for line in lines),
+        "crosses": any(line.get_marker() == "x" and len(line.get_xdata()) for line in lines),
+        "critical": any(line.get_marker() in ("D", "^", "s") for line in lines),
+    }
+
+
+CLAIMS = {
+    "contour": "dashed line",
+    "circles": "Open circles",
+    "crosses": "Crosses",
+    "critical": "critical_Fe, the first tip load",
+}
+"""What the caption says of each layer the map may draw."""
+
+
+@pytest.mark.parametrize(
+    "unstable, failed, critical",
+    [(False, False, False), (False, True, False), (True, True, True), (True, False, False)],
+)
+def test_the_stability_caption_claims_exactly_what_the_map_draws(
+    run_factory: Callable[..., Path], unstable: bool, failed: bool, critical: bool
+) -> None:
+    run = run_factory(fit=False, validation=False)
+    _variant(run, unstable=unstable, failed=failed, critical=critical)
+    data = load_run(run)
+    drawn = _drawn(figures.stability_map(data))
+    caption = figures.stability_caption(data)
+    # the fixture's unstable cases have negative margins next to positive ones: a contour
+    expected = {"contour": unstable, "circles": unstable, "crosses": failed, "critical": critical}
+    assert drawn == expected
+    for layer, claim in CLAIMS.items():
+        assert (claim in caption) is drawn[layer], (layer, caption)
+    assert ("Every converged case is stable" in caption) is not unstable
+    assert ("No critical load" in caption) is not critical
+
+
+def test_the_stability_map_puts_fe_on_x_like_the_other_maps(
+    run_factory: Callable[..., Path],
+) -> None:
+    run = run_factory(fit=False, validation=False)
+    ws = add_stability(run)
+    ax = figures.stability_map(load_run(run)).axes[0]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("$F_e$ [N]", "$F_c$ [N]")
+    circles = next(line for line in ax.get_lines() if line.get_marker() == "o")
+    unstable = (ws["status"].values == 0) & (ws["stable"].values == 0)
+    fe, fc = np.meshgrid(ws["Fe"].values, ws["Fc"].values, indexing="ij")
+    assert sorted(zip(circles.get_xdata(), circles.get_ydata(), strict=True)) == sorted(
+        zip(fe[unstable], fc[unstable], strict=True)
+    )
