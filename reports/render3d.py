@@ -9,7 +9,7 @@ Geometry is scaled to millimetres for display only.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -22,13 +22,24 @@ from reports.fem_meshes import (
     read_mesh,
     reference_and_deformed,
 )
-from reports.figures import COLOUR_MAPS, raster_formats
+from reports.figures import COLOUR_MAPS, PALETTE, raster_formats
 
 MM = 1e3
 """Metres to millimetres, for display."""
 
 WINDOW = (900, 1100)
 """Size of a render [pixels]."""
+
+AXIS_FONT = 22
+"""Font size of the axes' labels and titles [VTK points]: legible when the render is shown at
+its page width (about 60 % of :data:`WINDOW`) or printed."""
+
+MODULE_OPACITY = 0.2
+"""Opacity of the FEM module's surface: low enough for the rod centreline inside to show."""
+
+ROD_COLOUR = PALETTE["green"]
+"""Colour of the rod centreline in a FEM render: far from every colour of the displacement
+map (plasma: purple to yellow) and from the grey wireframe."""
 
 
 def new_plotter(pv: Any) -> Any:
@@ -72,7 +83,8 @@ def finish(
     xmin, xmax, ymin, ymax, zmin, zmax = plotter.bounds
     axes = [
         round_bounds(lo, hi, count)
-        for lo, hi, count in ((xmin, xmax, 4), (ymin, ymax, 3), (zmin, zmax, 6))
+        # few labels, so that large ones do not run into each other at the box's corners
+        for lo, hi, count in ((xmin, xmax, 3), (ymin, ymax, 2), (zmin, zmax, 5))
     ]
     plotter.show_bounds(
         bounds=[b for lo, hi, _ in axes for b in (lo, hi)],
@@ -82,11 +94,13 @@ def finish(
         n_xlabels=axes[0][2],
         n_ylabels=axes[1][2],
         n_zlabels=axes[2][2],
+        # y runs towards the camera: its labels, seen end on, would pile up on the others
+        show_ylabels=False,
         xtitle="x [mm]",
-        ytitle="y [mm]",
+        ytitle=" ",
         ztitle="z [mm]",
         color="black",
-        font_size=14,
+        font_size=AXIS_FONT,
     )
     plotter.add_text(title, font_size=12, color="black")
     xmin, xmax, ymin, ymax, zmin, zmax = plotter.bounds
@@ -145,6 +159,64 @@ def round_bounds(low: float, high: float, count: int) -> tuple[float, float, int
     return best[1], best[2], best[3]
 
 
+class ColourScale(NamedTuple):
+    """The displacement colour bar shared by every FEM render of a report."""
+
+    high: float
+    """Top of the bar [mm]: the largest |u| of the meshes rendered, rounded up to a tick (the
+    bottom is 0)."""
+    labels: int
+    """Number of tick labels from 0 to :attr:`high`, at a round spacing."""
+
+    @property
+    def fmt(self) -> str:
+        """printf format of the tick labels: as few decimals as the round spacing needs."""
+        step = self.high / max(self.labels - 1, 1)
+        decimals = next(
+            (d for d in range(4) if abs(round(step, d) - step) <= 1e-9 * max(step, 1e-12)), 4
+        )
+        return f"%.{decimals}f"
+
+
+COLOUR_LABELS = 6
+"""Tick labels wanted on the displacement colour bar (:func:`round_bounds` picks round ones)."""
+
+
+def displacement_scale(data: RunData, vtus: list[Path]) -> ColourScale:
+    """The colour bar shared by the renders of ``vtus``: 0 to their largest |u|, rounded up.
+
+    Every mesh is read once here; a mesh that cannot be read or has no displacement field
+    adds nothing (its render reports the failure, or shows the mesh uncoloured).
+
+    Parameters
+    ----------
+    data : RunData
+        The loaded run; a mesh outside its folder is not opened.
+    vtus : list of Path
+        The FEM meshes to be rendered.
+
+    Returns
+    -------
+    ColourScale
+        From 0 to the largest |u| [mm] over the meshes, at round ticks
+        (:func:`round_bounds`); 0 to 1 mm when no mesh has a displacement.
+    """
+    peak = 0.0
+    for vtu in vtus:
+        if inside_run(data.run_dir, Path(vtu).resolve()) is None:
+            continue
+        try:
+            mesh = read_mesh(vtu)
+        except (RuntimeError, OSError, ValueError):
+            continue
+        name = displacement_field(mesh)
+        if name is not None:
+            u = np.linalg.norm(np.asarray(mesh.point_data[name], dtype=float), axis=1)
+            peak = max(peak, float(np.nanmax(u, initial=0.0)) * MM)
+    _, high, labels = round_bounds(0.0, peak if peak > 0 else 1.0, COLOUR_LABELS)
+    return ColourScale(high, labels)
+
+
 def _tube(pv: Any, points_mm: np.ndarray, radius: float) -> Any:
     """A tube along a polyline given in millimetres."""
     return pv.lines_from_points(points_mm).tube(radius=radius, n_sides=16, capping=True)
@@ -156,12 +228,14 @@ def fem_module(
     path: Path,
     point: int | None,
     *,
+    scale: ColourScale | None = None,
     formats: tuple[str, ...] = ("svg", "pdf"),
 ) -> str:
     """Render a deformed FEM module coloured by |u|, with the rod centreline overlaid.
 
     A half model (cut along the symmetry plane y = 0) is mirrored to the full module for the
-    picture; the module is drawn half transparent so that the rod centreline inside shows.
+    picture; the module is drawn mostly transparent and the rod centreline as a thick tube in
+    a strong colour, so that the centreline inside shows.
 
     Parameters
     ----------
@@ -176,6 +250,9 @@ def fem_module(
         :func:`reports.figures.raster_formats`).
     point : int or None
         Index of the validation point the mesh belongs to (for the rod overlay), or None.
+    scale : ColourScale, optional
+        Colour bar of |u| [mm] shared by the renders of one report
+        (:func:`displacement_scale` of all their meshes); by default this mesh's own.
     formats : tuple of str, optional
         Companion formats of the PNG (:func:`reports.figures.raster_formats`).
 
@@ -192,13 +269,15 @@ def fem_module(
     if inside_run(data.run_dir, Path(vtu).resolve()) is None:
         raise ValueError(f"{vtu} lies outside the run folder {data.run_dir}: not opened")
     pv = offscreen.pyvista_offscreen()
+    if scale is None:
+        scale = displacement_scale(data, [vtu])
     mesh = read_mesh(vtu)
     name = displacement_field(mesh)
     surface = mesh.extract_surface(algorithm=None)
     half = is_half_model(data, np.asarray(mesh.points, dtype=float))
     plotter = new_plotter(pv)
     try:
-        surface, caption = _module(pv, plotter, surface, name, half)
+        surface, caption = _module(pv, plotter, surface, name, half, scale)
         label, overlay = _rod_overlay(pv, plotter, data, point, surface)
         finish(plotter, path, f"FEM: {vtu.name}  {label}")
     finally:
@@ -208,12 +287,12 @@ def fem_module(
 
 
 def _module(
-    pv: Any, plotter: Any, surface: Any, name: str | None, half: bool
+    pv: Any, plotter: Any, surface: Any, name: str | None, half: bool, scale: ColourScale
 ) -> tuple[Any, str]:
-    """Add the FEM module's surface to the scene: deformed and coloured by |u| over its
-    undeformed wireframe (displacement field ``name``), or as stored without one; mirrored to
-    the full module when it is the ``half`` model. Returns the surface drawn [mm] and the
-    caption."""
+    """Add the FEM module's surface to the scene: deformed and coloured by |u| on the colour
+    bar ``scale`` over its undeformed wireframe (displacement field ``name``), or as stored
+    without one; mirrored to the full module when it is the ``half`` model. Returns the
+    surface drawn [mm] and the caption."""
     points = np.asarray(surface.points, dtype=float)
     if name is not None:
         u = np.asarray(surface.point_data[name], dtype=float)
@@ -231,22 +310,31 @@ def _module(
             scalars="|u| [mm]",
             cmap=COLOUR_MAPS["displacement"],
             smooth_shading=False,
-            opacity=0.55,
+            opacity=MODULE_OPACITY,
+            clim=(0.0, scale.high),
             scalar_bar_args={
                 "title": "displacement [mm]",
                 "color": "black",
                 "vertical": True,
-                "position_x": 0.8,
+                "position_x": 0.82,
                 "position_y": 0.2,
+                "width": 0.07,
                 "height": 0.6,
+                "n_labels": scale.labels,
+                "fmt": scale.fmt,
+                "title_font_size": 22,
+                "label_font_size": 22,
             },
         )
-        caption = f"deformed FEM mesh coloured by |u| (field '{name}'), undeformed wireframe"
+        caption = (
+            f"deformed FEM mesh coloured by |u| (field '{name}'; colour scale shared by all FEM "
+            f"renders: 0–{scale.high:g} mm), undeformed wireframe"
+        )
     else:
         surface.points = points * MM
         if half:
             surface = mirrored(pv, surface, ())
-        plotter.add_mesh(surface, color="lightsteelblue", opacity=0.55)
+        plotter.add_mesh(surface, color="lightsteelblue", opacity=MODULE_OPACITY)
         caption = "FEM mesh as stored (it has no displacement field)"
     if half:
         caption += (
@@ -271,9 +359,9 @@ def _rod_overlay(
     label = f"Fe = {fe:.3g} N, Fc = {fc:.3g} N"
     if rod is None:
         return label, "; no rod centreline drawn (loads outside the sweep or not finite)"
-    radius = max(float(np.ptp(surface.points[:, 2])) / 90.0, 1e-6)
-    plotter.add_mesh(_tube(pv, rod * MM, radius), color="black")
-    caption = "; black: rod centreline at the same loads"
+    radius = max(float(np.ptp(surface.points[:, 2])) / 50.0, 1e-6)
+    plotter.add_mesh(_tube(pv, rod * MM, radius), color=ROD_COLOUR, smooth_shading=True)
+    caption = "; green tube: rod centreline at the same loads"
     if interpolated:
         caption += " (interpolated linearly between the sweep's grid cases)"
     return label, caption

@@ -40,7 +40,8 @@ def write_renders(
     -------
     entries : list of FigureEntry
         At most :data:`MAX_FEM_RENDERS` FEM meshes, converged points first, the most loaded
-        first (the rods are drawn by the centrelines figure, not rendered again).
+        first (the rods are drawn by the centrelines figure, not rendered again), coloured on
+        one |u| scale (:func:`reports.render3d.displacement_scale` of the meshes rendered).
     errors : list of str
         Messages of the renders that failed or could not be made.
     """
@@ -51,13 +52,18 @@ def write_renders(
         range(len(data.vtu_files)),
         key=lambda k: (not _point_converged(data, k), -_point_load(data, k)),
     )
-    for k in order[:MAX_FEM_RENDERS]:
+    shown = order[:MAX_FEM_RENDERS]
+    # one colour bar for every render, so that equal colours mean equal |u| across them
+    scale = render3d.displacement_scale(data, [data.vtu_files[k] for k in shown])
+    for k in shown:
         vtu, point = data.vtu_files[k], data.vtu_points[k]
         name = f"render_fem_{k}.png"
         if progress is not None:
             progress(name.removesuffix(".png"))
         try:
-            caption = render3d.fem_module(data, vtu, out / name, point, formats=others)
+            caption = render3d.fem_module(
+                data, vtu, out / name, point, scale=scale, formats=others
+            )
         except (RuntimeError, OSError, ImportError, ValueError) as exc:
             errors.append(f"FEM render of {vtu.name} failed: {exc}")
             continue
