@@ -84,7 +84,7 @@ def finish(
     axes = [
         round_bounds(lo, hi, count)
         # few labels, so that large ones do not run into each other at the box's corners
-        for lo, hi, count in ((xmin, xmax, 3), (ymin, ymax, 2), (zmin, zmax, 5))
+        for lo, hi, count in ((xmin, xmax, 3), (ymin, ymax, 2), (zmin, zmax, 6))
     ]
     plotter.show_bounds(
         bounds=[b for lo, hi, _ in axes for b in (lo, hi)],
