@@ -30,9 +30,14 @@ MM = 1e3
 WINDOW = (900, 1100)
 """Size of a render [pixels]."""
 
-AXIS_FONT = 22
-"""Font size of the axes' labels and titles [VTK points]: legible when the render is shown at
-its page width (about 60 % of :data:`WINDOW`) or printed."""
+FEM_AXIS_FONT = 22
+"""Font size of a FEM render's axis labels and titles [VTK points]: legible when the render is
+shown at its page width (about 60 % of :data:`WINDOW`) or printed."""
+
+FEM_LABELS = (3, 0, 6)
+"""Labels wanted along x, y and z of a FEM render: few, so that large ones do not run into
+each other at the box's corners, and none along y, which runs towards the camera (its labels,
+seen end on, would pile up on the others)."""
 
 MODULE_OPACITY = 0.2
 """Opacity of the FEM module's surface: low enough for the rod centreline inside to show."""
@@ -62,7 +67,13 @@ def new_plotter(pv: Any) -> Any:
 
 
 def finish(
-    plotter: Any, path: Path, title: str, view: tuple[float, float, float] = (0.3, -1.0, 0.25)
+    plotter: Any,
+    path: Path,
+    title: str,
+    view: tuple[float, float, float] = (0.3, -1.0, 0.25),
+    *,
+    labels: tuple[int, int, int] = (4, 3, 6),
+    font_size: int = 14,
 ) -> None:
     """Add axes in millimetres and a title, look at the x–z plane, and write the PNG.
 
@@ -79,13 +90,19 @@ def finish(
         Text at the top of the picture.
     view : tuple of float, optional
         Direction the camera looks from.
+    labels : tuple of int, optional
+        Labels wanted along x, y and z (:func:`round_bounds` picks round ones); 0 for an
+        axis without labels or title.
+    font_size : int, optional
+        Size of the axes' labels and titles [VTK points].
     """
     xmin, xmax, ymin, ymax, zmin, zmax = plotter.bounds
     axes = [
-        round_bounds(lo, hi, count)
-        # few labels, so that large ones do not run into each other at the box's corners
-        for lo, hi, count in ((xmin, xmax, 3), (ymin, ymax, 2), (zmin, zmax, 6))
+        round_bounds(lo, hi, max(count, 2))
+        for lo, hi, count in zip((xmin, ymin, zmin), (xmax, ymax, zmax), labels, strict=True)
     ]
+    # VTK refuses an empty title: an axis without labels gets a blank one
+    titles = [f"{axis} [mm]" if count else " " for axis, count in zip("xyz", labels, strict=True)]
     plotter.show_bounds(
         bounds=[b for lo, hi, _ in axes for b in (lo, hi)],
         grid="back",
@@ -94,13 +111,14 @@ def finish(
         n_xlabels=axes[0][2],
         n_ylabels=axes[1][2],
         n_zlabels=axes[2][2],
-        # y runs towards the camera: its labels, seen end on, would pile up on the others
-        show_ylabels=False,
-        xtitle="x [mm]",
-        ytitle=" ",
-        ztitle="z [mm]",
+        show_xlabels=labels[0] > 0,
+        show_ylabels=labels[1] > 0,
+        show_zlabels=labels[2] > 0,
+        xtitle=titles[0],
+        ytitle=titles[1],
+        ztitle=titles[2],
         color="black",
-        font_size=AXIS_FONT,
+        font_size=font_size,
     )
     plotter.add_text(title, font_size=12, color="black")
     xmin, xmax, ymin, ymax, zmin, zmax = plotter.bounds
@@ -185,8 +203,9 @@ COLOUR_LABELS = 6
 def displacement_scale(data: RunData, vtus: list[Path]) -> ColourScale:
     """The colour bar shared by the renders of ``vtus``: 0 to their largest |u|, rounded up.
 
-    Every mesh is read once here; a mesh that cannot be read or has no displacement field
-    adds nothing (its render reports the failure, or shows the mesh uncoloured).
+    The displacements are read here once for all the renders; a mesh that cannot be read or
+    has no displacement field adds nothing (its render reports the failure, or shows the mesh
+    uncoloured).
 
     Parameters
     ----------
@@ -279,7 +298,8 @@ def fem_module(
     try:
         surface, caption = _module(pv, plotter, surface, name, half, scale)
         label, overlay = _rod_overlay(pv, plotter, data, point, surface)
-        finish(plotter, path, f"FEM: {vtu.name}  {label}")
+        finish(plotter, path, f"FEM: {vtu.name}  {label}", labels=FEM_LABELS,
+               font_size=FEM_AXIS_FONT)
     finally:
         plotter.close()
     raster_formats(path, formats)
@@ -316,7 +336,7 @@ def _module(
                 "title": "displacement [mm]",
                 "color": "black",
                 "vertical": True,
-                "position_x": 0.82,
+                "position_x": 0.78,
                 "position_y": 0.2,
                 "width": 0.07,
                 "height": 0.6,
