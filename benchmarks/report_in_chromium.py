@@ -10,8 +10,9 @@ a ``<base>`` pointing at ``RUN_DIR/report/`` and a small onload script that mark
 ``<img>`` with whether it decoded (``naturalWidth > 0``) and records the page's width and
 height; Chromium's ``--dump-dom`` prints the marked DOM, which is parsed here. ``--screenshot``
 writes a full-page screenshot of the real page; ``--top`` writes what a reader sees first, the
-1400 x 900 top screen (``docs/report_1400.png``). The page must not scroll sideways at the window
-width (wide tables scroll inside their own boxes): ``overflow`` is the number of pixels it does.
+``--width`` x 900 top screen (``docs/report_1400.png``, ``docs/report_900.png``). The page must
+not scroll sideways at the window width (wide tables scroll inside their own boxes):
+``overflow`` is the number of pixels it does.
 Exit code 0 when the page has images, all of them loaded and nothing overflows, 1 otherwise, 2
 on bad usage.
 """
@@ -197,8 +198,10 @@ def check_report(
     }
 
 
-def top_screenshot(run_dir: Path, target: Path, timeout: float = 90.0) -> Path:
-    """Screenshot of the report's top screen, :data:`TOP_SCREEN` pixels, in headless Chromium.
+def top_screenshot(run_dir: Path, target: Path, timeout: float = 90.0,
+                   width: int = TOP_SCREEN[0]) -> Path:
+    """Screenshot of the report's top screen, ``width`` by :data:`TOP_SCREEN`'s height pixels,
+    in headless Chromium.
 
     Parameters
     ----------
@@ -208,6 +211,8 @@ def top_screenshot(run_dir: Path, target: Path, timeout: float = 90.0) -> Path:
         PNG to write.
     timeout : float, optional
         Seconds allowed for the Chromium run.
+    width : int, optional
+        Window width [CSS px] (default that of :data:`TOP_SCREEN`).
 
     Returns
     -------
@@ -219,7 +224,7 @@ def top_screenshot(run_dir: Path, target: Path, timeout: float = 90.0) -> Path:
         _usage_error(f"{page} does not exist: build the report first")
     target = Path(target).resolve()
     target.parent.mkdir(parents=True, exist_ok=True)
-    width, height = TOP_SCREEN
+    height = TOP_SCREEN[1]
     with tempfile.TemporaryDirectory(prefix="report-top-") as tmp:
         _run(
             find_chromium(),
@@ -255,12 +260,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--width", type=int, default=1280)
     parser.add_argument(
-        "--top", type=Path, default=None, help="PNG of the 1400 x 900 top screen (default: none)"
+        "--top", type=Path, default=None,
+        help="PNG of the top screen, --width x 900 (default: none)"
     )
     args = parser.parse_args(argv)
     result = check_report(args.run_dir, args.screenshot, args.width)
     if args.top is not None:
-        result["top"] = str(top_screenshot(args.run_dir, args.top))
+        result["top"] = str(top_screenshot(args.run_dir, args.top, width=args.width))
     print(json.dumps(result, indent=1))
     ok = result["images"] > 0 and not result["failed"]
     print("all images loaded" if ok else "SOME IMAGES DID NOT LOAD")

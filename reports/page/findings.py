@@ -256,42 +256,9 @@ def fem_finding(data: RunData, cause: dict[str, Any] | None) -> Finding | None:
                if cause["along"] is not None else "Tip difference of the rod from the 3D FEM.")
     if conv < n:
         meaning += f" Only {conv} of {n} FEM points converged."
-    meaning += _evidence_sentences(validation.fem_evidence(data))
+    meaning += validation.evidence_text(validation.fem_evidence(data), brief=True)
     meaning += _band_sentence(val)
     return Finding("Rod vs FEM", headline, meaning, "#validation", bad=conv < n)
-
-
-def _evidence_sentences(evidence: dict[str, Any]) -> str:
-    """What the FEM's files say about the difference (:func:`reports.page.validation.
-    fem_evidence`), as sentences each led by a space ("" when they say nothing)."""
-    text = ""
-    names = {"bending": "EI", "axial": "EA", "shear": "kGA"}
-    ratios = evidence["ratios"]
-    ident, geo = evidence["identified"], evidence["geometric"]
-    if ident is not None:
-        text += (f" A rod identified from the FEM's small-load responses is at most "
-                 f"{num(ident['percent'], 3)} % of L from it (at Fe = {num(ident['Fe'])} N, "
-                 f"Fc = {num(ident['Fc'])} N)")
-        text += (": further than the geometric rod, whose agreement at large load comes partly "
-                 "from errors that cancel." if geo is not None
-                 and ident["percent"] > geo["percent"] else ".")
-    if ratios:
-        text += (" The FEM's module is not the geometric rod: the identified rod has " + ", ".join(
-            f"{names[k]} ×{num(v, 3)}" for k, v in ratios.items()) + " of the geometric one.")
-    carried, gains = evidence["carried"], evidence["gains"]
-    if carried is not None and carried["ratio"] > 1.0:
-        text += (f" The FEM's chamber carries {num(carried['force'], 4)} N at a nominal Fc = "
-                 f"{num(carried['Fc'])} N (the pressure on the deformed bore and caps).")
-    if gains is not None:
-        text += (f" The actuation gains that make the identified rod reach the FEM under "
-                 f"pressure alone rise from {num(gains['low'], 3)} at Fc = "
-                 f"{num(gains['Fc_low'])} N to {num(gains['high'], 3)} at "
-                 f"{num(gains['Fc_high'])} N (from the FEM's pure-pressure points)")
-        law = evidence["law"]
-        text += (f"; with them the rod is at most {num(law['percent'], 2)} % of L off at the "
-                 f"{law['points']} point{'s' if law['points'] != 1 else ''} that set none of "
-                 "them." if law is not None else ".")
-    return text
 
 
 def _band_sentence(val: Any) -> str:
@@ -358,10 +325,9 @@ def stability_finding(stability: dict[str, Any], data: RunData | None = None
     context = _margin_context(stability, data) if data is not None else ""
     if stability["unstable"] == 0 and not stability["critical"]:
         headline = f"all {stability['stable']} converged equilibria stable"
-        meaning = (
-            f"{_sentence(margin)}; no tip load in the swept range makes the module buckle "
-            f"or snap at any chamber force.{context}"
-        )
+        meaning = (f"{_sentence(margin)}.{context}" if "tension" in context else
+                   f"{_sentence(margin)}; no tip load in the swept range makes the module "
+                   f"buckle or snap at any chamber force.{context}")
         return Finding("Stability", headline, meaning, "#stability")
     headline = (
         f"{stability['unstable']} unstable of {stability['total']}; stability lost at "

@@ -321,8 +321,9 @@ def _discrepancy(data: RunData, length: float | None) -> tuple[list[str], list[d
     if found is None:
         return [], []
     pct = f" = {num(found['percent'], 2)} % of L" if found["percent"] is not None else ""
+    method = found["method"].split(" (")[0].split(":")[0] if found["method"] else ""
     text = (f"Corrected by the discrepancy model (FEM minus rod over the grid, validation.nc "
-            f"discrepancy_*{', ' + found['method'] if found['method'] else ''}): "
+            f"discrepancy_*{', ' + method if method else ''}): "
             f"± {mm(found['half_width'], 2)} mm{pct} is left at {_percent_text(found['level'])} "
             f"({num(found['z'], 3)} sd), largest at "
             f"{_where(found['Fe'], found['Fc'], found['axis'])}")
@@ -459,10 +460,12 @@ def surrogate(data: RunData, length: float | None) -> tuple[Source, list[dict[st
                        f"{num(100 * r['coverage'], 3)} % of its {r['cases']} held-out cases.",
                "ok": r["coverage"] >= r["level"] - 1.0 / r["cases"]}
               for r in rows if r["coverage"] is not None and r["cases"]]
+    where = (f"anywhere in the box, in {worst['name'].removeprefix('u')} (one width)"
+             if worst["method"] == "split" else
+             f"its widest fitted case, in {worst['name'].removeprefix('u')} (fit.json gives the "
+             "width, not the case)")
     source = Source(
-        "surrogate", name, True, worst["max"], _of_length(worst["max"], length),
-        f"its widest fitted case, in {worst['name'].removeprefix('u')} (fit.json gives the "
-        "width, not the case)",
+        "surrogate", name, True, worst["max"], _of_length(worst["max"], length), where,
         f"the polynomial against the rod: half its {level} prediction interval by "
         f"{method_words(worst['method'])} (fit.json conformal): {each}",
         notes=notes,
@@ -537,10 +540,16 @@ def finding_text(budget: dict[str, Any]) -> tuple[str, str, bool]:
     if others:
         sentences.append("Beside it: " + "; ".join(
             f"{s.name} {_size(s)}" for s in others) + ".")
-    for note in (dominant.notes if dominant is not None and dominant.key == "model_form"
-                 else []):
-        if note.startswith("Corrected"):
-            sentences.append(note)
+    found = budget.get("discrepancy")
+    if dominant is not None and dominant.key == "model_form" and found is not None:
+        pct = f" = {num(found['percent'], 2)} % of L" if found["percent"] is not None else ""
+        text = (f"Corrected by the discrepancy model, ± {mm(found['half_width'], 2)} mm{pct} is "
+                f"left at {_percent_text(found['level'])}")
+        if found["coverage"] is not None:
+            points = f" of {found['points']} FEM points" if found["points"] else ""
+            text += (f"; its leave-one-out intervals cover {num(100 * found['coverage'], 3)} %"
+                     f"{points}")
+        sentences.append(text + ".")
     if missing:
         sentences.append("Not assessed, so possibly larger: " + "; ".join(
             f"{s.name} — {s.reason}" for s in missing)
@@ -552,8 +561,5 @@ def finding_text(budget: dict[str, Any]) -> tuple[str, str, bool]:
         sentences.append(
             f"For the inverse (the chamber force a target x needs): largest {name}, "
             f"± {num(forces[key]['force'], 2)} N at {forces[key]['where']}, to first order.")
-    mesh = next(s for s in budget["sources"] if s.key == "fem_mesh")
-    sentences.append(f"FEM mesh, stated: {num(MESH_ERROR_PERCENT_U)} % of |u|, at most "
-                     f"{num(mesh.percent)} % of L on the rod-vs-FEM differences ({MESH_SOURCE}).")
     bad = dominant is None or any(s.key in ("parameters", "model_form") for s in missing)
     return headline, " ".join(sentences), bad

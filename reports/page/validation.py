@@ -128,6 +128,7 @@ def section(data: RunData) -> dict[str, Any] | None:
         and k in val.data_vars
         and np.issubdtype(val[k].dtype, np.number)
     ]
+    cause = fem_cause(data)
     return {
         "rows": rows,
         "extra": extra,
@@ -140,7 +141,9 @@ def section(data: RunData) -> dict[str, Any] | None:
         "gain_law": _gain_law_rows(val),
         "bands": _band_rows(val),
         "half_model": bool(int(val.attrs.get("half_model", 0))),
-        "cause": fem_cause(data),
+        "cause": cause,
+        "evidence": evidence_text(fem_evidence(data), identified_said=bool(
+            cause and cause["identified_worse"])),
         "n": len(rows),
         "converged": int(ok.sum()),
         "max_error": float(err[good].max()) if good.any() else None,
@@ -200,6 +203,7 @@ def fem_cause(data: RunData) -> dict[str, Any] | None:
         "across": None,
         "pull": None,
         "actuation": str(attrs.get("actuation", "")),
+        "identified_worse": False,
     }
     tangent = _tip_tangent(data, fe, fc)
     length, ea = _number(attrs.get("length")), _number(attrs.get("axial_stiffness"))
@@ -233,6 +237,7 @@ def fem_cause(data: RunData) -> dict[str, Any] | None:
                 f"which has that pull, is further from it ({num(ident['percent'], 3)} % of L "
                 f"at Fe = {num(ident['Fe'])} N, Fc = {num(ident['Fc'])} N)."
             )
+            result["identified_worse"] = True
         else:
             text += "."
     elif result["pull"] is not None:
@@ -305,6 +310,45 @@ def fem_evidence(data: RunData) -> dict[str, Any]:
         out["gains"] = {"low": float(gains[0]), "high": float(gains[-1]),
                         "Fc_low": float(forces[0]), "Fc_high": float(forces[-1])}
     return out
+
+
+def evidence_text(evidence: dict[str, Any], *, brief: bool = False,
+                  identified_said: bool = False) -> str:
+    """What the FEM's files say about the rod-vs-FEM difference (:func:`fem_evidence`), as
+    sentences each led by a space ("" when they say nothing); ``brief`` for the card at the
+    top of the page: the identified rod's difference and the gains, without the stiffness
+    ratios and the carried force that the section states; ``identified_said`` leaves out the
+    identified rod's difference (the cause's sentence, :func:`fem_cause`, gave it)."""
+    text = ""
+    names = {"bending": "EI", "axial": "EA", "shear": "kGA"}
+    ident, geo = evidence["identified"], evidence["geometric"]
+    worse = ident is not None and geo is not None and ident["percent"] > geo["percent"]
+    if ident is not None and not identified_said:
+        text += (f" A rod identified from the FEM's small-load responses is at most "
+                 f"{num(ident['percent'], 3)} % of L from it (at Fe = {num(ident['Fe'])} N, "
+                 f"Fc = {num(ident['Fc'])} N)")
+        text += (": further than the geometric rod, whose agreement at large load comes partly "
+                 "from errors that cancel." if worse else ".")
+    ratios = evidence["ratios"]
+    if ratios and not brief:
+        text += (" The FEM's module is not the geometric rod: the identified rod has " + ", ".join(
+            f"{names[k]} ×{num(v, 3)}" for k, v in ratios.items()) + " of the geometric one.")
+    carried, gains = evidence["carried"], evidence["gains"]
+    if carried is not None and carried["ratio"] > 1.0 and not brief:
+        text += (f" The FEM's chamber carries {num(carried['force'], 4)} N at a nominal Fc = "
+                 f"{num(carried['Fc'])} N (the pressure on the deformed bore and caps).")
+    if gains is not None:
+        owner = ("Its" if brief else "The identified rod's") if ident is not None else "The"
+        text += (f" {owner} actuation gains "
+                 + ("" if brief else "that make it reach the FEM under pressure alone ")
+                 + f"rise from {num(gains['low'], 3)} at Fc = {num(gains['Fc_low'])} N to "
+                 f"{num(gains['high'], 3)} at {num(gains['Fc_high'])} N"
+                 + ("" if brief else " (from the FEM's pure-pressure points)"))
+        law = evidence["law"]
+        text += (f"; with them it is at most {num(law['percent'], 2)} % of L off at the "
+                 f"{law['points']} point{'s' if law['points'] != 1 else ''} that set none of "
+                 "them." if law is not None else ".")
+    return text
 
 
 def _tip_tangent(data: RunData, fe: float, fc: float) -> np.ndarray | None:

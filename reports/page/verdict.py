@@ -15,6 +15,7 @@ from reports.data import RunData
 from reports.grids import converged_grid
 from reports.html import _finite as _number
 from reports.html import num
+from reports.page import validation
 from reports.page.assumptions import Assumption
 from reports.page.findings import Finding
 
@@ -86,6 +87,13 @@ def predicted(data: RunData, cards: dict[str, Finding]) -> list[str]:
         ("Dynamics", "Damped dynamics against the statics"),
     )
     out += [f"{label}: {cards[key].headline}." for key, label in labels if key in cards]
+    evidence = validation.fem_evidence(data)
+    ident, geo = evidence["identified"], evidence["geometric"]
+    if "Rod vs FEM" in cards and ident is not None and geo is not None \
+            and ident["percent"] > geo["percent"]:
+        k = next(i for i, line in enumerate(out) if line.startswith("Rod vs a 3D FEM"))
+        out[k] = out[k][:-1] + (f"; a rod with the FEM's own stiffness is further off "
+                                f"({num(ident['percent'], 3)} % of L): errors that cancel.")
     return out
 
 

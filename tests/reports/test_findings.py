@@ -183,7 +183,7 @@ def test_the_fem_card_says_what_the_fems_files_say_about_the_difference(
 ) -> None:
     # conftest's validation given by hand what validate writes beside it: an identified rod
     # of twice the geometric EI and half its shear stiffness, 9 % of L from the FEM (further
-    # than the geometric rod's conftest errors), end caps carrying 1.1 Fc, a gain law 1.2 -> 1.6
+    # than the geometric rod's conftest errors), end caps carrying 1.05 and 1.1 times Fc, a gain law 1.2 -> 1.6
     data = load_run(run_factory())
     val = data.validation
     assert val is not None
@@ -195,16 +195,17 @@ def test_the_fem_card_says_what_the_fems_files_say_about_the_difference(
                                         "bending_gain": {"value": [1.2, 1.6]}})
     fc = val["Fc"].values.astype(float)
     val["identified_tip_error_percent_length"] = ("point", np.full(fc.size, 9.0))
-    val["chamber_force_carried"] = ("point", 1.1 * fc)
+    val["chamber_force_carried"] = ("point", [1.05, 1.1, 1.2] * fc)  # the third not converged
     evidence = validation.fem_evidence(data)
     assert evidence["ratios"] == {"bending": 2.0, "shear": 0.5}
-    assert evidence["carried"]["ratio"] == pytest.approx(1.1, rel=1e-12)
+    assert evidence["carried"]["ratio"] == pytest.approx(1.1, rel=1e-12)  # at Fc = 6 N
     card = findings.fem_finding(data, validation.fem_cause(data))
     assert card is not None
-    assert "EI ×2, kGA ×0.5" in card.meaning
     assert "is at most 9 % of L from it" in card.meaning
     assert "errors that cancel" in card.meaning
     assert "rise from 1.2 at Fc = 0 N to 1.6 at 10 N" in card.meaning
+    section = validation.evidence_text(evidence)  # the section says the rest
+    assert "EI ×2, kGA ×0.5" in section and "carries 6.6 N at a nominal Fc = 6 N" in section
 
 
 def test_a_hanging_modules_stability_card_says_what_its_margin_means(
@@ -234,3 +235,22 @@ def test_a_hanging_modules_stability_card_says_what_its_margin_means(
     ws.attrs["config"] = json.dumps(config)
     card = findings.stability_finding(stability.section(data), data)
     assert card is not None and "tension" not in card.meaning
+
+
+def test_the_first_screen_says_when_a_rod_of_the_fems_own_stiffness_is_further_off(
+    run_factory: Callable[..., Path],
+) -> None:
+    from reports.page import verdict
+
+    data = load_run(run_factory())
+    val = data.validation
+    assert val is not None
+    card = findings.fem_finding(data, validation.fem_cause(data))
+    assert card is not None
+    cards = {"Rod vs FEM": card}
+    line = next(x for x in verdict.predicted(data, cards) if x.startswith("Rod vs a 3D FEM"))
+    assert "further off" not in line  # conftest has no identified rod
+    val["identified_tip_error_percent_length"] = ("point", np.full(val.sizes["point"], 9.0))
+    line = next(x for x in verdict.predicted(data, cards) if x.startswith("Rod vs a 3D FEM"))
+    assert line.endswith("a rod with the FEM's own stiffness is further off (9 % of L): errors "
+                         "that cancel.")

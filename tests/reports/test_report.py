@@ -469,7 +469,7 @@ def test_the_validation_names_its_mesh_sizes_and_that_they_are_not_converged(
     validation.to_netcdf(path)
     html = " ".join(quick_report(run).read_text(encoding="utf-8").split())
     assert "Mesh size 2 mm (chamber walls 1 mm, re-entrant edges 0.5 mm)" in html
-    assert "2.2 % from the converged one" in html
+    assert "tip is 2.2 % of |u| from the converged one" in html  # stated, in the budget
 
 
 def test_a_validation_file_from_before_the_refinement_attrs_names_the_mesh_size_for_them(

@@ -103,4 +103,4 @@ def test_a_gain_law_run_maps_the_third_rod_and_lists_the_law_s_nodes(gain_law_ru
     assert "The FEM's gain law" in text
     assert "<td>1.625</td><td>1.5</td>" in text  # the node at the largest Fc
     # the finding names the worst held-out point (0.5 %), not the node (0.9 %)
-    assert "with them the rod is at most 0.5 % of L off at the" in text
+    assert "with them it is at most 0.5 % of L off at the" in text
