@@ -16,18 +16,28 @@ DISPLACEMENT_NAMES = ("displacement", "Displacement", "u", "U", "disp")
 """Point-data names searched, in order, for the FEM displacement field."""
 
 
-def read_mesh(vtu: Path) -> Any:
+def read_mesh(vtu: Path, *, run_dir: Path | None = None) -> Any:
     """Read a FEM mesh with PyVista, its blocks combined into one.
 
     Parameters
     ----------
     vtu : Path
-        A mesh file (the caller has checked that it lies inside the run folder).
+        A mesh file.
+    run_dir : Path, optional
+        The run folder it must lie inside (it is not opened otherwise); None when the caller
+        has checked that.
 
     Returns
     -------
     pyvista.DataSet
+
+    Raises
+    ------
+    ValueError
+        ``vtu`` lies outside ``run_dir``.
     """
+    if run_dir is not None and inside_run(run_dir, Path(vtu).resolve()) is None:
+        raise ValueError(f"{vtu} lies outside the run folder {run_dir}: not opened")
     pv = offscreen.pyvista_offscreen()
     mesh = pv.read(str(vtu))
     if isinstance(mesh, pv.MultiBlock):
@@ -206,9 +216,7 @@ def write_reference_vtu(data: RunData, vtu: Path, target: Path) -> dict[str, Any
     ValueError
         If ``vtu`` lies outside the run folder or has no displacement field.
     """
-    if inside_run(data.run_dir, Path(vtu).resolve()) is None:
-        raise ValueError(f"{vtu} lies outside the run folder {data.run_dir}: not opened")
-    mesh = read_mesh(vtu)
+    mesh = read_mesh(vtu, run_dir=data.run_dir)
     name = displacement_field(mesh)
     if name is None:
         raise ValueError(f"{vtu.name} has no displacement point field")

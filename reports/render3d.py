@@ -285,12 +285,10 @@ def fem_module(
     ValueError
         ``vtu`` lies outside ``data.run_dir`` (it is not opened).
     """
-    if inside_run(data.run_dir, Path(vtu).resolve()) is None:
-        raise ValueError(f"{vtu} lies outside the run folder {data.run_dir}: not opened")
+    mesh = read_mesh(vtu, run_dir=data.run_dir)
     pv = offscreen.pyvista_offscreen()
     if scale is None:
         scale = displacement_scale(data, [vtu])
-    mesh = read_mesh(vtu)
     name = displacement_field(mesh)
     surface = mesh.extract_surface(algorithm=None)
     half = is_half_model(data, np.asarray(mesh.points, dtype=float))

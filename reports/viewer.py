@@ -21,7 +21,7 @@ import numpy as np
 from jinja2.utils import htmlsafe_json_dumps
 
 from reports import offscreen
-from reports.data import RunData, inside_run
+from reports.data import RunData
 from reports.fem_meshes import (
     displacement_field,
     is_half_model,
@@ -61,11 +61,12 @@ def _loads(data: RunData, point: int | None) -> tuple[float, float] | None:
     return float(data.validation["Fe"].values[point]), float(data.validation["Fc"].values[point])
 
 
-def _surface(vtu: Path) -> tuple[Any, Any, str, np.ndarray]:
-    """PyVista, the triangulated outer surface of the mesh ``vtu``, its displacement field's
-    name and the whole mesh's points; ValueError without a displacement field."""
+def _surface(vtu: Path, run_dir: Path) -> tuple[Any, Any, str, np.ndarray]:
+    """PyVista, the triangulated outer surface of the mesh ``vtu`` (inside ``run_dir``), its
+    displacement field's name and the whole mesh's points; ValueError without a displacement
+    field or outside the run folder."""
     pv = offscreen.pyvista_offscreen()
-    mesh = read_mesh(vtu)
+    mesh = read_mesh(vtu, run_dir=run_dir)
     name = displacement_field(mesh)
     if name is None:
         raise ValueError(f"{vtu.name} has no displacement point field")
@@ -105,9 +106,7 @@ def fem_module(
     ValueError
         If ``vtu`` lies outside the run folder or has no displacement field.
     """
-    if inside_run(data.run_dir, Path(vtu).resolve()) is None:
-        raise ValueError(f"{vtu} lies outside the run folder {data.run_dir}: not opened")
-    pv, surface, name, mesh_points = _surface(vtu)
+    pv, surface, name, mesh_points = _surface(vtu, data.run_dir)
     notes: list[str] = []
     if keep < 1.0:
         before = surface.n_cells
