@@ -23,6 +23,8 @@ simulate, LoadHistory, Damping, DynamicsSettings, RodState, Trajectory : dynamic
 integrate, Segment, Checkpoint : an implicit run in segments, each ending on a checkpoint it
     resumes from exactly
 natural_frequencies, rod_inertia : small vibrations, and the inertia taken from the section
+sensitivities, Sensitivities : exact derivatives of a static state (tip, markers, stability
+    margin) with respect to any parameters of the robot and its loads
 """
 
 from __future__ import annotations
@@ -63,6 +65,7 @@ _LAZY = {
     "rodsim.modes": ("natural_frequencies",),
     "rodsim.shooting": ("ShootingSolver",),
     "rodsim.checkpoint": ("Checkpoint", "Segment"),
+    "rodsim.sensitivity": ("Sensitivities", "sensitivities"),
 }
 _MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
 
@@ -82,6 +85,7 @@ __all__ = [
     "RodState",
     "Section",
     "Segment",
+    "Sensitivities",
     "ShootingSolver",
     "Solution",
     "SolverMethod",
@@ -98,6 +102,7 @@ __all__ = [
     "min_chamber_offset",
     "natural_frequencies",
     "rod_inertia",
+    "sensitivities",
     "simulate",
     "snake_order",
     "solve",

@@ -1,0 +1,345 @@
+"""Exact sensitivities of a converged static state to any numeric parameter of the robot.
+
+The discrete equilibrium is the torque balance ``R(Q, p) = 0`` of :func:`rodsim.kernels.
+torque_residual` in the rotations ``Q`` of the free elements (positions eliminated exactly),
+where ``p`` is whatever the caller's ``build(p) -> (Rod, Loads)`` makes of it: stiffnesses,
+module lengths, chamber offsets, section dimensions, loads, chamber forces. By the implicit
+function theorem ``dQ/dp = -J^-1 dR/dp`` with ``J = dR/dQ`` the solver's own tangent (block
+tridiagonal, solved by its block Thomas sweep), as rotation increments of each element about
+its own material axes (the parametrisation of the Newton update, :func:`rodsim.kernels.
+rotate_elements`). Any quantity ``f(Q, p)`` then has the total derivative ``df/dp_j = d/dt
+f(Q turned by t dQ/dp_j, p + t e_j)`` at ``t = 0``.
+
+Every derivative of a function of a fixed state is taken by central differences in ``p`` (and
+along ``dQ/dp_j``) of that function alone, never of a solve. This is accurate because those
+functions are smooth in ``p`` and cheap: the residual is linear in the bending stiffnesses,
+in the chamber forces and in the rest curvature, linear in the compliances ``1 / kGA``,
+``1 / EA``, and at most quadratic in the forces (the shear couple ``l w x QN`` with ``w``
+linear in ``N``), so a central difference is exact up to round-off there; in lengths, offsets
+and stiffnesses entering as ``1 / K`` it is smooth with a truncation error ``(h / p)^2 / 6
+~ 2e-13`` relative for the default step ``h_j = 1e-6 max(|p_j|, typical_j)``. The round-off of
+a difference is ``eps |terms| / h``: the torque terms are of the order of the torque scale
+``T`` and ``dR/dp_j ~ T / p_j``, so ``~ 2e-16 / 1e-6 = 2e-10`` relative. The sensitivities are
+therefore good to about 1e-9 relative; the tangent's own accuracy adds nothing for the
+``linear`` law (``J`` is exact) and 1e-8 relative for ``pyelastica`` (forward differences).
+
+The stability margin (:attr:`rodsim.Solution.stability_margin`) is the lowest eigenvalue of
+``K v = lambda M v`` over ``EI / L^2``, with ``K`` the symmetric part of ``-J`` and ``M`` the
+free elements' lengths. Scaled, ``A = M^-1/2 K M^-1/2 L^2 / EI`` is an ordinary symmetric
+matrix whose lowest eigenvalue is the margin, so for a simple eigenvalue with unit eigenvector
+``v``, ``d margin / dp_j = v^T (dA/dp_j) v``, ``dA/dp_j`` the total derivative of ``A`` along
+``(dQ/dp_j, e_j)`` by central differences (this includes the change of ``M`` and of ``EI /
+L^2`` with lengths and stiffnesses). At an equilibrium ``K`` is symmetric (the torque balance
+is the gradient of the energy in the rotations; its antisymmetric part is of the order of the
+residual) and rodsim defines the margin by its symmetric part, so the symmetric formula is the
+exact derivative of what rodsim reports; no left eigenvectors are needed.
+
+A repeated lowest eigenvalue (the two bending modes of a straight rod of symmetric section,
+e.g. the three-chamber module at Fc = 0) is not differentiable in general: a perturbation
+splits the cluster. Its one-sided derivatives are the extreme eigenvalues of ``V^T (dA/dp_j)
+V`` over an orthonormal basis ``V`` of the cluster (the standard result for a repeated
+eigenvalue): the lowest for increasing ``p_j`` (:attr:`Sensitivities.d_margin`), the largest
+for decreasing ``p_j`` (:attr:`Sensitivities.d_margin_left`). They agree where the margin is
+differentiable.
+
+Shooting solutions
+------------------
+A solution of the shooting solver (the continuum rod, fourth order) is linearised as given:
+its element-midpoint directors are the state ``Q``. That state satisfies the discrete torque
+balance only up to the discrete rod's O(h^2) truncation error, so the sensitivities are those
+of the discrete equilibrium to the same O(h^2) (the two solvers' own difference, measured in
+``tests/rodsim/test_sensitivity.py``); the reported tip and markers are the solution's own, the
+margin the dense tangent's at that state. The shooting solver's own variational equations
+would give the continuum's derivatives to fourth order instead; they are not used here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from rodsim import kernels
+from rodsim.loads import Loads
+from rodsim.markers import marker_positions
+from rodsim.rod import Rod
+from rodsim.solution import Solution
+
+__all__ = ["Sensitivities", "sensitivities"]
+
+#: What the caller's ``build`` does: the robot and its loads at a parameter vector.
+Build = Callable[[np.ndarray], tuple[Rod, Loads]]
+
+
+@dataclass(frozen=True, eq=False)
+class Sensitivities:
+    """Derivatives of a converged static state with respect to ``k`` parameters.
+
+    Attributes
+    ----------
+    parameters : ndarray (k,)
+        Where the derivatives are taken (the caller's units).
+    steps : ndarray (k,)
+        Central-difference step of each parameter (its units).
+    tip : ndarray (3,)
+        Tip position, m (the solution's).
+    d_tip : ndarray (3, k)
+        ``d tip / dp_j``, m per unit of ``p_j``.
+    d_rotations : ndarray (nb, 3, k)
+        ``dQ / dp_j`` of the free elements, rad per unit of ``p_j``: a rotation of each element
+        about its own material axes (d1, d2, d3), as the Newton update turns them.
+    markers : ndarray (m, 3)
+        Marker positions, m (m = 0 without markers).
+    d_markers : ndarray (m, 3, k)
+        ``d marker / dp_j``, m per unit of ``p_j``.
+    margin : float
+        Stability margin (lowest eigenvalue of the tangent, EI / L^2 units) from the dense
+        tangent at the state; NaN if not asked for.
+    d_margin : ndarray (k,)
+        ``d margin / dp_j`` for increasing ``p_j`` (per unit of ``p_j``); NaN if not asked for.
+    d_margin_left : ndarray (k,)
+        The same for decreasing ``p_j``: equal to ``d_margin`` unless the lowest eigenvalue is
+        repeated (see :mod:`rodsim.sensitivity`).
+    multiplicity : int
+        Number of eigenvalues in the lowest cluster (1: simple; 0: margin not asked for).
+    """
+
+    parameters: np.ndarray
+    steps: np.ndarray
+    tip: np.ndarray
+    d_tip: np.ndarray
+    d_rotations: np.ndarray
+    markers: np.ndarray
+    d_markers: np.ndarray
+    margin: float
+    d_margin: np.ndarray
+    d_margin_left: np.ndarray
+    multiplicity: int
+
+
+@dataclass(frozen=True, eq=False)
+class _Discrete:
+    """The discrete problem at one parameter vector: the rod and its loads as the kernels
+    take them."""
+
+    rod: Rod
+    load_data: tuple
+
+    @classmethod
+    def at(cls, build: Build, p: np.ndarray, elements: int) -> _Discrete:
+        rod, loads = build(p)
+        if rod.elements != elements:
+            raise ValueError(
+                f"build(p) made a rod of {rod.elements} elements at p = {p}; the solution has "
+                f"{elements}: the element count must not depend on the parameters"
+            )
+        node_forces, moment, kappa0, sigma0 = loads.arrays(rod)
+        return cls(rod, (kappa0, sigma0, kernels.internal_forces(node_forces), moment))
+
+    def residual(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Torque balance (nb, 3), N m, and the stretch vectors (n, 3) of the state ``Q``."""
+        rod = self.rod
+        w = np.empty((rod.elements, 3))
+        out = np.empty((rod.free_elements, 3))
+        if not kernels.torque_residual(rod.kernel_data, self.load_data, Q, w, out):
+            raise ValueError("the stretch law has no solution at this state (pyelastica law)")
+        return out, w
+
+    def jacobian(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The solver's block-tridiagonal ``dR/dQ`` at ``Q``: ``(lower, diag, upper)``."""
+        residual, w = self.residual(Q)
+        rod = self.rod
+        if rod.constitutive == "linear":
+            return kernels.jacobian_linear(rod.kernel_data, self.load_data, Q, w, rod.free_elements)
+        return kernels.jacobian_blocks(rod.kernel_data, self.load_data, Q, residual)
+
+    def positions(self, Q: np.ndarray) -> np.ndarray:
+        """Node positions (n+1, 3), m, of the state ``Q`` (the discrete rod's formula)."""
+        _, w = self.residual(Q)
+        return kernels.node_positions(Q, w, self.rod.rest_lengths, self.rod.base_position)
+
+    def scaled_tangent(self, Q: np.ndarray) -> np.ndarray:
+        """``M^-1/2 K M^-1/2 / (EI / L^2)``, dense (3 nb, 3 nb): its lowest eigenvalue is the
+        stability margin of :mod:`rodsim.stability` (``K`` the symmetric part of ``-J``)."""
+        lower, diag, upper = self.jacobian(Q)
+        nb = diag.shape[0]
+        dense = np.zeros((3 * nb, 3 * nb))
+        for r in range(nb):
+            dense[3 * r : 3 * r + 3, 3 * r : 3 * r + 3] = -diag[r]
+            if r > 0:
+                dense[3 * r : 3 * r + 3, 3 * r - 3 : 3 * r] = -lower[r]
+                dense[3 * r - 3 : 3 * r, 3 * r : 3 * r + 3] = -upper[r - 1]
+        weights = np.repeat(self.rod.rest_lengths[self.rod.elements - nb :], 3)
+        root = 1.0 / np.sqrt(weights)
+        symmetric = 0.5 * (dense + dense.T) * root[:, None] * root[None, :]
+        return symmetric / self.rod.bending_scale
+
+
+def _turned(Q: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """``Q`` with its free elements turned by ``delta`` (nb, 3), rad."""
+    out = np.empty_like(Q)
+    kernels.rotate_elements(Q, np.ascontiguousarray(delta), out)
+    return out
+
+
+def _solve_tangent(blocks: tuple, rhs: np.ndarray) -> np.ndarray:
+    """``J^-1 rhs`` for one right-hand side (nb, 3) by the solver's block Thomas sweep."""
+    out = np.empty_like(rhs)
+    if not kernels.solve_block_tridiagonal(*blocks, np.ascontiguousarray(rhs), out):
+        raise ValueError("the tangent is singular here (a critical point): no sensitivities")
+    return out
+
+
+def _lowest_cluster(matrix: np.ndarray, tolerance: float) -> tuple[float, np.ndarray]:
+    """Lowest eigenvalue of a symmetric ``matrix`` and an orthonormal basis (columns) of the
+    eigenvectors of every eigenvalue within ``tolerance max(1, |lowest|)`` of it."""
+    values, vectors = np.linalg.eigh(matrix)
+    cluster = values <= values[0] + tolerance * max(1.0, abs(values[0]))
+    return float(values[0]), vectors[:, cluster]
+
+
+def _single_state(solution: Solution) -> np.ndarray:
+    """The directors of a single converged case with its shape, checked."""
+    if np.ndim(solution.status) != 0:
+        raise ValueError("sensitivities need a single-case solution (index a path first)")
+    if not solution.converged:
+        raise ValueError("sensitivities need a converged solution")
+    if solution.directors.shape[0] == 0:
+        raise ValueError("sensitivities need the solution's directors (not tip_only)")
+    return np.ascontiguousarray(solution.directors, dtype=float)
+
+
+def sensitivities(
+    build: Build,
+    parameters: np.ndarray,
+    solution: Solution,
+    *,
+    marker_arc_lengths: np.ndarray | None = None,
+    marker_offsets: np.ndarray | None = None,
+    margin: bool = True,
+    typical: float | np.ndarray = 1.0,
+    relative_step: float = 1e-6,
+    cluster_tolerance: float = 1e-6,
+) -> Sensitivities:
+    """Derivatives of the tip, markers and stability margin of a converged static state with
+    respect to every component of ``parameters``, by the implicit function theorem on the
+    discrete equilibrium (method and accuracy: :mod:`rodsim.sensitivity`).
+
+    Parameters
+    ----------
+    build : callable
+        ``build(p) -> (Rod, Loads)``: the robot and its loads at the parameter vector ``p``
+        (k,); ``p`` means whatever the caller decides. The element count must not depend on
+        ``p``. Called twice per parameter, at ``p +- h_j e_j``.
+    parameters : array (k,)
+        Where ``solution`` was solved, ``build(parameters)`` being its rod and loads.
+    solution : Solution
+        The converged single-case state at ``parameters`` (:func:`rodsim.solve`, either
+        solver; a shooting solution is linearised as given, see :mod:`rodsim.sensitivity`).
+    marker_arc_lengths : array (m,), optional
+        Arc lengths of markers from the clamp along the unloaded rod, m (as
+        :func:`rodsim.markers.marker_positions`); a marker stays at that distance from the
+        clamp when a length changes, so it must lie inside the rod at ``p +- h``.
+    marker_offsets : array (m, 3), optional
+        Their offsets in the section frame (d1, d2, d3), m; default on the centreline.
+    margin : bool
+        Also the stability margin's derivative (``linear`` law only: the ``pyelastica``
+        tangent is a forward difference, too coarse to be differenced again).
+    typical : float or array (k,)
+        Typical size of each parameter (its units), for the step of a parameter at or near
+        zero: ``h_j = relative_step max(|p_j|, typical_j)``.
+    relative_step : float
+        Relative central-difference step (dimensionless).
+    cluster_tolerance : float
+        Eigenvalues within this (relative, in margin units) of the lowest form its cluster.
+
+    Returns
+    -------
+    Sensitivities
+
+    Raises
+    ------
+    ValueError
+        An unconverged, path or ``tip_only`` solution; an element count that changes with
+        ``p``; a singular tangent (a critical point); the margin asked of a ``pyelastica`` rod.
+
+    Examples
+    --------
+    A horizontal cantilever, ``p = (EI [N m^2], F [N])``, a small tip force F down: the
+    deflection ``F L^3 / (3 EI) + F L / kGA`` (here L = 1 m, kGA = 100 N):
+
+    >>> from rodsim import Module, Section, frame_from_direction, solve
+    >>> def build(p):
+    ...     section = Section.isotropic(bending=p[0], torsion=p[0], axial=1e6, shear=100.0,
+    ...                                 linear_density=1.0)
+    ...     frame = frame_from_direction(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    ...     rod = Rod((Module(1.0, 50, section),), base_directors=frame)
+    ...     return rod, Loads(tip_force=np.array([0.0, 0.0, -p[1]]))
+    >>> p = np.array([2.0, 1e-3])
+    >>> out = sensitivities(build, p, solve(*build(p)), margin=False)
+    >>> np.round(-out.d_tip[2] / [-1e-3 / 3 / 2.0**2, 1 / 3 / 2.0 + 1 / 100.0], 4).tolist()
+    [1.0, 1.0]
+    """
+    p = np.asarray(parameters, dtype=float).reshape(-1)
+    Q = _single_state(solution)
+    steps = relative_step * np.maximum(np.abs(p), np.broadcast_to(typical, p.shape))
+    here = _Discrete.at(build, p, Q.shape[0])
+    if margin and here.rod.constitutive != "linear":
+        raise ValueError("the margin's derivative needs the linear law's exact tangent")
+    blocks = here.jacobian(Q)
+    markers = marker_arc_lengths is not None
+    if markers:
+        s = np.asarray(marker_arc_lengths, dtype=float).reshape(-1)
+        offsets = (
+            np.zeros((s.size, 3)) if marker_offsets is None else np.asarray(marker_offsets, float)
+        )
+        marker_values = marker_positions(here.rod, solution, s, offsets)
+    else:
+        marker_values = np.zeros((0, 3))
+    if margin:
+        lowest, cluster = _lowest_cluster(here.scaled_tangent(Q), cluster_tolerance)
+    else:
+        lowest, cluster = np.nan, np.zeros((0, 0))
+
+    k = p.size
+    d_rotations = np.empty((*blocks[1].shape[:1], 3, k))
+    d_tip = np.empty((3, k))
+    d_markers = np.empty((*marker_values.shape, k))
+    d_margin = np.full(k, np.nan)
+    d_margin_left = np.full(k, np.nan)
+    for j in range(k):
+        h = steps[j]
+        sides = [_Discrete.at(build, p + sign * h * np.eye(k)[j], Q.shape[0]) for sign in (1, -1)]
+        # dR/dp at fixed Q, then the IFT: the state moves by dQ = -J^-1 dR/dp
+        d_residual = (sides[0].residual(Q)[0] - sides[1].residual(Q)[0]) / (2 * h)
+        dq = -_solve_tangent(blocks, d_residual)
+        d_rotations[:, :, j] = dq
+        # every quantity along the equilibrium: (Q turned by +-h dQ, p +- h e_j)
+        states = [_turned(Q, sign * h * dq) for sign in (1, -1)]
+        nodes = [side.positions(state) for side, state in zip(sides, states, strict=True)]
+        d_tip[:, j] = (nodes[0][-1] - nodes[1][-1]) / (2 * h)
+        if markers:
+            moved = [
+                marker_positions(side.rod, replace(solution, positions=x, directors=state),
+                                 s, offsets)
+                for side, state, x in zip(sides, states, nodes, strict=True)
+            ]
+            d_markers[:, :, j] = (moved[0] - moved[1]) / (2 * h)
+        if margin:
+            d_matrix = (sides[0].scaled_tangent(states[0]) - sides[1].scaled_tangent(states[1]))
+            projected = np.linalg.eigvalsh(cluster.T @ (d_matrix / (2 * h)) @ cluster)
+            d_margin[j], d_margin_left[j] = projected[0], projected[-1]
+    return Sensitivities(
+        parameters=p,
+        steps=steps,
+        tip=np.asarray(solution.tip, dtype=float).copy(),
+        d_tip=d_tip,
+        d_rotations=d_rotations,
+        markers=marker_values,
+        d_markers=d_markers,
+        margin=lowest,
+        d_margin=d_margin,
+        d_margin_left=d_margin_left,
+        multiplicity=cluster.shape[1],
+    )
