@@ -18,9 +18,14 @@ in the chamber forces and in the rest curvature, linear in the compliances ``1 /
 linear in ``N``), so a central difference is exact up to round-off there; in lengths, offsets
 and stiffnesses entering as ``1 / K`` it is smooth with a truncation error ``(h / p)^2 / 6
 ~ 2e-13`` relative for the default step ``h_j = 1e-6 max(|p_j|, typical_j)``. The round-off of
-a difference is ``eps |terms| / h``: the torque terms are of the order of the torque scale
-``T`` and ``dR/dp_j ~ T / p_j``, so ``~ 2e-16 / 1e-6 = 2e-10`` relative. The sensitivities are
-therefore good to about 1e-9 relative; the tangent's own accuracy adds nothing for the
+a difference is ``eps |terms| / (2 h)``: the torque terms are of the order of the torque scale
+``T`` and ``dR/dp_j ~ T / p_j``, so ``~ 1e-10`` relative. The same holds for the tip and
+markers (positions of size ``L``): a parameter's effect ``p_j dx/dp_j`` is good to about
+``eps L / (2e-6) ~ 2e-11 m`` absolute, or 2e-9 relative where it is 1 cm; for the margin, a low
+eigenvalue of a matrix of norm ``|A| ~ 4 n^2`` (margin units), to ``eps |A| / 2e-6 ~ 1e-6``
+absolute (1e-7 measured). A larger ``relative_step`` lowers that floor at the cost of a
+truncation error ``~ (h / p)^2`` times the state's nonlinearity (``3e3 (h / p)^2`` for the
+margin of the random robots of the tests). The tangent's own accuracy adds nothing for the
 ``linear`` law (``J`` is exact) and 1e-8 relative for ``pyelastica`` (forward differences).
 
 The stability margin (:attr:`rodsim.Solution.stability_margin`) is the lowest eigenvalue of
@@ -29,10 +34,14 @@ free elements' lengths. Scaled, ``A = M^-1/2 K M^-1/2 L^2 / EI`` is an ordinary 
 matrix whose lowest eigenvalue is the margin, so for a simple eigenvalue with unit eigenvector
 ``v``, ``d margin / dp_j = v^T (dA/dp_j) v``, ``dA/dp_j`` the total derivative of ``A`` along
 ``(dQ/dp_j, e_j)`` by central differences (this includes the change of ``M`` and of ``EI /
-L^2`` with lengths and stiffnesses). At an equilibrium ``K`` is symmetric (the torque balance
-is the gradient of the energy in the rotations; its antisymmetric part is of the order of the
-residual) and rodsim defines the margin by its symmetric part, so the symmetric formula is the
-exact derivative of what rodsim reports; no left eigenvectors are needed.
+L^2`` with lengths and stiffnesses). The tangent is symmetric at an equilibrium up to the
+discretisation: the torque balance is the energy's gradient in the rotations to second order in
+the joint rotations (PyElastica's couple ``A(kappa x m D)``), so the antisymmetric part of
+``K`` is O(h^2) in a twisted 3D state (2e-4 relative on the default module at 20 elements,
+zero to O(h^3) in a plane). rodsim defines the margin by the symmetric part, so ``v^T dA v``
+is the exact derivative of what it reports; the non-symmetric tangent's lowest eigenvalue (for
+which left and right eigenvectors would be needed) differs from it by the square of the
+asymmetry (1e-9 there), and so does its derivative.
 
 A repeated lowest eigenvalue (the two bending modes of a straight rod of symmetric section,
 e.g. the three-chamber module at Fc = 0) is not differentiable in general: a perturbation
