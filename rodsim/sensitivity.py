@@ -68,6 +68,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.linalg import eig_banded
 
 from rodsim import kernels
 from rodsim.loads import Loads
@@ -79,6 +80,10 @@ __all__ = ["Sensitivities", "sensitivities"]
 
 #: What the caller's ``build`` does: the robot and its loads at a parameter vector.
 Build = Callable[[np.ndarray], tuple[Rod, Loads]]
+#: Lowest eigenpairs computed first, among which the lowest cluster is looked for.
+PROBE = 4
+#: Half-bandwidth of a block-tridiagonal matrix of 3x3 blocks.
+BANDWIDTH = 5
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,14 +178,13 @@ class _Discrete:
         stability margin of :mod:`rodsim.stability` (``K`` the symmetric part of ``-J``)."""
         lower, diag, upper = self.jacobian(Q)
         nb = diag.shape[0]
-        dense = np.zeros((3 * nb, 3 * nb))
-        for r in range(nb):
-            dense[3 * r : 3 * r + 3, 3 * r : 3 * r + 3] = -diag[r]
-            if r > 0:
-                dense[3 * r : 3 * r + 3, 3 * r - 3 : 3 * r] = -lower[r]
-                dense[3 * r - 3 : 3 * r, 3 * r : 3 * r + 3] = -upper[r - 1]
-        weights = np.repeat(self.rod.rest_lengths[self.rod.elements - nb :], 3)
-        root = 1.0 / np.sqrt(weights)
+        dense = np.zeros((nb, 3, nb, 3))
+        rows = np.arange(nb)
+        dense[rows, :, rows, :] = -diag
+        dense[rows[1:], :, rows[:-1], :] = -lower[1:]
+        dense[rows[:-1], :, rows[1:], :] = -upper[:-1]
+        dense = dense.reshape(3 * nb, 3 * nb)
+        root = np.repeat(self.rod.rest_lengths[self.rod.elements - nb :], 3) ** -0.5
         symmetric = 0.5 * (dense + dense.T) * root[:, None] * root[None, :]
         return symmetric / self.rod.bending_scale
 
@@ -201,10 +205,23 @@ def _solve_tangent(blocks: tuple, rhs: np.ndarray) -> np.ndarray:
 
 
 def _lowest_cluster(matrix: np.ndarray, tolerance: float) -> tuple[float, np.ndarray]:
-    """Lowest eigenvalue of a symmetric ``matrix`` and an orthonormal basis (columns) of the
-    eigenvectors of every eigenvalue within ``tolerance max(1, |lowest|)`` of it."""
-    values, vectors = np.linalg.eigh(matrix)
+    """Lowest eigenvalue of a symmetric block-tridiagonal ``matrix`` (3x3 blocks) and an
+    orthonormal basis (columns) of the eigenvectors of every eigenvalue within ``tolerance
+    max(1, |lowest|)`` of it.
+
+    The lowest :data:`PROBE` eigenpairs by the banded solver (a dense one is ~20 times
+    slower, and far more on a machine whose BLAS threads contend); all of them only when the
+    cluster fills the probe (a rod's symmetries repeat an eigenvalue twice, not four times).
+    """
+    size = matrix.shape[0]
+    band = np.zeros((BANDWIDTH + 1, size))
+    for offset in range(BANDWIDTH + 1):
+        band[BANDWIDTH - offset, offset:] = np.diagonal(matrix, offset)
+    values, vectors = eig_banded(band, select="i", select_range=(0, min(PROBE, size) - 1))
     cluster = values <= values[0] + tolerance * max(1.0, abs(values[0]))
+    if cluster.all() and size > PROBE:
+        values, vectors = np.linalg.eigh(matrix)
+        cluster = values <= values[0] + tolerance * max(1.0, abs(values[0]))
     return float(values[0]), vectors[:, cluster]
 
 

@@ -218,7 +218,8 @@ def test_margin_sensitivity_matches_central_differences_of_the_resolved_margin(s
     out = sensitivities(build, p, eq)
     spectrum = dense_spectrum(rod, loads, eq)
     assert out.multiplicity == 1
-    assert out.margin == pytest.approx(spectrum[0], rel=1e-12)
+    # two backward-stable eigensolvers agree to a few eps |A| (|A| the largest eigenvalue)
+    assert out.margin == pytest.approx(spectrum[0], abs=4 * EPS * np.abs(spectrum).max())
     assert out.margin == pytest.approx(float(eq.stability_margin), rel=1e-5)
     reference = resolved_differences(build, p, dense_margin)
     assert np.array_equal(out.d_margin, out.d_margin_left)
