@@ -279,3 +279,22 @@ def test_shooting_sensitivities_are_the_discrete_ones_within_the_two_solvers_dif
         want = effects(getattr(of["d"], quantity), p)
         got = effects(getattr(of["s"], quantity), p)
         assert np.abs(got - want).max() <= 2 * gap * np.abs(want).max()
+
+
+def test_pyelastica_law_tip_sensitivities_match_whole_solves_and_its_margin_is_refused():
+    # The pyelastica law's tangent is a forward difference (1e-8 relative), which the
+    # solve of dQ/dp inherits: measured 3.4e-7 relative at most (module 2's GJ, which
+    # moves the tip by nm, aside: the round-off floor, as above).
+    # Differencing that tangent once more for the margin would leave ~1e-2: refused.
+    linear_build, p = random_robot(1)
+
+    def build(q):
+        rod, loads = linear_build(q)
+        return Rod(rod.modules, constitutive="pyelastica"), loads
+
+    eq = solve(*build(p), settings=TIGHT)
+    out = sensitivities(build, p, eq, margin=False)
+    reference = resolved_differences(build, p, lambda rod, loads, s: s.tip)
+    assert within(out.d_tip, reference, p, floor=EPS * build(p)[0].length / 2e-6)
+    with pytest.raises(ValueError, match="linear law"):
+        sensitivities(build, p, eq)
