@@ -236,6 +236,72 @@ def _single_state(solution: Solution) -> np.ndarray:
     return np.ascontiguousarray(solution.directors, dtype=float)
 
 
+@dataclass(frozen=True, eq=False)
+class _Linearisation:
+    """A converged state and what its derivatives need: the tangent's blocks, the markers,
+    and the margin with its lowest cluster (``(margin, basis)``; basis None: not asked)."""
+
+    solution: Solution
+    Q: np.ndarray
+    blocks: tuple
+    arcs: np.ndarray
+    offsets: np.ndarray
+    margin: tuple[float, np.ndarray | None]
+
+    @classmethod
+    def of(
+        cls,
+        here: _Discrete,
+        solution: Solution,
+        arcs: np.ndarray | None,
+        offsets: np.ndarray | None,
+        cluster_tolerance: float | None,
+    ) -> _Linearisation:
+        """The linearisation of ``solution`` on the problem ``here``; the margin's cluster
+        only with a ``cluster_tolerance``."""
+        Q = _single_state(solution)
+        arcs = np.zeros(0) if arcs is None else np.asarray(arcs, dtype=float).reshape(-1)
+        offsets = np.zeros((arcs.size, 3)) if offsets is None else offsets
+        if cluster_tolerance is None:
+            margin = (np.nan, None)
+        else:
+            margin = _lowest_cluster(here.scaled_tangent(Q), cluster_tolerance)
+        offsets = np.asarray(offsets, dtype=float).reshape(-1, 3)
+        return cls(solution, Q, here.jacobian(Q), arcs, offsets, margin)
+
+    def markers(self, rod: Rod, solution: Solution) -> np.ndarray:
+        """The markers' positions (m, 3) in ``solution`` on ``rod``, m."""
+        if self.arcs.size == 0:
+            return np.zeros((0, 3))
+        return marker_positions(rod, solution, self.arcs, self.offsets)
+
+    def column(self, sides: tuple[_Discrete, _Discrete], h: float) -> tuple[np.ndarray, ...]:
+        """The derivatives in one parameter from the problems at ``p +- h e_j``: ``dQ/dp_j``
+        (nb, 3), the tip's (3,), the markers' (m, 3) and the margin's ``(right, left)``."""
+        # dR/dp at fixed Q, then the IFT: the state moves by dQ = -J^-1 dR/dp
+        d_residual = (sides[0].residual(self.Q)[0] - sides[1].residual(self.Q)[0]) / (2 * h)
+        dq = -_solve_tangent(self.blocks, d_residual)
+        # every quantity along the equilibrium: (Q turned by +-h dQ, p +- h e_j)
+        states = [_turned(self.Q, sign * h * dq) for sign in (1, -1)]
+        nodes = [side.positions(state) for side, state in zip(sides, states, strict=True)]
+        moved = [
+            self.markers(side.rod, replace(self.solution, positions=x, directors=state))
+            for side, state, x in zip(sides, states, nodes, strict=True)
+        ]
+        d_margin = np.full(2, np.nan)
+        cluster = self.margin[1]
+        if cluster is not None:
+            d_matrix = sides[0].scaled_tangent(states[0]) - sides[1].scaled_tangent(states[1])
+            projected = np.linalg.eigvalsh(cluster.T @ (d_matrix / (2 * h)) @ cluster)
+            d_margin[:] = projected[0], projected[-1]
+        return (
+            dq,
+            (nodes[0][-1] - nodes[1][-1]) / (2 * h),
+            (moved[0] - moved[1]) / (2 * h),
+            d_margin,
+        )
+
+
 def sensitivities(
     build: Build,
     parameters: np.ndarray,
@@ -313,59 +379,26 @@ def sensitivities(
     here = _Discrete.at(build, p, Q.shape[0])
     if margin and here.rod.constitutive != "linear":
         raise ValueError("the margin's derivative needs the linear law's exact tangent")
-    blocks = here.jacobian(Q)
-    markers = marker_arc_lengths is not None
-    if markers:
-        s = np.asarray(marker_arc_lengths, dtype=float).reshape(-1)
-        offsets = (
-            np.zeros((s.size, 3)) if marker_offsets is None else np.asarray(marker_offsets, float)
-        )
-        marker_values = marker_positions(here.rod, solution, s, offsets)
-    else:
-        marker_values = np.zeros((0, 3))
-    if margin:
-        lowest, cluster = _lowest_cluster(here.scaled_tangent(Q), cluster_tolerance)
-    else:
-        lowest, cluster = np.nan, np.zeros((0, 0))
-
-    k = p.size
-    d_rotations = np.empty((*blocks[1].shape[:1], 3, k))
-    d_tip = np.empty((3, k))
-    d_markers = np.empty((*marker_values.shape, k))
-    d_margin = np.full(k, np.nan)
-    d_margin_left = np.full(k, np.nan)
-    for j in range(k):
-        h = steps[j]
-        sides = [_Discrete.at(build, p + sign * h * np.eye(k)[j], Q.shape[0]) for sign in (1, -1)]
-        # dR/dp at fixed Q, then the IFT: the state moves by dQ = -J^-1 dR/dp
-        d_residual = (sides[0].residual(Q)[0] - sides[1].residual(Q)[0]) / (2 * h)
-        dq = -_solve_tangent(blocks, d_residual)
-        d_rotations[:, :, j] = dq
-        # every quantity along the equilibrium: (Q turned by +-h dQ, p +- h e_j)
-        states = [_turned(Q, sign * h * dq) for sign in (1, -1)]
-        nodes = [side.positions(state) for side, state in zip(sides, states, strict=True)]
-        d_tip[:, j] = (nodes[0][-1] - nodes[1][-1]) / (2 * h)
-        if markers:
-            moved = [
-                marker_positions(side.rod, replace(solution, positions=x, directors=state),
-                                 s, offsets)
-                for side, state, x in zip(sides, states, nodes, strict=True)
-            ]
-            d_markers[:, :, j] = (moved[0] - moved[1]) / (2 * h)
-        if margin:
-            d_matrix = (sides[0].scaled_tangent(states[0]) - sides[1].scaled_tangent(states[1]))
-            projected = np.linalg.eigvalsh(cluster.T @ (d_matrix / (2 * h)) @ cluster)
-            d_margin[j], d_margin_left[j] = projected[0], projected[-1]
+    state = _Linearisation.of(
+        here, solution, marker_arc_lengths, marker_offsets, cluster_tolerance if margin else None
+    )
+    columns = [
+        state.column(tuple(_Discrete.at(build, p + s * step, Q.shape[0]) for s in (1, -1)), h)
+        for h, step in zip(steps, steps[:, None] * np.eye(p.size), strict=True)
+    ]
+    d_rotations, d_tip, d_markers, d_margin = (
+        np.stack(c, axis=-1) for c in zip(*columns, strict=True)
+    )
     return Sensitivities(
         parameters=p,
         steps=steps,
         tip=np.asarray(solution.tip, dtype=float).copy(),
         d_tip=d_tip,
         d_rotations=d_rotations,
-        markers=marker_values,
+        markers=state.markers(here.rod, solution),
         d_markers=d_markers,
-        margin=lowest,
-        d_margin=d_margin,
-        d_margin_left=d_margin_left,
-        multiplicity=cluster.shape[1],
+        margin=state.margin[0],
+        d_margin=d_margin[0],
+        d_margin_left=d_margin[1],
+        multiplicity=0 if state.margin[1] is None else state.margin[1].shape[1],
     )

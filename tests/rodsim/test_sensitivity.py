@@ -159,8 +159,9 @@ def test_tip_and_marker_sensitivities_match_central_differences_of_whole_solves(
     build, p = random_robot(seed)
     eq = solve(*build(p), settings=TIGHT)
     assert eq.stable
-    out = sensitivities(build, p, eq, marker_arc_lengths=MARKERS, marker_offsets=OFFSETS,
-                        margin=False)
+    out = sensitivities(
+        build, p, eq, marker_arc_lengths=MARKERS, marker_offsets=OFFSETS, margin=False
+    )
     reference = resolved_differences(
         build,
         p,
