@@ -17,7 +17,7 @@ in the chamber forces and in the rest curvature, linear in the compliances ``1 /
 ``1 / EA``, and at most quadratic in the forces (the shear couple ``l w x QN`` with ``w``
 linear in ``N``), so a central difference is exact up to round-off there; in lengths, offsets
 and stiffnesses entering as ``1 / K`` it is smooth with a truncation error ``(h / p)^2 / 6
-~ 2e-13`` relative for the default step ``h_j = 1e-6 max(|p_j|, typical_j)``. The round-off of
+~ 2e-13`` relative for the default step ``h_j = 1e-6 |p_j|``. The round-off of
 a difference is ``eps |terms| / (2 h)``: the torque terms are of the order of the torque scale
 ``T`` and ``dR/dp_j ~ T / p_j``, so ``~ 1e-10`` relative. The same holds for the tip and
 markers (positions of size ``L``): a parameter's effect ``p_j dx/dp_j`` is good to about
@@ -310,7 +310,7 @@ def sensitivities(
     marker_arc_lengths: np.ndarray | None = None,
     marker_offsets: np.ndarray | None = None,
     margin: bool = True,
-    typical: float | np.ndarray = 1.0,
+    typical: float | np.ndarray | None = None,
     relative_step: float = 1e-6,
     cluster_tolerance: float = 1e-6,
 ) -> Sensitivities:
@@ -338,9 +338,10 @@ def sensitivities(
     margin : bool
         Also the stability margin's derivative (``linear`` law only: the ``pyelastica``
         tangent is a forward difference, too coarse to be differenced again).
-    typical : float or array (k,)
+    typical : float or array (k,), optional
         Typical size of each parameter (its units), for the step of a parameter at or near
-        zero: ``h_j = relative_step max(|p_j|, typical_j)``.
+        zero: ``h_j = relative_step max(|p_j|, typical_j)``. By default ``|p_j|``, and 1 (of
+        the parameter's unit) where ``p_j = 0``.
     relative_step : float
         Relative central-difference step (dimensionless).
     cluster_tolerance : float
@@ -375,7 +376,8 @@ def sensitivities(
     """
     p = np.asarray(parameters, dtype=float).reshape(-1)
     Q = _single_state(solution)
-    steps = relative_step * np.maximum(np.abs(p), np.broadcast_to(typical, p.shape))
+    size = np.where(p != 0.0, np.abs(p), 1.0) if typical is None else np.maximum(abs(p), typical)
+    steps = relative_step * size
     here = _Discrete.at(build, p, Q.shape[0])
     if margin and here.rod.constitutive != "linear":
         raise ValueError("the margin's derivative needs the linear law's exact tangent")

@@ -145,6 +145,9 @@ def within(computed, reference, p, floor: float) -> bool:
 MARKERS = np.array([0.03, 0.108, 0.17])
 OFFSETS = np.array([[0.01, 0.0, 0.0], [0.0, 0.012, 0.0], [0.0, 0.0, 0.0]])
 EPS = np.finfo(float).eps
+#: The position round-off of the sensitivities per relative change of a parameter, per m of
+#: rod: ten times eps / (2 h) at their step h = 1e-6 (see the test below).
+ROUND_OFF = 10 * EPS / 2e-6
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -152,10 +155,10 @@ def test_tip_and_marker_sensitivities_match_central_differences_of_whole_solves(
     # Relative error 1e-6 per parameter. Where a parameter barely moves a point (GJ moves
     # the tip by nm) both difference schemes resolve its effect only to their round-off,
     # eps |x| / (2 h) per relative change of p_j: eps L / 2e-6 ~ 2e-11 m for the
-    # sensitivities' step 1e-6, 100 times less for the re-solves' 1e-4 (their states are
-    # good to ~eps). Measured (seeds 0-2): 2.5e-7 relative at most on the parameters that
-    # move a point by more than 1e-6 m (the re-solves' truncation: it falls with their step
-    # squared), 1e-6 on module 2's GJ, which moves the markers by 2e-7 m (2e-13 m: round-off).
+    # sensitivities' step 1e-6 (allowed: ten times that, for the sum over the elements),
+    # 100 times less for the re-solves' 1e-4 (their states are good to ~eps). Measured
+    # (seeds 0-2): 9.4e-8 relative at most on the 44 of 48 parameters that move a point by
+    # more than 1e-4 m, 2.6e-11 m on the others (module 2's GJ, kGA: down to 2e-7 m).
     build, p = random_robot(seed)
     eq = solve(*build(p), settings=TIGHT)
     assert eq.stable
@@ -168,7 +171,7 @@ def test_tip_and_marker_sensitivities_match_central_differences_of_whole_solves(
         lambda rod, loads, s: np.vstack([s.tip, marker_positions(rod, s, MARKERS, OFFSETS)]),
     )
     computed = np.concatenate([out.d_tip[None], out.d_markers], axis=0)
-    assert within(computed, reference, p, floor=EPS * build(p)[0].length / 2e-6)
+    assert within(computed, reference, p, floor=ROUND_OFF * build(p)[0].length)
 
 
 def dense_spectrum(rod: Rod, loads: Loads, solution) -> np.ndarray:
@@ -212,7 +215,7 @@ def test_margin_sensitivity_matches_central_differences_of_the_resolved_margin(s
     # eigenvalue (~1) of a matrix of norm |A| ~ 4 n^2 in the same units, so a difference of
     # it carries eps |A| / (2 h) per relative change: ~8e-7 for the sensitivities' step
     # 1e-6 (their truncation, ~3e3 (h/p)^2, is 3e-9), 100 times less for the re-solves'.
-    # Measured (seeds 0-2): 8e-8 at most (2e-6 relative on a parameter of effect 0.01).
+    # Measured (seeds 0-2): 7.4e-8 at most (4e-7 relative on the effects above 0.1).
     build, p = random_robot(seed)
     rod, loads = build(p)
     eq = solve(rod, loads, settings=TIGHT)
@@ -296,6 +299,6 @@ def test_pyelastica_law_tip_sensitivities_match_whole_solves_and_its_margin_is_r
     eq = solve(*build(p), settings=TIGHT)
     out = sensitivities(build, p, eq, margin=False)
     reference = resolved_differences(build, p, lambda rod, loads, s: s.tip)
-    assert within(out.d_tip, reference, p, floor=EPS * build(p)[0].length / 2e-6)
+    assert within(out.d_tip, reference, p, floor=ROUND_OFF * build(p)[0].length)
     with pytest.raises(ValueError, match="linear law"):
         sensitivities(build, p, eq)
