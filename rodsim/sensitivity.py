@@ -26,7 +26,8 @@ eigenvalue of a matrix of norm ``|A| ~ 4 n^2`` (margin units), to ``eps |A| / 2e
 absolute (1e-7 measured). A larger ``relative_step`` lowers that floor at the cost of a
 truncation error ``~ (h / p)^2`` times the state's nonlinearity (``3e3 (h / p)^2`` for the
 margin of the random robots of the tests). The tangent's own accuracy adds nothing for the
-``linear`` law (``J`` is exact) and 1e-8 relative for ``pyelastica`` (forward differences).
+``linear`` law (``J`` is exact); for ``pyelastica`` its forward differences (1e-8 relative)
+leave 3e-7 in the sensitivities, amplified by the tangent's conditioning.
 
 The stability margin (:attr:`rodsim.Solution.stability_margin`) is the lowest eigenvalue of
 ``K v = lambda M v`` over ``EI / L^2``, with ``K`` the symmetric part of ``-J`` and ``M`` the
