@@ -109,8 +109,8 @@ class Sensitivities:
     d_markers : ndarray (m, 3, k)
         ``d marker / dp_j``, m per unit of ``p_j``.
     margin : float
-        Stability margin (lowest eigenvalue of the tangent, EI / L^2 units) from the dense
-        tangent at the state; NaN if not asked for.
+        Stability margin (lowest eigenvalue of the tangent, EI / L^2 units), computed here
+        from the tangent at the state (exactly, not by inverse iteration); NaN if not asked.
     d_margin : ndarray (k,)
         ``d margin / dp_j`` for increasing ``p_j`` (per unit of ``p_j``); NaN if not asked for.
     d_margin_left : ndarray (k,)
@@ -262,13 +262,12 @@ class _Linearisation:
         only with a ``cluster_tolerance``."""
         Q = _single_state(solution)
         arcs = np.zeros(0) if arcs is None else np.asarray(arcs, dtype=float).reshape(-1)
-        offsets = np.zeros((arcs.size, 3)) if offsets is None else offsets
+        offsets = np.zeros((arcs.size, 3)) if offsets is None else np.asarray(offsets, float)
         if cluster_tolerance is None:
             margin = (np.nan, None)
         else:
             margin = _lowest_cluster(here.scaled_tangent(Q), cluster_tolerance)
-        offsets = np.asarray(offsets, dtype=float).reshape(-1, 3)
-        return cls(solution, Q, here.jacobian(Q), arcs, offsets, margin)
+        return cls(solution, Q, here.jacobian(Q), arcs, offsets.reshape(-1, 3), margin)
 
     def markers(self, rod: Rod, solution: Solution) -> np.ndarray:
         """The markers' positions (m, 3) in ``solution`` on ``rod``, m."""
