@@ -330,14 +330,12 @@ def sensitivities(
         The converged single-case state at ``parameters`` (:func:`rodsim.solve`, either
         solver; a shooting solution is linearised as given, see :mod:`rodsim.sensitivity`).
     marker_arc_lengths : array (m,), optional
-        Arc lengths of markers from the clamp along the unloaded rod, m (as
-        :func:`rodsim.markers.marker_positions`); a marker stays at that distance from the
-        clamp when a length changes, so it must lie inside the rod at ``p +- h``.
+        Markers' arc lengths from the clamp, m (:func:`rodsim.markers.marker_positions`),
+        kept when a length changes: inside the rod at ``p +- h``.
     marker_offsets : array (m, 3), optional
         Their offsets in the section frame (d1, d2, d3), m; default on the centreline.
     margin : bool
-        Also the stability margin's derivative (``linear`` law only: the ``pyelastica``
-        tangent is a forward difference, too coarse to be differenced again).
+        Also the margin's derivative (``linear`` law: ``pyelastica``'s tangent is too coarse).
     typical : float or array (k,), optional
         Typical size of each parameter (its units), for the step of a parameter at or near
         zero: ``h_j = relative_step max(|p_j|, typical_j)``. By default ``|p_j|``, and 1 (of
