@@ -1,0 +1,404 @@
+"""Exact sensitivities of a converged static state to any numeric parameter of the robot.
+
+The discrete equilibrium is the torque balance ``R(Q, p) = 0`` of :func:`rodsim.kernels.
+torque_residual` in the rotations ``Q`` of the free elements (positions eliminated exactly),
+where ``p`` is whatever the caller's ``build(p) -> (Rod, Loads)`` makes of it: stiffnesses,
+module lengths, chamber offsets, section dimensions, loads, chamber forces. By the implicit
+function theorem ``dQ/dp = -J^-1 dR/dp`` with ``J = dR/dQ`` the solver's own tangent (block
+tridiagonal, solved by its block Thomas sweep), as rotation increments of each element about
+its own material axes (the parametrisation of the Newton update, :func:`rodsim.kernels.
+rotate_elements`). Any quantity ``f(Q, p)`` then has the total derivative ``df/dp_j = d/dt
+f(Q turned by t dQ/dp_j, p + t e_j)`` at ``t = 0``.
+
+Every derivative of a function of a fixed state is taken by central differences in ``p`` (and
+along ``dQ/dp_j``) of that function alone, never of a solve. This is accurate because those
+functions are smooth in ``p`` and cheap: the residual is linear in the bending stiffnesses,
+in the chamber forces and in the rest curvature, linear in the compliances ``1 / kGA``,
+``1 / EA``, and at most quadratic in the forces (the shear couple ``l w x QN`` with ``w``
+linear in ``N``), so a central difference is exact up to round-off there; in lengths, offsets
+and stiffnesses entering as ``1 / K`` it is smooth with a truncation error ``(h / p)^2 / 6
+~ 2e-13`` relative for the default step ``h_j = 1e-6 |p_j|``. The round-off of
+a difference is ``eps |terms| / (2 h)``: the torque terms are of the order of the torque scale
+``T`` and ``dR/dp_j ~ T / p_j``, so ``~ 1e-10`` relative. The same holds for the tip and
+markers (positions of size ``L``): a parameter's effect ``p_j dx/dp_j`` is good to about
+``eps L / (2e-6) ~ 2e-11 m`` absolute, or 2e-9 relative where it is 1 cm; for the margin, a low
+eigenvalue of a matrix of norm ``|A| ~ 4 n^2`` (margin units), to ``eps |A| / 2e-6 ~ 1e-6``
+absolute (1e-7 measured). A larger ``relative_step`` lowers that floor at the cost of a
+truncation error ``~ (h / p)^2`` times the state's nonlinearity (``3e3 (h / p)^2`` for the
+margin of the random robots of the tests). The tangent's own accuracy adds nothing for the
+``linear`` law (``J`` is exact); for ``pyelastica`` its forward differences (1e-8 relative)
+leave 3e-7 in the sensitivities, amplified by the tangent's conditioning.
+
+The stability margin (:attr:`rodsim.Solution.stability_margin`) is the lowest eigenvalue of
+``K v = lambda M v`` over ``EI / L^2``, with ``K`` the symmetric part of ``-J`` and ``M`` the
+free elements' lengths. Scaled, ``A = M^-1/2 K M^-1/2 L^2 / EI`` is an ordinary symmetric
+matrix whose lowest eigenvalue is the margin, so for a simple eigenvalue with unit eigenvector
+``v``, ``d margin / dp_j = v^T (dA/dp_j) v``, ``dA/dp_j`` the total derivative of ``A`` along
+``(dQ/dp_j, e_j)`` by central differences (this includes the change of ``M`` and of ``EI /
+L^2`` with lengths and stiffnesses). The tangent is symmetric at an equilibrium up to the
+discretisation: the torque balance is the energy's gradient in the rotations to second order in
+the joint rotations (PyElastica's couple ``A(kappa x m D)``), so the antisymmetric part of
+``K`` is O(h^2) in a twisted 3D state (2e-4 relative on the default module at 20 elements,
+zero to O(h^3) in a plane). rodsim defines the margin by the symmetric part, so ``v^T dA v``
+is the exact derivative of what it reports; the non-symmetric tangent's lowest eigenvalue (for
+which left and right eigenvectors would be needed) differs from it by the square of the
+asymmetry (1e-9 there), and so does its derivative.
+
+A repeated lowest eigenvalue (the two bending modes of a straight rod of symmetric section,
+e.g. the three-chamber module at Fc = 0) is not differentiable in general: a perturbation
+splits the cluster. Its one-sided derivatives are the extreme eigenvalues of ``V^T (dA/dp_j)
+V`` over an orthonormal basis ``V`` of the cluster (the standard result for a repeated
+eigenvalue): the lowest for increasing ``p_j`` (:attr:`Sensitivities.d_margin`), the largest
+for decreasing ``p_j`` (:attr:`Sensitivities.d_margin_left`). They agree where the margin is
+differentiable.
+
+Shooting solutions
+------------------
+A solution of the shooting solver (the continuum rod, fourth order) is linearised as given:
+its element-midpoint directors are the state ``Q``. That state satisfies the discrete torque
+balance only up to the discrete rod's O(h^2) truncation error, so the sensitivities are those
+of the discrete equilibrium to the same O(h^2) (the two solvers' own difference, measured in
+``tests/rodsim/test_sensitivity.py``); the reported tip and markers are the solution's own, the
+margin the dense tangent's at that state. The shooting solver's own variational equations
+would give the continuum's derivatives to fourth order instead; they are not used here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.linalg import eig_banded
+
+from rodsim import kernels
+from rodsim.loads import Loads
+from rodsim.markers import marker_positions
+from rodsim.rod import Rod
+from rodsim.solution import Solution
+
+__all__ = ["Sensitivities", "sensitivities"]
+
+#: What the caller's ``build`` does: the robot and its loads at a parameter vector.
+Build = Callable[[np.ndarray], tuple[Rod, Loads]]
+#: Lowest eigenpairs computed first, among which the lowest cluster is looked for.
+PROBE = 4
+#: Half-bandwidth of a block-tridiagonal matrix of 3x3 blocks.
+BANDWIDTH = 5
+
+
+@dataclass(frozen=True, eq=False)
+class Sensitivities:
+    """Derivatives of a converged static state with respect to ``k`` parameters.
+
+    Attributes
+    ----------
+    parameters : ndarray (k,)
+        Where the derivatives are taken (the caller's units).
+    steps : ndarray (k,)
+        Central-difference step of each parameter (its units).
+    tip : ndarray (3,)
+        Tip position, m (the solution's).
+    d_tip : ndarray (3, k)
+        ``d tip / dp_j``, m per unit of ``p_j``.
+    d_rotations : ndarray (nb, 3, k)
+        ``dQ / dp_j`` of the free elements, rad per unit of ``p_j``: a rotation of each element
+        about its own material axes (d1, d2, d3), as the Newton update turns them.
+    markers : ndarray (m, 3)
+        Marker positions, m (m = 0 without markers).
+    d_markers : ndarray (m, 3, k)
+        ``d marker / dp_j``, m per unit of ``p_j``.
+    margin : float
+        Stability margin (lowest eigenvalue of the tangent, EI / L^2 units), computed here
+        from the tangent at the state (exactly, not by inverse iteration); NaN if not asked.
+    d_margin : ndarray (k,)
+        ``d margin / dp_j`` for increasing ``p_j`` (per unit of ``p_j``); NaN if not asked for.
+    d_margin_left : ndarray (k,)
+        The same for decreasing ``p_j``: equal to ``d_margin`` unless the lowest eigenvalue is
+        repeated (see :mod:`rodsim.sensitivity`).
+    multiplicity : int
+        Number of eigenvalues in the lowest cluster (1: simple; 0: margin not asked for).
+    """
+
+    parameters: np.ndarray
+    steps: np.ndarray
+    tip: np.ndarray
+    d_tip: np.ndarray
+    d_rotations: np.ndarray
+    markers: np.ndarray
+    d_markers: np.ndarray
+    margin: float
+    d_margin: np.ndarray
+    d_margin_left: np.ndarray
+    multiplicity: int
+
+
+@dataclass(frozen=True, eq=False)
+class _Discrete:
+    """The discrete problem at one parameter vector: the rod and its loads as the kernels
+    take them."""
+
+    rod: Rod
+    load_data: tuple
+
+    @classmethod
+    def at(cls, build: Build, p: np.ndarray, elements: int) -> _Discrete:
+        rod, loads = build(p)
+        if rod.elements != elements:
+            raise ValueError(
+                f"build(p) made a rod of {rod.elements} elements at p = {p}; the solution has "
+                f"{elements}: the element count must not depend on the parameters"
+            )
+        node_forces, moment, kappa0, sigma0 = loads.arrays(rod)
+        return cls(rod, (kappa0, sigma0, kernels.internal_forces(node_forces), moment))
+
+    def residual(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Torque balance (nb, 3), N m, and the stretch vectors (n, 3) of the state ``Q``."""
+        rod = self.rod
+        w = np.empty((rod.elements, 3))
+        out = np.empty((rod.free_elements, 3))
+        if not kernels.torque_residual(rod.kernel_data, self.load_data, Q, w, out):
+            raise ValueError("the stretch law has no solution at this state (pyelastica law)")
+        return out, w
+
+    def jacobian(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The solver's block-tridiagonal ``dR/dQ`` at ``Q``: ``(lower, diag, upper)``."""
+        residual, w = self.residual(Q)
+        rod = self.rod
+        if rod.constitutive == "linear":
+            return kernels.jacobian_linear(rod.kernel_data, self.load_data, Q, w, rod.free_elements)
+        return kernels.jacobian_blocks(rod.kernel_data, self.load_data, Q, residual)
+
+    def positions(self, Q: np.ndarray) -> np.ndarray:
+        """Node positions (n+1, 3), m, of the state ``Q`` (the discrete rod's formula)."""
+        _, w = self.residual(Q)
+        return kernels.node_positions(Q, w, self.rod.rest_lengths, self.rod.base_position)
+
+    def scaled_tangent(self, Q: np.ndarray) -> np.ndarray:
+        """``M^-1/2 K M^-1/2 / (EI / L^2)``, dense (3 nb, 3 nb): its lowest eigenvalue is the
+        stability margin of :mod:`rodsim.stability` (``K`` the symmetric part of ``-J``)."""
+        lower, diag, upper = self.jacobian(Q)
+        nb = diag.shape[0]
+        dense = np.zeros((nb, 3, nb, 3))
+        rows = np.arange(nb)
+        dense[rows, :, rows, :] = -diag
+        dense[rows[1:], :, rows[:-1], :] = -lower[1:]
+        dense[rows[:-1], :, rows[1:], :] = -upper[:-1]
+        dense = dense.reshape(3 * nb, 3 * nb)
+        root = np.repeat(self.rod.rest_lengths[self.rod.elements - nb :], 3) ** -0.5
+        symmetric = 0.5 * (dense + dense.T) * root[:, None] * root[None, :]
+        return symmetric / self.rod.bending_scale
+
+
+def _turned(Q: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """``Q`` with its free elements turned by ``delta`` (nb, 3), rad."""
+    out = np.empty_like(Q)
+    kernels.rotate_elements(Q, np.ascontiguousarray(delta), out)
+    return out
+
+
+def _solve_tangent(blocks: tuple, rhs: np.ndarray) -> np.ndarray:
+    """``J^-1 rhs`` for one right-hand side (nb, 3) by the solver's block Thomas sweep."""
+    out = np.empty_like(rhs)
+    if not kernels.solve_block_tridiagonal(*blocks, np.ascontiguousarray(rhs), out):
+        raise ValueError("the tangent is singular here (a critical point): no sensitivities")
+    return out
+
+
+def _lowest_cluster(matrix: np.ndarray, tolerance: float) -> tuple[float, np.ndarray]:
+    """Lowest eigenvalue of a symmetric block-tridiagonal ``matrix`` (3x3 blocks) and an
+    orthonormal basis (columns) of the eigenvectors of every eigenvalue within ``tolerance
+    max(1, |lowest|)`` of it.
+
+    The lowest :data:`PROBE` eigenpairs by the banded solver (a dense one is ~20 times
+    slower, and far more on a machine whose BLAS threads contend); all of them only when the
+    cluster fills the probe (a rod's symmetries repeat an eigenvalue twice, not four times).
+    """
+    size = matrix.shape[0]
+    band = np.zeros((BANDWIDTH + 1, size))
+    for offset in range(BANDWIDTH + 1):
+        band[BANDWIDTH - offset, offset:] = np.diagonal(matrix, offset)
+    values, vectors = eig_banded(band, select="i", select_range=(0, min(PROBE, size) - 1))
+    cluster = values <= values[0] + tolerance * max(1.0, abs(values[0]))
+    if cluster.all() and size > PROBE:
+        values, vectors = np.linalg.eigh(matrix)
+        cluster = values <= values[0] + tolerance * max(1.0, abs(values[0]))
+    return float(values[0]), vectors[:, cluster]
+
+
+def _single_state(solution: Solution) -> np.ndarray:
+    """The directors of a single converged case with its shape, checked."""
+    if np.ndim(solution.status) != 0:
+        raise ValueError("sensitivities need a single-case solution (index a path first)")
+    if not solution.converged:
+        raise ValueError("sensitivities need a converged solution")
+    if solution.directors.shape[0] == 0:
+        raise ValueError("sensitivities need the solution's directors (not tip_only)")
+    return np.ascontiguousarray(solution.directors, dtype=float)
+
+
+@dataclass(frozen=True, eq=False)
+class _Linearisation:
+    """A converged state and what its derivatives need: the tangent's blocks, the markers,
+    and the margin with its lowest cluster (``(margin, basis)``; basis None: not asked)."""
+
+    solution: Solution
+    Q: np.ndarray
+    blocks: tuple
+    arcs: np.ndarray
+    offsets: np.ndarray
+    margin: tuple[float, np.ndarray | None]
+
+    @classmethod
+    def of(
+        cls,
+        here: _Discrete,
+        solution: Solution,
+        arcs: np.ndarray | None,
+        offsets: np.ndarray | None,
+        cluster_tolerance: float | None,
+    ) -> _Linearisation:
+        """The linearisation of ``solution`` on the problem ``here``; the margin's cluster
+        only with a ``cluster_tolerance``."""
+        Q = _single_state(solution)
+        arcs = np.zeros(0) if arcs is None else np.asarray(arcs, dtype=float).reshape(-1)
+        offsets = np.zeros((arcs.size, 3)) if offsets is None else np.asarray(offsets, float)
+        if cluster_tolerance is None:
+            margin = (np.nan, None)
+        else:
+            margin = _lowest_cluster(here.scaled_tangent(Q), cluster_tolerance)
+        return cls(solution, Q, here.jacobian(Q), arcs, offsets.reshape(-1, 3), margin)
+
+    def markers(self, rod: Rod, solution: Solution) -> np.ndarray:
+        """The markers' positions (m, 3) in ``solution`` on ``rod``, m."""
+        if self.arcs.size == 0:
+            return np.zeros((0, 3))
+        return marker_positions(rod, solution, self.arcs, self.offsets)
+
+    def column(self, sides: tuple[_Discrete, _Discrete], h: float) -> tuple[np.ndarray, ...]:
+        """The derivatives in one parameter from the problems at ``p +- h e_j``: ``dQ/dp_j``
+        (nb, 3), the tip's (3,), the markers' (m, 3) and the margin's ``(right, left)``."""
+        # dR/dp at fixed Q, then the IFT: the state moves by dQ = -J^-1 dR/dp
+        d_residual = (sides[0].residual(self.Q)[0] - sides[1].residual(self.Q)[0]) / (2 * h)
+        dq = -_solve_tangent(self.blocks, d_residual)
+        # every quantity along the equilibrium: (Q turned by +-h dQ, p +- h e_j)
+        states = [_turned(self.Q, sign * h * dq) for sign in (1, -1)]
+        nodes = [side.positions(state) for side, state in zip(sides, states, strict=True)]
+        moved = [
+            self.markers(side.rod, replace(self.solution, positions=x, directors=state))
+            for side, state, x in zip(sides, states, nodes, strict=True)
+        ]
+        d_margin = np.full(2, np.nan)
+        cluster = self.margin[1]
+        if cluster is not None:
+            d_matrix = sides[0].scaled_tangent(states[0]) - sides[1].scaled_tangent(states[1])
+            projected = np.linalg.eigvalsh(cluster.T @ (d_matrix / (2 * h)) @ cluster)
+            d_margin[:] = projected[0], projected[-1]
+        return (
+            dq,
+            (nodes[0][-1] - nodes[1][-1]) / (2 * h),
+            (moved[0] - moved[1]) / (2 * h),
+            d_margin,
+        )
+
+
+def sensitivities(
+    build: Build,
+    parameters: np.ndarray,
+    solution: Solution,
+    *,
+    marker_arc_lengths: np.ndarray | None = None,
+    marker_offsets: np.ndarray | None = None,
+    margin: bool = True,
+    typical: float | np.ndarray | None = None,
+    relative_step: float = 1e-6,
+    cluster_tolerance: float = 1e-6,
+) -> Sensitivities:
+    """Derivatives of the tip, markers and stability margin of a converged static state with
+    respect to every component of ``parameters``, by the implicit function theorem on the
+    discrete equilibrium (method and accuracy: :mod:`rodsim.sensitivity`).
+
+    Parameters
+    ----------
+    build : callable
+        ``build(p) -> (Rod, Loads)``: the robot and its loads at the parameter vector ``p``
+        (k,); ``p`` means whatever the caller decides. The element count must not depend on
+        ``p``. Called twice per parameter, at ``p +- h_j e_j``.
+    parameters : array (k,)
+        Where ``solution`` was solved, ``build(parameters)`` being its rod and loads.
+    solution : Solution
+        The converged single-case state at ``parameters`` (:func:`rodsim.solve`, either
+        solver; a shooting solution is linearised as given, see :mod:`rodsim.sensitivity`).
+    marker_arc_lengths : array (m,), optional
+        Markers' arc lengths from the clamp, m (:func:`rodsim.markers.marker_positions`),
+        kept when a length changes: inside the rod at ``p +- h``.
+    marker_offsets : array (m, 3), optional
+        Their offsets in the section frame (d1, d2, d3), m; default on the centreline.
+    margin : bool
+        Also the margin's derivative (``linear`` law: ``pyelastica``'s tangent is too coarse).
+    typical : float or array (k,), optional
+        Typical size of each parameter (its units), for the step of a parameter at or near
+        zero: ``h_j = relative_step max(|p_j|, typical_j)``. By default ``|p_j|``, and 1 (of
+        the parameter's unit) where ``p_j = 0``.
+    relative_step : float
+        Relative central-difference step (dimensionless).
+    cluster_tolerance : float
+        Eigenvalues within this (relative, in margin units) of the lowest form its cluster.
+
+    Returns
+    -------
+    Sensitivities
+
+    Raises
+    ------
+    ValueError
+        An unconverged, path or ``tip_only`` solution; an element count that changes with
+        ``p``; a singular tangent (a critical point); the margin asked of a ``pyelastica`` rod.
+
+    Examples
+    --------
+    A horizontal cantilever, ``p = (EI [N m^2], F [N])``, a small tip force F down: the
+    deflection ``F L^3 / (3 EI) + F L / kGA`` (here L = 1 m, kGA = 100 N):
+
+    >>> from rodsim import Module, Section, frame_from_direction, solve
+    >>> def build(p):
+    ...     section = Section.isotropic(bending=p[0], torsion=p[0], axial=1e6, shear=100.0,
+    ...                                 linear_density=1.0)
+    ...     frame = frame_from_direction(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    ...     rod = Rod((Module(1.0, 50, section),), base_directors=frame)
+    ...     return rod, Loads(tip_force=np.array([0.0, 0.0, -p[1]]))
+    >>> p = np.array([2.0, 1e-3])
+    >>> out = sensitivities(build, p, solve(*build(p)), margin=False)
+    >>> np.round(-out.d_tip[2] / [-1e-3 / 3 / 2.0**2, 1 / 3 / 2.0 + 1 / 100.0], 4).tolist()
+    [1.0, 1.0]
+    """
+    p = np.asarray(parameters, dtype=float).reshape(-1)
+    Q = _single_state(solution)
+    size = np.where(p != 0.0, np.abs(p), 1.0) if typical is None else np.maximum(abs(p), typical)
+    steps = relative_step * size
+    here = _Discrete.at(build, p, Q.shape[0])
+    if margin and here.rod.constitutive != "linear":
+        raise ValueError("the margin's derivative needs the linear law's exact tangent")
+    state = _Linearisation.of(
+        here, solution, marker_arc_lengths, marker_offsets, cluster_tolerance if margin else None
+    )
+    columns = [
+        state.column(tuple(_Discrete.at(build, p + s * step, Q.shape[0]) for s in (1, -1)), h)
+        for h, step in zip(steps, steps[:, None] * np.eye(p.size), strict=True)
+    ]
+    d_rotations, d_tip, d_markers, d_margin = (
+        np.stack(c, axis=-1) for c in zip(*columns, strict=True)
+    )
+    return Sensitivities(
+        parameters=p,
+        steps=steps,
+        tip=np.asarray(solution.tip, dtype=float).copy(),
+        d_tip=d_tip,
+        d_rotations=d_rotations,
+        markers=state.markers(here.rod, solution),
+        d_markers=d_markers,
+        margin=state.margin[0],
+        d_margin=d_margin[0],
+        d_margin_left=d_margin[1],
+        multiplicity=0 if state.margin[1] is None else state.margin[1].shape[1],
+    )
