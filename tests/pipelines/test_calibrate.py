@@ -18,13 +18,14 @@ from scipy import stats
 
 from pipelines.calibrate import fit as fit_module
 from pipelines.calibrate.data import TipData, read_tip_data
-from pipelines.calibrate.files import calibration_texts, toml_text
+from pipelines.calibrate.files import calibration_texts
 from pipelines.calibrate.fit import calibrate
 from pipelines.calibrate.parameters import LAWS, PARAMETERS, start_values
 from pipelines.cli import main
 from pipelines.config import load_config, parse_config
 from pipelines.errors import Interrupted
 from pipelines.files.atomic import write_text
+from pipelines.files.toml import toml_text
 from pipelines.stages import calibrate_stage
 from pipelines.sweep.solve import run_sweep
 

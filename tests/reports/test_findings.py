@@ -183,7 +183,8 @@ def test_the_fem_card_says_what_the_fems_files_say_about_the_difference(
 ) -> None:
     # conftest's validation given by hand what validate writes beside it: an identified rod
     # of twice the geometric EI and half its shear stiffness, 9 % of L from the FEM (further
-    # than the geometric rod's conftest errors), end caps carrying 1.05 and 1.1 times Fc, a gain law 1.2 -> 1.6
+    # than the geometric rod's conftest errors), end caps carrying 1.05 and 1.1 times Fc, a
+    # gain law 1.2 -> 1.6
     data = load_run(run_factory())
     val = data.validation
     assert val is not None
