@@ -31,6 +31,8 @@ from pipelines.files.names import (
     CALIBRATION,
     CALIBRATION_ROWS,
     COEFFICIENTS,
+    DESIGN,
+    DESIGNED,
     FIT,
     PREDICTIONS,
     REACH,
@@ -652,3 +654,27 @@ def inverse_run_folder(config: Config, *, order: int | str) -> Path:
         fit_stage(folder / WORKSPACE, folder, order=order, max_order=config.fit.max_order,
                   inputs=config.fit_inputs(), cache=cache)
     return folder
+
+
+def design_stage(problem: Any, out: Path) -> list[Path]:
+    """Solve a design problem (:class:`pipelines.design.problem.Problem`) and write
+    ``out/design.json`` and ``out/design.toml`` (each atomically; nothing when no feasible,
+    stable point is found: the UserError says so).
+
+    Parameters
+    ----------
+    problem : Problem
+        The checked problem (:func:`pipelines.design.problem.parse_problem`).
+    out : Path
+        The folder, held by the caller.
+
+    Returns
+    -------
+    list of Path
+        The two files.
+    """
+    from pipelines.design.problem import design_files
+
+    content, toml = design_files(problem)
+    return [write_text(out / DESIGN, json.dumps(content, indent=1, allow_nan=False) + "\n"),
+            write_text(out / DESIGNED, toml)]

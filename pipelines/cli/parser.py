@@ -6,7 +6,7 @@ import argparse
 import platform
 from typing import NoReturn
 
-from pipelines.cli import calibrate, inverse, predict, simulate, study
+from pipelines.cli import calibrate, design, inverse, predict, simulate, study
 from pipelines.version import __version__
 
 #: Exit code of a user's mistake (one line naming the key, the value and what is allowed).
@@ -43,6 +43,6 @@ def build_parser() -> argparse.ArgumentParser:
         "--version", action="version", version=version_line(), help="print the version and exit"
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    for family in (study, inverse, calibrate, predict, simulate):
+    for family in (study, inverse, calibrate, predict, simulate, design):
         family.add_commands(sub)
     return parser

@@ -36,6 +36,9 @@ CALIBRATED = "calibrated.toml"
 #: the linear data map) and its set (fitted or held out).
 CALIBRATION_ROWS = "rows.csv"
 COEFFICIENTS_COMPARISON = "coefficients_comparison.csv"
+#: ``softreach design``: the optimum and its checks, and the config with it laid over.
+DESIGN = "design.json"
+DESIGNED = "design.toml"
 #: A run folder's own bookkeeping: the lock, the stage records, checkpoints, the mesh cache.
 CACHE_DIR = ".cache"
 STAGE_RECORD = "stages.json"

@@ -1,0 +1,93 @@
+"""One result of a design point: the rod at the result's load case, its value and exact gradient.
+
+The robot is the config with the varied keys set (:func:`pipelines.config.with_value`, so any
+numeric key) and the case's own keys; its equilibrium is reached by the study's protocol (the
+chamber force at Fe = 0, then the tip load) from the straight rod, on the discrete rod: the
+model whose sensitivities :func:`rodsim.sensitivities` gives exactly (by the implicit function
+theorem on its equilibrium). The shooting rod differs from it by O(h^2) (about 1e-4 of the
+tip at 50 elements), so a design is found, and checked, on one model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipelines.config import Config, with_value
+from pipelines.design.spec import Result
+from pipelines.model import build_rod, load_family, solver_settings
+from rodsim import Loads, Rod, sensitivities, solve_path
+
+__all__ = ["Evaluation", "evaluate"]
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """A result's ``value`` (its SI unit) at a design point, its ``gradient`` (per unit of each
+    varied key; None when not asked) and the state's ``converged`` and ``stable`` flags."""
+
+    value: float
+    gradient: np.ndarray | None
+    converged: bool
+    stable: bool
+
+
+def _builder(config: Config, keys: Sequence[str], result: Result):
+    """``build(p) -> (Rod, Loads)`` of the result's case at the design values ``p``."""
+
+    def build(p: np.ndarray) -> tuple[Rod, Loads]:
+        case = with_value(config, {**dict(zip(keys, map(float, p), strict=True)),
+                                   **result.settings})
+        rod = build_rod(case)
+        return rod, load_family(case, rod).at(result.loads)
+
+    return build
+
+
+def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Result, *,
+             gradient: bool = True) -> Evaluation:
+    """``result`` at the design point ``values`` of ``keys`` (their config units).
+
+    Examples
+    --------
+    >>> from pipelines.config import parse_config
+    >>> from pipelines.design.spec import parse_result
+    >>> config = parse_config({"robot": {"elements": 20}})
+    >>> out = evaluate(config, ["robot.length"], np.array([0.108]),
+    ...                parse_result("ux@Fc=5", "--maximize"))
+    >>> round(out.value * 1e3, 1), bool(out.gradient[0] > 0), out.stable   # mm; longer: more
+    (22.0, True, True)
+    """
+    p = np.asarray(values, dtype=float)
+    build = _builder(config, keys, result)
+    case = with_value(config, {**dict(zip(keys, map(float, p), strict=True)), **result.settings})
+    rod = build_rod(case)
+    family = load_family(case, rod)
+    settings = dataclasses.replace(solver_settings(case), method="discrete")
+    fe, fc = result.loads
+    path = solve_path(rod, family, np.array([[0.0, fc], [fe, fc]]), settings=settings)
+    end = path[-1]
+    converged, stable = bool(end.converged), bool(end.stable)
+    if not converged:
+        return Evaluation(float("nan"), None, False, False)
+    if result.quantity == "stability_margin":  # the tangent's, as the sensitivities define it
+        found = sensitivities(build, p, end, margin=True)
+        return Evaluation(found.margin, np.asarray(found.d_margin) if gradient else None,
+                          converged, stable)
+    axis = "xyz".index(result.quantity[-1])
+    displacement = result.quantity.startswith("u")
+    value = float(end.positions[-1][axis] - (rod.rest_tip[axis] if displacement else 0.0))
+    if not gradient:
+        return Evaluation(value, None, converged, stable)
+    found = sensitivities(build, p, end, margin=False)
+    slope = found.d_tip[axis].copy()
+    if displacement:  # the straight tip moves with p too (a length): no solve needed for it
+        for j, h in enumerate(found.steps):
+            step = np.zeros_like(p)
+            step[j] = h
+            slope[j] -= (build(p + step)[0].rest_tip[axis]
+                         - build(p - step)[0].rest_tip[axis]) / (2 * h)
+    return Evaluation(value, slope, converged, stable)

@@ -1,0 +1,76 @@
+"""``softreach design``: a module's config keys optimised for a result under limits, with the
+exact sensitivities of the rod's equilibrium (pipelines.design)."""
+
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+from pipelines.cli import main
+from pipelines.config import parse_config
+from pipelines.design.optimise import search
+from pipelines.design.spec import parse_limit, parse_result
+
+EXAMPLE = ["--maximize", "ux@Fe=3,Fc=10", "--subject-to", "ux@Fe=1,Fc=0,load.angle=90 <= 0.02",
+           "--vary", "robot.length=0.06:0.20,robot.chambers.offset=0.009:0.014"]
+
+
+@pytest.fixture(scope="module")
+def example(tmp_path_factory):
+    out = tmp_path_factory.mktemp("design") / "out"
+    assert main(["design", *EXAMPLE, "--out", str(out)]) == 0
+    return out
+
+
+def test_the_reach_limited_by_a_sideways_push_is_optimal_at_the_beam_theory_length():
+    # the reach under a chamber force grows with the length (pure bending, kappa L < pi); a
+    # small sideways tip force f deflects the discrete cantilever of n elements by
+    # f L^3 / (3 EI) (1 + 1 / (2 n^2)) + f L / kGA (its closed form; the large-deflection
+    # correction is (delta / L)^2 ~ 3e-5 here): with the limit that deflection at
+    # L = 0.15 m the optimum is that length, to that correction
+    ei, kga, n, f, length = 0.015, 40.0, 20, 0.01, 0.15
+    limit = f * length**3 / (3 * ei) * (1 + 1 / (2 * n**2)) + f * length / kga
+    config = parse_config({"robot": {"elements": n, "stiffness": {
+        "bending": ei, "axial": 200.0, "shear": kga, "torsion": 0.01}}})
+    found = search(config, ["robot.length"], np.array([[0.06, 0.2]]),
+                   parse_result("ux@Fc=5", "--maximize"), maximize=True,
+                   limits=[parse_limit(f"ux@Fe={f},load.angle=90 <= {limit!r}")])
+    assert found.values[0] == pytest.approx(length, rel=1e-4)
+
+
+def test_the_example_meets_its_limit_and_its_sensitivities_are_exact(example):
+    found = json.loads((example / "design.json").read_text())
+    limit = found["constraints"][0]
+    assert limit["met"] and limit["value"] <= 0.02 * (1 + 1e-6)
+    assert limit["value"] == pytest.approx(0.02, rel=1e-6), "the limit is active"
+    # the issue's 15 x 21 grid found 19.90 mm; benchmarks/design_grid.py: a 57 x 41 grid of
+    # the same model's best feasible point, 20.49 mm
+    assert found["objective"]["value"] > 0.0199
+    assert found["gradient_check"]["max_relative_error"] < 1e-6
+    assert found["stable"] and all(s["stable"] for s in found["starts"] if s["feasible"])
+
+
+def test_design_toml_is_the_config_with_the_optimum_laid_over(example):
+    found = json.loads((example / "design.json").read_text())
+    config = parse_config(tomllib.loads((example / "design.toml").read_text()))
+    assert config.robot.length == found["optimum"]["robot.length"]
+    assert config.robot.chambers.offset == found["optimum"]["robot.chambers.offset"]
+
+
+@pytest.mark.parametrize("change, key", [
+    (["--vary", "robot.lenght=0.06:0.2"], "--vary"),
+    (["--vary", "robot.length=0.2:0.06"], "--vary"),
+    (["--maximize", "volume@Fe=3"], "--maximize"),
+    (["--subject-to", "ux@Fe=1,load.angle=90 <= -1"], "--subject-to"),
+])
+def test_a_bad_specification_is_one_line_exit_2_and_nothing_written(tmp_path, capsys, change,
+                                                                     key):
+    args = dict(zip(EXAMPLE[::2], EXAMPLE[1::2], strict=True))
+    args.update(dict(zip(change[::2], change[1::2], strict=True)))
+    out = tmp_path / "out"
+    words = [w for pair in args.items() for w in pair]
+    assert main(["design", *words, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and key in err[0]
+    assert not out.exists()
