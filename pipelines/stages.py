@@ -32,6 +32,8 @@ from pipelines.files.names import (
     CALIBRATION_ROWS,
     COEFFICIENTS,
     DESIGN,
+    DESIGN_OPTIMUM,
+    DESIGN_START,
     DESIGNED,
     FIT,
     PREDICTIONS,
@@ -658,8 +660,10 @@ def inverse_run_folder(config: Config, *, order: int | str) -> Path:
 
 def design_stage(problem: Any, out: Path) -> list[Path]:
     """Solve a design problem (:class:`pipelines.design.problem.Problem`) and write
-    ``out/design.json`` and ``out/design.toml`` (each atomically; nothing when no feasible,
-    stable point is found: the UserError says so).
+    ``out/design.json``, ``out/design.toml`` and the workspaces of the start and of the optimum
+    over the config's ``[sweep]`` grid, ``workspace_start.nc`` and ``workspace_optimum.nc``
+    (each file atomically; nothing when no feasible, stable point is found: the UserError says
+    so).
 
     Parameters
     ----------
@@ -671,10 +675,16 @@ def design_stage(problem: Any, out: Path) -> list[Path]:
     Returns
     -------
     list of Path
-        The two files.
+        The files.
     """
+    from pipelines.config import with_value
     from pipelines.design.problem import design_files
+    from pipelines.sweep.solve import sweep_contents
 
     content, toml = design_files(problem)
-    return [write_text(out / DESIGN, json.dumps(content, indent=1, allow_nan=False) + "\n"),
-            write_text(out / DESIGNED, toml)]
+    written = [write_text(out / DESIGN, json.dumps(content, indent=1, allow_nan=False) + "\n"),
+               write_text(out / DESIGNED, toml)]
+    for name, values in ((DESIGN_START, content["start"]), (DESIGN_OPTIMUM, content["optimum"])):
+        robot = with_value(problem.config, values)
+        written.append(write_dataset(sweep_contents(robot, show_progress=False), out / name))
+    return written

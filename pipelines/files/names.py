@@ -39,6 +39,9 @@ COEFFICIENTS_COMPARISON = "coefficients_comparison.csv"
 #: ``softreach design``: the optimum and its checks, and the config with it laid over.
 DESIGN = "design.json"
 DESIGNED = "design.toml"
+#: The workspaces (workspace.nc's schema) of the design's start and optimum over its [sweep].
+DESIGN_START = "workspace_start.nc"
+DESIGN_OPTIMUM = "workspace_optimum.nc"
 #: A run folder's own bookkeeping: the lock, the stage records, checkpoints, the mesh cache.
 CACHE_DIR = ".cache"
 STAGE_RECORD = "stages.json"
