@@ -10,6 +10,7 @@ build_report : ``DIR/report/index.html`` of a run over Fe and Fc, with its figur
 build_comparison, load_members : several runs (or the robots of one study) side by side
 build_workspace3d_page : the three-chamber workspace page of a study over Fe and 3 chambers
 build_rows_page : the page of a calibration on a robot's own rows (does the rod beat a data fit?)
+build_design_page : the page of a ``softreach design`` folder (optimum, limits, sensitivities)
 plot_tip_history : the tip of a ``trajectory.nc`` against time, as PNG and SVG
 ReportError : a run folder the report cannot use
 
@@ -25,11 +26,13 @@ grid). Drawing: :mod:`reports.figures` (matplotlib, one module per kind of figur
 number filters), :mod:`~reports.environment` (versions, commit, machine), :mod:`~reports.build`
 (the page put together and in place).
 Other pages: :mod:`~reports.compare`, :mod:`~reports.workspace3d`, :mod:`~reports.trajectory`,
-:mod:`~reports.rows`.
+:mod:`~reports.rows`,
+:mod:`~reports.design`.
 """
 
 from reports.build import build_report
 from reports.compare import build_comparison, load_members
+from reports.design import build_design_page
 from reports.errors import ReportError
 from reports.rows import build_rows_page
 from reports.trajectory import plot_tip_history
@@ -38,6 +41,7 @@ from reports.workspace3d import build_workspace3d_page
 __all__ = [
     "ReportError",
     "build_comparison",
+    "build_design_page",
     "build_report",
     "build_rows_page",
     "build_workspace3d_page",

@@ -32,3 +32,9 @@ REPORT_INDEX = "index.html"
 #: Prefix of the folders the page is built in beside ``report/`` before it replaces it (a
 #: killed build leaves one; the next command holding the run folder removes it).
 REPORT_SCRATCH = ".report-"
+#: ``softreach design``: the optimum and its checks, the config with it laid over, and the
+#: workspaces (workspace.nc's schema) of the design's start and optimum over its grid.
+DESIGN = "design.json"
+DESIGNED = "design.toml"
+DESIGN_START = "workspace_start.nc"
+DESIGN_OPTIMUM = "workspace_optimum.nc"
