@@ -330,14 +330,16 @@ def fit_stage(
 
 #: The files of a run folder the report reads (their digests are the report's key).
 REPORT_INPUTS = (WORKSPACE, REACH, VALIDATION, FIT, COEFFICIENTS, SURROGATES, TRAJECTORY,
-                 CALIBRATION, RESIDUALS, CALIBRATION_ROWS, CALIBRATED)
+                 CALIBRATION, RESIDUALS, CALIBRATION_ROWS, CALIBRATED, DESIGN, DESIGN_START,
+                 DESIGN_OPTIMUM)
 
 
 def report_stage(run_dir: Path, *, cache: StageCache | None = None) -> Path:
     """Write ``run_dir/report/index.html`` from the result files in ``run_dir`` (unless it is
     up to date): the report of a study over Fe and Fc, the three-chamber workspace page of a
     study over Fe and three chambers, the page of a calibration on a robot's data rows (a
-    folder of ``softreach calibrate`` on rows, without a workspace), or else the side-by-side
+    folder of ``softreach calibrate`` on rows, without a workspace), the page of a design (a
+    folder of ``softreach design``, without a workspace), or else the side-by-side
     page of a study's robots.
 
     Parameters
@@ -389,6 +391,10 @@ def _build_report(run_dir: Path) -> Path:
             dims = [d for d in dataset["ux"].dims if d not in ("node", "xyz")]
     except (OSError, ValueError, KeyError):
         pass
+    if not (run_dir / WORKSPACE).exists() and (run_dir / DESIGN).exists():
+        from reports.design import build_design_page
+
+        return build_design_page(run_dir, run_dir / REPORT_DIR)
     if not (run_dir / WORKSPACE).exists() and _rows_calibration(run_dir):
         from reports.rows import build_rows_page
 
