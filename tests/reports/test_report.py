@@ -361,6 +361,7 @@ def test_the_public_names_of_reports_are_those_the_pipelines_import() -> None:
     defined_in = {
         "ReportError": "reports.errors",
         "build_comparison": "reports.compare",
+        "build_design_page": "reports.design",
         "build_report": "reports.build",
         "build_rows_page": "reports.rows",
         "build_workspace3d_page": "reports.workspace3d",
