@@ -256,6 +256,7 @@ def test_a_stopped_run_says_which_stages_finished_as_well_as_what_the_stopped_on
                     "stopped stage kept nothing\n")
 
 
+@pytest.mark.slow  # two installed commands, each sweeping and fitting: 10-20 s
 def test_a_target_the_surrogate_does_not_reach_but_the_rod_does_is_said_in_words(tmp_path):
     # before: x = 0 at Fe = 0 (the straight robot, just off the polynomial's range at Fc = 0)
     # printed "surrogate guess nan N", and with --json ended in a traceback (NaN in JSON)
@@ -270,6 +271,7 @@ def test_a_target_the_surrogate_does_not_reach_but_the_rod_does_is_said_in_words
     assert "the surrogate's range does not reach it" in said.stdout
 
 
+@pytest.mark.slow  # two installed commands, each sweeping and fitting: 10-20 s
 def test_a_chamber_left_off_by_the_3d_inverse_is_said_to_be_at_0_n():
     # before: chambers 2 and 3 of a target in chamber 1's bending plane (y = 0) printed as
     # "Fc2 = 1.02679752e-59 N", "Fc3 = 4.97236092e-32 N", elsewhere "1e-10 N" (the
