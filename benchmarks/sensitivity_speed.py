@@ -23,6 +23,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from pipelines.config import default_config
+from pipelines.model import build_rod
 from rodsim import (
     Loads,
     Module,
@@ -32,19 +34,10 @@ from rodsim import (
     chamber_layout,
     sensitivities,
     solve,
-    tube_bundle,
 )
 
-#: The default module of the study (as in tests/rodsim/conftest.py).
-DEFAULT = tube_bundle(
-    count=3,
-    inner_radius=0.004,
-    outer_radius=0.0075,
-    offset=0.0113,
-    youngs_modulus=4.75e5,
-    poisson_ratio=0.49,
-    density=1100.0,
-)
+#: The default module's section (the embedded default config: its one statement).
+DEFAULT = build_rod(default_config()).modules[0].section
 #: EI, GJ (N m^2), kGA, EA (N), L (m), offset (m), Fe, Fc (N), density (kg/m), Fc2 (N).
 PARAMETERS = np.array(
     [
