@@ -255,7 +255,8 @@ def _shown(result: dict[str, Any]) -> dict[str, Any]:
     """A result's values in the page's units, its case and units."""
     factor, units = shown_units(str(result["units"]))
     return {"result": result["result"], "quantity": result["quantity"], "units": units,
-            "case": case_words(parse_case(str(result["result"]))),
+            "case": case_words({k: v for k, v in parse_case(str(result["result"])).items()
+                                if not (result["quantity"] == "volume" and k == "Fc")}),
             "start": result["start_value"] * factor, "optimum": result["value"] * factor}
 
 
@@ -400,13 +401,15 @@ class Robots:
         return [("start", self.start), ("optimum", self.optimum)]
 
 
-def read_workspaces(run_dir: Path) -> Robots | None:
-    """The two workspaces of a design folder, None when either file is missing.
+def read_workspaces(run_dir: Path) -> Robots | str | None:
+    """The two workspaces of a design folder, None when either file is missing, and why they
+    are not drawn when they are not over (Fe, Fc) alone (a study of three chambers: its 3D
+    page is that of ``softreach run design.toml``).
 
     Raises
     ------
     ReportError
-        A file is there but unreadable or not over (Fe, Fc) with tips x and z.
+        A file is there but unreadable or without tips x and z.
     """
     paths = [Path(run_dir) / name for name in (DESIGN_START, DESIGN_OPTIMUM)]
     if not all(p.is_file() for p in paths):
@@ -419,7 +422,10 @@ def read_workspaces(run_dir: Path) -> Robots | None:
         except (OSError, ValueError) as exc:
             raise ReportError(str(path), "unreadable", f"a workspace.nc ({exc})") from None
         dims = read[-1]["x"].dims if "x" in read[-1] and "z" in read[-1] else None
-        _require(dims == ("Fe", "Fc"), path, "x, z", dims, "tips over (Fe, Fc)")
+        _require(dims is not None and "Fe" in dims, path, "x, z", dims, "tips over Fe, ...")
+        if dims != ("Fe", "Fc"):
+            return (f"The workspaces are over {', '.join(dims)}: this page draws (Fe, Fc) "
+                    f"studies only; `softreach run {DESIGNED}` gives the optimum's own page.")
     return Robots(*read)
 
 
@@ -498,7 +504,7 @@ def workspace_figure(robots: Robots, index: tuple[int, int] | None) -> Figure:
     return fig
 
 
-def figure(robots: Robots | None, content: dict[str, Any], stage: Path,
+def figure(robots: Robots | str | None, content: dict[str, Any], stage: Path,
            formats: tuple[str, ...]) -> dict[str, Any]:
     """Draw the page's figure into ``stage``; what the page says of it (``file`` None when
     the workspaces are missing)."""
@@ -507,6 +513,8 @@ def figure(robots: Robots | None, content: dict[str, Any], stage: Path,
     if robots is None:
         return {"file": None, "note": f"{DESIGN_START} or {DESIGN_OPTIMUM} is missing from "
                 "the folder: no workspace is drawn."}
+    if isinstance(robots, str):
+        return {"file": None, "note": robots}
     index = grid_index(case, robots.start)
     rods = index is not None and all("centerline" in ws for _, ws in robots.items())
     fig = workspace_figure(robots, index)
@@ -564,7 +572,7 @@ def build_design_page(run_dir: Path, out: Path, *, formats: tuple[str, ...] = FO
     return staged(Path(out), lambda stage: _page(content, robots, present, stage, formats))
 
 
-def _page(content: dict[str, Any], robots: Robots | None, present: dict[str, bool],
+def _page(content: dict[str, Any], robots: Robots | str | None, present: dict[str, bool],
           stage: Path, formats: tuple[str, ...]) -> Path:
     """The page and its figure, written into ``stage``."""
     answer = verdict(content)

@@ -23,6 +23,12 @@ from rodsim import Loads, Rod, sensitivities, solve_path
 
 __all__ = ["Evaluation", "evaluate"]
 
+#: The sensitivities' relative step for the stability margin: its round-off floor is
+#: ``eps |A| / (2 h)`` in margin units (|A| ~ 4 n^2), 1e-7 at rodsim's default 1e-6, which is
+#: 2e-6 of a small margin gradient; at 1e-5 it is 1e-8, and the truncation (h / p)^2 times the
+#: state's nonlinearity (~3e3: rodsim.sensitivity) 3e-7.
+MARGIN_STEP = 1e-5
+
 
 @dataclass(frozen=True)
 class Evaluation:
@@ -62,6 +68,10 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
     (22.0, True, True)
     """
     p = np.asarray(values, dtype=float)
+    if result.quantity == "volume":
+        from pipelines.design.volume import volume_evaluation
+
+        return volume_evaluation(config, keys, p, result, gradient=gradient)
     build = _builder(config, keys, result)
     case = with_value(config, {**dict(zip(keys, map(float, p), strict=True)), **result.settings})
     rod = build_rod(case)
@@ -74,7 +84,7 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
     if not converged:
         return Evaluation(float("nan"), None, False, False)
     if result.quantity == "stability_margin":  # the tangent's, as the sensitivities define it
-        found = sensitivities(build, p, end, margin=True)
+        found = sensitivities(build, p, end, margin=True, relative_step=MARGIN_STEP)
         return Evaluation(found.margin, np.asarray(found.d_margin) if gradient else None,
                           converged, stable)
     axis = "xyz".index(result.quantity[-1])

@@ -28,8 +28,10 @@ __all__ = ["FEASIBLE", "Design", "gradient_check", "search", "violation"]
 
 #: How far past its bound a limit may end, relative to the bound (or absolute where it is 0).
 FEASIBLE = 1e-6
-#: Relative step of the gradient check's central differences of whole solves.
-CHECK_STEP = 1e-5
+#: Relative step of the gradient check's central differences of whole solves: their
+#: truncation (h / p)^2 times a result's nonlinearity is ~1e-8 here, and their round-off (the
+#: solves' tolerance over h) is below it.
+CHECK_STEP = 1e-4
 
 
 @dataclass

@@ -17,7 +17,7 @@ import numpy as np
 
 from pipelines.config import Config, parse_config, with_value
 from pipelines.config.schema import dotted, set_dotted
-from pipelines.design.optimise import FEASIBLE, gradient_check, search, violation
+from pipelines.design.optimise import CHECK_STEP, FEASIBLE, gradient_check, search, violation
 from pipelines.design.spec import (
     QUANTITIES,
     Limit,
@@ -80,6 +80,10 @@ def parse_problem(config: Config, *, maximize: str | None, minimize: str | None,
         for value in (low, high):
             _check_key(config, key, value, "--vary", f"{key}={low}:{high}")
     for result, where in ((objective, option), *((lim.result, "--subject-to") for lim in limits)):
+        if result.quantity == "volume":
+            from pipelines.design.volume import chamber_box
+
+            chamber_box(config, where, result.text)
         for key, value in result.settings.items():
             if key in bounds:
                 raise UserError(where, result.text, f"a case that does not set a varied key "
@@ -140,8 +144,8 @@ def design_files(problem: Problem, *, starts: int = 3) -> tuple[dict[str, Any], 
             for lim, e, s in zip(problem.limits, found.limits, start[1:], strict=True)],
         "stable": True,
         "gradient_check": {"max_relative_error": check,
-                           "method": "central differences of whole solves, step 1e-5 of each "
-                                     "key's value, against the exact sensitivities"},
+                           "method": f"central differences of whole solves, step {CHECK_STEP:g} "
+                                     "of each key's value, against the exact sensitivities"},
         "starts": found.starts,
         "evaluations": found.evaluations,
         "wall_time": found.seconds,

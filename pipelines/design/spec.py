@@ -28,10 +28,11 @@ from pipelines.errors import UserError
 __all__ = ["QUANTITIES", "Limit", "Result", "parse_bounds", "parse_limit", "parse_result"]
 
 #: The results a design may ask for, with their units: the tip's position and its displacement
-#: from the straight tip [m], and the stability margin (the tangent's lowest eigenvalue in units
-#: of EI/L^2, > 0 stable).
+#: from the straight tip [m], the stability margin (the tangent's lowest eigenvalue in units
+#: of EI/L^2, > 0 stable) and, for a study of three chamber axes, the reachable volume at the
+#: tip load [m^3] (:mod:`pipelines.design.volume`).
 QUANTITIES = {"x": "m", "y": "m", "z": "m", "ux": "m", "uy": "m", "uz": "m",
-              "stability_margin": "1"}
+              "stability_margin": "1", "volume": "m^3"}
 FORM = "QUANTITY@KEY=V,KEY=V (e.g. ux@Fe=3,Fc=10)"
 NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
 

@@ -82,6 +82,7 @@ __all__ = [
     "self_intersections",
     "solve_chamber_grid",
     "tetrahedron_jacobians",
+    "volume_gradient",
     "winding_numbers",
 ]
 
@@ -301,6 +302,30 @@ def enclosed_volume(points: np.ndarray, triangles: np.ndarray) -> float:
     """
     p = np.asarray(points, dtype=float)[np.asarray(triangles)]
     return float(np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0)
+
+
+def volume_gradient(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """``d V / d points`` (n, 3) of :func:`enclosed_volume`: each triangle ``(a, b, c)`` adds
+    ``b x c / 6`` to a's row, ``c x a / 6`` to b's and ``a x b / 6`` to c's (units of
+    ``points`` squared). The surface's topology is the grid's, fixed, so the volume is a
+    smooth function of the points and this is its exact derivative.
+
+    Examples
+    --------
+    The unit cube's volume grows by its face area per unit of outward motion of a face:
+
+    >>> points = np.stack(np.meshgrid(*(np.arange(2.0),) * 3, indexing="ij"), -1).reshape(-1, 3)
+    >>> grad = volume_gradient(points, boundary_triangles((2, 2, 2)))
+    >>> float(grad[points[:, 0] == 1.0, 0].sum())   # the face x = 1 moved along +x
+    1.0
+    """
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles)
+    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
+    out = np.zeros_like(p)
+    for corner, (u, v) in enumerate(((b, c), (c, a), (a, b))):
+        np.add.at(out, t[:, corner], np.cross(u, v) / 6.0)
+    return out
 
 
 def reachable_volume(tips: np.ndarray) -> float:

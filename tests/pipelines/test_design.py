@@ -74,3 +74,35 @@ def test_a_bad_specification_is_one_line_exit_2_and_nothing_written(tmp_path, ca
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and key in err[0]
     assert not out.exists()
+
+
+def test_the_volumes_gradient_in_its_points_is_the_affine_maps_determinant_derivative():
+    # the box [0, 2]^3 mapped by F -> A F encloses 8 det A, whose derivative in A is
+    # 8 det(A) A^-T; through the points p_n = A g_n that is sum_n dV/dp_n g_n^T
+    from pipelines.sweep.reach3d import boundary_triangles, volume_gradient
+
+    grid = np.stack(np.meshgrid(*(np.linspace(0.0, 2.0, 4),) * 3, indexing="ij"), -1)
+    grid = grid.reshape(-1, 3)
+    a = np.array([[2.0, 0.5, 0.0], [0.1, 1.0, 0.3], [0.2, 0.0, 3.0]])
+    grad = volume_gradient(grid @ a.T, boundary_triangles((4, 4, 4)))
+    expected = 8.0 * np.linalg.det(a) * np.linalg.inv(a).T
+    assert np.allclose(grad.T @ grid, expected, rtol=1e-12)
+
+
+def test_the_reachable_volumes_sensitivities_are_its_central_differences():
+    # a 3 x 3 x 3 chamber grid of a stretching module at 10 elements: the exact gradient
+    # against central differences of whole grids (step 1e-4 of each key: truncation ~1e-8)
+    from pipelines.design.evaluate import evaluate
+
+    config = parse_config({"robot": {"actuation": "moment+axial", "elements": 10}, "sweep": {
+        "Fe": {"values": [2.0]}, **{f"Fc{k}": {"values": [0.0, 4.0, 8.0]} for k in (1, 2, 3)}}})
+    keys, x = ["robot.length", "robot.material.youngs_modulus"], np.array([0.108, 4.75e5])
+    result = parse_result("volume@Fe=2", "--maximize")
+    exact = evaluate(config, keys, x, result)
+    assert exact.converged and exact.value > 0
+    for j in range(2):
+        h = 1e-4 * x[j]
+        step = np.eye(2)[j] * h
+        up = evaluate(config, keys, x + step, result, gradient=False).value
+        down = evaluate(config, keys, x - step, result, gradient=False).value
+        assert exact.gradient[j] == pytest.approx((up - down) / (2 * h), rel=1e-6)

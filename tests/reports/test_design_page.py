@@ -362,3 +362,17 @@ def test_softreach_report_builds_the_design_page_of_a_real_design(tmp_path):
     assert f"{g4(found['objective']['value'] * 1e3)} mm at the optimum" in verdict
     assert (out / "report" / "design_workspaces.png").is_file()
     assert "is starred on both" in text(page), "Fe = 3 N, Fc = 10 N is a case of the grid"
+
+
+def test_workspaces_over_three_chambers_are_said_not_drawn(tmp_path):
+    # a volume design's workspaces are over (Fe, pressure1, pressure2, pressure3): the page
+    # has no (Fe, Fc) figure of them and says where their page is
+    folder = write_design(tmp_path / "run")
+    for name in ("workspace_start.nc", "workspace_optimum.nc"):
+        with xr.open_dataset(folder / name) as ds:
+            wider = ds.load().rename({"Fc": "pressure1"}).expand_dims(
+                pressure2=[0.0, 1.0], pressure3=[0.0, 1.0])
+        wider.to_netcdf(folder / name)
+    page = build(folder)
+    assert "this page draws (Fe, Fc) studies only" in text(page)
+    assert "<img" not in page

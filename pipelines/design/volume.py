@@ -1,0 +1,106 @@
+"""The reachable volume as a design result: its value at a tip load and its exact gradient.
+
+The volume of a three-chamber study at a tip load is the one ``reach3d.json`` gives
+(:mod:`pipelines.sweep.reach3d`): enclosed by the image of the faces of the chamber box of the
+config's three chamber axes, on their grid, certified a boundary by
+:func:`pipelines.sweep.reach3d.check_boundary`. The face triangulation is the grid's, fixed,
+so the volume is a smooth function of the face nodes' tips, and ``dV/dp = sum_v (dV/dx_v) .
+(dx_v/dp)`` over those nodes: :func:`pipelines.sweep.reach3d.volume_gradient` times each node's
+tip sensitivity (:func:`rodsim.sensitivities` at its case, the discrete rod as for every
+design result).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from collections.abc import Sequence
+
+import numpy as np
+
+from pipelines.config import Config, with_value
+from pipelines.config.axes import axes_of
+from pipelines.design.spec import Result
+from pipelines.errors import UserError
+from pipelines.model import build_rod, solver_settings, study_family
+from pipelines.sweep.reach3d import (
+    boundary_triangles,
+    check_boundary,
+    enclosed_volume,
+    solve_chamber_grid,
+    volume_gradient,
+)
+from rodsim import sensitivities
+
+__all__ = ["volume_evaluation"]
+
+
+def chamber_box(config: Config, option: str, text: str) -> tuple[np.ndarray, ...]:
+    """The grid of the config's three chamber axes (their SI values), else UserError."""
+    axes = axes_of(config, "chamber")
+    if len(axes) != 3:
+        raise UserError(option, text, "a config sweeping three chamber axes (Fc1, Fc2, Fc3 or "
+                        "pressure1..3) for a volume, e.g. examples/workspace3d.toml")
+    return tuple(np.asarray(a.values, dtype=float) for a in axes)
+
+
+def volume_evaluation(config: Config, keys: Sequence[str], values: np.ndarray, result: Result,
+                      *, gradient: bool = True):
+    """The volume [m^3] at the result's tip load and design ``values`` of ``keys``, with its
+    gradient [m^3 per unit of each key]; an :class:`pipelines.design.evaluate.Evaluation`
+    (not converged where a case failed or the face image is no boundary)."""
+    from pipelines.design.evaluate import Evaluation
+
+    p = np.asarray(values, dtype=float)
+
+    @functools.lru_cache(maxsize=8)
+    def robot(at: tuple[float, ...]):
+        case = with_value(config, {**dict(zip(keys, at, strict=True)), **result.settings})
+        rod = build_rod(case)
+        return case, rod, study_family(case, rod)
+
+    case, rod, family = robot(tuple(map(float, p)))
+    forces = chamber_box(case, "--maximize", result.text)
+    settings = dataclasses.replace(solver_settings(case), method="discrete")
+    grid, path = solve_chamber_grid(rod, family, Fe=result.loads[0], forces=forces,
+                                    settings=settings)
+    check = check_boundary(grid.tips, grid.forces)
+    if not check.valid:
+        return Evaluation(float("nan"), None, False, False)
+    points = grid.tips.reshape(-1, 3)
+    triangles = boundary_triangles(grid.shape)
+    signed = enclosed_volume(points, triangles)
+    stable = bool(grid.stable.all())
+    if not gradient:
+        return Evaluation(abs(signed), None, True, stable)
+    slope = np.sign(signed) * volume_gradient(points, triangles)
+    nodes = np.unique(triangles)
+    # the path's cases in grid order (it ran along a snake): the state of each face node
+    order = _grid_order(grid.shape)
+    total = np.zeros(len(keys))
+    for node in nodes:
+        loads = np.concatenate([[result.loads[0]], points_forces(grid.forces, node)])
+
+        def build(q: np.ndarray, loads: np.ndarray = loads):
+            _, r, f = robot(tuple(map(float, q)))
+            return r, f.at(loads)
+
+        found = sensitivities(build, p, path[int(order[node])], margin=False)
+        total += slope[node] @ found.d_tip
+    return Evaluation(abs(signed), total, True, stable)
+
+
+def points_forces(forces: Sequence[np.ndarray], node: int) -> np.ndarray:
+    """The chamber forces of flat grid index ``node`` (C order)."""
+    index = np.unravel_index(node, tuple(len(f) for f in forces))
+    return np.array([f[i] for f, i in zip(forces, index, strict=True)])
+
+
+def _grid_order(shape: tuple[int, int, int]) -> np.ndarray:
+    """For each flat grid index, its position on :func:`solve_chamber_grid`'s snake path."""
+    from rodsim import snake_order
+
+    order = snake_order(shape)
+    where = np.empty(len(order), dtype=int)
+    where[order] = np.arange(len(order))
+    return where
