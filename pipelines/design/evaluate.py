@@ -12,33 +12,22 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from pipelines.config import Config, with_value
+from pipelines.design.evaluation import Evaluation
 from pipelines.design.spec import Result
 from pipelines.model import build_rod, load_family, solver_settings
 from rodsim import Loads, Rod, sensitivities, solve_path
 
-__all__ = ["Evaluation", "evaluate"]
+__all__ = ["evaluate"]
 
 #: The sensitivities' relative step for the stability margin: its round-off floor is
 #: ``eps |A| / (2 h)`` in margin units (|A| ~ 4 n^2), 1e-7 at rodsim's default 1e-6, which is
 #: 2e-6 of a small margin gradient; at 1e-5 it is 1e-8, and the truncation (h / p)^2 times the
 #: state's nonlinearity (~3e3: rodsim.sensitivity) 3e-7.
 MARGIN_STEP = 1e-5
-
-
-@dataclass(frozen=True)
-class Evaluation:
-    """A result's ``value`` (its SI unit) at a design point, its ``gradient`` (per unit of each
-    varied key; None when not asked) and the state's ``converged`` and ``stable`` flags."""
-
-    value: float
-    gradient: np.ndarray | None
-    converged: bool
-    stable: bool
 
 
 def _builder(config: Config, keys: Sequence[str], result: Result):

@@ -21,7 +21,8 @@ from scipy.optimize import minimize
 from scipy.stats import qmc
 
 from pipelines.config import Config
-from pipelines.design.evaluate import Evaluation, evaluate
+from pipelines.design.evaluate import evaluate
+from pipelines.design.evaluation import Evaluation
 from pipelines.design.spec import Limit, Result
 
 __all__ = ["FEASIBLE", "Design", "gradient_check", "search", "violation"]

@@ -20,6 +20,7 @@ import numpy as np
 
 from pipelines.config import Config, with_value
 from pipelines.config.axes import axes_of
+from pipelines.design.evaluation import Evaluation
 from pipelines.design.spec import Result
 from pipelines.errors import UserError
 from pipelines.model import build_rod, solver_settings, study_family
@@ -45,12 +46,10 @@ def chamber_box(config: Config, option: str, text: str) -> tuple[np.ndarray, ...
 
 
 def volume_evaluation(config: Config, keys: Sequence[str], values: np.ndarray, result: Result,
-                      *, gradient: bool = True):
+                      *, gradient: bool = True) -> Evaluation:
     """The volume [m^3] at the result's tip load and design ``values`` of ``keys``, with its
-    gradient [m^3 per unit of each key]; an :class:`pipelines.design.evaluate.Evaluation`
+    gradient [m^3 per unit of each key]; an :class:`pipelines.design.evaluation.Evaluation`
     (not converged where a case failed or the face image is no boundary)."""
-    from pipelines.design.evaluate import Evaluation
-
     p = np.asarray(values, dtype=float)
 
     @functools.lru_cache(maxsize=8)

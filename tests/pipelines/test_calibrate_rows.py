@@ -234,6 +234,7 @@ def test_a_bad_calibration_on_rows_is_one_line_and_writes_nothing(tmp_path, caps
     assert not (tmp_path / "cal").exists()
 
 
+@pytest.mark.slow  # a coverage over many calibrations: 10 s
 def test_predicts_intervals_hold_95_percent_of_new_measurements(tmp_path):
     # calibrated on 40 rows; 200 new rows of the same arm with fresh noise: 1200 coordinates,
     # of which 95 % +- 3 binomial standard deviations (0.6 %) must fall inside

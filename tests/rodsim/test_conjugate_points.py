@@ -226,6 +226,7 @@ def test_a_simple_critical_load_is_located_on_the_shooting_path_at_fourth_order(
     assert abs(located["conjugate"] - critical) < abs(located["tangent"] - critical)
 
 
+@pytest.mark.slow  # four paths to a bifurcation, one at 80 RK4 steps, one at 100 elements: 12-25 s
 def test_the_over_curled_robot_s_bifurcation_by_shooting_is_the_discrete_solvers_limit():
     # the out-of-plane bifurcation of the robot pressurised far past the study (kappa L ~ 5):
     # located on the shooting path it barely moves with the RK4 steps (fourth order); the
