@@ -98,6 +98,7 @@ def test_exact_tips_of_a_rod_give_its_parameters_back(tips):
     assert result.sigma < 1e-8  # m: the solver's noise
 
 
+@pytest.mark.slow  # a coverage over repeated noisy calibrations: 9 s
 def test_noisy_tips_lie_in_their_95_percent_intervals(tips):
     # 0.1 mm of Gaussian noise on every tip value, three seeds: each of the 12 (seed,
     # parameter) pairs lies in its 95 % interval with probability 0.95, so at least 10 of

@@ -119,6 +119,7 @@ def test_every_file_a_stage_wrote_is_verified_and_a_damaged_one_rewritten(tmp_pa
     assert "reruns" not in capsys.readouterr().out
 
 
+@pytest.mark.slow  # a whole run through the installed command: 6 s
 def test_a_run_compared_with_itself_is_refused(tmp_path):
     # before: `compare RUN RUN` wrote a page of one robot beside itself
     config = tmp_path / "small.toml"
@@ -227,6 +228,7 @@ def test_a_simulation_on_a_terminal_shows_its_progress_in_simulated_time(tmp_pat
     assert re.search(r"simulate t = 0\.\d+ of 1 s", output)
 
 
+@pytest.mark.slow  # a calibration in a pseudo-terminal: 6 s
 def test_a_calibration_on_a_terminal_shows_its_progress_in_sweeps(tmp_path):
     # before: a calibration of minutes said nothing until it ended
     config = tmp_path / "small.toml"

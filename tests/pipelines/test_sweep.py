@@ -79,6 +79,7 @@ def test_ten_times_finer_grid_converges_everywhere():
     assert int(ds.converged.sum()) == 121 * 201
 
 
+@pytest.mark.slow  # starts a Dask cluster of two processes: 9 s
 def test_results_do_not_depend_on_the_executor(small_config):
     from distributed import LocalCluster
 

@@ -255,6 +255,7 @@ def test_warm_path_agrees_with_cold_single_solves_and_the_fast_entry():
     assert np.abs(resumed.positions - path.positions[0]).max() < 1e-10
 
 
+@pytest.mark.slow  # a column swept past buckling by both solvers: 13 s
 def test_stability_of_the_standing_column_agrees_with_the_discrete_tangent():
     bending, shear, axial = (
         SECTION.bend_twist[0],
