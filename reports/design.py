@@ -14,7 +14,6 @@ end, and links to the files. Nothing is solved: every number is read from these 
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,7 +25,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from reports.compare import staged
-from reports.errors import ReportError
+from reports.errors import ReportError, is_number, require
 from reports.figures.style import FAILED, FONT, FORMATS, MM, PALETTE, new_figure, save
 from reports.files import DESIGN, DESIGN_OPTIMUM, DESIGN_START, DESIGNED, REPORT_INDEX
 from reports.html import environment
@@ -74,27 +73,16 @@ STYLES = {"start": "-", "optimum": "--"}
 """Their line styles, so the two read apart without colour."""
 
 
-def _is_number(value: Any) -> bool:
-    """Whether ``value`` is a finite JSON number (a bool is none)."""
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _require(ok: bool, path: Path, key: str, value: Any, allowed: str) -> None:
-    """Refuse ``path`` when ``ok`` is false: a :class:`ReportError` naming the file and key."""
-    if not ok:
-        raise ReportError(f"{path} {key}", value, allowed)
-
-
 def _check_result(path: Path, name: str, result: Any, keys: list[str]) -> None:
     """Refuse an objective or constraint of design.json that lacks what the page shows."""
-    _require(isinstance(result, dict) and all(k in result for k in RESULT_KEYS), path, name,
+    require(isinstance(result, dict) and all(k in result for k in RESULT_KEYS), path, name,
              result, "an object with " + ", ".join(RESULT_KEYS))
     sensitivities = result["sensitivities"]
-    _require(isinstance(sensitivities, dict) and all(
-        _is_number(sensitivities.get(k)) for k in keys), path, f"{name}.sensitivities",
+    require(isinstance(sensitivities, dict) and all(
+        is_number(sensitivities.get(k)) for k in keys), path, f"{name}.sensitivities",
         sensitivities, "a number for each key of bounds")
     for key in ("value", "start_value"):
-        _require(_is_number(result[key]), path, f"{name}.{key}", result[key], "a number")
+        require(is_number(result[key]), path, f"{name}.{key}", result[key], "a number")
 
 
 def read_design(run_dir: Path) -> dict[str, Any]:
@@ -120,26 +108,26 @@ def read_design(run_dir: Path) -> dict[str, Any]:
         content = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ReportError(str(path), "unreadable", f"a JSON file ({exc})") from None
-    _require(isinstance(content, dict), path, "content", type(content).__name__, "an object")
+    require(isinstance(content, dict), path, "content", type(content).__name__, "an object")
     missing = [key for key in REQUIRED if key not in content]
-    _require(not missing, path, "keys", missing, "the design schema: " + ", ".join(REQUIRED))
+    require(not missing, path, "keys", missing, "the design schema: " + ", ".join(REQUIRED))
     bounds = content["bounds"]
-    _require(isinstance(bounds, dict) and bool(bounds) and all(
-        isinstance(b, list) and len(b) == 2 and all(map(_is_number, b)) and b[0] < b[1]
+    require(isinstance(bounds, dict) and bool(bounds) and all(
+        isinstance(b, list) and len(b) == 2 and all(map(is_number, b)) and b[0] < b[1]
         for b in bounds.values()), path, "bounds", bounds, "{key: [low, high]}, low < high")
     keys = list(bounds)
     for name in ("optimum", "start"):
         point = content[name]
-        _require(isinstance(point, dict) and all(_is_number(point.get(k)) for k in keys),
+        require(isinstance(point, dict) and all(is_number(point.get(k)) for k in keys),
                  path, name, point, "a number for each key of bounds")
     _check_result(path, "objective", content["objective"], keys)
-    _require(isinstance(content["constraints"], list), path, "constraints",
+    require(isinstance(content["constraints"], list), path, "constraints",
              content["constraints"], "a list")
     for k, limit in enumerate(content["constraints"]):
         _check_result(path, f"constraints[{k}]", limit, keys)
-        _require(limit.get("sense") in ("<=", ">=") and _is_number(limit.get("bound")), path,
+        require(limit.get("sense") in ("<=", ">=") and is_number(limit.get("bound")), path,
                  f"constraints[{k}]", limit, 'a "sense" of <= or >= and a numeric "bound"')
-    _require(isinstance(content["starts"], list) and all(
+    require(isinstance(content["starts"], list) and all(
         isinstance(s, dict) and isinstance(s.get("values"), list) for s in content["starts"]),
         path, "starts", content["starts"], "a list of each start's end, with its values")
     return content
@@ -371,12 +359,12 @@ def start_rows(content: dict[str, Any]) -> list[dict[str, Any]]:
     rows = []
     for number, start in enumerate(content["starts"], 1):
         values = start.get("values", [])
-        shown = [v * key_units(k)[0] if _is_number(v) else None
+        shown = [v * key_units(k)[0] if is_number(v) else None
                  for k, v in zip(keys, values, strict=False)]
         objective = start.get("objective")
         rows.append({
             "number": number, "point": shown,
-            "objective": objective * factor if _is_number(objective) else None,
+            "objective": objective * factor if is_number(objective) else None,
             "violation": start.get("violation"), "feasible": start.get("feasible") is True,
             "stable": start.get("stable") is True, "message": str(start.get("message", "")),
         })
@@ -422,7 +410,7 @@ def read_workspaces(run_dir: Path) -> Robots | str | None:
         except (OSError, ValueError) as exc:
             raise ReportError(str(path), "unreadable", f"a workspace.nc ({exc})") from None
         dims = read[-1]["x"].dims if "x" in read[-1] and "z" in read[-1] else None
-        _require(dims is not None and "Fe" in dims, path, "x, z", dims, "tips over Fe, ...")
+        require(dims is not None and "Fe" in dims, path, "x, z", dims, "tips over Fe, ...")
         if dims != ("Fe", "Fc"):
             return (f"The workspaces are over {', '.join(dims)}: this page draws (Fe, Fc) "
                     f"studies only; `softreach run {DESIGNED}` gives the optimum's own page.")

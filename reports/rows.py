@@ -26,7 +26,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from reports.compare import staged
-from reports.errors import ReportError
+from reports.errors import ReportError, is_number, require
 from reports.figures.style import FONT, FORMATS, MM, PALETTE, new_figure, save
 from reports.files import CALIBRATION, CALIBRATION_ROWS, REPORT_INDEX
 from reports.html import environment, mm, num
@@ -103,23 +103,12 @@ class RowsTable:
     stable: np.ndarray
 
 
-def _is_number(value: Any) -> bool:
-    """Whether ``value`` is a finite JSON number (a bool is none)."""
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _require(ok: bool, path: Path, key: str, value: Any, allowed: str) -> None:
-    """Refuse ``path`` when ``ok`` is false: a :class:`ReportError` naming the file and key."""
-    if not ok:
-        raise ReportError(f"{path} {key}", value, allowed)
-
-
 def _errors_valid(errors: Any, markers: list[str]) -> bool:
     """Whether ``errors`` gives each marker an RMS (m, or null: no row had a value) and, if
     any, a count of the rows without value."""
     return isinstance(errors, dict) and all(
         isinstance(errors.get(m), dict)
-        and (errors[m].get("rms") is None or _is_number(errors[m].get("rms")))
+        and (errors[m].get("rms") is None or is_number(errors[m].get("rms")))
         and isinstance(errors[m].get("missing", 0), int)
         for m in markers
     )
@@ -134,13 +123,13 @@ def _parameter_rows(name: str, parameter: Any) -> list[dict[str, Any]]:
     value, interval = parameter.get("value"), parameter.get("interval_95")
 
     def pair(bounds: Any) -> bool:
-        return isinstance(bounds, list) and len(bounds) == 2 and all(map(_is_number, bounds))
+        return isinstance(bounds, list) and len(bounds) == 2 and all(map(is_number, bounds))
 
-    if _is_number(value) and pair(interval):
+    if is_number(value) and pair(interval):
         return [{"name": name, "units": "factor", "value": value, "low": interval[0],
                  "high": interval[1], "mm": False}]
     if (
-        isinstance(value, list) and len(value) == 3 and all(map(_is_number, value))
+        isinstance(value, list) and len(value) == 3 and all(map(is_number, value))
         and isinstance(interval, list) and len(interval) == 3 and all(map(pair, interval))
     ):
         return [
@@ -175,34 +164,34 @@ def read_calibration(run_dir: Path) -> dict[str, Any]:
         content = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ReportError(str(path), "unreadable", f"a JSON file ({exc})") from None
-    _require(isinstance(content, dict), path, "content", type(content).__name__, "an object")
-    _require(content.get("kind") == "rows", path, "kind", content.get("kind"),
+    require(isinstance(content, dict), path, "content", type(content).__name__, "an object")
+    require(content.get("kind") == "rows", path, "kind", content.get("kind"),
              '"rows": a calibration on a robot\'s own rows')
     missing = [key for key in REQUIRED if key not in content]
-    _require(not missing, path, "keys", missing, "the rows schema: " + ", ".join(REQUIRED))
+    require(not missing, path, "keys", missing, "the rows schema: " + ", ".join(REQUIRED))
     markers = content["markers"]
-    _require(isinstance(markers, list) and bool(markers) and all(
+    require(isinstance(markers, list) and bool(markers) and all(
         isinstance(m, str) for m in markers), path, "markers", markers, "a list of marker names")
-    _require(_is_number(content["robot_length"]) and content["robot_length"] > 0, path,
+    require(is_number(content["robot_length"]) and content["robot_length"] > 0, path,
              "robot_length", content["robot_length"], "a positive length in m")
-    _require(isinstance(content["data"], str), path, "data", content["data"], "the data's path")
-    _require(isinstance(content["rows_fitted"], int), path, "rows_fitted",
+    require(isinstance(content["data"], str), path, "data", content["data"], "the data's path")
+    require(isinstance(content["rows_fitted"], int), path, "rows_fitted",
              content["rows_fitted"], "a number of rows")
     residuals = content["residuals"]
     per_marker = residuals.get("per_marker") if isinstance(residuals, dict) else None
-    _require(_errors_valid(per_marker, markers), path, "residuals.per_marker", per_marker,
+    require(_errors_valid(per_marker, markers), path, "residuals.per_marker", per_marker,
              "an RMS (m or null) for each marker of markers")
     holdout = content["holdout"]
     if holdout is not None:
-        _require(isinstance(holdout, dict) and isinstance(holdout.get("rows"), int), path,
+        require(isinstance(holdout, dict) and isinstance(holdout.get("rows"), int), path,
                  "holdout", holdout, "null or the held-out rows and each model's errors")
         for model in MODELS:
-            _require(_errors_valid(holdout.get(model), markers), path, f"holdout.{model}",
+            require(_errors_valid(holdout.get(model), markers), path, f"holdout.{model}",
                      holdout.get(model), "an RMS (m or null) for each marker of markers")
     parameters = content["parameters"]
-    _require(isinstance(parameters, dict), path, "parameters", parameters, "an object")
+    require(isinstance(parameters, dict), path, "parameters", parameters, "an object")
     for name, parameter in parameters.items():
-        _require(bool(_parameter_rows(name, parameter)), path, f"parameters.{name}",
+        require(bool(_parameter_rows(name, parameter)), path, f"parameters.{name}",
                  parameter, "a factor with [lo, hi], or [x, y, z] m with [[lo, hi] x 3]")
     return content
 

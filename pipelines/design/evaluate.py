@@ -15,10 +15,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pipelines.config import Config, with_value
-from pipelines.design.evaluation import Evaluation
+from pipelines.config import Config
+from pipelines.design.evaluation import Evaluation, case_robots
 from pipelines.design.spec import Result
-from pipelines.model import build_rod, load_family, solver_settings
+from pipelines.model import load_family, solver_settings
 from rodsim import Loads, Rod, sensitivities, solve_path
 
 __all__ = ["evaluate"]
@@ -28,18 +28,6 @@ __all__ = ["evaluate"]
 #: 2e-6 of a small margin gradient; at 1e-5 it is 1e-8, and the truncation (h / p)^2 times the
 #: state's nonlinearity (~3e3: rodsim.sensitivity) 3e-7.
 MARGIN_STEP = 1e-5
-
-
-def _builder(config: Config, keys: Sequence[str], result: Result):
-    """``build(p) -> (Rod, Loads)`` of the result's case at the design values ``p``."""
-
-    def build(p: np.ndarray) -> tuple[Rod, Loads]:
-        case = with_value(config, {**dict(zip(keys, map(float, p), strict=True)),
-                                   **result.settings})
-        rod = build_rod(case)
-        return rod, load_family(case, rod).at(result.loads)
-
-    return build
 
 
 def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Result, *,
@@ -61,9 +49,13 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
         from pipelines.design.volume import volume_evaluation
 
         return volume_evaluation(config, keys, p, result, gradient=gradient)
-    build = _builder(config, keys, result)
-    case = with_value(config, {**dict(zip(keys, map(float, p), strict=True)), **result.settings})
-    rod = build_rod(case)
+    robot = case_robots(config, keys, result)
+
+    def build(q: np.ndarray) -> tuple[Rod, Loads]:
+        case, rod = robot(tuple(map(float, q)))
+        return rod, load_family(case, rod).at(result.loads)
+
+    case, rod = robot(tuple(map(float, p)))
     family = load_family(case, rod)
     settings = dataclasses.replace(solver_settings(case), method="discrete")
     fe, fc = result.loads
@@ -83,10 +75,9 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
         return Evaluation(value, None, converged, stable)
     found = sensitivities(build, p, end, margin=False)
     slope = found.d_tip[axis].copy()
-    if displacement:  # the straight tip moves with p too (a length): no solve needed for it
+    if displacement:  # the straight tip moves with p too (a length): the robots at p +- h
         for j, h in enumerate(found.steps):
-            step = np.zeros_like(p)
-            step[j] = h
-            slope[j] -= (build(p + step)[0].rest_tip[axis]
-                         - build(p - step)[0].rest_tip[axis]) / (2 * h)
+            step = np.eye(len(p))[j] * h
+            slope[j] -= (robot(tuple(map(float, p + step)))[1].rest_tip[axis]
+                         - robot(tuple(map(float, p - step)))[1].rest_tip[axis]) / (2 * h)
     return Evaluation(value, slope, converged, stable)

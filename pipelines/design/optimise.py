@@ -47,7 +47,7 @@ class _Counted:
     cache: dict[tuple[float, ...], dict[str, Evaluation]] = field(default_factory=dict)
 
     def values(self, u: np.ndarray) -> np.ndarray:
-        return self.bounds[:, 0] + np.clip(u, 0.0, 1.0) * np.ptp(self.bounds, axis=1)
+        return self.bounds[:, 0] + np.clip(u, 0.0, 1.0) * (self.bounds[:, 1] - self.bounds[:, 0])
 
     def at(self, u: np.ndarray, result: Result) -> Evaluation:
         key = tuple(float(v) for v in u)
@@ -89,10 +89,10 @@ def search(config: Config, keys: Sequence[str], bounds: np.ndarray, objective: R
     first = problem.at(points[0], objective)
     scale = abs(first.value) if np.isfinite(first.value) and first.value else 1.0
     scales = [abs(limit.bound) or 1.0 for limit in limits]
+    span = np.ptp(problem.bounds, axis=1)  # the keys' ranges: d key / d u
 
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         e = problem.at(u, objective)
-        span = np.ptp(problem.bounds, axis=1)
         return sign * e.value / scale, sign * e.gradient * span / scale
 
     def constraint(i: int) -> dict[str, Any]:
@@ -103,7 +103,6 @@ def search(config: Config, keys: Sequence[str], bounds: np.ndarray, objective: R
             return flip * (limit.bound - problem.at(u, limit.result).value) / size
 
         def dg(u: np.ndarray) -> np.ndarray:
-            span = np.ptp(problem.bounds, axis=1)
             return -flip * problem.at(u, limit.result).gradient * span / size
 
         return {"type": "ineq", "fun": g, "jac": dg}

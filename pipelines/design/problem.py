@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from pipelines.config import Config, parse_config, with_value
-from pipelines.config.schema import dotted, set_dotted
+from pipelines.config.schema import dotted
 from pipelines.design.optimise import CHECK_STEP, FEASIBLE, gradient_check, search, violation
 from pipelines.design.spec import (
     QUANTITIES,
@@ -49,11 +49,12 @@ class Problem:
     bounds: dict[str, tuple[float, float]]
 
 
-def _check_key(config: Config, key: str, value: float, option: str, text: str) -> None:
+def _check_key(config: Config, data: dict[str, Any], key: str, value: float, option: str,
+               text: str) -> None:
     """UserError unless ``key`` is a numeric config key of :data:`SECTIONS` (or a case key)
-    that takes ``value``."""
+    that takes ``value``; ``data`` is ``config`` as a mapping."""
     if key not in CASE_KEYS:
-        current = dotted(json.loads(config.to_json()), key)
+        current = dotted(data, key)
         if key.split(".")[0] not in SECTIONS or isinstance(current, bool) or not isinstance(
                 current, int | float):
             raise UserError(option, text, "numeric config keys of [robot] or [load] by their "
@@ -76,9 +77,10 @@ def parse_problem(config: Config, *, maximize: str | None, minimize: str | None,
     objective = parse_result(maximize or minimize or "", option)
     limits = tuple(parse_limit(text) for text in subject_to)
     bounds = parse_bounds(vary)
+    data = json.loads(config.to_json())
     for key, (low, high) in bounds.items():
         for value in (low, high):
-            _check_key(config, key, value, "--vary", f"{key}={low}:{high}")
+            _check_key(config, data, key, value, "--vary", f"{key}={low}:{high}")
     for result, where in ((objective, option), *((lim.result, "--subject-to") for lim in limits)):
         if result.quantity == "volume":
             from pipelines.design.volume import chamber_box
@@ -88,7 +90,7 @@ def parse_problem(config: Config, *, maximize: str | None, minimize: str | None,
             if key in bounds:
                 raise UserError(where, result.text, f"a case that does not set a varied key "
                                 f"({key} is varied)")
-            _check_key(config, key, value, where, result.text)
+            _check_key(config, data, key, value, where, result.text)
     return Problem(config, objective, maximize is not None, limits, bounds)
 
 
@@ -142,7 +144,7 @@ def design_files(problem: Problem, *, starts: int = 3) -> tuple[dict[str, Any], 
              "bound": lim.bound, "start_value": s.value,
              "met": violation(lim, e.value) <= FEASIBLE}
             for lim, e, s in zip(problem.limits, found.limits, start[1:], strict=True)],
-        "stable": True,
+        "stable": all(e.stable for e in (found.objective, *found.limits)),
         "gradient_check": {"max_relative_error": check,
                            "method": f"central differences of whole solves, step {CHECK_STEP:g} "
                                      "of each key's value, against the exact sensitivities"},
@@ -156,18 +158,15 @@ def design_files(problem: Problem, *, starts: int = 3) -> tuple[dict[str, Any], 
 def design_toml(config: Config, optimum: dict[str, float]) -> str:
     """The config with ``optimum`` laid over it as TOML (unset keys, None, left out); it reads
     back as the same config."""
-    data = json.loads(with_value(config, optimum).to_json())
+    designed = with_value(config, optimum).to_json()
 
     def kept(node: Any) -> Any:
         if isinstance(node, dict):
             return {k: kept(v) for k, v in node.items() if v is not None}
         return node
 
-    data = kept(data)
-    for key, value in optimum.items():
-        set_dotted(data, key, value)
     text = ("# softreach design: the config with the optimum of design.json laid over it\n"
-            + toml_text(data))
-    if parse_config(tomllib.loads(text)).to_json() != with_value(config, optimum).to_json():
+            + toml_text(kept(json.loads(designed))))
+    if parse_config(tomllib.loads(text)).to_json() != designed:
         raise RuntimeError("design.toml does not read back as the optimum's config")
     return text

@@ -18,12 +18,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pipelines.config import Config, with_value
+from pipelines.config import Config
 from pipelines.config.axes import axes_of
-from pipelines.design.evaluation import Evaluation
+from pipelines.design.evaluation import Evaluation, case_robots
 from pipelines.design.spec import Result
 from pipelines.errors import UserError
-from pipelines.model import build_rod, solver_settings, study_family
+from pipelines.model import solver_settings, study_family
 from pipelines.sweep.reach3d import (
     boundary_triangles,
     check_boundary,
@@ -51,11 +51,11 @@ def volume_evaluation(config: Config, keys: Sequence[str], values: np.ndarray, r
     gradient [m^3 per unit of each key]; an :class:`pipelines.design.evaluation.Evaluation`
     (not converged where a case failed or the face image is no boundary)."""
     p = np.asarray(values, dtype=float)
+    robots = case_robots(config, keys, result)
 
-    @functools.lru_cache(maxsize=8)
+    @functools.lru_cache(maxsize=32)
     def robot(at: tuple[float, ...]):
-        case = with_value(config, {**dict(zip(keys, at, strict=True)), **result.settings})
-        rod = build_rod(case)
+        case, rod = robots(at)
         return case, rod, study_family(case, rod)
 
     case, rod, family = robot(tuple(map(float, p)))

@@ -179,19 +179,18 @@ def conformal_summary(
     held_out: NDArray[np.bool_],
     scaling_Fe: Scaling,
     scaling_Fc: Scaling,
-    check: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
+    check_residuals: NDArray[np.float64] | None = None,
 ) -> dict[str, object]:
     """fit.json's ``conformal`` block of one output.
 
-    With ``check`` cases (Fe [N], Fc [N], the output's values there [m]) enough for it, the
-    split-conformal interval of the fit of all ``values`` and its two-fold coverage; else the
+    With the residuals of the fit of all ``values`` at check cases (rod minus surrogate [m])
+    enough for it, their split-conformal interval and its two-fold coverage; else the
     :data:`LEVEL` jackknife+ interval's half width at the fit's cases (mean and largest, m)
     and its coverage of the ``held_out`` cases by the jackknife+ of the fit without them.
     """
     scalings = dict(scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc)
-    if check is not None:
-        fit = fit_polynomial(fe, fc, values, order, **scalings)
-        split = _split_summary(check[2] - fit.surrogate(check[0], check[1]))
+    if check_residuals is not None:
+        split = _split_summary(check_residuals)
         if split is not None:
             return split
     low, high = jackknife_plus(fe, fc, values, order, (fe, fc), level=LEVEL, **scalings)

@@ -159,8 +159,10 @@ def _fit_output(
     interpolation = interpolation_check(
         fe, fc, values, order, held_out=held_out, scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc
     )
+    misses = None if check is None else check[2] - fit.surrogate(check[0], check[1])
     conformal = conformal_summary(fe, fc, values, order, held_out=held_out,
-                                  scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc, check=check)
+                                  scaling_Fe=scaling_Fe, scaling_Fc=scaling_Fc,
+                                  check_residuals=misses)
     extrapolation = extrapolation_check(fe, fc, values, order, inner=inner)
 
     return {

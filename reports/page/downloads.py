@@ -33,14 +33,15 @@ def files(data: RunData, viewer: bool = False) -> list[dict[str, str]]:
     Returns
     -------
     list of dict
-        ``href`` (relative to ``report/index.html``), ``what`` and, for the FEM meshes, ``more``
-        (the other meshes' hrefs, listed on the first one's line) of each existing file:
+        ``href`` (relative to ``report/index.html``), ``what`` and ``more`` (the other hrefs
+        listed on its line: the FEM meshes after the first, else none) of each existing file:
         the run folder's result files, ``tips.csv`` (written beside the page), the FEM
         meshes listed in validation.nc and, with ``viewer``, ``viewer.html``.
     """
-    rows = [{"href": f"../{name}", "what": what} for name, what in RUN_FILES
+    rows = [{"href": f"../{name}", "what": what, "more": []} for name, what in RUN_FILES
             if (data.run_dir / name).is_file()]
-    rows.append({"href": TIPS, "what": "the tip of every rod case, 17 significant digits (CSV)"})
+    rows.append({"href": TIPS, "what": "the tip of every rod case, 17 significant digits (CSV)",
+                 "more": []})
     meshes = [f"../{path.relative_to(data.run_dir).as_posix()}" for path in data.vtu_files]
     if meshes:  # one line for them all: they differ only by their point
         rows.append({"href": meshes[0], "more": meshes[1:],
@@ -49,5 +50,5 @@ def files(data: RunData, viewer: bool = False) -> list[dict[str, str]]:
     if viewer:
         rows.append({"href": VIEWER, "what": "interactive 3D view: the deformed "
                      "FEM modules and the rod's workspace, to rotate in a browser (it has a "
-                     "script; works offline)"})
+                     "script; works offline)", "more": []})
     return rows

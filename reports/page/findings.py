@@ -348,12 +348,9 @@ def _margin_context(stability: dict[str, Any], data: RunData) -> str:
     along the rod's own axis is a pull (tension), which cannot buckle it, so all-stable is
     expected; the margin's range; its value at rest beside the unloaded cantilever's lowest
     modes, (pi/2)^2 in bending and (pi/2)^2 GJ/EI in torsion [EI/L^2]."""
-    import json
-
     text = ""
     try:
-        config = json.loads(str(data.workspace.attrs.get("config", "{}")))
-        along = np.dot(config["load"]["direction"], config["robot"]["base_direction"])
+        along = np.dot(data.config["load"]["direction"], data.config["robot"]["base_direction"])
     except (KeyError, TypeError, ValueError):
         along = None
     if along is not None and along > 0.99:

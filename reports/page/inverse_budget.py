@@ -21,6 +21,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import xarray as xr
 
 from reports.data import RunData
 from reports.grids import converged_grid, output_on_grid
@@ -83,8 +84,6 @@ def chamber_force_spread(data: RunData, surrogate_half_width: float | None
         out["surrogate"] = _largest(surrogate_half_width / steep, fe, fc)
     val = data.validation
     if val is not None and "diff_x" in val:
-        import xarray as xr
-
         grid = xr.DataArray(steep, coords={"Fe": fe[:, 0], "Fc": fc[0]}, dims=("Fe", "Fc"))
         pe, pc = val["Fe"].values.astype(float), val["Fc"].values.astype(float)
         at = grid.interp(Fe=xr.DataArray(pe, dims="p"), Fc=xr.DataArray(pc, dims="p")).values

@@ -320,18 +320,31 @@ def _discrepancy(data: RunData, length: float | None) -> tuple[list[str], list[d
     found = discrepancy(data, length)
     if found is None:
         return [], []
+    text = corrected_sentence(found, brief=False)
+    return [text], _corrected_checks(data)
+
+
+def corrected_sentence(found: dict[str, Any], *, brief: bool) -> str:
+    """What the discrepancy model (:func:`discrepancy`) leaves of the model form, and its
+    leave-one-out coverage; ``brief`` for the card (no method, sd or place)."""
     pct = f" = {num(found['percent'], 2)} % of L" if found["percent"] is not None else ""
-    method = found["method"].split(" (")[0].split(":")[0] if found["method"] else ""
-    text = (f"Corrected by the discrepancy model (FEM minus rod over the grid, validation.nc "
-            f"discrepancy_*{', ' + method if method else ''}): "
-            f"± {mm(found['half_width'], 2)} mm{pct} is left at {_percent_text(found['level'])} "
-            f"({num(found['z'], 3)} sd), largest at "
-            f"{_where(found['Fe'], found['Fc'], found['axis'])}")
+    level = _percent_text(found["level"])
+    if brief:
+        text = f"Corrected by the discrepancy model, ± {mm(found['half_width'], 2)} mm{pct} is left"
+    else:
+        method = found["method"].split(" (")[0].split(":")[0] if found["method"] else ""
+        text = (f"Corrected by the discrepancy model (FEM minus rod over the grid, validation.nc "
+                f"discrepancy_*{', ' + method if method else ''}): "
+                f"± {mm(found['half_width'], 2)} mm{pct} is left")
+    text += f" at {level}"
+    if not brief:
+        text += (f" ({num(found['z'], 3)} sd), largest at "
+                 f"{_where(found['Fe'], found['Fc'], found['axis'])}")
     if found["coverage"] is not None:
         points = f" of {found['points']} FEM points" if found["points"] else ""
         text += (f"; its leave-one-out intervals cover {num(100 * found['coverage'], 3)} %"
-                 f"{points} (aimed at {_percent_text(found['level'])})")
-    return [text + "."], _corrected_checks(data)
+                 f"{points}" + ("" if brief else f" (aimed at {level})"))
+    return text + "."
 
 
 def _corrected_checks(data: RunData) -> list[dict[str, Any]]:
@@ -542,14 +555,7 @@ def finding_text(budget: dict[str, Any]) -> tuple[str, str, bool]:
             f"{s.name} {_size(s)}" for s in others) + ".")
     found = budget.get("discrepancy")
     if dominant is not None and dominant.key == "model_form" and found is not None:
-        pct = f" = {num(found['percent'], 2)} % of L" if found["percent"] is not None else ""
-        text = (f"Corrected by the discrepancy model, ± {mm(found['half_width'], 2)} mm{pct} is "
-                f"left at {_percent_text(found['level'])}")
-        if found["coverage"] is not None:
-            points = f" of {found['points']} FEM points" if found["points"] else ""
-            text += (f"; its leave-one-out intervals cover {num(100 * found['coverage'], 3)} %"
-                     f"{points}")
-        sentences.append(text + ".")
+        sentences.append(corrected_sentence(found, brief=True))
     if missing:
         sentences.append("Not assessed, so possibly larger: " + "; ".join(
             f"{s.name} — {s.reason}" for s in missing)

@@ -230,8 +230,8 @@ def fem_cause(data: RunData) -> dict[str, Any] | None:
             f'actuation = "moment" (the study\'s pure moment M = Fc·a) leaves out'
         )
         evidence = fem_evidence(data)
-        ident, geo = evidence["identified"], evidence["geometric"]
-        if ident is not None and geo is not None and ident["percent"] > geo["percent"]:
+        ident = evidence["identified"]
+        if evidence["worse"]:
             text += (
                 f"; but it does not explain the difference: the rod identified from the FEM, "
                 f"which has that pull, is further from it ({num(ident['percent'], 3)} % of L "
@@ -259,7 +259,9 @@ def fem_evidence(data: RunData) -> dict[str, Any]:
         ``ratios``: the FEM-identified rod's stiffness over the geometric rod's, by name
         (``bending``, ``axial``, ``shear``; only those both give); ``identified``: the
         identified rod's largest tip difference (``percent`` of L, ``Fe``, ``Fc`` [N]) or None;
-        ``geometric``: the same of the geometric rod; ``carried``: the largest ratio of the
+        ``geometric``: the same of the geometric rod; ``worse``: whether the identified rod's is
+        the larger (the geometric rod's agreement then partly cancels errors); ``carried``: the
+        largest ratio of the
         force the FEM's end cap carries to the nominal Fc (``ratio``, ``Fc`` [N]) over the
         points with Fc > 0, or None; ``gains``: the gain law's bending gains at its ends
         (``low``, ``high`` at ``Fc_low``, ``Fc_high`` [N]) or None; ``law``: the gain-law rod's
@@ -268,7 +270,7 @@ def fem_evidence(data: RunData) -> dict[str, Any]:
     """
     val = data.validation
     out: dict[str, Any] = {"ratios": {}, "identified": None, "geometric": None,
-                           "carried": None, "gains": None, "law": None}
+                           "worse": False, "carried": None, "gains": None, "law": None}
     if val is None:
         return out
     identified, geometric = _json_attr(val, "identified_rod"), _json_attr(val, "geometric_rod")
@@ -292,6 +294,8 @@ def fem_evidence(data: RunData) -> dict[str, Any]:
 
     out["identified"] = worst("identified_tip_error_percent_length", ok)
     out["geometric"] = worst("tip_error_percent_length", ok)
+    out["worse"] = bool(out["identified"] and out["geometric"]
+                        and out["identified"]["percent"] > out["geometric"]["percent"])
     if "gain_law_node" in val:
         out["law"] = worst("gain_law_tip_error_percent_length",
                            ok & (val["gain_law_node"].values == 0))
@@ -321,8 +325,7 @@ def evidence_text(evidence: dict[str, Any], *, brief: bool = False,
     identified rod's difference (the cause's sentence, :func:`fem_cause`, gave it)."""
     text = ""
     names = {"bending": "EI", "axial": "EA", "shear": "kGA"}
-    ident, geo = evidence["identified"], evidence["geometric"]
-    worse = ident is not None and geo is not None and ident["percent"] > geo["percent"]
+    ident, worse = evidence["identified"], evidence["worse"]
     if ident is not None and not identified_said:
         text += (f" A rod identified from the FEM's small-load responses is at most "
                  f"{num(ident['percent'], 3)} % of L from it (at Fe = {num(ident['Fe'])} N, "

@@ -86,14 +86,12 @@ def predicted(data: RunData, cards: dict[str, Finding]) -> list[str]:
         ("How sure: the tip's uncertainty", "How sure the tip is"),
         ("Dynamics", "Damped dynamics against the statics"),
     )
-    out += [f"{label}: {cards[key].headline}." for key, label in labels if key in cards]
     evidence = validation.fem_evidence(data)
-    ident, geo = evidence["identified"], evidence["geometric"]
-    if "Rod vs FEM" in cards and ident is not None and geo is not None \
-            and ident["percent"] > geo["percent"]:
-        k = next(i for i, line in enumerate(out) if line.startswith("Rod vs a 3D FEM"))
-        out[k] = out[k][:-1] + (f"; a rod with the FEM's own stiffness is further off "
-                                f"({num(ident['percent'], 3)} % of L): errors that cancel.")
+    worse = ("; a rod with the FEM's own stiffness is further off "
+             f"({num(evidence['identified']['percent'], 3)} % of L): errors that cancel"
+             if evidence["worse"] else "")
+    out += [f"{label}: {cards[key].headline}{worse if key == 'Rod vs FEM' else ''}."
+            for key, label in labels if key in cards]
     return out
 
 

@@ -226,14 +226,14 @@ def test_a_hanging_modules_stability_card_says_what_its_margin_means(
     ws["unstable_modes"].values[:] = np.where(converged, 0, -1)
     ws.attrs.update(torsion_stiffness=0.016, bending_stiffness=0.02)
     config = {"load": {"direction": [0.0, 0.0, -1.0]}, "robot": {"base_direction": [0, 0, -1]}}
-    ws.attrs["config"] = json.dumps(config)
+    data.config.update(config)
     card = findings.stability_finding(stability.section(data), data)
     assert card is not None and "hangs in tension" in card.meaning
     assert "moves only from 0.8 to 2.25 EI/L²" in card.meaning
     assert "At rest it is 2: the unloaded cantilever's lowest mode, torsion" in card.meaning
     assert "= 1.974" in card.meaning
     config["load"]["direction"] = [1.0, 0.0, 0.0]  # a sideways push: no such sentence
-    ws.attrs["config"] = json.dumps(config)
+    data.config.update(config)
     card = findings.stability_finding(stability.section(data), data)
     assert card is not None and "tension" not in card.meaning
 
