@@ -23,8 +23,9 @@ simulate, LoadHistory, Damping, DynamicsSettings, RodState, Trajectory : dynamic
 integrate, Segment, Checkpoint : an implicit run in segments, each ending on a checkpoint it
     resumes from exactly
 natural_frequencies, rod_inertia : small vibrations, and the inertia taken from the section
-sensitivities, Sensitivities : exact derivatives of a static state (tip, markers, stability
-    margin) with respect to any parameters of the robot and its loads
+sensitivities, Sensitivities, SingularTangent : exact derivatives of a static state (tip,
+    markers, stability margin) with respect to any parameters of the robot and its loads (by
+    the solver's own equilibrium), and the error of a state that has none
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ _LAZY = {
     "rodsim.modes": ("natural_frequencies",),
     "rodsim.shooting": ("ShootingSolver",),
     "rodsim.checkpoint": ("Checkpoint", "Segment"),
-    "rodsim.sensitivity": ("Sensitivities", "sensitivities"),
+    "rodsim.sensitivity": ("Sensitivities", "SingularTangent", "sensitivities"),
 }
 _MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
 
@@ -86,6 +87,7 @@ __all__ = [
     "Section",
     "Segment",
     "Sensitivities",
+    "SingularTangent",
     "ShootingSolver",
     "Solution",
     "SolverMethod",

@@ -54,42 +54,70 @@ differentiable.
 
 Shooting solutions
 ------------------
-A solution of the shooting solver (the continuum rod, fourth order) is linearised as given:
-its element-midpoint directors are the state ``Q``. That state satisfies the discrete torque
-balance only up to the discrete rod's O(h^2) truncation error, so the sensitivities are those
-of the discrete equilibrium to the same O(h^2) (the two solvers' own difference, measured in
-``tests/rodsim/test_sensitivity.py``); the reported tip and markers are the solution's own, the
-margin the dense tangent's at that state. The shooting solver's own variational equations
-would give the continuum's derivatives to fourth order instead; they are not used here.
+With the settings of the shooting solver (the default, as for :func:`rodsim.solve`), the
+equilibrium linearised is the shooting solver's own, the continuum rod by RK4 (fourth order):
+its state is the clamp moment ``x``, its equations the tip moment's misfit ``r(x, p) = 0`` of
+one RK4 pass (:func:`rodsim._shooting_kernels.shoot`), whose Jacobian ``dr/dx`` the solver's
+variational equations give exactly (for the discrete RK4 map, to round-off). So ``dx/dp =
+-(dr/dx)^-1 dr/dp``, ``dr/dp`` by central differences of a pass at fixed ``x``, and the shape
+(positions at the nodes, directors at the element midpoints: the solver's dense output) moves
+along ``(dx/dp_j, e_j)`` as above. A pass is a smooth function of ``x`` and ``p`` (its step
+grid is fixed while the module lengths change by ``h``), with the same truncation and
+round-off as the discrete residual. The state is first polished to the shooting residual's
+tolerance from the clamp moment of the solution's shape. A case the shooting solver handed to
+the discrete one (an unstable case, one past a critical point, or where its Newton failed) is
+a discrete equilibrium, recognised by its shape, O(h^2) from the shooting equilibrium's: the
+discrete rod is linearised there, as it was solved. (Its discrete torque balance would not
+tell: where the two rods agree, a uniformly curved module, it holds at a shooting state too,
+while their sensitivities still differ by O(h^2).) The margin is the discrete tangent's at
+the shooting state, as the shooting solver reports it: ``dA/dp_j`` along the moved state.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from scipy.linalg import eig_banded
 
 from rodsim import kernels
-from rodsim.loads import Loads
+from rodsim._shooting_kernels import buffers, combine_loads, dense_output, shoot
+from rodsim.loads import LoadFamily, Loads
 from rodsim.markers import marker_positions
 from rodsim.rod import Rod
+from rodsim.settings import SolverSettings
+from rodsim.shooting import ShootingSolver
 from rodsim.solution import Solution
 
-__all__ = ["Sensitivities", "sensitivities"]
+__all__ = ["Sensitivities", "SingularTangent", "sensitivities"]
 
-#: What the caller's ``build`` does: the robot and its loads at a parameter vector.
-Build = Callable[[np.ndarray], tuple[Rod, Loads]]
+#: What the caller's ``build`` does: the robot and its loads (one case, or a family whose
+#: cases the solution's values pick) at a parameter vector.
+Build = Callable[[np.ndarray], tuple[Rod, Loads | LoadFamily]]
 #: Lowest eigenpairs computed first, among which the lowest cluster is looked for.
 PROBE = 4
+#: Relative central-difference step in the shooting solver's clamp moment (of the torque
+#: scale): a pass is smooth in it, so the truncation is ~1e-12, the round-off eps / 1e-6.
+STATE_STEP = 1e-6
+#: A solution of the shooting solver whose shape is further than this many relative
+#: tolerances (of the rod's length) from the shooting equilibrium next to it was solved by the
+#: discrete solver (handed over): the discrete equilibrium is linearised.
+HANDED_OVER = 100.0
 #: Half-bandwidth of a block-tridiagonal matrix of 3x3 blocks.
 BANDWIDTH = 5
+
+
+class SingularTangent(ValueError):
+    """The state's tangent is singular (a critical point): it has no sensitivities."""
 
 
 @dataclass(frozen=True, eq=False)
 class Sensitivities:
     """Derivatives of a converged static state with respect to ``k`` parameters.
+
+    For a path of ``m`` cases every field after ``steps`` has a leading case axis (``margin``
+    and ``multiplicity`` are then arrays (m,)).
 
     Attributes
     ----------
@@ -141,17 +169,6 @@ class _Discrete:
     rod: Rod
     load_data: tuple
 
-    @classmethod
-    def at(cls, build: Build, p: np.ndarray, elements: int) -> _Discrete:
-        rod, loads = build(p)
-        if rod.elements != elements:
-            raise ValueError(
-                f"build(p) made a rod of {rod.elements} elements at p = {p}; the solution has "
-                f"{elements}: the element count must not depend on the parameters"
-            )
-        node_forces, moment, kappa0, sigma0 = loads.arrays(rod)
-        return cls(rod, (kappa0, sigma0, kernels.internal_forces(node_forces), moment))
-
     def residual(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Torque balance (nb, 3), N m, and the stretch vectors (n, 3) of the state ``Q``."""
         rod = self.rod
@@ -189,6 +206,181 @@ class _Discrete:
         symmetric = 0.5 * (dense + dense.T) * root[:, None] * root[None, :]
         return symmetric / self.rod.bending_scale
 
+    def linearise(self, solution: Solution) -> _DiscreteState:
+        """The equilibrium of ``solution`` on this problem, with its tangent."""
+        Q = _directors(solution)
+        return _DiscreteState(Q, self.jacobian(Q))
+
+
+@dataclass(frozen=True, eq=False)
+class _DiscreteState:
+    """A discrete equilibrium: the directors ``Q`` and the tangent's blocks there."""
+
+    Q: np.ndarray
+    blocks: tuple
+
+    @property
+    def directors(self) -> np.ndarray:
+        return self.Q
+
+    def moved(self, sides: tuple[_Discrete, _Discrete], h: float) -> tuple:
+        """``(dQ/dp_j (nb, 3), the shapes (positions, directors) at p +- h e_j along the
+        equilibrium)`` from the problems ``sides`` at ``p +- h e_j``."""
+        # dR/dp at fixed Q, then the IFT: the state moves by dQ = -J^-1 dR/dp
+        d_residual = (sides[0].residual(self.Q)[0] - sides[1].residual(self.Q)[0]) / (2 * h)
+        dq = -_solve_tangent(self.blocks, d_residual)
+        states = [_turned(self.Q, sign * h * dq) for sign in (1, -1)]
+        return dq, [(side.positions(Q), Q) for side, Q in zip(sides, states, strict=True)]
+
+
+@dataclass(frozen=True, eq=False)
+class _Model:
+    """The robot and its load family at one parameter vector, set up once for all the cases
+    of a solution: the discrete loads of the family, and the shooting solver's continuum rod
+    where the settings take the rod there (``solver`` None: the discrete rod); ``single``:
+    ``build`` gave one case's loads (its family of one unit at the value 1)."""
+
+    rod: Rod
+    basis: tuple
+    solver: ShootingSolver | None
+    single: bool
+
+    @classmethod
+    def at(cls, build: Build, p: np.ndarray, elements: int, settings: SolverSettings) -> _Model:
+        rod, loads = build(p)
+        if rod.elements != elements:
+            raise ValueError(
+                f"build(p) made a rod of {rod.elements} elements at p = {p}; the solution has "
+                f"{elements}: the element count must not depend on the parameters"
+            )
+        single = not isinstance(loads, LoadFamily)
+        family = LoadFamily((loads,)) if single else loads
+        shooting = settings.shoots(rod.constitutive)
+        solver = ShootingSolver(rod, family, settings) if shooting else None
+        return cls(rod, family.basis(rod), solver, single)
+
+    def discrete(self) -> _Model:
+        """The same model on the discrete rod."""
+        return replace(self, solver=None)
+
+    def case(self, values: np.ndarray) -> _Discrete | _Continuum:
+        """The problem of the case at the family's ``values`` (k,)."""
+        params = np.concatenate([[1.0], values])
+        if self.solver is None:
+            return _Discrete(self.rod, kernels.loads_at(params, self.basis))
+        solver = self.solver
+        work = buffers(len(solver.lengths), solver.grid[0].shape[0])
+        combine_loads(solver.cbasis, params, solver.lengths, work[0])
+        return _Continuum(self, work, values, solver.controls(params)[0])
+
+
+@dataclass(frozen=True, eq=False)
+class _Continuum:
+    """The shooting solver's problem of one case of a ``model``: the work arrays of a pass
+    with the case's loads in them (see :mod:`rodsim._shooting_kernels`), the case's family
+    values and its Newton tolerance (N m)."""
+
+    model: _Model
+    work: tuple
+    values: np.ndarray
+    tolerance: float
+
+    @property
+    def solver(self) -> ShootingSolver:
+        return self.model.solver
+
+    @property
+    def rod(self) -> Rod:
+        return self.model.rod
+
+    def scaled_tangent(self, Q: np.ndarray) -> np.ndarray:
+        """The discrete rod's scaled tangent at the directors ``Q`` (:class:`_Discrete`)."""
+        return self.model.discrete().case(self.values).scaled_tangent(Q)
+
+    def _pass(self, x: np.ndarray, variational: bool) -> tuple[np.ndarray, np.ndarray]:
+        """``(r (3,), dr/dx (3, 3) or zeros)`` of one RK4 pass from the clamp moment ``x``."""
+        loads, work, Y = self.work
+        residual, jacobian = np.empty(3), np.zeros((3, 3))
+        grid, rod_c = self.solver.grid, self.solver.rod_c
+        if not shoot(x.copy(), variational, grid, rod_c, loads, work, Y, residual, jacobian):
+            raise ValueError("the shooting pass is not finite at this state")
+        return residual, jacobian
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        """The tip moment's misfit ``m(L) - M_tip`` (3,), N m, from the clamp moment ``x``."""
+        return self._pass(x, False)[0]
+
+    def tangent(self, x: np.ndarray) -> np.ndarray:
+        """``dr/dx`` (3, 3) by central differences of passes, to round-off: the variational
+        equations integrated beside the pass take ``dR = R [dtheta]`` of the exact flow, which
+        the RK4 stages' ``R`` satisfy only to O(h^4), so they are the RK4 map's derivative only
+        to that order (3e-5 of a sensitivity at 20 steps: enough for Newton, not here)."""
+        h = STATE_STEP * (self.solver.torque_base + np.abs(x).max())
+        columns = [self.residual(x + h * e) - self.residual(x - h * e) for e in np.eye(3)]
+        return np.column_stack(columns) / (2 * h)
+
+    def shape(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(positions (n+1, 3), directors (n, 3, 3))`` from the clamp moment ``x``: the
+        solver's dense output."""
+        self._pass(x, False)
+        loads, _, Y = self.work
+        solver = self.solver
+        positions = np.empty((self.rod.elements + 1, 3))
+        directors = np.empty((self.rod.elements, 3, 3))
+        dense_output(solver.grid, solver.rod_c, loads, Y, solver.node_s, solver.mid_s,
+                     positions, directors)
+        return positions, directors
+
+    def linearise(self, solution: Solution) -> _ContinuumState | None:
+        """The shooting equilibrium of ``solution``: its clamp moment polished by Newton to the
+        solver's tolerance, with ``dr/dx`` there. None where ``solution`` is not it: its
+        shape more than :data:`HANDED_OVER` tolerances (relative, of the rod's length) from
+        that equilibrium's (a case the shooting solver handed to the discrete one is O(h^2)
+        off, 3e-4 L on the random robots of the tests; its own states are within 1e-11 L at
+        the default tolerance 1e-10), or Newton does not converge from it."""
+        solver = self.solver
+        x = solver.clamp_moment(solution, self.values)
+        for _ in range(solver.settings.max_iterations):
+            residual, jacobian = self._pass(x, True)
+            if np.abs(residual).max() <= self.tolerance:
+                positions, directors = self.shape(x)
+                gap = np.abs(positions - solution.positions).max()
+                if gap > HANDED_OVER * solver.settings.relative_tolerance * self.rod.length:
+                    return None
+                return _ContinuumState(self, x, self.tangent(x), directors)
+            x = x - np.linalg.solve(jacobian, residual)
+        return None
+
+
+@dataclass(frozen=True, eq=False)
+class _ContinuumState:
+    """A shooting equilibrium: the clamp moment ``x`` (lab, N m), ``dr/dx`` there and the
+    directors of its dense output."""
+
+    problem: _Continuum
+    x: np.ndarray
+    jacobian: np.ndarray
+    directors: np.ndarray
+
+    def moved(self, sides: tuple[_Continuum, _Continuum], h: float) -> tuple:
+        """``(the element rotations' derivative (nb, 3), the shapes at p +- h e_j along the
+        equilibrium)``, as :meth:`_DiscreteState.moved`."""
+        d_residual = (sides[0].residual(self.x) - sides[1].residual(self.x)) / (2 * h)
+        try:
+            dx = -np.linalg.solve(self.jacobian, d_residual)
+        except np.linalg.LinAlgError:
+            raise SingularTangent("the shooting Jacobian is singular here (a conjugate point "
+                                  "at the tip): no sensitivities") from None
+        shapes = [sides[0].shape(self.x + h * dx), sides[1].shape(self.x - h * dx)]
+        # the directors' change as a turn about the material axes: dQ = -[delta] Q
+        nb = self.problem.rod.free_elements
+        turn = -np.einsum("iab,icb->iac", shapes[0][1] - shapes[1][1], self.directors) / (2 * h)
+        turn = turn[len(turn) - nb :]
+        delta = 0.5 * np.stack(
+            [turn[:, 2, 1] - turn[:, 1, 2], turn[:, 0, 2] - turn[:, 2, 0],
+             turn[:, 1, 0] - turn[:, 0, 1]], axis=-1)
+        return delta, shapes
+
 
 def _turned(Q: np.ndarray, delta: np.ndarray) -> np.ndarray:
     """``Q`` with its free elements turned by ``delta`` (nb, 3), rad."""
@@ -201,7 +393,7 @@ def _solve_tangent(blocks: tuple, rhs: np.ndarray) -> np.ndarray:
     """``J^-1 rhs`` for one right-hand side (nb, 3) by the solver's block Thomas sweep."""
     out = np.empty_like(rhs)
     if not kernels.solve_block_tridiagonal(*blocks, np.ascontiguousarray(rhs), out):
-        raise ValueError("the tangent is singular here (a critical point): no sensitivities")
+        raise SingularTangent("the tangent is singular here (a critical point): no sensitivities")
     return out
 
 
@@ -226,25 +418,31 @@ def _lowest_cluster(matrix: np.ndarray, tolerance: float) -> tuple[float, np.nda
     return float(values[0]), vectors[:, cluster]
 
 
-def _single_state(solution: Solution) -> np.ndarray:
-    """The directors of a single converged case with its shape, checked."""
-    if np.ndim(solution.status) != 0:
-        raise ValueError("sensitivities need a single-case solution (index a path first)")
-    if not solution.converged:
-        raise ValueError("sensitivities need a converged solution")
-    if solution.directors.shape[0] == 0:
-        raise ValueError("sensitivities need the solution's directors (not tip_only)")
+def _directors(solution: Solution) -> np.ndarray:
+    """The directors of a single case, contiguous."""
     return np.ascontiguousarray(solution.directors, dtype=float)
+
+
+def _cases(solution: Solution) -> list[Solution]:
+    """The single cases of ``solution`` (itself, or each of a path), checked: converged, with
+    their shapes."""
+    cases = [solution] if np.ndim(solution.status) == 0 else [
+        solution[i] for i in range(len(solution.status))]
+    if not cases or not all(case.converged for case in cases):
+        raise ValueError("sensitivities need converged solutions")
+    if solution.directors.shape[-3] == 0:
+        raise ValueError("sensitivities need the solution's directors (not tip_only)")
+    return cases
 
 
 @dataclass(frozen=True, eq=False)
 class _Linearisation:
-    """A converged state and what its derivatives need: the tangent's blocks, the markers,
-    and the margin with its lowest cluster (``(margin, basis)``; basis None: not asked)."""
+    """A converged state and what its derivatives need: the equilibrium linearised, the
+    markers, and the margin with its lowest cluster (``(margin, basis)``; basis None: not
+    asked)."""
 
     solution: Solution
-    Q: np.ndarray
-    blocks: tuple
+    state: _DiscreteState | _ContinuumState
     arcs: np.ndarray
     offsets: np.ndarray
     margin: tuple[float, np.ndarray | None]
@@ -252,22 +450,22 @@ class _Linearisation:
     @classmethod
     def of(
         cls,
-        here: _Discrete,
+        here: _Discrete | _Continuum,
+        state: _DiscreteState | _ContinuumState,
         solution: Solution,
         arcs: np.ndarray | None,
         offsets: np.ndarray | None,
         cluster_tolerance: float | None,
     ) -> _Linearisation:
-        """The linearisation of ``solution`` on the problem ``here``; the margin's cluster
-        only with a ``cluster_tolerance``."""
-        Q = _single_state(solution)
+        """The linearisation of ``solution`` at its equilibrium ``state`` on the problem
+        ``here``; the margin's cluster only with a ``cluster_tolerance``."""
         arcs = np.zeros(0) if arcs is None else np.asarray(arcs, dtype=float).reshape(-1)
         offsets = np.zeros((arcs.size, 3)) if offsets is None else np.asarray(offsets, float)
         if cluster_tolerance is None:
             margin = (np.nan, None)
         else:
-            margin = _lowest_cluster(here.scaled_tangent(Q), cluster_tolerance)
-        return cls(solution, Q, here.jacobian(Q), arcs, offsets.reshape(-1, 3), margin)
+            margin = _lowest_cluster(here.scaled_tangent(state.directors), cluster_tolerance)
+        return cls(solution, state, arcs, offsets.reshape(-1, 3), margin)
 
     def markers(self, rod: Rod, solution: Solution) -> np.ndarray:
         """The markers' positions (m, 3) in ``solution`` on ``rod``, m."""
@@ -275,28 +473,25 @@ class _Linearisation:
             return np.zeros((0, 3))
         return marker_positions(rod, solution, self.arcs, self.offsets)
 
-    def column(self, sides: tuple[_Discrete, _Discrete], h: float) -> tuple[np.ndarray, ...]:
-        """The derivatives in one parameter from the problems at ``p +- h e_j``: ``dQ/dp_j``
-        (nb, 3), the tip's (3,), the markers' (m, 3) and the margin's ``(right, left)``."""
-        # dR/dp at fixed Q, then the IFT: the state moves by dQ = -J^-1 dR/dp
-        d_residual = (sides[0].residual(self.Q)[0] - sides[1].residual(self.Q)[0]) / (2 * h)
-        dq = -_solve_tangent(self.blocks, d_residual)
-        # every quantity along the equilibrium: (Q turned by +-h dQ, p +- h e_j)
-        states = [_turned(self.Q, sign * h * dq) for sign in (1, -1)]
-        nodes = [side.positions(state) for side, state in zip(sides, states, strict=True)]
+    def column(self, sides: tuple, h: float) -> tuple[np.ndarray, ...]:
+        """The derivatives in one parameter from the problems at ``p +- h e_j``: the element
+        rotations' (nb, 3), the tip's (3,), the markers' (m, 3) and the margin's ``(right,
+        left)``."""
+        d_rotations, shapes = self.state.moved(sides, h)
         moved = [
-            self.markers(side.rod, replace(self.solution, positions=x, directors=state))
-            for side, state, x in zip(sides, states, nodes, strict=True)
+            self.markers(side.rod, replace(self.solution, positions=x, directors=Q))
+            for side, (x, Q) in zip(sides, shapes, strict=True)
         ]
         d_margin = np.full(2, np.nan)
         cluster = self.margin[1]
         if cluster is not None:
-            d_matrix = sides[0].scaled_tangent(states[0]) - sides[1].scaled_tangent(states[1])
+            d_matrix = (sides[0].scaled_tangent(shapes[0][1])
+                        - sides[1].scaled_tangent(shapes[1][1]))
             projected = np.linalg.eigvalsh(cluster.T @ (d_matrix / (2 * h)) @ cluster)
             d_margin[:] = projected[0], projected[-1]
         return (
-            dq,
-            (nodes[0][-1] - nodes[1][-1]) / (2 * h),
+            d_rotations,
+            (shapes[0][0][-1] - shapes[1][0][-1]) / (2 * h),
             (moved[0] - moved[1]) / (2 * h),
             d_margin,
         )
@@ -310,25 +505,29 @@ def sensitivities(
     marker_arc_lengths: np.ndarray | None = None,
     marker_offsets: np.ndarray | None = None,
     margin: bool = True,
+    settings: SolverSettings | None = None,
     typical: float | np.ndarray | None = None,
     relative_step: float = 1e-6,
     cluster_tolerance: float = 1e-6,
 ) -> Sensitivities:
     """Derivatives of the tip, markers and stability margin of a converged static state with
     respect to every component of ``parameters``, by the implicit function theorem on the
-    discrete equilibrium (method and accuracy: :mod:`rodsim.sensitivity`).
+    equilibrium the solver of ``settings`` solves (method and accuracy:
+    :mod:`rodsim.sensitivity`).
 
     Parameters
     ----------
     build : callable
         ``build(p) -> (Rod, Loads)``: the robot and its loads at the parameter vector ``p``
-        (k,); ``p`` means whatever the caller decides. The element count must not depend on
-        ``p``. Called twice per parameter, at ``p +- h_j e_j``.
+        (k,); ``p`` means whatever the caller decides. Or ``build(p) -> (Rod, LoadFamily)``:
+        the cases are the family's at each case's ``values``. The element count must not
+        depend on ``p``. Called once at ``p`` and twice per parameter, at ``p +- h_j e_j``,
+        for all the cases.
     parameters : array (k,)
         Where ``solution`` was solved, ``build(parameters)`` being its rod and loads.
     solution : Solution
-        The converged single-case state at ``parameters`` (:func:`rodsim.solve`, either
-        solver; a shooting solution is linearised as given, see :mod:`rodsim.sensitivity`).
+        The converged state at ``parameters`` (:func:`rodsim.solve`, either solver), or a
+        path of converged cases of the family ``build`` gives (:func:`rodsim.solve_path`).
     marker_arc_lengths : array (m,), optional
         Markers' arc lengths from the clamp, m (:func:`rodsim.markers.marker_positions`),
         kept when a length changes: inside the rod at ``p +- h``.
@@ -336,6 +535,10 @@ def sensitivities(
         Their offsets in the section frame (d1, d2, d3), m; default on the centreline.
     margin : bool
         Also the margin's derivative (``linear`` law: ``pyelastica``'s tangent is too coarse).
+    settings : SolverSettings, optional
+        The settings ``solution`` was solved with (default ``SolverSettings()``, as for
+        :func:`rodsim.solve`): their solver's equilibrium is linearised, the shooting
+        solver's continuum rod (at ``settings.shooting_steps``) or the discrete rod.
     typical : float or array (k,), optional
         Typical size of each parameter (its units), for the step of a parameter at or near
         zero: ``h_j = relative_step max(|p_j|, typical_j)``. By default ``|p_j|``, and 1 (of
@@ -352,8 +555,10 @@ def sensitivities(
     Raises
     ------
     ValueError
-        An unconverged, path or ``tip_only`` solution; an element count that changes with
-        ``p``; a singular tangent (a critical point); the margin asked of a ``pyelastica`` rod.
+        An unconverged or ``tip_only`` solution, a path without its family; an element count
+        that changes with ``p``; the margin asked of a ``pyelastica`` rod.
+    SingularTangent
+        The tangent is singular at the state (a critical point); a ValueError.
 
     Examples
     --------
@@ -373,18 +578,50 @@ def sensitivities(
     [1.0, 1.0]
     """
     p = np.asarray(parameters, dtype=float).reshape(-1)
-    Q = _single_state(solution)
+    cases = _cases(solution)
+    elements = cases[0].directors.shape[0]
+    settings = settings or SolverSettings()
     size = np.where(p != 0.0, np.abs(p), 1.0) if typical is None else np.maximum(abs(p), typical)
     steps = relative_step * size
-    here = _Discrete.at(build, p, Q.shape[0])
+    here = _Model.at(build, p, elements, settings)
+    if here.single and len(cases) > 1:
+        raise ValueError("a path's sensitivities need build(p) to give its load family")
     if margin and here.rod.constitutive != "linear":
         raise ValueError("the margin's derivative needs the linear law's exact tangent")
-    state = _Linearisation.of(
-        here, solution, marker_arc_lengths, marker_offsets, cluster_tolerance if margin else None
-    )
+    sides = [
+        tuple(_Model.at(build, p + sign * step, elements, settings) for sign in (1, -1))
+        for step in steps[:, None] * np.eye(p.size)
+    ]
+    markers = (marker_arc_lengths, marker_offsets, cluster_tolerance if margin else None)
+    found = [_case_sensitivities(here, sides, p, steps, case, *markers) for case in cases]
+    if len(found) == 1 and np.ndim(solution.status) == 0:
+        return found[0]
+    return Sensitivities(p, steps, *(
+        np.stack([getattr(f, name.name) for f in found]) for name in fields(Sensitivities)[2:]))
+
+
+def _case_sensitivities(
+    here: _Model,
+    sides: list[tuple[_Model, _Model]],
+    p: np.ndarray,
+    steps: np.ndarray,
+    case: Solution,
+    arcs: np.ndarray | None,
+    offsets: np.ndarray | None,
+    cluster_tolerance: float | None,
+) -> Sensitivities:
+    """The sensitivities of one ``case`` from the models at ``p`` and at ``p +- steps_j e_j``."""
+    values = np.ones(1) if here.single else np.asarray(case.values, dtype=float)
+    problem = here.case(values)
+    equilibrium = problem.linearise(case)
+    if equilibrium is None:  # a case the shooting solver handed to the discrete one
+        here, sides = here.discrete(), [(a.discrete(), b.discrete()) for a, b in sides]
+        problem = here.case(values)
+        equilibrium = problem.linearise(case)
+    state = _Linearisation.of(problem, equilibrium, case, arcs, offsets, cluster_tolerance)
     columns = [
-        state.column(tuple(_Discrete.at(build, p + s * step, Q.shape[0]) for s in (1, -1)), h)
-        for h, step in zip(steps, steps[:, None] * np.eye(p.size), strict=True)
+        state.column((plus.case(values), minus.case(values)), h)
+        for (plus, minus), h in zip(sides, steps, strict=True)
     ]
     d_rotations, d_tip, d_markers, d_margin = (
         np.stack(c, axis=-1) for c in zip(*columns, strict=True)
@@ -392,10 +629,10 @@ def sensitivities(
     return Sensitivities(
         parameters=p,
         steps=steps,
-        tip=np.asarray(solution.tip, dtype=float).copy(),
+        tip=np.asarray(case.tip, dtype=float).copy(),
         d_tip=d_tip,
         d_rotations=d_rotations,
-        markers=state.markers(here.rod, solution),
+        markers=state.markers(here.rod, case),
         d_markers=d_markers,
         margin=state.margin[0],
         d_margin=d_margin[0],

@@ -58,6 +58,11 @@ class SolverSettings:
     shooting_steps: int = 20
     certificate: Certificate = "conjugate"
 
+    def shoots(self, constitutive: str) -> bool:
+        """Whether these settings solve a rod of the ``constitutive`` law by shooting (the
+        ``linear`` law only; any other goes to the discrete solver)."""
+        return self.method == "shooting" and constitutive == "linear"
+
     def __post_init__(self) -> None:
         if self.method not in get_args(SolverMethod):
             raise ValueError(f"unknown solver method {self.method!r}")

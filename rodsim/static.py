@@ -17,11 +17,6 @@ from rodsim.shooting import ShootingSolver, solve_path_shooting
 from rodsim.solution import Solution
 
 
-def _shooting(rod: Rod, settings: SolverSettings) -> bool:
-    """Whether ``settings`` take ``rod`` to the shooting solver."""
-    return settings.method == "shooting" and rod.constitutive == "linear"
-
-
 def solve_path(
     rod: Rod,
     family: LoadFamily,
@@ -70,7 +65,7 @@ def solve_path(
     ([True, True], [-1.000001, -1.000002])
     """
     settings = settings or SolverSettings()
-    if _shooting(rod, settings):
+    if settings.shoots(rod.constitutive):
         return solve_path_shooting(
             rod, family, values, settings=settings, start=start, tip_only=tip_only
         )
@@ -126,7 +121,7 @@ def solve_paths(
     """
     settings = settings or SolverSettings()
     starts = starts if starts is not None else [None] * len(paths)
-    if _shooting(rod, settings):
+    if settings.shoots(rod.constitutive):
         solver = ShootingSolver(rod, family, settings)
         return [
             solve_path_shooting(

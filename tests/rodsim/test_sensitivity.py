@@ -1,8 +1,9 @@
 """Sensitivities of a static state (rodsim.sensitivity) against closed forms and re-solves."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 from rodsim import (
     Loads,
@@ -10,6 +11,7 @@ from rodsim import (
     Rod,
     Section,
     SolverSettings,
+    StabilityTest,
     chamber_layout,
     sensitivities,
     solve,
@@ -23,6 +25,8 @@ from .conftest import DEFAULT_MODULE, DISCRETE, HORIZONTAL
 #: Newton converged to 1e-13 of the torque scale: the re-solved states are good to ~1e-13
 #: relative, so their central differences at step 1e-4 carry ~1e-9 relative round-off.
 TIGHT = SolverSettings(method="discrete", relative_tolerance=1e-13)
+#: The shooting solver at the same tolerance (its torque misfit at the tip).
+TIGHT_SHOOTING = SolverSettings(relative_tolerance=1e-13)
 #: Relative step of the central differences of whole solves: truncation (H/p)^2 |p^2 f'''/
 #: 6 f'| ~ 1e-8 times the problem's nonlinearity (O(1)), round-off 1e-13 / 1e-4 = 1e-9.
 SOLVE_STEP = 1e-4
@@ -56,7 +60,8 @@ def test_cantilever_tip_sensitivities_are_the_discrete_timoshenko_deflections_de
     p = np.array([1.3, 1e-4, 0.9])
     bending, force, length = p
     build = cantilever(n)
-    out = sensitivities(build, p, solve(*build(p), settings=DISCRETE), margin=False)
+    out = sensitivities(build, p, solve(*build(p), settings=DISCRETE), margin=False,
+                        settings=DISCRETE)
     factor = 1.0 + 1.0 / (2 * n**2)
     expected = -np.array(
         [
@@ -110,9 +115,10 @@ def random_robot(seed: int):
     return build, p
 
 
-def resolved_differences(build, p, quantity):
-    """Central differences of ``quantity(rod, loads, solution)`` over whole re-solves, one
-    column (the last axis) per parameter, step ``SOLVE_STEP max(|p_j|, 1e-3)``."""
+def resolved_differences(build, p, quantity, settings=TIGHT):
+    """Central differences of ``quantity(rod, loads, solution)`` over whole re-solves by the
+    solver of ``settings``, one column (the last axis) per parameter, step ``SOLVE_STEP
+    max(|p_j|, 1e-3)``."""
     columns = []
     for j in range(p.size):
         h = SOLVE_STEP * max(abs(p[j]), 1e-3)
@@ -121,7 +127,7 @@ def resolved_differences(build, p, quantity):
             q = p.copy()
             q[j] += sign * h
             rod, loads = build(q)
-            values.append(quantity(rod, loads, solve(rod, loads, settings=TIGHT)))
+            values.append(quantity(rod, loads, solve(rod, loads, settings=settings)))
         columns.append((values[0] - values[1]) / (2 * h))
     return np.stack(columns, axis=-1)
 
@@ -150,25 +156,41 @@ EPS = np.finfo(float).eps
 ROUND_OFF = 10 * EPS / 2e-6
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_tip_and_marker_sensitivities_match_central_differences_of_whole_solves(seed):
+def shot(build, p):
+    """The shooting solver's state of ``build(p)`` at TIGHT_SHOOTING, checked to be its own
+    (certified by its conjugate-point test, not handed to the discrete solver)."""
+    eq = solve(*build(p), settings=TIGHT_SHOOTING)
+    assert eq.stability_test == StabilityTest.CONJUGATE_POINTS
+    return eq
+
+
+#: The random robots by each solver: seed 0's cold shooting solve hands over to the discrete
+#: solver (tested below), so the shooting solver's own states are those of seeds 1 and 2.
+SOLVED = [(0, TIGHT), (1, TIGHT), (2, TIGHT), (1, TIGHT_SHOOTING), (2, TIGHT_SHOOTING)]
+
+
+@pytest.mark.parametrize(("seed", "settings"), SOLVED)
+def test_tip_and_marker_sensitivities_match_central_differences_of_whole_solves(seed, settings):
     # Relative error 1e-6 per parameter. Where a parameter barely moves a point (GJ moves
     # the tip by nm) both difference schemes resolve its effect only to their round-off,
     # eps |x| / (2 h) per relative change of p_j: eps L / 2e-6 ~ 2e-11 m for the
     # sensitivities' step 1e-6 (allowed: ten times that, for the sum over the elements),
     # 100 times less for the re-solves' 1e-4 (their states are good to ~eps). Measured
     # (seeds 0-2): 9.4e-8 relative at most on the 44 of 48 parameters that move a point by
-    # more than 1e-4 m, 2.6e-11 m on the others (module 2's GJ, kGA: down to 2e-7 m).
+    # more than 1e-4 m, 2.6e-11 m on the others (module 2's GJ, kGA: down to 2e-7 m); by
+    # the shooting solver (its own equilibrium, the continuum's RK4 map), 1.1e-7 and 5e-11 m.
     build, p = random_robot(seed)
-    eq = solve(*build(p), settings=TIGHT)
+    eq = solve(*build(p), settings=settings) if settings is TIGHT else shot(build, p)
     assert eq.stable
     out = sensitivities(
-        build, p, eq, marker_arc_lengths=MARKERS, marker_offsets=OFFSETS, margin=False
+        build, p, eq, marker_arc_lengths=MARKERS, marker_offsets=OFFSETS, margin=False,
+        settings=settings,
     )
     reference = resolved_differences(
         build,
         p,
         lambda rod, loads, s: np.vstack([s.tip, marker_positions(rod, s, MARKERS, OFFSETS)]),
+        settings,
     )
     computed = np.concatenate([out.d_tip[None], out.d_markers], axis=0)
     assert within(computed, reference, p, floor=ROUND_OFF * build(p)[0].length)
@@ -209,23 +231,26 @@ def test_the_tangent_is_symmetric_to_second_order_so_its_margin_is_the_symmetric
     assert np.log2(asymmetry[0] / asymmetry[1]) == pytest.approx(2.0, abs=0.3)
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_margin_sensitivity_matches_central_differences_of_the_resolved_margin(seed):
+@pytest.mark.parametrize(("seed", "settings"), [(0, TIGHT), (1, TIGHT), (2, TIGHT_SHOOTING)])
+def test_margin_sensitivity_matches_central_differences_of_the_resolved_margin(seed, settings):
     # Relative error 1e-6 per parameter, or the round-off floor: the margin is a low
     # eigenvalue (~1) of a matrix of norm |A| ~ 4 n^2 in the same units, so a difference of
     # it carries eps |A| / (2 h) per relative change: ~8e-7 for the sensitivities' step
     # 1e-6 (their truncation, ~3e3 (h/p)^2, is 3e-9), 100 times less for the re-solves'.
-    # Measured (seeds 0-2): 7.4e-8 at most (4e-7 relative on the effects above 0.1).
+    # Measured (seeds 0-2): 7.4e-8 at most (4e-7 relative on the effects above 0.1). A
+    # shooting state's margin is the discrete tangent's at that state, as the solver's:
+    # 8.4e-8 (seed 2).
     build, p = random_robot(seed)
     rod, loads = build(p)
-    eq = solve(rod, loads, settings=TIGHT)
-    out = sensitivities(build, p, eq)
+    eq = solve(rod, loads, settings=settings) if settings is TIGHT else shot(build, p)
+    out = sensitivities(build, p, eq, settings=settings)
     spectrum = dense_spectrum(rod, loads, eq)
     assert out.multiplicity == 1
     # two backward-stable eigensolvers agree to a few eps |A| (|A| the largest eigenvalue)
     assert out.margin == pytest.approx(spectrum[0], abs=4 * EPS * np.abs(spectrum).max())
-    assert out.margin == pytest.approx(float(eq.stability_margin), rel=1e-5)
-    reference = resolved_differences(build, p, dense_margin)
+    if settings is TIGHT:
+        assert out.margin == pytest.approx(float(eq.stability_margin), rel=1e-5)
+    reference = resolved_differences(build, p, dense_margin, settings)
     assert np.array_equal(out.d_margin, out.d_margin_left)
     floor = EPS * np.abs(spectrum).max() / 2e-6
     assert within(out.d_margin[None], reference[None], p, floor=floor)
@@ -255,7 +280,7 @@ def test_a_repeated_lowest_eigenvalue_has_the_one_sided_derivatives_of_its_clust
         return rod, Loads(tip_force=np.array([0.0, 0.0, push]))
 
     p = np.array([1.0])
-    out = sensitivities(build, p, solve(*build(p), settings=TIGHT))
+    out = sensitivities(build, p, solve(*build(p), settings=TIGHT), settings=TIGHT)
     h = 1e-5
     margins = [dense_margin(*build(q), solve(*build(q), settings=TIGHT)) for q in (p + h, p - h)]
     assert out.multiplicity == 2
@@ -264,25 +289,34 @@ def test_a_repeated_lowest_eigenvalue_has_the_one_sided_derivatives_of_its_clust
     assert out.d_margin_left[0] > 0.1
 
 
-def test_shooting_sensitivities_are_the_discrete_ones_within_the_two_solvers_difference():
-    # A shooting solution is linearised as given: its state is off the discrete equilibrium
-    # by the discrete rod's O(h^2) error, and so are its sensitivities. Measured on this
-    # robot: the states differ by 3e-4 rad at most, the parameters' effects on the tip and
-    # on the margin by 3e-4 and 2e-4 of the largest effect (ratio ~1, asserted below 2).
-    build, p = random_robot(1)
-    rod, loads = build(p)
-    discrete = solve(rod, loads, settings=TIGHT)
-    shooting = solve(rod, loads, settings=SolverSettings(relative_tolerance=1e-13))
-    turn = Rotation.from_matrix(np.swapaxes(discrete.directors, 1, 2)).inv() * Rotation.from_matrix(
-        np.swapaxes(shooting.directors, 1, 2)
-    )
-    gap = turn.magnitude().max()
-    assert gap > 1e-5  # the shooting solver kept this state: the two really differ
-    of = {name: sensitivities(build, p, s) for name, s in (("d", discrete), ("s", shooting))}
-    for quantity in ("d_tip", "d_margin"):
-        want = effects(getattr(of["d"], quantity), p)
-        got = effects(getattr(of["s"], quantity), p)
-        assert np.abs(got - want).max() <= 2 * gap * np.abs(want).max()
+def test_a_case_the_shooting_solver_handed_over_is_linearised_as_the_discrete_rod():
+    # Seed 0's cold shooting solve goes to the discrete solver (its Newton fails from the
+    # straight rod), so what solve returns is the discrete rod's equilibrium: its
+    # sensitivities are that rod's, bit for bit, though the settings say shooting.
+    build, p = random_robot(0)
+    eq = solve(*build(p), settings=TIGHT_SHOOTING)
+    assert eq.stability_test == StabilityTest.DISCRETE_TANGENT
+    shooting, discrete = (sensitivities(build, p, eq, settings=s) for s in (TIGHT_SHOOTING, TIGHT))
+    assert np.array_equal(shooting.d_tip, discrete.d_tip)
+    assert np.array_equal(shooting.d_margin, discrete.d_margin)
+
+
+def test_the_two_solvers_sensitivities_differ_by_the_discrete_rods_truncation():
+    # The discrete rod is second order in the element length, the shooting solver fourth
+    # order in its step: their sensitivities differ by the discrete rod's O(h^2), which
+    # falls by four when the elements double (the shooting solver's error, (h/L)^4 at 20
+    # steps ~ 1e-6 of the discrete one's, aside).
+    gaps = []
+    for n in (20, 40):
+        def build(q, n=n):
+            rod, loads = random_robot(1)[0](q)
+            return Rod(tuple(replace(m, elements=n) for m in rod.modules)), loads
+
+        p = random_robot(1)[1]
+        d, s = (sensitivities(build, p, solve(*build(p), settings=st), margin=False,
+                              settings=st) for st in (TIGHT, TIGHT_SHOOTING))
+        gaps.append(np.abs(effects(s.d_tip - d.d_tip, p)).max())
+    assert np.log2(gaps[0] / gaps[1]) == pytest.approx(2.0, abs=0.2)
 
 
 def test_pyelastica_law_tip_sensitivities_match_whole_solves_and_its_margin_is_refused():
