@@ -12,8 +12,13 @@
    0.92), and how often all four do at once (lower: the four intervals are not a joint
    region); prints the noise estimate against 0.1 mm, and the same counts for the Wald
    intervals. ``--shear 1.5`` is a robot whose shear the data bound loosely from above.
+3. ``--jacobians``: the same three calibrations (and the synthetic seed 0) with the exact
+   Jacobian (the tips' sensitivities, what calibrate uses) and with central differences of
+   whole sweeps (what it used before), side by side: the fitted values' largest relative
+   difference and each one's time, warm.
 
-Run: ``.venv/bin/python benchmarks/calibrate_speed.py [--seeds 20] [--shear 0.6] [--skip-time]``
+Run: ``.venv/bin/python benchmarks/calibrate_speed.py [--seeds 20] [--shear 0.6] [--skip-time]
+[--jacobians]``
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import numpy as np
 
 from pipelines.calibrate.data import TipData, read_tip_data
 from pipelines.calibrate.fit import calibrate
+from pipelines.calibrate.model import TipModel
 from pipelines.calibrate.parameters import start_values
 from pipelines.calibrate.result import rms
 from pipelines.config import parse_config
@@ -58,7 +64,51 @@ def timing() -> None:
         )
 
 
-def recovery(seeds: int, shear: float) -> None:
+def _timed_fit(data: TipData, config, names) -> tuple[dict[str, float], float, int]:
+    calibrate(data, config, names)  # compile, warm the caches
+    start = time.perf_counter()
+    result = calibrate(data, config, names)
+    return result.values, time.perf_counter() - start, result.evaluations
+
+
+def jacobians() -> None:
+    exact_jacobian = TipModel.jacobian
+    cases = [
+        (law, names, "study", None)
+        for law, names in (
+            (("pyelastica", "moment"), PAPER),
+            (("linear", "moment"), PAPER),
+            (("linear", "moment"), DEFAULT),
+        )
+    ] + [(("linear", "moment"), DEFAULT, "synthetic seed 0", 0)]
+    for law, names, label, seed in cases:
+        config = parse_config({"robot": {"constitutive": law[0], "actuation": law[1]}})
+        data = read_tip_data("study", config) if seed is None else synthetic(seed, 0.6)
+        runs = {}
+        for kind in ("exact", "differences"):
+            TipModel.jacobian = exact_jacobian if kind == "exact" else (
+                lambda self, theta, law, *, clean: self.difference_jacobian(theta, law,
+                                                                            clean=clean))
+            runs[kind] = _timed_fit(data, config, names)
+        TipModel.jacobian = exact_jacobian
+        difference = max(abs(runs["exact"][0][n] / runs["differences"][0][n] - 1) for n in names)
+        print(
+            f"{label}, {law[0]}/{law[1]}, {','.join(names)}: values agree to {difference:.1e} "
+            f"relative; exact Jacobian {runs['exact'][1]:.2f} s ({runs['exact'][2]} sweeps), "
+            f"differences {runs['differences'][1]:.2f} s ({runs['differences'][2]} sweeps)"
+        )
+
+
+def synthetic(seed: int, shear: float) -> TipData:
+    """The recovery's data of ``seed``: the default grid's tips of the true robot plus noise."""
+    tips, _ = _truth_tips(shear)
+    rng = np.random.default_rng(seed)
+    observed = {q: tips[q].values + NOISE * rng.standard_normal(tips[q].size) for q in ("ux", "uz")}
+    return TipData(tips.Fe.values, tips.Fc.values, observed, f"seed {seed}", "synthetic")
+
+
+def _truth_tips(shear: float):
+    """The true robot's tips on the default grid (stacked over cases) and its parameters."""
     config = parse_config({})
     start = start_values(config)
     truth = {
@@ -72,17 +122,18 @@ def recovery(seeds: int, shear: float) -> None:
     }
     offset = truth["actuation_gain"] * config.robot.chambers.offset
     robot = parse_config({"robot": {"stiffness": stiffness, "chambers": {"offset": offset}}})
-    tips = run_sweep(robot, show_progress=False).stack(case=("Fe", "Fc"))
+    return run_sweep(robot, show_progress=False).stack(case=("Fe", "Fc")), truth
+
+
+def recovery(seeds: int, shear: float) -> None:
+    config = parse_config({})
+    tips, truth = _truth_tips(shear)
     inside = {name: 0 for name in DEFAULT}
     wald = {name: 0 for name in DEFAULT}
     joint = 0
     sigmas, times = [], []
     for seed in range(seeds):
-        rng = np.random.default_rng(seed)
-        observed = {
-            q: tips[q].values + NOISE * rng.standard_normal(tips[q].size) for q in ("ux", "uz")
-        }
-        data = TipData(tips.Fe.values, tips.Fc.values, observed, f"seed {seed}", "synthetic")
+        data = synthetic(seed, shear)
         t0 = time.perf_counter()
         result = calibrate(data, config, DEFAULT)
         times.append(time.perf_counter() - t0)
@@ -116,7 +167,11 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--shear", type=float, default=0.6, help="true shear / default shear")
     parser.add_argument("--skip-time", action="store_true")
+    parser.add_argument("--jacobians", action="store_true", help="exact against differences")
     args = parser.parse_args()
+    if args.jacobians:
+        jacobians()
+        return
     if not args.skip_time:
         timing()
     recovery(args.seeds, args.shear)

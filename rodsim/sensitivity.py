@@ -82,6 +82,7 @@ import numpy as np
 from scipy.linalg import eig_banded
 
 from rodsim import kernels
+from rodsim._sensitivity_kernels import CASE_OK, CASE_SINGULAR, tip_sensitivities
 from rodsim._shooting_kernels import buffers, combine_loads, dense_output, shoot
 from rodsim.loads import LoadFamily, Loads
 from rodsim.markers import marker_positions
@@ -423,16 +424,16 @@ def _directors(solution: Solution) -> np.ndarray:
     return np.ascontiguousarray(solution.directors, dtype=float)
 
 
-def _cases(solution: Solution) -> list[Solution]:
-    """The single cases of ``solution`` (itself, or each of a path), checked: converged, with
-    their shapes."""
-    cases = [solution] if np.ndim(solution.status) == 0 else [
-        solution[i] for i in range(len(solution.status))]
-    if not cases or not all(case.converged for case in cases):
+def _as_path(solution: Solution) -> Solution:
+    """``solution`` as a path (a single case: a path of one), checked: every case converged,
+    with its shape."""
+    path = solution if np.ndim(solution.status) else Solution(
+        *(np.asarray(getattr(solution, f.name))[None] for f in fields(Solution)))
+    if len(path) == 0 or not np.all(path.converged):
         raise ValueError("sensitivities need converged solutions")
-    if solution.directors.shape[-3] == 0:
+    if path.directors.shape[1] == 0:
         raise ValueError("sensitivities need the solution's directors (not tip_only)")
-    return cases
+    return path
 
 
 @dataclass(frozen=True, eq=False)
@@ -505,6 +506,7 @@ def sensitivities(
     marker_arc_lengths: np.ndarray | None = None,
     marker_offsets: np.ndarray | None = None,
     margin: bool = True,
+    tip_only: bool = False,
     settings: SolverSettings | None = None,
     typical: float | np.ndarray | None = None,
     relative_step: float = 1e-6,
@@ -535,6 +537,11 @@ def sensitivities(
         Their offsets in the section frame (d1, d2, d3), m; default on the centreline.
     margin : bool
         Also the margin's derivative (``linear`` law: ``pyelastica``'s tangent is too coarse).
+    tip_only : bool
+        The tip's derivatives alone (no markers, margin or rotations: ``d_rotations`` empty).
+        For the shooting solver's states this runs compiled, every case in one call
+        (:mod:`rodsim._sensitivity_kernels`): a sweep's cases cost about ``4 k + 10`` RK4
+        passes each.
     settings : SolverSettings, optional
         The settings ``solution`` was solved with (default ``SolverSettings()``, as for
         :func:`rodsim.solve`): their solver's equilibrium is linearised, the shooting
@@ -578,13 +585,15 @@ def sensitivities(
     [1.0, 1.0]
     """
     p = np.asarray(parameters, dtype=float).reshape(-1)
-    cases = _cases(solution)
-    elements = cases[0].directors.shape[0]
+    if tip_only:
+        margin, marker_arc_lengths = False, None
+    path = _as_path(solution)
+    elements = path.directors.shape[1]
     settings = settings or SolverSettings()
     size = np.where(p != 0.0, np.abs(p), 1.0) if typical is None else np.maximum(abs(p), typical)
     steps = relative_step * size
     here = _Model.at(build, p, elements, settings)
-    if here.single and len(cases) > 1:
+    if here.single and len(path) > 1:
         raise ValueError("a path's sensitivities need build(p) to give its load family")
     if margin and here.rod.constitutive != "linear":
         raise ValueError("the margin's derivative needs the linear law's exact tangent")
@@ -593,11 +602,57 @@ def sensitivities(
         for step in steps[:, None] * np.eye(p.size)
     ]
     markers = (marker_arc_lengths, marker_offsets, cluster_tolerance if margin else None)
-    found = [_case_sensitivities(here, sides, p, steps, case, *markers) for case in cases]
-    if len(found) == 1 and np.ndim(solution.status) == 0:
-        return found[0]
-    return Sensitivities(p, steps, *(
-        np.stack([getattr(f, name.name) for f in found]) for name in fields(Sensitivities)[2:]))
+    if tip_only:
+        d_tip, done = _compiled_tips(here, sides, steps, path)
+        for i in np.flatnonzero(~done):  # the general path: cases handed to the discrete solver
+            d_tip[i] = _case_sensitivities(here, sides, p, steps, path[i], *markers).d_tip
+        found = _tips_alone(p, steps, path, d_tip)
+    else:
+        cases = [_case_sensitivities(here, sides, p, steps, path[i], *markers)
+                 for i in range(len(path))]
+        found = Sensitivities(p, steps, *(
+            np.stack([getattr(f, name.name) for f in cases])
+            for name in fields(Sensitivities)[2:]))
+    if np.ndim(solution.status):
+        return found
+    return Sensitivities(p, steps, *(getattr(found, f.name)[0] for f in fields(Sensitivities)[2:]))
+
+
+def _tips_alone(p: np.ndarray, steps: np.ndarray, path: Solution, d_tip: np.ndarray
+                ) -> Sensitivities:
+    """The sensitivities of a path's tips ``d_tip`` (m, 3, k), the rest empty or NaN."""
+    m, k = len(path), p.size
+    none = np.full((m, k), np.nan)
+    return Sensitivities(p, steps, np.asarray(path.tip, dtype=float).copy(), d_tip,
+                         np.zeros((m, 0, 3, k)), np.zeros((m, 0, 3)), np.zeros((m, 0, 3, k)),
+                         np.full(m, np.nan), none, none.copy(), np.zeros(m, dtype=int))
+
+
+def _compiled_tips(here: _Model, sides: list[tuple[_Model, _Model]], steps: np.ndarray,
+                   path: Solution) -> tuple[np.ndarray, np.ndarray]:
+    """The tip sensitivities (m, 3, k) of the cases of ``path`` the shooting solver solved
+    itself, by :func:`rodsim._sensitivity_kernels.tip_sensitivities`, and which cases those
+    are (m,): not the ones it handed to the discrete solver, none where the models are not
+    all shooting ones of one structure."""
+    m, k = len(path), len(steps)
+    d_tip, done = np.zeros((m, 3, k)), np.zeros(m, dtype=bool)
+    models = [here, *(model for pair in sides for model in pair)]
+    if any(model.solver is None for model in models) or any(
+            not np.array_equal(model.solver.packed[1], here.solver.packed[1])
+            or model.solver.packed[0].shape != here.solver.packed[0].shape for model in models):
+        return d_tip, done
+    values = np.ones((m, 1)) if here.single else np.asarray(path.values, dtype=float)
+    params = np.column_stack([np.ones(m), values])
+    status = np.zeros(m, dtype=np.int64)
+    gap_limit = HANDED_OVER * here.solver.settings.relative_tolerance * here.rod.length
+    tip_sensitivities(np.ascontiguousarray([model.solver.packed[0] for model in models]),
+                      here.solver.packed[1], params,
+                      np.ascontiguousarray(path.positions, dtype=float),
+                      np.asarray(steps, dtype=float), STATE_STEP, gap_limit, d_tip, status)
+    if np.any(status == CASE_SINGULAR):
+        raise SingularTangent("the shooting Jacobian is singular here (a conjugate point at "
+                              "the tip): no sensitivities")
+    return d_tip, status == CASE_OK
 
 
 def _case_sensitivities(

@@ -8,9 +8,9 @@ solves with the calibrated config. The fitted parameters (:data:`PARAMETERS`) ar
 section values (``[robot.stiffness]``), the length, and a gain on the chamber moment arm.
 
 Least squares in the logarithms of the parameters (positive, scale-free): Levenberg-Marquardt
-on the tip residuals (model - data) [m], with the Jacobian by central differences of the
-warm-started sweep (2 sweeps per parameter; the stability check is skipped in those when the
-state itself is stable everywhere, which does not change the states). Each step lies in the
+on the tip residuals (model - data) [m], with the exact Jacobian: each case's tip
+sensitivities at the states the sweep found (:meth:`pipelines.calibrate.model.TipModel.
+exact_jacobian`; central differences of sweeps where a state has none). Each step lies in the
 span of the Jacobian's significant singular directions, so parameters the data cannot see are
 never moved (no arbitrary values).
 
@@ -41,8 +41,8 @@ Identifiability (reported, never silently papered over):
 - a determined parameter whose 95 % interval spans more than a factor :data:`WEAK_FACTOR`
   either way is weakly determined; pairs correlated beyond :data:`CORRELATED` are named.
 
-The two thresholds lie above the noise floor of the finite differences (solver tolerance /
-step, ~1e-5 of the largest column for the ``pyelastica`` law, ~1e-7 for ``linear``) and far
+The two thresholds lie above the Jacobian's error (~4e-6 of the largest column for the
+``pyelastica`` law, whose tangent is a forward difference, round-off for ``linear``) and far
 below any direction a real data set determines (>= 1e-2 on the study's grid).
 
 Public API (stable)

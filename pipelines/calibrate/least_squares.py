@@ -1,6 +1,6 @@
 """Levenberg-Marquardt in the log-parameters, each step in the span of the significant
 singular directions of the column-scaled Jacobian (parameters the data cannot see are never
-moved), the Jacobian by finite differences with Broyden updates in between."""
+moved), the model's exact Jacobian with Broyden updates in between."""
 
 from __future__ import annotations
 
@@ -47,8 +47,8 @@ def least_squares(model: TipModel, law: tuple[str, str]) -> LeastSquaresFit:
     """Levenberg-Marquardt in the log-parameters (Nielsen's damping update), each step in the
     span of the significant singular directions of the column-scaled Jacobian.
 
-    The Jacobian is computed by finite differences, then updated by Broyden's rank-one rule
-    after each accepted step (one sweep per iteration instead of ``2 p + 1``); it is computed
+    The Jacobian is the model's (exact: :meth:`TipModel.jacobian`), updated by Broyden's
+    rank-one rule after each accepted step (one sweep per iteration); it is computed
     afresh when a step with the updated one fails, and before the fit stops. It stops when a
     step moves every parameter by less than :data:`SE_FRACTION` of its standard error (the
     fresh Jacobian of that iterate is kept: it is that close to the minimum), when the sum of

@@ -1,9 +1,18 @@
 """The calibrated model: the config's rod with some parameters set, solved at the data's cases
-by the loading protocol (:mod:`pipelines.model`), its residuals and their Jacobian."""
+by the loading protocol (:mod:`pipelines.model`), its residuals and their Jacobian.
+
+The Jacobian is exact: each data case's tip sensitivities in the log-parameters
+(:func:`rodsim.sensitivities`, the implicit function theorem on the equilibrium the solver
+found there, the shooting solver's own or the discrete rod's), at the states the residual
+solved, with no further sweep. Central differences of whole sweeps remain for a case that has
+none (a state at a critical point, where the tangent is singular) and as the reference the
+exact one is tested against.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 from collections.abc import Callable, Sequence
@@ -17,10 +26,12 @@ from pipelines.config import Config, overlay
 from pipelines.errors import UserError
 from pipelines.execution.executor import check_stop
 from pipelines.model import build_rod, load_family, load_paths, pressurise, solver_settings
-from rodsim import CriticalKind
+from rodsim import CriticalKind, LoadFamily, Rod, SingularTangent, Solution, sensitivities
 
 #: Central-difference step in the log-parameters (truncation ~1e-7, solver noise ~1e-7).
 FD_STEP = 1e-3
+#: The sensitivities' relative step in a log-parameter (of max(|theta|, 1)): a factor 1 + 1e-6.
+SENSITIVITY_STEP = 1e-6
 
 
 class NotSolved(Exception):
@@ -47,6 +58,9 @@ class TipModel:
         self.observed = np.concatenate([data.observed[q] for q in self.quantities])
         self.points = data.points
         self.evaluations = 0
+        #: The last sweep's ``((theta, law), rod, settings, paths)``: where the Jacobian is
+        #: taken (least squares asks for it at the point whose residual it has).
+        self._solved: tuple | None = None
 
     def values(self, theta: np.ndarray) -> dict[str, float]:
         return {n: self.start[n] * math.exp(t) for n, t in zip(self.names, theta, strict=True)}
@@ -55,7 +69,7 @@ class TipModel:
         """The config at ``theta`` (the base is resolved already: validated, not re-resolved);
         values no config accepts (a moment arm the tubes cannot have) fail like a solve."""
         calibrated = calibrated_overlay(
-            self.config, law, self.values(theta), self.names, start=self.start
+            self.config, law, self.values(theta), self.names, start=self.start, digits=None
         )
         try:
             return Config.model_validate(overlay(self.base, calibrated))
@@ -88,19 +102,67 @@ class TipModel:
             tips[index] = path.tip[inverse]
             clean &= bool(np.all(path.stable)) and not np.any(
                 path.critical_kind != CriticalKind.NONE)
-        rest = rod.rest_tip
+        self._solved = ((np.asarray(theta, dtype=float).tobytes(), law), settings, paths)
+        return self._stacked(tips, rod.rest_tip), clean
+
+    def _stacked(self, tips: np.ndarray, rest: np.ndarray) -> np.ndarray:
+        """The model's values (n_obs, ...) from the tips (points, 3, ...) and the straight tip
+        (3, ...), quantity by quantity (a displacement from the straight tip for ``u*``)."""
         columns = []
         for quantity in self.quantities:
             axis = "xyz".index(quantity[-1])
             columns.append(tips[:, axis] - (rest[axis] if quantity.startswith("u") else 0.0))
-        return np.concatenate(columns), clean
+        return np.concatenate(columns)
 
     def residual(self, theta, law, *, check: bool = True) -> tuple[np.ndarray, bool]:
         model, clean = self.model(theta, law, check=check)
         return model - self.observed, clean
 
     def jacobian(self, theta: np.ndarray, law, *, clean: bool) -> np.ndarray:
-        """d residual / d log-parameter by central differences (one-sided where a side fails)."""
+        """d residual / d log-parameter (n_obs, k), exact (:meth:`exact_jacobian`); by central
+        differences of sweeps (:meth:`difference_jacobian`) where a case's tangent is
+        singular (a critical point: no sensitivities there) or a parameter sits on a bound of
+        its config (no model a step beyond it)."""
+        try:
+            return self.exact_jacobian(theta, law)
+        except (SingularTangent, NotSolved):
+            return self.difference_jacobian(theta, law, clean=clean)
+
+    def exact_jacobian(self, theta: np.ndarray, law: tuple[str, str]) -> np.ndarray:
+        """d residual / d log-parameter (n_obs, k) from each distinct case's tip sensitivities
+        at the states of the sweep at ``theta`` (the last one when it was there), and the
+        straight tip's change (a length moves it)."""
+        theta = np.asarray(theta, dtype=float)
+        if self._solved is None or self._solved[0] != (theta.tobytes(), law):
+            self.model(theta, law, check=True)
+        _, settings, paths = self._solved
+
+        @functools.cache
+        def robot(q: bytes) -> tuple[Rod, LoadFamily]:
+            config = self.config_at(np.frombuffer(q), law)
+            rod = build_rod(config)
+            return rod, load_family(config, rod)
+
+        def build(q: np.ndarray) -> tuple[Rod, LoadFamily]:
+            return robot(np.asarray(q, dtype=float).tobytes())
+
+        # every path's cases at once: the models at theta +- h are set up once
+        cases = Solution(**{f.name: np.concatenate([getattr(path, f.name) for path in paths])
+                            for f in dataclasses.fields(Solution)})
+        found = sensitivities(build, theta, cases, tip_only=True, settings=settings,
+                              typical=1.0, relative_step=SENSITIVITY_STEP)
+        d_tips = np.empty((self.points, 3, len(theta)))
+        first = np.cumsum([0] + [len(path.values) for path in paths])
+        for (_, index, inverse), at in zip(self.paths, first, strict=False):
+            d_tips[index] = found.d_tip[at + inverse]
+        h = found.steps
+        d_rest = np.stack([build(theta + step)[0].rest_tip - build(theta - step)[0].rest_tip
+                           for step in h[:, None] * np.eye(len(theta))], axis=-1) / (2 * h)
+        return self._stacked(d_tips, d_rest)
+
+    def difference_jacobian(self, theta: np.ndarray, law, *, clean: bool) -> np.ndarray:
+        """d residual / d log-parameter by central differences of whole sweeps (one-sided
+        where a side fails), step :data:`FD_STEP`: ``2 k`` sweeps."""
         columns = []
         for k in range(len(theta)):
             step = np.zeros(len(theta))

@@ -131,10 +131,6 @@ def check_calibration(config: Config, data: TipData, names: Sequence[str]) -> No
         )
 
 
-def _rounded(value: float) -> float:
-    return float(f"{value:.{DIGITS}g}")
-
-
 def calibrated_overlay(
     config: Config,
     law: tuple[str, str],
@@ -142,9 +138,12 @@ def calibrated_overlay(
     names: Sequence[str],
     *,
     start: dict[str, float] | None = None,
+    digits: int | None = DIGITS,
 ) -> dict[str, Any]:
     """The config keys a calibration sets: the laws, ``[robot.stiffness]`` whole (the fitted
-    values and the config's own for the rest), the length and the chamber offset if fitted.
+    values and the config's own for the rest), the length and the chamber offset if fitted;
+    the values to ``digits`` significant digits (None: as they are, for the model during the
+    fit, which must be smooth in them: rounded, a change of 1e-6 moves nothing or 1e-7).
 
     Examples
     --------
@@ -156,6 +155,10 @@ def calibrated_overlay(
     ({'offset': 0.0226}, 0.01475891)
     """
     every = {**(start or start_values(config)), **values}
+
+    def _rounded(value: float) -> float:
+        return value if digits is None else float(f"{value:.{digits}g}")
+
     robot: dict[str, Any] = {"constitutive": law[0], "actuation": law[1]}
     if "length" in names:
         robot["length"] = _rounded(every["length"])

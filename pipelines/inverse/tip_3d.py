@@ -9,9 +9,9 @@ the rod itself:
    grid, nearest first, at most ``max_starts`` of them (one per basin, so that a map that
    reaches the target twice is seen twice);
 2. from each start, bounded nonlinear least squares on ``|tip(F) - target|`` (scipy's
-   trust-region-reflective ``least_squares`` with the box as bounds) with a forward-difference
-   Jacobian of the rod (three extra solves per iteration, each warm-started from the last
-   equilibrium);
+   trust-region-reflective ``least_squares`` with the box as bounds) with the rod's exact
+   Jacobian (the tip's sensitivities in the chamber forces, :func:`rodsim.sensitivities`, at
+   the equilibrium solved there: no extra solve);
 3. a solution set that is a curve (the Jacobian has a null direction, e.g. the idle common
    mode of ``actuation = "moment"``) is followed along that direction to the least total
    force that stays in the box, and polished again;
@@ -46,7 +46,7 @@ from pipelines.config import Config, chamber_axis
 from pipelines.errors import UserError
 from pipelines.model import build_rod, chamber_pressure, load_family, solver_settings
 from pipelines.sweep.reach3d import ChamberGrid, solve_chamber_grid
-from rodsim import LoadFamily, Rod, Solution, SolverSettings, solve_path
+from rodsim import LoadFamily, Loads, Rod, Solution, SolverSettings, sensitivities, solve_path
 
 __all__ = [
     "ChamberForward",
@@ -56,12 +56,8 @@ __all__ = [
     "inverse_3d_for_config",
 ]
 
-#: Forward-difference step of the Jacobian, as a share of the box's width per chamber. The
-#: tips are converged to ~1e-12 m, so the Jacobian (~1e-3 m/N) is good to ~1e-6 relative,
-#: plenty for the Gauss-Newton steps (the residual, not the Jacobian, decides convergence).
-JACOBIAN_STEP = 1e-4
 #: The Jacobian has a null direction when its smallest singular value is below this share of
-#: its largest (forward-difference noise is ~1e-6; the regular maps here give >= 1e-2).
+#: its largest (the exact Jacobian's null direction gives ~1e-9; the regular maps >= 1e-2).
 NULL_SHARE = 1e-4
 #: Two solutions are the same when their forces differ by less than this share of the box.
 SAME_SOLUTION = 1e-6
@@ -187,23 +183,21 @@ class ChamberForward:
         self._last = case
         return np.asarray(case.tip, dtype=float).copy()
 
-    def jacobian(
-        self,
-        forces: np.ndarray,
-        tip: np.ndarray,
-        steps: np.ndarray,
-        *,
-        columns: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """``d tip / d F`` (3, c) [m/N] by forward differences of signed ``steps`` (3,) [N],
-        for the chambers selected by the boolean ``columns`` (default all)."""
-        chosen = np.flatnonzero(np.ones(3, dtype=bool) if columns is None else columns)
-        out = np.empty((3, len(chosen)))
-        for col, k in enumerate(chosen):
-            shifted = np.array(forces, dtype=float)
-            shifted[k] += steps[k]
-            out[:, col] = (self.tip(shifted) - tip) / steps[k]
-        return out
+    def jacobian(self, forces: np.ndarray, *, columns: np.ndarray | None = None) -> np.ndarray:
+        """``d tip / d F`` (3, c) [m/N] at chamber forces ``forces`` [N], exact (the tip's
+        sensitivities at the equilibrium there: the last one solved, or solved now), for the
+        chambers selected by the boolean ``columns`` (default all)."""
+        forces = np.asarray(forces, dtype=float)
+        last = self._last
+        if last is None or not np.array_equal(last.values[1:], forces):
+            self.tip(forces)
+            last = self._last
+
+        def build(q: np.ndarray) -> tuple[Rod, Loads]:
+            return self.rod, self.family.at(np.concatenate([[self.Fe], q]))
+
+        found = sensitivities(build, forces, last, tip_only=True, settings=self.settings)
+        return found.d_tip[:, np.ones(3, dtype=bool) if columns is None else columns]
 
 
 def chamber_box(config: Config, rod: Rod) -> tuple[np.ndarray, np.ndarray]:
@@ -252,7 +246,19 @@ def _starts(grid: ChamberGrid, target: np.ndarray, count: int) -> list[np.ndarra
     minimum &= np.isfinite(distance)
     candidates = np.argwhere(minimum)
     candidates = candidates[np.argsort(distance[tuple(candidates.T)])][:count]
-    return [np.array([grid.forces[k][i[k]] for k in range(3)]) for i in candidates]
+    starts = []
+    for i in candidates:
+        start = np.array([grid.forces[k][i[k]] for k in range(3)])
+        # a start on a face of the box a quarter of a grid step inside it: from the face, the
+        # reflective least squares stalls on a minimum of the face where the residual's
+        # gradient points out, though the solution may lie inside (it did: 2 of 20 targets)
+        for k in range(3):
+            axis = np.asarray(grid.forces[k], dtype=float)
+            if len(axis) > 1 and i[k] in (0, len(axis) - 1):
+                inward = axis[1] - axis[0] if i[k] == 0 else axis[-2] - axis[-1]
+                start[k] += 0.25 * inward
+        starts.append(start)
+    return starts
 
 
 @dataclass(frozen=True)
@@ -289,9 +295,8 @@ def _polish(
         return memo[key]
 
     def jacobian(forces: np.ndarray, columns: np.ndarray) -> np.ndarray:
-        # step into the box, so that no solve leaves it
-        steps = np.where(forces - lower > 0.5 * width, -1.0, 1.0) * JACOBIAN_STEP * width
-        return forward.jacobian(forces, tip(forces), steps, columns=columns)
+        tip(forces)  # the equilibrium there, if not solved yet
+        return forward.jacobian(forces, columns=columns)
 
     fit = least_squares(
         lambda x: tip(full(x)) - target,

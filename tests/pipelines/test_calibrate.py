@@ -17,9 +17,11 @@ import xarray as xr
 from scipy import stats
 
 from pipelines.calibrate import fit as fit_module
+from pipelines.calibrate import model as model_module
 from pipelines.calibrate.data import TipData, read_tip_data
 from pipelines.calibrate.files import calibration_texts
 from pipelines.calibrate.fit import calibrate
+from pipelines.calibrate.model import TipModel
 from pipelines.calibrate.parameters import LAWS, PARAMETERS, start_values
 from pipelines.cli import main
 from pipelines.config import load_config, parse_config
@@ -92,8 +94,10 @@ def _write_csv(path, tips, *, noise_seed=None, drop=(), nan_at=None, extra=None)
 
 def test_exact_tips_of_a_rod_give_its_parameters_back(tips):
     result = calibrate(_data(tips), START, NAMES)
-    for name in NAMES:  # the solver's own tolerance (1e-10 of the torque) limits this
-        assert result.values[name] == pytest.approx(TRUTH[name], rel=1e-5), name
+    # the solver's own tolerance (1e-10 of the torque) limits this: measured 1e-9 (the model
+    # is smooth in its parameters: they are rounded to 7 digits only in the calibrated config)
+    for name in NAMES:
+        assert result.values[name] == pytest.approx(TRUTH[name], rel=1e-7), name
     assert all(result.determined) and not result.ran_off
     assert result.sigma < 1e-8  # m: the solver's noise
 
@@ -281,3 +285,45 @@ def test_toml_text_reads_back_as_the_same_mapping():
                "sweep": {"Fe": {"values": [0.0, 1.5]}, "robot.length": {"values": [0.1]}},
                "fem": {"enabled": False, "points": [[0.0, 0.0], [6.0, 10.0]]}}
     assert tomllib.loads(toml_text(mapping)) == mapping
+
+
+def _model_and_point(tips):
+    law = (START.robot.constitutive, START.robot.actuation)
+    model = TipModel(START, _data(tips), NAMES)
+    theta = np.array([0.1, -0.2, 0.05, -0.1])
+    model.residual(theta, law)
+    return model, theta, law
+
+
+def test_the_exact_jacobian_is_the_limit_of_central_differences_of_sweeps(tips, monkeypatch):
+    # Central differences of whole sweeps at a log-step h carry a truncation (h^2 / 6)
+    # f'''/f' -- the bending and the gain columns: halving h quarters their distance to the
+    # exact Jacobian -- and the sweeps' noise, the solver's tolerance (~1e-11 m at the tip)
+    # over 2 h, which against the smallest column (shear, ~8e-4 m per unit of log kGA) is
+    # ~6e-6 at h = 1e-3. Measured: 1.1e-6 (bending, 2e-3), 2.8e-7 (bending, 1e-3), 6.5e-6
+    # (shear, 1e-3) on the study's grid.
+    model, theta, law = _model_and_point(tips)
+    exact = model.exact_jacobian(theta, law)
+    distance = {}
+    for step in (2e-3, 1e-3):
+        monkeypatch.setattr(model_module, "FD_STEP", step)
+        differences = model.difference_jacobian(theta, law, clean=True)
+        distance[step] = np.abs(exact - differences).max(axis=0) / np.abs(exact).max(axis=0)
+    assert np.all(distance[1e-3] <= 1e-5)
+    bending = NAMES.index("bending")
+    assert distance[2e-3][bending] / distance[1e-3][bending] == pytest.approx(4.0, rel=0.25)
+
+
+@pytest.mark.slow  # two calibrations with their profiles: 10 s
+def test_the_exact_jacobian_fits_the_parameters_the_differences_fit(tips, monkeypatch):
+    # The same least squares with either Jacobian ends at the same minimum; the stopping
+    # rule (a step below 1e-3 standard errors) leaves each within 1e-3 SE ~ 1e-6 relative
+    # of it with the noise of 0.1 mm. Measured: 1.1e-6 on the study's grid (benchmarks/
+    # calibrate_speed.py --jacobians), 7.5e-7 here (shear).
+    data = _data(tips, seed=0)
+    exact = calibrate(data, START, NAMES)
+    monkeypatch.setattr(TipModel, "jacobian", lambda self, theta, law, *, clean:
+                        self.difference_jacobian(theta, law, clean=clean))
+    differences = calibrate(data, START, NAMES)
+    for name in NAMES:
+        assert exact.values[name] == pytest.approx(differences.values[name], rel=2e-6), name

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from rodsim import (
+    LoadFamily,
     Loads,
     Module,
     Rod,
@@ -15,6 +16,7 @@ from rodsim import (
     chamber_layout,
     sensitivities,
     solve,
+    solve_path,
     tangent_stiffness,
     tube_bundle,
 )
@@ -317,6 +319,34 @@ def test_the_two_solvers_sensitivities_differ_by_the_discrete_rods_truncation():
                               settings=st) for st in (TIGHT, TIGHT_SHOOTING))
         gaps.append(np.abs(effects(s.d_tip - d.d_tip, p)).max())
     assert np.log2(gaps[0] / gaps[1]) == pytest.approx(2.0, abs=0.2)
+
+
+def test_a_paths_tips_compiled_at_once_are_each_cases_general_sensitivities():
+    # tip_only runs every shooting case of a path in one compiled call, the same differences
+    # in the same order of work: they differ by where Newton stopped (1e-13 of the torque
+    # scale) and the differences' round-off, eps / 1e-6 = 2e-10 of the largest effect
+    # (measured 3e-9); the path's values pick each case of the family.
+    robot, p = random_robot(1)
+
+    def build(q):
+        rod, loads = robot(q)
+        family = LoadFamily((Loads(tip_force=loads.tip_force / np.linalg.norm(loads.tip_force)),
+                             Loads(chamber_forces=(np.array([1.0, 0.0, 0.0]), np.zeros(3)))))
+        return rod, family
+
+    rod, family = build(p)
+    path = solve_path(rod, family, [[1.0, 2.0], [3.0, 5.0], [4.0, 8.0]], settings=TIGHT_SHOOTING)
+    assert np.all(path.stability_test == StabilityTest.CONJUGATE_POINTS)
+    out = sensitivities(build, p, path, tip_only=True, settings=TIGHT_SHOOTING)
+    assert out.d_tip.shape == (3, 3, p.size) and out.d_rotations.size == 0
+    for i, values in enumerate(path.values):
+        def case(q, values=values):
+            rod, family = build(q)
+            return rod, family.at(values)
+
+        general = sensitivities(case, p, path[i], margin=False, settings=TIGHT_SHOOTING)
+        assert np.abs(effects(out.d_tip[i] - general.d_tip, p)).max() <= 1e-8 * np.abs(
+            effects(general.d_tip, p)).max()
 
 
 def test_pyelastica_law_tip_sensitivities_match_whole_solves_and_its_margin_is_refused():
