@@ -4,9 +4,10 @@
 The default-like module (the study's section, 0.108 m, 50 elements) under Fe = 3 N down, Fc =
 5 N in chamber 1 and gravity; the parameters are, in this order, EI, GJ, kGA, EA, the length,
 the chamber offset, Fe, Fc, the linear density and a force in chamber 2 (k = 1, 4, 10 take the
-first k). Prints, side by side, the median wall time of the sensitivities (tip only, and with
-the margin), of 2k re-solves by each solver (from the straight rod, as :func:`rodsim.solve`
-does) and their ratios. Nothing is asserted.
+first k). Prints, side by side for each solver, the median wall time of the sensitivities of
+its state (the tip and its rotations; ``tip_only``, compiled for the shooting solver; with the
+margin), of its 2k re-solves (from the straight rod, as :func:`rodsim.solve` does) and their
+ratio. Nothing is asserted.
 
 Most of the sensitivities' time is the caller's ``build`` and the rod's discretisation
 (``Loads.arrays``), twice per parameter; the kernels take a fifth of it.
@@ -100,28 +101,31 @@ def resolves(build, p: np.ndarray, settings: SolverSettings) -> np.ndarray:
     return np.array(columns).T
 
 
-def row(k: int, elements: int, repeats: int) -> str:
-    """One line of the table: the times of k parameters, ms, their ratios, and how far the
-    discrete re-solves' differences are from the sensitivities (the largest error of a
-    parameter's effect ``p_j d tip / dp_j`` over the largest effect: a check that both
-    compute the same thing)."""
-    shooting, discrete = SolverSettings(), SolverSettings(method="discrete")
+def row(k: int, elements: int, repeats: int, method: str) -> str:
+    """One line of the table: the times of k parameters by the solver ``method``, ms (the
+    sensitivities of its state: general, ``tip_only``, with the margin; its 2k re-solves),
+    the re-solves over the sensitivities, and how far the re-solves' differences are from the
+    sensitivities (the largest error of a parameter's effect ``p_j d tip / dp_j`` over the
+    largest effect: a check that both compute the same thing)."""
+    settings = SolverSettings(method=method)
     build = builder(elements, k)
     p = PARAMETERS[:k].copy()
-    eq = solve(*build(p), settings=discrete)
+    eq = solve(*build(p), settings=settings)
     # one call of each first: numba compiles (or loads its cache) once per process
-    exact = sensitivities(build, p, eq).d_tip
-    resolves(build, p, shooting)
+    exact = sensitivities(build, p, eq, settings=settings).d_tip
+    sensitivities(build, p, eq, tip_only=True, settings=settings)
     scale = np.where(p != 0.0, np.abs(p), 1.0)
-    misfit = np.abs(resolves(build, p, discrete) - exact) * scale
+    misfit = np.abs(resolves(build, p, settings) - exact) * scale
     agreement = misfit.max() / (np.abs(exact) * scale).max()
-    tip = median_time(lambda: sensitivities(build, p, eq, margin=False), repeats)
-    full = median_time(lambda: sensitivities(build, p, eq), repeats)
-    shoot = median_time(lambda: resolves(build, p, shooting), repeats)
-    disc = median_time(lambda: resolves(build, p, discrete), repeats)
+    tip = median_time(lambda: sensitivities(build, p, eq, margin=False, settings=settings),
+                      repeats)
+    alone = median_time(lambda: sensitivities(build, p, eq, tip_only=True, settings=settings),
+                        repeats)
+    full = median_time(lambda: sensitivities(build, p, eq, settings=settings), repeats)
+    again = median_time(lambda: resolves(build, p, settings), repeats)
     return (
-        f"{k:>3} {1e3 * tip:>9.2f} {1e3 * full:>9.2f} {1e3 * shoot:>9.2f} {1e3 * disc:>9.2f} "
-        f"{shoot / tip:>11.1f} {disc / tip:>11.1f} {agreement:>10.1e}"
+        f"{k:>3} {method:>9} {1e3 * tip:>9.2f} {1e3 * alone:>9.2f} {1e3 * full:>9.2f} "
+        f"{1e3 * again:>9.2f} {again / tip:>11.1f} {agreement:>10.1e}"
     )
 
 
@@ -132,11 +136,12 @@ def main() -> None:
     args = parser.parse_args()
     print(f"{args.elements} elements, median of {args.repeats}; times in ms")
     print(
-        f"{'k':>3} {'sens tip':>9} {'+margin':>9} {'2k shoot':>9} {'2k discr':>9} "
-        f"{'shoot/sens':>11} {'discr/sens':>11} {'agreement':>10}"
+        f"{'k':>3} {'solver':>9} {'sens tip':>9} {'tip_only':>9} {'+margin':>9} {'2k solves':>9} "
+        f"{'solve/sens':>11} {'agreement':>10}"
     )
     for k in (1, 4, 10):
-        print(row(k, args.elements, args.repeats))
+        for method in ("shooting", "discrete"):
+            print(row(k, args.elements, args.repeats, method))
 
 
 if __name__ == "__main__":
