@@ -4,8 +4,11 @@ With dead loads and chamber actuation as rest strains the torque balance is the 
 energy in the element rotations (the positions are eliminated exactly, and for fixed rotations
 the stretch/shear energy is convex), so the tangent stiffness ``K = -dT/d(delta)`` of the
 reduced system is symmetric at an equilibrium and its inertia is that of the whole rod with
-all six strain modes. Numerically it is symmetric to the Newton tolerance; its symmetric part
-is used.
+all six strain modes. The discrete torque balance is that energy's gradient only to second
+order in the joint rotations (PyElastica's couple), so its tangent is symmetric only to O(h^2)
+in a twisted 3D state (2e-4 relative on the default module at 20 elements; exactly in a
+plane): its symmetric part is used, whose lowest eigenvalue is the full tangent's to the
+square of that asymmetry (``tests/rodsim/test_sensitivity.py``).
 
 - **Inertia for free.** ``K`` is block tridiagonal; its block LDL^T factorisation ``K = L D L^T``
   is a congruence, so (Sylvester) the number of negative eigenvalues of ``K`` is the number of
