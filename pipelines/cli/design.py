@@ -17,7 +17,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     goal = p.add_mutually_exclusive_group(required=True)
     goal.add_argument("--maximize", metavar="RESULT",
                       help="QUANTITY@KEY=V,... e.g. ux@Fe=3,Fc=10 (QUANTITY: x, y, z, ux, uy, "
-                           "uz [m] or stability_margin; Fe, Fc in N; other keys for the case "
+                           "uz [m], stability_margin, volume [m^3] or pressure1..3 [Pa], the "
+                           "chamber's pressure that puts one target at its value, e.g. "
+                           "pressure1@Fe=1,ux=0.02; Fe, Fc in N; other keys for the case "
                            "alone, e.g. load.angle=90)")
     goal.add_argument("--minimize", metavar="RESULT", help="as --maximize")
     p.add_argument("--subject-to", action="append", default=[], metavar="'RESULT <= V'",

@@ -5,7 +5,9 @@ numeric key) and the case's own keys; its equilibrium is reached by the study's 
 chamber force at Fe = 0, then the tip load) from the straight rod, on the discrete rod: the
 model whose sensitivities :func:`rodsim.sensitivities` gives exactly (by the implicit function
 theorem on its equilibrium). The shooting rod differs from it by O(h^2) (about 1e-4 of the
-tip at 50 elements), so a design is found, and checked, on one model.
+tip at 50 elements), so a design is found, and checked, on one model. The reachable volume
+(:mod:`pipelines.design.volume`) and the pressure a target needs
+(:mod:`pipelines.design.pressure`) are evaluated in modules of their own, on the same model.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from pipelines.config import Config
-from pipelines.design.evaluation import Evaluation, case_robots
+from pipelines.design.evaluation import Evaluation, case_robots, rest_tip_slope
 from pipelines.design.spec import Result
 from pipelines.model import load_family, solver_settings
 from rodsim import Loads, Rod, sensitivities, solve_path
@@ -49,6 +51,10 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
         from pipelines.design.volume import volume_evaluation
 
         return volume_evaluation(config, keys, p, result, gradient=gradient)
+    if result.target is not None:  # pressureK@...: the pressure a target needs
+        from pipelines.design.pressure import pressure_evaluation
+
+        return pressure_evaluation(config, keys, p, result, gradient=gradient)
     robot = case_robots(config, keys, result)
 
     def build(q: np.ndarray) -> tuple[Rod, Loads]:
@@ -76,8 +82,5 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
     found = sensitivities(build, p, end, margin=False)
     slope = found.d_tip[axis].copy()
     if displacement:  # the straight tip moves with p too (a length): the robots at p +- h
-        for j, h in enumerate(found.steps):
-            step = np.eye(len(p))[j] * h
-            slope[j] -= (robot(tuple(map(float, p + step)))[1].rest_tip[axis]
-                         - robot(tuple(map(float, p - step)))[1].rest_tip[axis]) / (2 * h)
+        slope -= rest_tip_slope(robot, p, found.steps, axis)
     return Evaluation(value, slope, converged, stable)

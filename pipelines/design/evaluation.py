@@ -14,7 +14,7 @@ from pipelines.design.spec import Result
 from pipelines.model import build_rod
 from rodsim import Rod
 
-__all__ = ["Evaluation", "case_robots"]
+__all__ = ["Evaluation", "case_robots", "rest_tip_slope"]
 
 
 def case_robots(config: Config, keys: Sequence[str], result: Result
@@ -30,6 +30,20 @@ def case_robots(config: Config, keys: Sequence[str], result: Result
         return case, build_rod(case)
 
     return robot
+
+
+def rest_tip_slope(robot: Callable[[tuple[float, ...]], tuple[Config, Rod]], p: np.ndarray,
+                   steps: np.ndarray, axis: int) -> np.ndarray:
+    """``d rest_tip[axis] / dp_j`` [m per unit of each key]: how the straight tip moves with
+    the design (a length), by central differences of the robots at ``p +- steps`` (the
+    sensitivities' own steps, so :func:`case_robots`' cache has them). A displacement's
+    gradient is the tip's minus this."""
+    slope = np.empty(len(p))
+    for j, h in enumerate(steps):
+        step = np.eye(len(p))[j] * h
+        slope[j] = (robot(tuple(map(float, p + step)))[1].rest_tip[axis]
+                    - robot(tuple(map(float, p - step)))[1].rest_tip[axis]) / (2 * h)
+    return slope
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,8 @@
 """The design search: a gradient optimiser over bounded config keys, from a few starts.
 
-SLSQP (scipy) in the keys scaled to [0, 1] by their bounds, the objective and each limit
-scaled by its size at the first start, with the exact gradients of
-:func:`pipelines.design.evaluate.evaluate`. It starts at the middle of the box and at
+SLSQP (scipy) in the keys scaled to [0, 1] by their bounds, the objective scaled by its size
+at the first start where it is a number and each limit by its bound, with the exact gradients
+of :func:`pipelines.design.evaluate.evaluate`. It starts at the middle of the box and at
 ``starts - 1`` scrambled Sobol points; a start's end point counts when every limit holds to
 :data:`FEASIBLE` (relative) and the state at every result's case is certified stable; the best
 of those is the optimum. There its gradients are checked against central differences of whole
@@ -78,6 +78,15 @@ def violation(limit: Limit, value: float) -> float:
     return max(over, 0.0) / (abs(limit.bound) or 1.0)
 
 
+def _gradient(evaluation: Evaluation, result: Result) -> np.ndarray:
+    """The gradient of an evaluation, else ValueError: the case failed there (unconverged,
+    a target out of reach), which ends that start."""
+    if evaluation.gradient is None:
+        raise ValueError(f"{result.text} has no value here (its case did not converge or its "
+                         "target is out of reach)")
+    return evaluation.gradient
+
+
 def search(config: Config, keys: Sequence[str], bounds: np.ndarray, objective: Result,
            *, maximize: bool, limits: Sequence[Limit], starts: int = 3) -> Design:
     """Optimise ``objective`` over the ``keys`` within ``bounds`` (k, 2) under ``limits``."""
@@ -86,14 +95,16 @@ def search(config: Config, keys: Sequence[str], bounds: np.ndarray, objective: R
     k = len(keys)
     points = [np.full(k, 0.5), *qmc.Sobol(k, scramble=True, seed=0).random(max(starts - 1, 0))]
     sign = -1.0 if maximize else 1.0
-    first = problem.at(points[0], objective)
-    scale = abs(first.value) if np.isfinite(first.value) and first.value else 1.0
+    # the objective's size at the first start where it is a number (SLSQP stops at once on
+    # an objective of 1e5, a pressure in Pa, unscaled); the starts are evaluated anyway
+    sizes = (abs(problem.at(u0, objective).value) for u0 in points)
+    scale = next((v for v in sizes if np.isfinite(v) and v), 1.0)
     scales = [abs(limit.bound) or 1.0 for limit in limits]
     span = np.ptp(problem.bounds, axis=1)  # the keys' ranges: d key / d u
 
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         e = problem.at(u, objective)
-        return sign * e.value / scale, sign * e.gradient * span / scale
+        return sign * e.value / scale, sign * _gradient(e, objective) * span / scale
 
     def constraint(i: int) -> dict[str, Any]:
         limit, size = limits[i], scales[i]
@@ -103,7 +114,7 @@ def search(config: Config, keys: Sequence[str], bounds: np.ndarray, objective: R
             return flip * (limit.bound - problem.at(u, limit.result).value) / size
 
         def dg(u: np.ndarray) -> np.ndarray:
-            return -flip * problem.at(u, limit.result).gradient * span / size
+            return -flip * _gradient(problem.at(u, limit.result), limit.result) * span / size
 
         return {"type": "ineq", "fun": g, "jac": dg}
 

@@ -86,12 +86,22 @@ def parse_problem(config: Config, *, maximize: str | None, minimize: str | None,
             from pipelines.design.volume import chamber_box
 
             chamber_box(config, where, result.text)
+        if result.target is not None:
+            from pipelines.design.pressure import check_pressure
+
+            check_pressure(config, where, result)
         for key, value in result.settings.items():
             if key in bounds:
                 raise UserError(where, result.text, f"a case that does not set a varied key "
                                 f"({key} is varied)")
             _check_key(config, data, key, value, where, result.text)
     return Problem(config, objective, maximize is not None, limits, bounds)
+
+
+def _number(value: float) -> float | None:
+    """``value`` for JSON: None where it is no number (a case that failed: an unconverged
+    state, a target out of reach)."""
+    return float(value) if np.isfinite(value) else None
 
 
 def _result_json(result: Result, value: float, gradient: np.ndarray | None,
@@ -138,17 +148,18 @@ def design_files(problem: Problem, *, starts: int = 3) -> tuple[dict[str, Any], 
         "start": {k: float(v) for k, v in zip(keys, middle, strict=True)},
         "objective": {**_result_json(problem.objective, found.objective.value,
                                      found.objective.gradient, keys),
-                      "start_value": start[0].value},
+                      "start_value": _number(start[0].value)},
         "constraints": [
             {**_result_json(lim.result, e.value, e.gradient, keys), "sense": lim.sense,
-             "bound": lim.bound, "start_value": s.value,
+             "bound": lim.bound, "start_value": _number(s.value),
              "met": violation(lim, e.value) <= FEASIBLE}
             for lim, e, s in zip(problem.limits, found.limits, start[1:], strict=True)],
         "stable": all(e.stable for e in (found.objective, *found.limits)),
         "gradient_check": {"max_relative_error": check,
                            "method": f"central differences of whole solves, step {CHECK_STEP:g} "
                                      "of each key's value, against the exact sensitivities"},
-        "starts": found.starts,
+        "starts": [{**s, "objective": _number(s["objective"]),
+                    "violation": _number(s["violation"])} for s in found.starts],
         "evaluations": found.evaluations,
         "wall_time": found.seconds,
     }

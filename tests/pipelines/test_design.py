@@ -63,6 +63,11 @@ def test_design_toml_is_the_config_with_the_optimum_laid_over(example):
     (["--vary", "robot.length=0.2:0.06"], "--vary"),
     (["--maximize", "volume@Fe=3"], "--maximize"),
     (["--subject-to", "ux@Fe=1,load.angle=90 <= -1"], "--subject-to"),
+    (["--maximize", "pressure1@Fe=1"], "--maximize"),                      # no target
+    (["--maximize", "pressure1@Fe=1,ux=0.02,uz=0.01"], "--maximize"),      # two targets
+    (["--maximize", "pressure1@Fe=1,stability_margin=1"], "--maximize"),   # no coordinate
+    (["--maximize", "pressure1@Fe=1,Fc=2,ux=0.02"], "--maximize"),         # its F is solved
+    (["--subject-to", "pressure2@Fe=1 <= 1e5"], "--subject-to"),
 ])
 def test_a_bad_specification_is_one_line_exit_2_and_nothing_written(tmp_path, capsys, change,
                                                                      key):
@@ -106,3 +111,97 @@ def test_the_reachable_volumes_sensitivities_are_its_central_differences():
         up = evaluate(config, keys, x + step, result, gradient=False).value
         down = evaluate(config, keys, x - step, result, gradient=False).value
         assert exact.gradient[j] == pytest.approx((up - down) / (2 * h), rel=1e-6)
+
+
+def test_a_pressure_of_a_chamber_the_module_lacks_is_one_line_exit_2(tmp_path, capsys):
+    config = tmp_path / "two.toml"
+    config.write_text("[robot]\nelements = 10\n[robot.chambers]\ncount = 2\n")
+    out = tmp_path / "out"
+    words = ["--minimize", "pressure3@Fe=1,ux=0.02", "--vary", "robot.length=0.08:0.14"]
+    assert main(["design", str(config), *words, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--minimize" in err[0] and "pressure3" in err[0]
+    assert not out.exists()
+
+
+def test_the_pressure_a_small_target_needs_is_the_beam_theorys():
+    # a pure moment M = F a bends the straight cantilever into an arc of angle theta = M L / EI,
+    # ux = L (1 - cos theta) / theta = M L^2 / (2 EI) (1 - theta^2 / 12 + ...): the force that
+    # reaches ux = u is beam theory's 2 EI u / (a L^2) times 1 + s^2 / 3 + O(s^4), s = u / L,
+    # and so is the pressure, P = F / A. Its derivative in L: d/dL [L^-2 (1 + u^2 / (3 L^2))]
+    # is -2 P / L times 1 + s^2 / 3 + O(s^4). The discrete rod's chords shorten the arc by
+    # (theta / n)^2 / 24, 1 / (2 n^2) of that correction; the root's tolerance (1e-12 of
+    # F_max = 10 N) is 4e-11 of F here, 1e-6 of it
+    from pipelines.design.evaluate import evaluate
+
+    ei, length, u, n = 0.015, 0.1, 0.001, 10
+    config = parse_config({"robot": {"length": length, "elements": n, "actuation": "moment",
+                                     "stiffness": {"bending": ei, "axial": 200.0,
+                                                   "shear": 40.0, "torsion": 0.01}}})
+    a, area = config.robot.chambers.offset, np.pi * config.robot.chambers.inner_radius**2
+    found = evaluate(config, ["robot.length"], np.array([length]),
+                     parse_result(f"pressure1@Fe=0,ux={u}", "--minimize"))
+    assert found.converged and found.stable
+    beam, s2 = 2 * ei * u / (a * length**2 * area), (u / length) ** 2
+    assert found.value / beam - 1 == pytest.approx(s2 / 3, rel=1 / n**2)
+    assert found.gradient[0] / (-2 * found.value / length) - 1 == pytest.approx(
+        s2 / 3, rel=1 / n**2)
+
+
+@pytest.mark.parametrize("result", ["pressure1@Fe=1,ux=0.02",
+                                    "pressure2@Fe=0.5,z=-0.105,load.angle=30"])
+def test_a_pressures_sensitivities_are_its_central_differences(result):
+    # the length, the bore (it changes the area P = F / A as well as EI) and the offset:
+    # the exact gradient against central differences of whole root solves at a step h of
+    # 1e-5 of each key, whose error is the truncation (h / p)^2 = 1e-10 times the result's
+    # nonlinearity (~2 for ux; for z, a target 5 mm above the straight tip, P ~ (L - 0.105)^0.5
+    # makes it (L / (L - 0.105))^2 / 8 ~ 60: below 100) and the root's tolerance over the
+    # step, ROOT_XTOL F_max / (A h) in Pa per unit of the key
+    from pipelines.design.evaluate import evaluate
+    from pipelines.design.pressure import ROOT_XTOL
+
+    config = parse_config({"robot": {"elements": 10}})
+    keys = ["robot.length", "robot.chambers.inner_radius", "robot.chambers.offset"]
+    x = np.array([0.11, 0.004, 0.0113])
+    parsed = parse_result(result, "--minimize")
+    exact = evaluate(config, keys, x, parsed)
+    assert exact.converged and exact.value > 0
+    for j in range(3):
+        h = 1e-5 * x[j]
+        step = np.eye(3)[j] * h
+        up = evaluate(config, keys, x + step, parsed, gradient=False).value
+        down = evaluate(config, keys, x - step, parsed, gradient=False).value
+        root = ROOT_XTOL * 10.0 / (np.pi * (x[1] - h) ** 2 * h)   # F_max: the Fc of [sweep]
+        assert abs((up - down) / (2 * h) - exact.gradient[j]) <= 1e-10 * 100 * abs(
+            exact.gradient[j]) + root
+
+
+def test_the_least_pressure_for_a_reach_is_at_the_longest_module(tmp_path):
+    # a longer module bends further at a chamber force (ux ~ F a L^2 / (2 EI)), so the
+    # pressure that puts ux at 2 cm falls with the length: the optimum is the upper bound,
+    # and the model's own pressure drive (1 Pa on the bore, pipelines.model.load_family) at
+    # the found pressure puts ux there to the root's tolerance (dux/dF 1e-11 N, < 1e-12 m)
+    import dataclasses
+
+    from pipelines.model import build_rod, load_family, solver_settings
+    from rodsim import solve_path
+
+    config = tmp_path / "small.toml"
+    config.write_text("[robot]\nelements = 20\n")
+    out = tmp_path / "out"
+    assert main(["design", str(config), "--minimize", "pressure1@Fe=1,ux=0.02", "--vary",
+                 "robot.length=0.08:0.14", "--out", str(out)]) == 0
+    found = json.loads((out / "design.json").read_text())
+    objective = found["objective"]
+    assert found["optimum"]["robot.length"] == pytest.approx(0.14, rel=1e-9)
+    assert objective["units"] == "Pa" and objective["sensitivities"]["robot.length"] < 0
+    assert objective["value"] < objective["start_value"]
+    assert found["gradient_check"]["max_relative_error"] < 1e-6 and found["stable"]
+    designed = parse_config(tomllib.loads((out / "design.toml").read_text()))
+    rod = build_rod(designed)
+    family = load_family(designed, rod, chambers=((1, "pressure"),))
+    pressure = objective["value"]
+    end = solve_path(rod, family, np.array([[0.0, pressure], [1.0, pressure]]),
+                     settings=dataclasses.replace(solver_settings(designed),
+                                                  method="discrete"))[-1]
+    assert end.positions[-1][0] - rod.rest_tip[0] == pytest.approx(0.02, abs=1e-10)
