@@ -51,6 +51,14 @@ KEY_UNITS = {
 SHOWN = {"m": (MM, "mm"), "EI/L^2": (1.0, "EI/L²"), "deg": (1.0, "°"), "1": (1.0, "")}
 """Units as the page shows them: the factor from the file's units and the unit's name."""
 
+RESULT_SHOWN = {"Pa": (1e-3, "kPa")}
+"""A result's units as the page shows them where they differ from :data:`SHOWN`'s: a
+pressure result (``pressureK``) in kPa; a key in Pa (a Young's modulus) stays in Pa."""
+
+TARGETS = ("x", "y", "z", "ux", "uy", "uz")
+"""The keys of a pressure result's case that name its target, a tip coordinate in m (shown
+in mm)."""
+
 ACTIVE_RTOL = 1e-4
 """A met limit within this of its bound (relative, absolute where the bound is 0) is active:
 the optimiser pressed on it. SLSQP ends on an active bound within about 1e-9; an inactive
@@ -81,8 +89,10 @@ def _check_result(path: Path, name: str, result: Any, keys: list[str]) -> None:
     require(isinstance(sensitivities, dict) and all(
         is_number(sensitivities.get(k)) for k in keys), path, f"{name}.sensitivities",
         sensitivities, "a number for each key of bounds")
-    for key in ("value", "start_value"):
-        require(is_number(result[key]), path, f"{name}.{key}", result[key], "a number")
+    require(is_number(result["value"]), path, f"{name}.value", result["value"], "a number")
+    require(result["start_value"] is None or is_number(result["start_value"]), path,
+            f"{name}.start_value", result["start_value"], "a number, or null where the "
+            "start's case failed")
 
 
 def read_design(run_dir: Path) -> dict[str, Any]:
@@ -146,6 +156,17 @@ def shown_units(units: str) -> tuple[float, str]:
     return SHOWN.get(units, (1.0, units))
 
 
+def result_units(units: str) -> tuple[float, str]:
+    """The factor from a result's ``units`` to the page's, and their name (kPa for Pa).
+
+    Examples
+    --------
+    >>> result_units("Pa"), result_units("m")
+    ((0.001, 'kPa'), (1000.0, 'mm'))
+    """
+    return RESULT_SHOWN.get(units) or shown_units(units)
+
+
 def key_units(key: str) -> tuple[float, str]:
     """The page's factor and units of a varied config key (:data:`KEY_UNITS`, mm for m).
 
@@ -182,9 +203,11 @@ def parse_case(result: str) -> dict[str, float]:
     --------
     >>> parse_case("ux@Fe=1,load.angle=90")
     {'Fe': 1.0, 'Fc': 0.0, 'load.angle': 90.0}
+    >>> parse_case("pressure1@Fe=1,ux=0.02")   # a pressure's case: Fc is what it solves for
+    {'Fe': 1.0, 'ux': 0.02}
     """
-    case = {"Fe": 0.0, "Fc": 0.0}
-    _, _, keys = result.partition("@")
+    quantity, _, keys = result.partition("@")
+    case = {"Fe": 0.0} if quantity.startswith("pressure") else {"Fe": 0.0, "Fc": 0.0}
     for item in filter(None, (part.strip() for part in keys.split(","))):
         name, _, value = item.partition("=")
         case[name.strip()] = float(value)
@@ -192,9 +215,18 @@ def parse_case(result: str) -> dict[str, float]:
 
 
 def case_words(case: dict[str, float]) -> str:
-    """A load case in words: ``Fe = 3 N, Fc = 10 N, load.angle = 90``."""
+    """A load case in words, a pressure's target in mm.
+
+    Examples
+    --------
+    >>> case_words({"Fe": 3.0, "Fc": 10.0, "load.angle": 90.0})
+    'Fe = 3 N, Fc = 10 N, load.angle = 90°'
+    >>> case_words({"Fe": 1.0, "ux": 0.02})
+    'Fe = 1 N, ux = 20 mm'
+    """
     units = {"Fe": " N", "Fc": " N", "load.angle": "°"}
-    return ", ".join(f"{k} = {v:g}{units.get(k, '')}" for k, v in case.items())
+    return ", ".join(f"{k} = {v * MM:g} mm" if k in TARGETS else f"{k} = {v:g}{units.get(k, '')}"
+                     for k, v in case.items())
 
 
 def grid_index(case: dict[str, float], workspace: xr.Dataset) -> tuple[int, int] | None:
@@ -232,7 +264,9 @@ def limit_status(limit: dict[str, Any], value: float, met: bool) -> str:
 
 def _start_met(limit: dict[str, Any]) -> bool:
     """Whether the start met ``limit`` (design.json states it of the optimum alone), by the
-    design's own rule: past the bound by at most 1e-6 of it."""
+    design's own rule: past the bound by at most 1e-6 of it (not where its case failed)."""
+    if limit["start_value"] is None:
+        return False
     over = limit["start_value"] - limit["bound"]
     if limit["sense"] == ">=":
         over = -over
@@ -240,12 +274,15 @@ def _start_met(limit: dict[str, Any]) -> bool:
 
 
 def _shown(result: dict[str, Any]) -> dict[str, Any]:
-    """A result's values in the page's units, its case and units."""
-    factor, units = shown_units(str(result["units"]))
+    """A result's values in the page's units (the start None where its case failed), its
+    case and units."""
+    factor, units = result_units(str(result["units"]))
+    start = None if result["start_value"] is None else result["start_value"] * factor
     return {"result": result["result"], "quantity": result["quantity"], "units": units,
             "case": case_words({k: v for k, v in parse_case(str(result["result"])).items()
                                 if not (result["quantity"] == "volume" and k == "Fc")}),
-            "start": result["start_value"] * factor, "optimum": result["value"] * factor}
+            "start": start, "optimum": result["value"] * factor,
+            "change": None if start is None else result["value"] * factor - start}
 
 
 def key_rows(content: dict[str, Any]) -> list[dict[str, Any]]:
@@ -284,14 +321,15 @@ def verdict(content: dict[str, Any]) -> dict[str, Any]:
     limits = []
     for limit in content["constraints"]:
         row = _shown(limit)
-        factor, _ = shown_units(str(limit["units"]))
+        factor, _ = result_units(str(limit["units"]))
         row.update(sense="≤" if limit["sense"] == "<=" else "≥",
                    bound=limit["bound"] * factor,
                    status=limit_status(limit, limit["value"], bool(limit.get("met"))),
-                   start_status="met" if _start_met(limit) else "violated")
+                   start_status="met" if _start_met(limit) else
+                   "no value" if limit["start_value"] is None else "violated")
         limits.append(row)
     violated = sum(row["status"] == "violated" for row in limits)
-    start_violated = sum(row["start_status"] == "violated" for row in limits)
+    start_violated = sum(row["start_status"] != "met" for row in limits)
     stable = content["stable"] is True
     if violated:
         headline = f"The optimum violates {violated} of its {len(limits)} limits"
@@ -333,7 +371,7 @@ def sensitivity_rows(content: dict[str, Any]) -> list[dict[str, Any]]:
     results += [("limit", limit) for limit in content["constraints"]]
     rows = []
     for role, result in results:
-        factor, units = shown_units(str(result["units"]))
+        factor, units = result_units(str(result["units"]))
         mine = []
         for key, (low, high) in content["bounds"].items():
             key_factor, key_unit = key_units(key)
@@ -355,7 +393,7 @@ def sensitivity_rows(content: dict[str, Any]) -> list[dict[str, Any]]:
 def start_rows(content: dict[str, Any]) -> list[dict[str, Any]]:
     """Every start's end: its keys' values (page units), objective, violation and flags."""
     keys = list(content["bounds"])
-    factor, _ = shown_units(str(content["objective"]["units"]))
+    factor, _ = result_units(str(content["objective"]["units"]))
     rows = []
     for number, start in enumerate(content["starts"], 1):
         values = start.get("values", [])

@@ -376,3 +376,25 @@ def test_workspaces_over_three_chambers_are_said_not_drawn(tmp_path):
     page = build(folder)
     assert "this page draws (Fe, Fc) studies only" in text(page)
     assert "<img" not in page
+
+
+def test_a_pressure_objective_reads_in_kpa_with_its_target_in_mm(tmp_path):
+    # pressure1@Fe=1,ux=0.02 in Pa (docs/CONTRACTS.md), its start's case failed (the target
+    # out of reach there: null), a limit on a pressure; the page shows kPa, kPa/mm, and
+    # the case as Fe and the target in mm, without an Fc it does not have
+    content = copy.deepcopy(DESIGN)
+    content["objective"] = {**_result("pressure1@Fe=1,ux=0.02", 84271.3, 0.0,
+                                      [-779744.5, 2.0e6, -1.0e-3]),
+                            "units": "Pa", "start_value": None}
+    content["constraints"] = [{**_limit("pressure2@Fe=0,uy=-0.01", 9.0e4, 0.0, 1.0e5, True,
+                                        [1.0, 2.0, 3.0]), "units": "Pa", "start_value": None}]
+    content["starts"][0]["objective"] = None
+    page = build(write_design(tmp_path / "run", content, workspaces=False))
+    verdict = text(element(page, "section", "verdict"))
+    assert "pressure1 at Fe = 1 N, ux = 20 mm" in verdict
+    assert "— kPa at the start" in verdict and "84.27 kPa at the optimum" in verdict
+    (limit,) = rows(element(page, "table", "limits"))[1:]
+    assert limit[1] == "≤ 100 kPa" and limit[2].startswith("— kPa (no value)")
+    assert "The start violates 1 of the 1 limits" in verdict
+    length = _sensitivity_rows(page)[0]
+    assert length[3] == "kPa/mm" and number(length[2]) == pytest.approx(-0.7797445, rel=5e-4)
