@@ -6,8 +6,8 @@ while a 1 N sideways push at the tip (load.angle = 90 deg, Fc = 0) deflects it a
 to 100 kPa (a 5^3 grid of pressures, the "moment+axial" actuation) while the stability margin
 at (3 N, 10 N) stays at least 1.6. Both over the module's length 0.06-0.20 m and its chamber
 offset 9-14 mm. Prints the design's optimum, its limit and wall time (through the CLI), and
-the best feasible point of an N x M grid of the same bounds on the same model (the discrete
-rod), side by side.
+the best feasible point of an N x M grid of the same bounds on the same model (the config's
+solver), side by side.
 
 Run: ``.venv/bin/python benchmarks/design_grid.py [--case 2d|3d] [--lengths N] [--offsets M]``
 """

@@ -2,17 +2,16 @@
 
 The robot is the config with the varied keys set (:func:`pipelines.config.with_value`, so any
 numeric key) and the case's own keys; its equilibrium is reached by the study's protocol (the
-chamber force at Fe = 0, then the tip load) from the straight rod, on the discrete rod: the
-model whose sensitivities :func:`rodsim.sensitivities` gives exactly (by the implicit function
-theorem on its equilibrium). The shooting rod differs from it by O(h^2) (about 1e-4 of the
-tip at 50 elements), so a design is found, and checked, on one model. The reachable volume
+chamber force at Fe = 0, then the tip load) from the straight rod, by the config's own solver
+(the shooting solver by default, fourth order): the model ``softreach run`` solves with
+design.toml, whose sensitivities :func:`rodsim.sensitivities` gives exactly (by the implicit
+function theorem on the equilibrium that solver found). The reachable volume
 (:mod:`pipelines.design.volume`) and the pressure a target needs
 (:mod:`pipelines.design.pressure`) are evaluated in modules of their own, on the same model.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -63,7 +62,7 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
 
     case, rod = robot(tuple(map(float, p)))
     family = load_family(case, rod)
-    settings = dataclasses.replace(solver_settings(case), method="discrete")
+    settings = solver_settings(case)
     fe, fc = result.loads
     path = solve_path(rod, family, np.array([[0.0, fc], [fe, fc]]), settings=settings)
     end = path[-1]
@@ -71,7 +70,8 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
     if not converged:
         return Evaluation(float("nan"), None, False, False)
     if result.quantity == "stability_margin":  # the tangent's, as the sensitivities define it
-        found = sensitivities(build, p, end, margin=True, relative_step=MARGIN_STEP)
+        found = sensitivities(build, p, end, margin=True, relative_step=MARGIN_STEP,
+                              settings=settings)
         return Evaluation(found.margin, np.asarray(found.d_margin) if gradient else None,
                           converged, stable)
     axis = "xyz".index(result.quantity[-1])
@@ -79,7 +79,7 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
     value = float(end.positions[-1][axis] - (rod.rest_tip[axis] if displacement else 0.0))
     if not gradient:
         return Evaluation(value, None, converged, stable)
-    found = sensitivities(build, p, end, margin=False)
+    found = sensitivities(build, p, end, tip_only=True, settings=settings)
     slope = found.d_tip[axis].copy()
     if displacement:  # the straight tip moves with p too (a length): the robots at p +- h
         slope -= rest_tip_slope(robot, p, found.steps, axis)

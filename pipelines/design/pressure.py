@@ -3,9 +3,10 @@
 ``pressureK@Fe=V,ux=T`` (:mod:`pipelines.design.spec`) is the pressure [Pa] of chamber K
 that puts the tip's target coordinate ``q`` (x, y or z, or ux, uy or uz: the tip's move from
 the straight tip) at ``T`` [m] under the tip load Fe, the other chambers unpressurised (the
-config's fixed ``[load]`` chamber forces, none by default, stay): on the discrete rod, each
+config's fixed ``[load]`` chamber forces, none by default, stay): each
 state by the study's protocol from the straight rod (chamber K's force raised at Fe = 0, then
-the tip load), as every design result (:mod:`pipelines.design.evaluate`).
+the tip load), by the config's solver, as every design result (:mod:`pipelines.design.
+evaluate`).
 
 The root
 --------
@@ -38,7 +39,6 @@ area is a smooth function of the keys, so to ``(h / d)^2 ~ 1e-12``).
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 from collections.abc import Sequence
 
@@ -204,7 +204,7 @@ def pressure_evaluation(config: Config, keys: Sequence[str], values: np.ndarray,
 
     rod, family, area = robot(tuple(map(float, p)))
     case = robots(tuple(map(float, p)))[0]
-    settings = dataclasses.replace(solver_settings(case), method="discrete")
+    settings = solver_settings(case)
     bound = force_bound(case, chamber, area)
     found = None if bound is None else find_force(rod, family, result, bound, settings)
     if found is None:
@@ -218,7 +218,7 @@ def pressure_evaluation(config: Config, keys: Sequence[str], values: np.ndarray,
         r, f, _ = robot(tuple(map(float, q[:-1])))
         return r, f.at((fe, q[-1]))
 
-    slopes = sensitivities(build, np.append(p, force), end, margin=False)
+    slopes = sensitivities(build, np.append(p, force), end, tip_only=True, settings=settings)
     steps = slopes.steps[:-1]
     axis, displacement = _target_axis(result)
     d_target = slopes.d_tip[axis].copy()  # (dq/dd..., dq/dF)

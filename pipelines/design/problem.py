@@ -28,6 +28,7 @@ from pipelines.design.spec import (
 )
 from pipelines.errors import UserError
 from pipelines.files.toml import toml_text
+from pipelines.model import solver_settings
 from pipelines.version import __version__
 
 __all__ = ["Problem", "design_files", "parse_problem"]
@@ -140,8 +141,9 @@ def design_files(problem: Problem, *, starts: int = 3) -> tuple[dict[str, Any], 
     content = {
         "softreach_version": __version__,
         "sense": "maximize" if problem.maximize else "minimize",
-        "model": "the discrete rod (the model the sensitivities are exact for), each case by "
-                 "the study's protocol from the straight rod; SLSQP (scipy) from "
+        "model": f"the config's solver ({solver_settings(problem.config).method}: what "
+                 "softreach run solves with design.toml; the sensitivities are exact for it), "
+                 "each case by the study's protocol from the straight rod; SLSQP (scipy) from "
                  f"{len(found.starts)} starts",
         "bounds": {k: list(problem.bounds[k]) for k in keys},
         "optimum": optimum,

@@ -6,13 +6,12 @@ config's three chamber axes, on their grid, certified a boundary by
 :func:`pipelines.sweep.reach3d.check_boundary`. The face triangulation is the grid's, fixed,
 so the volume is a smooth function of the face nodes' tips, and ``dV/dp = sum_v (dV/dx_v) .
 (dx_v/dp)`` over those nodes: :func:`pipelines.sweep.reach3d.volume_gradient` times each node's
-tip sensitivity (:func:`rodsim.sensitivities` at its case, the discrete rod as for every
-design result).
+tip sensitivity (:func:`rodsim.sensitivities` of the grid's path at those nodes' cases, all
+in one call, by the config's solver as every design result).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 from collections.abc import Sequence
 
@@ -60,7 +59,7 @@ def volume_evaluation(config: Config, keys: Sequence[str], values: np.ndarray, r
 
     case, rod, family = robot(tuple(map(float, p)))
     forces = chamber_box(case, "--maximize", result.text)
-    settings = dataclasses.replace(solver_settings(case), method="discrete")
+    settings = solver_settings(case)
     grid, path = solve_chamber_grid(rod, family, Fe=result.loads[0], forces=forces,
                                     settings=settings)
     check = check_boundary(grid.tips, grid.forces)
@@ -75,24 +74,15 @@ def volume_evaluation(config: Config, keys: Sequence[str], values: np.ndarray, r
     slope = np.sign(signed) * volume_gradient(points, triangles)
     nodes = np.unique(triangles)
     # the path's cases in grid order (it ran along a snake): the state of each face node
-    order = _grid_order(grid.shape)
-    total = np.zeros(len(keys))
-    for node in nodes:
-        loads = np.concatenate([[result.loads[0]], points_forces(grid.forces, node)])
+    cases = path[_grid_order(grid.shape)[nodes]]
 
-        def build(q: np.ndarray, loads: np.ndarray = loads):
-            _, r, f = robot(tuple(map(float, q)))
-            return r, f.at(loads)
+    def build(q: np.ndarray):
+        _, r, f = robot(tuple(map(float, q)))
+        return r, f
 
-        found = sensitivities(build, p, path[int(order[node])], margin=False)
-        total += slope[node] @ found.d_tip
+    found = sensitivities(build, p, cases, tip_only=True, settings=settings)
+    total = np.einsum("va,vak->k", slope[nodes], found.d_tip)
     return Evaluation(abs(signed), total, True, stable)
-
-
-def points_forces(forces: Sequence[np.ndarray], node: int) -> np.ndarray:
-    """The chamber forces of flat grid index ``node`` (C order)."""
-    index = np.unravel_index(node, tuple(len(f) for f in forces))
-    return np.array([f[i] for f, i in zip(forces, index, strict=True)])
 
 
 def _grid_order(shape: tuple[int, int, int]) -> np.ndarray:

@@ -25,12 +25,13 @@ def example(tmp_path_factory):
 
 def test_the_reach_limited_by_a_sideways_push_is_optimal_at_the_beam_theory_length():
     # the reach under a chamber force grows with the length (pure bending, kappa L < pi); a
-    # small sideways tip force f deflects the discrete cantilever of n elements by
-    # f L^3 / (3 EI) (1 + 1 / (2 n^2)) + f L / kGA (its closed form; the large-deflection
-    # correction is (delta / L)^2 ~ 3e-5 here): with the limit that deflection at
-    # L = 0.15 m the optimum is that length, to that correction
+    # small sideways tip force f deflects the cantilever by f L^3 / (3 EI) + f L / kGA (the
+    # Timoshenko closed form: the design's model is the config's shooting solver, the
+    # continuum rod to (h/L)^4; the large-deflection correction is (delta / L)^2 ~ 3e-5
+    # here): with the limit that deflection at L = 0.15 m the optimum is that length, to that
+    # correction (the discrete rod's 1 + 1/(2 n^2), 1.25e-3 at 20 elements, would show)
     ei, kga, n, f, length = 0.015, 40.0, 20, 0.01, 0.15
-    limit = f * length**3 / (3 * ei) * (1 + 1 / (2 * n**2)) + f * length / kga
+    limit = f * length**3 / (3 * ei) + f * length / kga
     config = parse_config({"robot": {"elements": n, "stiffness": {
         "bending": ei, "axial": 200.0, "shear": kga, "torsion": 0.01}}})
     found = search(config, ["robot.length"], np.array([[0.06, 0.2]]),
@@ -129,9 +130,10 @@ def test_the_pressure_a_small_target_needs_is_the_beam_theorys():
     # ux = L (1 - cos theta) / theta = M L^2 / (2 EI) (1 - theta^2 / 12 + ...): the force that
     # reaches ux = u is beam theory's 2 EI u / (a L^2) times 1 + s^2 / 3 + O(s^4), s = u / L,
     # and so is the pressure, P = F / A. Its derivative in L: d/dL [L^-2 (1 + u^2 / (3 L^2))]
-    # is -2 P / L times 1 + s^2 / 3 + O(s^4). The discrete rod's chords shorten the arc by
-    # (theta / n)^2 / 24, 1 / (2 n^2) of that correction; the root's tolerance (1e-12 of
-    # F_max = 10 N) is 4e-11 of F here, 1e-6 of it
+    # is -2 P / L times 1 + s^2 / 3 + O(s^4). The next term of the series is O(s^2) = 1e-4 of
+    # that correction (allowed: ten times); the design's model, the config's shooting solver,
+    # is the continuum arc to (theta / 20)^4; the root's tolerance (1e-12 of F_max = 10 N)
+    # is 4e-11 of F here, 1e-6 of the correction. Measured: 0.9e-4 and 1.4e-4.
     from pipelines.design.evaluate import evaluate
 
     ei, length, u, n = 0.015, 0.1, 0.001, 10
@@ -143,9 +145,9 @@ def test_the_pressure_a_small_target_needs_is_the_beam_theorys():
                      parse_result(f"pressure1@Fe=0,ux={u}", "--minimize"))
     assert found.converged and found.stable
     beam, s2 = 2 * ei * u / (a * length**2 * area), (u / length) ** 2
-    assert found.value / beam - 1 == pytest.approx(s2 / 3, rel=1 / n**2)
+    assert found.value / beam - 1 == pytest.approx(s2 / 3, rel=10 * s2)
     assert found.gradient[0] / (-2 * found.value / length) - 1 == pytest.approx(
-        s2 / 3, rel=1 / n**2)
+        s2 / 3, rel=10 * s2)
 
 
 @pytest.mark.parametrize("result", ["pressure1@Fe=1,ux=0.02",
@@ -180,9 +182,8 @@ def test_the_least_pressure_for_a_reach_is_at_the_longest_module(tmp_path):
     # a longer module bends further at a chamber force (ux ~ F a L^2 / (2 EI)), so the
     # pressure that puts ux at 2 cm falls with the length: the optimum is the upper bound,
     # and the model's own pressure drive (1 Pa on the bore, pipelines.model.load_family) at
-    # the found pressure puts ux there to the root's tolerance (dux/dF 1e-11 N, < 1e-12 m)
-    import dataclasses
-
+    # the found pressure puts ux there to the root's tolerance (dux/dF 1e-11 N, < 1e-12 m),
+    # by the config's solver, as softreach run solves design.toml
     from pipelines.model import build_rod, load_family, solver_settings
     from rodsim import solve_path
 
@@ -202,6 +203,5 @@ def test_the_least_pressure_for_a_reach_is_at_the_longest_module(tmp_path):
     family = load_family(designed, rod, chambers=((1, "pressure"),))
     pressure = objective["value"]
     end = solve_path(rod, family, np.array([[0.0, pressure], [1.0, pressure]]),
-                     settings=dataclasses.replace(solver_settings(designed),
-                                                  method="discrete"))[-1]
+                     settings=solver_settings(designed))[-1]
     assert end.positions[-1][0] - rod.rest_tip[0] == pytest.approx(0.02, abs=1e-10)
