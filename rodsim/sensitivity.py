@@ -615,7 +615,8 @@ def sensitivities(
             for name in fields(Sensitivities)[2:]))
     if np.ndim(solution.status):
         return found
-    return Sensitivities(p, steps, *(getattr(found, f.name)[0] for f in fields(Sensitivities)[2:]))
+    single = (getattr(found, f.name)[0] for f in fields(Sensitivities)[2:])
+    return Sensitivities(p, steps, *(v.item() if np.ndim(v) == 0 else v for v in single))
 
 
 def _tips_alone(p: np.ndarray, steps: np.ndarray, path: Solution, d_tip: np.ndarray

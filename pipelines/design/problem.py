@@ -154,7 +154,7 @@ def design_files(problem: Problem, *, starts: int = 3) -> tuple[dict[str, Any], 
         "constraints": [
             {**_result_json(lim.result, e.value, e.gradient, keys), "sense": lim.sense,
              "bound": lim.bound, "start_value": _number(s.value),
-             "met": violation(lim, e.value) <= FEASIBLE}
+             "met": bool(violation(lim, e.value) <= FEASIBLE)}
             for lim, e, s in zip(problem.limits, found.limits, start[1:], strict=True)],
         "stable": all(e.stable for e in (found.objective, *found.limits)),
         "gradient_check": {"max_relative_error": check,

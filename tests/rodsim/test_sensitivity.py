@@ -366,3 +366,12 @@ def test_pyelastica_law_tip_sensitivities_match_whole_solves_and_its_margin_is_r
     assert within(out.d_tip, reference, p, floor=ROUND_OFF * build(p)[0].length)
     with pytest.raises(ValueError, match="linear law"):
         sensitivities(build, p, eq)
+
+
+def test_a_single_cases_margin_and_multiplicity_are_plain_numbers():
+    # a single case has no case axis: its margin a float, its cluster's size an int, as
+    # documented (a numpy scalar would not go into JSON as a Python number does)
+    build, p = random_robot(1)
+    out = sensitivities(build, p, solve(*build(p), settings=TIGHT), settings=TIGHT)
+    assert type(out.margin) is float and type(out.multiplicity) is int
+    assert out.d_tip.shape == (3, p.size) and out.d_margin.shape == (p.size,)
