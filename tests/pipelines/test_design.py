@@ -23,6 +23,22 @@ def example(tmp_path_factory):
     return out
 
 
+def exact_and_differences(config, keys, x, text, relative):
+    """The exact gradient of the result ``text`` at the design ``x`` of ``keys``, and its
+    central differences of whole evaluations at a step of ``relative`` of each key."""
+    from pipelines.design.evaluate import evaluate
+
+    result = parse_result(text, "--maximize")
+    exact = evaluate(config, keys, x, result)
+    assert exact.converged and exact.value > 0
+    columns = []
+    for h, step in zip(relative * x, np.diag(relative * x), strict=True):
+        up, down = (evaluate(config, keys, x + s * step, result, gradient=False).value
+                    for s in (1, -1))
+        columns.append((up - down) / (2 * h))
+    return exact.gradient, np.array(columns)
+
+
 def test_the_reach_limited_by_a_sideways_push_is_optimal_at_the_beam_theory_length():
     # the reach under a chamber force grows with the length (pure bending, kappa L < pi); a
     # small sideways tip force f deflects the cantilever by f L^3 / (3 EI) + f L / kGA (the
@@ -98,20 +114,11 @@ def test_the_volumes_gradient_in_its_points_is_the_affine_maps_determinant_deriv
 def test_the_reachable_volumes_sensitivities_are_its_central_differences():
     # a 3 x 3 x 3 chamber grid of a stretching module at 10 elements: the exact gradient
     # against central differences of whole grids (step 1e-4 of each key: truncation ~1e-8)
-    from pipelines.design.evaluate import evaluate
-
     config = parse_config({"robot": {"actuation": "moment+axial", "elements": 10}, "sweep": {
         "Fe": {"values": [2.0]}, **{f"Fc{k}": {"values": [0.0, 4.0, 8.0]} for k in (1, 2, 3)}}})
     keys, x = ["robot.length", "robot.material.youngs_modulus"], np.array([0.108, 4.75e5])
-    result = parse_result("volume@Fe=2", "--maximize")
-    exact = evaluate(config, keys, x, result)
-    assert exact.converged and exact.value > 0
-    for j in range(2):
-        h = 1e-4 * x[j]
-        step = np.eye(2)[j] * h
-        up = evaluate(config, keys, x + step, result, gradient=False).value
-        down = evaluate(config, keys, x - step, result, gradient=False).value
-        assert exact.gradient[j] == pytest.approx((up - down) / (2 * h), rel=1e-6)
+    exact, differences = exact_and_differences(config, keys, x, "volume@Fe=2", 1e-4)
+    assert exact == pytest.approx(differences, rel=1e-6)
 
 
 def test_a_pressure_of_a_chamber_the_module_lacks_is_one_line_exit_2(tmp_path, capsys):
@@ -159,23 +166,15 @@ def test_a_pressures_sensitivities_are_its_central_differences(result):
     # nonlinearity (~2 for ux; for z, a target 5 mm above the straight tip, P ~ (L - 0.105)^0.5
     # makes it (L / (L - 0.105))^2 / 8 ~ 60: below 100) and the root's tolerance over the
     # step, ROOT_XTOL F_max / (A h) in Pa per unit of the key
-    from pipelines.design.evaluate import evaluate
     from pipelines.design.pressure import ROOT_XTOL
 
     config = parse_config({"robot": {"elements": 10}})
     keys = ["robot.length", "robot.chambers.inner_radius", "robot.chambers.offset"]
     x = np.array([0.11, 0.004, 0.0113])
-    parsed = parse_result(result, "--minimize")
-    exact = evaluate(config, keys, x, parsed)
-    assert exact.converged and exact.value > 0
-    for j in range(3):
-        h = 1e-5 * x[j]
-        step = np.eye(3)[j] * h
-        up = evaluate(config, keys, x + step, parsed, gradient=False).value
-        down = evaluate(config, keys, x - step, parsed, gradient=False).value
-        root = ROOT_XTOL * 10.0 / (np.pi * (x[1] - h) ** 2 * h)   # F_max: the Fc of [sweep]
-        assert abs((up - down) / (2 * h) - exact.gradient[j]) <= 1e-10 * 100 * abs(
-            exact.gradient[j]) + root
+    exact, differences = exact_and_differences(config, keys, x, result, 1e-5)
+    h = 1e-5 * x
+    root = ROOT_XTOL * 10.0 / (np.pi * (x[1] - h) ** 2 * h)   # F_max: the Fc of [sweep]
+    assert np.all(np.abs(differences - exact) <= 1e-10 * 100 * np.abs(exact) + root)
 
 
 def test_the_least_pressure_for_a_reach_is_at_the_longest_module(tmp_path):
