@@ -23,7 +23,6 @@ import numpy as np
 from pipelines.calibrate.data import tip_data_json
 from pipelines.calibrate.identifiability import ENTANGLED
 from pipelines.calibrate.least_squares import RANK_RTOL, UNSEEN_RTOL
-from pipelines.calibrate.model import FD_STEP
 from pipelines.calibrate.parameters import PARAMETERS
 from pipelines.calibrate.result import CORRELATED, LEVEL, WEAK_FACTOR, Calibration, rms
 from pipelines.config import overlay, parse_config
@@ -149,8 +148,8 @@ def calibration_json(result: Calibration, *, command: str) -> dict[str, Any]:
         "laws": list(result.laws),
         "polynomial_comparison": polynomial_comparison(result),
         "fit": {
-            "method": "Levenberg-Marquardt in log-parameters; Jacobian by central differences "
-            f"(step {FD_STEP:g}) of the warm-started sweep",
+            "method": "Levenberg-Marquardt in log-parameters; the exact Jacobian (the tips' "
+            "sensitivities at the sweep's states, rodsim.sensitivities) with Broyden updates",
             "intervals": f"{LEVEL:.0%} profile likelihood: where the sum of squares, "
             "minimised over the other parameters, rises by t^2 s^2 (Student t, dof degrees of "
             "freedom); ci95_wald: value exp(+-t se) from the Jacobian and the residual variance",
