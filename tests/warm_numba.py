@@ -8,11 +8,12 @@ processes side by side, and every test process loads the machine code from the c
 
 The groups call the solvers on tiny problems through the same code as the tests, so the
 kernels compile for the signatures the tests call them with (numba keeps one cache entry per
-signature and source file: other argument types would compile again). Kernels that only one
-test file uses (compiled once either way) are left to it. The groups share callees: the
-discrete tangent of :mod:`rodsim.stability` is compiled by the discrete group's path walk, in
-time for the shooting group's walk to load it from the cache; if it is not there yet, the walk
-compiles it too, which costs time and nothing else.
+signature and source file: other argument types would compile again). Kernels that few test
+files use (the dynamics', the sensitivities' block solve, the FEM kernel's tests' direct calls)
+are left to them: one worker compiles each while the other runs tests. The groups share
+callees: the discrete tangent of :mod:`rodsim.stability` is compiled by the discrete group's
+path walk, in time for the shooting group's walk to load it from the cache; were it not there
+yet, that walk would compile it too, which costs time and nothing else.
 
 Nothing here is needed for a test to pass: without it each test compiles what it uses. A group
 that fails is reported and does not stop ``make test`` (the tests then show the failure). With
@@ -46,15 +47,13 @@ def _rod_and_load():
 
 def shooting() -> None:
     """The shooting solver: a single solve and its conjugate-point test, then the path walk
-    (which reuses the single solve's Newton); the few dynamics kernels of the fast tests."""
-    from rodsim import LoadFamily, LoadHistory, ShootingSolver, natural_frequencies, solve_path
+    (which reuses the single solve's Newton)."""
+    from rodsim import LoadFamily, ShootingSolver, solve_path
 
     rod, load = _rod_and_load()
     family = LoadFamily((load,))
     ShootingSolver(rod, family).solve(np.ones(1))
     solve_path(rod, family, np.array([[0.0], [1.0]]))
-    natural_frequencies(rod, count=2)
-    LoadHistory.constant(load).at(0.0)
 
 
 def discrete() -> None:
