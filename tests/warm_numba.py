@@ -47,13 +47,19 @@ def _rod_and_load():
 
 def shooting() -> None:
     """The shooting solver: a single solve and its conjugate-point test, then the path walk
-    (which reuses the single solve's Newton)."""
-    from rodsim import LoadFamily, ShootingSolver, solve_path
+    (which reuses the single solve's Newton), then a path's compiled tip sensitivities (the
+    calibration's Jacobian)."""
+    from rodsim import LoadFamily, Module, Rod, ShootingSolver, sensitivities, solve_path
 
     rod, load = _rod_and_load()
     family = LoadFamily((load,))
     ShootingSolver(rod, family).solve(np.ones(1))
-    solve_path(rod, family, np.array([[0.0], [1.0]]))
+    path = solve_path(rod, family, np.array([[0.0], [1.0]]))
+
+    def build(p: np.ndarray) -> tuple[Rod, LoadFamily]:
+        return Rod((Module(p[0], 8, rod.modules[0].section),)), family
+
+    sensitivities(build, np.array([0.108]), path, tip_only=True)
 
 
 def discrete() -> None:
