@@ -588,10 +588,35 @@ def sensitivities(
     if tip_only:
         margin, marker_arc_lengths = False, None
     path = _as_path(solution)
-    elements = path.directors.shape[1]
-    settings = settings or SolverSettings()
     size = np.where(p != 0.0, np.abs(p), 1.0) if typical is None else np.maximum(abs(p), typical)
     steps = relative_step * size
+    here, sides = _models(build, p, steps, path, settings or SolverSettings(), margin)
+    markers = (marker_arc_lengths, marker_offsets, cluster_tolerance if margin else None)
+    found = _path_sensitivities(here, sides, p, steps, path, markers, tip_only)
+    if np.ndim(solution.status):
+        return found
+    single = (getattr(found, f.name)[0] for f in fields(Sensitivities)[2:])
+    return Sensitivities(p, steps, *(v.item() if np.ndim(v) == 0 else v for v in single))
+
+
+def _path_sensitivities(here: _Model, sides: list, p: np.ndarray, steps: np.ndarray,
+                        path: Solution, markers: tuple, tip_only: bool) -> Sensitivities:
+    """The sensitivities of every case of ``path`` (a leading case axis on each field)."""
+    if tip_only:
+        d_tip, done = _compiled_tips(here, sides, steps, path)
+        for i in np.flatnonzero(~done):  # the general path: cases handed to the discrete solver
+            d_tip[i] = _case_sensitivities(here, sides, p, steps, path[i], *markers).d_tip
+        return _tips_alone(p, steps, path, d_tip)
+    cases = [_case_sensitivities(here, sides, p, steps, path[i], *markers)
+             for i in range(len(path))]
+    return Sensitivities(p, steps, *(
+        np.stack([getattr(f, name.name) for f in cases]) for name in fields(Sensitivities)[2:]))
+
+
+def _models(build: Build, p: np.ndarray, steps: np.ndarray, path: Solution,
+            settings: SolverSettings, margin: bool) -> tuple[_Model, list]:
+    """The models at ``p`` and at ``p +- steps_j e_j`` of the path's rod, checked."""
+    elements = path.directors.shape[1]
     here = _Model.at(build, p, elements, settings)
     if here.single and len(path) > 1:
         raise ValueError("a path's sensitivities need build(p) to give its load family")
@@ -601,22 +626,7 @@ def sensitivities(
         tuple(_Model.at(build, p + sign * step, elements, settings) for sign in (1, -1))
         for step in steps[:, None] * np.eye(p.size)
     ]
-    markers = (marker_arc_lengths, marker_offsets, cluster_tolerance if margin else None)
-    if tip_only:
-        d_tip, done = _compiled_tips(here, sides, steps, path)
-        for i in np.flatnonzero(~done):  # the general path: cases handed to the discrete solver
-            d_tip[i] = _case_sensitivities(here, sides, p, steps, path[i], *markers).d_tip
-        found = _tips_alone(p, steps, path, d_tip)
-    else:
-        cases = [_case_sensitivities(here, sides, p, steps, path[i], *markers)
-                 for i in range(len(path))]
-        found = Sensitivities(p, steps, *(
-            np.stack([getattr(f, name.name) for f in cases])
-            for name in fields(Sensitivities)[2:]))
-    if np.ndim(solution.status):
-        return found
-    single = (getattr(found, f.name)[0] for f in fields(Sensitivities)[2:])
-    return Sensitivities(p, steps, *(v.item() if np.ndim(v) == 0 else v for v in single))
+    return here, sides
 
 
 def _tips_alone(p: np.ndarray, steps: np.ndarray, path: Solution, d_tip: np.ndarray
