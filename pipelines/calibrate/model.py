@@ -30,6 +30,8 @@ from rodsim import CriticalKind, LoadFamily, Rod, SingularTangent, Solution, sen
 
 #: Central-difference step in the log-parameters (truncation ~1e-7, solver noise ~1e-7).
 FD_STEP = 1e-3
+#: Sweeps kept for the Jacobian (their states, the size of a sweep's shapes each).
+KEPT_SWEEPS = 4
 #: The sensitivities' relative step in a log-parameter (of max(|theta|, 1)): a factor 1 + 1e-6.
 SENSITIVITY_STEP = 1e-6
 
@@ -58,9 +60,10 @@ class TipModel:
         self.observed = np.concatenate([data.observed[q] for q in self.quantities])
         self.points = data.points
         self.evaluations = 0
-        #: The last sweep's ``((theta, law), rod, settings, paths)``: where the Jacobian is
-        #: taken (least squares asks for it at the point whose residual it has).
-        self._solved: tuple | None = None
+        #: The last sweeps' ``(settings, paths)`` by ``(theta, law)``: where the Jacobian is
+        #: taken (least squares asks for it at a point whose residual it has, the last one or,
+        #: after a failed step, the one before).
+        self._solved: dict[tuple[bytes, tuple[str, str]], tuple] = {}
 
     def values(self, theta: np.ndarray) -> dict[str, float]:
         return {n: self.start[n] * math.exp(t) for n, t in zip(self.names, theta, strict=True)}
@@ -102,7 +105,9 @@ class TipModel:
             tips[index] = path.tip[inverse]
             clean &= bool(np.all(path.stable)) and not np.any(
                 path.critical_kind != CriticalKind.NONE)
-        self._solved = ((np.asarray(theta, dtype=float).tobytes(), law), settings, paths)
+        self._solved[(np.asarray(theta, dtype=float).tobytes(), law)] = (settings, paths)
+        while len(self._solved) > KEPT_SWEEPS:
+            self._solved.pop(next(iter(self._solved)))
         return self._stacked(tips, rod.rest_tip), clean
 
     def _stacked(self, tips: np.ndarray, rest: np.ndarray) -> np.ndarray:
@@ -133,9 +138,9 @@ class TipModel:
         at the states of the sweep at ``theta`` (the last one when it was there), and the
         straight tip's change (a length moves it)."""
         theta = np.asarray(theta, dtype=float)
-        if self._solved is None or self._solved[0] != (theta.tobytes(), law):
+        if (theta.tobytes(), law) not in self._solved:
             self.model(theta, law, check=True)
-        _, settings, paths = self._solved
+        settings, paths = self._solved[(theta.tobytes(), law)]
 
         @functools.cache
         def robot(q: bytes) -> tuple[Rod, LoadFamily]:
