@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from rodsim._shooting_kernels import (
+    _det3,
     buffers,
     combine_loads,
     dense_output,
@@ -36,6 +37,9 @@ CASE_OK = 0
 CASE_NOT_SHOT = 1
 #: ``dr/dx`` is singular (a conjugate point at the tip): no sensitivities.
 CASE_SINGULAR = 2
+#: Relative central-difference step in the clamp moment (of the torque scale): a pass is
+#: smooth in it, so the truncation is ~1e-12, the round-off eps / 1e-6.
+STATE_STEP = 1e-6
 
 
 @njit(cache=True)
@@ -63,16 +67,47 @@ def _polish(x, grid, rod_c, loads, work, Y, tolerance, max_iterations):
 
 
 @njit(cache=True)
-def tip_sensitivities(packed, ints, params, positions, steps, state_step, gap_limit, d_tip,
-                      status):
+def equilibrium(grid, rod_c, loads, lengths, node_s, mid_s, positions, tolerance,
+                max_iterations, state_floor, gap_limit, work, Y, x, shape, directors, J):
+    """The shooting equilibrium of a case's shape ``positions`` (n+1, 3) with its ``loads``:
+    the clamp moment of that shape polished by Newton to ``tolerance`` (N m) into ``x``, its
+    dense output into ``shape`` and ``directors``, and ``dr/dx`` by central differences of
+    passes (step ``STATE_STEP`` of ``|x|`` plus ``state_floor``, N m) into ``J``. Returns
+    :data:`CASE_OK`; :data:`CASE_NOT_SHOT` where Newton fails or the shape is further than
+    ``gap_limit`` (m) from the equilibrium's (a discrete hand-off); :data:`CASE_SINGULAR`
+    where ``J`` is singular."""
+    moment_from_positions(positions, node_s, loads, lengths, x)
+    if not _polish(x, grid, rod_c, loads, work, Y, tolerance, max_iterations):
+        return CASE_NOT_SHOT
+    dense_output(grid, rod_c, loads, Y, node_s, mid_s, shape, directors)
+    if np.abs(shape - positions).max() > gap_limit:
+        return CASE_NOT_SHOT
+    h = state_floor + STATE_STEP * np.abs(x).max()
+    r_plus, r_minus = np.empty(3), np.empty(3)
+    for a in range(3):
+        x[a] += h
+        _residual(x, grid, rod_c, loads, work, Y, r_plus)
+        x[a] -= 2.0 * h
+        _residual(x, grid, rod_c, loads, work, Y, r_minus)
+        x[a] += h
+        for b in range(3):
+            J[b, a] = (r_plus[b] - r_minus[b]) / (2.0 * h)
+    det = _det3(J)
+    if det == 0.0 or not np.isfinite(det):
+        return CASE_SINGULAR
+    return CASE_OK
+
+
+@njit(cache=True)
+def tip_sensitivities(packed, ints, params, positions, steps, gap_limit, d_tip, status):
     """The tip's derivatives of every case into ``d_tip`` (m, 3, k) and each case's outcome
     into ``status`` (m,): :data:`CASE_OK`, :data:`CASE_NOT_SHOT` or :data:`CASE_SINGULAR`.
 
     ``packed`` (2 k + 1, size) the models' float arrays, ``ints`` their shared int array,
     ``params`` (m, P) each case's weights of the family's parts (base first), ``positions``
-    (m, n+1, 3) each case's shape, ``steps`` (k,) the parameters' steps, ``state_step`` the
-    relative step in the clamp moment (of the torque scale) and ``gap_limit`` (m) how far a
-    shape may be from its shooting equilibrium's and still be it.
+    (m, n+1, 3) each case's shape, ``steps`` (k,) the parameters' steps and ``gap_limit`` (m)
+    how far a shape may be from its shooting equilibrium's and still be it
+    (:func:`equilibrium`).
     """
     cbasis, grid, rod_c, lengths, node_s, mid_s, tol, max_iterations = unpack(packed[0], ints)
     nm, S = lengths.shape[0], grid[0].shape[0]
@@ -85,30 +120,15 @@ def tip_sensitivities(packed, ints, params, positions, steps, state_step, gap_li
     dr, x, moved = np.empty(3), np.empty(3), np.empty(3)
     for i in range(params.shape[0]):
         combine_loads(cbasis, params[i], lengths, loads)
-        moment_from_positions(positions[i], node_s, loads, lengths, x)
         scale = tol[1]
         for q in range(params.shape[1]):
             scale += abs(params[i, q]) * tol[4 + q]
-        if not _polish(x, grid, rod_c, loads, work, Y, tol[0] * scale, max_iterations):
-            status[i] = CASE_NOT_SHOT
+        status[i] = equilibrium(grid, rod_c, loads, lengths, node_s, mid_s, positions[i],
+                                tol[0] * scale, max_iterations, STATE_STEP * tol[1],
+                                gap_limit, work, Y, x, shape, directors, J)
+        if status[i] != CASE_OK:
             continue
-        dense_output(grid, rod_c, loads, Y, node_s, mid_s, shape, directors)
-        if np.abs(shape - positions[i]).max() > gap_limit:
-            status[i] = CASE_NOT_SHOT
-            continue
-        h = state_step * (tol[1] + np.abs(x).max())
-        for a in range(3):
-            x[a] += h
-            _residual(x, grid, rod_c, loads, work, Y, r_plus)
-            x[a] -= 2.0 * h
-            _residual(x, grid, rod_c, loads, work, Y, r_minus)
-            x[a] += h
-            for b in range(3):
-                J[b, a] = (r_plus[b] - r_minus[b]) / (2.0 * h)
-        if _inverse3(J, Jinv) == 0.0:
-            status[i] = CASE_SINGULAR
-            continue
-        status[i] = CASE_OK
+        _inverse3(J, Jinv)
         for j in range(steps.shape[0]):
             for side in range(2):
                 data = unpack(packed[1 + 2 * j + side], ints)

@@ -13,7 +13,10 @@ boundary value problem has three unknowns, the clamp moment ``m(0)``, and three 
 ``m(L) - M_tip``. Each residual evaluation is one RK4 pass over a grid of ``steps`` steps that
 has a node on every module boundary (the stiffness and rest strains jump there), so the
 scheme is fourth order in the step. The Jacobian ``dm(L)/dm(0)`` comes from the variational
-equations integrated alongside (exact for the discrete map up to round-off)::
+equations integrated alongside (the continuum's linearisation integrated by the same RK4
+steps: the RK4 map's derivative to O(h^4), since the stages' ``R`` satisfy ``dR = R
+[dtheta]`` only to that order; exact derivatives take differences of passes,
+:mod:`rodsim.sensitivity`)::
 
     dtheta' = du - u x dtheta,  du = B^-1 ((R^T m) x dtheta + R^T dm)
     dm'     = R ((R^T n) x (dtheta x v + K^-1 ((R^T n) x dtheta)))

@@ -57,20 +57,25 @@ Shooting solutions
 With the settings of the shooting solver (the default, as for :func:`rodsim.solve`), the
 equilibrium linearised is the shooting solver's own, the continuum rod by RK4 (fourth order):
 its state is the clamp moment ``x``, its equations the tip moment's misfit ``r(x, p) = 0`` of
-one RK4 pass (:func:`rodsim._shooting_kernels.shoot`), whose Jacobian ``dr/dx`` the solver's
-variational equations give exactly (for the discrete RK4 map, to round-off). So ``dx/dp =
--(dr/dx)^-1 dr/dp``, ``dr/dp`` by central differences of a pass at fixed ``x``, and the shape
+one RK4 pass (:func:`rodsim._shooting_kernels.shoot`). ``dr/dx`` is taken by central
+differences of passes too: the variational equations the solver integrates beside a pass take
+``dR = R [dtheta]`` of the exact flow, which the RK4 stages' ``R`` satisfy only to O(h^4), so
+they are the RK4 map's derivative only to that order (3e-5 of a sensitivity at 20 steps:
+enough for Newton, not here). So ``dx/dp = -(dr/dx)^-1 dr/dp``, ``dr/dp`` by central
+differences of a pass at fixed ``x``, and the shape
 (positions at the nodes, directors at the element midpoints: the solver's dense output) moves
 along ``(dx/dp_j, e_j)`` as above. A pass is a smooth function of ``x`` and ``p`` (its step
 grid is fixed while the module lengths change by ``h``), with the same truncation and
 round-off as the discrete residual. The state is first polished to the shooting residual's
-tolerance from the clamp moment of the solution's shape. A case the shooting solver handed to
-the discrete one (an unstable case, one past a critical point, or where its Newton failed) is
-a discrete equilibrium, recognised by its shape, O(h^2) from the shooting equilibrium's: the
-discrete rod is linearised there, as it was solved. (Its discrete torque balance would not
-tell: where the two rods agree, a uniformly curved module, it holds at a shooting state too,
-while their sensitivities still differ by O(h^2).) The margin is the discrete tangent's at
-the shooting state, as the shooting solver reports it: ``dA/dp_j`` along the moved state.
+tolerance from the clamp moment of the solution's shape (one compiled kernel,
+:func:`rodsim._sensitivity_kernels.equilibrium`, for this and for a path's compiled tips).
+A case the shooting solver handed to the discrete one (an unstable case, one past a critical
+point, or where its Newton failed) is a discrete equilibrium, recognised by its shape, O(h^2)
+from the shooting equilibrium's: the discrete rod is linearised there, as it was solved.
+(Its discrete torque balance would not tell: where the two rods agree, a uniformly curved
+module, it holds at a shooting state too, while their sensitivities still differ by O(h^2).)
+The margin is the discrete tangent's at the shooting state, as the shooting solver reports
+it: ``dA/dp_j`` along the moved state.
 """
 
 from __future__ import annotations
@@ -82,7 +87,13 @@ import numpy as np
 from scipy.linalg import eig_banded
 
 from rodsim import kernels
-from rodsim._sensitivity_kernels import CASE_OK, CASE_SINGULAR, tip_sensitivities
+from rodsim._sensitivity_kernels import (
+    CASE_OK,
+    CASE_SINGULAR,
+    STATE_STEP,
+    equilibrium,
+    tip_sensitivities,
+)
 from rodsim._shooting_kernels import buffers, combine_loads, dense_output, shoot
 from rodsim.loads import LoadFamily, Loads
 from rodsim.markers import marker_positions
@@ -98,9 +109,6 @@ __all__ = ["Sensitivities", "SingularTangent", "sensitivities"]
 Build = Callable[[np.ndarray], tuple[Rod, Loads | LoadFamily]]
 #: Lowest eigenpairs computed first, among which the lowest cluster is looked for.
 PROBE = 4
-#: Relative central-difference step in the shooting solver's clamp moment (of the torque
-#: scale): a pass is smooth in it, so the truncation is ~1e-12, the round-off eps / 1e-6.
-STATE_STEP = 1e-6
 #: A solution of the shooting solver whose shape is further than this many relative
 #: tolerances (of the rod's length) from the shooting equilibrium next to it was solved by the
 #: discrete solver (handed over): the discrete equilibrium is linearised.
@@ -298,32 +306,20 @@ class _Continuum:
         """The discrete rod's scaled tangent at the directors ``Q`` (:class:`_Discrete`)."""
         return self.model.discrete().case(self.values).scaled_tangent(Q)
 
-    def _pass(self, x: np.ndarray, variational: bool) -> tuple[np.ndarray, np.ndarray]:
-        """``(r (3,), dr/dx (3, 3) or zeros)`` of one RK4 pass from the clamp moment ``x``."""
-        loads, work, Y = self.work
-        residual, jacobian = np.empty(3), np.zeros((3, 3))
-        grid, rod_c = self.solver.grid, self.solver.rod_c
-        if not shoot(x.copy(), variational, grid, rod_c, loads, work, Y, residual, jacobian):
-            raise ValueError("the shooting pass is not finite at this state")
-        return residual, jacobian
-
     def residual(self, x: np.ndarray) -> np.ndarray:
-        """The tip moment's misfit ``m(L) - M_tip`` (3,), N m, from the clamp moment ``x``."""
-        return self._pass(x, False)[0]
-
-    def tangent(self, x: np.ndarray) -> np.ndarray:
-        """``dr/dx`` (3, 3) by central differences of passes, to round-off: the variational
-        equations integrated beside the pass take ``dR = R [dtheta]`` of the exact flow, which
-        the RK4 stages' ``R`` satisfy only to O(h^4), so they are the RK4 map's derivative only
-        to that order (3e-5 of a sensitivity at 20 steps: enough for Newton, not here)."""
-        h = STATE_STEP * (self.solver.torque_base + np.abs(x).max())
-        columns = [self.residual(x + h * e) - self.residual(x - h * e) for e in np.eye(3)]
-        return np.column_stack(columns) / (2 * h)
+        """The tip moment's misfit ``m(L) - M_tip`` (3,), N m, of one RK4 pass from the clamp
+        moment ``x``."""
+        loads, work, Y = self.work
+        residual = np.empty(3)
+        if not shoot(x.copy(), False, self.solver.grid, self.solver.rod_c, loads, work, Y,
+                     residual, work[7]):
+            raise ValueError("the shooting pass is not finite at this state")
+        return residual
 
     def shape(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(positions (n+1, 3), directors (n, 3, 3))`` from the clamp moment ``x``: the
         solver's dense output."""
-        self._pass(x, False)
+        self.residual(x)
         loads, _, Y = self.work
         solver = self.solver
         positions = np.empty((self.rod.elements + 1, 3))
@@ -333,24 +329,26 @@ class _Continuum:
         return positions, directors
 
     def linearise(self, solution: Solution) -> _ContinuumState | None:
-        """The shooting equilibrium of ``solution``: its clamp moment polished by Newton to the
-        solver's tolerance, with ``dr/dx`` there. None where ``solution`` is not it: its
-        shape more than :data:`HANDED_OVER` tolerances (relative, of the rod's length) from
-        that equilibrium's (a case the shooting solver handed to the discrete one is O(h^2)
-        off, 3e-4 L on the random robots of the tests; its own states are within 1e-11 L at
-        the default tolerance 1e-10), or Newton does not converge from it."""
-        solver = self.solver
-        x = solver.clamp_moment(solution, self.values)
-        for _ in range(solver.settings.max_iterations):
-            residual, jacobian = self._pass(x, True)
-            if np.abs(residual).max() <= self.tolerance:
-                positions, directors = self.shape(x)
-                gap = np.abs(positions - solution.positions).max()
-                if gap > HANDED_OVER * solver.settings.relative_tolerance * self.rod.length:
-                    return None
-                return _ContinuumState(self, x, self.tangent(x), directors)
-            x = x - np.linalg.solve(jacobian, residual)
-        return None
+        """The shooting equilibrium of ``solution`` with ``dr/dx`` there
+        (:func:`rodsim._sensitivity_kernels.equilibrium`: the kernel the compiled tips use).
+        None where ``solution`` is not it: its shape more than :data:`HANDED_OVER`
+        tolerances (relative, of the rod's length) from that equilibrium's (a case the
+        shooting solver handed to the discrete one is O(h^2) off, 3e-4 L on the random robots
+        of the tests; its own states are within 1e-11 L at the default tolerance 1e-10), or
+        Newton does not converge from it."""
+        solver, (loads, work, Y) = self.solver, self.work
+        x, J = np.empty(3), np.empty((3, 3))
+        shape = np.empty((self.rod.elements + 1, 3))
+        directors = np.empty((self.rod.elements, 3, 3))
+        status = equilibrium(
+            solver.grid, solver.rod_c, loads, solver.lengths, solver.node_s, solver.mid_s,
+            np.ascontiguousarray(solution.positions, dtype=float), self.tolerance,
+            solver.settings.max_iterations, STATE_STEP * solver.torque_base,
+            _gap_limit(self.model), work, Y, x, shape, directors, J)
+        if status == CASE_SINGULAR:
+            raise SingularTangent("the shooting Jacobian is singular here (a conjugate point "
+                                  "at the tip): no sensitivities")
+        return _ContinuumState(self, x, J, directors) if status == CASE_OK else None
 
 
 @dataclass(frozen=True, eq=False)
@@ -367,11 +365,7 @@ class _ContinuumState:
         """``(the element rotations' derivative (nb, 3), the shapes at p +- h e_j along the
         equilibrium)``, as :meth:`_DiscreteState.moved`."""
         d_residual = (sides[0].residual(self.x) - sides[1].residual(self.x)) / (2 * h)
-        try:
-            dx = -np.linalg.solve(self.jacobian, d_residual)
-        except np.linalg.LinAlgError:
-            raise SingularTangent("the shooting Jacobian is singular here (a conjugate point "
-                                  "at the tip): no sensitivities") from None
+        dx = -np.linalg.solve(self.jacobian, d_residual)
         shapes = [sides[0].shape(self.x + h * dx), sides[1].shape(self.x - h * dx)]
         # the directors' change as a turn about the material axes: dQ = -[delta] Q
         nb = self.problem.rod.free_elements
@@ -381,6 +375,12 @@ class _ContinuumState:
             [turn[:, 2, 1] - turn[:, 1, 2], turn[:, 0, 2] - turn[:, 2, 0],
              turn[:, 1, 0] - turn[:, 0, 1]], axis=-1)
         return delta, shapes
+
+
+def _gap_limit(model: _Model) -> float:
+    """How far (m) a shooting solution's shape may be from the shooting equilibrium next to
+    it and still be it (:data:`HANDED_OVER` relative tolerances of the rod's length)."""
+    return HANDED_OVER * model.solver.settings.relative_tolerance * model.rod.length
 
 
 def _turned(Q: np.ndarray, delta: np.ndarray) -> np.ndarray:
@@ -655,11 +655,10 @@ def _compiled_tips(here: _Model, sides: list[tuple[_Model, _Model]], steps: np.n
     values = np.ones((m, 1)) if here.single else np.asarray(path.values, dtype=float)
     params = np.column_stack([np.ones(m), values])
     status = np.zeros(m, dtype=np.int64)
-    gap_limit = HANDED_OVER * here.solver.settings.relative_tolerance * here.rod.length
     tip_sensitivities(np.ascontiguousarray([model.solver.packed[0] for model in models]),
                       here.solver.packed[1], params,
                       np.ascontiguousarray(path.positions, dtype=float),
-                      np.asarray(steps, dtype=float), STATE_STEP, gap_limit, d_tip, status)
+                      np.asarray(steps, dtype=float), _gap_limit(here), d_tip, status)
     if np.any(status == CASE_SINGULAR):
         raise SingularTangent("the shooting Jacobian is singular here (a conjugate point at "
                               "the tip): no sensitivities")

@@ -79,6 +79,13 @@ class TipModel:
         except (ValidationError, UserError) as error:
             raise NotSolved(f"no valid config ({str(error).splitlines()[0]})") from None
 
+    def robot_at(self, theta: np.ndarray, law: tuple[str, str]
+                 ) -> tuple[Config, Rod, LoadFamily]:
+        """The config, rod and load family of the model at ``theta``."""
+        config = self.config_at(theta, law)
+        rod = build_rod(config)
+        return config, rod, load_family(config, rod)
+
     def model(self, theta: np.ndarray, law: tuple[str, str], *, check: bool) -> tuple:
         """``(model values (n_obs,), clean)``: clean when every state is stable and no path
         crosses a critical point (then the stability check may be skipped nearby)."""
@@ -86,9 +93,7 @@ class TipModel:
         self.evaluations += 1
         if self.progress is not None:
             self.progress(self.evaluations)
-        config = self.config_at(theta, law)
-        rod = build_rod(config)
-        family = load_family(config, rod)
+        config, rod, family = self.robot_at(theta, law)
         settings = solver_settings(config)
         if not check:
             settings = dataclasses.replace(settings, check_stability=False)
@@ -144,9 +149,7 @@ class TipModel:
 
         @functools.cache
         def robot(q: bytes) -> tuple[Rod, LoadFamily]:
-            config = self.config_at(np.frombuffer(q), law)
-            rod = build_rod(config)
-            return rod, load_family(config, rod)
+            return self.robot_at(np.frombuffer(q), law)[1:]
 
         def build(q: np.ndarray) -> tuple[Rod, LoadFamily]:
             return robot(np.asarray(q, dtype=float).tobytes())
@@ -157,8 +160,8 @@ class TipModel:
         found = sensitivities(build, theta, cases, tip_only=True, settings=settings,
                               typical=1.0, relative_step=SENSITIVITY_STEP)
         d_tips = np.empty((self.points, 3, len(theta)))
-        first = np.cumsum([0] + [len(path.values) for path in paths])
-        for (_, index, inverse), at in zip(self.paths, first, strict=False):
+        first = np.cumsum([0] + [len(path.values) for path in paths])[:-1]
+        for (_, index, inverse), at in zip(self.paths, first, strict=True):
             d_tips[index] = found.d_tip[at + inverse]
         h = found.steps
         d_rest = np.stack([build(theta + step)[0].rest_tip - build(theta - step)[0].rest_tip

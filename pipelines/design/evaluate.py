@@ -17,10 +17,16 @@ from collections.abc import Sequence
 import numpy as np
 
 from pipelines.config import Config
-from pipelines.design.evaluation import Evaluation, case_robots, rest_tip_slope
+from pipelines.design.evaluation import (
+    Evaluation,
+    case_robots,
+    coordinate,
+    protocol_state,
+    rest_tip_slope,
+)
 from pipelines.design.spec import Result
 from pipelines.model import load_family, solver_settings
-from rodsim import Loads, Rod, sensitivities, solve_path
+from rodsim import Loads, Rod, sensitivities
 
 __all__ = ["evaluate"]
 
@@ -63,9 +69,7 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
     case, rod = robot(tuple(map(float, p)))
     family = load_family(case, rod)
     settings = solver_settings(case)
-    fe, fc = result.loads
-    path = solve_path(rod, family, np.array([[0.0, fc], [fe, fc]]), settings=settings)
-    end = path[-1]
+    end = protocol_state(rod, family, *result.loads, settings)
     converged, stable = bool(end.converged), bool(end.stable)
     if not converged:
         return Evaluation(float("nan"), None, False, False)
@@ -75,12 +79,11 @@ def evaluate(config: Config, keys: Sequence[str], values: np.ndarray, result: Re
         return Evaluation(found.margin, np.asarray(found.d_margin) if gradient else None,
                           converged, stable)
     axis = "xyz".index(result.quantity[-1])
-    displacement = result.quantity.startswith("u")
-    value = float(end.positions[-1][axis] - (rod.rest_tip[axis] if displacement else 0.0))
+    value = coordinate(result.quantity, end.tip, rod)
     if not gradient:
         return Evaluation(value, None, converged, stable)
     found = sensitivities(build, p, end, tip_only=True, settings=settings)
     slope = found.d_tip[axis].copy()
-    if displacement:  # the straight tip moves with p too (a length): the robots at p +- h
+    if result.quantity.startswith("u"):  # the straight tip moves with p (a length) too
         slope -= rest_tip_slope(robot, p, found.steps, axis)
     return Evaluation(value, slope, converged, stable)

@@ -12,9 +12,23 @@ import numpy as np
 from pipelines.config import Config, with_value
 from pipelines.design.spec import Result
 from pipelines.model import build_rod
-from rodsim import Rod
+from rodsim import LoadFamily, Rod, Solution, SolverSettings, solve_path
 
-__all__ = ["Evaluation", "case_robots", "rest_tip_slope"]
+__all__ = ["Evaluation", "case_robots", "coordinate", "protocol_state", "rest_tip_slope"]
+
+
+def protocol_state(rod: Rod, family: LoadFamily, fe: float, fc: float,
+                   settings: SolverSettings) -> Solution:
+    """The state at tip load ``fe`` and chamber force ``fc`` [N] of the family ``(Fe, F)`` by
+    the study's protocol from the straight rod: the chamber force at Fe = 0, then the load."""
+    return solve_path(rod, family, np.array([[0.0, fc], [fe, fc]]), settings=settings)[-1]
+
+
+def coordinate(name: str, tip: np.ndarray, rod: Rod) -> float:
+    """The tip coordinate ``name`` [m] (x, y or z, or ux, uy or uz: its move from the straight
+    tip of ``rod``) of the tip position ``tip``."""
+    axis = "xyz".index(name[-1])
+    return float(tip[axis] - (rod.rest_tip[axis] if name.startswith("u") else 0.0))
 
 
 def case_robots(config: Config, keys: Sequence[str], result: Result

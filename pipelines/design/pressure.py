@@ -17,11 +17,12 @@ in ``[0, F_max]`` with ``q(F) = T``, ``F_max`` the chamber range the study allow
 protocol (pressurised through them at Fe = 0, each then loaded:
 :func:`pipelines.model.pressurise`, :func:`pipelines.model.load_paths`); the first sign
 change of ``q - T`` brackets the root, which ``brentq`` refines to :data:`ROOT_XTOL` of
-``F_max``, each ``q`` there by the protocol from the straight rod (as
-:func:`pipelines.design.evaluate.evaluate` solves its cases). No sign change before the range
-ends or a state fails to converge: the target is unreachable, the value NaN and not
-converged, so the optimiser takes it as infeasible. (Two crossings within one sampling step,
-a target grazing a turning point of ``q``, would be missed: the root then is the next one.)
+``F_max``, each ``q`` there by the protocol from the straight rod
+(:func:`pipelines.design.evaluation.protocol_state`, as every design result's case). No sign
+change before the range ends or a state fails to converge: the target is unreachable, the
+value NaN and not converged, so the optimiser takes it as infeasible. (Two crossings within
+one sampling step, a target grazing a turning point of ``q``, would be missed: the root then
+is the next one.)
 The pressure is ``chamber_pressure(F, A)`` (:func:`pipelines.model.chamber_pressure`, the
 one conversion), ``A`` chamber K's bore area, one for every actuated module
 (:func:`bore_area`).
@@ -47,7 +48,13 @@ from scipy.optimize import brentq
 
 from pipelines.config import Config
 from pipelines.config.axes import axes_of
-from pipelines.design.evaluation import Evaluation, case_robots, rest_tip_slope
+from pipelines.design.evaluation import (
+    Evaluation,
+    case_robots,
+    coordinate,
+    protocol_state,
+    rest_tip_slope,
+)
 from pipelines.design.spec import Result
 from pipelines.errors import UserError
 from pipelines.model import (
@@ -58,7 +65,7 @@ from pipelines.model import (
     pressurise,
     solver_settings,
 )
-from rodsim import LoadFamily, Rod, Solution, SolverSettings, sensitivities, solve_path
+from rodsim import LoadFamily, Rod, Solution, SolverSettings, sensitivities
 
 __all__ = ["ROOT_XTOL", "SCAN", "bore_area", "check_pressure", "force_bound",
            "pressure_evaluation"]
@@ -137,24 +144,11 @@ def check_pressure(config: Config, option: str, result: Result) -> None:
                         "(Fc, FcK or pressureK in [sweep]: its largest value bounds the search)")
 
 
-def _target_axis(result: Result) -> tuple[int, bool]:
-    """The target's axis (0, 1, 2 for x, y, z) and whether it is a displacement (u*)."""
-    name = result.target[0] if result.target else ""
-    return "xyz".index(name[-1]), name.startswith("u")
-
-
-def _target_at(solution: Solution, rod: Rod, result: Result) -> float:
-    """The target coordinate [m] of the single case ``solution``."""
-    axis, displacement = _target_axis(result)
-    rest = rod.rest_tip[axis] if displacement else 0.0
-    return float(np.asarray(solution.tip).reshape(-1, 3)[-1, axis] - rest)
-
-
 def find_force(rod: Rod, family: LoadFamily, result: Result, bound: float,
                settings: SolverSettings) -> tuple[float, Solution] | None:
     """The lowest chamber force [N] in ``[0, bound]`` putting the target at its value, and
     the state there (by the protocol from the straight rod); None when out of reach."""
-    goal, fe = result.target[1] if result.target else 0.0, result.loads[0]
+    (name, goal), fe = result.target, result.loads[0]
     forces = np.linspace(0.0, bound, SCAN + 1)
     starts = pressurise(rod, family, forces[:, None], settings=settings)
     paths = load_paths(rod, family, forces[:, None], np.array([fe]), starts,
@@ -163,13 +157,12 @@ def find_force(rod: Rod, family: LoadFamily, result: Result, bound: float,
 
     def miss(force: float) -> float:
         if force not in states:
-            states[force] = solve_path(rod, family, np.array([[0.0, force], [fe, force]]),
-                                       settings=settings)[-1]
+            states[force] = protocol_state(rod, family, fe, force, settings)
         if not states[force].converged:
             raise ArithmeticError(f"no equilibrium at chamber force {force:g} N")
-        return _target_at(states[force], rod, result) - goal
+        return coordinate(name, states[force].tip, rod) - goal
 
-    sampled = [_target_at(p[-1], rod, result) - goal if p[-1].converged else np.nan
+    sampled = [coordinate(name, p.tip[-1], rod) - goal if p[-1].converged else np.nan
                for p in paths]
     for k, value in enumerate(sampled):
         if not np.isfinite(value):
@@ -220,9 +213,10 @@ def pressure_evaluation(config: Config, keys: Sequence[str], values: np.ndarray,
 
     slopes = sensitivities(build, np.append(p, force), end, tip_only=True, settings=settings)
     steps = slopes.steps[:-1]
-    axis, displacement = _target_axis(result)
+    name = result.target[0]
+    axis = "xyz".index(name[-1])
     d_target = slopes.d_tip[axis].copy()  # (dq/dd..., dq/dF)
-    if displacement:  # the straight tip moves with the design too
+    if name.startswith("u"):  # the straight tip moves with the design too
         d_target[:-1] -= rest_tip_slope(robots, p, steps, axis)
     if d_target[-1] == 0.0:  # a turning point of q: the root has no derivative
         return Evaluation(float("nan"), None, False, False)

@@ -294,14 +294,10 @@ def _polish(
             memo[key] = forward.tip(forces)
         return memo[key]
 
-    def jacobian(forces: np.ndarray, columns: np.ndarray) -> np.ndarray:
-        tip(forces)  # the equilibrium there, if not solved yet
-        return forward.jacobian(forces, columns=columns)
-
     fit = least_squares(
         lambda x: tip(full(x)) - target,
         base[free],
-        jac=lambda x: jacobian(full(x), free),
+        jac=lambda x: forward.jacobian(full(x), columns=free),
         bounds=(lower[free], upper[free]),
         method="trf",
         x_scale=width[free],
@@ -315,7 +311,7 @@ def _polish(
     forces = np.where(upper - forces < ON_BOUND * width, upper, forces)
     reached = tip(forces)
     local = _Local(forces, reached, float(np.linalg.norm(reached - target)))
-    return local, jacobian(forces, np.ones(3, dtype=bool))
+    return local, forward.jacobian(forces)
 
 
 def _least_force_on_curve(
